@@ -1,0 +1,9 @@
+# mocap::motion: ASF/AMC, skeleton + FK, clips, spline fitting, cycles, evaluation.
+# GLM (and Eigen, offline fitting only) are its only dependencies: no sockets, no threads.
+file(GLOB MOCAP_MOTION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(mocap_motion STATIC ${MOCAP_MOTION_SOURCES})
+add_library(mocap::motion ALIAS mocap_motion)
+target_include_directories(mocap_motion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                        PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(mocap_motion PUBLIC glm::glm PRIVATE mocap::build_flags)
+target_compile_definitions(mocap_motion PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)

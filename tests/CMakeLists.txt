@@ -1,0 +1,22 @@
+# Test tree mirrors the source tree. Each directory builds one GoogleTest binary.
+add_library(mocap_test_support INTERFACE)
+target_include_directories(mocap_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(mocap_test_support INTERFACE
+                           MOCAP_SHARED_DATA_DIR="${MOCAP_SHARED_DATA_DIR}")
+
+# mocap_add_gtest(NAME DIR LIBS...): every test_*.cpp in DIR becomes one binary NAME.
+function(mocap_add_gtest name dir)
+  file(GLOB _sources CONFIGURE_DEPENDS ${dir}/test_*.cpp)
+  mocap_add_executable(${name} ${_sources})
+  target_link_libraries(${name} PRIVATE ${ARGN} mocap_test_support GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+add_subdirectory(motion)
+add_subdirectory(cli)
+if(MOCAP_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+if(MOCAP_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

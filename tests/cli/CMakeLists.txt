@@ -1,0 +1,1 @@
+# CLI contract tests (added with the mocap tool)
