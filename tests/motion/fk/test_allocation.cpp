@@ -1,0 +1,81 @@
+// Run() of every job must not allocate: counted through a replaced global operator new.
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include <gtest/gtest.h>
+
+#include "fk_test_helpers.hpp"
+#include "mocap/motion/pose.hpp"
+#include "mocap/motion/raw_clip.hpp"
+
+namespace {
+std::atomic<std::size_t> g_allocations{0};
+
+void* counted_allocation(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* memory = std::malloc(size == 0 ? 1 : size)) return memory;
+  throw std::bad_alloc();
+}
+}  // namespace
+
+void* operator new(std::size_t size) { return counted_allocation(size); }
+void* operator new[](std::size_t size) { return counted_allocation(size); }
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return std::malloc(size == 0 ? 1 : size);
+}
+void* operator new[](std::size_t size, const std::nothrow_t& tag) noexcept {
+  return operator new(size, tag);
+}
+void operator delete(void* memory) noexcept { std::free(memory); }
+void operator delete[](void* memory) noexcept { std::free(memory); }
+void operator delete(void* memory, std::size_t) noexcept { std::free(memory); }
+void operator delete[](void* memory, std::size_t) noexcept { std::free(memory); }
+
+namespace mocap::motion::test {
+namespace {
+
+TEST(Allocation, CounterSeesAllocations) {
+  const std::size_t before = g_allocations.load();
+  auto* vector = new std::vector<int>(100);
+  const std::size_t after = g_allocations.load();
+  delete vector;
+  EXPECT_GE(after - before, 2u);
+}
+
+TEST(Allocation, JobsRunWithoutAllocating) {
+  AsfSkeleton asf = make_skeleton();
+  const int upper =
+      add_bone(asf, "upper", 0, {1, 0, 0}, 1.0, {0, 0, 30}, {Dof::rx, Dof::ry, Dof::rz});
+  add_bone(asf, "lower", upper, {0, 1, 0}, 1.0, {}, {Dof::rz, Dof::tx, Dof::l});
+  const Skeleton skeleton(asf);
+  const AmcMotion motion = make_motion(asf, {{0, 1, 2, 3, 4, 5, 10, 20, 30, 40, 0.1, 0.2},
+                                             {1, 2, 3, 4, 5, 6, 20, 30, 40, 50, 0.2, 0.3},
+                                             {2, 3, 4, 5, 6, 7, 30, 40, 50, 60, 0.3, 0.4}});
+  const RawClip clip(skeleton, motion);
+  std::vector<LocalPose> local(skeleton.bone_count());
+  std::vector<WorldPose> world(skeleton.bone_count());
+  std::vector<double> channels(skeleton.channel_count());
+
+  const std::size_t before = g_allocations.load();
+  bool all_ran = true;
+  for (int step = 0; step < 100; ++step) {
+    const double time = step * 0.0003 - 0.001;
+    all_ran &= DofsToLocalJob{&skeleton, motion.frame(static_cast<std::size_t>(step) % 3),
+                              AngleUnit::degrees, local}
+                   .Run();
+    all_ran &= LocalToWorldJob{&skeleton, local, world}.Run();
+    all_ran &= RawSampleJob{&clip, time, local}.Run();
+    all_ran &= LocalToWorldJob{&skeleton, local, world}.Run();
+    all_ran &= RawDofSampleJob{&clip, time, channels}.Run();
+    all_ran &= !RawSampleJob{&clip, std::nan(""), local}.Run();  // failing Run too
+  }
+  const std::size_t allocations = g_allocations.load() - before;
+  EXPECT_TRUE(all_ran);
+  EXPECT_EQ(allocations, 0u);
+}
+
+}  // namespace
+}  // namespace mocap::motion::test
