@@ -87,6 +87,7 @@ struct AmcMotion {
   std::size_t channels_per_frame = 0;   // sum of dof counts over all bones
   std::vector<std::size_t> channel_offset;  // per skeleton bone (root first)
   std::vector<int> file_bone_order;     // bone indices in the order the first frame listed them
+                                        // (bones it lacked, read as zero, are appended)
   std::vector<double> values;
 
   std::span<const double> frame(std::size_t f) const {
