@@ -1,0 +1,28 @@
+#pragma once
+// JSON form of protocol messages, as used by protocol/vectors/*.json: plain fields named as in
+// messages.hpp, enums by name, doubles as numbers ("inf" / "-inf" for infinite DOF limits).
+// For tests and tools only (the daemon has no JSON dependency).
+
+#include <cstddef>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "mocap/protocol/messages.hpp"
+
+namespace mocap::protocol {
+
+// The "fields" object of one message body.
+nlohmann::json body_to_json(const Body& body);
+// Builds a body of `type` from its "fields" object. Throws std::runtime_error (or a
+// nlohmann::json exception naming the key) when a field is missing or has the wrong form.
+Body body_from_json(MessageType type, const nlohmann::json& fields);
+
+std::string to_hex(std::span<const std::byte> bytes);
+// Throws std::invalid_argument on odd length or a non-hex digit.
+std::vector<std::byte> from_hex(std::string_view hex);
+
+}  // namespace mocap::protocol

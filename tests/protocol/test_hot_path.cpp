@@ -1,0 +1,137 @@
+// POSE/POSES: the span encoders match the generic encoder, and steady-state decoding into an
+// existing message does not allocate.
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include <gtest/gtest.h>
+
+#include "mocap/protocol/decode.hpp"
+#include "protocol_test_helpers.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+// Counting replacements of the global allocation functions (this test binary only).
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace mocap::protocol {
+namespace {
+
+Pose make_pose(std::uint64_t sequence, double offset) {
+  Pose pose;
+  pose.subscription_id = 3;
+  pose.sequence = sequence;
+  pose.server_time_ns = 1000 + sequence;
+  pose.clip_time = 0.01 * static_cast<double>(sequence);
+  pose.dropped_frames = static_cast<std::uint32_t>(sequence % 3);
+  pose.layout.kind = PoseKind::world_transforms;
+  pose.layout.velocities = true;
+  for (std::uint16_t bone = 0; bone < 31; ++bone) {
+    pose.layout.bones.push_back(bone);
+    pose.layout.values_per_bone.push_back(14);
+  }
+  for (std::size_t i = 0; i < 31 * 14; ++i) pose.values.push_back(offset + static_cast<double>(i));
+  return pose;
+}
+
+TEST(ProtocolHotPath, SpanEncodersMatchGenericEncode) {
+  const Pose pose = make_pose(5, 0.5);
+  std::vector<std::byte> from_spans;
+  encode_pose(9,
+              PoseStamp{pose.subscription_id, pose.sequence, pose.server_time_ns, pose.clip_time,
+                        pose.dropped_frames},
+              view_of(pose.layout), pose.values, from_spans);
+  EXPECT_EQ(from_spans, test::encoded(Message{9, pose}));
+
+  Poses poses;
+  poses.layout = PoseLayout{PoseKind::dof_values, false, {0, 1, 2}, {6, 0, 3}};
+  poses.clip_times = {0.0, 0.25, 0.5};
+  for (int i = 0; i < 27; ++i) poses.values.push_back(i * 0.125);
+  std::vector<std::byte> poses_from_spans;
+  encode_poses(4, view_of(poses.layout), poses.clip_times, poses.values, poses_from_spans);
+  EXPECT_EQ(poses_from_spans, test::encoded(Message{4, poses}));
+}
+
+TEST(ProtocolHotPath, SpanEncoderChecksValueCount) {
+  const Pose pose = make_pose(1, 0.0);
+  std::vector<std::byte> out{std::byte{1}};
+  const std::span<const double> short_values(pose.values.data(), pose.values.size() - 1);
+  EXPECT_THROW(encode_pose(1, PoseStamp{3, 0, 0, 0.0, 0}, view_of(pose.layout), short_values, out),
+               EncodeError);
+  EXPECT_EQ(out.size(), 1u) << "a failed encode must leave the buffer as it was";
+}
+
+TEST(ProtocolHotPath, SteadyStreamDecodesWithoutAllocating) {
+  std::vector<std::vector<std::byte>> frames;
+  for (std::uint64_t seq = 0; seq < 50; ++seq) {
+    frames.push_back(test::encoded(Message{9, make_pose(seq, static_cast<double>(seq))}));
+  }
+  FrameParser parser;
+  Message message;
+  // The first frame sizes the message's vectors (and the parser's buffers when split).
+  ASSERT_EQ(parser.parse(frames[0], message).status, ParseStatus::complete);
+
+  const long before = g_allocations.load();
+  for (std::size_t i = 1; i < frames.size(); ++i) {
+    const ParseResult result = parser.parse(frames[i], message);
+    ASSERT_EQ(result.status, ParseStatus::complete);
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0) << "decoding POSE into a reused message allocated";
+  EXPECT_EQ(message, (Message{9, make_pose(49, 49.0)}));
+}
+
+TEST(ProtocolHotPath, SplitFramesReuseTheParserBuffer) {
+  std::vector<std::byte> stream;
+  for (std::uint64_t seq = 0; seq < 20; ++seq) encode(Message{9, make_pose(seq, 1.0)}, stream);
+  FrameParser parser;
+  Message message;
+  auto feed = [&](std::span<const std::byte> bytes) {
+    while (!bytes.empty()) {
+      const ParseResult result = parser.parse(bytes, message);
+      ASSERT_NE(result.status, ParseStatus::bad) << result.reason;
+      bytes = bytes.subspan(result.consumed);
+    }
+  };
+  // 1000-byte chunks split every payload. The first frames size the parser's buffer and the
+  // message; after that nothing may allocate.
+  const auto all = std::span<const std::byte>(stream);
+  const std::size_t warm_up = 3 * (stream.size() / 20);
+  long before = 0;
+  for (std::size_t at = 0; at < all.size(); at += 1000) {
+    if (at >= warm_up && before == 0) before = g_allocations.load();
+    feed(all.subspan(at, std::min<std::size_t>(1000, all.size() - at)));
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(std::get<Pose>(message.body).sequence, 19u);
+}
+
+TEST(ProtocolHotPath, PosesDecodeReusesVectors) {
+  Poses poses;
+  poses.layout = PoseLayout{PoseKind::world_tips, false, {0, 1, 2, 3}, {3, 3, 3, 3}};
+  for (int t = 0; t < 100; ++t) poses.clip_times.push_back(t * 0.01);
+  poses.values.assign(100 * 12, 0.5);
+  const auto bytes = test::encoded(Message{1, poses});
+  const auto payload = std::span<const std::byte>(bytes).subspan(kHeaderSize);
+  Body body = Poses{};
+  ASSERT_FALSE(decode_payload(MessageType::poses, payload, body));
+  const double* values_before = std::get<Poses>(body).values.data();
+  const long before = g_allocations.load();
+  ASSERT_FALSE(decode_payload(MessageType::poses, payload, body));
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(std::get<Poses>(body).values.data(), values_before);
+  EXPECT_EQ(body, Body{poses});
+}
+
+}  // namespace
+}  // namespace mocap::protocol

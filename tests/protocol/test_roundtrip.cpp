@@ -1,0 +1,179 @@
+// Every message type survives encode -> parse unchanged, and the JSON form round-trips.
+#include <algorithm>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "message_json.hpp"
+#include "mocap/protocol/decode.hpp"
+#include "protocol_test_helpers.hpp"
+
+namespace mocap::protocol {
+namespace {
+
+TEST(ProtocolRoundTrip, SamplesCoverEveryMessageType) {
+  std::set<MessageType> covered;
+  for (const auto& sample : sample_messages()) covered.insert(message_type(sample.message.body));
+  for (MessageType type : all_message_types()) {
+    EXPECT_TRUE(covered.count(type)) << "no sample for " << message_type_name(type);
+  }
+  EXPECT_EQ(all_message_types().size(), std::variant_size_v<Body>);
+}
+
+TEST(ProtocolRoundTrip, EveryMessageDecodesToItself) {
+  for (const auto& sample : sample_messages()) {
+    SCOPED_TRACE(sample.name);
+    const auto bytes = test::encoded(sample.message);
+    ASSERT_GE(bytes.size(), kHeaderSize);
+    const FrameHeader header =
+        read_header(std::span<const std::byte, kHeaderSize>(bytes.data(), kHeaderSize));
+    EXPECT_EQ(header.payload_size, bytes.size() - kHeaderSize);
+    EXPECT_EQ(header.type_code, static_cast<std::uint16_t>(message_type(sample.message.body)));
+    EXPECT_EQ(header.flags, 0);
+    EXPECT_EQ(header.request_id, sample.message.request_id);
+
+    FrameParser parser;
+    Message decoded;
+    const ParseResult result = parser.parse(bytes, decoded);
+    ASSERT_EQ(result.status, ParseStatus::complete) << result.reason;
+    EXPECT_EQ(result.consumed, bytes.size());
+    EXPECT_EQ(result.header, header);
+    EXPECT_EQ(decoded, sample.message);
+    // Re-encoding the decoded message reproduces the bytes exactly.
+    EXPECT_EQ(test::encoded(decoded), bytes);
+  }
+}
+
+TEST(ProtocolRoundTrip, TypeNamesAndCodesAreConsistent) {
+  for (MessageType type : all_message_types()) {
+    EXPECT_EQ(message_type_from_code(static_cast<std::uint16_t>(type)), type);
+    EXPECT_EQ(message_type_from_name(message_type_name(type)), type);
+    EXPECT_EQ(message_type(make_body(type)), type);
+  }
+  EXPECT_FALSE(message_type_from_code(0x0000));
+  EXPECT_FALSE(message_type_from_code(0x7777));
+  for (ErrorCode code : all_error_codes()) {
+    EXPECT_EQ(error_code_from_name(error_code_name(code)), code);
+  }
+  EXPECT_EQ(error_code_name(static_cast<ErrorCode>(999)), "unknown");
+  EXPECT_TRUE(is_fatal_framing_error(ErrorCode::bad_magic));
+  EXPECT_TRUE(is_fatal_framing_error(ErrorCode::frame_too_large));
+  EXPECT_FALSE(is_fatal_framing_error(ErrorCode::unknown_type));
+  EXPECT_FALSE(is_fatal_framing_error(ErrorCode::malformed_payload));
+}
+
+TEST(ProtocolRoundTrip, EncodeAppendsAfterExistingBytes) {
+  const auto samples = sample_messages();
+  std::vector<std::byte> out{std::byte{0xAA}, std::byte{0xBB}};
+  encode(samples.front().message, out);
+  encode(samples.back().message, out);
+  ASSERT_GT(out.size(), 2u);
+  EXPECT_EQ(out[0], std::byte{0xAA});
+  EXPECT_EQ(out[1], std::byte{0xBB});
+  const auto first = test::encoded(samples.front().message);
+  const auto second = test::encoded(samples.back().message);
+  ASSERT_EQ(out.size(), 2 + first.size() + second.size());
+  EXPECT_TRUE(std::equal(first.begin(), first.end(), out.begin() + 2));
+  EXPECT_TRUE(std::equal(second.begin(), second.end(),
+                         out.begin() + 2 + static_cast<std::ptrdiff_t>(first.size())));
+}
+
+TEST(ProtocolRoundTrip, JsonFormRoundTrips) {
+  for (const auto& sample : sample_messages()) {
+    SCOPED_TRACE(sample.name);
+    const MessageType type = message_type(sample.message.body);
+    const auto fields = body_to_json(sample.message.body);
+    EXPECT_EQ(body_from_json(type, fields), sample.message.body);
+    // Through text too, as a Python client would see it.
+    EXPECT_EQ(body_from_json(type, nlohmann::json::parse(fields.dump())), sample.message.body);
+  }
+}
+
+TEST(ProtocolRoundTrip, EveryStrictPayloadPrefixIsRejected) {
+  // All counts and lengths precede their data and nothing is optional, so a payload cut
+  // anywhere is malformed, and so is one with a byte appended.
+  for (const auto& sample : sample_messages()) {
+    SCOPED_TRACE(sample.name);
+    const auto bytes = test::encoded(sample.message);
+    const std::span<const std::byte> payload(bytes.data() + kHeaderSize,
+                                             bytes.size() - kHeaderSize);
+    const MessageType type = message_type(sample.message.body);
+    for (std::size_t cut = 0; cut < payload.size(); ++cut) {
+      Body body;
+      const auto problem = decode_payload(type, payload.first(cut), body);
+      ASSERT_TRUE(problem) << "prefix of " << cut << " bytes accepted";
+      EXPECT_EQ(problem->rfind(std::string(message_type_name(type)), 0), 0u) << *problem;
+    }
+    std::vector<std::byte> longer(payload.begin(), payload.end());
+    longer.push_back(std::byte{0});
+    Body body;
+    const auto problem = decode_payload(type, longer, body);
+    ASSERT_TRUE(problem);
+    EXPECT_NE(problem->find("trailing"), std::string::npos) << *problem;
+  }
+}
+
+TEST(ProtocolRoundTrip, DecodeOverwritesADifferentMessageType) {
+  const auto samples = sample_messages();
+  Body body = samples.front().message.body;  // a HELLO
+  const auto bytes = test::encoded(Message{3, TimeRequest{77}});
+  const auto problem = decode_payload(MessageType::time_request,
+                                      std::span<const std::byte>(bytes).subspan(kHeaderSize), body);
+  ASSERT_FALSE(problem) << *problem;
+  EXPECT_EQ(body, Body{TimeRequest{77}});
+}
+
+TEST(ProtocolRoundTrip, NamesOfEnums) {
+  EXPECT_EQ(query_mode_name(QueryMode::loop), "loop");
+  EXPECT_EQ(pose_kind_name(PoseKind::world_tips), "world_tips");
+  EXPECT_EQ(dof_name(Dof::l), "l");
+  EXPECT_EQ(angle_unit_name(AngleUnit::radians), "radians");
+  EXPECT_EQ(rig_command_name(RigCommand::estop), "estop");
+  EXPECT_EQ(rig_state_name(RigState::fault), "fault");
+  EXPECT_EQ(values_per_bone(PoseKind::dof_values, 3, true), 6u);
+  EXPECT_EQ(values_per_bone(PoseKind::local_quaternions, 3, false), 4u);
+  EXPECT_EQ(values_per_bone(PoseKind::world_transforms, 0, true), 14u);
+  EXPECT_EQ(values_per_bone(PoseKind::world_tips, 6, false), 3u);
+}
+
+}  // namespace
+}  // namespace mocap::protocol
+
+namespace mocap::protocol {
+namespace {
+
+template <class T>
+bool body_is(MessageType type) {
+  return std::holds_alternative<T>(make_body(type));
+}
+
+TEST(ProtocolRoundTrip, EachTypeCodeMapsToItsStruct) {
+  EXPECT_TRUE(body_is<Hello>(MessageType::hello));
+  EXPECT_TRUE(body_is<Welcome>(MessageType::welcome));
+  EXPECT_TRUE(body_is<Error>(MessageType::error));
+  EXPECT_TRUE(body_is<ListClips>(MessageType::list_clips));
+  EXPECT_TRUE(body_is<Clips>(MessageType::clips));
+  EXPECT_TRUE(body_is<GetSkeleton>(MessageType::get_skeleton));
+  EXPECT_TRUE(body_is<Skeleton>(MessageType::skeleton));
+  EXPECT_TRUE(body_is<Query>(MessageType::query));
+  EXPECT_TRUE(body_is<Poses>(MessageType::poses));
+  EXPECT_TRUE(body_is<Subscribe>(MessageType::subscribe));
+  EXPECT_TRUE(body_is<Subscribed>(MessageType::subscribed));
+  EXPECT_TRUE(body_is<Pose>(MessageType::pose));
+  EXPECT_TRUE(body_is<Unsubscribe>(MessageType::unsubscribe));
+  EXPECT_TRUE(body_is<Unsubscribed>(MessageType::unsubscribed));
+  EXPECT_TRUE(body_is<TimeRequest>(MessageType::time_request));
+  EXPECT_TRUE(body_is<TimeReply>(MessageType::time_reply));
+  EXPECT_TRUE(body_is<StatsRequest>(MessageType::stats_request));
+  EXPECT_TRUE(body_is<StatsReply>(MessageType::stats_reply));
+  EXPECT_TRUE(body_is<Reload>(MessageType::reload));
+  EXPECT_TRUE(body_is<Reloaded>(MessageType::reloaded));
+  EXPECT_TRUE(body_is<RigControl>(MessageType::rig_control));
+  EXPECT_TRUE(body_is<RigStatus>(MessageType::rig_status));
+  EXPECT_EQ(static_cast<std::uint16_t>(MessageType::time_request), 0x0040);
+  EXPECT_EQ(message_type_name(MessageType::time_request), "TIME");
+  EXPECT_EQ(message_type_name(MessageType::stats_request), "STATS");
+}
+
+}  // namespace
+}  // namespace mocap::protocol
