@@ -1,0 +1,26 @@
+# mocap::rig: joint channels -> actuator setpoints, the safety envelope, device wire codecs
+# and backends. A leaf library: it includes no motion or protocol headers.
+option(MOCAP_RIG_SOCKETCAN "Build the SocketCAN rig backend (ODrive, MIT, CiA 402)" ON)
+option(MOCAP_RIG_HID "Build the HID servo board rig backend" ON)
+option(MOCAP_RIG_USB "Build the USB (Pololu Maestro) rig backend" ON)
+option(MOCAP_RIG_SIM "Build the in-process simulated rig backend" ON)
+
+find_package(tomlplusplus REQUIRED)
+
+file(GLOB MOCAP_RIG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/codec/*.cpp)
+if(MOCAP_RIG_SIM)
+  file(GLOB MOCAP_RIG_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cpp)
+  list(APPEND MOCAP_RIG_SOURCES ${MOCAP_RIG_SIM_SOURCES})
+endif()
+
+add_library(mocap_rig STATIC ${MOCAP_RIG_SOURCES})
+add_library(mocap::rig ALIAS mocap_rig)
+target_include_directories(mocap_rig PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(mocap_rig PRIVATE mocap::build_flags tomlplusplus::tomlplusplus)
+# Only the sim backend exists so far; the others get their directories (and a definition
+# like this one) when they are written.
+if(MOCAP_RIG_SIM)
+  target_compile_definitions(mocap_rig PUBLIC MOCAP_RIG_HAS_SIM=1)
+endif()
