@@ -1,1 +1,10 @@
-# CLI contract tests (added with the mocap tool)
+# Contract tests of the `mocap` tool: Python 3 stdlib unittest scripts that run the binary.
+# The shared-data group exits 77 (reported as skipped) when ../shared/data is absent.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+foreach(_group IN ITEMS synthetic shared_data)
+  add_test(NAME mocap_cli_${_group}
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_mocap_cli.py
+                   --mocap $<TARGET_FILE:mocap> --data ${MOCAP_SHARED_DATA_DIR} --group ${_group})
+  set_tests_properties(mocap_cli_${_group} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+endforeach()

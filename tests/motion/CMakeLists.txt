@@ -1,4 +1,7 @@
 # One binary per area so each can be built and run on its own.
 mocap_add_gtest(mocap_motion_parse_tests ${CMAKE_CURRENT_SOURCE_DIR}/parse mocap::motion)
-mocap_add_gtest(mocap_motion_fk_tests ${CMAKE_CURRENT_SOURCE_DIR}/fk mocap::motion)
+find_package(nlohmann_json REQUIRED)  # fk tests read the reference/*.fk.json files
+mocap_add_gtest(mocap_motion_fk_tests ${CMAKE_CURRENT_SOURCE_DIR}/fk mocap::motion nlohmann_json::nlohmann_json)
 mocap_add_gtest(mocap_motion_spline_tests ${CMAKE_CURRENT_SOURCE_DIR}/spline mocap::motion)
+mocap_add_gtest(mocap_motion_synth_tests ${CMAKE_CURRENT_SOURCE_DIR}/synth mocap::motion)
+mocap_add_gtest(mocap_motion_fitclip_tests ${CMAKE_CURRENT_SOURCE_DIR}/fitclip mocap::motion)

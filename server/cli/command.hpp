@@ -1,0 +1,34 @@
+#pragma once
+// How subcommands plug into `mocap`: each registers itself on the top-level CLI11 app and
+// hands back what to run once the command line has parsed.
+
+#include <functional>
+#include <stdexcept>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace mocap::cli {
+
+// Bad input from the user (arguments, file contents): `mocap` prints it and exits with 2.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitInternal = 1;
+inline constexpr int kExitBadInput = 2;
+
+struct Command {
+  CLI::App* app = nullptr;   // the subcommand, owned by the parent app
+  std::function<int()> run;  // returns the exit status; throws UsageError on bad input
+};
+
+Command add_inspect_command(CLI::App& parent);
+Command add_fk_command(CLI::App& parent);
+Command add_sample_command(CLI::App& parent);
+Command add_synth_command(CLI::App& parent);
+Command add_play_command(CLI::App& parent);
+
+}  // namespace mocap::cli

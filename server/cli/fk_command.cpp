@@ -1,0 +1,97 @@
+// `mocap fk SKEL.asf MOTION.amc [--frames 0,10,20] --json`: world positions of the root and
+// every bone tip at chosen AMC frames, in the layout of the shared reference files.
+
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "clip_loading.hpp"
+#include "command.hpp"
+#include "json_writer.hpp"
+#include "number_list.hpp"
+#include "pose_evaluator.hpp"
+#include "pose_json.hpp"
+
+namespace mocap::cli {
+
+namespace {
+
+struct FkOptions {
+  std::string asf_path;
+  std::string amc_path;
+  std::string frames;  // empty: every frame
+  bool json = false;
+};
+
+std::vector<std::size_t> selected_frames(const FkOptions& options, std::size_t frame_count) {
+  std::vector<std::size_t> frames;
+  if (options.frames.empty()) {
+    for (std::size_t f = 0; f < frame_count; ++f) frames.push_back(f);
+    return frames;
+  }
+  frames = parse_index_list(options.frames, "--frames");
+  for (const std::size_t f : frames)
+    if (f >= frame_count)
+      throw UsageError("--frames: frame " + std::to_string(f) + " is out of range: " +
+                       options.amc_path + " has " + std::to_string(frame_count) +
+                       " frames (0-based indices 0.." + std::to_string(frame_count - 1) + ")");
+  return frames;
+}
+
+int run_fk(const FkOptions& options) {
+  const LoadedClip clip = load_clip(options.asf_path, options.amc_path, 120.0);
+  const motion::AsfSkeleton& asf = clip.skeleton.asf;
+  const std::vector<std::size_t> frames = selected_frames(options, clip.amc.frame_count);
+  const std::vector<int> tips = breadth_first_bones(asf);
+  PoseEvaluator evaluator(*clip.skeleton.skeleton);
+
+  if (options.json) {
+    JsonWriter json;
+    json.begin_object();
+    write_bone_names(json, asf);
+    json.key("frames").begin_array();
+    for (const std::size_t f : frames) {
+      json.begin_object();
+      json.key("frame").value(static_cast<std::uint64_t>(f));
+      write_root_and_tips(json, asf, tips,
+                          evaluator.from_channels(clip.amc.frame(f), clip.amc.angle));
+      json.end_object();
+    }
+    json.end_array();
+    json.end_object();
+    std::cout << json.str() << '\n';
+    return kExitOk;
+  }
+
+  std::string out;
+  for (const std::size_t f : frames) {
+    const auto world = evaluator.from_channels(clip.amc.frame(f), clip.amc.angle);
+    const auto point = [](const glm::dvec3& p) {
+      return format_double(p.x) + " " + format_double(p.y) + " " + format_double(p.z);
+    };
+    out += "frame " + std::to_string(f) + "\n  root " + point(world[0].origin) + "\n";
+    for (const int b : tips)
+      out += "  " + asf.bones[static_cast<std::size_t>(b)].name + " " +
+             point(world[static_cast<std::size_t>(b)].tip) + "\n";
+  }
+  std::cout << out;
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_fk_command(CLI::App& parent) {
+  auto options = std::make_shared<FkOptions>();
+  CLI::App* app = parent.add_subcommand(
+      "fk", "Forward kinematics: root and bone-tip world positions at AMC frames");
+  app->add_option("skeleton", options->asf_path, "ASF skeleton file")->required();
+  app->add_option("motion", options->amc_path, "AMC motion file")->required();
+  app->add_option("--frames", options->frames,
+                  "Comma-separated 0-based frame indices (default: every frame)");
+  app->add_flag("--json", options->json,
+                "Print JSON in the layout of the reference *.fk.json files");
+  return {app, [options] { return run_fk(*options); }};
+}
+
+}  // namespace mocap::cli

@@ -1,0 +1,31 @@
+#include "pose_evaluator.hpp"
+
+#include <stdexcept>
+
+namespace mocap::cli {
+
+PoseEvaluator::PoseEvaluator(const motion::Skeleton& skeleton)
+    : skeleton_(&skeleton), local_(skeleton.bone_count()), world_(skeleton.bone_count()) {}
+
+std::span<const motion::WorldPose> PoseEvaluator::from_channels(std::span<const double> channels,
+                                                                motion::AngleUnit unit) {
+  const motion::DofsToLocalJob job{
+      .skeleton = skeleton_, .channels = channels, .angle_unit = unit, .output = local_};
+  if (!job.Run()) throw std::runtime_error("DofsToLocalJob rejected its inputs");
+  return to_world();
+}
+
+std::span<const motion::WorldPose> PoseEvaluator::from_clip(const motion::RawClip& clip,
+                                                            double time) {
+  const motion::RawSampleJob job{.clip = &clip, .time = time, .output = local_};
+  if (!job.Run()) throw std::runtime_error("RawSampleJob rejected its inputs");
+  return to_world();
+}
+
+std::span<const motion::WorldPose> PoseEvaluator::to_world() {
+  const motion::LocalToWorldJob job{.skeleton = skeleton_, .input = local_, .output = world_};
+  if (!job.Run()) throw std::runtime_error("LocalToWorldJob rejected its inputs");
+  return world_;
+}
+
+}  // namespace mocap::cli
