@@ -7,3 +7,7 @@ target_include_directories(mocap_motion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(mocap_motion PUBLIC glm::glm PRIVATE mocap::build_flags)
 target_compile_definitions(mocap_motion PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+
+# Eigen is used only inside the offline spline fitters (sparse LDL^T); never in public headers.
+find_package(Eigen3 REQUIRED)
+target_link_libraries(mocap_motion PRIVATE Eigen3::Eigen)

@@ -1,1 +1,16 @@
 # Benchmarks (Google Benchmark)
+if(NOT TARGET benchmark::benchmark)
+  find_package(benchmark REQUIRED)
+endif()
+
+# World-pose evaluation: naive Euler/matrix evaluator vs RawSampleJob + LocalToWorldJob.
+mocap_add_executable(mocap_bench_eval bench_eval.cpp)
+target_link_libraries(mocap_bench_eval PRIVATE mocap::motion mocap_test_support benchmark::benchmark)
+
+# ASF/AMC parse and write throughput (MB/s) on the largest shared clip vs a plain file read.
+mocap_add_executable(mocap_bench_parse bench_parse.cpp)
+target_link_libraries(mocap_bench_parse PRIVATE mocap::motion mocap_test_support benchmark::benchmark)
+
+# Spline fitting (2180 frames x 62 channels to tolerance) and evaluation cost per value.
+mocap_add_executable(mocap_bench_spline bench_spline.cpp)
+target_link_libraries(mocap_bench_spline PRIVATE mocap::motion mocap_test_support benchmark::benchmark)
