@@ -14,3 +14,8 @@ target_link_libraries(mocap_bench_parse PRIVATE mocap::motion mocap_test_support
 # Spline fitting (2180 frames x 62 channels to tolerance) and evaluation cost per value.
 mocap_add_executable(mocap_bench_spline bench_spline.cpp)
 target_link_libraries(mocap_bench_spline PRIVATE mocap::motion mocap_test_support benchmark::benchmark)
+
+# Fitted clips: fit time (lambada, tolerance 0.01), bytes vs raw and ACL (tolerance 0.0045),
+# fitted vs raw world-pose evaluation at random times.
+mocap_add_executable(mocap_bench_fit bench_fit.cpp)
+target_link_libraries(mocap_bench_fit PRIVATE mocap::motion mocap_test_support benchmark::benchmark)

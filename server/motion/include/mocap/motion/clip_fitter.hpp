@@ -1,0 +1,30 @@
+#pragma once
+// Builder raw -> fitted: fits every channel of a clip with a cubic B-spline and refines the
+// fits until FK of the fitted pose is within a world-space tolerance of FK of the raw pose,
+// at every frame, for every bone tip and the root.
+//
+// Steps: unwrap angle channels; uniform initial fits; then the spline layer's refine() with
+// blame_weighted_residuals, whose per-frame error is the largest world distance and whose
+// channel weights are lever arms (how far a unit change of the channel can move a tip).
+
+#include "mocap/motion/acclaim.hpp"
+#include "mocap/motion/fitted_clip.hpp"
+#include "mocap/motion/raw_clip.hpp"
+#include "mocap/motion/skeleton.hpp"
+
+namespace mocap::motion {
+
+struct FitSettings {
+  double tolerance = 0.01;            // world distance bound, ASF length units; > 0
+  double fps = RawClip::kDefaultFps;  // only used by the AmcMotion overload
+};
+
+// Throws std::invalid_argument with a clear message for: tolerance <= 0 or non-finite, fps
+// <= 0 or non-finite, a clip with fewer than 2 frames, a motion or clip that does not match
+// the skeleton's channel layout, non-finite values.
+FittedClip fit_clip(const Skeleton& skeleton, const AmcMotion& motion, const FitSettings& settings);
+
+// The clip's own fps is used (settings.fps is ignored).
+FittedClip fit_clip(const Skeleton& skeleton, const RawClip& clip, const FitSettings& settings);
+
+}  // namespace mocap::motion

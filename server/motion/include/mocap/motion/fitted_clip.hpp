@@ -1,0 +1,92 @@
+#pragma once
+// A clip stored as one cubic B-spline per channel: the compact runtime form built offline by
+// fit_clip (clip_fitter.hpp) with a world-space error bound.
+//
+// Channels keep the AMC layout and units; angle channels are unwrapped (consecutive frames
+// differ by less than half a turn), so a sampled angle may lie outside the file's range while
+// meaning the same rotation. Time is clamped to [0, duration] like RawClip.
+
+#include <cstddef>
+#include <span>
+#include <vector>
+
+#include "mocap/motion/acclaim.hpp"
+#include "mocap/motion/bspline.hpp"
+#include "mocap/motion/pose.hpp"
+#include "mocap/motion/skeleton.hpp"
+
+namespace mocap::motion {
+
+struct ChannelFitReport {
+  std::size_t control_points = 0;
+  double max_error = 0.0;     // max over frames of |fit - unwrapped sample|, channel units
+  bool interpolated = false;  // refinement fell back to the exact interpolant
+};
+
+// What a fit achieved. "Tip" errors are world distances, ASF length units, between FK of the
+// fitted channels and FK of the raw frame, over every bone tip and the root, at every frame.
+struct FitReport {
+  double tolerance = 0.0;
+  std::size_t frame_count = 0;
+  std::size_t channel_count = 0;
+  std::vector<ChannelFitReport> channels;
+  double max_tip_error = 0.0;
+  double rms_tip_error = 0.0;
+  std::size_t control_points = 0;  // over all channels
+  std::size_t raw_values = 0;      // frame_count * channel_count
+  // Storage as held: float64 control points, float64 interior knots for channels whose knots
+  // are not uniform, and the shared [t0, t1]. Raw: float32 per value (frames x channels x 4).
+  std::size_t bytes = 0;
+  std::size_t raw_bytes = 0;
+  std::size_t refine_rounds = 0;
+};
+
+class FittedClip {
+ public:
+  // Throws std::invalid_argument when the splines do not match the skeleton's channels, fps
+  // is not finite and > 0, or frame_count < 2. Normally built by fit_clip.
+  FittedClip(Skeleton skeleton, AngleUnit angle_unit, double fps, std::size_t frame_count,
+             std::vector<CubicBSpline> channels, FitReport report);
+
+  const Skeleton& skeleton() const noexcept { return skeleton_; }
+  AngleUnit angle_unit() const noexcept { return angle_unit_; }
+  double fps() const noexcept { return fps_; }
+  std::size_t frame_count() const noexcept { return frame_count_; }
+  double frame_time(std::size_t frame) const noexcept { return static_cast<double>(frame) / fps_; }
+  double duration() const noexcept { return frame_time(frame_count_ - 1); }
+  std::size_t bone_count() const noexcept { return skeleton_.bone_count(); }
+  std::size_t channel_count() const noexcept { return channels_.size(); }
+  std::span<const CubicBSpline> channels() const noexcept { return channels_; }
+  const FitReport& report() const noexcept { return report_; }
+
+ private:
+  Skeleton skeleton_;
+  AngleUnit angle_unit_;
+  double fps_;
+  std::size_t frame_count_;
+  std::vector<CubicBSpline> channels_;
+  FitReport report_;
+};
+
+// Local pose of every bone at `time` seconds: the same LocalPose RawSampleJob gives, so
+// LocalToWorldJob (with clip->skeleton()) makes world poses. Allocation-free.
+struct FittedSampleJob {
+  const FittedClip* clip = nullptr;
+  double time = 0.0;            // finite; clamped to [0, duration]
+  std::span<LocalPose> output;  // clip->bone_count()
+
+  bool Validate() const;
+  bool Run() const;
+};
+
+// Channel values at `time` seconds, AMC layout and units (angles unwrapped). Allocation-free.
+struct FittedDofSampleJob {
+  const FittedClip* clip = nullptr;
+  double time = 0.0;         // finite; clamped to [0, duration]
+  std::span<double> output;  // clip->channel_count()
+
+  bool Validate() const;
+  bool Run() const;
+};
+
+}  // namespace mocap::motion

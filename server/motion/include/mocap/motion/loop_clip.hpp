@@ -1,0 +1,132 @@
+#pragma once
+// A seamless, travelling loop built from one cycle window A..B of a clip (loop_search.hpp).
+//
+// Every curve is a periodic cubic B-spline over the window's period T = (B - A) / fps, so the
+// loop is C2 across every seam by construction; each channel's mismatch between frames A and
+// B is first spread smoothly over the cycle (spread_seam_mismatch) instead of blended.
+//
+// Root: its world rotation is split into heading (yaw about world +Y) times a horizontal-axis
+// swing. Heading accumulates: psi(t) = psi_A + yaw_per_cycle * t / T + periodic(t). Swing and
+// height are periodic. The horizontal position, as the complex number w = z + i x, is
+//   w(t) = w_A + e^{i psi_A} (c + e^{i yaw_per_cycle t / T} u(t)),  c = s / (1 - e^{i yaw})
+// with u periodic and s the window's stride in the heading frame at A: each cycle starts where
+// the last ended, turned by the cycle's net yaw (a turning cycle walks a circle about c). For
+// a net yaw below 1e-6 rad the straight form w_A + e^{i psi_A} (s t / T + u(t)) is used.
+// t = 0 is frame A; t may be any finite time (cycle k = floor(t / T)). See docs/looping.md.
+
+#include <cstddef>
+#include <span>
+#include <vector>
+
+#include <glm/ext/quaternion_double.hpp>
+#include <glm/vec3.hpp>
+
+#include "mocap/motion/loop_search.hpp"
+#include "mocap/motion/periodic_bspline.hpp"
+#include "mocap/motion/pose.hpp"
+#include "mocap/motion/raw_clip.hpp"
+#include "mocap/motion/skeleton.hpp"
+
+namespace mocap::motion {
+
+struct LoopSettings {
+  double angle_tolerance = 0.05;    // per-channel fit tolerance of angles, degrees
+  double length_tolerance = 0.002;  // per-channel fit tolerance of translations, ASF units
+  LoopSearchOptions search{};       // window scoring (and the automatic search)
+};
+
+// A world-space jump across the seam of the loop (max over the root and every bone tip),
+// next to the same measure between consecutive frames of the raw clip (median over frames)
+// and across the naive loop that cuts frame B back to frame A (A's pose moved onto B's root
+// placement). With p_j the joints at seam + j frames (dt apart): position |p1 - p0|,
+// velocity |(p1 - p0) - (p0 - p-1)| / dt, acceleration
+// |(p2 - 2 p1 + p0) - (p0 - 2 p-1 + p-2)| / dt^2. The loop is measured at the seam between
+// cycles 3 and 4.
+struct SeamJump {
+  double loop = 0.0;
+  double raw_median = 0.0;
+  double naive_cut = 0.0;
+};
+
+struct LoopReport {
+  std::size_t start_frame = 0;
+  std::size_t end_frame = 0;
+  double period_s = 0.0;
+  glm::dvec3 stride{0.0};  // world root displacement over the first cycle (dy = 0)
+  double yaw_per_cycle_deg = 0.0;
+  double score = 0.0;     // of the window (loop_search.hpp)
+  SeamJump position;      // length units
+  SeamJump velocity;      // length units / s
+  SeamJump acceleration;  // length units / s^2
+  std::size_t control_points = 0;
+  bool turning = false;  // the circular form of the root path is in use
+};
+
+// Root placement of the loop at one time.
+struct LoopRootMotion {
+  glm::dvec3 position{0.0};  // world root origin
+  double heading = 0.0;      // radians about +Y, accumulated over cycles
+  glm::dquat rotation{1.0, 0.0, 0.0, 0.0};
+};
+
+class LoopClip {
+ public:
+  // Curve order: root height, heading residual, swing x, swing z, the two components of u,
+  // then one curve per non-root skeleton channel (in channel order).
+  static constexpr std::size_t kRootCurves = 6;
+
+  const Skeleton& skeleton() const noexcept { return skeleton_; }
+  AngleUnit angle_unit() const noexcept { return angle_unit_; }
+  double period() const noexcept { return period_; }
+  std::size_t bone_count() const noexcept { return skeleton_.bone_count(); }
+  const LoopReport& report() const noexcept { return report_; }
+  std::span<const PeriodicCubicBSpline> curves() const noexcept { return curves_; }
+  // Curve of a non-root channel, or nullptr for root channels.
+  const PeriodicCubicBSpline* channel_curve(std::size_t channel) const noexcept;
+
+  LoopRootMotion root_motion(double time) const noexcept;
+
+ private:
+  friend LoopClip build_loop_clip(const Skeleton&, const RawClip&, const LoopWindow&,
+                                  const LoopSettings&);
+  LoopClip(const Skeleton& skeleton, AngleUnit angle_unit);
+
+  Skeleton skeleton_;
+  AngleUnit angle_unit_;
+  double period_ = 0.0;
+  std::vector<PeriodicCubicBSpline> curves_;
+  std::vector<int> channel_curve_;  // per skeleton channel; -1 for the root's
+  glm::dvec3 start_position_{0.0};  // world root origin at frame A (y unused)
+  double start_heading_ = 0.0;
+  double yaw_per_cycle_ = 0.0;
+  bool turning_ = false;
+  double stride_re_ = 0.0;  // s, heading frame at A (straight form)
+  double stride_im_ = 0.0;
+  double centre_re_ = 0.0;  // c (circular form)
+  double centre_im_ = 0.0;
+  LoopReport report_;
+};
+
+// Builds the loop over an explicit window (its score is recomputed). Throws
+// std::invalid_argument for a window outside the clip, reversed, or shorter than the minimum
+// (see score_loop_window), a clip that does not match the skeleton, or bad tolerances.
+LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const LoopWindow& window,
+                         const LoopSettings& settings = {});
+LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, std::size_t start_frame,
+                         std::size_t end_frame, const LoopSettings& settings = {});
+// Window from find_loop_window(skeleton, clip, settings.search).
+LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip,
+                         const LoopSettings& settings);
+
+// Local pose of every bone at `time` seconds (any finite time, many cycles on). Same
+// LocalPose as RawSampleJob, so LocalToWorldJob makes world poses. Allocation-free.
+struct LoopSampleJob {
+  const LoopClip* clip = nullptr;
+  double time = 0.0;
+  std::span<LocalPose> output;  // clip->bone_count()
+
+  bool Validate() const;
+  bool Run() const;
+};
+
+}  // namespace mocap::motion

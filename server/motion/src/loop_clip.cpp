@@ -1,0 +1,278 @@
+#include "mocap/motion/loop_clip.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <glm/geometric.hpp>
+
+#include "channel_pose.hpp"
+#include "heading_frame.hpp"
+#include "mocap/motion/angle_unwrap.hpp"
+#include "mocap/motion/angles.hpp"
+#include "mocap/motion/periodic_fit.hpp"
+
+namespace mocap::motion {
+namespace {
+
+using Complex = std::complex<double>;
+
+// Below this net yaw per cycle the circle's centre is too far away to be worth using.
+constexpr double kStraightBelowRadians = 1e-6;
+constexpr std::size_t kSeamCycle = 3;  // loop seam jumps are measured between cycles 3 and 4
+
+// Horizontal plane as complex numbers w = z + i x, so that a yaw by theta about +Y is the
+// multiplication by e^{i theta}.
+Complex horizontal(const glm::dvec3& p) noexcept { return {p.z, p.x}; }
+
+bool is_angle(Dof dof) noexcept { return dof == Dof::rx || dof == Dof::ry || dof == Dof::rz; }
+
+void check_settings(const LoopSettings& settings) {
+  if (!std::isfinite(settings.angle_tolerance) || settings.angle_tolerance <= 0.0)
+    throw std::invalid_argument("loop clip: angle_tolerance must be finite and > 0 degrees, got " +
+                                std::to_string(settings.angle_tolerance));
+  if (!std::isfinite(settings.length_tolerance) || settings.length_tolerance <= 0.0)
+    throw std::invalid_argument("loop clip: length_tolerance must be finite and > 0, got " +
+                                std::to_string(settings.length_tolerance));
+}
+
+double median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
+}
+
+struct Jumps {
+  double position = 0.0;
+  double velocity = 0.0;
+  double acceleration = 0.0;
+};
+
+// p[0..4] are the joint sets at seam - 2 .. seam + 2 frames.
+Jumps seam_jumps(const std::vector<glm::dvec3> (&p)[5], double dt) {
+  Jumps jumps;
+  for (std::size_t j = 0; j < p[2].size(); ++j) {
+    const glm::dvec3 step_after = p[3][j] - p[2][j];
+    const glm::dvec3 step_before = p[2][j] - p[1][j];
+    const glm::dvec3 curve_after = p[4][j] - 2.0 * p[3][j] + p[2][j];
+    const glm::dvec3 curve_before = p[2][j] - 2.0 * p[1][j] + p[0][j];
+    jumps.position = std::max(jumps.position, glm::length(step_after));
+    jumps.velocity = std::max(jumps.velocity, glm::length(step_after - step_before) / dt);
+    jumps.acceleration =
+        std::max(jumps.acceleration, glm::length(curve_after - curve_before) / (dt * dt));
+  }
+  return jumps;
+}
+
+void world_joints(const Skeleton& skeleton, std::span<const LocalPose> local,
+                  std::vector<WorldPose>& world, std::vector<glm::dvec3>& joints) {
+  LocalToWorldJob{&skeleton, local, world}.Run();
+  joints.resize(world.size() + 1);
+  joints[0] = world[0].origin;
+  for (std::size_t b = 0; b < world.size(); ++b) joints[b + 1] = world[b].tip;
+}
+
+}  // namespace
+
+LoopClip::LoopClip(const Skeleton& skeleton, AngleUnit angle_unit)
+    : skeleton_(skeleton), angle_unit_(angle_unit) {}
+
+const PeriodicCubicBSpline* LoopClip::channel_curve(std::size_t channel) const noexcept {
+  if (channel >= channel_curve_.size() || channel_curve_[channel] < 0) return nullptr;
+  return &curves_[static_cast<std::size_t>(channel_curve_[channel])];
+}
+
+LoopRootMotion LoopClip::root_motion(double time) const noexcept {
+  const double cycles = time / period_;
+  LoopRootMotion motion;
+  motion.heading = start_heading_ + yaw_per_cycle_ * cycles + curves_[1].value(time);
+  motion.rotation =
+      detail::join_heading(motion.heading, curves_[2].value(time), curves_[3].value(time));
+  const Complex u(curves_[4].value(time), curves_[5].value(time));
+  const Complex in_start_heading =
+      turning_ ? Complex(centre_re_, centre_im_) + std::polar(1.0, yaw_per_cycle_ * cycles) * u
+               : Complex(stride_re_, stride_im_) * cycles + u;
+  const Complex w = std::polar(1.0, start_heading_) * in_start_heading;
+  motion.position = glm::dvec3(start_position_.x + w.imag(), curves_[0].value(time),
+                               start_position_.z + w.real());
+  return motion;
+}
+
+LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const LoopWindow& window,
+                         const LoopSettings& settings) {
+  check_settings(settings);
+  const LoopWindow scored =
+      score_loop_window(skeleton, clip, window.start_frame, window.end_frame, settings.search);
+  const std::size_t a = scored.start_frame;
+  const std::size_t b = scored.end_frame;
+  const std::size_t samples = b - a + 1;
+  const double dt = 1.0 / clip.fps();
+  const double period = static_cast<double>(b - a) * dt;
+  const AngleUnit unit = clip.angle_unit();
+
+  LoopClip loop(skeleton, unit);
+  loop.period_ = period;
+
+  // Root placement over the window.
+  std::vector<double> heading(samples), swing_x(samples), swing_z(samples), height(samples);
+  std::vector<Complex> position(samples);
+  for (std::size_t i = 0; i < samples; ++i) {
+    const LocalPose& root = clip.frame_pose(a + i)[0];
+    const detail::HeadingSplit split = detail::split_heading(root.rotation);
+    heading[i] = split.heading;
+    swing_x[i] = split.swing_x;
+    swing_z[i] = split.swing_z;
+    height[i] = root.translation.y;
+    position[i] = horizontal(root.translation);
+  }
+  unwrap_angles_in_place(heading, 2.0 * std::numbers::pi);
+  const double psi0 = heading.front();
+  const double yaw = heading.back() - psi0;
+  const Complex unturn = std::polar(1.0, -psi0);
+  const Complex stride = unturn * (position.back() - position.front());
+  const bool turning = std::abs(yaw) >= kStraightBelowRadians;
+  const Complex centre = turning ? stride / (1.0 - std::polar(1.0, yaw)) : Complex(0.0, 0.0);
+  loop.start_position_ = clip.frame_pose(a)[0].translation;
+  loop.start_heading_ = psi0;
+  loop.yaw_per_cycle_ = yaw;
+  loop.turning_ = turning;
+  loop.stride_re_ = stride.real();
+  loop.stride_im_ = stride.imag();
+  loop.centre_re_ = centre.real();
+  loop.centre_im_ = centre.imag();
+
+  std::vector<double> heading_residual(samples), u_re(samples), u_im(samples);
+  for (std::size_t i = 0; i < samples; ++i) {
+    const double cycles = static_cast<double>(i) / static_cast<double>(samples - 1);
+    heading_residual[i] = heading[i] - psi0 - yaw * cycles;
+    const Complex d = unturn * (position[i] - position.front());
+    const Complex u = turning ? std::polar(1.0, -yaw * cycles) * (d - centre) : d - stride * cycles;
+    u_re[i] = u.real();
+    u_im[i] = u.imag();
+  }
+
+  // Spread what is left of the seam mismatch over the cycle, then fit periodically.
+  auto fit_cycle = [&](std::span<const double> values, double tolerance) {
+    const std::vector<double> closed = spread_seam_mismatch(values);
+    return fit_periodic_to_tolerance(UniformSamples{0.0, dt, closed}, period, tolerance, false)
+        .spline;
+  };
+  const double angle_tolerance_rad = settings.angle_tolerance * std::numbers::pi / 180.0;
+  // A quaternion component moves by half the angle.
+  const double swing_tolerance = 0.5 * angle_tolerance_rad;
+  loop.curves_.push_back(fit_cycle(height, settings.length_tolerance));
+  loop.curves_.push_back(fit_cycle(heading_residual, angle_tolerance_rad));
+  loop.curves_.push_back(fit_cycle(swing_x, swing_tolerance));
+  loop.curves_.push_back(fit_cycle(swing_z, swing_tolerance));
+  loop.curves_.push_back(fit_cycle(u_re, settings.length_tolerance));
+  loop.curves_.push_back(fit_cycle(u_im, settings.length_tolerance));
+
+  loop.channel_curve_.assign(skeleton.channel_count(), -1);
+  const BoneConstants& root_bone = skeleton.bone(0);
+  const double channel_angle_tolerance = from_radians(angle_tolerance_rad, unit);
+  std::vector<double> channel(samples);
+  for (std::size_t c = 0; c < skeleton.channel_count(); ++c) {
+    if (c >= root_bone.channel_offset && c < root_bone.channel_offset + root_bone.channel_count)
+      continue;
+    for (std::size_t i = 0; i < samples; ++i) channel[i] = clip.frame_channels(a + i)[c];
+    const bool angle = is_angle(skeleton.channel_dofs()[c]);
+    if (angle) unwrap_angles_in_place(channel, full_turn(unit));
+    loop.channel_curve_[c] = static_cast<int>(loop.curves_.size());
+    loop.curves_.push_back(
+        fit_cycle(channel, angle ? channel_angle_tolerance : settings.length_tolerance));
+  }
+
+  LoopReport& report = loop.report_;
+  report.start_frame = a;
+  report.end_frame = b;
+  report.period_s = period;
+  report.yaw_per_cycle_deg = yaw * 180.0 / std::numbers::pi;
+  report.score = scored.score;
+  report.turning = turning;
+  for (const PeriodicCubicBSpline& curve : loop.curves_)
+    report.control_points += curve.control_point_count();
+  report.stride = loop.root_motion(period).position - loop.root_motion(0.0).position;
+
+  // Seam jumps: the loop, the raw clip's typical frame-to-frame change, and the naive cut.
+  std::vector<LocalPose> local(skeleton.bone_count());
+  std::vector<WorldPose> world(skeleton.bone_count());
+  std::vector<glm::dvec3> p[5];
+  const double seam = static_cast<double>(kSeamCycle) * period;
+  for (int j = -2; j <= 2; ++j) {
+    LoopSampleJob{&loop, seam + j * dt, local}.Run();
+    world_joints(skeleton, local, world, p[j + 2]);
+  }
+  const Jumps at_loop_seam = seam_jumps(p, dt);
+
+  const std::size_t frames = clip.frame_count();
+  std::vector<std::vector<glm::dvec3>> raw(frames);
+  for (std::size_t f = 0; f < frames; ++f)
+    world_joints(skeleton, clip.frame_pose(f), world, raw[f]);
+  std::vector<double> positions, velocities, accelerations;
+  for (std::size_t f = 2; f + 2 < frames; ++f) {
+    const std::vector<glm::dvec3> window_around[5] = {raw[f - 2], raw[f - 1], raw[f], raw[f + 1],
+                                                      raw[f + 2]};
+    const Jumps jumps = seam_jumps(window_around, dt);
+    positions.push_back(jumps.position);
+    velocities.push_back(jumps.velocity);
+    accelerations.push_back(jumps.acceleration);
+  }
+
+  // Naive cut: ..., B-1, B, then A+1, A+2 placed where B's root is.
+  const Complex turn_a_to_b = std::polar(1.0, heading.back() - heading.front());
+  auto moved = [&](const std::vector<glm::dvec3>& joints) {
+    std::vector<glm::dvec3> out(joints.size());
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      const Complex w = position.back() + turn_a_to_b * (horizontal(joints[j]) - position.front());
+      out[j] = glm::dvec3(w.imag(), joints[j].y, w.real());
+    }
+    return out;
+  };
+  const std::vector<glm::dvec3> naive[5] = {raw[b - 2], raw[b - 1], raw[b], moved(raw[a + 1]),
+                                            moved(raw[a + 2])};
+  const Jumps at_naive_cut = seam_jumps(naive, dt);
+
+  report.position = {at_loop_seam.position, median(positions), at_naive_cut.position};
+  report.velocity = {at_loop_seam.velocity, median(velocities), at_naive_cut.velocity};
+  report.acceleration = {at_loop_seam.acceleration, median(accelerations),
+                         at_naive_cut.acceleration};
+  return loop;
+}
+
+LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, std::size_t start_frame,
+                         std::size_t end_frame, const LoopSettings& settings) {
+  return build_loop_clip(skeleton, clip, LoopWindow{start_frame, end_frame, 0.0}, settings);
+}
+
+LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip,
+                         const LoopSettings& settings) {
+  return build_loop_clip(skeleton, clip, find_loop_window(skeleton, clip, settings.search),
+                         settings);
+}
+
+bool LoopSampleJob::Validate() const {
+  return clip != nullptr && std::isfinite(time) && output.size() == clip->bone_count();
+}
+
+bool LoopSampleJob::Run() const {
+  if (!Validate()) return false;
+  detail::local_poses_from_channels(
+      clip->skeleton(), clip->angle_unit(),
+      [&](std::size_t channel) {
+        const PeriodicCubicBSpline* curve = clip->channel_curve(channel);
+        return curve != nullptr ? curve->value(time) : 0.0;
+      },
+      output, /*skip_root=*/true);
+  const LoopRootMotion root = clip->root_motion(time);
+  output[0].rotation = root.rotation;
+  output[0].translation = root.position;
+  return true;
+}
+
+}  // namespace mocap::motion

@@ -1,0 +1,165 @@
+// Fitted clips: fitting time, storage against raw and ACL, and world-pose evaluation speed.
+//
+// Run: build/bin/mocap_bench_fit. Needs ../shared/data (skips a benchmark otherwise).
+// - BM_FitLambada: fit_clip on gsimchoni_mocap/lambada (2180 frames) at tolerance 0.01.
+// - BM_FittedBytes/<clip>: one fit at tolerance 0.0045; counters give bytes, raw float32 bytes
+//   and the ACL anchor for the clip (15,068 / 32,655 / 69,915 bytes).
+// - BM_FittedWorldPose vs BM_RawWorldPose: one complete 31-bone world pose at random times
+//   (FittedSampleJob or RawSampleJob, then LocalToWorldJob), on 09_06-run.
+
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "mocap/motion/amc.hpp"
+#include "mocap/motion/asf.hpp"
+#include "mocap/motion/clip_fitter.hpp"
+#include "mocap/motion/fitted_clip.hpp"
+#include "mocap/motion/pose.hpp"
+#include "mocap/motion/raw_clip.hpp"
+#include "mocap/motion/skeleton.hpp"
+
+namespace {
+
+using namespace mocap::motion;
+
+std::filesystem::path shared_mocap(const std::string& relative) {
+  const char* env = std::getenv("MOCAP_SHARED_DATA_DIR");
+  const std::filesystem::path root = env && *env ? env : MOCAP_SHARED_DATA_DIR;
+  return root / "mocap" / relative;
+}
+
+struct Loaded {
+  AsfSkeleton asf;
+  AmcMotion motion;
+};
+
+bool load(const std::string& asf, const std::string& amc, Loaded& out, benchmark::State& state) {
+  if (!std::filesystem::exists(shared_mocap(amc))) {
+    state.SkipWithError("shared data not found (set MOCAP_SHARED_DATA_DIR)");
+    return false;
+  }
+  out.asf = read_asf_file(shared_mocap(asf));
+  out.motion = read_amc_file(shared_mocap(amc), out.asf);
+  return true;
+}
+
+void BM_FitLambada(benchmark::State& state) {
+  Loaded loaded;
+  if (!load("gsimchoni_mocap/lambada.asf", "gsimchoni_mocap/lambada.amc", loaded, state)) return;
+  const Skeleton skeleton(loaded.asf);
+  const RawClip raw(skeleton, loaded.motion);
+  FitReport report;
+  for (auto _ : state) {
+    const FittedClip fitted = fit_clip(skeleton, raw, FitSettings{0.01, 120.0});
+    report = fitted.report();
+    benchmark::DoNotOptimize(report.control_points);
+  }
+  state.counters["frames"] = static_cast<double>(report.frame_count);
+  state.counters["control_points"] = static_cast<double>(report.control_points);
+  state.counters["bytes"] = static_cast<double>(report.bytes);
+  state.counters["raw_bytes"] = static_cast<double>(report.raw_bytes);
+  state.counters["max_tip_error"] = report.max_tip_error;
+  state.counters["rounds"] = static_cast<double>(report.refine_rounds);
+}
+BENCHMARK(BM_FitLambada)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void fitted_bytes(benchmark::State& state, const char* asf, const char* amc, double acl_bytes) {
+  Loaded loaded;
+  if (!load(asf, amc, loaded, state)) return;
+  const Skeleton skeleton(loaded.asf);
+  FitReport report;
+  for (auto _ : state) {
+    const FittedClip fitted = fit_clip(skeleton, loaded.motion, FitSettings{0.0045, 120.0});
+    report = fitted.report();
+  }
+  state.counters["frames"] = static_cast<double>(report.frame_count);
+  state.counters["bytes"] = static_cast<double>(report.bytes);
+  state.counters["raw_bytes"] = static_cast<double>(report.raw_bytes);
+  state.counters["acl_bytes"] = acl_bytes;
+  state.counters["control_points"] = static_cast<double>(report.control_points);
+  state.counters["bytes_f32_ctrl_only"] = static_cast<double>(report.control_points * 4);
+  state.counters["max_tip_error"] = report.max_tip_error;
+  state.counters["rms_tip_error"] = report.rms_tip_error;
+}
+BENCHMARK_CAPTURE(fitted_bytes, run_09_06, "cmu_09/09-run.asf", "cmu_09/09_06-run.amc", 15068.0)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(fitted_bytes, walk_02_01, "cmu_02/02.asf", "cmu_02/02_01.amc", 32655.0)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(fitted_bytes, kick_10_01, "cmu_10/10.asf", "cmu_10/10_01.amc", 69915.0)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+std::vector<double> random_times(double duration) {
+  std::mt19937_64 generator(42);
+  std::uniform_real_distribution<double> time(0.0, duration);
+  std::vector<double> times(4096);
+  for (double& t : times) t = time(generator);
+  return times;
+}
+
+void BM_FittedWorldPose(benchmark::State& state) {
+  Loaded loaded;
+  if (!load("cmu_09/09-run.asf", "cmu_09/09_06-run.amc", loaded, state)) return;
+  const Skeleton skeleton(loaded.asf);
+  const FittedClip fitted = fit_clip(skeleton, loaded.motion, FitSettings{0.01, 120.0});
+  const std::vector<double> times = random_times(fitted.duration());
+  std::vector<LocalPose> local(skeleton.bone_count());
+  std::vector<WorldPose> world(skeleton.bone_count());
+  std::size_t i = 0;
+  for (auto _ : state) {
+    FittedSampleJob{&fitted, times[i++ & 4095], local}.Run();
+    LocalToWorldJob{&skeleton, local, world}.Run();
+    benchmark::DoNotOptimize(world.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["bones"] = static_cast<double>(skeleton.bone_count());
+}
+BENCHMARK(BM_FittedWorldPose)->Unit(benchmark::kNanosecond);
+
+// The channel evaluation alone (62 spline values), to split the world-pose cost.
+void BM_FittedChannels(benchmark::State& state) {
+  Loaded loaded;
+  if (!load("cmu_09/09-run.asf", "cmu_09/09_06-run.amc", loaded, state)) return;
+  const Skeleton skeleton(loaded.asf);
+  const FittedClip fitted = fit_clip(skeleton, loaded.motion, FitSettings{0.01, 120.0});
+  const std::vector<double> times = random_times(fitted.duration());
+  std::vector<double> channels(fitted.channel_count());
+  std::size_t i = 0;
+  for (auto _ : state) {
+    FittedDofSampleJob{&fitted, times[i++ & 4095], channels}.Run();
+    benchmark::DoNotOptimize(channels.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["channels"] = static_cast<double>(fitted.channel_count());
+}
+BENCHMARK(BM_FittedChannels)->Unit(benchmark::kNanosecond);
+
+void BM_RawWorldPose(benchmark::State& state) {
+  Loaded loaded;
+  if (!load("cmu_09/09-run.asf", "cmu_09/09_06-run.amc", loaded, state)) return;
+  const Skeleton skeleton(loaded.asf);
+  const RawClip raw(skeleton, loaded.motion);
+  const std::vector<double> times = random_times(raw.duration());
+  std::vector<LocalPose> local(skeleton.bone_count());
+  std::vector<WorldPose> world(skeleton.bone_count());
+  std::size_t i = 0;
+  for (auto _ : state) {
+    RawSampleJob{&raw, times[i++ & 4095], local}.Run();
+    LocalToWorldJob{&skeleton, local, world}.Run();
+    benchmark::DoNotOptimize(world.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["bones"] = static_cast<double>(skeleton.bone_count());
+}
+BENCHMARK(BM_RawWorldPose)->Unit(benchmark::kNanosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
