@@ -1,0 +1,53 @@
+#include "clip_messages.hpp"
+
+namespace mocap::daemon {
+namespace {
+
+std::array<double, 3> to_array(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
+
+// motion::Dof and protocol::Dof share the SPEC.md numbering (rx = 0 ... l = 6).
+protocol::Dof to_wire(motion::Dof dof) { return static_cast<protocol::Dof>(dof); }
+
+}  // namespace
+
+protocol::ClipInfo clip_info(const LoadedClip& clip) {
+  protocol::ClipInfo info;
+  info.name = clip.name;
+  info.duration_s = clip.raw.duration();
+  info.fps = clip.raw.fps();
+  info.frame_count = static_cast<std::uint32_t>(clip.raw.frame_count());
+  return info;  // no loop, no fit: raw clips only in this build
+}
+
+protocol::Clips clip_list(const ClipSet& clips) {
+  protocol::Clips list;
+  for (const auto& clip : clips.clips()) list.clips.push_back(clip_info(*clip));
+  return list;
+}
+
+protocol::Skeleton skeleton_message(const LoadedClip& clip) {
+  const motion::AsfSkeleton& asf = clip.asf;
+  protocol::Skeleton out;
+  out.clip = clip.name;
+  out.name = asf.name;
+  out.length_unit = asf.units.length;
+  out.angle_unit = asf.units.angle == motion::AngleUnit::degrees ? protocol::AngleUnit::degrees
+                                                                 : protocol::AngleUnit::radians;
+  out.root_position = to_array(asf.root.position);
+  out.root_orientation = to_array(asf.root.orientation);
+  for (const motion::AsfBone& bone : asf.bones) {
+    protocol::Bone wire;
+    wire.name = bone.name;
+    wire.parent = bone.parent;
+    wire.direction = to_array(bone.direction);
+    wire.length = bone.length;
+    wire.axis = to_array(bone.axis);
+    wire.axis_order = bone.axis_order;
+    for (const motion::Dof dof : bone.dofs) wire.dofs.push_back(to_wire(dof));
+    for (const motion::DofLimit& limit : bone.limits) wire.limits.push_back({limit.min, limit.max});
+    out.bones.push_back(std::move(wire));
+  }
+  return out;
+}
+
+}  // namespace mocap::daemon

@@ -1,0 +1,59 @@
+#pragma once
+// The clip library: immutable clips, shared by every session and swapped atomically on reload.
+
+#include <atomic>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "config.hpp"
+#include "mocap/motion/acclaim.hpp"
+#include "mocap/motion/raw_clip.hpp"
+#include "mocap/motion/skeleton.hpp"
+
+namespace mocap::daemon {
+
+// One served clip. Never modified after construction, so any thread may read it while a
+// shared_ptr keeps it alive (a reload does not disturb sessions still using the old clip).
+struct LoadedClip {
+  LoadedClip(std::string clip_name, motion::AsfSkeleton asf_skeleton,
+             const motion::AmcMotion& motion, double fps);
+
+  std::string name;
+  motion::AsfSkeleton asf;  // values exactly as in the file, for SKELETON
+  motion::Skeleton skeleton;
+  motion::RawClip raw;
+};
+
+class ClipSet {
+ public:
+  explicit ClipSet(std::vector<std::shared_ptr<const LoadedClip>> clips);
+  const std::vector<std::shared_ptr<const LoadedClip>>& clips() const noexcept { return clips_; }
+  std::shared_ptr<const LoadedClip> find(std::string_view name) const noexcept;
+
+ private:
+  std::vector<std::shared_ptr<const LoadedClip>> clips_;
+};
+
+inline constexpr std::string_view kDemoClipName = "demo";
+
+// The embedded demo: the synthetic skeleton running for four strides at 120 fps.
+std::shared_ptr<const LoadedClip> make_demo_clip();
+
+// Loads every clip (the demo when `specs` is empty). Throws std::runtime_error naming the clip
+// and, for a bad file, file:line:column (motion::ParseError's message).
+std::shared_ptr<const ClipSet> build_clip_set(const std::vector<ClipSpec>& specs);
+
+// Holder of the current clip set. load() gives a snapshot; replace() swaps it in atomically.
+class ClipStore {
+ public:
+  explicit ClipStore(std::shared_ptr<const ClipSet> initial) : current_(std::move(initial)) {}
+  std::shared_ptr<const ClipSet> load() const noexcept { return current_.load(); }
+  void replace(std::shared_ptr<const ClipSet> next) noexcept { current_.store(std::move(next)); }
+
+ private:
+  std::atomic<std::shared_ptr<const ClipSet>> current_;
+};
+
+}  // namespace mocap::daemon

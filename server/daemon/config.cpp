@@ -1,0 +1,282 @@
+#include "config.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+namespace mocap::daemon {
+namespace {
+
+std::string where(const std::string& file, const toml::source_region& region) {
+  return fmt::format("{}:{}:{}", file, region.begin.line, region.begin.column);
+}
+
+[[noreturn]] void fail_at(const std::string& file, const toml::node& node, std::string_view key,
+                          std::string_view problem) {
+  throw ConfigError(fmt::format("{}: {}: {}", where(file, node.source()), key, problem));
+}
+
+std::string type_name(const toml::node& node) {
+  switch (node.type()) {
+    case toml::node_type::string:
+      return "string";
+    case toml::node_type::integer:
+      return "integer";
+    case toml::node_type::floating_point:
+      return "float";
+    case toml::node_type::boolean:
+      return "boolean";
+    case toml::node_type::array:
+      return "array";
+    case toml::node_type::table:
+      return "table";
+    default:
+      return "date/time";
+  }
+}
+
+std::string require_string(const std::string& file, const toml::node& node, std::string_view key) {
+  if (!node.is_string()) fail_at(file, node, key, "expected a string, got " + type_name(node));
+  return node.as_string()->get();
+}
+
+std::uint32_t require_uint(const std::string& file, const toml::node& node, std::string_view key,
+                           std::int64_t min, std::int64_t max) {
+  if (!node.is_integer()) fail_at(file, node, key, "expected an integer, got " + type_name(node));
+  const std::int64_t value = node.as_integer()->get();
+  if (value < min || value > max)
+    fail_at(file, node, key, fmt::format("must be in {}..{}, got {}", min, max, value));
+  return static_cast<std::uint32_t>(value);
+}
+
+std::filesystem::path resolve(const std::filesystem::path& base, const std::string& path) {
+  std::filesystem::path p(path);
+  return p.is_relative() && !base.empty() ? base / p : p;
+}
+
+void parse_server_table(const std::string& file, const toml::table& table, ServerConfig& out) {
+  for (auto&& [key, node] : table) {
+    const std::string name = "server." + std::string(key.str());
+    if (key == "listen") {
+      const toml::array* list = node.as_array();
+      if (!list) fail_at(file, node, name, "expected an array of strings, got " + type_name(node));
+      if (list->empty()) fail_at(file, node, name, "must list at least one endpoint");
+      out.listen.clear();
+      for (std::size_t i = 0; i < list->size(); ++i) {
+        const std::string item_name = fmt::format("{}[{}]", name, i);
+        std::string text = require_string(file, *list->get(i), item_name);
+        try {
+          parse_endpoint(text);
+        } catch (const ConfigError& e) {
+          fail_at(file, *list->get(i), item_name, e.what());
+        }
+        out.listen.push_back(std::move(text));
+      }
+    } else if (key == "auth_token") {
+      out.auth_token = require_string(file, node, name);
+    } else if (key == "max_connections") {
+      out.max_connections = require_uint(file, node, name, 1, 100000);
+    } else if (key == "max_frame_size") {
+      out.max_frame_size = require_uint(file, node, name, 1024, 16 * 1024 * 1024);
+    } else if (key == "worker_threads") {
+      out.worker_threads = require_uint(file, node, name, 1, 256);
+    } else if (key == "handshake_timeout_ms") {
+      out.handshake_timeout_ms = require_uint(file, node, name, 1, 3600000);
+    } else if (key == "idle_timeout_ms") {
+      out.idle_timeout_ms = require_uint(file, node, name, 1, 86400000);
+    } else {
+      fail_at(file, node, name, "unknown key");
+    }
+  }
+}
+
+void parse_log_table(const std::string& file, const toml::table& table, ServerConfig& out) {
+  for (auto&& [key, node] : table) {
+    const std::string name = "log." + std::string(key.str());
+    if (key == "level") {
+      out.log_level = require_string(file, node, name);
+      if (!is_valid_log_level(out.log_level))
+        fail_at(file, node, name,
+                "must be one of trace, debug, info, warn, error, critical, off; got \"" +
+                    out.log_level + "\"");
+    } else {
+      fail_at(file, node, name, "unknown key");
+    }
+  }
+}
+
+ClipSpec parse_clip_table(const std::string& file, const std::filesystem::path& base,
+                          const toml::table& table, std::size_t index) {
+  ClipSpec clip;
+  clip.origin = where(file, table.source());
+  const std::string prefix = fmt::format("clip[{}].", index);
+  for (auto&& [key, node] : table) {
+    const std::string name = prefix + std::string(key.str());
+    if (key == "name") {
+      clip.name = require_string(file, node, name);
+      if (clip.name.empty() || clip.name.size() > 65535)
+        fail_at(file, node, name, "must be non-empty and at most 65535 bytes");
+    } else if (key == "skeleton") {
+      clip.skeleton = resolve(base, require_string(file, node, name));
+    } else if (key == "motion") {
+      clip.motion = resolve(base, require_string(file, node, name));
+    } else if (key == "fps") {
+      if (!node.is_number()) fail_at(file, node, name, "expected a number, got " + type_name(node));
+      clip.fps = node.value<double>().value_or(0.0);
+      if (!std::isfinite(clip.fps) || clip.fps <= 0.0)
+        fail_at(file, node, name, fmt::format("must be finite and > 0, got {}", clip.fps));
+    } else {
+      fail_at(file, node, name, "unknown key");
+    }
+  }
+  const auto missing = [&](std::string_view key) {
+    throw ConfigError(
+        fmt::format("{}: {}{}: missing (every [[clip]] needs name, skeleton and "
+                    "motion)",
+                    clip.origin, prefix, key));
+  };
+  if (clip.name.empty()) missing("name");
+  if (clip.skeleton.empty()) missing("skeleton");
+  if (clip.motion.empty()) missing("motion");
+  return clip;
+}
+
+}  // namespace
+
+bool is_valid_log_level(std::string_view level) noexcept {
+  for (const char* known : {"trace", "debug", "info", "warn", "error", "critical", "off"})
+    if (level == known) return true;
+  return false;
+}
+
+ServerConfig parse_config(std::string_view text, const std::string& file_name,
+                          const std::filesystem::path& base_dir) {
+  toml::table root;
+  try {
+    root = toml::parse(text, file_name);
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(fmt::format("{}: {}", where(file_name, e.source()), e.description()));
+  }
+  ServerConfig config;
+  for (auto&& [key, node] : root) {
+    if (key == "server" || key == "log") {
+      const toml::table* table = node.as_table();
+      if (!table) fail_at(file_name, node, key.str(), "expected a table, got " + type_name(node));
+      if (key == "server")
+        parse_server_table(file_name, *table, config);
+      else
+        parse_log_table(file_name, *table, config);
+    } else if (key == "clip") {
+      const toml::array* clips = node.as_array();
+      if (!clips || !clips->is_array_of_tables())
+        fail_at(file_name, node, "clip", "expected an array of tables ([[clip]] sections)");
+      for (std::size_t i = 0; i < clips->size(); ++i) {
+        ClipSpec clip = parse_clip_table(file_name, base_dir, *clips->get(i)->as_table(), i);
+        for (const ClipSpec& other : config.clips)
+          if (other.name == clip.name)
+            throw ConfigError(
+                fmt::format("{}: clip[{}].name: duplicate clip name \"{}\" (first "
+                            "declared at {})",
+                            clip.origin, i, clip.name, other.origin));
+        config.clips.push_back(std::move(clip));
+      }
+    } else {
+      fail_at(file_name, node, key.str(), "unknown key (expected [server], [log] or [[clip]])");
+    }
+  }
+  return config;
+}
+
+ServerConfig load_config_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(fmt::format("{}: cannot open config file", path.string()));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw ConfigError(fmt::format("{}: read error", path.string()));
+  return parse_config(text.str(), path.string(), path.parent_path());
+}
+
+ClipSpec parse_clip_flag(std::string_view flag) {
+  const auto bad = [&](std::string_view problem) {
+    throw ConfigError(
+        fmt::format("--clip \"{}\": {} (expected NAME=SKEL.asf:MOTION.amc[@fps])", flag, problem));
+  };
+  ClipSpec clip;
+  clip.origin = fmt::format("--clip {}", flag);
+  const std::size_t eq = flag.find('=');
+  if (eq == std::string_view::npos || eq == 0) bad("missing NAME=");
+  clip.name = std::string(flag.substr(0, eq));
+  std::string_view files = flag.substr(eq + 1);
+  if (const std::size_t at = files.rfind('@'); at != std::string_view::npos) {
+    const std::string rate(files.substr(at + 1));
+    std::size_t used = 0;
+    try {
+      clip.fps = std::stod(rate, &used);
+    } catch (const std::exception&) {
+      bad("fps is not a number");
+    }
+    if (used != rate.size() || !std::isfinite(clip.fps) || clip.fps <= 0.0)
+      bad("fps must be a finite number > 0");
+    files = files.substr(0, at);
+  }
+  const std::size_t colon = files.find(':');
+  if (colon == std::string_view::npos || colon == 0 || colon + 1 == files.size())
+    bad("missing SKEL.asf:MOTION.amc");
+  clip.skeleton = std::string(files.substr(0, colon));
+  clip.motion = std::string(files.substr(colon + 1));
+  return clip;
+}
+
+void merge_clips(std::vector<ClipSpec>& clips, const std::vector<ClipSpec>& overrides) {
+  for (const ClipSpec& clip : overrides) {
+    bool replaced = false;
+    for (ClipSpec& existing : clips) {
+      if (existing.name == clip.name) {
+        existing = clip;
+        replaced = true;
+      }
+    }
+    if (!replaced) clips.push_back(clip);
+  }
+}
+
+EndpointSpec parse_endpoint(std::string_view text) {
+  EndpointSpec spec;
+  if (text.starts_with("unix:")) {
+    spec.kind = EndpointSpec::Kind::unix_socket;
+    spec.path = std::string(text.substr(5));
+    if (spec.path.empty()) throw ConfigError(fmt::format("\"{}\": empty unix socket path", text));
+    if (spec.path.size() >= 108)
+      throw ConfigError(fmt::format("\"{}\": unix socket path longer than 107 bytes", text));
+    return spec;
+  }
+  std::string_view port_text;
+  if (text.starts_with('[')) {
+    const std::size_t close = text.find(']');
+    if (close == std::string_view::npos || close + 1 >= text.size() || text[close + 1] != ':')
+      throw ConfigError(fmt::format("\"{}\": expected [IPV6]:PORT", text));
+    spec.host = std::string(text.substr(1, close - 1));
+    port_text = text.substr(close + 2);
+  } else {
+    const std::size_t colon = text.rfind(':');
+    if (colon == std::string_view::npos || colon == 0)
+      throw ConfigError(fmt::format("\"{}\": expected HOST:PORT, [IPV6]:PORT or unix:/path", text));
+    spec.host = std::string(text.substr(0, colon));
+    port_text = text.substr(colon + 1);
+  }
+  unsigned port = 0;
+  const auto [end, ec] =
+      std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
+  if (ec != std::errc{} || end != port_text.data() + port_text.size() || port > 65535 ||
+      port_text.empty())
+    throw ConfigError(fmt::format("\"{}\": port must be a number 0..65535", text));
+  spec.port = static_cast<std::uint16_t>(port);
+  return spec;
+}
+
+}  // namespace mocap::daemon

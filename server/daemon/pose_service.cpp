@@ -1,0 +1,176 @@
+#include "pose_service.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "mocap/protocol/encode.hpp"
+#include "mocap/protocol/wire.hpp"
+
+namespace mocap::daemon {
+namespace {
+
+std::size_t plain_values_per_bone(protocol::PoseKind kind, std::size_t dof_count) {
+  return protocol::values_per_bone(kind, dof_count, false);
+}
+
+void put_quat(const glm::dquat& q, double*& out) {
+  *out++ = q.x;
+  *out++ = q.y;
+  *out++ = q.z;
+  *out++ = q.w;
+}
+
+void put_vec(const glm::dvec3& v, double*& out) {
+  *out++ = v.x;
+  *out++ = v.y;
+  *out++ = v.z;
+}
+
+}  // namespace
+
+std::optional<RequestError> check_mode(protocol::QueryMode mode, const char* message) {
+  if (mode == protocol::QueryMode::raw) return std::nullopt;
+  return RequestError{protocol::ErrorCode::unsupported,
+                      fmt::format("{}.mode: mode {} is not available on this server (only raw "
+                                  "clips are served)",
+                                  message, protocol::query_mode_name(mode))};
+}
+
+std::optional<RequestError> make_layout(const LoadedClip& clip, protocol::PoseKind kind,
+                                        bool velocities, const std::vector<std::uint16_t>& bones,
+                                        const char* message, protocol::PoseLayout& layout) {
+  const std::size_t bone_count = clip.skeleton.bone_count();
+  layout.kind = kind;
+  layout.velocities = velocities;
+  layout.bones.clear();
+  layout.values_per_bone.clear();
+  if (bones.empty()) {
+    for (std::size_t b = 0; b < bone_count; ++b)
+      layout.bones.push_back(static_cast<std::uint16_t>(b));
+  } else {
+    std::vector<bool> seen(bone_count, false);
+    for (std::size_t i = 0; i < bones.size(); ++i) {
+      const std::uint16_t bone = bones[i];
+      if (bone >= bone_count)
+        return RequestError{protocol::ErrorCode::invalid_argument,
+                            fmt::format("{}.bones[{}]: bone index {} out of range (clip \"{}\" "
+                                        "has {} bones)",
+                                        message, i, bone, clip.name, bone_count)};
+      if (seen[bone])
+        return RequestError{protocol::ErrorCode::invalid_argument,
+                            fmt::format("{}.bones[{}]: bone index {} repeated", message, i, bone)};
+      seen[bone] = true;
+      layout.bones.push_back(bone);
+    }
+  }
+  for (const std::uint16_t bone : layout.bones)
+    layout.values_per_bone.push_back(static_cast<std::uint8_t>(
+        protocol::values_per_bone(kind, clip.skeleton.bone(bone).channel_count, velocities)));
+  return std::nullopt;
+}
+
+PoseSampler::PoseSampler(std::shared_ptr<const LoadedClip> clip, protocol::PoseLayout layout)
+    : clip_(std::move(clip)), layout_(std::move(layout)) {
+  values_per_pose_ = layout_.values_per_pose();
+  std::size_t plain_total = 0;
+  for (const std::uint16_t bone : layout_.bones) {
+    plain_sizes_.push_back(
+        plain_values_per_bone(layout_.kind, clip_->skeleton.bone(bone).channel_count));
+    plain_total += plain_sizes_.back();
+  }
+  channels_.resize(clip_->raw.channel_count());
+  local_.resize(clip_->skeleton.bone_count());
+  world_.resize(clip_->skeleton.bone_count());
+  plain_.resize(plain_total);
+  before_.resize(plain_total);
+  after_.resize(plain_total);
+}
+
+void PoseSampler::sample_plain(double time, std::span<double> out) {
+  double* cursor = out.data();
+  if (layout_.kind == protocol::PoseKind::dof_values) {
+    const motion::RawDofSampleJob job{.clip = &clip_->raw, .time = time, .output = channels_};
+    if (!job.Run()) throw std::logic_error("RawDofSampleJob rejected its inputs");
+    for (const std::uint16_t bone : layout_.bones) {
+      const motion::BoneConstants& constants = clip_->skeleton.bone(bone);
+      for (std::size_t k = 0; k < constants.channel_count; ++k)
+        *cursor++ = channels_[constants.channel_offset + k];
+    }
+    return;
+  }
+  const motion::RawSampleJob sample{.clip = &clip_->raw, .time = time, .output = local_};
+  if (!sample.Run()) throw std::logic_error("RawSampleJob rejected its inputs");
+  if (layout_.kind == protocol::PoseKind::local_quaternions) {
+    for (const std::uint16_t bone : layout_.bones) put_quat(local_[bone].rotation, cursor);
+    return;
+  }
+  const motion::LocalToWorldJob fk{.skeleton = &clip_->skeleton, .input = local_, .output = world_};
+  if (!fk.Run()) throw std::logic_error("LocalToWorldJob rejected its inputs");
+  for (const std::uint16_t bone : layout_.bones) {
+    if (layout_.kind == protocol::PoseKind::world_transforms) {
+      put_quat(world_[bone].rotation, cursor);
+      put_vec(world_[bone].origin, cursor);
+    } else {
+      put_vec(world_[bone].tip, cursor);
+    }
+  }
+}
+
+double PoseSampler::sample(double time, std::span<double> out) {
+  const double duration = clip_->raw.duration();
+  const double clamped = std::clamp(time, 0.0, duration);
+  if (!layout_.velocities) {
+    sample_plain(clamped, out.first(values_per_pose_));
+    return clamped;
+  }
+  sample_plain(clamped, plain_);
+  const double lo = std::max(0.0, clamped - kVelocityStep);
+  const double hi = std::min(duration, clamped + kVelocityStep);
+  const bool can_differentiate = hi > lo;
+  if (can_differentiate) {
+    sample_plain(lo, before_);
+    sample_plain(hi, after_);
+  }
+  // Interleave per bone: [values..., d/dt values...].
+  double* cursor = out.data();
+  std::size_t plain_offset = 0;
+  for (const std::size_t size : plain_sizes_) {
+    for (std::size_t k = 0; k < size; ++k) *cursor++ = plain_[plain_offset + k];
+    for (std::size_t k = 0; k < size; ++k)
+      *cursor++ = can_differentiate
+                      ? (after_[plain_offset + k] - before_[plain_offset + k]) / (hi - lo)
+                      : 0.0;
+    plain_offset += size;
+  }
+  return clamped;
+}
+
+std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
+                                         const protocol::Query& query, std::uint32_t request_id,
+                                         std::vector<std::byte>& frame) {
+  protocol::PoseLayout layout;
+  if (auto error = make_layout(*clip, query.kind, query.velocities, query.bones, "QUERY", layout))
+    return error;
+  PoseSampler sampler(std::move(clip), std::move(layout));
+  const std::size_t per_pose = sampler.values_per_pose();
+  const std::size_t payload =
+      4 + 3 * sampler.layout().bones.size() + 4 + query.times.size() * 8 * (1 + per_pose);
+  if (payload > protocol::kMaxPayloadSize)
+    return RequestError{
+        protocol::ErrorCode::invalid_argument,
+        fmt::format("QUERY.times: {} time points x {} values need a {} byte "
+                    "POSES payload, above the {} byte limit; split the batch",
+                    query.times.size(), per_pose, payload, protocol::kMaxPayloadSize)};
+  std::vector<double> clip_times(query.times.size());
+  std::vector<double> values(query.times.size() * per_pose);
+  for (std::size_t i = 0; i < query.times.size(); ++i)
+    clip_times[i] =
+        sampler.sample(query.times[i], std::span(values).subspan(i * per_pose, per_pose));
+  protocol::encode_poses(request_id, protocol::view_of(sampler.layout()), clip_times, values,
+                         frame);
+  return std::nullopt;
+}
+
+}  // namespace mocap::daemon

@@ -1,0 +1,69 @@
+#pragma once
+// Evaluation of clip poses into protocol value buffers (QUERY batches and POSE frames).
+//
+// Velocities are central finite differences of the sampled values over +-kVelocityStep clip
+// seconds (one-sided at the clip ends), i.e. the slope of the raw clip's piecewise-linear
+// (slerp) interpolation; see docs/server.md.
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "clip_store.hpp"
+#include "mocap/motion/pose.hpp"
+#include "mocap/protocol/messages.hpp"
+
+namespace mocap::daemon {
+
+inline constexpr double kVelocityStep = 1e-4;  // clip seconds, well inside one 120 fps frame
+
+// A request that cannot be served: the ERROR code and a text naming the field.
+struct RequestError {
+  protocol::ErrorCode code = protocol::ErrorCode::invalid_argument;
+  std::string text;
+};
+
+// Builds the output layout for `bones` (empty: all bones in ASF order). Checks that every index
+// exists and none repeats; `message` names the request in the error text ("QUERY").
+std::optional<RequestError> make_layout(const LoadedClip& clip, protocol::PoseKind kind,
+                                        bool velocities, const std::vector<std::uint16_t>& bones,
+                                        const char* message, protocol::PoseLayout& layout);
+
+// Only raw mode is served by this build; fit/loop are answered with `unsupported`.
+std::optional<RequestError> check_mode(protocol::QueryMode mode, const char* message);
+
+// Samples one clip with one layout; reuses its buffers (one per thread, not shared).
+class PoseSampler {
+ public:
+  PoseSampler(std::shared_ptr<const LoadedClip> clip, protocol::PoseLayout layout);
+
+  const protocol::PoseLayout& layout() const noexcept { return layout_; }
+  std::size_t values_per_pose() const noexcept { return values_per_pose_; }
+  const LoadedClip& clip() const noexcept { return *clip_; }
+
+  // Clamps `time` to [0, duration], writes values_per_pose() values, returns the time sampled.
+  double sample(double time, std::span<double> out);
+
+ private:
+  // Values without velocities, bone blocks back to back.
+  void sample_plain(double time, std::span<double> out);
+
+  std::shared_ptr<const LoadedClip> clip_;
+  protocol::PoseLayout layout_;
+  std::size_t values_per_pose_ = 0;
+  std::vector<std::size_t> plain_sizes_;  // values per bone without velocities
+  std::vector<double> channels_;
+  std::vector<motion::LocalPose> local_;
+  std::vector<motion::WorldPose> world_;
+  std::vector<double> plain_, before_, after_;
+};
+
+// Answers a QUERY (already checked by make_layout/check_mode) with an encoded POSES frame, or
+// an error when the answer would exceed `max_payload`.
+std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
+                                         const protocol::Query& query, std::uint32_t request_id,
+                                         std::vector<std::byte>& frame);
+
+}  // namespace mocap::daemon

@@ -1,0 +1,95 @@
+#pragma once
+// The daemon: listeners, sessions, the QUERY worker pool, the clip store, reload and signals.
+//
+// Threading: one thread runs the io_context (all socket I/O, timers and session state, each
+// session on its own strand); QUERY batches and reloads run on the asio::thread_pool and post
+// their results back. Clips are immutable and shared, so workers read them without locks.
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <asio/io_context.hpp>
+#include <asio/signal_set.hpp>
+#include <asio/thread_pool.hpp>
+
+#include "clip_store.hpp"
+#include "config.hpp"
+#include "listener.hpp"
+#include "server_stats.hpp"
+
+namespace mocap::daemon {
+
+class Session;
+
+inline constexpr const char* kServerName = "mocapd 0.1.0";
+
+// Where the clip list comes from, so that a reload can rebuild it: the config file (re-read on
+// every reload) plus the --clip flags layered on top.
+struct ClipSource {
+  std::optional<std::filesystem::path> config_file;
+  std::vector<ClipSpec> flag_clips;
+
+  std::vector<ClipSpec> resolve() const;  // throws ConfigError
+};
+
+struct ServerOptions {
+  ServerConfig config;
+  ClipSource clip_source;
+  std::optional<std::filesystem::path> port_file;
+};
+
+class Server {
+ public:
+  // Loads the clips (throws on failure: the daemon does not start with a broken library).
+  Server(asio::io_context& io, ServerOptions options);
+  ~Server();
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  // Binds every listener (throws naming the endpoint), writes the port file, starts accepting
+  // and handling signals. Returns the bound endpoints.
+  std::vector<std::string> start();
+  // Stops accepting, closes every session, stops signal handling; io.run() then returns.
+  void shutdown();
+  // Waits for the worker pool after io.run() returned.
+  void join_workers();
+
+  // Rebuilds the clips on a worker and swaps them in; `done(error, clip_count)` runs on a
+  // worker thread (error empty on success; on failure the old clips stay).
+  using ReloadDone = std::function<void(std::optional<std::string> error, std::size_t clips)>;
+  void reload(ReloadDone done);
+
+  const ServerConfig& config() const noexcept { return options_.config; }
+  ClipStore& clips() noexcept { return clips_; }
+  ServerStats& stats() noexcept { return stats_; }
+  asio::thread_pool& workers() noexcept { return workers_; }
+  std::chrono::steady_clock::time_point started_at() const noexcept { return started_at_; }
+
+  void session_closed(std::uint64_t id);
+
+ private:
+  void on_accept(StreamSocket socket, bool is_tcp);
+  void wait_for_signal();
+  void write_port_file(const std::vector<std::string>& endpoints) const;
+
+  asio::io_context& io_;
+  ServerOptions options_;
+  ClipStore clips_;
+  ServerStats stats_;
+  asio::thread_pool workers_;
+  asio::signal_set signals_;
+  std::vector<std::unique_ptr<Listener>> listeners_;
+  std::map<std::uint64_t, std::weak_ptr<Session>> sessions_;  // io thread only
+  std::uint64_t next_session_id_ = 1;
+  bool stopping_ = false;
+  std::chrono::steady_clock::time_point started_at_;
+};
+
+}  // namespace mocap::daemon

@@ -1,0 +1,25 @@
+#pragma once
+// Server-wide counters reported by STATS. Updated from the I/O thread and the worker pool.
+
+#include <atomic>
+#include <cstdint>
+
+namespace mocap::daemon {
+
+struct ServerStats {
+  std::atomic<std::uint64_t> connections_total{0};
+  std::atomic<std::uint64_t> connections_active{0};
+  std::atomic<std::uint64_t> connections_rejected{0};
+  std::atomic<std::uint64_t> requests{0};
+  std::atomic<std::uint64_t> errors{0};  // ERROR frames sent
+  std::atomic<std::uint64_t> frames_sent{0};
+  std::atomic<std::uint64_t> frames_dropped{0};
+  std::atomic<std::uint64_t> subscriptions_active{0};
+  std::atomic<std::uint64_t> reloads{0};
+  std::atomic<std::uint64_t> reload_failures{0};
+};
+
+// Resident set size of this process in bytes (0 when /proc is unavailable).
+std::uint64_t resident_set_bytes() noexcept;
+
+}  // namespace mocap::daemon

@@ -1,0 +1,594 @@
+#include "session.hpp"
+
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <sys/socket.h>
+
+#include <algorithm>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <asio/bind_executor.hpp>
+#include <asio/dispatch.hpp>
+#include <asio/post.hpp>
+#include <asio/write.hpp>
+
+#include "clip_messages.hpp"
+#include "mocap/protocol/encode.hpp"
+#include "pose_service.hpp"
+#include "server.hpp"
+
+namespace mocap::daemon {
+namespace {
+
+using protocol::ErrorCode;
+using protocol::MessageType;
+
+std::uint16_t code_of(MessageType type) { return static_cast<std::uint16_t>(type); }
+
+bool sent_by_clients(MessageType type) {
+  switch (type) {
+    case MessageType::hello:
+    case MessageType::list_clips:
+    case MessageType::get_skeleton:
+    case MessageType::query:
+    case MessageType::subscribe:
+    case MessageType::unsubscribe:
+    case MessageType::time_request:
+    case MessageType::stats_request:
+    case MessageType::reload:
+    case MessageType::rig_control:
+      return true;
+    default:
+      return false;
+  }
+}
+
+std::string_view wire_name(MessageType type) { return protocol::message_type_name(type); }
+
+}  // namespace
+
+Session::Session(Server& server, StreamSocket socket, std::uint64_t id, bool is_tcp)
+    : server_(server),
+      socket_(std::move(socket)),
+      strand_(asio::make_strand(socket_.get_executor())),
+      deadline_(strand_),
+      linger_(strand_),
+      id_(id),
+      is_tcp_(is_tcp),
+      parser_(server.config().max_frame_size),
+      connected_at_(std::chrono::steady_clock::now()),
+      last_activity_(connected_at_) {
+  asio::error_code ec;
+  const auto remote = socket_.remote_endpoint(ec);
+  peer_ = ec ? "?" : (is_tcp_ ? "tcp" : "unix");
+  if (is_tcp_) {
+    // POSE streams are small latency-sensitive frames (SPEC.md section 1).
+    const int on = 1;
+    ::setsockopt(socket_.native_handle(), IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);
+  }
+  (void)remote;
+}
+
+Session::~Session() = default;
+
+void Session::start() {
+  asio::dispatch(strand_, [self = shared_from_this()] {
+    spdlog::debug("session {}: connected over {}", self->id_, self->peer_);
+    self->arm_deadline();
+    self->read_more();
+  });
+}
+
+void Session::reject(std::string reason) {
+  asio::dispatch(strand_, [self = shared_from_this(), reason = std::move(reason)]() mutable {
+    self->fail(0, ErrorCode::resource_exhausted, 0, std::move(reason));
+  });
+}
+
+void Session::close() {
+  asio::post(strand_, [self = shared_from_this()] { self->do_close(); });
+}
+
+// ---------------------------------------------------------------------------------- reading
+
+void Session::read_more() {
+  if (closed_ || failing_) return;
+  socket_.async_read_some(
+      asio::buffer(read_buffer_),
+      asio::bind_executor(
+          strand_, [self = shared_from_this()](const asio::error_code& ec, std::size_t size) {
+            self->on_read(ec, size);
+          }));
+}
+
+void Session::on_read(const asio::error_code& ec, std::size_t size) {
+  if (closed_ || failing_) return;
+  if (ec) {
+    if (ec != asio::error::operation_aborted)
+      spdlog::debug("session {}: {}", id_,
+                    ec == asio::error::eof ? "closed by peer" : ec.message());
+    do_close();
+    return;
+  }
+  read_time_ns_ = monotonic_ns(SteadyClock::now());
+  last_activity_ = std::chrono::steady_clock::now();
+  process_input(std::span<const std::byte>(read_buffer_.data(), size));
+}
+
+bool Session::must_pause_input() const noexcept {
+  return response_bytes_ > kMaxPendingResponseBytes || queries_in_flight_ >= kMaxQueriesInFlight;
+}
+
+void Session::process_input(std::span<const std::byte> input) {
+  while (!input.empty() && !closed_ && !failing_) {
+    if (must_pause_input()) {
+      // Back-pressure: keep the rest for later instead of refusing pipelined requests.
+      unparsed_.assign(input.begin(), input.end());
+      read_paused_ = true;
+      return;
+    }
+    const protocol::ParseResult result = parser_.parse(input, message_);
+    if (result.status == protocol::ParseStatus::need_more) break;
+    input = input.subspan(result.consumed);
+    ++server_.stats().requests;
+    if (result.status == protocol::ParseStatus::complete) {
+      handle(message_);
+      continue;
+    }
+    const std::uint32_t request_id =
+        result.error == ErrorCode::bad_magic || !result.header_valid ? 0 : result.header.request_id;
+    const std::uint16_t failed_type = result.header_valid ? result.header.type_code : 0;
+    if (!result.recoverable) {
+      spdlog::debug("session {}: fatal framing error: {}", id_, result.reason);
+      fail(request_id, result.error, failed_type, result.reason);
+      return;
+    }
+    send_error(request_id, result.error, failed_type, result.reason);
+  }
+  if (closed_ || failing_) return;
+  if (must_pause_input())
+    read_paused_ = true;  // resume once the client has read its answers
+  else
+    read_more();
+}
+
+void Session::resume_reading_if_drained() {
+  if (!read_paused_ || must_pause_input() || closed_ || failing_) return;
+  read_paused_ = false;
+  std::vector<std::byte> pending = std::move(unparsed_);
+  unparsed_.clear();
+  if (pending.empty())
+    read_more();
+  else
+    process_input(pending);  // pauses again or issues the next read itself
+}
+
+// ---------------------------------------------------------------------------------- dispatch
+
+void Session::handle(const protocol::Message& message) {
+  const MessageType type = protocol::message_type(message.body);
+  const std::uint32_t id = message.request_id;
+  if (type == MessageType::error) {
+    const auto& error = std::get<protocol::Error>(message.body);
+    spdlog::debug("session {}: client sent ERROR {}: {}", id_, static_cast<int>(error.code),
+                  error.text);
+    return;  // never answer an ERROR with an ERROR
+  }
+  if (!sent_by_clients(type)) {
+    send_error(id, ErrorCode::unexpected_message, code_of(type),
+               fmt::format("{} is sent by the server, not by clients", wire_name(type)));
+    return;
+  }
+  if (type == MessageType::hello) {
+    handle_hello(id, std::get<protocol::Hello>(message.body));
+    return;
+  }
+  if (!handshaken_) {
+    send_error(id, ErrorCode::handshake_required, code_of(type),
+               fmt::format("{} before HELLO: send HELLO first", wire_name(type)));
+    return;
+  }
+  const auto clip_named = [&](const std::string& name, const char* field) {
+    auto clip = server_.clips().load()->find(name);
+    if (!clip)
+      send_error(id, ErrorCode::unknown_clip, code_of(type),
+                 fmt::format("{}.{}: no clip named \"{}\"", wire_name(type), field, name));
+    return clip;
+  };
+  switch (type) {
+    case MessageType::list_clips:
+      send(id, clip_list(*server_.clips().load()));
+      break;
+    case MessageType::get_skeleton:
+      if (auto clip = clip_named(std::get<protocol::GetSkeleton>(message.body).clip, "clip"))
+        send(id, skeleton_message(*clip));
+      break;
+    case MessageType::query:
+      handle_query(id, std::get<protocol::Query>(message.body));
+      break;
+    case MessageType::subscribe:
+      handle_subscribe(id, std::get<protocol::Subscribe>(message.body));
+      break;
+    case MessageType::unsubscribe:
+      handle_unsubscribe(id, std::get<protocol::Unsubscribe>(message.body));
+      break;
+    case MessageType::time_request: {
+      protocol::TimeReply reply;
+      reply.client_send_ns = std::get<protocol::TimeRequest>(message.body).client_send_ns;
+      reply.server_receive_ns = read_time_ns_;
+      reply.server_send_ns = std::max(read_time_ns_, monotonic_ns(SteadyClock::now()));
+      send(id, reply);
+      break;
+    }
+    case MessageType::stats_request:
+      handle_stats(id);
+      break;
+    case MessageType::reload:
+      handle_reload(id, std::get<protocol::Reload>(message.body));
+      break;
+    case MessageType::rig_control:
+      send_error(id, ErrorCode::unsupported, code_of(type),
+                 "RIG_CONTROL: no rig is attached to this server (capability rig-control absent)");
+      break;
+    default:
+      send_error(id, ErrorCode::internal, code_of(type),
+                 fmt::format("{}: no handler (server bug)", wire_name(type)));
+  }
+}
+
+void Session::handle_hello(std::uint32_t request_id, const protocol::Hello& hello) {
+  if (handshaken_) {
+    send_error(request_id, ErrorCode::unexpected_message, code_of(MessageType::hello),
+               "HELLO: the handshake is already done on this connection");
+    return;
+  }
+  if (std::find(hello.versions.begin(), hello.versions.end(), protocol::kProtocolVersion) ==
+      hello.versions.end()) {
+    fail(request_id, ErrorCode::unsupported_version, code_of(MessageType::hello),
+         fmt::format("server speaks versions {}", protocol::kProtocolVersion));
+    return;
+  }
+  handshaken_ = true;
+  spdlog::debug("session {}: HELLO from \"{}\"", id_, hello.client_name);
+  protocol::Welcome welcome;
+  welcome.version = protocol::kProtocolVersion;
+  welcome.max_payload_size = server_.config().max_frame_size;
+  welcome.server_name = kServerName;
+  welcome.capabilities = {"query", "subscribe", "time", "stats", "reload"};
+  send(request_id, std::move(welcome));
+}
+
+void Session::handle_query(std::uint32_t request_id, const protocol::Query& query) {
+  auto clip = server_.clips().load()->find(query.clip);
+  if (!clip) {
+    send_error(request_id, ErrorCode::unknown_clip, code_of(MessageType::query),
+               fmt::format("QUERY.clip: no clip named \"{}\"", query.clip));
+    return;
+  }
+  if (auto error = check_mode(query.mode, "QUERY")) {
+    send_error(request_id, error->code, code_of(MessageType::query), std::move(error->text));
+    return;
+  }
+  ++queries_in_flight_;
+  // Evaluation runs on the worker pool; the answer comes back through the strand.
+  asio::post(server_.workers(),
+             [self = shared_from_this(), clip = std::move(clip), query, request_id]() mutable {
+               std::vector<std::byte> frame;
+               std::optional<RequestError> error;
+               try {
+                 error = answer_query(std::move(clip), query, request_id, frame);
+               } catch (const std::exception& e) {
+                 error = RequestError{ErrorCode::internal, fmt::format("QUERY: {}", e.what())};
+               }
+               asio::post(self->strand_, [self, frame = std::move(frame), error = std::move(error),
+                                          request_id]() mutable {
+                 --self->queries_in_flight_;
+                 if (self->closed_ || self->failing_) return;
+                 if (error)
+                   self->send_error(request_id, error->code, code_of(MessageType::query),
+                                    std::move(error->text));
+                 else
+                   self->send_frame(std::move(frame));
+                 self->resume_reading_if_drained();
+               });
+             });
+}
+
+void Session::handle_subscribe(std::uint32_t request_id, const protocol::Subscribe& request) {
+  const std::uint16_t type = code_of(MessageType::subscribe);
+  auto clip = server_.clips().load()->find(request.clip);
+  if (!clip) {
+    send_error(request_id, ErrorCode::unknown_clip, type,
+               fmt::format("SUBSCRIBE.clip: no clip named \"{}\"", request.clip));
+    return;
+  }
+  if (auto error = check_mode(request.mode, "SUBSCRIBE")) {
+    send_error(request_id, error->code, type, std::move(error->text));
+    return;
+  }
+  protocol::PoseLayout layout;
+  if (auto error = make_layout(*clip, request.kind, request.velocities, request.bones, "SUBSCRIBE",
+                               layout)) {
+    send_error(request_id, error->code, type, std::move(error->text));
+    return;
+  }
+  if (subscriptions_.size() >= kMaxSubscriptionsPerSession) {
+    send_error(request_id, ErrorCode::resource_exhausted, type,
+               fmt::format("SUBSCRIBE: at most {} subscriptions per connection",
+                           kMaxSubscriptionsPerSession));
+    return;
+  }
+  const std::uint32_t subscription_id = next_subscription_id_++;
+  auto stream = std::make_unique<Subscription>(
+      subscription_id, request_id, request, std::move(clip), std::move(layout), SteadyClock::now());
+  send(request_id, protocol::Subscribed{subscription_id, stream->rate_hz()});
+  spdlog::debug("session {}: subscription {} on \"{}\" at {} Hz", id_, subscription_id,
+                request.clip, stream->rate_hz());
+  subscriptions_.emplace(
+      subscription_id,
+      ActiveSubscription{std::move(stream), std::make_unique<asio::steady_timer>(strand_)});
+  ++server_.stats().subscriptions_active;
+  on_tick(subscription_id);  // the first frame is due now
+}
+
+void Session::handle_unsubscribe(std::uint32_t request_id, const protocol::Unsubscribe& request) {
+  const auto it = subscriptions_.find(request.subscription_id);
+  if (it == subscriptions_.end()) {
+    send_error(request_id, ErrorCode::unknown_subscription, code_of(MessageType::unsubscribe),
+               fmt::format("UNSUBSCRIBE.subscription_id: no subscription {} on this connection",
+                           request.subscription_id));
+    return;
+  }
+  end_subscription(it, request_id);
+}
+
+void Session::handle_stats(std::uint32_t request_id) {
+  ServerStats& stats = server_.stats();
+  protocol::StatsReply reply;
+  const auto add = [&](std::string key, std::uint64_t value) {
+    reply.entries.push_back({std::move(key), value});
+  };
+  reply.entries.push_back({"version", std::string(kServerName)});
+  add("uptime_s",
+      static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::seconds>(
+                                     std::chrono::steady_clock::now() - server_.started_at())
+                                     .count()));
+  add("connections_total", stats.connections_total);
+  add("connections_active", stats.connections_active);
+  add("connections_rejected", stats.connections_rejected);
+  add("requests", stats.requests);
+  add("errors", stats.errors);
+  add("frames_sent", stats.frames_sent);
+  add("frames_dropped", stats.frames_dropped);
+  add("subscriptions_active", stats.subscriptions_active);
+  add("reloads", stats.reloads);
+  add("reload_failures", stats.reload_failures);
+  add("rss_bytes", resident_set_bytes());
+  add("session_subscriptions", subscriptions_.size());
+  const auto clips = server_.clips().load();
+  add("clip_count", clips->clips().size());
+  for (const auto& clip : clips->clips()) {
+    add("clip." + clip->name + ".frames", clip->raw.frame_count());
+    add("clip." + clip->name + ".bones", clip->skeleton.bone_count());
+    add("clip." + clip->name + ".duration_ms",
+        static_cast<std::uint64_t>(clip->raw.duration() * 1000.0 + 0.5));
+    reply.entries.push_back({"clip." + clip->name + ".modes", std::string("raw")});
+  }
+  send(request_id, std::move(reply));
+}
+
+void Session::handle_reload(std::uint32_t request_id, const protocol::Reload& request) {
+  const std::string& token = server_.config().auth_token;
+  if (!token.empty() && request.token != token) {
+    spdlog::warn("session {}: RELOAD with a wrong token refused", id_);
+    send_error(request_id, ErrorCode::unauthorized, code_of(MessageType::reload),
+               "RELOAD.token: missing or wrong auth token");
+    return;
+  }
+  server_.reload([self = shared_from_this(), request_id](std::optional<std::string> error,
+                                                         std::size_t clip_count) {
+    asio::post(self->strand_, [self, request_id, error = std::move(error), clip_count] {
+      if (self->closed_ || self->failing_) return;
+      if (error)
+        self->send_error(request_id, ErrorCode::invalid_argument, code_of(MessageType::reload),
+                         fmt::format("RELOAD: failed, still serving the previous {} clip(s): {}",
+                                     clip_count, *error));
+      else
+        self->send(request_id, protocol::Reloaded{static_cast<std::uint32_t>(clip_count)});
+    });
+  });
+}
+
+// ---------------------------------------------------------------------------------- writing
+
+void Session::send(std::uint32_t request_id, protocol::Body body) {
+  std::vector<std::byte> frame;
+  try {
+    protocol::encode(protocol::Message{request_id, std::move(body)}, frame);
+  } catch (const std::exception& e) {
+    // E.g. a STATS key over 65535 bytes: report rather than drop the request silently.
+    send_error(request_id, ErrorCode::internal, 0,
+               fmt::format("cannot encode reply: {}", e.what()));
+    return;
+  }
+  send_frame(std::move(frame));
+}
+
+void Session::send_frame(std::vector<std::byte> frame) {
+  if (closed_) return;
+  response_bytes_ += frame.size();
+  responses_.push_back(std::move(frame));
+  flush();
+}
+
+void Session::send_error(std::uint32_t request_id, ErrorCode code, std::uint16_t failed_type,
+                         std::string text) {
+  ++server_.stats().errors;
+  if (text.size() > 60000) text.resize(60000);  // str fields carry at most 65535 bytes
+  protocol::Error error{code, failed_type, std::move(text)};
+  std::vector<std::byte> frame;
+  protocol::encode(protocol::Message{request_id, std::move(error)}, frame);
+  send_frame(std::move(frame));
+}
+
+void Session::fail(std::uint32_t request_id, ErrorCode code, std::uint16_t failed_type,
+                   std::string text) {
+  if (failing_ || closed_) return;
+  for (auto& [id, active] : subscriptions_) active.timer->cancel();
+  server_.stats().subscriptions_active -= subscriptions_.size();
+  subscriptions_.clear();
+  send_error(request_id, code, failed_type, std::move(text));
+  failing_ = true;
+  if (!writing_) flush();
+}
+
+void Session::flush() {
+  if (writing_ || closed_) return;
+  write_buffer_.clear();
+  for (auto& frame : responses_)
+    write_buffer_.insert(write_buffer_.end(), frame.begin(), frame.end());
+  responses_.clear();
+  response_bytes_ = 0;
+  for (auto& [id, active] : subscriptions_) {
+    while (active.stream->has_queued()) {
+      active.stream->take_frame(write_buffer_);
+      ++server_.stats().frames_sent;
+    }
+  }
+  if (write_buffer_.empty()) {
+    if (failing_) linger_then_close();
+    return;
+  }
+  writing_ = true;
+  asio::async_write(socket_, asio::buffer(write_buffer_),
+                    asio::bind_executor(strand_, [self = shared_from_this()](
+                                                     const asio::error_code& ec, std::size_t) {
+                      self->on_written(ec);
+                    }));
+}
+
+void Session::on_written(const asio::error_code& ec) {
+  writing_ = false;
+  if (closed_) return;
+  if (ec) {
+    spdlog::debug("session {}: write failed: {}", id_, ec.message());
+    do_close();
+    return;
+  }
+  if (write_buffer_.capacity() > 2 * kMaxPendingResponseBytes) write_buffer_ = {};
+  flush();
+  resume_reading_if_drained();
+}
+
+// ---------------------------------------------------------------------------- subscriptions
+
+void Session::schedule_tick(std::uint32_t subscription_id) {
+  auto& active = subscriptions_.at(subscription_id);
+  // Absolute deadlines (start + n * period): a late wake-up does not shift later frames.
+  active.timer->expires_at(active.stream->next_deadline());
+  active.timer->async_wait(
+      [self = shared_from_this(), subscription_id](const asio::error_code& ec) {
+        if (!ec) self->on_tick(subscription_id);
+      });
+}
+
+void Session::on_tick(std::uint32_t subscription_id) {
+  if (closed_ || failing_) return;
+  const auto it = subscriptions_.find(subscription_id);
+  if (it == subscriptions_.end()) return;
+  Subscription& stream = *it->second.stream;
+  const std::uint64_t dropped_before = stream.frames_dropped();
+  try {
+    stream.produce(SteadyClock::now());
+  } catch (const std::exception& e) {
+    const std::uint32_t request_id = stream.request_id();
+    end_subscription(it, request_id);
+    send_error(request_id, ErrorCode::internal, code_of(MessageType::subscribe),
+               fmt::format("SUBSCRIBE: subscription {} stopped: {}", subscription_id, e.what()));
+    return;
+  }
+  server_.stats().frames_dropped += stream.frames_dropped() - dropped_before;
+  if (stream.finished()) {
+    end_subscription(it, stream.request_id());  // a non-repeating stream reached the clip end
+    return;
+  }
+  schedule_tick(subscription_id);
+  flush();
+}
+
+void Session::end_subscription(SubscriptionMap::iterator it, std::uint32_t request_id) {
+  Subscription& stream = *it->second.stream;
+  it->second.timer->cancel();
+  std::vector<std::byte> remaining;
+  while (stream.has_queued()) {
+    stream.take_frame(remaining);
+    ++server_.stats().frames_sent;
+  }
+  if (!remaining.empty()) send_frame(std::move(remaining));
+  const protocol::Unsubscribed done{stream.id(), stream.frames_sent(), stream.frames_dropped()};
+  spdlog::debug("session {}: subscription {} ended ({} sent, {} dropped)", id_,
+                done.subscription_id, done.frames_sent, done.frames_dropped);
+  subscriptions_.erase(it);
+  --server_.stats().subscriptions_active;
+  send(request_id, done);
+}
+
+// ------------------------------------------------------------------------ timeouts and close
+
+void Session::arm_deadline() {
+  const auto& config = server_.config();
+  // The handshake deadline counts from the connection, so chatter without HELLO cannot extend it.
+  deadline_.expires_at(
+      handshaken_ ? last_activity_ + std::chrono::milliseconds(config.idle_timeout_ms)
+                  : connected_at_ + std::chrono::milliseconds(config.handshake_timeout_ms));
+  deadline_.async_wait([self = shared_from_this()](const asio::error_code& ec) {
+    if (!ec) self->on_deadline();
+  });
+}
+
+void Session::on_deadline() {
+  if (closed_ || failing_) return;
+  const auto& config = server_.config();
+  const auto now = std::chrono::steady_clock::now();
+  if (!handshaken_) {
+    if (now - connected_at_ >= std::chrono::milliseconds(config.handshake_timeout_ms)) {
+      spdlog::debug("session {}: no HELLO within {} ms", id_, config.handshake_timeout_ms);
+      fail(0, ErrorCode::handshake_required, 0,
+           fmt::format("no HELLO within {} ms; closing", config.handshake_timeout_ms));
+      return;
+    }
+  } else if (subscriptions_.empty() && queries_in_flight_ == 0 &&
+             now - last_activity_ >= std::chrono::milliseconds(config.idle_timeout_ms)) {
+    spdlog::debug("session {}: idle for {} ms; closing", id_, config.idle_timeout_ms);
+    do_close();
+    return;
+  } else if (!subscriptions_.empty() || queries_in_flight_ > 0) {
+    last_activity_ = now;  // a streaming session is not idle
+  }
+  arm_deadline();
+}
+
+void Session::linger_then_close() {
+  // Half-close so the peer reads the ERROR and sees EOF, then give it a moment before closing.
+  asio::error_code ignored;
+  socket_.shutdown(asio::socket_base::shutdown_send, ignored);
+  linger_.expires_after(kLingerAfterFatal);
+  linger_.async_wait([self = shared_from_this()](const asio::error_code&) { self->do_close(); });
+}
+
+void Session::do_close() {
+  if (closed_) return;
+  closed_ = true;
+  asio::error_code ignored;
+  deadline_.cancel();
+  linger_.cancel();
+  for (auto& [id, active] : subscriptions_) active.timer->cancel();
+  server_.stats().subscriptions_active -= subscriptions_.size();
+  subscriptions_.clear();
+  socket_.close(ignored);
+  server_.session_closed(id_);
+  spdlog::debug("session {}: closed", id_);
+}
+
+}  // namespace mocap::daemon

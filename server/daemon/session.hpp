@@ -1,0 +1,120 @@
+#pragma once
+// One client connection: frame parsing, request dispatch, bounded output and subscriptions.
+//
+// All members are touched only on the session's strand. Output is bounded: responses are
+// queued until written and reading pauses while more than kMaxPendingResponseBytes wait;
+// subscription frames live in each Subscription's small drop-oldest queue.
+
+#include <array>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <asio/steady_timer.hpp>
+#include <asio/strand.hpp>
+
+#include "listener.hpp"
+#include "mocap/protocol/frame_parser.hpp"
+#include "mocap/protocol/messages.hpp"
+#include "subscription.hpp"
+
+namespace mocap::daemon {
+
+class Server;
+
+inline constexpr std::size_t kMaxPendingResponseBytes = 4u * 1024u * 1024u;
+inline constexpr std::size_t kMaxQueriesInFlight = 8;
+inline constexpr std::size_t kMaxSubscriptionsPerSession = 32;
+inline constexpr std::chrono::milliseconds kLingerAfterFatal{200};
+
+class Session : public std::enable_shared_from_this<Session> {
+ public:
+  Session(Server& server, StreamSocket socket, std::uint64_t id, bool is_tcp);
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  void start();
+  // Refuses the connection: one ERROR resource_exhausted, then close.
+  void reject(std::string reason);
+  // Thread-safe: closes the session on its strand.
+  void close();
+
+ private:
+  struct ActiveSubscription {
+    std::unique_ptr<Subscription> stream;
+    std::unique_ptr<asio::steady_timer> timer;
+  };
+  using SubscriptionMap = std::map<std::uint32_t, ActiveSubscription>;
+
+  void read_more();
+  void on_read(const asio::error_code& ec, std::size_t size);
+  void process_input(std::span<const std::byte> input);
+  bool must_pause_input() const noexcept;
+  void handle(const protocol::Message& message);
+  void handle_hello(std::uint32_t request_id, const protocol::Hello& hello);
+  void handle_query(std::uint32_t request_id, const protocol::Query& query);
+  void handle_subscribe(std::uint32_t request_id, const protocol::Subscribe& request);
+  void handle_unsubscribe(std::uint32_t request_id, const protocol::Unsubscribe& request);
+  void handle_stats(std::uint32_t request_id);
+  void handle_reload(std::uint32_t request_id, const protocol::Reload& request);
+
+  void send(std::uint32_t request_id, protocol::Body body);
+  void send_frame(std::vector<std::byte> frame);
+  void send_error(std::uint32_t request_id, protocol::ErrorCode code, std::uint16_t failed_type,
+                  std::string text);
+  // ERROR, then a short linger and close; nothing further is read.
+  void fail(std::uint32_t request_id, protocol::ErrorCode code, std::uint16_t failed_type,
+            std::string text);
+  void flush();
+  void on_written(const asio::error_code& ec);
+  void resume_reading_if_drained();
+
+  void schedule_tick(std::uint32_t subscription_id);
+  void on_tick(std::uint32_t subscription_id);
+  // Queues the stream's remaining frames and UNSUBSCRIBED (id of `request_id`), then drops it.
+  void end_subscription(SubscriptionMap::iterator it, std::uint32_t request_id);
+
+  void arm_deadline();
+  void on_deadline();
+  void linger_then_close();
+  void do_close();
+
+  Server& server_;
+  StreamSocket socket_;
+  asio::strand<asio::any_io_executor> strand_;
+  asio::steady_timer deadline_;
+  asio::steady_timer linger_;
+  std::uint64_t id_;
+  bool is_tcp_;
+  std::string peer_;
+
+  protocol::FrameParser parser_;
+  protocol::Message message_;
+  std::array<std::byte, 64 * 1024> read_buffer_{};
+  std::vector<std::byte> unparsed_;  // input held back while paused
+  std::uint64_t read_time_ns_ = 0;
+  std::chrono::steady_clock::time_point connected_at_;
+  std::chrono::steady_clock::time_point last_activity_;
+
+  std::deque<std::vector<std::byte>> responses_;
+  std::size_t response_bytes_ = 0;
+  std::vector<std::byte> write_buffer_;
+  bool writing_ = false;
+  bool read_paused_ = false;
+  bool handshaken_ = false;
+  bool failing_ = false;  // a fatal ERROR is on its way; then linger and close
+  bool closed_ = false;
+
+  SubscriptionMap subscriptions_;
+  std::uint32_t next_subscription_id_ = 1;
+  std::size_t queries_in_flight_ = 0;
+};
+
+}  // namespace mocap::daemon

@@ -1,0 +1,110 @@
+#include "subscription.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "mocap/protocol/encode.hpp"
+
+namespace mocap::daemon {
+
+double delivered_rate(double requested_hz) noexcept {
+  return std::clamp(requested_hz, kMinRateHz, kMaxRateHz);
+}
+
+std::uint64_t monotonic_ns(SteadyClock::time_point t) noexcept {
+  return static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count());
+}
+
+Subscription::Subscription(std::uint32_t id, std::uint32_t request_id,
+                           const protocol::Subscribe& request,
+                           std::shared_ptr<const LoadedClip> clip, protocol::PoseLayout layout,
+                           SteadyClock::time_point start)
+    : id_(id),
+      request_id_(request_id),
+      rate_hz_(delivered_rate(request.rate_hz)),
+      start_time_(request.start_time),
+      speed_(request.speed),
+      repeat_(request.repeat),
+      sampler_(std::move(clip), std::move(layout)),
+      start_(start),
+      period_(std::chrono::duration_cast<SteadyClock::duration>(
+          std::chrono::duration<double>(1.0 / rate_hz_))) {}
+
+SteadyClock::time_point Subscription::next_deadline() const noexcept {
+  return start_ + period_ * static_cast<std::int64_t>(next_slot_);
+}
+
+double Subscription::clip_time_at(double elapsed, bool& past_end) const noexcept {
+  const double duration = sampler_.clip().raw.duration();
+  const double t = start_time_ + speed_ * elapsed;
+  past_end = false;
+  if (repeat_) {
+    if (duration <= 0.0) return 0.0;
+    const double wrapped = std::fmod(t, duration);
+    return wrapped < 0.0 ? wrapped + duration : wrapped;
+  }
+  if (t > duration || t < 0.0) past_end = true;
+  return std::clamp(t, 0.0, duration);
+}
+
+void Subscription::produce(SteadyClock::time_point now) {
+  if (finished_) return;
+  if (next_slot_ == 0) start_ = now;  // the clip clock starts with the first frame
+  // The slot due now; slots between next_slot_ and it were missed because the server ran late.
+  const auto since_start = now - start_;
+  std::uint64_t slot = next_slot_;
+  if (since_start >= period_ && period_.count() > 0) {
+    const auto current = static_cast<std::uint64_t>(since_start / period_);
+    slot = std::max(slot, current);
+  }
+  const std::uint64_t missed = slot - next_slot_;
+  next_sequence_ += missed;
+  frames_dropped_ += missed;
+
+  QueuedFrame frame;
+  if (!spare_.empty()) {
+    frame = std::move(spare_.back());
+    spare_.pop_back();
+  }
+  frame.values.resize(sampler_.values_per_pose());
+  const double elapsed = std::chrono::duration<double>(now - start_).count();
+  bool past_end = false;
+  const double wanted = clip_time_at(elapsed, past_end);
+  frame.clip_time = sampler_.sample(wanted, frame.values);
+  frame.server_time_ns = monotonic_ns(now);
+  frame.sequence = next_sequence_++;
+  next_slot_ = slot + 1;
+  finished_ = past_end;
+
+  if (queue_.size() >= kSubscriptionQueueFrames) {
+    spare_.push_back(std::move(queue_.front()));
+    queue_.pop_front();
+    ++frames_dropped_;
+  }
+  queue_.push_back(std::move(frame));
+}
+
+void Subscription::take_frame(std::vector<std::byte>& out) {
+  if (queue_.empty()) return;
+  QueuedFrame& frame = queue_.front();
+  // Sequence numbers count every produced frame, so the gap since the last delivered one is
+  // exactly the number dropped in between (missed slots and frames pushed out of the queue).
+  const std::uint64_t gap = frame.sequence - next_delivered_sequence_;
+  const auto dropped = static_cast<std::uint32_t>(
+      std::min<std::uint64_t>(gap, std::numeric_limits<std::uint32_t>::max()));
+  const protocol::PoseStamp stamp{.subscription_id = id_,
+                                  .sequence = frame.sequence,
+                                  .server_time_ns = frame.server_time_ns,
+                                  .clip_time = frame.clip_time,
+                                  .dropped_frames = dropped};
+  protocol::encode_pose(request_id_, stamp, protocol::view_of(sampler_.layout()), frame.values,
+                        out);
+  next_delivered_sequence_ = frame.sequence + 1;
+  ++frames_sent_;
+  spare_.push_back(std::move(frame));
+  queue_.pop_front();
+}
+
+}  // namespace mocap::daemon

@@ -1,0 +1,83 @@
+#pragma once
+// One SUBSCRIBE stream: its schedule (absolute deadlines, so the rate never drifts), its clip
+// clock and its bounded queue of undelivered frames (oldest dropped first). No I/O: the session
+// owns the timer and the socket.
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <vector>
+
+#include "mocap/protocol/messages.hpp"
+#include "pose_service.hpp"
+
+namespace mocap::daemon {
+
+using SteadyClock = std::chrono::steady_clock;
+
+inline constexpr double kMinRateHz = 1.0;
+inline constexpr double kMaxRateHz = 2000.0;
+inline constexpr std::size_t kSubscriptionQueueFrames = 4;
+
+// The rate actually delivered for a requested one (clamped to kMinRateHz..kMaxRateHz).
+double delivered_rate(double requested_hz) noexcept;
+
+std::uint64_t monotonic_ns(SteadyClock::time_point t) noexcept;
+
+class Subscription {
+ public:
+  Subscription(std::uint32_t id, std::uint32_t request_id, const protocol::Subscribe& request,
+               std::shared_ptr<const LoadedClip> clip, protocol::PoseLayout layout,
+               SteadyClock::time_point start);
+
+  std::uint32_t id() const noexcept { return id_; }
+  std::uint32_t request_id() const noexcept { return request_id_; }
+  double rate_hz() const noexcept { return rate_hz_; }
+  bool finished() const noexcept { return finished_; }
+  SteadyClock::time_point next_deadline() const noexcept;
+
+  // Samples the frame due at `now` and queues it. Slots missed since the last tick (the server
+  // ran late) and a frame pushed out of a full queue count as dropped. After a non-repeating
+  // stream passes the clip end it queues the final clamped pose and reports finished().
+  void produce(SteadyClock::time_point now);
+
+  bool has_queued() const noexcept { return !queue_.empty(); }
+  // Encodes the oldest queued frame as POSE with the drops since the previous delivered one.
+  void take_frame(std::vector<std::byte>& out);
+
+  // Clip seconds at `elapsed` wall seconds after the start (speed, wrap or clamp applied);
+  // `past_end` is set when a non-repeating stream left the clip.
+  double clip_time_at(double elapsed, bool& past_end) const noexcept;
+
+  std::uint64_t frames_sent() const noexcept { return frames_sent_; }
+  std::uint64_t frames_dropped() const noexcept { return frames_dropped_; }
+
+ private:
+  struct QueuedFrame {
+    std::uint64_t sequence = 0;
+    std::uint64_t server_time_ns = 0;
+    double clip_time = 0.0;
+    std::vector<double> values;
+  };
+
+  std::uint32_t id_;
+  std::uint32_t request_id_;
+  double rate_hz_;
+  double start_time_;
+  double speed_;
+  bool repeat_;
+  PoseSampler sampler_;
+  SteadyClock::time_point start_;
+  SteadyClock::duration period_;
+  std::uint64_t next_slot_ = 0;  // slot n is due at start_ + n * period_
+  std::uint64_t next_sequence_ = 0;
+  std::uint64_t next_delivered_sequence_ = 0;  // sequence the next frame has if none is dropped
+  std::uint64_t frames_sent_ = 0;
+  std::uint64_t frames_dropped_ = 0;
+  bool finished_ = false;
+  std::deque<QueuedFrame> queue_;
+  std::vector<QueuedFrame> spare_;  // recycled value buffers
+};
+
+}  // namespace mocap::daemon

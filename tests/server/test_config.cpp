@@ -1,0 +1,160 @@
+// mocapd config parsing: keys, types, defaults and located errors.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "config.hpp"
+
+namespace mocap::daemon {
+namespace {
+
+std::string error_of(const std::string& text) {
+  try {
+    parse_config(text, "test.toml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Config, DefaultsWhenEmpty) {
+  const ServerConfig config = parse_config("", "test.toml");
+  EXPECT_EQ(config.listen, std::vector<std::string>{"127.0.0.1:47800"});
+  EXPECT_EQ(config.max_frame_size, 16u * 1024u * 1024u);
+  EXPECT_EQ(config.worker_threads, 2u);
+  EXPECT_EQ(config.log_level, "info");
+  EXPECT_TRUE(config.clips.empty());
+}
+
+TEST(Config, ReadsEveryKey) {
+  const ServerConfig config = parse_config(R"(
+[server]
+listen = ["127.0.0.1:0", "[::1]:4000", "unix:/tmp/m.sock"]
+auth_token = "t0k"
+max_connections = 8
+max_frame_size = 65536
+worker_threads = 3
+handshake_timeout_ms = 100
+idle_timeout_ms = 2000
+
+[log]
+level = "debug"
+
+[[clip]]
+name = "run"
+skeleton = "09.asf"
+motion = "/abs/09_06.amc"
+fps = 60
+)",
+                                           "test.toml", "/base");
+  EXPECT_EQ(config.listen.size(), 3u);
+  EXPECT_EQ(config.auth_token, "t0k");
+  EXPECT_EQ(config.max_connections, 8u);
+  EXPECT_EQ(config.max_frame_size, 65536u);
+  EXPECT_EQ(config.worker_threads, 3u);
+  EXPECT_EQ(config.handshake_timeout_ms, 100u);
+  EXPECT_EQ(config.idle_timeout_ms, 2000u);
+  EXPECT_EQ(config.log_level, "debug");
+  ASSERT_EQ(config.clips.size(), 1u);
+  EXPECT_EQ(config.clips[0].skeleton, std::filesystem::path("/base/09.asf"));
+  EXPECT_EQ(config.clips[0].motion, std::filesystem::path("/abs/09_06.amc"));
+  EXPECT_EQ(config.clips[0].fps, 60.0);
+}
+
+TEST(Config, UnknownKeysAreErrorsWithTheirLine) {
+  EXPECT_EQ(error_of("[server]\nmax_connections = 4\nworker_thread = 2\n"),
+            "test.toml:3:17: server.worker_thread: unknown key");
+  EXPECT_EQ(error_of("[serve]\n"),
+            "test.toml:1:1: serve: unknown key (expected [server], [log] or [[clip]])");
+  EXPECT_NE(error_of("[[clip]]\nname = \"a\"\nskeleton = \"a\"\nmotion = \"b\"\nfsp = 3\n")
+                .find("test.toml:5:7: clip[0].fsp: unknown key"),
+            std::string::npos);
+}
+
+TEST(Config, WrongTypesAndRangesNameTheKey) {
+  EXPECT_EQ(error_of("[server]\nworker_threads = \"two\"\n"),
+            "test.toml:2:18: server.worker_threads: expected an integer, got string");
+  EXPECT_EQ(error_of("[server]\nmax_frame_size = 10\n"),
+            "test.toml:2:18: server.max_frame_size: must be in 1024..16777216, got 10");
+  EXPECT_EQ(error_of("[server]\nlisten = \"127.0.0.1:1\"\n"),
+            "test.toml:2:10: server.listen: expected an array of strings, got string");
+  EXPECT_NE(error_of("[server]\nlisten = [\"127.0.0.1:99999\"]\n")
+                .find("test.toml:2:11: "
+                      "server.listen[0]"),
+            std::string::npos);
+  EXPECT_NE(error_of("[log]\nlevel = \"loud\"\n").find("test.toml:2:9: log.level: must be one of"),
+            std::string::npos);
+  EXPECT_NE(error_of("[[clip]]\nname = \"a\"\nskeleton = \"a\"\nmotion = \"b\"\nfps = -5\n")
+                .find("test.toml:5:7: clip[0].fps: must be finite and > 0"),
+            std::string::npos);
+}
+
+TEST(Config, ClipsNeedAllFilesAndUniqueNames) {
+  EXPECT_NE(error_of("[[clip]]\nname = \"a\"\nmotion = \"b\"\n").find("clip[0].skeleton: missing"),
+            std::string::npos);
+  const std::string duplicate =
+      "[[clip]]\nname = \"a\"\nskeleton = \"s\"\nmotion = \"m\"\n"
+      "[[clip]]\nname = \"a\"\nskeleton = \"s\"\nmotion = \"m\"\n";
+  EXPECT_NE(error_of(duplicate).find("duplicate clip name \"a\""), std::string::npos);
+}
+
+TEST(Config, SyntaxErrorsCarryLineAndColumn) {
+  const std::string error = error_of("[server]\nmax_connections = = 3\n");
+  EXPECT_EQ(error.rfind("test.toml:2:", 0), 0u) << error;
+}
+
+TEST(Config, LoadsFilesAndResolvesRelativePaths) {
+  const auto dir = std::filesystem::temp_directory_path() / "mocapd-config-test";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "m.toml") << "[[clip]]\nname = \"x\"\nskeleton = \"s.asf\"\nmotion = "
+                                   "\"sub/m.amc\"\n";
+  const ServerConfig config = load_config_file(dir / "m.toml");
+  ASSERT_EQ(config.clips.size(), 1u);
+  EXPECT_EQ(config.clips[0].motion, dir / "sub/m.amc");
+  EXPECT_THROW(load_config_file(dir / "absent.toml"), ConfigError);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ClipFlag, ParsesNameFilesAndRate) {
+  const ClipSpec clip = parse_clip_flag("run=data/09.asf:data/09_06.amc@60");
+  EXPECT_EQ(clip.name, "run");
+  EXPECT_EQ(clip.skeleton, std::filesystem::path("data/09.asf"));
+  EXPECT_EQ(clip.motion, std::filesystem::path("data/09_06.amc"));
+  EXPECT_EQ(clip.fps, 60.0);
+  EXPECT_EQ(parse_clip_flag("a=x.asf:y.amc").fps, 120.0);
+  EXPECT_THROW(parse_clip_flag("x.asf:y.amc"), ConfigError);
+  EXPECT_THROW(parse_clip_flag("a=x.asf"), ConfigError);
+  EXPECT_THROW(parse_clip_flag("a=x.asf:y.amc@fast"), ConfigError);
+  EXPECT_THROW(parse_clip_flag("a=x.asf:y.amc@0"), ConfigError);
+}
+
+TEST(ClipFlag, OverridesConfigClipsByName) {
+  std::vector<ClipSpec> clips{{"a", "1.asf", "1.amc", 120.0, ""},
+                              {"b", "2.asf", "2.amc", 120.0, ""}};
+  merge_clips(clips, {{"b", "3.asf", "3.amc", 60.0, ""}, {"c", "4.asf", "4.amc", 120.0, ""}});
+  ASSERT_EQ(clips.size(), 3u);
+  EXPECT_EQ(clips[1].skeleton, std::filesystem::path("3.asf"));
+  EXPECT_EQ(clips[2].name, "c");
+}
+
+TEST(Endpoint, ParsesTcpV4V6AndUnix) {
+  auto v4 = parse_endpoint("127.0.0.1:47800");
+  EXPECT_EQ(v4.kind, EndpointSpec::Kind::tcp);
+  EXPECT_EQ(v4.host, "127.0.0.1");
+  EXPECT_EQ(v4.port, 47800);
+  auto v6 = parse_endpoint("[::1]:0");
+  EXPECT_EQ(v6.host, "::1");
+  EXPECT_EQ(v6.port, 0);
+  auto local = parse_endpoint("unix:/tmp/x.sock");
+  EXPECT_EQ(local.kind, EndpointSpec::Kind::unix_socket);
+  EXPECT_EQ(local.path, "/tmp/x.sock");
+  EXPECT_THROW(parse_endpoint("localhost"), ConfigError);
+  EXPECT_THROW(parse_endpoint("127.0.0.1:70000"), ConfigError);
+  EXPECT_THROW(parse_endpoint("[::1]4000"), ConfigError);
+  EXPECT_THROW(parse_endpoint("unix:"), ConfigError);
+}
+
+}  // namespace
+}  // namespace mocap::daemon

@@ -1,0 +1,339 @@
+// The real mocapd process: subscriptions, slow consumers, bad frames, reload and shutdown.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <memory>
+
+#include "daemon_harness.hpp"
+#include "mocap/motion/amc.hpp"
+#include "mocap/motion/asf.hpp"
+#include "mocap/motion/synth.hpp"
+
+namespace mocap::test {
+namespace {
+
+using protocol::ErrorCode;
+
+protocol::Subscribe demo_subscription(double rate_hz) {
+  protocol::Subscribe request;
+  request.clip = "demo";
+  request.mode = protocol::QueryMode::raw;
+  request.kind = protocol::PoseKind::world_tips;
+  request.repeat = true;
+  request.rate_hz = rate_hz;
+  request.start_time = 0.25;
+  request.speed = 1.0;
+  return request;
+}
+
+protocol::Error error_of(const protocol::Message& message) {
+  EXPECT_TRUE(std::holds_alternative<protocol::Error>(message.body));
+  if (auto* error = std::get_if<protocol::Error>(&message.body)) return *error;
+  return {};
+}
+
+class DaemonStreams : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    daemon_ = std::make_unique<DaemonProcess>(std::vector<std::string>{"--listen", "127.0.0.1:0"});
+  }
+  const std::string& tcp() const { return daemon_->endpoints().at(0); }
+  std::unique_ptr<DaemonProcess> daemon_;
+};
+
+TEST_F(DaemonStreams, SubscribeAt100HzStreamsSteadyMonotonicFrames) {
+  Client client(tcp());
+  client.handshake();
+  client.send(5, demo_subscription(100.0));
+  const auto reply = client.expect_reply(5);
+  ASSERT_TRUE(std::holds_alternative<protocol::Subscribed>(reply.body));
+  const auto subscribed = std::get<protocol::Subscribed>(reply.body);
+  EXPECT_NE(subscribed.subscription_id, 0u);
+  EXPECT_EQ(subscribed.rate_hz, 100.0);
+
+  std::vector<protocol::Pose> frames;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
+  while (std::chrono::steady_clock::now() < until) {
+    auto message = client.receive(std::chrono::milliseconds(200));
+    ASSERT_TRUE(message);
+    ASSERT_TRUE(std::holds_alternative<protocol::Pose>(message->body));
+    EXPECT_EQ(message->request_id, 5u);
+    frames.push_back(std::get<protocol::Pose>(message->body));
+  }
+  client.send(6, protocol::Unsubscribe{subscribed.subscription_id});
+  std::optional<protocol::Unsubscribed> done;
+  while (auto message = client.receive(std::chrono::seconds(2))) {
+    if (auto* pose = std::get_if<protocol::Pose>(&message->body)) {
+      ASSERT_FALSE(done) << "POSE after UNSUBSCRIBED";
+      frames.push_back(*pose);
+    } else if (auto* end = std::get_if<protocol::Unsubscribed>(&message->body)) {
+      EXPECT_EQ(message->request_id, 6u);
+      done = *end;
+      break;
+    }
+  }
+  ASSERT_TRUE(done);
+  // ~50 frame slots in 0.5 s (sequence counts slots, including any the server had to skip
+  // when the loaded 2-core machine stalled it); generous bounds.
+  EXPECT_GE(frames.back().sequence + 1, 40u);
+  EXPECT_LE(frames.back().sequence + 1, 62u);
+  EXPECT_GE(frames.size(), 30u);
+  EXPECT_EQ(done->frames_sent, frames.size());
+  EXPECT_EQ(frames.front().sequence, 0u);
+  EXPECT_DOUBLE_EQ(frames.front().clip_time, 0.25);
+  for (std::size_t i = 1; i < frames.size(); ++i) {
+    EXPECT_EQ(frames[i].sequence, frames[i - 1].sequence + 1 + frames[i].dropped_frames);
+    EXPECT_GT(frames[i].server_time_ns, frames[i - 1].server_time_ns);
+    // clip time = start + speed * elapsed, elapsed on the server's own clock.
+    const double elapsed =
+        1e-9 * static_cast<double>(frames[i].server_time_ns - frames.front().server_time_ns);
+    EXPECT_NEAR(frames[i].clip_time, 0.25 + elapsed, 1e-6);
+    EXPECT_EQ(frames[i].values.size(), frames[i].layout.bones.size() * 3);
+  }
+  // Absolute deadlines: frame n is due at start + n * 10 ms, so the span does not drift.
+  const double span_s =
+      1e-9 * static_cast<double>(frames.back().server_time_ns - frames.front().server_time_ns);
+  EXPECT_NEAR(span_s, 0.01 * static_cast<double>(frames.back().sequence), 0.02);
+}
+
+TEST_F(DaemonStreams, NonRepeatingStreamEndsWithUnsubscribed) {
+  Client client(tcp());
+  client.handshake();
+  protocol::Subscribe request = demo_subscription(200.0);
+  request.repeat = false;
+  request.start_time = 2.8;  // the clip is 2.875 s long
+  request.bones = {0};
+  client.send(7, request);
+  ASSERT_TRUE(std::holds_alternative<protocol::Subscribed>(client.expect_reply(7).body));
+  std::size_t poses = 0;
+  double last_time = 0.0;
+  for (;;) {
+    auto message = client.receive(std::chrono::seconds(3));
+    ASSERT_TRUE(message) << "stream did not end";
+    if (auto* pose = std::get_if<protocol::Pose>(&message->body)) {
+      ++poses;
+      last_time = pose->clip_time;
+      continue;
+    }
+    ASSERT_TRUE(std::holds_alternative<protocol::Unsubscribed>(message->body));
+    EXPECT_EQ(message->request_id, 7u);
+    break;
+  }
+  EXPECT_GE(poses, 5u);
+  EXPECT_DOUBLE_EQ(last_time, 2.875);
+}
+
+TEST_F(DaemonStreams, SlowConsumerLosesOldestFramesWithCountsInTheNextFrame) {
+  Client client(tcp(), 4096);  // a tiny receive buffer so the server's writes back up
+  client.handshake();
+  protocol::Subscribe request = demo_subscription(2000.0);
+  request.kind = protocol::PoseKind::world_transforms;
+  client.send(8, request);
+  ASSERT_TRUE(std::holds_alternative<protocol::Subscribed>(client.expect_reply(8).body));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));  // not reading
+  std::vector<protocol::Pose> frames;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(400);
+  while (std::chrono::steady_clock::now() < until) {
+    auto message = client.receive(std::chrono::milliseconds(200));
+    ASSERT_TRUE(message);
+    if (auto* pose = std::get_if<protocol::Pose>(&message->body)) frames.push_back(*pose);
+  }
+  ASSERT_GT(frames.size(), 10u);
+  std::uint64_t dropped = 0;
+  for (std::size_t i = 1; i < frames.size(); ++i) {
+    EXPECT_EQ(frames[i].sequence, frames[i - 1].sequence + 1 + frames[i].dropped_frames) << i;
+    dropped += frames[i].dropped_frames;
+  }
+  EXPECT_GT(dropped, 100u) << "a 1.2 s stall at 2000 Hz must drop frames";
+  // The server stays responsive to the same connection.
+  client.send(9, protocol::TimeRequest{1});
+  EXPECT_TRUE(std::holds_alternative<protocol::TimeReply>(client.expect_reply(9).body));
+}
+
+TEST_F(DaemonStreams, SubscribeRejectsBadArguments) {
+  Client client(tcp());
+  client.handshake();
+  protocol::Subscribe request = demo_subscription(50.0);
+  request.bones = {0, 999};
+  client.send(10, request);
+  auto error = error_of(client.expect_reply(10));
+  EXPECT_EQ(error.code, ErrorCode::invalid_argument);
+  EXPECT_NE(error.text.find("SUBSCRIBE.bones[1]"), std::string::npos) << error.text;
+  request.bones = {};
+  request.mode = protocol::QueryMode::fit;
+  client.send(11, request);
+  EXPECT_EQ(error_of(client.expect_reply(11)).code, ErrorCode::unsupported);
+  request.mode = protocol::QueryMode::raw;
+  request.rate_hz = 1e6;
+  client.send(12, request);
+  const auto reply = client.expect_reply(12);
+  ASSERT_TRUE(std::holds_alternative<protocol::Subscribed>(reply.body));
+  EXPECT_EQ(std::get<protocol::Subscribed>(reply.body).rate_hz, 2000.0);
+}
+
+TEST_F(DaemonStreams, RecoverableBadFramesAreAnsweredAndTheSessionGoesOn) {
+  Client client(tcp());
+  client.handshake();
+  client.send_bytes(raw_frame(0x0777, 0, 21, {std::byte{1}, std::byte{2}}));
+  auto error = error_of(client.expect_reply(21));
+  EXPECT_EQ(error.code, ErrorCode::unknown_type);
+  EXPECT_EQ(error.failed_type, 0x0777);
+  client.send_bytes(raw_frame(0x0040, 1, 22, std::vector<std::byte>(8)));
+  EXPECT_EQ(error_of(client.expect_reply(22)).code, ErrorCode::bad_flags);
+  // QUERY with an empty payload: the decoder names the field that ran out.
+  client.send_bytes(raw_frame(0x0020, 0, 23, {}));
+  error = error_of(client.expect_reply(23));
+  EXPECT_EQ(error.code, ErrorCode::malformed_payload);
+  EXPECT_NE(error.text.find("QUERY"), std::string::npos) << error.text;
+  // A server-to-client message sent by the client.
+  client.send(24, protocol::Subscribed{1, 10.0});
+  EXPECT_EQ(error_of(client.expect_reply(24)).code, ErrorCode::unexpected_message);
+  client.send(25, protocol::TimeRequest{5});
+  EXPECT_TRUE(std::holds_alternative<protocol::TimeReply>(client.expect_reply(25).body));
+}
+
+TEST_F(DaemonStreams, BadMagicIsFatal) {
+  Client client(tcp());
+  client.handshake();
+  const std::string http = "GET / HTTP/1.1\r\n\r\n";
+  std::vector<std::byte> bytes(http.size());
+  std::memcpy(bytes.data(), http.data(), http.size());
+  client.send_bytes(bytes);
+  const auto error = error_of(client.expect_reply(0));
+  EXPECT_EQ(error.code, ErrorCode::bad_magic);
+  EXPECT_TRUE(client.closed_by_server());
+}
+
+TEST_F(DaemonStreams, OversizedFrameIsFatal) {
+  Client client(tcp());
+  client.handshake();
+  client.send_bytes(raw_frame(0x0020, 0, 31, {}, 17u * 1024u * 1024u));
+  const auto error = error_of(client.expect_reply(31));
+  EXPECT_EQ(error.code, ErrorCode::frame_too_large);
+  EXPECT_TRUE(client.closed_by_server());
+  // Other connections are unaffected.
+  Client other(tcp());
+  EXPECT_EQ(other.handshake().version, 1);
+}
+
+TEST_F(DaemonStreams, SigtermExitsCleanlyWithOpenSessions) {
+  Client client(tcp());
+  client.handshake();
+  client.send(5, demo_subscription(100.0));
+  client.expect_reply(5);
+  daemon_->signal(SIGTERM);
+  EXPECT_EQ(daemon_->wait_exit(), 0);
+  EXPECT_TRUE(client.closed_by_server());
+}
+
+TEST(DaemonLimits, HandshakeTimeoutAndMaxConnections) {
+  const auto dir = make_temp_dir();
+  std::ofstream(dir / "limits.toml")
+      << "[server]\nlisten = [\"127.0.0.1:0\"]\nhandshake_timeout_ms = 300\nmax_connections = 1\n";
+  DaemonProcess daemon({"--config", (dir / "limits.toml").string()});
+  {
+    Client silent(daemon.endpoints().at(0));
+    const auto started = std::chrono::steady_clock::now();
+    const auto error = error_of(silent.expect_reply(0, std::chrono::seconds(3)));
+    EXPECT_EQ(error.code, ErrorCode::handshake_required);
+    EXPECT_GE(std::chrono::steady_clock::now() - started, std::chrono::milliseconds(250));
+    EXPECT_TRUE(silent.closed_by_server());
+  }
+  // The server lingers 200 ms after a fatal ERROR before the slot is free again.
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  Client first(daemon.endpoints().at(0));
+  first.handshake();
+  Client second(daemon.endpoints().at(0));
+  const auto refused = error_of(second.expect_reply(0));
+  EXPECT_EQ(refused.code, ErrorCode::resource_exhausted);
+  EXPECT_NE(refused.text.find("max_connections"), std::string::npos) << refused.text;
+  EXPECT_TRUE(second.closed_by_server());
+  std::filesystem::remove_all(dir);
+}
+
+// Reload: clip files and a config written to a temp dir (synthetic data, no shared files).
+class DaemonReload : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = make_temp_dir();
+    const motion::AsfSkeleton asf = motion::make_synthetic_skeleton();
+    const motion::AmcMotion walk =
+        motion::make_synthetic_motion(asf, motion::SynthKind::walk, 1.0, 120.0);
+    std::ofstream(dir_ / "synth.asf") << motion::write_asf(asf);
+    std::ofstream(dir_ / "walk.amc") << motion::write_amc(walk, asf);
+    write_config("[[clip]]\nname = \"walk\"\nskeleton = \"synth.asf\"\nmotion = \"walk.amc\"\n");
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  void write_config(const std::string& text) {
+    std::ofstream(dir_ / "mocapd.toml", std::ios::trunc) << text;
+  }
+  std::vector<std::string> clip_names(Client& client, std::uint32_t id) {
+    client.send(id, protocol::ListClips{});
+    const auto reply = client.expect_reply(id);
+    std::vector<std::string> names;
+    for (const auto& clip : std::get<protocol::Clips>(reply.body).clips) names.push_back(clip.name);
+    return names;
+  }
+  std::filesystem::path dir_;
+};
+
+TEST_F(DaemonReload, ReloadMessageAndSighupSwapClipsAndSurviveBrokenConfigs) {
+  DaemonProcess daemon({"--listen", "127.0.0.1:0", "--config", (dir_ / "mocapd.toml").string(),
+                        "--auth-token", "s3cret"});
+  Client client(daemon.endpoints().at(0));
+  client.handshake();
+  EXPECT_EQ(clip_names(client, 2), std::vector<std::string>{"walk"});
+
+  client.send(3, protocol::Reload{"wrong"});
+  EXPECT_EQ(error_of(client.expect_reply(3)).code, ErrorCode::unauthorized);
+
+  write_config(
+      "[[clip]]\nname = \"walk\"\nskeleton = \"synth.asf\"\nmotion = \"walk.amc\"\n"
+      "[[clip]]\nname = \"walk2\"\nskeleton = \"synth.asf\"\nmotion = \"walk.amc\"\nfps = 60\n");
+  client.send(4, protocol::Reload{"s3cret"});
+  auto reply = client.expect_reply(4);
+  ASSERT_TRUE(std::holds_alternative<protocol::Reloaded>(reply.body));
+  EXPECT_EQ(std::get<protocol::Reloaded>(reply.body).clip_count, 2u);
+  EXPECT_EQ(clip_names(client, 5), (std::vector<std::string>{"walk", "walk2"}));
+
+  // A broken config: the reload fails, says where, and the old clips stay.
+  write_config("[[clip]]\nname = \"walk\"\nskeleton = 42\n");
+  client.send(6, protocol::Reload{"s3cret"});
+  const auto error = error_of(client.expect_reply(6));
+  EXPECT_EQ(error.code, ErrorCode::invalid_argument);
+  EXPECT_NE(error.text.find("mocapd.toml:3:12"), std::string::npos) << error.text;
+  EXPECT_NE(error.text.find("clip[0].skeleton"), std::string::npos) << error.text;
+  daemon.signal(SIGHUP);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_EQ(clip_names(client, 7), (std::vector<std::string>{"walk", "walk2"}));
+
+  // A bad clip file named with its line.
+  std::ofstream(dir_ / "bad.amc") << ":FULLY-SPECIFIED\n:DEGREES\n1\nroot 1 2 x\n";
+  write_config("[[clip]]\nname = \"bad\"\nskeleton = \"synth.asf\"\nmotion = \"bad.amc\"\n");
+  client.send(8, protocol::Reload{"s3cret"});
+  const auto clip_error = error_of(client.expect_reply(8));
+  EXPECT_NE(clip_error.text.find("bad.amc:4"), std::string::npos) << clip_error.text;
+
+  // SIGHUP with a good config swaps.
+  write_config("[[clip]]\nname = \"again\"\nskeleton = \"synth.asf\"\nmotion = \"walk.amc\"\n");
+  daemon.signal(SIGHUP);
+  std::vector<std::string> names;
+  for (int attempt = 0; attempt < 50 && names != std::vector<std::string>{"again"}; ++attempt) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    names = clip_names(client, 100 + static_cast<std::uint32_t>(attempt));
+  }
+  EXPECT_EQ(names, std::vector<std::string>{"again"});
+  daemon.signal(SIGTERM);
+  EXPECT_EQ(daemon.wait_exit(), 0);
+}
+
+TEST_F(DaemonReload, BrokenStartupConfigExitsWithUsageError) {
+  write_config("[server]\nlisten = [\"127.0.0.1:0\"]\nworker_thread = 4\n");
+  DaemonProcess daemon({"--config", (dir_ / "mocapd.toml").string()}, false);
+  EXPECT_EQ(daemon.wait_exit(), 2);
+}
+
+}  // namespace
+}  // namespace mocap::test
