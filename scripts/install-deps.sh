@@ -10,6 +10,8 @@ packages=(
   libasio-dev libhidapi-dev libusb-1.0-0-dev
   libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev
   gnuplot-nox
+  libglfw3-dev libepoxy-dev libimgui-dev libpng-dev xvfb xauth libgl1-mesa-dri mesa-utils
+  qemu-system-x86 busybox-static can-utils iproute2 kmod cpio
 )
 
 missing=()

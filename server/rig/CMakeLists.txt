@@ -14,13 +14,23 @@ if(MOCAP_RIG_SIM)
   list(APPEND MOCAP_RIG_SOURCES ${MOCAP_RIG_SIM_SOURCES})
 endif()
 
+if(MOCAP_RIG_SOCKETCAN)
+  file(GLOB MOCAP_RIG_SOCKETCAN_SOURCES CONFIGURE_DEPENDS
+       ${CMAKE_CURRENT_SOURCE_DIR}/socketcan/*.cpp)
+  list(APPEND MOCAP_RIG_SOURCES ${MOCAP_RIG_SOCKETCAN_SOURCES})
+endif()
+
 add_library(mocap_rig STATIC ${MOCAP_RIG_SOURCES})
 add_library(mocap::rig ALIAS mocap_rig)
 target_include_directories(mocap_rig PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                      PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(mocap_rig PRIVATE mocap::build_flags tomlplusplus::tomlplusplus)
-# Only the sim backend exists so far; the others get their directories (and a definition
+# The sim and socketcan backends exist so far; the others get their directories (and a definition
 # like this one) when they are written.
 if(MOCAP_RIG_SIM)
   target_compile_definitions(mocap_rig PUBLIC MOCAP_RIG_HAS_SIM=1)
+endif()
+if(MOCAP_RIG_SOCKETCAN)
+  target_compile_definitions(mocap_rig PUBLIC MOCAP_RIG_HAS_SOCKETCAN=1)
+  add_subdirectory(tools)
 endif()

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "mocap/rig/can_protocol_driver.hpp"
 #include "mocap/rig/codec/cia402.hpp"
 #include "mocap/rig/codec/hid_report.hpp"
 #include "mocap/rig/codec/mit_can.hpp"
@@ -187,15 +188,9 @@ void SimBackend::arm() {
       const ActuatorConfig& actuator = *device->config;
       switch (actuator.protocol) {
         case Protocol::odrive:
-          host_send_can(name, odrive::clear_errors(actuator.address));
-          host_send_can(name,
-                        odrive::set_controller_mode(actuator.address, odrive::ControlMode::position,
-                                                    odrive::InputMode::passthrough));
-          host_send_can(name, odrive::set_axis_state(actuator.address,
-                                                     odrive::AxisState::closed_loop_control));
-          break;
         case Protocol::mit:
-          host_send_can(name, mit::enter_motor_mode(actuator.address));
+          for (const codec::CanFrame& frame : can_driver::arm_frames(actuator))
+            host_send_can(name, frame);
           break;
         case Protocol::cia402:
           bus->power[device->actuator].set_goal(cia402::PowerStateMachine::Goal::operation_enabled);
@@ -236,10 +231,9 @@ void SimBackend::disarm() {
       const ActuatorConfig& actuator = *device->config;
       switch (actuator.protocol) {
         case Protocol::odrive:
-          host_send_can(name, odrive::set_axis_state(actuator.address, odrive::AxisState::idle));
-          break;
         case Protocol::mit:
-          host_send_can(name, mit::exit_motor_mode(actuator.address));
+          for (const codec::CanFrame& frame : can_driver::disarm_frames(actuator))
+            host_send_can(name, frame);
           break;
         case Protocol::cia402:
           bus->power[device->actuator].set_goal(cia402::PowerStateMachine::Goal::disabled);
@@ -273,10 +267,9 @@ void SimBackend::estop() {
       const ActuatorConfig& actuator = *device->config;
       switch (actuator.protocol) {
         case Protocol::odrive:
-          host_send_can(name, odrive::estop(actuator.address));
-          break;
         case Protocol::mit:
-          host_send_can(name, mit::exit_motor_mode(actuator.address));
+          for (const codec::CanFrame& frame : can_driver::estop_frames(actuator))
+            host_send_can(name, frame);
           break;
         case Protocol::cia402:
           bus->power[device->actuator].set_goal(cia402::PowerStateMachine::Goal::quick_stop);
@@ -315,11 +308,8 @@ void SimBackend::send_setpoints(std::span<const ActuatorSetpoint> setpoints) {
       const ActuatorSetpoint& setpoint = setpoints[device->actuator];
       switch (actuator.protocol) {
         case Protocol::odrive:
-          host_send_can(name, encode_odrive_setpoint(actuator, setpoint));
-          break;
         case Protocol::mit:
-          host_send_can(name,
-                        encode_mit_setpoint(actuator, config_.mit_model_of(actuator), setpoint));
+          host_send_can(name, can_driver::setpoint_frame(config_, actuator, setpoint));
           break;
         case Protocol::cia402:
           cia402_targets.push_back(counts_position(actuator, setpoint.position));
@@ -362,27 +352,14 @@ void SimBackend::decode_bus_replies(Bus& bus, std::vector<ActuatorFeedback>& fee
     for (Device* device : bus.devices) {
       const ActuatorConfig& actuator = *device->config;
       switch (actuator.protocol) {
-        case Protocol::odrive: {
-          if (odrive::node_of(frame.id) != actuator.address) break;
-          if (auto beat = odrive::decode_heartbeat(frame)) {
-            ActuatorFeedback& item = entry(device->actuator);
-            item.enabled = beat->axis_state == odrive::AxisState::closed_loop_control;
-            item.device_error = beat->axis_error;
-          } else if (auto estimate = odrive::decode_encoder_estimates(frame)) {
-            ActuatorFeedback& item = entry(device->actuator);
-            item.position = odrive_turns_to_position(actuator, estimate->position_turns);
-            item.velocity = odrive_turns_to_position(actuator, estimate->velocity_turns_s);
-          }
-          break;
-        }
+        case Protocol::odrive:
         case Protocol::mit: {
-          if (frame.id != kMitReplyId) break;
-          auto reply = mit::decode_reply(frame, config_.mit_model_of(actuator));
-          if (!reply || reply->motor_id != actuator.address) break;
+          auto update = can_driver::decode_feedback(config_, actuator, frame);
+          if (!update) break;
           ActuatorFeedback& item = entry(device->actuator);
-          item.position = mit_radians_to_position(actuator, reply->position_rad);
-          item.velocity = mit_radians_to_position(actuator, reply->velocity_rad_s);
-          item.enabled = device->servo.enabled();
+          can_driver::merge(item, *update);
+          // MIT replies carry no enable state; the sim knows it.
+          if (actuator.protocol == Protocol::mit) item.enabled = device->servo.enabled();
           break;
         }
         case Protocol::cia402: {
@@ -413,8 +390,9 @@ std::vector<ActuatorFeedback> SimBackend::read_feedback() {
     bool any_cia402 = false;
     for (Device* device : bus->devices) {
       const ActuatorConfig& actuator = *device->config;
-      if (actuator.protocol == Protocol::odrive)
-        host_send_can(name, odrive::request_encoder_estimates(actuator.address));
+      if (can_driver::speaks(actuator.protocol))
+        for (const codec::CanFrame& frame : can_driver::feedback_request_frames(actuator))
+          host_send_can(name, frame);
       any_cia402 |= actuator.protocol == Protocol::cia402;
     }
     // A SYNC makes every drive send its TPDO (RPDOs stay as last sent).

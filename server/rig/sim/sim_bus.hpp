@@ -7,6 +7,7 @@
 #include <optional>
 #include <vector>
 
+#include "mocap/rig/can_protocol_driver.hpp"
 #include "mocap/rig/codec/can_frame.hpp"
 #include "mocap/rig/codec/cia402.hpp"
 #include "mocap/rig/codec/odrive_can.hpp"
@@ -19,7 +20,7 @@ namespace odrive = codec::odrive;
 namespace cia402 = codec::cia402;
 
 constexpr std::uint32_t kOdriveEstopRequested = 0x4000;  // axis error bit (firmware 0.5)
-constexpr std::uint32_t kMitReplyId = 0x000;             // MIT replies go to the host id
+constexpr std::uint32_t kMitReplyId = can_driver::kMitReplyId;
 
 // Device side of one actuator (what the firmware would hold).
 struct SimBackend::Device {

@@ -1,0 +1,263 @@
+#include "mocap/rig/socketcan/socketcan_backend.hpp"
+
+#include <sys/epoll.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <stdexcept>
+#include <utility>
+
+#include "mocap/rig/can_protocol_driver.hpp"
+#include "mocap/rig/rig_validation.hpp"
+#include "mocap/rig/socketcan/can_error.hpp"
+#include "mocap/rig/socketcan/can_socket.hpp"
+#include "mocap/rig/socketcan/tx_queue.hpp"
+
+namespace mocap::rig::socketcan {
+
+struct SocketCanBackend::Bus {
+  Bus(const TransportConfig* config, std::vector<std::size_t> members)
+      : transport(config), actuators(std::move(members)), queue(2 * actuators.size()) {}
+  const TransportConfig* transport;
+  std::vector<std::size_t> actuators;  // RigConfig indices on this bus
+  // Slots 0..n-1: setpoints; n..2n-1: feedback requests (both "only the newest matters").
+  TxQueue queue;
+  std::optional<CanSocket> socket;
+  bool faulted = false;
+  bool wants_writable = false;
+};
+
+SocketCanBackend::SocketCanBackend(RigConfig config) : config_(std::move(config)) {
+  validate_rig(config_);
+  std::map<std::string, std::vector<std::size_t>> members;
+  for (std::size_t i = 0; i < config_.actuators.size(); ++i) {
+    const ActuatorConfig& actuator = config_.actuators[i];
+    const TransportConfig& transport = config_.transport_of(actuator);
+    if (transport.kind != TransportKind::socketcan)
+      throw std::invalid_argument("socketcan backend: actuator '" + actuator.name +
+                                  "' is on transport '" + transport.name + "' of kind '" +
+                                  to_string(transport.kind) + "', not socketcan");
+    if (!can_driver::speaks(actuator.protocol))
+      throw std::invalid_argument("socketcan backend: actuator '" + actuator.name +
+                                  "' uses protocol '" + to_string(actuator.protocol) +
+                                  "'; this backend drives odrive and mit");
+    members[transport.name].push_back(i);
+  }
+  for (auto& [name, indices] : members)
+    buses_.push_back(std::make_unique<Bus>(&config_.transports.at(name), std::move(indices)));
+  feedback_.resize(config_.actuators.size());
+  for (std::size_t i = 0; i < feedback_.size(); ++i) feedback_[i].actuator = i;
+  feedback_time_.assign(config_.actuators.size(), std::chrono::nanoseconds{0});
+}
+
+SocketCanBackend::~SocketCanBackend() {
+  try {
+    close();
+  } catch (...) {
+    // Closing must not throw from a destructor; the drives' own timeouts take over.
+  }
+}
+
+void SocketCanBackend::require_open(const char* operation) const {
+  if (epoll_fd_ < 0)
+    throw std::logic_error(std::string("socketcan backend: ") + operation + " before open()");
+}
+
+void SocketCanBackend::open() {
+  if (epoll_fd_ >= 0) return;
+  epoll_fd_ = ::epoll_create1(EPOLL_CLOEXEC);
+  if (epoll_fd_ < 0)
+    throw std::runtime_error(std::string("socketcan backend: epoll_create1: ") +
+                             std::strerror(errno));
+  try {
+    for (std::size_t b = 0; b < buses_.size(); ++b) {
+      Bus& bus = *buses_[b];
+      bus.socket.emplace(bus.transport->interface);
+      bus.faulted = false;
+      epoll_event event{};
+      event.events = EPOLLIN;
+      event.data.u64 = b;
+      if (::epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, bus.socket->fd(), &event) < 0)
+        throw CanSocketError("CAN interface '" + bus.transport->interface +
+                             "': epoll_ctl: " + std::strerror(errno));
+    }
+  } catch (...) {
+    for (auto& bus : buses_) bus->socket.reset();
+    ::close(epoll_fd_);
+    epoll_fd_ = -1;
+    throw;
+  }
+}
+
+void SocketCanBackend::close() {
+  if (epoll_fd_ < 0) return;
+  // Leave the drives switched off; best effort, the bus may be gone.
+  for (auto& bus : buses_) {
+    if (!bus->socket) continue;
+    try {
+      bus->queue.drop_latest();
+      for (std::size_t index : bus->actuators)
+        for (const codec::CanFrame& frame : can_driver::disarm_frames(config_.actuators[index]))
+          bus->queue.push_control(frame);
+      flush(*bus);
+    } catch (const CanSocketError&) {
+    }
+    bus->socket.reset();
+  }
+  ::close(epoll_fd_);
+  epoll_fd_ = -1;
+}
+
+void SocketCanBackend::flush(Bus& bus) {
+  if (!bus.socket) return;
+  std::size_t full = 0;
+  statistics_.frames_sent += bus.queue.flush([&](const codec::CanFrame& frame) {
+    const SendStatus status = bus.socket->send(frame);
+    if (status == SendStatus::queue_full) ++full;
+    return status;
+  });
+  statistics_.tx_queue_full += full;
+  // EAGAIN clears when the socket becomes writable; ENOBUFS only by retrying (service()).
+  const bool backlog = !bus.queue.empty();
+  if (backlog != bus.wants_writable) {
+    epoll_event event{};
+    event.events = EPOLLIN | (backlog ? EPOLLOUT : 0u);
+    for (std::size_t b = 0; b < buses_.size(); ++b)
+      if (buses_[b].get() == &bus) event.data.u64 = b;
+    if (::epoll_ctl(epoll_fd_, EPOLL_CTL_MOD, bus.socket->fd(), &event) == 0)
+      bus.wants_writable = backlog;
+  }
+}
+
+void SocketCanBackend::send_control(Bus& bus, const std::vector<codec::CanFrame>& frames) {
+  for (const codec::CanFrame& frame : frames) bus.queue.push_control(frame);
+}
+
+void SocketCanBackend::arm() {
+  require_open("arm");
+  for (auto& bus : buses_) {
+    if (bus->faulted) {
+      faults_.push_back({BackendFault::kWholeRig, "CAN interface '" + bus->transport->interface +
+                                                      "': not arming a faulted bus (reopen it)"});
+      continue;
+    }
+    for (std::size_t index : bus->actuators)
+      send_control(*bus, can_driver::arm_frames(config_.actuators[index]));
+    flush(*bus);
+  }
+}
+
+void SocketCanBackend::disarm() {
+  require_open("disarm");
+  for (auto& bus : buses_) {
+    bus->queue.drop_latest();
+    for (std::size_t index : bus->actuators)
+      send_control(*bus, can_driver::disarm_frames(config_.actuators[index]));
+    flush(*bus);
+  }
+}
+
+void SocketCanBackend::estop() {
+  require_open("estop");
+  for (auto& bus : buses_) {
+    // Stale motion must never follow a stop, and the stop goes ahead of anything queued.
+    bus->queue.drop_latest();
+    for (std::size_t index : bus->actuators)
+      send_control(*bus, can_driver::estop_frames(config_.actuators[index]));
+    flush(*bus);
+  }
+}
+
+void SocketCanBackend::send_setpoints(std::span<const ActuatorSetpoint> setpoints) {
+  require_open("send_setpoints");
+  if (setpoints.size() != config_.actuators.size())
+    throw std::invalid_argument("socketcan backend: got " + std::to_string(setpoints.size()) +
+                                " setpoints for " + std::to_string(config_.actuators.size()) +
+                                " actuators");
+  for (auto& bus : buses_) {
+    if (bus->faulted) continue;  // stopped: the fault was reported when it happened
+    const std::uint64_t before = bus->queue.superseded();
+    for (std::size_t slot = 0; slot < bus->actuators.size(); ++slot) {
+      const std::size_t index = bus->actuators[slot];
+      bus->queue.put_latest(
+          slot, can_driver::setpoint_frame(config_, config_.actuators[index], setpoints[index]));
+    }
+    statistics_.setpoints_superseded += bus->queue.superseded() - before;
+    flush(*bus);
+  }
+}
+
+void SocketCanBackend::drain(Bus& bus) {
+  if (!bus.socket) return;
+  while (auto received = bus.socket->receive()) {
+    ++statistics_.frames_received;
+    if (received->kind == ReceivedFrame::Kind::error) {
+      ++statistics_.error_frames;
+      const CanErrorReport report = decode_error_frame(received->raw_id, received->error_data);
+      faults_.push_back({BackendFault::kWholeRig, "CAN interface '" + bus.transport->interface +
+                                                      "': " + report.description +
+                                                      (report.fatal ? " (motion stopped)" : "")});
+      if (report.fatal) {
+        bus.faulted = true;
+        bus.queue.drop_latest();
+      }
+      continue;
+    }
+    if (received->kind != ReceivedFrame::Kind::data) continue;
+    for (std::size_t index : bus.actuators) {
+      const ActuatorConfig& actuator = config_.actuators[index];
+      auto update = can_driver::decode_feedback(config_, actuator, received->frame);
+      if (!update) continue;
+      can_driver::merge(feedback_[index], *update);
+      // MIT replies carry no enable state: a motor answering is one in motor mode.
+      if (actuator.protocol == Protocol::mit) feedback_[index].enabled = true;
+      feedback_time_[index] = received->kernel_time;
+    }
+  }
+}
+
+void SocketCanBackend::service(std::chrono::milliseconds timeout) {
+  require_open("service");
+  epoll_event events[8];
+  const int ready = ::epoll_wait(epoll_fd_, events, 8, static_cast<int>(timeout.count()));
+  if (ready < 0 && errno != EINTR)
+    throw std::runtime_error(std::string("socketcan backend: epoll_wait: ") + std::strerror(errno));
+  for (auto& bus : buses_) {
+    drain(*bus);
+    if (!bus->queue.empty()) flush(*bus);
+  }
+}
+
+std::vector<ActuatorFeedback> SocketCanBackend::read_feedback() {
+  require_open("read_feedback");
+  for (auto& bus : buses_) {
+    drain(*bus);
+    if (bus->faulted) continue;
+    for (std::size_t slot = 0; slot < bus->actuators.size(); ++slot)
+      for (const codec::CanFrame& frame :
+           can_driver::feedback_request_frames(config_.actuators[bus->actuators[slot]]))
+        bus->queue.put_latest(bus->actuators.size() + slot, frame);
+    flush(*bus);
+  }
+  for (const ActuatorFeedback& item : feedback_)
+    if (item.device_error != 0) {
+      char code[16];
+      std::snprintf(code, sizeof code, "%X", item.device_error);
+      faults_.push_back({item.actuator, "actuator '" + config_.actuators[item.actuator].name +
+                                            "' reports device error 0x" + code});
+    }
+  return feedback_;
+}
+
+std::vector<BackendFault> SocketCanBackend::poll_faults() { return std::exchange(faults_, {}); }
+
+BackendStatistics SocketCanBackend::statistics() const { return statistics_; }
+
+std::chrono::nanoseconds SocketCanBackend::last_feedback_time(std::size_t actuator) const {
+  return feedback_time_.at(actuator);
+}
+
+}  // namespace mocap::rig::socketcan

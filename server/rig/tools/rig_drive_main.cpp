@@ -1,0 +1,250 @@
+// mocap-rig-drive: drives a rig file's CAN actuators from a synthetic sine trajectory through
+// the SafetyEnvelope and the SocketCAN backend, at the rig's update rate. Test program for
+// the backend on vcan/real buses (the daemon does this from motion data later). Can trigger
+// an e-stop or stop the poses (watchdog) at a given time, logs every tick's command, and
+// measures period jitter and missed periods.
+
+#include <time.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <optional>
+#include <set>
+#include <thread>
+
+#include "mocap/rig/actuator_backend.hpp"
+#include "mocap/rig/safety_envelope.hpp"
+#include "mocap/rig/socketcan/socketcan_backend.hpp"
+#include "rig_tool_common.hpp"
+#include "sine_trajectory.hpp"
+
+namespace {
+
+using namespace mocap::rig;
+
+struct DriveOptions {
+  std::string rig_file, interface, log_file;
+  double duration_s = 2.0;
+  double rate_hz = 0.0;  // 0: the rig file's update rate
+  double amplitude = 0.6;
+  double frequency_hz = 1.0;
+  double estop_at_s = -1.0;
+  double stop_poses_at_s = -1.0;
+  double settle_s = 0.5;
+};
+
+std::int64_t monotonic_ns() {
+  timespec now{};
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  return static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
+}
+
+void sleep_until_ns(std::int64_t deadline) {
+  timespec when{static_cast<time_t>(deadline / 1'000'000'000),
+                static_cast<long>(deadline % 1'000'000'000)};
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &when, nullptr) == EINTR) {
+  }
+}
+
+const char* command_name(CommandKind kind) {
+  switch (kind) {
+    case CommandKind::none:
+      return "none";
+    case CommandKind::motion:
+      return "motion";
+    case CommandKind::disable:
+      return "disable";
+    case CommandKind::estop:
+      return "estop";
+  }
+  return "?";
+}
+
+double percentile(std::vector<double> values, double fraction) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const auto index = static_cast<std::size_t>(std::ceil(fraction * values.size())) - 1;
+  return values[std::min(index, values.size() - 1)];
+}
+
+int run(const DriveOptions& options) {
+  RigConfig config = tools::load_rig_for_interface(options.rig_file, options.interface);
+  if (options.rate_hz > 0.0) {
+    // Keep the watchdog timeout in seconds when the rate changes.
+    const double timeout_s = config.watchdog_timeout_s();
+    config.update_rate_hz = options.rate_hz;
+    config.watchdog_periods =
+        std::max(1, static_cast<int>(std::lround(timeout_s * options.rate_hz)));
+  }
+  const std::size_t count = config.actuators.size();
+  const double period_s = 1.0 / config.update_rate_hz;
+  const auto period_ns = static_cast<std::int64_t>(std::llround(period_s * 1e9));
+  const tools::SineTrajectory sine(config, options.amplitude, options.frequency_hz);
+
+  std::FILE* log = options.log_file.empty() ? nullptr : std::fopen(options.log_file.c_str(), "w");
+  if (!options.log_file.empty() && log == nullptr)
+    throw std::runtime_error("cannot write the log file " + options.log_file);
+  auto log_line = [&](const char* format, auto... values) {
+    if (log != nullptr) std::fprintf(log, format, values...);
+  };
+  log_line("rig %s %zu %.17g\n", config.name.c_str(), count, config.update_rate_hz);
+  for (std::size_t i = 0; i < count; ++i)
+    log_line("sine %zu %.17g %.17g %.17g\n", i, sine.axes()[i].center, sine.axes()[i].amplitude,
+             options.frequency_hz);
+
+  socketcan::SocketCanBackend backend(config);
+  backend.open();
+  std::set<std::string> reported;
+  auto report_faults = [&] {
+    for (const BackendFault& fault : backend.poll_faults())
+      if (reported.insert(fault.message).second)
+        std::fprintf(stderr, "mocap-rig-drive: fault: %s\n", fault.message.c_str());
+  };
+
+  // Start from where the devices say they are (ODrive answers requests, MIT only commands).
+  std::vector<ActuatorFeedback> feedback;
+  const std::int64_t settle_end =
+      monotonic_ns() + static_cast<std::int64_t>(options.settle_s * 1e9);
+  while (monotonic_ns() < settle_end) {
+    feedback = backend.read_feedback();
+    if (std::all_of(feedback.begin(), feedback.end(),
+                    [](const ActuatorFeedback& item) { return item.position.has_value(); }))
+      break;
+    backend.service(std::chrono::milliseconds(10));
+  }
+  SafetyEnvelope envelope(config);
+  if (!envelope.arm(reported_positions(feedback, count))) {
+    report_faults();
+    throw std::runtime_error("the safety envelope refused to arm (a device is outside its limits)");
+  }
+  backend.arm();
+  log_line("armed\n");
+
+  const auto ticks = static_cast<std::int64_t>(std::llround(options.duration_s / period_s));
+  std::vector<double> jitter_us;
+  jitter_us.reserve(static_cast<std::size_t>(ticks));
+  std::int64_t missed = 0;
+  EnvelopeState last_state = envelope.state();
+  bool estop_sent = false, poses_stopped = false;
+  std::optional<double> sine_start_s;
+  std::int64_t next = monotonic_ns() + period_ns;
+  std::int64_t last_wake = 0;
+  for (std::int64_t tick = 0; tick < ticks && !tools::stop_requested; ++tick) {
+    const double t = static_cast<double>(tick) * period_s;
+    if (options.estop_at_s >= 0.0 && t >= options.estop_at_s && !estop_sent) {
+      envelope.estop();
+      estop_sent = true;
+      log_line("estop-requested %.6f\n", t);
+    }
+    if (options.stop_poses_at_s >= 0.0 && t >= options.stop_poses_at_s) {
+      if (!poses_stopped) log_line("poses-stopped %.6f\n", t);
+      poses_stopped = true;
+    } else {
+      // The sine starts once soft start has brought the rig to its first pose (the centre),
+      // so tracking begins at rest instead of chasing a sine that ran on meanwhile.
+      envelope.submit_pose(sine.source_values(sine_start_s ? t - *sine_start_s : 0.0));
+    }
+    const EnvelopeOutput out = envelope.tick(period_s);
+    apply(out, backend);
+    log_line("tick %.6f %s", t, command_name(out.command));
+    for (const ActuatorSetpoint& setpoint : out.setpoints)
+      log_line(" %.17g %.17g", setpoint.position, setpoint.velocity);
+    log_line("\n");
+    if (envelope.state() != last_state) {
+      last_state = envelope.state();
+      log_line("state %.6f %s\n", t, to_string(last_state));
+      if (last_state == EnvelopeState::tracking && !sine_start_s) {
+        sine_start_s = t + period_s;
+        log_line("sine-start %.17g\n", *sine_start_s);
+      }
+    }
+    backend.read_feedback();
+    report_faults();
+
+    backend.service(std::chrono::milliseconds(0));
+    sleep_until_ns(next);
+    const std::int64_t woke = monotonic_ns();
+    if (last_wake != 0)
+      jitter_us.push_back(std::abs(static_cast<double>(woke - last_wake - period_ns)) / 1e3);
+    last_wake = woke;
+    next += period_ns;
+    // Woke a whole period late: that period's command never went out on time. Resynchronise
+    // instead of sending a burst of catch-up ticks.
+    if (woke > next) {
+      missed += (woke - next) / period_ns + 1;
+      next = woke + period_ns;
+      last_wake = 0;
+    }
+  }
+  if (!estop_sent && envelope.state() != EnvelopeState::watchdog_disabled) {
+    envelope.disarm();
+    apply(envelope.tick(period_s), backend);
+    log_line("disarmed\n");
+  }
+  backend.service(std::chrono::milliseconds(20));
+  report_faults();
+  // Every actuator answered at some point, and each answer carries the kernel's receive time
+  // (SO_TIMESTAMPNS, CLOCK_REALTIME): a stamp far from now means the option did not work.
+  const auto realtime_now = std::chrono::system_clock::now().time_since_epoch();
+  std::size_t stamped = 0;
+  for (std::size_t i = 0; i < count; ++i) {
+    const auto age = realtime_now - backend.last_feedback_time(i);
+    if (backend.last_feedback_time(i).count() > 0 && age >= std::chrono::seconds(-1) &&
+        age < std::chrono::minutes(5))
+      ++stamped;
+  }
+  const socketcan::BackendStatistics stats = backend.statistics();
+  backend.close();
+  if (log != nullptr) std::fclose(log);
+  std::printf(
+      "mocap-rig-drive: rig '%s', %zu actuators at %.0f Hz for %.2f s: %lld ticks, %lld missed "
+      "periods, period jitter p50 %.1f us, p99 %.1f us, max %.1f us; frames sent %llu, received "
+      "%llu, tx-queue-full %llu, superseded %llu, error frames %llu; final state %s\n",
+      config.name.c_str(), count, config.update_rate_hz, options.duration_s,
+      static_cast<long long>(ticks), static_cast<long long>(missed), percentile(jitter_us, 0.5),
+      percentile(jitter_us, 0.99), percentile(jitter_us, 1.0),
+      static_cast<unsigned long long>(stats.frames_sent),
+      static_cast<unsigned long long>(stats.frames_received),
+      static_cast<unsigned long long>(stats.tx_queue_full),
+      static_cast<unsigned long long>(stats.setpoints_superseded),
+      static_cast<unsigned long long>(stats.error_frames), to_string(envelope.state()));
+  std::printf("mocap-rig-drive: kernel-timestamped feedback from %zu of %zu actuators\n", stamped,
+              count);
+  return stamped == count ? 0 : 3;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Drives a rig file's CAN actuators along a sine through the safety envelope"};
+  DriveOptions options;
+  app.add_option("--rig", options.rig_file, "Rig file (TOML)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--interface", options.interface,
+                 "CAN interface to use instead of the rig file's");
+  app.add_option("--duration", options.duration_s, "Seconds of ticks")->check(CLI::PositiveNumber);
+  app.add_option("--rate", options.rate_hz, "Tick rate in Hz (default: the rig file's)");
+  app.add_option("--amplitude", options.amplitude, "Sine amplitude, fraction of half range")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--frequency", options.frequency_hz, "Sine frequency in Hz")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--estop-at", options.estop_at_s, "E-stop at this time (s)");
+  app.add_option("--stop-poses-at", options.stop_poses_at_s,
+                 "Stop submitting poses at this time (s): the watchdog must stop the rig");
+  app.add_option("--settle", options.settle_s,
+                 "Seconds to wait for device positions before arming");
+  app.add_option("--log", options.log_file, "Write every tick's command to this file");
+  CLI11_PARSE(app, argc, argv);
+  tools::install_stop_signals();
+  try {
+    return run(options);
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "mocap-rig-drive: %s\n", error.what());
+    return 1;
+  }
+}

@@ -1,0 +1,394 @@
+// mocap-vm-candump-check: checks a `candump -L` log of a mocap-rig-drive run against the
+// drive's own tick log and the rig file. Asserts, per actuator: the arm sequence precedes
+// motion; every setpoint frame on the bus is byte-for-byte a commanded envelope setpoint (in
+// order, none invented) and decodes inside the limits; the commands follow the sine; an
+// e-stop reaches the bus (ODrive Estop / MIT exit) with no motion after it; a watchdog trip
+// brings the axis to rest (hold) or home, then disables it. Exit 0 when everything holds.
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numbers>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "mocap/rig/can_protocol_driver.hpp"
+#include "mocap/rig/codec/mit_can.hpp"
+#include "mocap/rig/codec/odrive_can.hpp"
+#include "mocap/rig/rig_file.hpp"
+#include "mocap/rig/setpoint_encoding.hpp"
+
+namespace {
+
+using namespace mocap::rig;
+namespace odrive = codec::odrive;
+namespace mit = codec::mit;
+
+struct LoggedTick {
+  double t = 0.0;
+  std::string command;
+  std::vector<ActuatorSetpoint> setpoints;
+};
+
+struct DriveLog {
+  std::vector<LoggedTick> ticks;
+  std::vector<std::pair<double, double>> sine;  // center, amplitude per actuator
+  double frequency_hz = 0.0;
+  std::optional<double> estop_at, poses_stopped_at, sine_start;
+  std::vector<std::string> states;
+};
+
+DriveLog read_drive_log(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read drive log " + path);
+  DriveLog log;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream words(line);
+    std::string kind;
+    words >> kind;
+    if (kind == "tick") {
+      LoggedTick tick;
+      words >> tick.t >> tick.command;
+      ActuatorSetpoint setpoint;
+      while (words >> setpoint.position >> setpoint.velocity) tick.setpoints.push_back(setpoint);
+      log.ticks.push_back(tick);
+    } else if (kind == "sine") {
+      std::size_t index = 0;
+      double center = 0, amplitude = 0;
+      words >> index >> center >> amplitude >> log.frequency_hz;
+      log.sine.emplace_back(center, amplitude);
+    } else if (kind == "estop-requested") {
+      double t = 0;
+      words >> t;
+      log.estop_at = t;
+    } else if (kind == "poses-stopped") {
+      double t = 0;
+      words >> t;
+      log.poses_stopped_at = t;
+    } else if (kind == "state") {
+      double t = 0;
+      std::string state;
+      words >> t >> state;
+      log.states.push_back(state);
+    } else if (kind == "sine-start") {
+      double t = 0;
+      words >> t;
+      log.sine_start = t;
+    }
+  }
+  return log;
+}
+
+// One line of `candump -L`: "(seconds) iface ID#DATA" or "ID#R" for remote frames.
+std::optional<codec::CanFrame> parse_candump_line(const std::string& line) {
+  const auto hash = line.find('#');
+  const auto space = line.rfind(' ', hash);
+  if (hash == std::string::npos || space == std::string::npos) return std::nullopt;
+  const std::string id_text = line.substr(space + 1, hash - space - 1);
+  if (id_text.size() != 3) return std::nullopt;  // extended or error frames: not ours
+  codec::CanFrame frame;
+  frame.id = static_cast<std::uint32_t>(std::stoul(id_text, nullptr, 16));
+  std::string data = line.substr(hash + 1);
+  while (!data.empty() && std::isspace(static_cast<unsigned char>(data.back()))) data.pop_back();
+  if (!data.empty() && (data[0] == 'R' || data[0] == 'r')) {
+    frame.remote = true;
+    frame.length = data.size() > 1 ? static_cast<std::uint8_t>(std::stoi(data.substr(1))) : 0;
+    return frame;
+  }
+  if (data.size() % 2 != 0 || data.size() > 16) return std::nullopt;
+  frame.length = static_cast<std::uint8_t>(data.size() / 2);
+  for (std::size_t i = 0; i < frame.length; ++i)
+    frame.data[i] = static_cast<std::uint8_t>(std::stoul(data.substr(2 * i, 2), nullptr, 16));
+  return frame;
+}
+
+enum class BusEvent { arm, motion, disable, estop, request, device_reply, device_heartbeat };
+struct ActuatorEvent {
+  BusEvent kind;
+  codec::CanFrame frame;
+  double position = 0.0;  // motion: decoded position (actuator units)
+  bool device_enabled = false;
+  std::uint32_t device_error = 0;
+};
+
+// What a bus frame means for one actuator (nullopt: not about it).
+std::optional<ActuatorEvent> classify(const RigConfig& config, const ActuatorConfig& actuator,
+                                      const codec::CanFrame& frame) {
+  ActuatorEvent event{BusEvent::request, frame};
+  if (actuator.protocol == Protocol::odrive) {
+    if (odrive::node_of(frame.id) != actuator.address) return std::nullopt;
+    switch (odrive::command_of(frame.id)) {
+      case odrive::Command::set_input_pos: {
+        auto input = odrive::decode_set_input_pos(frame);
+        if (!input) return std::nullopt;
+        event.kind = BusEvent::motion;
+        event.position = odrive_turns_to_position(actuator, input->position_turns);
+        return event;
+      }
+      case odrive::Command::estop:
+        event.kind = BusEvent::estop;
+        return event;
+      case odrive::Command::set_axis_state: {
+        auto state = odrive::decode_set_axis_state(frame);
+        if (!state) return std::nullopt;
+        event.kind = *state == odrive::AxisState::idle ? BusEvent::disable : BusEvent::arm;
+        return event;
+      }
+      case odrive::Command::clear_errors:
+      case odrive::Command::set_controller_mode:
+        event.kind = BusEvent::arm;
+        return event;
+      case odrive::Command::get_encoder_estimates:
+        event.kind = frame.remote ? BusEvent::request : BusEvent::device_reply;
+        return event;
+      case odrive::Command::heartbeat: {
+        auto beat = odrive::decode_heartbeat(frame);
+        if (!beat) return std::nullopt;
+        event.kind = BusEvent::device_heartbeat;
+        event.device_enabled = beat->axis_state == odrive::AxisState::closed_loop_control;
+        event.device_error = beat->axis_error;
+        return event;
+      }
+    }
+    return std::nullopt;
+  }
+  if (frame.id == can_driver::kMitReplyId && frame.length == 6) {
+    auto reply = mit::decode_reply(frame, config.mit_model_of(actuator));
+    if (!reply || reply->motor_id != actuator.address) return std::nullopt;
+    event.kind = BusEvent::device_reply;
+    return event;
+  }
+  if (frame.id != static_cast<std::uint32_t>(actuator.address) || frame.length != 8)
+    return std::nullopt;
+  switch (mit::special_of(frame)) {
+    case mit::Special::enter:
+      event.kind = BusEvent::arm;
+      return event;
+    case mit::Special::exit:
+      // The same frame disarms and e-stops an MIT motor; the caller tells them apart.
+      event.kind = BusEvent::disable;
+      return event;
+    case mit::Special::zero:
+      return std::nullopt;
+    case mit::Special::none: {
+      auto command = mit::decode_command(frame, config.mit_model_of(actuator));
+      if (!command) return std::nullopt;
+      event.kind = BusEvent::motion;
+      event.position = mit_radians_to_position(actuator, command->position_rad);
+      return event;
+    }
+  }
+  return std::nullopt;
+}
+
+struct Checker {
+  std::vector<std::string> failures;
+  void expect(bool ok, const std::string& what) {
+    if (!ok) failures.push_back(what);
+  }
+};
+
+std::string fmt(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", value);
+  return text;
+}
+
+void check_actuator(const RigConfig& config, std::size_t index, const DriveLog& log,
+                    const std::vector<codec::CanFrame>& bus, Checker& check) {
+  const ActuatorConfig& actuator = config.actuators[index];
+  const std::string who = "actuator '" + actuator.name + "': ";
+  std::vector<ActuatorEvent> events;
+  for (const codec::CanFrame& frame : bus)
+    if (auto event = classify(config, actuator, frame)) events.push_back(*event);
+
+  // Commanded motion frames, in order.
+  std::vector<codec::CanFrame> commanded;
+  std::vector<double> commanded_t;
+  for (const LoggedTick& tick : log.ticks)
+    if (tick.command == "motion" && index < tick.setpoints.size()) {
+      commanded.push_back(can_driver::setpoint_frame(config, actuator, tick.setpoints[index]));
+      commanded_t.push_back(tick.t);
+    }
+
+  std::size_t first_motion = events.size(), last_motion = 0, motion_count = 0, matched = 0;
+  std::size_t cursor = 0;
+  bool unmatched_reported = false, limits_reported = false;
+  double min_seen = INFINITY, max_seen = -INFINITY;
+  for (std::size_t e = 0; e < events.size(); ++e) {
+    if (events[e].kind != BusEvent::motion) continue;
+    if (first_motion == events.size()) first_motion = e;
+    last_motion = e;
+    ++motion_count;
+    const double position = events[e].position;
+    min_seen = std::min(min_seen, position);
+    max_seen = std::max(max_seen, position);
+    if (!(position >= actuator.min_position && position <= actuator.max_position) &&
+        !limits_reported) {
+      check.expect(false, who + "bus position " + fmt(position) + " outside [" +
+                              fmt(actuator.min_position) + ", " + fmt(actuator.max_position) + "]");
+      limits_reported = true;
+    }
+    // Setpoints may be superseded (never sent) but never invented or reordered.
+    while (cursor < commanded.size() && !(commanded[cursor] == events[e].frame)) ++cursor;
+    if (cursor < commanded.size()) {
+      ++matched;
+      ++cursor;
+    } else if (!unmatched_reported) {
+      check.expect(false, who + "a setpoint frame on the bus is not (in order) a commanded one");
+      unmatched_reported = true;
+    }
+  }
+  check.expect(motion_count > 0, who + "no setpoint frame on the bus");
+  check.expect(matched * 10 >= commanded.size() * 9, who + "only " + std::to_string(matched) +
+                                                         " of " + std::to_string(commanded.size()) +
+                                                         " commanded setpoints reached the bus");
+  if (motion_count == 0) return;
+
+  bool armed_first = false;
+  for (std::size_t e = 0; e < first_motion; ++e) armed_first |= events[e].kind == BusEvent::arm;
+  check.expect(armed_first, who + "no arm frame before the first setpoint");
+
+  bool device_answered = false;
+  for (const ActuatorEvent& event : events) device_answered |= event.kind == BusEvent::device_reply;
+  check.expect(device_answered, who + "the simulated device never answered");
+
+  // The commands follow the sine once it runs (past the initial acceleration).
+  const auto [center, amplitude] = log.sine.at(index);
+  if (log.sine_start) {
+    const double period = log.ticks.size() > 1 ? log.ticks[1].t - log.ticks[0].t : 0.0;
+    const double peak_velocity = 2.0 * std::numbers::pi * log.frequency_hz * amplitude;
+    // The limiter always keeps the ability to stop at the current target, so it trails a
+    // moving target by up to v²/2a; plus a few periods of travel and the deadband.
+    const double tolerance = peak_velocity * peak_velocity / (2.0 * actuator.max_acceleration) +
+                             3.0 * actuator.max_velocity * period + actuator.deadband +
+                             0.01 * amplitude + 1e-6;
+    const double settle = *log.sine_start + 2.0 * peak_velocity / actuator.max_acceleration + 0.05;
+    const double stop_t =
+        std::min(log.estop_at.value_or(INFINITY), log.poses_stopped_at.value_or(INFINITY));
+    double worst = 0.0, worst_t = 0.0, worst_expected = 0.0, worst_commanded = 0.0;
+    std::size_t compared = 0;
+    for (const LoggedTick& tick : log.ticks) {
+      if (tick.command != "motion" || tick.t < settle || tick.t >= stop_t) continue;
+      const double expected =
+          center + amplitude * std::sin(2.0 * std::numbers::pi * log.frequency_hz *
+                                        (tick.t - *log.sine_start));
+      const double error = std::abs(tick.setpoints[index].position - expected);
+      if (error > worst) {
+        worst = error;
+        worst_t = tick.t;
+        worst_expected = expected;
+        worst_commanded = tick.setpoints[index].position;
+      }
+      ++compared;
+    }
+    check.expect(compared > 10,
+                 who + "too few tracking ticks to compare (" + std::to_string(compared) + ")");
+    check.expect(worst <= tolerance, who + "commands leave the sine by " + fmt(worst) +
+                                         " (tolerance " + fmt(tolerance) +
+                                         ") at t=" + fmt(worst_t) + ": commanded " +
+                                         fmt(worst_commanded) + ", sine " + fmt(worst_expected));
+    check.expect(max_seen - min_seen >= 0.5 * amplitude, who + "bus positions span only " +
+                                                             fmt(max_seen - min_seen) +
+                                                             " for amplitude " + fmt(amplitude));
+  } else {
+    check.expect(false, who + "the envelope never reached tracking (no sine-start)");
+  }
+
+  const bool mit_motor = actuator.protocol == Protocol::mit;
+  auto is_stop = [&](BusEvent kind) {
+    return mit_motor ? kind == BusEvent::disable : kind == BusEvent::estop;
+  };
+  if (log.estop_at) {
+    std::size_t stop = events.size();
+    for (std::size_t e = 0; e < events.size(); ++e)
+      if (is_stop(events[e].kind) && e > first_motion) {
+        stop = e;
+        break;
+      }
+    check.expect(stop < events.size(), who + "no e-stop frame reached the bus");
+    check.expect(stop == events.size() || last_motion < stop,
+                 who + "setpoint frames after the e-stop");
+    if (!mit_motor && stop < events.size()) {
+      bool idle_after = false;
+      for (std::size_t e = stop; e < events.size(); ++e)
+        if (events[e].kind == BusEvent::device_heartbeat) {
+          idle_after = !events[e].device_enabled && events[e].device_error != 0;
+          break;
+        }
+      check.expect(idle_after, who + "no heartbeat reporting the device stopped after e-stop");
+    }
+  }
+  if (log.poses_stopped_at) {
+    // (watchdog_stopping may last no tick at all: without new poses the axes already came to
+    // rest at the last target before the timeout.)
+    bool disabled = false;
+    for (const std::string& state : log.states) disabled |= state == "watchdog_disabled";
+    check.expect(disabled, who + "the envelope never reached watchdog_disabled");
+    std::size_t disable = events.size();
+    for (std::size_t e = first_motion; e < events.size(); ++e)
+      if (events[e].kind == BusEvent::disable) {
+        disable = e;
+        break;
+      }
+    check.expect(disable < events.size(), who + "no disable frame after the watchdog trip");
+    check.expect(disable == events.size() || last_motion < disable,
+                 who + "setpoint frames after the watchdog disable");
+    // At rest before disabling: the last two commands agree.
+    std::vector<double> tail;
+    for (std::size_t e = 0; e < events.size() && e < disable; ++e)
+      if (events[e].kind == BusEvent::motion) tail.push_back(events[e].position);
+    if (tail.size() >= 2) {
+      const double step = std::abs(tail[tail.size() - 1] - tail[tail.size() - 2]);
+      check.expect(step <= 1e-3 * (actuator.max_position - actuator.min_position),
+                   who + "still moving (" + fmt(step) + " per tick) when disabled");
+      if (config.watchdog_action == WatchdogAction::home)
+        check.expect(
+            std::abs(tail.back() - actuator.home_position) <=
+                actuator.deadband + 1e-3 * (actuator.max_position - actuator.min_position),
+            who + "stopped at " + fmt(tail.back()) + ", not home " + fmt(actuator.home_position));
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Checks a candump -L log of a mocap-rig-drive run"};
+  std::string rig_file, candump_file, drive_log_file, name = "run";
+  app.add_option("--rig", rig_file, "Rig file")->required()->check(CLI::ExistingFile);
+  app.add_option("--candump", candump_file, "candump -L log")->required()->check(CLI::ExistingFile);
+  app.add_option("--drive-log", drive_log_file, "mocap-rig-drive --log output")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--name", name, "Name printed with the verdict");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const RigConfig config = load_rig_file(rig_file);
+    const DriveLog log = read_drive_log(drive_log_file);
+    std::vector<codec::CanFrame> bus;
+    std::ifstream in(candump_file);
+    std::string line;
+    while (std::getline(in, line))
+      if (auto frame = parse_candump_line(line)) bus.push_back(*frame);
+    Checker check;
+    check.expect(!bus.empty(), "the candump log is empty");
+    check.expect(log.sine.size() == config.actuators.size(), "drive log does not match the rig");
+    if (check.failures.empty())
+      for (std::size_t i = 0; i < config.actuators.size(); ++i)
+        check_actuator(config, i, log, bus, check);
+    for (const std::string& failure : check.failures)
+      std::printf("candump-check: %s: FAIL: %s\n", name.c_str(), failure.c_str());
+    if (!check.failures.empty()) return 1;
+    std::printf("candump-check: %s: PASS (%zu frames, %zu ticks)\n", name.c_str(), bus.size(),
+                log.ticks.size());
+    return 0;
+  } catch (const std::exception& error) {
+    std::printf("candump-check: %s: FAIL: %s\n", name.c_str(), error.what());
+    return 1;
+  }
+}
