@@ -30,5 +30,8 @@ Command add_fk_command(CLI::App& parent);
 Command add_sample_command(CLI::App& parent);
 Command add_synth_command(CLI::App& parent);
 Command add_play_command(CLI::App& parent);
+Command add_fit_command(CLI::App& parent);
+Command add_loop_command(CLI::App& parent);
+Command add_plot_command(CLI::App& parent);
 
 }  // namespace mocap::cli

@@ -19,8 +19,9 @@ int run(int argc, char** argv) {
   app.set_help_all_flag("--help-all", "Print help for every subcommand");
 
   const std::vector<Command> commands{add_inspect_command(app), add_fk_command(app),
-                                      add_sample_command(app), add_synth_command(app),
-                                      add_play_command(app)};
+                                      add_sample_command(app),  add_synth_command(app),
+                                      add_play_command(app),    add_fit_command(app),
+                                      add_loop_command(app),    add_plot_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,5 +1,10 @@
 #include "pose_sampler.hpp"
 
+#include <limits>
+#include <stdexcept>
+#include <vector>
+
+#include "clip_building.hpp"
 #include "command.hpp"
 #include "pose_evaluator.hpp"
 
@@ -23,16 +28,95 @@ class RawPoseSampler final : public PoseSampler {
   PoseEvaluator evaluator_;
 };
 
+// World poses from the local poses a sample job of a fitted or looped clip writes.
+class JobPoseEvaluator {
+ public:
+  explicit JobPoseEvaluator(const motion::Skeleton& skeleton)
+      : skeleton_(&skeleton), local_(skeleton.bone_count()), world_(skeleton.bone_count()) {}
+  // Not copyable: a copy would point at the original's skeleton.
+  JobPoseEvaluator(const JobPoseEvaluator&) = delete;
+  JobPoseEvaluator& operator=(const JobPoseEvaluator&) = delete;
+
+  // `Job` is FittedSampleJob or LoopSampleJob.
+  template <typename Job, typename Clip>
+  std::span<const motion::WorldPose> run(const Clip& clip, double time) {
+    const Job job{.clip = &clip, .time = time, .output = local_};
+    if (!job.Run()) throw std::runtime_error("sample job rejected its inputs");
+    const motion::LocalToWorldJob fk{.skeleton = skeleton_, .input = local_, .output = world_};
+    if (!fk.Run()) throw std::runtime_error("LocalToWorldJob rejected its inputs");
+    return world_;
+  }
+
+ private:
+  const motion::Skeleton* skeleton_;
+  std::vector<motion::LocalPose> local_;
+  std::vector<motion::WorldPose> world_;
+};
+
+// One cubic B-spline per channel, fitted within a world-space tolerance (FittedClip).
+// Members in this order: the evaluator points into fitted_'s own skeleton.
+class FittedPoseSampler final : public PoseSampler {
+ public:
+  explicit FittedPoseSampler(motion::FittedClip fitted)
+      : fitted_(std::move(fitted)), evaluator_(fitted_.skeleton()) {}
+  double begin_time() const override { return 0.0; }
+  double end_time() const override { return fitted_.duration(); }
+  std::span<const motion::WorldPose> sample(double time) override {
+    return evaluator_.run<motion::FittedSampleJob>(fitted_, time);
+  }
+
+ private:
+  motion::FittedClip fitted_;
+  JobPoseEvaluator evaluator_;
+};
+
+// A seamless travelling loop: t = 0 is the start of the cycle, any later time is valid.
+class LoopPoseSampler final : public PoseSampler {
+ public:
+  explicit LoopPoseSampler(motion::LoopClip loop)
+      : loop_(std::move(loop)), evaluator_(loop_.skeleton()) {}
+  double begin_time() const override { return 0.0; }
+  double end_time() const override { return std::numeric_limits<double>::infinity(); }
+  std::span<const motion::WorldPose> sample(double time) override {
+    return evaluator_.run<motion::LoopSampleJob>(loop_, time);
+  }
+
+ private:
+  motion::LoopClip loop_;
+  JobPoseEvaluator evaluator_;
+};
+
+std::unique_ptr<PoseSampler> make_raw(const LoadedClip& clip, const SampleSettings& settings) {
+  if (settings.tolerance) throw UsageError("--tolerance applies to --mode fit and loop only");
+  if (!settings.loop.empty()) throw UsageError("--loop applies to --mode loop only");
+  return std::make_unique<RawPoseSampler>(clip);
+}
+
+std::unique_ptr<PoseSampler> make_fitted(const LoadedClip& clip, const SampleSettings& settings) {
+  if (!settings.tolerance)
+    throw UsageError("--mode fit needs --tolerance U (world distance, ASF length units)");
+  if (!settings.loop.empty()) throw UsageError("--loop applies to --mode loop only");
+  return std::make_unique<FittedPoseSampler>(fit_loaded_clip(clip, *settings.tolerance));
+}
+
+std::unique_ptr<PoseSampler> make_loop(const LoadedClip& clip, const SampleSettings& settings) {
+  if (settings.loop.empty()) throw UsageError("--mode loop needs --loop A:B or --loop auto");
+  const LoopRequest request = parse_loop_request(settings.loop);
+  return std::make_unique<LoopPoseSampler>(
+      build_loaded_loop(clip, request, loop_settings(*clip.skeleton.skeleton, settings.tolerance)));
+}
+
 }  // namespace
 
 const std::vector<SampleMode>& sample_modes() {
   static const std::vector<SampleMode> modes{
-      {"raw", "AMC frames, interpolated between neighbouring frames",
-       [](const LoadedClip& clip) -> std::unique_ptr<PoseSampler> {
-         return std::make_unique<RawPoseSampler>(clip);
-       }},
-      {"fit", "B-spline fit of the joint channels (not available yet)", {}},
-      {"loop", "seamless travelling loop (not available yet)", {}},
+      {"raw", "AMC frames, interpolated between neighbouring frames", make_raw},
+      {"fit", "B-spline fit of the joint channels within --tolerance U (world distance)",
+       make_fitted},
+      {"loop",
+       "seamless travelling loop of the cycle --loop A:B|auto; t = 0 starts the cycle, any "
+       "t >= 0 is valid",
+       make_loop},
   };
   return modes;
 }
@@ -43,12 +127,12 @@ std::vector<std::string> sample_mode_names() {
   return names;
 }
 
-std::unique_ptr<PoseSampler> make_pose_sampler(const std::string& mode_name,
-                                               const LoadedClip& clip) {
+std::unique_ptr<PoseSampler> make_pose_sampler(const std::string& mode_name, const LoadedClip& clip,
+                                               const SampleSettings& settings) {
   for (const SampleMode& mode : sample_modes()) {
     if (mode.name != mode_name) continue;
     if (!mode.make) throw UsageError("--mode " + mode_name + " is not available yet");
-    return mode.make(clip);
+    return mode.make(clip, settings);
   }
   std::string known;
   for (const std::string& name : sample_mode_names()) known += (known.empty() ? "" : ", ") + name;

@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -23,18 +24,26 @@ class PoseSampler {
   virtual std::span<const motion::WorldPose> sample(double time) = 0;
 };
 
+// Options some modes need: fit (tolerance, required) and loop (window, optional tolerance).
+struct SampleSettings {
+  std::optional<double> tolerance;  // --tolerance: world distance, ASF length units
+  std::string loop;                 // --loop A:B | auto; empty when not given
+};
+
 struct SampleMode {
   std::string name;
   std::string description;
-  // Empty for a mode that is planned but not implemented yet.
-  std::function<std::unique_ptr<PoseSampler>(const LoadedClip&)> make;
+  // Empty for a mode that is planned but not implemented yet. Throws UsageError for settings
+  // the mode cannot use or lacks.
+  std::function<std::unique_ptr<PoseSampler>(const LoadedClip&, const SampleSettings&)> make;
 };
 
 const std::vector<SampleMode>& sample_modes();
 std::vector<std::string> sample_mode_names();
 
 // The sampler of `mode_name` for `clip`; UsageError for unknown or unavailable modes.
-std::unique_ptr<PoseSampler> make_pose_sampler(const std::string& mode_name,
-                                               const LoadedClip& clip);
+// `clip` must outlive the sampler.
+std::unique_ptr<PoseSampler> make_pose_sampler(const std::string& mode_name, const LoadedClip& clip,
+                                               const SampleSettings& settings = {});
 
 }  // namespace mocap::cli

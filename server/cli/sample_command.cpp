@@ -1,7 +1,9 @@
 // `mocap sample SKEL.asf MOTION.amc --mode raw --times 0,0.5 --json`: poses at arbitrary times.
 
+#include <cmath>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,21 +22,29 @@ struct SampleOptions {
   std::string asf_path;
   std::string amc_path;
   std::string mode = "raw";
+  SampleSettings settings;
   double fps = 120.0;
   std::string times;
   bool json = false;
 };
 
 int run_sample(const SampleOptions& options) {
-  const LoadedClip clip = load_clip(options.asf_path, options.amc_path, options.fps);
-  const std::unique_ptr<PoseSampler> sampler = make_pose_sampler(options.mode, clip);
+  // Cheap checks first: fit and loop modes build their clip in make_pose_sampler.
   const std::vector<double> times = parse_number_list(options.times, "--times");
-  for (const double t : times)
+  const LoadedClip clip = load_clip(options.asf_path, options.amc_path, options.fps);
+  const std::unique_ptr<PoseSampler> sampler =
+      make_pose_sampler(options.mode, clip, options.settings);
+  for (const double t : times) {
+    if (t < sampler->begin_time() && std::isinf(sampler->end_time()))
+      throw UsageError("--times: " + format_double(t) +
+                       " s is before the start of the cycle: mode " + options.mode +
+                       " takes any time >= " + format_double(sampler->begin_time()) + " s");
     if (t < sampler->begin_time() || t > sampler->end_time())
       throw UsageError("--times: " + format_double(t) + " s is outside the clip: mode " +
                        options.mode + " covers [" + format_double(sampler->begin_time()) + ", " +
                        format_double(sampler->end_time()) + "] s at " + format_double(options.fps) +
                        " fps");
+  }
 
   const motion::AsfSkeleton& asf = clip.skeleton.asf;
   const std::vector<int> tips = breadth_first_bones(asf);
@@ -84,6 +94,11 @@ Command add_sample_command(CLI::App& parent) {
   app->add_option("--mode", options->mode, mode_help)
       ->check(CLI::IsMember(sample_mode_names()))
       ->capture_default_str();
+  app->add_option("--tolerance", options->settings.tolerance,
+                  "fit: largest world distance (ASF length units) from the raw pose; loop: "
+                  "curve fit tolerance (see `mocap loop --help`)");
+  app->add_option("--loop", options->settings.loop,
+                  "loop: cycle window A:B (0-based frames) or 'auto'");
   app->add_option("--fps", options->fps, "Frame rate of the AMC (frame i is at i / fps)")
       ->capture_default_str();
   app->add_option("--times", options->times, "Comma-separated times in seconds")->required();

@@ -8,3 +8,11 @@ foreach(_group IN ITEMS synthetic shared_data)
                    --mocap $<TARGET_FILE:mocap> --data ${MOCAP_SHARED_DATA_DIR} --group ${_group})
   set_tests_properties(mocap_cli_${_group} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endforeach()
+
+# fit, loop, sample --mode fit|loop and plot.
+foreach(_group IN ITEMS synthetic shared_data)
+  add_test(NAME mocap_fit_cli_${_group}
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_mocap_fit_cli.py
+                   --mocap $<TARGET_FILE:mocap> --data ${MOCAP_SHARED_DATA_DIR} --group ${_group})
+  set_tests_properties(mocap_fit_cli_${_group} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+endforeach()

@@ -24,7 +24,7 @@ DATA = None
 CMU_BONES = ("lhipjoint lfemur ltibia lfoot ltoes rhipjoint rfemur rtibia rfoot rtoes lowerback "
              "upperback thorax lowerneck upperneck head lclavicle lhumerus lradius lwrist lhand "
              "lfingers lthumb rclavicle rhumerus rradius rwrist rhand rfingers rthumb").split()
-SUBCOMMANDS = ["inspect", "fk", "sample", "synth", "play"]
+SUBCOMMANDS = ["inspect", "fk", "sample", "synth", "play", "fit", "loop", "plot"]
 UNITS_PER_METRE = 0.45 / 0.0254
 
 
@@ -232,10 +232,11 @@ class SyntheticData(CliTestCase):
         self.assertEqual([s["time"] for s in json.loads(result.stdout)["samples"]], times)
 
     def test_sample_modes(self):
-        for mode in ("fit", "loop"):
-            self.assert_bad_input(
-                run("sample", self.asf, self.walk, "--mode", mode, "--times", "0"),
-                "not available yet")
+        # fit and loop work (test_mocap_fit_cli.py); without their settings they are bad input.
+        self.assert_bad_input(run("sample", self.asf, self.walk, "--mode", "fit", "--times", "0"),
+                              "--tolerance")
+        self.assert_bad_input(run("sample", self.asf, self.walk, "--mode", "loop", "--times",
+                                  "0"), "--loop")
         self.assert_bad_input(run("sample", self.asf, self.walk, "--mode", "bogus", "--times",
                                   "0"), "bogus")
 

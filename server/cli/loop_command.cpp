@@ -1,0 +1,113 @@
+// `mocap loop SKEL.asf MOTION.amc --loop A:B|auto [--json]`: build a seamless travelling loop
+// from one cycle of a clip and report its window, stride, turn and seam jumps.
+
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+
+#include "clip_building.hpp"
+#include "clip_loading.hpp"
+#include "command.hpp"
+#include "json_writer.hpp"
+
+namespace mocap::cli {
+
+namespace {
+
+struct LoopOptions {
+  std::string asf_path;
+  std::string amc_path;
+  std::string loop;
+  std::optional<double> tolerance;
+  double fps = 120.0;
+  bool json = false;
+};
+
+// One of the three SeamJump columns (loop, raw median, naive cut) as {"position", ...}.
+template <typename Pick>
+void write_seam(JsonWriter& json, const motion::LoopReport& report, Pick pick) {
+  json.begin_object();
+  json.key("position").value(pick(report.position));
+  json.key("velocity").value(pick(report.velocity));
+  json.key("acceleration").value(pick(report.acceleration));
+  json.end_object();
+}
+
+void print_json(const motion::LoopReport& report) {
+  JsonWriter json;
+  json.begin_object();
+  json.key("start_frame").value(static_cast<std::uint64_t>(report.start_frame));
+  json.key("end_frame").value(static_cast<std::uint64_t>(report.end_frame));
+  json.key("period_s").value(report.period_s);
+  json.key("stride").value(report.stride);
+  json.key("yaw_per_cycle_deg").value(report.yaw_per_cycle_deg);
+  json.key("score").value(report.score);
+  json.key("seam");
+  write_seam(json, report, [](const motion::SeamJump& jump) { return jump.loop; });
+  json.key("seam_raw_median");
+  write_seam(json, report, [](const motion::SeamJump& jump) { return jump.raw_median; });
+  json.key("seam_naive_cut");
+  write_seam(json, report, [](const motion::SeamJump& jump) { return jump.naive_cut; });
+  json.end_object();
+  std::cout << json.str() << '\n';
+}
+
+void print_text(const LoopOptions& options, const motion::LoopReport& report) {
+  std::ostringstream out;
+  const auto jump_row = [&out](const char* name, const motion::SeamJump& jump, const char* unit) {
+    out << "  " << name << ": loop " << format_double(jump.loop) << ", raw median "
+        << format_double(jump.raw_median) << ", naive cut " << format_double(jump.naive_cut) << ' '
+        << unit << '\n';
+  };
+  out << "loop " << options.amc_path << ": frames " << report.start_frame << ".."
+      << report.end_frame << ", period " << format_double(report.period_s) << " s, score "
+      << format_double(report.score) << '\n'
+      << "stride per cycle: " << format_double(report.stride.x) << ' '
+      << format_double(report.stride.y) << ' ' << format_double(report.stride.z)
+      << " units, yaw per cycle " << format_double(report.yaw_per_cycle_deg) << " deg"
+      << (report.turning ? " (walks a circle)" : "") << '\n'
+      << "control points: " << report.control_points << '\n'
+      << "seam jumps (max over root and bone tips):\n";
+  jump_row("position", report.position, "units");
+  jump_row("velocity", report.velocity, "units/s");
+  jump_row("acceleration", report.acceleration, "units/s^2");
+  std::cout << out.str();
+}
+
+int run_loop(const LoopOptions& options) {
+  const LoopRequest request = parse_loop_request(options.loop);
+  const LoadedClip clip = load_clip(options.asf_path, options.amc_path, options.fps);
+  const motion::LoopClip loop =
+      build_loaded_loop(clip, request, loop_settings(*clip.skeleton.skeleton, options.tolerance));
+  if (options.json) {
+    print_json(loop.report());
+  } else {
+    print_text(options, loop.report());
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_loop_command(CLI::App& parent) {
+  auto options = std::make_shared<LoopOptions>();
+  CLI::App* app = parent.add_subcommand(
+      "loop", "Build a seamless travelling loop from one cycle of a clip; report its seam");
+  app->add_option("skeleton", options->asf_path, "ASF skeleton file")->required();
+  app->add_option("motion", options->amc_path, "AMC motion file")->required();
+  app->add_option("--loop", options->loop,
+                  "Cycle window A:B (0-based frames, B the pose that should equal A) or 'auto' "
+                  "for the best-scoring window")
+      ->required();
+  app->add_option("--tolerance", options->tolerance,
+                  "Curve fit tolerance: translations in units, angles U / (longest root-to-tip "
+                  "chain) radians (default: 0.002 units, 0.05 deg)");
+  app->add_option("--fps", options->fps, "Frame rate of the AMC (frame i is at i / fps)")
+      ->capture_default_str();
+  app->add_flag("--json", options->json, "Print JSON instead of text");
+  return {app, [options] { return run_loop(*options); }};
+}
+
+}  // namespace mocap::cli

@@ -1,0 +1,455 @@
+#!/usr/bin/env python3
+"""Contract tests of `mocap fit`, `mocap loop`, `mocap sample --mode fit|loop` and `mocap plot`.
+
+Run: test_mocap_fit_cli.py --mocap build/bin/mocap [--data ../shared/data] [--group synthetic|shared_data]
+The shared_data group exits 77 (CTest: skipped) when the shared data directory is absent.
+"""
+
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+
+MOCAP = None
+DATA = None
+
+FIT_KEYS = ["tolerance", "max_error", "rms_error", "control_points", "raw_values", "bytes",
+            "raw_bytes", "channels"]
+CHANNEL_KEYS = ["bone", "dof", "control_points", "max_error"]
+LOOP_KEYS = ["start_frame", "end_frame", "period_s", "stride", "yaw_per_cycle_deg", "score",
+             "seam", "seam_raw_median", "seam_naive_cut"]
+SEAM_KEYS = ["position", "velocity", "acceleration"]
+FIT_PNGS = ["fit_channels.png", "fit_error.png"]
+LOOP_PNGS = ["loop_path.png", "loop_feet.png", "loop_seam.png"]
+
+
+def run(*args, timeout=300, env=None):
+    return subprocess.run([MOCAP, *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout, env=env)
+
+
+def have_data():
+    return DATA is not None and os.path.isdir(os.path.join(DATA, "mocap"))
+
+
+def mocap_file(relative):
+    return os.path.join(DATA, "mocap", relative)
+
+
+def distance(a, b):
+    return math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b)))
+
+
+def max_joint_distance(a, b):
+    """Largest Euclidean distance over the root and every tip of two poses."""
+    worst = distance(a["root"], b["root"])
+    for bone, tip in b["tips"].items():
+        worst = max(worst, distance(a["tips"][bone], tip))
+    return worst
+
+
+def read_csv(path):
+    with open(path) as f:
+        lines = f.read().splitlines()
+    header = lines[0].split(",")
+    return header, [line.split(",") for line in lines[1:]]
+
+
+class FitLoopTestCase(unittest.TestCase):
+    """Checks shared by the synthetic and the real clips."""
+
+    def assert_ok(self, result):
+        self.assertEqual(result.returncode, 0,
+                         f"stdout:\n{result.stdout[-2000:]}\nstderr:\n{result.stderr[-2000:]}")
+
+    def assert_bad_input(self, result, *fragments):
+        self.assertEqual(result.returncode, 2,
+                         f"expected exit 2; stdout:\n{result.stdout[-500:]}\nstderr:\n{result.stderr}")
+        self.assertNotEqual(result.stderr.strip(), "", "error message missing on stderr")
+        for fragment in fragments:
+            self.assertIn(fragment, result.stderr)
+
+    def json_of(self, result):
+        self.assert_ok(result)
+        stripped = result.stdout.rstrip("\n")
+        self.assertEqual(json.dumps(json.loads(stripped)), stripped, "not Python json.dumps form")
+        return json.loads(stripped)
+
+    def skeleton_channels(self, asf, amc):
+        info = self.json_of(run("inspect", asf, amc, "--json"))
+        channels = [(b["name"], dof) for b in info["skeleton"]["bones"] for dof in b["dofs"]]
+        return channels, info["motion"]["frames"]
+
+    def check_fit(self, asf, amc, tolerance):
+        report = self.json_of(run("fit", asf, amc, "--tolerance", tolerance, "--json"))
+        self.assertEqual(list(report), FIT_KEYS)
+        channels, frames = self.skeleton_channels(asf, amc)
+        self.assertEqual(report["tolerance"], tolerance)
+        self.assertGreater(report["max_error"], 0.0)
+        self.assertLessEqual(report["max_error"], tolerance)
+        self.assertLessEqual(report["rms_error"], report["max_error"])
+        self.assertGreater(report["rms_error"], 0.0)
+        self.assertEqual(report["raw_values"], frames * len(channels))
+        self.assertEqual(report["raw_bytes"], 4 * report["raw_values"])
+        self.assertGreater(report["control_points"], 0)
+        self.assertLessEqual(report["control_points"], report["raw_values"])
+        self.assertGreaterEqual(report["bytes"], 8 * report["control_points"])
+        self.assertEqual(len(report["channels"]), len(channels))
+        self.assertEqual([(c["bone"], c["dof"]) for c in report["channels"]], channels)
+        for channel in report["channels"]:
+            self.assertEqual(list(channel), CHANNEL_KEYS)
+            self.assertGreaterEqual(channel["control_points"], 4)  # a cubic needs 4
+            self.assertLessEqual(channel["control_points"], frames + 2)
+            self.assertGreaterEqual(channel["max_error"], 0.0)
+        self.assertEqual(sum(c["control_points"] for c in report["channels"]),
+                         report["control_points"])
+        return report
+
+    def check_fit_samples_near_fk(self, asf, amc, tolerance, frames):
+        fk = self.json_of(run("fk", asf, amc, "--frames", ",".join(map(str, frames)), "--json"))
+        times = ",".join(repr(f / 120) for f in frames)
+        sampled = self.json_of(run("sample", asf, amc, "--mode", "fit", "--tolerance", tolerance,
+                                   "--times", times, "--json"))
+        raw = self.json_of(run("sample", asf, amc, "--mode", "raw", "--times", times, "--json"))
+        self.assertEqual(list(sampled), list(raw))
+        self.assertEqual(sampled["bones"], fk["bones"])
+        worst = 0.0
+        for sample, frame in zip(sampled["samples"], fk["frames"]):
+            self.assertEqual(list(sample), ["time", "root", "tips"])
+            self.assertEqual(list(sample["tips"]), list(frame["tips"]))
+            worst = max(worst, max_joint_distance(sample, frame))
+        self.assertLessEqual(worst, tolerance * (1 + 1e-9))
+        self.assertGreater(worst, 0.0)  # a fit, not the raw frames
+        return worst
+
+    def check_loop(self, asf, amc, window):
+        report = self.json_of(run("loop", asf, amc, "--loop", window, "--json"))
+        self.assertEqual(list(report), LOOP_KEYS)
+        _, frames = self.skeleton_channels(asf, amc)
+        self.assertLess(report["start_frame"], report["end_frame"])
+        self.assertLess(report["end_frame"], frames)
+        self.assertGreaterEqual(report["end_frame"] - report["start_frame"], 12)
+        self.assertAlmostEqual(report["period_s"],
+                               (report["end_frame"] - report["start_frame"]) / 120, places=12)
+        self.assertEqual(len(report["stride"]), 3)
+        self.assertEqual(report["stride"][1], 0.0)
+        self.assertGreaterEqual(report["score"], 0.0)
+        self.assertLess(abs(report["yaw_per_cycle_deg"]), 180.0)
+        for key in ("seam", "seam_raw_median", "seam_naive_cut"):
+            self.assertEqual(list(report[key]), SEAM_KEYS)
+            for value in report[key].values():
+                self.assertTrue(math.isfinite(value) and value >= 0.0, f"{key}: {value}")
+        return report
+
+    def loop_roots(self, asf, amc, window, times):
+        result = run("sample", asf, amc, "--mode", "loop", "--loop", window, "--times",
+                     ",".join(repr(t) for t in times), "--json")
+        sampled = self.json_of(result)
+        self.assertEqual([s["time"] for s in sampled["samples"]], times)
+        return [s["root"] for s in sampled["samples"]]
+
+    def check_loop_travels(self, asf, amc, window, report):
+        """The root keeps moving: the distance from the start at k periods grows linearly."""
+        period = report["period_s"]
+        cycles = list(range(11))
+        roots = self.loop_roots(asf, amc, window, [k * period for k in cycles])
+        stride = math.hypot(report["stride"][0], report["stride"][2])
+        self.assertGreater(stride, 1.0)
+        distances = [math.hypot(r[0] - roots[0][0], r[2] - roots[0][2]) for r in roots]
+        for k in cycles[1:]:
+            self.assertGreater(distances[k], distances[k - 1])
+            # Straight up to the small yaw per cycle: a chord of a wide circle.
+            self.assertAlmostEqual(distances[k] / (k * stride), 1.0, delta=0.05)
+        # Each cycle starts at the same height.
+        for root in roots:
+            self.assertAlmostEqual(root[1], roots[0][1], delta=1e-6)
+        return distances
+
+    def check_plot(self, asf, amc, *extra, expect_loop=True):
+        with tempfile.TemporaryDirectory() as out:
+            result = run("plot", asf, amc, "--out", out, *extra)
+            self.assert_ok(result)
+            files = set(os.listdir(out))
+            csvs = {"fit.csv", "fit_channels.csv", "plots.gnuplot"}
+            if expect_loop:
+                csvs |= {"loop.csv", "loop_seam.csv"}
+            self.assertTrue(csvs <= files, f"missing {csvs - files}")
+            channels, frames = self.skeleton_channels(asf, amc)
+            header, rows = read_csv(os.path.join(out, "fit.csv"))
+            self.assertEqual(len(header), 2 + 2 * len(channels) + 1)
+            self.assertEqual(header[-1], "world_error")
+            self.assertEqual(len(rows), frames)
+            header, rows = read_csv(os.path.join(out, "fit_channels.csv"))
+            self.assertEqual(len(rows), len(channels))
+            if expect_loop:
+                header, rows = read_csv(os.path.join(out, "loop.csv"))
+                self.assertEqual(header[:7], ["time", "cycle", "phase", "root.x", "root.y",
+                                              "root.z", "heading_deg"])
+                self.assertGreater(len(rows), 12)
+            pngs = FIT_PNGS + (LOOP_PNGS if expect_loop else [])
+            if shutil.which("gnuplot"):
+                for png in pngs:
+                    path = os.path.join(out, png)
+                    self.assertTrue(os.path.isfile(path), f"{png} not rendered")
+                    with open(path, "rb") as f:
+                        self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n", png)
+                    self.assertGreater(os.path.getsize(path), 2000, png)
+            else:
+                self.assertIn("gnuplot", result.stdout)
+            return result
+
+
+class SyntheticData(FitLoopTestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        cls.dir = cls.tmp.name
+        result = run("synth", "--out", cls.dir, "--kind", "run", "--seconds", "2.2")
+        assert result.returncode == 0, result.stderr
+        cls.asf = os.path.join(cls.dir, "synth.asf")
+        cls.amc = os.path.join(cls.dir, "synth_run.amc")
+        with open(cls.amc) as f:
+            lines = f.read().splitlines()
+        first = lines.index("1")
+        second = lines.index("2")
+        # One frame only: header and frame 1.
+        cls.one_frame = os.path.join(cls.dir, "one_frame.amc")
+        with open(cls.one_frame, "w") as f:
+            f.write("\n".join(lines[:second]) + "\n")
+        # The same run rising 30 units per second: no pose repeats, nothing is loopable.
+        cls.rising = os.path.join(cls.dir, "rising.amc")
+        out, frame = [], -1
+        for number, line in enumerate(lines):
+            if number >= first and line.strip().isdigit():
+                frame += 1
+            fields = line.split()
+            if fields and fields[0] == "root" and frame >= 0:
+                fields[2] = repr(float(fields[2]) + 30.0 * frame / 120)
+                line = " ".join(fields)
+            out.append(line)
+        with open(cls.rising, "w") as f:
+            f.write("\n".join(out) + "\n")
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_fit_json(self):
+        loose = self.check_fit(self.asf, self.amc, 0.05)
+        tight = self.check_fit(self.asf, self.amc, 0.002)
+        self.assertGreater(tight["control_points"], loose["control_points"])
+        self.assertLess(loose["control_points"], loose["raw_values"] / 2)  # smooth gait: compact
+
+    def test_fit_text_table(self):
+        result = run("fit", self.asf, self.amc, "--tolerance", "0.01")
+        self.assert_ok(result)
+        self.assertIn("world error", result.stdout)
+        self.assertIn("lfemur", result.stdout)
+        self.assertIn("control points", result.stdout)
+
+    def test_sample_fit_within_tolerance_of_fk(self):
+        self.check_fit_samples_near_fk(self.asf, self.amc, 0.01, [0, 1, 17, 100, 200, 263])
+
+    def test_sample_fit_rejects_times_outside_the_clip(self):
+        self.assert_bad_input(run("sample", self.asf, self.amc, "--mode", "fit", "--tolerance",
+                                  "0.01", "--times", "3"), "outside")
+
+    def test_loop_json_and_explicit_window(self):
+        auto = self.check_loop(self.asf, self.amc, "auto")
+        self.assertGreater(auto["stride"][2], 10.0)  # the synthetic run goes along +z
+        window = f"{auto['start_frame']}:{auto['end_frame']}"
+        explicit = self.check_loop(self.asf, self.amc, window)
+        self.assertEqual(explicit, auto)
+        other = self.check_loop(self.asf, self.amc, "10:120")
+        self.assertEqual((other["start_frame"], other["end_frame"]), (10, 120))
+        # The loop's seam moves like an ordinary frame; cutting back is no better.
+        self.assertLessEqual(auto["seam"]["velocity"],
+                             2 * auto["seam_raw_median"]["velocity"] + 1e-6)
+
+    def test_loop_text(self):
+        result = run("loop", self.asf, self.amc, "--loop", "auto")
+        self.assert_ok(result)
+        self.assertIn("period", result.stdout)
+        self.assertIn("naive cut", result.stdout)
+
+    def test_sample_loop_travels_over_ten_cycles(self):
+        report = self.check_loop(self.asf, self.amc, "auto")
+        self.check_loop_travels(self.asf, self.amc, "auto", report)
+
+    def test_sample_loop_accepts_far_times_and_tolerance(self):
+        roots = self.loop_roots(self.asf, self.amc, "auto", [0.0, 100.0, 1000.5])
+        self.assertGreater(roots[2][2], roots[1][2])
+        self.assertGreater(roots[1][2], roots[0][2])
+        result = run("sample", self.asf, self.amc, "--mode", "loop", "--loop", "auto",
+                     "--tolerance", "0.01", "--times", "0,5", "--json")
+        self.json_of(result)
+
+    def test_sample_loop_starts_at_the_window_start(self):
+        report = self.check_loop(self.asf, self.amc, "20:130")
+        fk = self.json_of(run("fk", self.asf, self.amc, "--frames", "20", "--json"))
+        sample = self.json_of(run("sample", self.asf, self.amc, "--mode", "loop", "--loop",
+                                  "20:130", "--times", "0", "--json"))["samples"][0]
+        # The seam mismatch is spread over the cycle; frame A itself stays close.
+        self.assertLess(max_joint_distance(sample, fk["frames"][0]), 0.5)
+        self.assertEqual(report["start_frame"], 20)
+
+    def test_fit_bad_input(self):
+        for tolerance in ("0", "-1", "nan", "inf"):
+            with self.subTest(tolerance=tolerance):
+                self.assert_bad_input(run("fit", self.asf, self.amc, "--tolerance", tolerance,
+                                          "--json"), "tolerance")
+        self.assert_bad_input(run("fit", self.asf, self.amc), "--tolerance")
+        self.assert_bad_input(run("fit", self.asf, self.one_frame, "--tolerance", "0.01"),
+                              "one_frame.amc", "frame")
+        self.assert_bad_input(run("fit", self.asf, self.amc, "--tolerance", "0.01", "--fps", "0"),
+                              "--fps")
+
+    def test_loop_bad_input(self):
+        cases = [
+            ("0:9999", ["9999"]),     # outside the clip
+            ("0:5", ["0", "5"]),      # shorter than the minimum cycle
+            ("100:20", ["100"]),      # reversed
+            ("abc", ["--loop", "abc"]),
+            ("1:2:3", ["--loop"]),
+            ("-1:20", ["--loop"]),
+            ("", ["--loop"]),
+        ]
+        for window, fragments in cases:
+            with self.subTest(window=window):
+                self.assert_bad_input(run("loop", self.asf, self.amc, "--loop", window, "--json"),
+                                      *fragments)
+        self.assert_bad_input(run("loop", self.asf, self.amc), "--loop")
+        self.assert_bad_input(run("loop", self.asf, self.one_frame, "--loop", "auto"),
+                              "one_frame.amc")
+        self.assert_bad_input(run("loop", self.asf, self.amc, "--loop", "auto", "--tolerance",
+                                  "0"), "--tolerance")
+
+    def test_nothing_loopable_names_the_best_score(self):
+        result = run("loop", self.asf, self.rising, "--loop", "auto", "--json")
+        self.assert_bad_input(result, "rising.amc", "score")
+        self.assertEqual(result.stdout, "")
+
+    def test_sample_mode_bad_input(self):
+        base = ["sample", self.asf, self.amc]
+        cases = [
+            (["--mode", "fit", "--times", "0"], "--tolerance"),
+            (["--mode", "fit", "--tolerance", "0", "--times", "0"], "tolerance"),
+            (["--mode", "loop", "--times", "0"], "--loop"),
+            (["--mode", "loop", "--loop", "0:5", "--times", "0"], "5"),
+            (["--mode", "loop", "--loop", "auto", "--times", "-0.5"], "-0.5"),
+            (["--mode", "loop", "--loop", "auto", "--times", "0,inf"], "--times"),
+            (["--mode", "raw", "--loop", "auto", "--times", "0"], "--loop"),
+            (["--mode", "raw", "--tolerance", "0.01", "--times", "0"], "--tolerance"),
+            (["--mode", "fit", "--tolerance", "0.01", "--loop", "auto", "--times", "0"], "--loop"),
+        ]
+        for extra, fragment in cases:
+            with self.subTest(args=extra):
+                self.assert_bad_input(run(*base, *extra), fragment)
+
+    def test_plot_writes_csvs_and_pngs(self):
+        self.check_plot(self.asf, self.amc, "--cycles", "5", "--channels",
+                        "root.ty,lfemur.rx, ltibia.rx")
+
+    def test_plot_without_loop(self):
+        self.check_plot(self.asf, self.amc, "--loop", "none", expect_loop=False)
+
+    def test_plot_without_gnuplot_writes_csvs_and_says_how(self):
+        with tempfile.TemporaryDirectory() as empty_path, tempfile.TemporaryDirectory() as out:
+            env = dict(os.environ, PATH=empty_path)
+            result = run("plot", self.asf, self.amc, "--out", out, "--cycles", "2", env=env)
+            self.assert_ok(result)
+            self.assertIn("gnuplot not found", result.stdout)
+            self.assertIn("gnuplot plots.gnuplot", result.stdout)
+            files = set(os.listdir(out))
+            self.assertTrue({"fit.csv", "fit_channels.csv", "loop.csv", "loop_seam.csv",
+                             "plots.gnuplot"} <= files)
+            self.assertFalse(any(name.endswith(".png") for name in files))
+            header, rows = read_csv(os.path.join(out, "loop.csv"))
+            report = self.check_loop(self.asf, self.amc, "auto")
+            self.assertEqual(len(rows), math.floor(2 * report["period_s"] * 120 + 1e-9) + 1)
+
+    def test_plot_bad_input(self):
+        with tempfile.TemporaryDirectory() as out:
+            base = ["plot", self.asf, self.amc, "--out", out]
+            cases = [
+                (["--channels", "lfemur.rq"], "lfemur.rq"),
+                (["--channels", "nosuchbone.rx"], "nosuchbone.rx"),
+                (["--cycles", "0"], "--cycles"),
+                (["--tolerance", "-1"], "tolerance"),
+                (["--loop", "0:5"], "5"),
+                (["--loop", "sometimes"], "--loop"),
+            ]
+            for extra, fragment in cases:
+                with self.subTest(args=extra):
+                    self.assert_bad_input(run(*base, *extra), fragment)
+            self.assert_bad_input(run("plot", self.asf, self.amc), "--out")
+            self.assert_bad_input(run("plot", self.asf, self.amc, "--out", self.asf), "--out")
+
+
+class SharedData(FitLoopTestCase):
+    def setUp(self):
+        if not have_data():
+            self.skipTest(f"shared test data not found at {DATA}; skipping")
+        self.asf = mocap_file("cmu_09/09-run.asf")
+        self.amc = mocap_file("cmu_09/09_06-run.amc")
+
+    def test_fit_09_06_run(self):
+        report = self.check_fit(self.asf, self.amc, 0.01)
+        self.assertEqual(report["raw_values"], 141 * 62)
+
+    def test_sample_fit_09_06_within_tolerance_of_fk(self):
+        self.check_fit_samples_near_fk(self.asf, self.amc, 0.01, [0, 1, 33, 70, 139, 140])
+
+    def test_loop_09_06_run(self):
+        report = self.check_loop(self.asf, self.amc, "auto")
+        self.assertGreater(report["stride"][2], 30.0)  # a run of about 2.7 m per cycle
+        self.assertGreater(report["period_s"], 0.5)
+        self.assertLess(report["period_s"], 1.0)
+        for key in SEAM_KEYS[1:]:
+            self.assertLess(report["seam"][key], report["seam_naive_cut"][key] / 2)
+        self.check_loop_travels(self.asf, self.amc, "auto", report)
+
+    def test_kick_10_03_is_not_loopable(self):
+        asf, amc = mocap_file("cmu_10/10.asf"), mocap_file("cmu_10/10_03.amc")
+        result = run("loop", asf, amc, "--loop", "auto")
+        self.assert_bad_input(result, "10_03.amc", "score")
+
+    def test_plot_09_06_and_10_01(self):
+        self.check_plot(self.asf, self.amc, "--tolerance", "0.01")
+        self.check_plot(mocap_file("cmu_10/10.asf"), mocap_file("cmu_10/10_01.amc"),
+                        "--cycles", "4")
+
+
+def main():
+    global MOCAP, DATA
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--mocap", required=True, help="path of the mocap binary")
+    parser.add_argument("--data", default=None, help="shared data directory")
+    parser.add_argument("--group", choices=["synthetic", "shared_data", "all"], default="all")
+    args, rest = parser.parse_known_args()
+    MOCAP = os.path.abspath(args.mocap)
+    DATA = os.environ.get("MOCAP_SHARED_DATA_DIR") or args.data
+    if DATA:
+        DATA = os.path.abspath(DATA)
+
+    loader = unittest.TestLoader()
+    suite = unittest.TestSuite()
+    if args.group in ("synthetic", "all"):
+        suite.addTests(loader.loadTestsFromTestCase(SyntheticData))
+    if args.group in ("shared_data", "all"):
+        suite.addTests(loader.loadTestsFromTestCase(SharedData))
+    result = unittest.TextTestRunner(verbosity=2).run(suite)
+    if not result.wasSuccessful():
+        return 1
+    if result.testsRun > 0 and len(result.skipped) == result.testsRun:
+        return 77  # everything skipped: let CTest report it as skipped
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
