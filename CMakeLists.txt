@@ -30,11 +30,17 @@ set(MOCAP_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
 find_package(glm REQUIRED)
 
 add_subdirectory(server/motion)
+add_subdirectory(protocol)
+add_subdirectory(server/rig)
 add_subdirectory(server/cli)
+add_subdirectory(server/daemon)
+add_subdirectory(clients)
 
 if(MOCAP_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)
+elseif(MOCAP_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds the ASF/AMC libFuzzer targets (the `fuzz` preset: clang, ASan+UBSan) and runs each
+# Builds the libFuzzer targets (ASF, AMC, protocol frames) (the `fuzz` preset: clang, ASan+UBSan) and runs each
 # for SECONDS on a seed corpus made from the shared clips (when present) plus small embedded
 # seeds. Usage: scripts/fuzz.sh [SECONDS]  (default 60). Exits non-zero if a fuzzer fails;
 # crashing inputs are kept in build-fuzz/fuzz-artifacts/.
@@ -11,15 +11,24 @@ if ! [[ "$seconds" =~ ^[0-9]+$ ]] || [ "$seconds" -lt 1 ]; then
   exit 2
 fi
 
-# The fuzz targets live under tests/, which the preset alone does not enter (it turns the
-# tests off); configure them on and build only the two fuzzers.
-cmake --preset fuzz -DMOCAP_BUILD_TESTS=ON >/dev/null
-cmake --build build-fuzz -j "${FUZZ_BUILD_JOBS:-2}" --target mocap_fuzz_asf mocap_fuzz_amc
+targets=(asf amc protocol)
+cmake --preset fuzz >/dev/null
+cmake --build build-fuzz -j "${FUZZ_BUILD_JOBS:-2}" --target "${targets[@]/#/mocap_fuzz_}"
 
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 artifacts="$PWD/build-fuzz/fuzz-artifacts"
-mkdir -p "$work/asf" "$work/amc" "$artifacts"
+mkdir -p "$work/asf" "$work/amc" "$work/protocol" "$artifacts"
+
+# Protocol seeds: every frame of the shared test vectors, one file each.
+python3 - "$work/protocol" protocol/vectors/*.json <<'PY'
+import json, sys, pathlib
+out = pathlib.Path(sys.argv[1])
+for path in sys.argv[2:]:
+    for i, vector in enumerate(json.load(open(path)).get("vectors", [])):
+        if "hex" in vector:
+            (out / f"{pathlib.Path(path).stem}_{i}.bin").write_bytes(bytes.fromhex(vector["hex"]))
+PY
 
 # Embedded seeds, so fuzzing works without the shared data.
 cat >"$work/asf/embedded.asf" <<'ASF'
@@ -89,7 +98,7 @@ else
 fi
 
 status=0
-for format in asf amc; do
+for format in "${targets[@]}"; do
   echo "fuzz: running mocap_fuzz_${format} for ${seconds}s"
   if ! build-fuzz/bin/mocap_fuzz_${format} -max_total_time="$seconds" -max_len=16384 \
       -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \

@@ -1,29 +1,10 @@
 // POSE/POSES: the span encoders match the generic encoder, and steady-state decoding into an
 // existing message does not allocate.
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
 #include <gtest/gtest.h>
 
+#include "allocation_counter.hpp"
 #include "mocap/protocol/decode.hpp"
 #include "protocol_test_helpers.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// Counting replacements of the global allocation functions (this test binary only).
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace mocap::protocol {
 namespace {
@@ -82,12 +63,13 @@ TEST(ProtocolHotPath, SteadyStreamDecodesWithoutAllocating) {
   // The first frame sizes the message's vectors (and the parser's buffers when split).
   ASSERT_EQ(parser.parse(frames[0], message).status, ParseStatus::complete);
 
-  const long before = g_allocations.load();
+  const std::size_t before = mocap::test::allocation_count();
   for (std::size_t i = 1; i < frames.size(); ++i) {
     const ParseResult result = parser.parse(frames[i], message);
     ASSERT_EQ(result.status, ParseStatus::complete);
   }
-  EXPECT_EQ(g_allocations.load() - before, 0) << "decoding POSE into a reused message allocated";
+  EXPECT_EQ(mocap::test::allocation_count() - before, 0u)
+      << "decoding POSE into a reused message allocated";
   EXPECT_EQ(message, (Message{9, make_pose(49, 49.0)}));
 }
 
@@ -107,12 +89,12 @@ TEST(ProtocolHotPath, SplitFramesReuseTheParserBuffer) {
   // message; after that nothing may allocate.
   const auto all = std::span<const std::byte>(stream);
   const std::size_t warm_up = 3 * (stream.size() / 20);
-  long before = 0;
+  std::size_t before = 0;
   for (std::size_t at = 0; at < all.size(); at += 1000) {
-    if (at >= warm_up && before == 0) before = g_allocations.load();
+    if (at >= warm_up && before == 0) before = mocap::test::allocation_count();
     feed(all.subspan(at, std::min<std::size_t>(1000, all.size() - at)));
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(mocap::test::allocation_count() - before, 0u);
   EXPECT_EQ(std::get<Pose>(message.body).sequence, 19u);
 }
 
@@ -126,9 +108,9 @@ TEST(ProtocolHotPath, PosesDecodeReusesVectors) {
   Body body = Poses{};
   ASSERT_FALSE(decode_payload(MessageType::poses, payload, body));
   const double* values_before = std::get<Poses>(body).values.data();
-  const long before = g_allocations.load();
+  const std::size_t before = mocap::test::allocation_count();
   ASSERT_FALSE(decode_payload(MessageType::poses, payload, body));
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(mocap::test::allocation_count() - before, 0u);
   EXPECT_EQ(std::get<Poses>(body).values.data(), values_before);
   EXPECT_EQ(body, Body{poses});
 }

@@ -1,6 +1,6 @@
 #pragma once
 // Channel values -> local bone poses without a channel buffer, shared by the fitted and the
-// looped clip samplers. Same equations as DofsToLocalJob (docs/conventions.md); a sampler
+// looped clip samplers and DofsToLocalJob (docs/conventions.md): a sampler
 // supplies each channel's value through a callback so nothing has to be stored first.
 
 #include <cstddef>

@@ -1,46 +1,20 @@
 // Run() of every job must not allocate: counted through a replaced global operator new.
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
 #include <gtest/gtest.h>
+
+#include "allocation_counter.hpp"
 
 #include "fk_test_helpers.hpp"
 #include "mocap/motion/pose.hpp"
 #include "mocap/motion/raw_clip.hpp"
 
-namespace {
-std::atomic<std::size_t> g_allocations{0};
-
-void* counted_allocation(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* memory = std::malloc(size == 0 ? 1 : size)) return memory;
-  throw std::bad_alloc();
-}
-}  // namespace
-
-void* operator new(std::size_t size) { return counted_allocation(size); }
-void* operator new[](std::size_t size) { return counted_allocation(size); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t& tag) noexcept {
-  return operator new(size, tag);
-}
-void operator delete(void* memory) noexcept { std::free(memory); }
-void operator delete[](void* memory) noexcept { std::free(memory); }
-void operator delete(void* memory, std::size_t) noexcept { std::free(memory); }
-void operator delete[](void* memory, std::size_t) noexcept { std::free(memory); }
-
 namespace mocap::motion::test {
 namespace {
 
 TEST(Allocation, CounterSeesAllocations) {
-  const std::size_t before = g_allocations.load();
+  const std::size_t before = mocap::test::allocation_count();
   auto* vector = new std::vector<int>(100);
-  const std::size_t after = g_allocations.load();
+  const std::size_t after = mocap::test::allocation_count();
   delete vector;
   EXPECT_GE(after - before, 2u);
 }
@@ -59,7 +33,7 @@ TEST(Allocation, JobsRunWithoutAllocating) {
   std::vector<WorldPose> world(skeleton.bone_count());
   std::vector<double> channels(skeleton.channel_count());
 
-  const std::size_t before = g_allocations.load();
+  const std::size_t before = mocap::test::allocation_count();
   bool all_ran = true;
   for (int step = 0; step < 100; ++step) {
     const double time = step * 0.0003 - 0.001;
@@ -72,7 +46,7 @@ TEST(Allocation, JobsRunWithoutAllocating) {
     all_ran &= RawDofSampleJob{&clip, time, channels}.Run();
     all_ran &= !RawSampleJob{&clip, std::nan(""), local}.Run();  // failing Run too
   }
-  const std::size_t allocations = g_allocations.load() - before;
+  const std::size_t allocations = mocap::test::allocation_count() - before;
   EXPECT_TRUE(all_ran);
   EXPECT_EQ(allocations, 0u);
 }

@@ -1,0 +1,4 @@
+# Protocol clients: the C++ library (mocap::client) and the `mocapctl` tool. They link only
+# mocap::protocol. The Python client (clients/python) needs no build; tests/clients runs it.
+add_subdirectory(cpp)
+add_subdirectory(cli)

@@ -1,0 +1,170 @@
+// `mocapctl bench --connections N --pipeline P --seconds S`: closed-loop QUERY load, each
+// connection on its own thread keeping P requests in flight.
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <exception>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "arguments.hpp"
+#include "command.hpp"
+#include "json_text.hpp"
+
+namespace mocap::ctl {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct BenchOptions {
+  int connections = 4;
+  int pipeline = 8;
+  double seconds = 5.0;
+  std::string clip;  // empty: the first clip listed
+  std::string mode = "raw";
+  std::string kind = "world_tips";
+  int times_per_query = 1;
+};
+
+struct WorkerResult {
+  std::vector<double> latencies_us;
+  std::uint64_t poses = 0;
+  std::exception_ptr failure;
+};
+
+void run_worker(const GlobalOptions& global, const protocol::Query& base, double duration_s,
+                int pipeline, int worker, Clock::time_point stop, WorkerResult& result) {
+  try {
+    client::Client client = connect(global, "mocapctl-bench");
+    std::deque<std::pair<std::uint32_t, Clock::time_point>> in_flight;
+    std::uint64_t counter = static_cast<std::uint64_t>(worker) * 7919u;
+    const auto next_query = [&] {
+      protocol::Query query = base;
+      // Spread the times over the clip so no two consecutive queries sample the same instant.
+      for (double& t : query.times)
+        t = std::fmod(static_cast<double>(counter++) * 0.0137, std::max(duration_s, 1e-3));
+      return query;
+    };
+    for (int i = 0; i < pipeline; ++i)
+      in_flight.emplace_back(client.send(next_query()), Clock::now());
+    while (!in_flight.empty()) {
+      const auto [id, sent] = in_flight.front();
+      in_flight.pop_front();
+      const protocol::Message reply = client.wait(id);
+      const Clock::time_point now = Clock::now();
+      result.latencies_us.push_back(std::chrono::duration<double, std::micro>(now - sent).count());
+      if (const auto* poses = std::get_if<protocol::Poses>(&reply.body))
+        result.poses += poses->clip_times.size();
+      if (now < stop) in_flight.emplace_back(client.send(next_query()), Clock::now());
+    }
+  } catch (...) {
+    result.failure = std::current_exception();
+  }
+}
+
+double percentile(const std::vector<double>& sorted, double fraction) {
+  if (sorted.empty()) return 0.0;
+  const auto rank =
+      static_cast<std::size_t>(std::ceil(fraction * static_cast<double>(sorted.size())));
+  return sorted[std::min(sorted.size() - 1, rank == 0 ? 0 : rank - 1)];
+}
+
+int run_bench(const GlobalOptions& global, const BenchOptions& options) {
+  if (!(options.seconds > 0.0) || options.seconds > 3600.0)
+    throw UsageError("--seconds must be in (0, 3600], got " + format_double(options.seconds));
+  protocol::Query base{
+      .clip = options.clip,
+      .mode = parse_mode(options.mode),
+      .kind = parse_kind(options.kind),
+      .velocities = false,
+      .bones = {},
+      .times = std::vector<double>(static_cast<std::size_t>(options.times_per_query))};
+  double duration_s = 1.0;
+  {
+    client::Client probe = connect(global, "mocapctl-bench");
+    const auto clips = probe.list_clips();
+    if (clips.empty()) throw UsageError("the server has no clips to query");
+    if (base.clip.empty()) base.clip = clips.front().name;
+    bool found = false;
+    for (const auto& clip : clips)
+      if (clip.name == base.clip) {
+        found = true;
+        duration_s = base.mode == protocol::QueryMode::loop ? clip.loop.period_s : clip.duration_s;
+      }
+    if (!found) throw UsageError("--clip: the server has no clip named '" + base.clip + "'");
+    // Fail fast on an unusable query (e.g. loop on a clip without one) before starting threads.
+    probe.query(base);
+  }
+
+  std::vector<WorkerResult> results(static_cast<std::size_t>(options.connections));
+  std::vector<std::thread> threads;
+  const Clock::time_point start = Clock::now();
+  const Clock::time_point stop = start + std::chrono::duration_cast<Clock::duration>(
+                                             std::chrono::duration<double>(options.seconds));
+  for (int w = 0; w < options.connections; ++w)
+    threads.emplace_back(run_worker, std::cref(global), std::cref(base), duration_s,
+                         options.pipeline, w, stop, std::ref(results[static_cast<std::size_t>(w)]));
+  for (std::thread& thread : threads) thread.join();
+  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+
+  std::vector<double> latencies;
+  std::uint64_t poses = 0;
+  for (const WorkerResult& result : results) {
+    if (result.failure) std::rethrow_exception(result.failure);
+    latencies.insert(latencies.end(), result.latencies_us.begin(), result.latencies_us.end());
+    poses += result.poses;
+  }
+  std::sort(latencies.begin(), latencies.end());
+  char text[512];
+  std::snprintf(text, sizeof text,
+                "bench: %d connections x pipeline %d for %.2f s, clip %s, mode %s, kind %s, "
+                "%d time(s) per query\n"
+                "queries %zu (%.1f/s)  poses %llu (%.1f/s)\n"
+                "latency us: p50 %.1f  p90 %.1f  p99 %.1f  p999 %.1f  max %.1f\n",
+                options.connections, options.pipeline, elapsed, base.clip.c_str(),
+                options.mode.c_str(), options.kind.c_str(), options.times_per_query,
+                latencies.size(), static_cast<double>(latencies.size()) / elapsed,
+                static_cast<unsigned long long>(poses), static_cast<double>(poses) / elapsed,
+                percentile(latencies, 0.50), percentile(latencies, 0.90),
+                percentile(latencies, 0.99), percentile(latencies, 0.999),
+                latencies.empty() ? 0.0 : latencies.back());
+  std::cout << text;
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_bench_command(CLI::App& parent, const GlobalOptions& global) {
+  auto options = std::make_shared<BenchOptions>();
+  CLI::App* app = parent.add_subcommand("bench", "Measure QUERY throughput and latency");
+  app->add_option("--connections", options->connections, "Parallel connections (threads)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  app->add_option("--pipeline", options->pipeline, "Requests in flight per connection")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  app->add_option("--seconds", options->seconds, "Duration")->capture_default_str();
+  app->add_option("--clip", options->clip, "Clip to query (default: the first listed)");
+  app->add_option("--mode", options->mode, "raw, fit or loop")
+      ->check(CLI::IsMember(kModeNames))
+      ->capture_default_str();
+  app->add_option("--kind", options->kind,
+                  "dof_values, local_quaternions, world_transforms or world_tips")
+      ->check(CLI::IsMember(kKindNames))
+      ->capture_default_str();
+  app->add_option("--times-per-query", options->times_per_query, "Time points per QUERY")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  return {app, [&global, options] { return run_bench(global, *options); }};
+}
+
+}  // namespace mocap::ctl

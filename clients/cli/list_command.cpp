@@ -1,0 +1,68 @@
+// `mocapctl list [--json]`: the clips the server offers (LIST_CLIPS).
+
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "command.hpp"
+#include "json_text.hpp"
+
+namespace mocap::ctl {
+
+namespace {
+
+std::string clip_json(const protocol::ClipInfo& clip) {
+  const auto& loop = clip.loop;
+  return "{\"name\": " + json_quote(clip.name) +
+         ", \"duration_s\": " + format_double(clip.duration_s) +
+         ", \"fps\": " + format_double(clip.fps) +
+         ", \"frame_count\": " + std::to_string(clip.frame_count) +
+         ", \"has_loop\": " + (loop.has_loop ? "true" : "false") +
+         ", \"loop_period_s\": " + format_double(loop.period_s) + ", \"loop_stride\": [" +
+         format_double(loop.stride[0]) + ", " + format_double(loop.stride[1]) + ", " +
+         format_double(loop.stride[2]) +
+         "], \"loop_yaw_per_cycle_rad\": " + format_double(loop.yaw_per_cycle_rad) +
+         ", \"fit_rms_error\": " + format_double(clip.fit_rms_error) +
+         ", \"fit_max_error\": " + format_double(clip.fit_max_error) + "}";
+}
+
+std::string clip_line(const protocol::ClipInfo& clip) {
+  std::string line = clip.name + "  " + format_double(clip.duration_s) + " s  " +
+                     std::to_string(clip.frame_count) + " frames at " + format_double(clip.fps) +
+                     " fps  fit rms " + format_double(clip.fit_rms_error) + " max " +
+                     format_double(clip.fit_max_error);
+  if (clip.loop.has_loop)
+    line += "  loop " + format_double(clip.loop.period_s) + " s, stride [" +
+            format_double(clip.loop.stride[0]) + ", " + format_double(clip.loop.stride[1]) + ", " +
+            format_double(clip.loop.stride[2]) + "], yaw " +
+            format_double(clip.loop.yaw_per_cycle_rad) + " rad/cycle";
+  else
+    line += "  no loop";
+  return line;
+}
+
+int run_list(const GlobalOptions& global, bool json) {
+  client::Client client = connect(global);
+  const auto clips = client.list_clips();
+  std::string out;
+  if (json) {
+    out = "[";
+    for (std::size_t i = 0; i < clips.size(); ++i) out += (i ? ", " : "") + clip_json(clips[i]);
+    out += "]\n";
+  } else {
+    for (const auto& clip : clips) out += clip_line(clip) + '\n';
+  }
+  std::cout << out;
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_list_command(CLI::App& parent, const GlobalOptions& global) {
+  auto json = std::make_shared<bool>(false);
+  CLI::App* app = parent.add_subcommand("list", "List the server's clips (LIST_CLIPS)");
+  app->add_flag("--json", *json, "Print a JSON array of clips");
+  return {app, [&global, json] { return run_list(global, *json); }};
+}
+
+}  // namespace mocap::ctl

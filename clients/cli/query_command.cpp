@@ -1,0 +1,116 @@
+// `mocapctl query CLIP --mode raw|fit|loop --times t1,t2 [--kind K] [--bones ...] [--json]`
+
+#include <iostream>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "arguments.hpp"
+#include "command.hpp"
+#include "json_text.hpp"
+#include "pose_text.hpp"
+
+namespace mocap::ctl {
+
+namespace {
+
+struct QueryOptions {
+  std::string clip;
+  std::string mode = "raw";
+  std::string times;
+  std::string kind = "world_tips";
+  std::string bones;
+  bool velocities = false;
+  bool json = false;
+};
+
+protocol::Poses take_poses(client::Client& client, std::uint32_t id) {
+  protocol::Message reply = client.wait(id);
+  if (auto* poses = std::get_if<protocol::Poses>(&reply.body)) return std::move(*poses);
+  throw client::ProtocolError(
+      "server answered QUERY " + std::to_string(id) + " with " +
+      std::string(protocol::message_type_name(protocol::message_type(reply.body))));
+}
+
+// The `mocap sample --json` shape: tips of every bone plus the root origin, both asked for in
+// one pipelined round trip.
+int print_sample_json(client::Client& client, const QueryOptions& options,
+                      const protocol::Skeleton& skeleton, const std::vector<double>& times) {
+  if (options.kind != "world_tips" || options.velocities || !options.bones.empty())
+    throw UsageError(
+        "--json prints the `mocap sample` shape (world tips of every bone): it "
+        "cannot be combined with --kind, --bones or --velocities");
+  if (!client.has_capability("query"))
+    throw client::CapabilityError("server does not offer the 'query' capability");
+  const protocol::QueryMode mode = parse_mode(options.mode);
+  protocol::Query tips{.clip = options.clip,
+                       .mode = mode,
+                       .kind = protocol::PoseKind::world_tips,
+                       .velocities = false,
+                       .bones = {},
+                       .times = times};
+  protocol::Query root = tips;
+  root.kind = protocol::PoseKind::world_transforms;  // x y z w, then the origin x y z
+  root.bones = {0};
+  const std::vector<std::uint32_t> ids = client.send_batch({std::move(tips), std::move(root)});
+  const protocol::Poses tip_poses = take_poses(client, ids[0]);
+  const protocol::Poses root_poses = take_poses(client, ids[1]);
+  if (root_poses.layout.values_per_pose() != 7 || root_poses.values.size() != 7 * times.size())
+    throw client::ProtocolError("server returned a malformed world_transforms pose for the root");
+  std::vector<double> origins;
+  for (std::size_t t = 0; t < times.size(); ++t)
+    for (std::size_t axis = 0; axis < 3; ++axis)
+      origins.push_back(root_poses.values[7 * t + 4 + axis]);
+  std::cout << sample_json(skeleton, times, tip_poses, origins) << '\n';
+  return kExitOk;
+}
+
+int run_query(const GlobalOptions& global, const QueryOptions& options) {
+  const std::vector<double> times = parse_times(options.times, "--times");
+  protocol::Query query{.clip = options.clip,
+                        .mode = parse_mode(options.mode),
+                        .kind = parse_kind(options.kind),
+                        .velocities = options.velocities,
+                        .bones = {},
+                        .times = times};
+  client::Client client = connect(global);
+  const protocol::Skeleton skeleton = client.get_skeleton(options.clip);
+  if (options.json) return print_sample_json(client, options, skeleton, times);
+  if (!options.bones.empty()) query.bones = parse_bones(options.bones, skeleton);
+
+  const protocol::Poses poses = client.query(query);
+  const std::size_t per_pose = poses.layout.values_per_pose();
+  std::string out;
+  for (std::size_t t = 0; t < poses.clip_times.size(); ++t) {
+    out += "time " + format_double(times.at(t)) + " (sampled " +
+           format_double(poses.clip_times[t]) + ")\n";
+    out += format_pose_lines(skeleton, poses.layout,
+                             std::span<const double>(poses.values).subspan(t * per_pose, per_pose));
+  }
+  std::cout << out;
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_query_command(CLI::App& parent, const GlobalOptions& global) {
+  auto options = std::make_shared<QueryOptions>();
+  CLI::App* app = parent.add_subcommand("query", "Sample a clip at given times (QUERY)");
+  app->add_option("clip", options->clip, "Clip name (see `list`)")->required();
+  app->add_option("--mode", options->mode, "raw, fit or loop")
+      ->check(CLI::IsMember(kModeNames))
+      ->capture_default_str();
+  app->add_option("--times", options->times, "Comma-separated clip times in seconds")->required();
+  app->add_option("--kind", options->kind,
+                  "dof_values, local_quaternions, world_transforms or world_tips")
+      ->check(CLI::IsMember(kKindNames))
+      ->capture_default_str();
+  app->add_option("--bones", options->bones, "Comma-separated bone names or indices (default all)");
+  app->add_flag("--velocities", options->velocities, "Also return time derivatives");
+  app->add_flag("--json", options->json,
+                "Print the `mocap sample --json` shape (root and bone tips, Python json spelling)");
+  return {app, [&global, options] { return run_query(global, *options); }};
+}
+
+}  // namespace mocap::ctl

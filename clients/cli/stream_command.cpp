@@ -1,0 +1,130 @@
+// `mocapctl stream CLIP --rate HZ --seconds S`: subscribe and print one line per POSE frame.
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "arguments.hpp"
+#include "command.hpp"
+#include "json_text.hpp"
+#include "pose_text.hpp"
+
+namespace mocap::ctl {
+
+namespace {
+
+struct StreamOptions {
+  std::string clip;
+  std::string mode = "raw";
+  std::string kind = "world_tips";
+  std::string bones;
+  double rate_hz = 60.0;
+  double seconds = 2.0;
+  double start_time = 0.0;
+  double speed = 1.0;
+  bool repeat = false;
+  bool velocities = false;
+  bool values = false;
+};
+
+int run_stream(const GlobalOptions& global, const StreamOptions& options) {
+  if (!(options.seconds > 0.0) || options.seconds > 86400.0)
+    throw UsageError("--seconds must be in (0, 86400], got " + format_double(options.seconds));
+  client::Client client = connect(global);
+  const protocol::Skeleton skeleton = client.get_skeleton(options.clip);
+  protocol::Subscribe request{.clip = options.clip,
+                              .mode = parse_mode(options.mode),
+                              .kind = parse_kind(options.kind),
+                              .velocities = options.velocities,
+                              .repeat = options.repeat,
+                              .rate_hz = options.rate_hz,
+                              .start_time = options.start_time,
+                              .speed = options.speed,
+                              .bones = {}};
+  if (!options.bones.empty()) request.bones = parse_bones(options.bones, skeleton);
+  // Age of each frame needs the server clock mapped onto ours.
+  const bool synced = client.has_capability("time");
+  if (synced) client.sync_clock(8);
+
+  bool ended = false;
+  std::uint64_t frames = 0;
+  const auto on_pose = [&](const protocol::Pose& pose) {
+    ++frames;
+    char line[256];
+    const double age_us = synced
+                              ? static_cast<double>(client::Client::local_now_ns() -
+                                                    client.server_to_local(pose.server_time_ns)) /
+                                    1e3
+                              : 0.0;
+    std::snprintf(line, sizeof line, "seq %llu  server %.9f s  clip %.6f s  dropped %u",
+                  static_cast<unsigned long long>(pose.sequence),
+                  static_cast<double>(pose.server_time_ns) / 1e9, pose.clip_time,
+                  pose.dropped_frames);
+    std::string text = line;
+    if (synced) {
+      std::snprintf(line, sizeof line, "  age %.1f us", age_us);
+      text += line;
+    }
+    text += '\n';
+    if (options.values) text += format_pose_lines(skeleton, pose.layout, pose.values);
+    std::cout << text;
+  };
+  std::uint64_t server_sent = 0;
+  std::uint64_t server_dropped = 0;
+  const auto on_end = [&](const protocol::Unsubscribed& done) {
+    ended = true;
+    server_sent = done.frames_sent;
+    server_dropped = done.frames_dropped;
+  };
+  const protocol::Subscribed subscribed = client.subscribe(request, on_pose, on_end);
+  std::cout << "subscribed " << subscribed.subscription_id << " at "
+            << format_double(subscribed.rate_hz) << " Hz\n";
+
+  const auto stop =
+      std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                             std::chrono::duration<double>(options.seconds));
+  while (!ended) {
+    const auto left =
+        std::chrono::ceil<std::chrono::milliseconds>(stop - std::chrono::steady_clock::now());
+    if (left.count() <= 0) break;
+    client.poll(left);
+  }
+  const bool server_ended = ended;
+  if (!ended) client.unsubscribe(subscribed.subscription_id);
+  std::cout << (server_ended ? "stream ended by the server" : "unsubscribed") << ": received "
+            << frames << ", server sent " << server_sent << ", server dropped " << server_dropped
+            << '\n';
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_stream_command(CLI::App& parent, const GlobalOptions& global) {
+  auto options = std::make_shared<StreamOptions>();
+  CLI::App* app = parent.add_subcommand("stream", "Subscribe to a clip and print frames");
+  app->add_option("clip", options->clip, "Clip name (see `list`)")->required();
+  app->add_option("--rate", options->rate_hz, "Frames per second")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app->add_option("--seconds", options->seconds, "How long to stream")->capture_default_str();
+  app->add_option("--mode", options->mode, "raw, fit or loop")
+      ->check(CLI::IsMember(kModeNames))
+      ->capture_default_str();
+  app->add_option("--kind", options->kind,
+                  "dof_values, local_quaternions, world_transforms or world_tips")
+      ->check(CLI::IsMember(kKindNames))
+      ->capture_default_str();
+  app->add_option("--bones", options->bones, "Comma-separated bone names or indices (default all)");
+  app->add_option("--start", options->start_time, "Clip time of the first frame (s)")
+      ->capture_default_str();
+  app->add_option("--speed", options->speed, "Clip seconds per wall-clock second")
+      ->capture_default_str();
+  app->add_flag("--repeat", options->repeat, "raw/fit: wrap at the clip end instead of stopping");
+  app->add_flag("--velocities", options->velocities, "Also stream time derivatives");
+  app->add_flag("--values", options->values, "Print every frame's values, one bone per line");
+  return {app, [&global, options] { return run_stream(global, *options); }};
+}
+
+}  // namespace mocap::ctl

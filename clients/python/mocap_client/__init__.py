@@ -1,0 +1,16 @@
+"""Pure-stdlib client of the mocapd pose protocol (protocol/SPEC.md); see docs/clients.md."""
+
+from .client import Client, Subscription
+from .clock import ClockSync, TimeSample, clock_sync_from
+from .codec import decode_payload, encode_frame, encode_payload
+from .endpoint import DEFAULT_SERVER, Endpoint, parse_endpoint
+from .errors import (CapabilityError, ConnectionFailed, EncodeError, MalformedPayload,
+                     MocapError, ProtocolError, ServerError)
+from .framing import Message, ParseResult, parse_frame
+
+__all__ = [
+    "CapabilityError", "Client", "ClockSync", "ConnectionFailed", "DEFAULT_SERVER",
+    "EncodeError", "Endpoint", "MalformedPayload", "Message", "MocapError", "ParseResult",
+    "ProtocolError", "ServerError", "Subscription", "TimeSample", "clock_sync_from",
+    "decode_payload", "encode_frame", "encode_payload", "parse_endpoint", "parse_frame",
+]

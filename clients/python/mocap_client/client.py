@@ -1,0 +1,283 @@
+"""Blocking pose-protocol client over TCP or a Unix socket, mirroring clients/cpp.
+
+One Client is one connection; it owns no thread and is not thread-safe. Requests carry
+increasing ids; replies are matched by id, so send() + wait() pipeline freely. POSE frames that
+arrive while a call waits are queued on their Subscription, which is an iterator.
+"""
+
+import collections
+import socket
+import time
+
+from . import codec, wire
+from .clock import ClockSync, TimeSample, clock_sync_from
+from .endpoint import DEFAULT_SERVER, parse_endpoint
+from .errors import CapabilityError, ConnectionFailed, ProtocolError, ServerError
+from .framing import parse_frame
+
+
+class Subscription:
+    """Iterating yields POSE field dicts until the stream ends (server UNSUBSCRIBED or
+    unsubscribe()); each next() waits at most the client timeout (then TimeoutError)."""
+
+    def __init__(self, client, subscription_id, rate_hz):
+        self.client = client
+        self.subscription_id = subscription_id
+        self.rate_hz = rate_hz  # what the server will actually deliver
+        self.ended = None  # UNSUBSCRIBED fields once the stream is over
+        self._poses = collections.deque()
+
+    def __iter__(self):
+        return self
+
+    def __next__(self):
+        deadline = time.monotonic() + self.client.timeout
+        while not self._poses:
+            if self.ended is not None:
+                raise StopIteration
+            if not self.client._read_one(deadline):
+                raise TimeoutError(
+                    f"no POSE for subscription {self.subscription_id} "
+                    f"within {self.client.timeout} s"
+                )
+        return self._poses.popleft()
+
+    def unsubscribe(self):
+        """Stops the stream; frames still queued are discarded. Returns UNSUBSCRIBED fields."""
+        return self.client.unsubscribe(self.subscription_id)
+
+
+class Client:
+    def __init__(self, address=DEFAULT_SERVER, client_name="mocap-py/0.1",
+                 versions=(wire.PROTOCOL_VERSION,), timeout=5.0):
+        self.endpoint = parse_endpoint(address)
+        self.timeout = timeout
+        self.clock = ClockSync()
+        self._last_id = 0
+        self._pending = set()
+        self._replies = {}
+        self._time_received = {}
+        self._subscriptions = {}
+        self._buffer = bytearray()
+        self._socket = self._connect()
+        try:
+            self.welcome = self._call(
+                "HELLO", {"versions": list(versions), "client_name": client_name}, "WELCOME")
+            if self.welcome["version"] not in versions:
+                raise ProtocolError(f"server picked protocol version {self.welcome['version']}, "
+                                    f"which this client did not offer")
+        except BaseException:
+            self.close()
+            raise
+
+    # ------------------------------------------------------------ connection
+
+    def _connect(self):
+        where = f"cannot connect to {self.endpoint}: "
+        try:
+            if self.endpoint.kind == "unix":
+                sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+                sock.settimeout(self.timeout)
+                try:
+                    sock.connect(self.endpoint.path)
+                except BaseException:
+                    sock.close()
+                    raise
+            else:
+                sock = socket.create_connection((self.endpoint.host, self.endpoint.port),
+                                                timeout=self.timeout)
+                sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        except OSError as error:
+            raise ConnectionFailed(where + str(error)) from None
+        return sock
+
+    def close(self):
+        if self._socket is not None:
+            self._socket.close()
+            self._socket = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    @property
+    def version(self):
+        return self.welcome["version"]
+
+    @property
+    def capabilities(self):
+        return list(self.welcome["capabilities"])
+
+    def has_capability(self, name):
+        return name in self.welcome["capabilities"]
+
+    def _require(self, name):
+        if not self.has_capability(name):
+            raise CapabilityError(f"server {self.endpoint} does not offer the '{name}' capability")
+
+    # ------------------------------------------------------------ requests and replies
+
+    def send(self, type_name, fields=None):
+        """Sends one request without waiting; returns its request id."""
+        if self._socket is None:
+            raise ConnectionFailed(f"not connected to {self.endpoint}")
+        self._last_id = (self._last_id + 1) & 0xFFFFFFFF or 1
+        request_id = self._last_id
+        fields = dict(fields or {})
+        if type_name == "TIME":
+            fields["client_send_ns"] = time.monotonic_ns()
+        frame = codec.encode_frame(type_name, request_id, fields)
+        try:
+            self._socket.sendall(frame)
+        except OSError as error:
+            self.close()
+            raise ConnectionFailed(f"send to {self.endpoint} failed: {error}") from None
+        self._pending.add(request_id)
+        return request_id
+
+    def wait(self, request_id):
+        """The reply (framing.Message) to `request_id`; ERROR raises ServerError."""
+        if request_id not in self._pending and request_id not in self._replies:
+            raise ValueError(f"wait: request {request_id} was not sent or was already collected")
+        deadline = time.monotonic() + self.timeout
+        while request_id not in self._replies:
+            if not self._read_one(deadline):
+                raise ConnectionFailed(f"no reply from {self.endpoint} to request {request_id} "
+                                       f"within {self.timeout} s")
+        reply = self._replies.pop(request_id)
+        if reply.type == "ERROR":
+            f = reply.fields
+            raise ServerError(f["code"], reply.request_id, f["failed_type"], f["text"])
+        return reply
+
+    def _call(self, type_name, fields, reply_type):
+        reply = self.wait(self.send(type_name, fields))
+        if reply.type != reply_type:
+            raise ProtocolError(f"server answered {type_name} request {reply.request_id} "
+                                f"with {reply.type}")
+        return reply.fields
+
+    def _read_one(self, deadline):
+        """Reads until one frame is filed; False when `deadline` (monotonic s) passed first."""
+        while True:
+            result = parse_frame(self._buffer)
+            if result.status == "complete":
+                del self._buffer[: result.consumed]
+                self._file(result.message)
+                return True
+            if result.status == "bad":
+                self.close()
+                raise ProtocolError(f"invalid frame from the server ({result.error}): "
+                                    f"{result.reason}")
+            if self._socket is None:
+                raise ConnectionFailed(f"connection to {self.endpoint} is closed")
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return False
+            self._socket.settimeout(left)
+            try:
+                chunk = self._socket.recv(65536)
+            except socket.timeout:
+                return False
+            except OSError as error:
+                self.close()
+                raise ConnectionFailed(f"receive from {self.endpoint} failed: {error}") from None
+            if not chunk:
+                mid_frame = bool(self._buffer)
+                self.close()
+                raise ConnectionFailed(
+                    "server closed the connection" + (" in the middle of a frame" if mid_frame else "")
+                )
+            self._buffer += chunk
+
+    def _file(self, message):
+        fields = message.fields
+        if message.type == "POSE":
+            subscription = self._subscriptions.get(fields["subscription_id"])
+            if subscription is not None:
+                subscription._poses.append(fields)
+            return
+        if message.type == "SUBSCRIBED":
+            # Register at once: POSE frames may follow before subscribe() collects the reply.
+            self._subscriptions.setdefault(
+                fields["subscription_id"],
+                Subscription(self, fields["subscription_id"], fields["rate_hz"]))
+        if message.type == "TIME_REPLY":
+            self._time_received[message.request_id] = time.monotonic_ns()
+        if message.request_id in self._pending:
+            self._pending.discard(message.request_id)
+            self._replies[message.request_id] = message
+            return
+        if message.type == "UNSUBSCRIBED":  # the server ended a stream
+            subscription = self._subscriptions.pop(fields["subscription_id"], None)
+            if subscription is not None:
+                subscription.ended = fields
+            return
+        self.close()
+        if message.type == "ERROR":
+            raise ServerError(fields["code"], message.request_id, fields["failed_type"],
+                              "unsolicited: " + fields["text"])
+        raise ProtocolError(f"unexpected {message.type} from the server "
+                            f"(request {message.request_id} is not outstanding)")
+
+    # ------------------------------------------------------------ the protocol's calls
+
+    def list_clips(self):
+        return self._call("LIST_CLIPS", {}, "CLIPS")["clips"]
+
+    def get_skeleton(self, clip):
+        return self._call("GET_SKELETON", {"clip": clip}, "SKELETON")
+
+    def query(self, clip, times, mode="fit", kind="world_tips", velocities=False, bones=()):
+        """POSES fields: layout, clip_times and flat time-major values."""
+        self._require("query")
+        return self._call("QUERY", {"clip": clip, "mode": mode, "kind": kind,
+                                    "velocities": velocities, "bones": list(bones),
+                                    "times": list(times)}, "POSES")
+
+    def subscribe(self, clip, rate_hz=60.0, mode="loop", kind="world_tips", velocities=False,
+                  repeat=False, start_time=0.0, speed=1.0, bones=()):
+        self._require("subscribe")
+        fields = self._call("SUBSCRIBE", {"clip": clip, "mode": mode, "kind": kind,
+                                          "velocities": velocities, "repeat": repeat,
+                                          "rate_hz": rate_hz, "start_time": start_time,
+                                          "speed": speed, "bones": list(bones)}, "SUBSCRIBED")
+        return self._subscriptions.setdefault(
+            fields["subscription_id"],
+            Subscription(self, fields["subscription_id"], fields["rate_hz"]))
+
+    def unsubscribe(self, subscription_id):
+        ended = self._call("UNSUBSCRIBE", {"subscription_id": subscription_id}, "UNSUBSCRIBED")
+        subscription = self._subscriptions.pop(subscription_id, None)
+        if subscription is not None:
+            subscription._poses.clear()
+            subscription.ended = ended
+        return ended
+
+    def time_sample(self):
+        self._require("time")
+        request_id = self.send("TIME")
+        reply = self.wait(request_id)
+        if reply.type != "TIME_REPLY":
+            raise ProtocolError(f"server answered TIME request {request_id} with {reply.type}")
+        f = reply.fields
+        return TimeSample(f["client_send_ns"], f["server_receive_ns"], f["server_send_ns"],
+                          self._time_received.pop(request_id))
+
+    def sync_clock(self, samples=8):
+        """Offset from `samples` TIME exchanges (minimum delay); also kept as self.clock."""
+        if samples < 1:
+            raise ValueError("sync_clock: samples must be >= 1")
+        self.clock = clock_sync_from(self.time_sample() for _ in range(samples))
+        return self.clock
+
+    def server_to_local(self, server_ns):
+        return self.clock.server_to_local(server_ns)
+
+    def stats(self):
+        """STATS_REPLY as {key: value} (int or str)."""
+        self._require("stats")
+        entries = self._call("STATS", {}, "STATS_REPLY")["entries"]
+        return {entry["key"]: entry["value"] for entry in entries}

@@ -1,0 +1,27 @@
+# Protocol clients: the C++ library against an in-process scripted server and against the real
+# mocapd, `mocapctl` against `mocap sample`, and the Python client's unittest suite.
+find_package(nlohmann_json REQUIRED)
+mocap_add_gtest(mocap_client_tests ${CMAKE_CURRENT_SOURCE_DIR} mocap::client
+                nlohmann_json::nlohmann_json)
+target_compile_definitions(mocap_client_tests PRIVATE
+                           MOCAP_MOCAPCTL_PATH="$<TARGET_FILE:mocapctl>")
+add_dependencies(mocap_client_tests mocapctl)
+if(TARGET mocapd)
+  target_compile_definitions(mocap_client_tests PRIVATE MOCAP_MOCAPD_PATH="$<TARGET_FILE:mocapd>")
+  add_dependencies(mocap_client_tests mocapd)
+endif()
+if(TARGET mocap)
+  target_compile_definitions(mocap_client_tests PRIVATE MOCAP_MOCAP_PATH="$<TARGET_FILE:mocap>")
+  add_dependencies(mocap_client_tests mocap)
+endif()
+
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME python_client
+         COMMAND Python3::Interpreter -m unittest discover -s
+                 ${PROJECT_SOURCE_DIR}/clients/python/tests -t ${PROJECT_SOURCE_DIR}/clients/python
+                 -v)
+set(_python_client_env "MOCAP_PROTOCOL_VECTORS_DIR=${PROJECT_SOURCE_DIR}/protocol/vectors")
+if(TARGET mocapd)
+  list(APPEND _python_client_env "MOCAPD=$<TARGET_FILE:mocapd>")
+endif()
+set_tests_properties(python_client PROPERTIES TIMEOUT 300 ENVIRONMENT "${_python_client_env}")
