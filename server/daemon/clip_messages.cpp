@@ -1,5 +1,7 @@
 #include "clip_messages.hpp"
 
+#include <numbers>
+
 namespace mocap::daemon {
 namespace {
 
@@ -16,7 +18,16 @@ protocol::ClipInfo clip_info(const LoadedClip& clip) {
   info.duration_s = clip.raw.duration();
   info.fps = clip.raw.fps();
   info.frame_count = static_cast<std::uint32_t>(clip.raw.frame_count());
-  return info;  // no loop, no fit: raw clips only in this build
+  info.fit_rms_error = clip.fit_rms_error;
+  info.fit_max_error = clip.fit_max_error;
+  if (clip.loop) {
+    const motion::LoopReport& report = clip.loop->report();
+    info.loop.has_loop = true;
+    info.loop.period_s = report.period_s;
+    info.loop.stride = to_array(report.stride);
+    info.loop.yaw_per_cycle_rad = report.yaw_per_cycle_deg * std::numbers::pi / 180.0;
+  }
+  return info;
 }
 
 protocol::Clips clip_list(const ClipSet& clips) {

@@ -1,21 +1,122 @@
 #include "clip_store.hpp"
 
+#include <chrono>
+#include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
+#include "mocap/motion/clip_fitter.hpp"
 #include "mocap/motion/synth.hpp"
 
 namespace mocap::daemon {
+namespace {
+
+bool is_angle(motion::Dof dof) noexcept {
+  return dof == motion::Dof::rx || dof == motion::Dof::ry || dof == motion::Dof::rz;
+}
+
+// Fitted angles are unwrapped, so a difference of a whole turn means no error.
+double channel_difference(double fitted, double raw, bool angle, double turn) {
+  double difference = fitted - raw;
+  if (angle) difference = std::remainder(difference, turn);
+  return std::abs(difference);
+}
+
+struct FitErrors {
+  double rms = 0.0;
+  double max = 0.0;
+};
+
+// The LIST_CLIPS figures (SPEC.md: channel units, over all channels and frames).
+FitErrors measure_fit_errors(const motion::Skeleton& skeleton, const motion::RawClip& raw,
+                             const motion::FittedClip& fitted) {
+  const double turn =
+      raw.angle_unit() == motion::AngleUnit::degrees ? 360.0 : 2.0 * std::numbers::pi;
+  const std::span<const motion::Dof> dofs = skeleton.channel_dofs();
+  std::vector<double> raw_values(raw.channel_count());
+  std::vector<double> fitted_values(fitted.channel_count());
+  FitErrors errors;
+  double sum_of_squares = 0.0;
+  std::size_t count = 0;
+  for (std::size_t frame = 0; frame < raw.frame_count(); ++frame) {
+    const double time = raw.frame_time(frame);
+    const motion::RawDofSampleJob raw_job{.clip = &raw, .time = time, .output = raw_values};
+    const motion::FittedDofSampleJob fit_job{
+        .clip = &fitted, .time = time, .output = fitted_values};
+    if (!raw_job.Run() || !fit_job.Run())
+      throw std::logic_error("dof sampling rejected a clip it was built from");
+    for (std::size_t c = 0; c < raw_values.size(); ++c) {
+      const double difference =
+          channel_difference(fitted_values[c], raw_values[c], is_angle(dofs[c]), turn);
+      errors.max = std::max(errors.max, difference);
+      sum_of_squares += difference * difference;
+      ++count;
+    }
+  }
+  errors.rms = count == 0 ? 0.0 : std::sqrt(sum_of_squares / static_cast<double>(count));
+  return errors;
+}
+
+std::optional<motion::LoopClip> build_loop(const motion::Skeleton& skeleton,
+                                           const motion::RawClip& raw, const LoopChoice& choice,
+                                           std::string& unavailable) {
+  switch (choice.kind) {
+    case LoopChoice::Kind::off:
+      unavailable = "loop = \"off\" in its configuration";
+      return std::nullopt;
+    case LoopChoice::Kind::automatic:
+      return motion::build_loop_clip(skeleton, raw, motion::LoopSettings{});
+    case LoopChoice::Kind::window:
+      return motion::build_loop_clip(skeleton, raw, choice.start_frame, choice.end_frame,
+                                     motion::LoopSettings{});
+  }
+  return std::nullopt;
+}
+
+}  // namespace
 
 LoadedClip::LoadedClip(std::string clip_name, motion::AsfSkeleton asf_skeleton,
-                       const motion::AmcMotion& motion, double fps)
+                       const motion::AmcMotion& motion, double fps, const ClipBuildOptions& options)
     : name(std::move(clip_name)),
       asf(std::move(asf_skeleton)),
       skeleton(asf),
-      raw(skeleton, motion, fps) {}
+      raw(skeleton, motion, fps),
+      fitted(motion::fit_clip(skeleton, raw,
+                              motion::FitSettings{.tolerance = options.fit_tolerance})) {
+  const motion::FitReport& fit = fitted.report();
+  const FitErrors errors = measure_fit_errors(skeleton, raw, fitted);
+  fit_rms_error = errors.rms;
+  fit_max_error = errors.max;
+  spdlog::info(
+      "clip \"{}\": fit within {} units: max tip error {:.5f}, rms {:.5f}; {} control points for "
+      "{} raw values ({:.1f}%); channel error max {:.5f}, rms {:.5f}",
+      name, fit.tolerance, fit.max_tip_error, fit.rms_tip_error, fit.control_points, fit.raw_values,
+      fit.raw_values == 0
+          ? 0.0
+          : 100.0 * static_cast<double>(fit.control_points) / static_cast<double>(fit.raw_values),
+      fit_max_error, fit_rms_error);
+  // A clip that does not loop (a single step, a turn on the spot...) still serves raw and fit.
+  try {
+    loop = build_loop(skeleton, raw, options.loop, loop_unavailable);
+  } catch (const std::exception& e) {
+    loop_unavailable = e.what();
+  }
+  if (loop) {
+    const motion::LoopReport& report = loop->report();
+    spdlog::info(
+        "clip \"{}\": loop frames {}..{}, period {:.4f} s, stride ({:.3f}, {:.3f}, {:.3f}), yaw "
+        "{:.2f} deg/cycle, score {:.4f}",
+        name, report.start_frame, report.end_frame, report.period_s, report.stride.x,
+        report.stride.y, report.stride.z, report.yaw_per_cycle_deg, report.score);
+  } else if (options.loop.kind != LoopChoice::Kind::off) {
+    spdlog::warn("clip \"{}\": no loop, loop requests will be refused: {}", name, loop_unavailable);
+  }
+}
 
 ClipSet::ClipSet(std::vector<std::shared_ptr<const LoadedClip>> clips) : clips_(std::move(clips)) {}
 
@@ -31,22 +132,27 @@ std::shared_ptr<const LoadedClip> make_demo_clip() {
   const motion::AmcMotion motion =
       motion::make_synthetic_motion(skeleton, motion::SynthKind::run, seconds, 120.0);
   return std::make_shared<const LoadedClip>(std::string(kDemoClipName), std::move(skeleton), motion,
-                                            120.0);
+                                            120.0, ClipBuildOptions{});
 }
 
 std::shared_ptr<const ClipSet> build_clip_set(const std::vector<ClipSpec>& specs) {
+  const auto started = std::chrono::steady_clock::now();
   std::vector<std::shared_ptr<const LoadedClip>> clips;
   if (specs.empty()) clips.push_back(make_demo_clip());
   for (const ClipSpec& spec : specs) {
     try {
       motion::AsfSkeleton asf = motion::read_asf_file(spec.skeleton);
       const motion::AmcMotion amc = motion::read_amc_file(spec.motion, asf);
-      clips.push_back(std::make_shared<const LoadedClip>(spec.name, std::move(asf), amc, spec.fps));
+      clips.push_back(std::make_shared<const LoadedClip>(
+          spec.name, std::move(asf), amc, spec.fps,
+          ClipBuildOptions{.fit_tolerance = spec.fit_tolerance, .loop = spec.loop}));
     } catch (const std::exception& e) {
       throw std::runtime_error(
           fmt::format("clip \"{}\" (declared at {}): {}", spec.name, spec.origin, e.what()));
     }
   }
+  spdlog::info("loaded {} clip(s) (parse, fit, loop) in {:.3f} s", clips.size(),
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
   return std::make_shared<const ClipSet>(std::move(clips));
 }
 

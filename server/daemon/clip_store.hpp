@@ -3,27 +3,44 @@
 
 #include <atomic>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "config.hpp"
 #include "mocap/motion/acclaim.hpp"
+#include "mocap/motion/fitted_clip.hpp"
+#include "mocap/motion/loop_clip.hpp"
 #include "mocap/motion/raw_clip.hpp"
 #include "mocap/motion/skeleton.hpp"
 
 namespace mocap::daemon {
 
-// One served clip. Never modified after construction, so any thread may read it while a
-// shared_ptr keeps it alive (a reload does not disturb sessions still using the old clip).
+// How the fitted and looped forms of a clip are built.
+struct ClipBuildOptions {
+  double fit_tolerance = 0.01;  // ASF length units
+  LoopChoice loop;
+};
+
+// One served clip in its three forms. Never modified after construction, so any thread may
+// read it while a shared_ptr keeps it alive (a reload does not disturb sessions still using
+// the old clip).
 struct LoadedClip {
+  // Throws when the fit fails; a loop that cannot be built only leaves `loop` empty.
   LoadedClip(std::string clip_name, motion::AsfSkeleton asf_skeleton,
-             const motion::AmcMotion& motion, double fps);
+             const motion::AmcMotion& motion, double fps, const ClipBuildOptions& options);
 
   std::string name;
   motion::AsfSkeleton asf;  // values exactly as in the file, for SKELETON
   motion::Skeleton skeleton;
   motion::RawClip raw;
+  motion::FittedClip fitted;
+  std::optional<motion::LoopClip> loop;
+  std::string loop_unavailable;  // why `loop` is empty: "loop = off" or the builder's reason
+  // RMS and max over frames and channels of fit minus raw, channel units (angles wrapped).
+  double fit_rms_error = 0.0;
+  double fit_max_error = 0.0;
 };
 
 class ClipSet {

@@ -130,6 +130,19 @@ ClipSpec parse_clip_table(const std::string& file, const std::filesystem::path& 
       clip.fps = node.value<double>().value_or(0.0);
       if (!std::isfinite(clip.fps) || clip.fps <= 0.0)
         fail_at(file, node, name, fmt::format("must be finite and > 0, got {}", clip.fps));
+    } else if (key == "fit_tolerance") {
+      if (!node.is_number()) fail_at(file, node, name, "expected a number, got " + type_name(node));
+      clip.fit_tolerance = node.value<double>().value_or(0.0);
+      if (!std::isfinite(clip.fit_tolerance) || clip.fit_tolerance <= 0.0)
+        fail_at(file, node, name,
+                fmt::format("must be finite and > 0, got {}", clip.fit_tolerance));
+    } else if (key == "loop") {
+      const std::string text = require_string(file, node, name);
+      try {
+        clip.loop = parse_loop_choice(text);
+      } catch (const std::invalid_argument& e) {
+        fail_at(file, node, name, e.what());
+      }
     } else {
       fail_at(file, node, name, "unknown key");
     }
@@ -147,6 +160,29 @@ ClipSpec parse_clip_table(const std::string& file, const std::filesystem::path& 
 }
 
 }  // namespace
+
+LoopChoice parse_loop_choice(std::string_view text) {
+  if (text == "auto") return {};
+  if (text == "off") return {.kind = LoopChoice::Kind::off};
+  const auto bad = [&](std::string_view problem) {
+    throw std::invalid_argument(
+        fmt::format("\"{}\": {} (expected \"auto\", \"off\" or \"A:B\" frames)", text, problem));
+  };
+  const std::size_t colon = text.find(':');
+  if (colon == std::string_view::npos) bad("not a loop choice");
+  const auto frame = [&](std::string_view digits) {
+    std::size_t value = 0;
+    const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+    if (digits.empty() || error != std::errc{} || end != digits.data() + digits.size())
+      bad(fmt::format("\"{}\" is not a frame number", digits));
+    return value;
+  };
+  LoopChoice choice{.kind = LoopChoice::Kind::window};
+  choice.start_frame = frame(text.substr(0, colon));
+  choice.end_frame = frame(text.substr(colon + 1));
+  if (choice.end_frame <= choice.start_frame) bad("the end frame must come after the start frame");
+  return choice;
+}
 
 bool is_valid_log_level(std::string_view level) noexcept {
   for (const char* known : {"trace", "debug", "info", "warn", "error", "critical", "off"})

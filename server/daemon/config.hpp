@@ -18,6 +18,17 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Which loop to build for a clip (key `loop`): the best window found automatically, an explicit
+// frame window "A:B", or none.
+struct LoopChoice {
+  enum class Kind { automatic, window, off } kind = Kind::automatic;
+  std::size_t start_frame = 0;  // window only
+  std::size_t end_frame = 0;
+};
+
+// "auto", "off" or "A:B" (frames, A < B). Throws std::invalid_argument naming the problem.
+LoopChoice parse_loop_choice(std::string_view text);
+
 // One clip to serve. Relative paths in a config file are resolved against the file's folder.
 struct ClipSpec {
   std::string name;
@@ -25,6 +36,8 @@ struct ClipSpec {
   std::filesystem::path motion;    // .amc
   double fps = 120.0;              // AMC files carry no rate; CMU/HDM05 use 120
   std::string origin;              // where it was declared, for error messages
+  double fit_tolerance = 0.01;     // world-space fit bound, ASF length units
+  LoopChoice loop{};
 };
 
 struct ServerConfig {

@@ -1,6 +1,7 @@
 #include "pose_service.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -30,12 +31,19 @@ void put_vec(const glm::dvec3& v, double*& out) {
 
 }  // namespace
 
-std::optional<RequestError> check_mode(protocol::QueryMode mode, const char* message) {
-  if (mode == protocol::QueryMode::raw) return std::nullopt;
-  return RequestError{protocol::ErrorCode::unsupported,
-                      fmt::format("{}.mode: mode {} is not available on this server (only raw "
-                                  "clips are served)",
-                                  message, protocol::query_mode_name(mode))};
+std::optional<RequestError> check_mode(const LoadedClip& clip, protocol::QueryMode mode,
+                                       protocol::PoseKind kind, const char* message) {
+  if (mode != protocol::QueryMode::loop) return std::nullopt;
+  if (!clip.loop)
+    return RequestError{protocol::ErrorCode::unsupported,
+                        fmt::format("{}.mode: clip \"{}\" has no loop: {}", message, clip.name,
+                                    clip.loop_unavailable)};
+  if (kind == protocol::PoseKind::dof_values)
+    return RequestError{protocol::ErrorCode::unsupported,
+                        fmt::format("{}.kind: dof_values are not available in mode loop (ask "
+                                    "for local_quaternions, world_transforms or world_tips)",
+                                    message)};
+  return std::nullopt;
 }
 
 std::optional<RequestError> make_layout(const LoadedClip& clip, protocol::PoseKind kind,
@@ -71,8 +79,11 @@ std::optional<RequestError> make_layout(const LoadedClip& clip, protocol::PoseKi
   return std::nullopt;
 }
 
-PoseSampler::PoseSampler(std::shared_ptr<const LoadedClip> clip, protocol::PoseLayout layout)
-    : clip_(std::move(clip)), layout_(std::move(layout)) {
+PoseSampler::PoseSampler(std::shared_ptr<const LoadedClip> clip, protocol::PoseLayout layout,
+                         protocol::QueryMode mode)
+    : clip_(std::move(clip)), layout_(std::move(layout)), mode_(mode) {
+  if (mode_ == protocol::QueryMode::loop && !clip_->loop)
+    throw std::logic_error("PoseSampler: loop mode on a clip without a loop");
   values_per_pose_ = layout_.values_per_pose();
   std::size_t plain_total = 0;
   for (const std::uint16_t bone : layout_.bones) {
@@ -88,11 +99,40 @@ PoseSampler::PoseSampler(std::shared_ptr<const LoadedClip> clip, protocol::PoseL
   after_.resize(plain_total);
 }
 
+void PoseSampler::sample_channels(double time) {
+  if (mode_ == protocol::QueryMode::fit) {
+    const motion::FittedDofSampleJob job{.clip = &clip_->fitted, .time = time, .output = channels_};
+    if (!job.Run()) throw std::logic_error("FittedDofSampleJob rejected its inputs");
+    return;
+  }
+  const motion::RawDofSampleJob job{.clip = &clip_->raw, .time = time, .output = channels_};
+  if (!job.Run()) throw std::logic_error("RawDofSampleJob rejected its inputs");
+}
+
+void PoseSampler::sample_local(double time) {
+  switch (mode_) {
+    case protocol::QueryMode::fit: {
+      const motion::FittedSampleJob job{.clip = &clip_->fitted, .time = time, .output = local_};
+      if (!job.Run()) throw std::logic_error("FittedSampleJob rejected its inputs");
+      return;
+    }
+    case protocol::QueryMode::loop: {
+      const motion::LoopSampleJob job{.clip = &*clip_->loop, .time = time, .output = local_};
+      if (!job.Run()) throw std::logic_error("LoopSampleJob rejected its inputs");
+      return;
+    }
+    default: {
+      const motion::RawSampleJob job{.clip = &clip_->raw, .time = time, .output = local_};
+      if (!job.Run()) throw std::logic_error("RawSampleJob rejected its inputs");
+      return;
+    }
+  }
+}
+
 void PoseSampler::sample_plain(double time, std::span<double> out) {
   double* cursor = out.data();
   if (layout_.kind == protocol::PoseKind::dof_values) {
-    const motion::RawDofSampleJob job{.clip = &clip_->raw, .time = time, .output = channels_};
-    if (!job.Run()) throw std::logic_error("RawDofSampleJob rejected its inputs");
+    sample_channels(time);
     for (const std::uint16_t bone : layout_.bones) {
       const motion::BoneConstants& constants = clip_->skeleton.bone(bone);
       for (std::size_t k = 0; k < constants.channel_count; ++k)
@@ -100,8 +140,7 @@ void PoseSampler::sample_plain(double time, std::span<double> out) {
     }
     return;
   }
-  const motion::RawSampleJob sample{.clip = &clip_->raw, .time = time, .output = local_};
-  if (!sample.Run()) throw std::logic_error("RawSampleJob rejected its inputs");
+  sample_local(time);
   if (layout_.kind == protocol::PoseKind::local_quaternions) {
     for (const std::uint16_t bone : layout_.bones) put_quat(local_[bone].rotation, cursor);
     return;
@@ -118,8 +157,13 @@ void PoseSampler::sample_plain(double time, std::span<double> out) {
   }
 }
 
+double PoseSampler::end_time() const noexcept {
+  if (mode_ == protocol::QueryMode::loop) return std::numeric_limits<double>::infinity();
+  return clip_->raw.duration();
+}
+
 double PoseSampler::sample(double time, std::span<double> out) {
-  const double duration = clip_->raw.duration();
+  const double duration = end_time();
   const double clamped = std::clamp(time, 0.0, duration);
   if (!layout_.velocities) {
     sample_plain(clamped, out.first(values_per_pose_));
@@ -153,7 +197,7 @@ std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
   protocol::PoseLayout layout;
   if (auto error = make_layout(*clip, query.kind, query.velocities, query.bones, "QUERY", layout))
     return error;
-  PoseSampler sampler(std::move(clip), std::move(layout));
+  PoseSampler sampler(std::move(clip), std::move(layout), query.mode);
   const std::size_t per_pose = sampler.values_per_pose();
   const std::size_t payload =
       4 + 3 * sampler.layout().bones.size() + 4 + query.times.size() * 8 * (1 + per_pose);

@@ -31,27 +31,37 @@ std::optional<RequestError> make_layout(const LoadedClip& clip, protocol::PoseKi
                                         bool velocities, const std::vector<std::uint16_t>& bones,
                                         const char* message, protocol::PoseLayout& layout);
 
-// Only raw mode is served by this build; fit/loop are answered with `unsupported`.
-std::optional<RequestError> check_mode(protocol::QueryMode mode, const char* message);
+// Raw and fit are served for every clip; loop only for a clip with a loop, and not as
+// dof_values (the loop library has no per-channel sampler). Errors name the field.
+std::optional<RequestError> check_mode(const LoadedClip& clip, protocol::QueryMode mode,
+                                       protocol::PoseKind kind, const char* message);
 
-// Samples one clip with one layout; reuses its buffers (one per thread, not shared).
+// Samples one clip in one mode with one layout; reuses its buffers (one per thread, not
+// shared). The mode must have passed check_mode.
 class PoseSampler {
  public:
-  PoseSampler(std::shared_ptr<const LoadedClip> clip, protocol::PoseLayout layout);
+  PoseSampler(std::shared_ptr<const LoadedClip> clip, protocol::PoseLayout layout,
+              protocol::QueryMode mode);
 
   const protocol::PoseLayout& layout() const noexcept { return layout_; }
+  protocol::QueryMode mode() const noexcept { return mode_; }
   std::size_t values_per_pose() const noexcept { return values_per_pose_; }
   const LoadedClip& clip() const noexcept { return *clip_; }
 
-  // Clamps `time` to [0, duration], writes values_per_pose() values, returns the time sampled.
+  // Clamps `time` to [0, duration] (loop mode: to >= 0, any number of cycles on), writes
+  // values_per_pose() values, returns the time sampled.
   double sample(double time, std::span<double> out);
 
  private:
   // Values without velocities, bone blocks back to back.
   void sample_plain(double time, std::span<double> out);
+  void sample_local(double time);
+  void sample_channels(double time);
+  double end_time() const noexcept;  // latest time served; +inf in loop mode
 
   std::shared_ptr<const LoadedClip> clip_;
   protocol::PoseLayout layout_;
+  protocol::QueryMode mode_;
   std::size_t values_per_pose_ = 0;
   std::vector<std::size_t> plain_sizes_;  // values per bone without velocities
   std::vector<double> channels_;

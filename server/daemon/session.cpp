@@ -266,7 +266,7 @@ void Session::handle_query(std::uint32_t request_id, const protocol::Query& quer
                fmt::format("QUERY.clip: no clip named \"{}\"", query.clip));
     return;
   }
-  if (auto error = check_mode(query.mode, "QUERY")) {
+  if (auto error = check_mode(*clip, query.mode, query.kind, "QUERY")) {
     send_error(request_id, error->code, code_of(MessageType::query), std::move(error->text));
     return;
   }
@@ -303,7 +303,7 @@ void Session::handle_subscribe(std::uint32_t request_id, const protocol::Subscri
                fmt::format("SUBSCRIBE.clip: no clip named \"{}\"", request.clip));
     return;
   }
-  if (auto error = check_mode(request.mode, "SUBSCRIBE")) {
+  if (auto error = check_mode(*clip, request.mode, request.kind, "SUBSCRIBE")) {
     send_error(request_id, error->code, type, std::move(error->text));
     return;
   }
@@ -373,7 +373,8 @@ void Session::handle_stats(std::uint32_t request_id) {
     add("clip." + clip->name + ".bones", clip->skeleton.bone_count());
     add("clip." + clip->name + ".duration_ms",
         static_cast<std::uint64_t>(clip->raw.duration() * 1000.0 + 0.5));
-    reply.entries.push_back({"clip." + clip->name + ".modes", std::string("raw")});
+    reply.entries.push_back(
+        {"clip." + clip->name + ".modes", std::string(clip->loop ? "raw,fit,loop" : "raw,fit")});
   }
   send(request_id, std::move(reply));
 }

@@ -27,7 +27,7 @@ Subscription::Subscription(std::uint32_t id, std::uint32_t request_id,
       start_time_(request.start_time),
       speed_(request.speed),
       repeat_(request.repeat),
-      sampler_(std::move(clip), std::move(layout)),
+      sampler_(std::move(clip), std::move(layout), request.mode),
       start_(start),
       period_(std::chrono::duration_cast<SteadyClock::duration>(
           std::chrono::duration<double>(1.0 / rate_hz_))) {}
@@ -40,6 +40,11 @@ double Subscription::clip_time_at(double elapsed, bool& past_end) const noexcept
   const double duration = sampler_.clip().raw.duration();
   const double t = start_time_ + speed_ * elapsed;
   past_end = false;
+  // A loop has no end: its clip time keeps increasing and is never wrapped (repeat is moot).
+  if (sampler_.mode() == protocol::QueryMode::loop) {
+    if (t < 0.0) past_end = true;
+    return std::max(t, 0.0);
+  }
   if (repeat_) {
     if (duration <= 0.0) return 0.0;
     const double wrapped = std::fmod(t, duration);

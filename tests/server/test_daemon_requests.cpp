@@ -114,7 +114,7 @@ TEST_F(DaemonRequests, ListsTheDemoClip) {
   EXPECT_EQ(clips[0].fps, 120.0);
   EXPECT_EQ(clips[0].frame_count, reference.clip.frame_count());
   EXPECT_DOUBLE_EQ(clips[0].duration_s, reference.clip.duration());
-  EXPECT_FALSE(clips[0].loop.has_loop);
+  EXPECT_TRUE(clips[0].loop.has_loop);  // details in test_daemon_fit_loop.cpp
 }
 
 TEST_F(DaemonRequests, SkeletonMatchesTheAsf) {
@@ -246,10 +246,11 @@ TEST_F(DaemonRequests, InvalidQueriesAreAnsweredWithNamedErrors) {
 
   query.bones = {};
   query.mode = protocol::QueryMode::loop;
+  query.kind = protocol::PoseKind::dof_values;
   client.send(22, query);
   error = expect_error(client.expect_reply(22));
   EXPECT_EQ(error.code, ErrorCode::unsupported);
-  EXPECT_NE(error.text.find("QUERY.mode"), std::string::npos) << error.text;
+  EXPECT_NE(error.text.find("QUERY.kind"), std::string::npos) << error.text;
 
   query.mode = protocol::QueryMode::raw;
   query.clip = "nope";
