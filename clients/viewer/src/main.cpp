@@ -1,0 +1,64 @@
+// mocap-view: OpenGL client of mocapd. Interactive window by default; --screenshot renders
+// one frame off-screen and exits (used by the tests and for the README image).
+
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "client_pose_source.hpp"
+#include "interactive_app.hpp"
+#include "screenshot_mode.hpp"
+#include "viewer_options.hpp"
+
+int main(int argc, char** argv) {
+  using namespace mocap::viewer;
+  ViewerOptions options;
+  std::string mode_text;
+  std::string camera_text = "track";
+  std::string size_text;
+
+  CLI::App app{"mocap-view: draws the poses a mocapd serves"};
+  app.add_option("--server", options.server, "HOST:PORT, [IPv6]:PORT or unix:PATH")
+      ->capture_default_str();
+  app.add_option("--clip", options.clip, "clip to show (default: the first one listed)");
+  app.add_option("--mode", mode_text, "raw, fit or loop (default: loop if the clip has one)");
+  app.add_option("--camera", camera_text, "track (follows the root) or orbit")
+      ->capture_default_str();
+  app.add_flag("--ghost", options.ghost, "draw the raw frames translucent over fit/loop");
+  app.add_option("--size", size_text, "window or image size WIDTHxHEIGHT (default 1280x720)");
+  app.add_option("--screenshot", options.screenshot_path,
+                 "render one frame off-screen to this PNG and exit");
+  app.add_option("--time", options.time, "clip time of the screenshot, seconds");
+  app.add_option("--dump-camera", options.dump_camera_path,
+                 "with --screenshot: write view/projection matrices as JSON here");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    if (!mode_text.empty()) {
+      options.mode = parse_sample_mode(mode_text);
+      if (!options.mode)
+        throw std::invalid_argument("--mode \"" + mode_text + "\": expected raw, fit or loop");
+    }
+    if (camera_text == "track")
+      options.camera = CameraKind::track;
+    else if (camera_text == "orbit")
+      options.camera = CameraKind::orbit;
+    else
+      throw std::invalid_argument("--camera \"" + camera_text + "\": expected track or orbit");
+    if (!size_text.empty()) std::tie(options.width, options.height) = parse_size(size_text);
+    if (!options.dump_camera_path.empty() && options.screenshot_path.empty())
+      throw std::invalid_argument("--dump-camera needs --screenshot");
+
+    ClientPoseSource source(mocap::client::parse_endpoint(options.server));
+    if (!options.screenshot_path.empty()) {
+      take_screenshot(source, options);
+      return 0;
+    }
+    return run_interactive(source, options);
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "mocap-view: %s\n", error.what());
+    return 1;
+  }
+}
