@@ -24,9 +24,9 @@ inline std::filesystem::path shared_mocap(const std::string& relative) {
 
 }  // namespace mocap::test
 
-#define MOCAP_REQUIRE_SHARED_DATA()                                                      \
-  do {                                                                                   \
-    if (!::mocap::test::have_shared_data())                                              \
+#define MOCAP_REQUIRE_SHARED_DATA()                                                        \
+  do {                                                                                     \
+    if (!::mocap::test::have_shared_data())                                                \
       GTEST_SKIP() << "shared test data not found at " << ::mocap::test::shared_data_dir() \
-                   << " (set MOCAP_SHARED_DATA_DIR); skipping";                          \
+                   << " (set MOCAP_SHARED_DATA_DIR); skipping";                            \
   } while (0)

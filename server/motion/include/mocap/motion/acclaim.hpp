@@ -45,15 +45,15 @@ struct Units {
 // Bone 0 of AsfSkeleton::bones is always the root. Its dofs come from the root's `order`
 // line, its axis from `:root axis`, and direction/length are zero.
 struct AsfBone {
-  int id = 0;                        // `id` line; 0 for the root
-  std::string name;                  // "root" for bone 0
-  glm::dvec3 direction{0.0};         // unit-ish vector in the world frame at zero pose
-  double length = 0.0;               // ASF length units
-  glm::dvec3 axis{0.0};              // X, Y, Z angles of the `axis` line, file angle unit
+  int id = 0;                 // `id` line; 0 for the root
+  std::string name;           // "root" for bone 0
+  glm::dvec3 direction{0.0};  // unit-ish vector in the world frame at zero pose
+  double length = 0.0;        // ASF length units
+  glm::dvec3 axis{0.0};       // X, Y, Z angles of the `axis` line, file angle unit
   AxisOrder axis_order = kAxisOrderXYZ;
-  std::vector<Dof> dofs;             // AMC value order
-  std::vector<DofLimit> limits;      // empty, or one per dof
-  int parent = -1;                   // index into AsfSkeleton::bones; -1 for the root
+  std::vector<Dof> dofs;         // AMC value order
+  std::vector<DofLimit> limits;  // empty, or one per dof
+  int parent = -1;               // index into AsfSkeleton::bones; -1 for the root
 };
 
 struct AsfRoot {
@@ -62,10 +62,10 @@ struct AsfRoot {
 };
 
 struct AsfSkeleton {
-  std::string version;         // `:version`, e.g. "1.10"
-  std::string name;            // `:name`
+  std::string version;  // `:version`, e.g. "1.10"
+  std::string name;     // `:name`
   Units units;
-  std::string documentation;   // `:documentation` text, lines joined with '\n'
+  std::string documentation;  // `:documentation` text, lines joined with '\n'
   AsfRoot root;
   std::vector<AsfBone> bones;  // [0] = root, then :bonedata order
 
@@ -84,10 +84,10 @@ struct AmcMotion {
   bool force_all_joints_3dof = false;  // file had :FORCE-ALL-JOINTS-BE-3DOF (3 values per bone)
   int first_frame_label = 1;           // label of the first frame as written
   std::size_t frame_count = 0;
-  std::size_t channels_per_frame = 0;   // sum of dof counts over all bones
+  std::size_t channels_per_frame = 0;       // sum of dof counts over all bones
   std::vector<std::size_t> channel_offset;  // per skeleton bone (root first)
-  std::vector<int> file_bone_order;     // bone indices in the order the first frame listed them
-                                        // (bones it lacked, read as zero, are appended)
+  std::vector<int> file_bone_order;         // bone indices in the order the first frame listed them
+                                            // (bones it lacked, read as zero, are appended)
   std::vector<double> values;
 
   std::span<const double> frame(std::size_t f) const {
