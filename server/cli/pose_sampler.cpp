@@ -131,7 +131,6 @@ std::unique_ptr<PoseSampler> make_pose_sampler(const std::string& mode_name, con
                                                const SampleSettings& settings) {
   for (const SampleMode& mode : sample_modes()) {
     if (mode.name != mode_name) continue;
-    if (!mode.make) throw UsageError("--mode " + mode_name + " is not available yet");
     return mode.make(clip, settings);
   }
   std::string known;

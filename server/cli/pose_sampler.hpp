@@ -33,15 +33,14 @@ struct SampleSettings {
 struct SampleMode {
   std::string name;
   std::string description;
-  // Empty for a mode that is planned but not implemented yet. Throws UsageError for settings
-  // the mode cannot use or lacks.
+  // Throws UsageError for settings the mode cannot use or lacks.
   std::function<std::unique_ptr<PoseSampler>(const LoadedClip&, const SampleSettings&)> make;
 };
 
 const std::vector<SampleMode>& sample_modes();
 std::vector<std::string> sample_mode_names();
 
-// The sampler of `mode_name` for `clip`; UsageError for unknown or unavailable modes.
+// The sampler of `mode_name` for `clip`; UsageError for unknown modes.
 // `clip` must outlive the sampler.
 std::unique_ptr<PoseSampler> make_pose_sampler(const std::string& mode_name, const LoadedClip& clip,
                                                const SampleSettings& settings = {});
