@@ -23,5 +23,7 @@ echo "demo: mocapd on $endpoint; streaming clip 'demo' (loop mode when served, e
 build/bin/mocapctl --server "$endpoint" list
 mode=loop
 build/bin/mocapctl --server "$endpoint" query demo --mode loop --times 0 >/dev/null 2>&1 || mode=raw
+# Each frame: the root and both feet in world space (ASF length units, Y up).
 build/bin/mocapctl --server "$endpoint" stream demo --mode "$mode" --rate 10 \
-  --seconds "${DEMO_SECONDS:-30}" $([ "$mode" = raw ] && echo --repeat) "$@"
+  --seconds "${DEMO_SECONDS:-30}" --bones root,lfoot,rfoot --kind world_tips --values \
+  $([ "$mode" = raw ] && echo --repeat) "$@"
