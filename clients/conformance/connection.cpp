@@ -1,0 +1,218 @@
+#include "connection.hpp"
+
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "mocap/protocol/encode.hpp"
+#include "suite.hpp"
+
+namespace mocap::conformance {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+int remaining_ms(Clock::time_point deadline) {
+  const auto left = std::chrono::duration_cast<Millis>(deadline - Clock::now()).count();
+  return left <= 0 ? 0 : static_cast<int>(left);
+}
+
+void set_receive_buffer(int fd, int receive_buffer) {
+  if (receive_buffer > 0)
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &receive_buffer, sizeof receive_buffer);
+}
+
+int connect_unix(const std::string& path, int receive_buffer) {
+  sockaddr_un address{};
+  if (path.size() >= sizeof address.sun_path)
+    throw CaseFailure("unix socket path too long: " + path);
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) throw CaseFailure(std::string("socket(AF_UNIX): ") + std::strerror(errno));
+  set_receive_buffer(fd, receive_buffer);
+  address.sun_family = AF_UNIX;
+  std::memcpy(address.sun_path, path.c_str(), path.size());
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0) {
+    const int error = errno;
+    ::close(fd);
+    throw CaseFailure("cannot connect to unix:" + path + ": " + std::strerror(error));
+  }
+  return fd;
+}
+
+int connect_tcp(const std::string& host, std::uint16_t port, int receive_buffer) {
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  addrinfo* found = nullptr;
+  const std::string service = std::to_string(port);
+  if (const int rc = ::getaddrinfo(host.c_str(), service.c_str(), &hints, &found); rc != 0)
+    throw CaseFailure("cannot resolve " + host + ": " + ::gai_strerror(rc));
+  std::string last_error = "no address";
+  int fd = -1;
+  for (addrinfo* entry = found; entry && fd < 0; entry = entry->ai_next) {
+    fd = ::socket(entry->ai_family, entry->ai_socktype | SOCK_CLOEXEC, entry->ai_protocol);
+    if (fd < 0) continue;
+    set_receive_buffer(fd, receive_buffer);
+    if (::connect(fd, entry->ai_addr, entry->ai_addrlen) != 0) {
+      last_error = std::strerror(errno);
+      ::close(fd);
+      fd = -1;
+    }
+  }
+  ::freeaddrinfo(found);
+  if (fd < 0) throw CaseFailure("cannot connect to " + host + ":" + service + ": " + last_error);
+  const int on = 1;
+  ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);  // SPEC.md section 1
+  return fd;
+}
+
+}  // namespace
+
+Connection::Connection(const client::Endpoint& endpoint, Millis timeout, int receive_buffer)
+    : timeout_(timeout) {
+  fd_ = endpoint.kind == client::Endpoint::Kind::unix_socket
+            ? connect_unix(endpoint.path, receive_buffer)
+            : connect_tcp(endpoint.host, endpoint.port, receive_buffer);
+}
+
+Connection::~Connection() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+Connection::Connection(Connection&& other) noexcept
+    : fd_(other.fd_),
+      timeout_(other.timeout_),
+      last_id_(other.last_id_),
+      parser_(std::move(other.parser_)),
+      pending_(std::move(other.pending_)),
+      eof_(other.eof_) {
+  other.fd_ = -1;
+}
+
+void Connection::send_bytes(std::span<const std::byte> bytes) {
+  std::size_t sent = 0;
+  const auto deadline = Clock::now() + timeout_;
+  while (sent < bytes.size()) {
+    const ssize_t n =
+        ::send(fd_, bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n > 0) {
+      sent += static_cast<std::size_t>(n);
+      continue;
+    }
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+      pollfd pfd{fd_, POLLOUT, 0};
+      if (::poll(&pfd, 1, remaining_ms(deadline)) <= 0)
+        throw CaseFailure("server did not read " + std::to_string(bytes.size() - sent) +
+                          " bytes within the timeout");
+      continue;
+    }
+    throw CaseFailure(std::string("send failed: ") + std::strerror(errno));
+  }
+}
+
+void Connection::send_byte_by_byte(std::span<const std::byte> bytes) {
+  for (std::size_t i = 0; i < bytes.size(); ++i) send_bytes(bytes.subspan(i, 1));
+}
+
+std::vector<std::byte> Connection::encode(std::uint32_t request_id, protocol::Body body) {
+  std::vector<std::byte> frame;
+  protocol::encode(protocol::Message{request_id, std::move(body)}, frame);
+  return frame;
+}
+
+std::uint32_t Connection::send(protocol::Body body) {
+  const std::uint32_t id = next_id();
+  send(id, std::move(body));
+  return id;
+}
+
+void Connection::send(std::uint32_t request_id, protocol::Body body) {
+  send_bytes(encode(request_id, std::move(body)));
+}
+
+std::optional<protocol::Message> Connection::receive(Millis timeout) {
+  const auto deadline = Clock::now() + timeout;
+  for (;;) {
+    if (!pending_.empty()) {
+      protocol::Message message;
+      const protocol::ParseResult result = parser_.parse(pending_, message);
+      pending_.erase(pending_.begin(),
+                     pending_.begin() + static_cast<std::ptrdiff_t>(result.consumed));
+      if (result.status == protocol::ParseStatus::complete) return message;
+      if (result.status == protocol::ParseStatus::bad)
+        throw CaseFailure("server sent an invalid frame (SPEC 2.2/3): " + result.reason);
+    }
+    if (eof_) return std::nullopt;
+    pollfd pfd{fd_, POLLIN, 0};
+    const int ready = ::poll(&pfd, 1, remaining_ms(deadline));
+    if (ready <= 0) return std::nullopt;
+    std::byte buffer[65536];
+    const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+    if (n <= 0) {
+      // A reset after the server's ERROR + close counts as the end of the stream too.
+      eof_ = true;
+      if (parser_.buffered() > 0)
+        throw CaseFailure("connection ended inside a frame from the server (" +
+                          std::to_string(parser_.buffered()) + " bytes of it received)");
+      return std::nullopt;
+    }
+    pending_.insert(pending_.end(), buffer, buffer + n);
+  }
+}
+
+protocol::Message Connection::next_reply(const std::string& waiting_for) {
+  const auto deadline = Clock::now() + timeout_;
+  for (;;) {
+    auto message = receive(Millis(remaining_ms(deadline)));
+    if (!message) {
+      if (eof_) throw CaseFailure("server closed the connection while waiting for " + waiting_for);
+      throw CaseFailure("no answer to " + waiting_for + " within " +
+                        std::to_string(timeout_.count()) + " ms");
+    }
+    if (!std::holds_alternative<protocol::Pose>(message->body)) return *message;
+  }
+}
+
+protocol::Message Connection::reply_to(std::uint32_t request_id, const std::string& waiting_for) {
+  protocol::Message message = next_reply(waiting_for);
+  if (message.request_id != request_id)
+    throw CaseFailure(waiting_for + " (request id " + std::to_string(request_id) +
+                      ") answered with request id " + std::to_string(message.request_id) +
+                      " (SPEC 2.1)");
+  return message;
+}
+
+bool Connection::closed_within(Millis timeout) {
+  const auto deadline = Clock::now() + timeout;
+  while (!eof_ && Clock::now() < deadline) receive(Millis(remaining_ms(deadline)));
+  return eof_;
+}
+
+protocol::Welcome Connection::handshake() {
+  const std::uint32_t id = next_id();
+  send(id, protocol::Hello{{protocol::kProtocolVersion}, "mocap-conformance/0.1"});
+  const protocol::Message reply = reply_to(id, "HELLO");
+  return require_body<protocol::Welcome>(reply, "HELLO must be answered with WELCOME (SPEC 5.1)");
+}
+
+void Connection::shutdown_write() { ::shutdown(fd_, SHUT_WR); }
+
+std::vector<std::byte> raw_frame(std::uint16_t type, std::uint16_t flags, std::uint32_t request_id,
+                                 std::span<const std::byte> payload,
+                                 std::optional<std::uint32_t> claimed_size) {
+  std::vector<std::byte> frame(protocol::kHeaderSize);
+  protocol::write_header(
+      {claimed_size.value_or(static_cast<std::uint32_t>(payload.size())), type, flags, request_id},
+      std::span<std::byte, protocol::kHeaderSize>(frame.data(), protocol::kHeaderSize));
+  frame.insert(frame.end(), payload.begin(), payload.end());
+  return frame;
+}
+
+}  // namespace mocap::conformance

@@ -1,0 +1,17 @@
+# The protocol conformance suite (clients/conformance): run against the real mocapd as the CTest
+# test `conformance` (label `conformance`), and against scripted servers that break SPEC.md on
+# purpose, to show each case can fail.
+mocap_add_gtest(mocap_conformance_tests ${CMAKE_CURRENT_SOURCE_DIR} mocap::protocol)
+target_include_directories(mocap_conformance_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/clients)
+target_compile_definitions(mocap_conformance_tests PRIVATE
+                           MOCAP_CONFORMANCE_PATH="$<TARGET_FILE:mocap-conformance>")
+add_dependencies(mocap_conformance_tests mocap-conformance)
+
+if(TARGET mocapd)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME conformance
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/run_conformance.py
+                   --mocapd $<TARGET_FILE:mocapd> --suite $<TARGET_FILE:mocap-conformance>
+                   --shared-data ${MOCAP_SHARED_DATA_DIR})
+  set_tests_properties(conformance PROPERTIES LABELS conformance TIMEOUT 300)
+endif()

@@ -1,0 +1,293 @@
+// mocap-conformance against scripted servers: one that keeps the rules a case checks (the case
+// passes) and ones that break them on purpose (the case fails, exit status 1).
+
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "child_process.hpp"
+#include "mocap/protocol/encode.hpp"
+#include "mocap/protocol/frame_parser.hpp"
+#include "mocap/protocol/messages.hpp"
+
+namespace {
+
+using namespace mocap;
+using protocol::Message;
+
+// Like tests/clients/scripted_server.hpp, but accepts any number of connections (the suite opens
+// several per case). The handler sees every frame of every connection.
+class MultiScriptedServer {
+ public:
+  using Handler = std::function<std::vector<Message>(const Message&)>;
+
+  explicit MultiScriptedServer(Handler handler) : handler_(std::move(handler)) {
+    listen_fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t length = sizeof address;
+    if (listen_fd_ < 0 || ::bind(listen_fd_, reinterpret_cast<sockaddr*>(&address), length) != 0 ||
+        ::listen(listen_fd_, 16) != 0 ||
+        ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&address), &length) != 0)
+      throw std::runtime_error("MultiScriptedServer: cannot listen on 127.0.0.1");
+    port_ = ntohs(address.sin_port);
+    acceptor_ = std::thread([this] { accept_loop(); });
+  }
+
+  ~MultiScriptedServer() {
+    stopping_ = true;
+    ::shutdown(listen_fd_, SHUT_RDWR);
+    acceptor_.join();
+    {
+      std::scoped_lock lock(mutex_);
+      for (const int fd : connections_) ::shutdown(fd, SHUT_RDWR);
+    }
+    for (auto& thread : sessions_) thread.join();
+    for (const int fd : connections_) ::close(fd);
+    ::close(listen_fd_);
+  }
+
+  std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
+
+ private:
+  void accept_loop() {
+    while (!stopping_) {
+      const int fd = ::accept(listen_fd_, nullptr, nullptr);
+      if (fd < 0) return;
+      std::scoped_lock lock(mutex_);
+      connections_.push_back(fd);
+      sessions_.emplace_back([this, fd] { serve(fd); });
+    }
+  }
+
+  void serve(int fd) {
+    protocol::FrameParser parser;
+    std::vector<std::byte> chunk(65536);
+    for (;;) {
+      const ssize_t got = ::recv(fd, chunk.data(), chunk.size(), 0);
+      if (got <= 0) return;
+      std::span<const std::byte> input(chunk.data(), static_cast<std::size_t>(got));
+      while (!input.empty()) {
+        Message message;
+        const protocol::ParseResult result = parser.parse(input, message);
+        input = input.subspan(result.consumed);
+        if (result.status == protocol::ParseStatus::bad && !result.recoverable) return;
+        if (result.status != protocol::ParseStatus::complete) continue;
+        std::vector<std::byte> out;
+        {
+          std::scoped_lock lock(handler_mutex_);
+          for (const Message& reply : handler_(message)) protocol::encode(reply, out);
+        }
+        if (!out.empty() && ::send(fd, out.data(), out.size(), MSG_NOSIGNAL) < 0) return;
+      }
+    }
+  }
+
+  Handler handler_;
+  std::mutex handler_mutex_;
+  int listen_fd_ = -1;
+  std::uint16_t port_ = 0;
+  std::atomic<bool> stopping_{false};
+  std::thread acceptor_;
+  std::mutex mutex_;
+  std::vector<int> connections_;
+  std::vector<std::thread> sessions_;
+};
+
+Message welcome(std::uint32_t id, std::uint16_t version = 1) {
+  return {id, protocol::Welcome{version, protocol::kMaxPayloadSize, "scripted", {"time"}}};
+}
+
+test::CommandResult run_suite(const MultiScriptedServer& server, const std::string& cases) {
+  return test::run_command(
+      {MOCAP_CONFORMANCE_PATH, "--timeout", "2", "--case", cases, server.address()});
+}
+
+// A minimal correct server for HELLO, LIST_CLIPS and TIME.
+struct HonestServer {
+  std::atomic<std::uint64_t> clock{1'000'000};
+
+  std::vector<Message> answer(const Message& message) {
+    if (const auto* hello = std::get_if<protocol::Hello>(&message.body)) {
+      for (const std::uint16_t version : hello->versions)
+        if (version == 1) return {welcome(message.request_id)};
+      return {{message.request_id, protocol::Error{protocol::ErrorCode::unsupported_version, 1,
+                                                   "server speaks versions 1"}}};
+    }
+    if (std::holds_alternative<protocol::ListClips>(message.body))
+      return {{message.request_id, protocol::Clips{}}};
+    if (const auto* time = std::get_if<protocol::TimeRequest>(&message.body)) {
+      const std::uint64_t t1 = clock += 1000;
+      const std::uint64_t t2 = clock += 1000;
+      return {{message.request_id, protocol::TimeReply{time->client_send_ns, t1, t2}}};
+    }
+    return {};
+  }
+};
+
+TEST(ConformanceScripted, PassesOnAServerThatKeepsTheRules) {
+  HonestServer honest;
+  MultiScriptedServer server([&](const Message& m) { return honest.answer(m); });
+  const auto result = run_suite(server, "time_monotonic,many_frames_one_write");
+  EXPECT_EQ(result.exit_code, 0) << result.out << result.err;
+  EXPECT_NE(result.out.find("PASS time_monotonic"), std::string::npos) << result.out;
+  EXPECT_NE(result.out.find("2 passed, 0 failed"), std::string::npos) << result.out;
+}
+
+TEST(ConformanceScripted, RepliesOutOfOrderAreFine) {
+  // Answers in reverse order in groups of ten: SPEC 2.1 allows any order.
+  HonestServer honest;
+  std::vector<Message> held;
+  MultiScriptedServer server([&](const Message& m) -> std::vector<Message> {
+    if (std::holds_alternative<protocol::Hello>(m.body)) return honest.answer(m);
+    for (Message& reply : honest.answer(m)) held.push_back(std::move(reply));
+    if (held.size() < 10) return {};
+    std::vector<Message> out(held.rbegin(), held.rend());
+    held.clear();
+    return out;
+  });
+  const auto result = run_suite(server, "many_frames_one_write");
+  EXPECT_EQ(result.exit_code, 0) << result.out << result.err;
+}
+
+TEST(ConformanceScripted, FailsOnAWrongWelcomeVersion) {
+  MultiScriptedServer server([](const Message& m) -> std::vector<Message> {
+    if (std::holds_alternative<protocol::Hello>(m.body)) return {welcome(m.request_id, 2)};
+    return {};
+  });
+  const auto result = run_suite(server, "handshake");
+  EXPECT_EQ(result.exit_code, 1) << result.out << result.err;
+  EXPECT_NE(result.out.find("FAIL handshake: "), std::string::npos) << result.out;
+  EXPECT_NE(result.out.find("0 passed, 1 failed"), std::string::npos) << result.out;
+}
+
+TEST(ConformanceScripted, FailsWhenAnUnspokenVersionIsAccepted) {
+  MultiScriptedServer server([](const Message& m) -> std::vector<Message> {
+    if (std::holds_alternative<protocol::Hello>(m.body)) return {welcome(m.request_id)};
+    return {};
+  });
+  const auto result = run_suite(server, "version_mismatch");
+  EXPECT_EQ(result.exit_code, 1) << result.out << result.err;
+  EXPECT_NE(result.out.find("FAIL version_mismatch: "), std::string::npos) << result.out;
+}
+
+TEST(ConformanceScripted, FailsWhenARequestIsAnsweredTwice) {
+  HonestServer honest;
+  MultiScriptedServer server([&](const Message& m) {
+    std::vector<Message> replies = honest.answer(m);
+    if (std::holds_alternative<protocol::ListClips>(m.body)) replies.push_back(replies.front());
+    return replies;
+  });
+  const auto result = run_suite(server, "many_frames_one_write");
+  EXPECT_EQ(result.exit_code, 1) << result.out << result.err;
+  EXPECT_NE(result.out.find("FAIL many_frames_one_write: "), std::string::npos) << result.out;
+}
+
+TEST(ConformanceScripted, FailsWhenTheServerClockGoesBackwards) {
+  std::atomic<std::uint64_t> clock{1'000'000'000};
+  HonestServer honest;
+  MultiScriptedServer server([&](const Message& m) -> std::vector<Message> {
+    if (const auto* time = std::get_if<protocol::TimeRequest>(&m.body)) {
+      const std::uint64_t t = clock -= 1000;
+      return {{m.request_id, protocol::TimeReply{time->client_send_ns, t, t + 10}}};
+    }
+    return honest.answer(m);
+  });
+  const auto result = run_suite(server, "time_monotonic");
+  EXPECT_EQ(result.exit_code, 1) << result.out << result.err;
+  EXPECT_NE(result.out.find("FAIL time_monotonic: server clock went backwards"), std::string::npos)
+      << result.out;
+}
+
+// A two-bone clip whose world poses ignore the bone lengths: every tip at the origin.
+std::vector<Message> flat_pose_server(const Message& m) {
+  using protocol::PoseKind;
+  if (std::holds_alternative<protocol::Hello>(m.body))
+    return {{m.request_id, protocol::Welcome{1, protocol::kMaxPayloadSize, "scripted", {"query"}}}};
+  if (std::holds_alternative<protocol::ListClips>(m.body)) {
+    protocol::ClipInfo clip;
+    clip.name = "flat";
+    clip.duration_s = 0.2;
+    clip.fps = 10.0;
+    clip.frame_count = 3;
+    return {{m.request_id, protocol::Clips{{clip}}}};
+  }
+  if (std::holds_alternative<protocol::GetSkeleton>(m.body)) {
+    protocol::Skeleton skeleton;
+    skeleton.clip = "flat";
+    skeleton.name = "two";
+    protocol::Bone root;
+    root.name = "root";
+    root.dofs = {protocol::Dof::tx, protocol::Dof::ty, protocol::Dof::tz,
+                 protocol::Dof::rx, protocol::Dof::ry, protocol::Dof::rz};
+    protocol::Bone arm;
+    arm.name = "arm";
+    arm.parent = 0;
+    arm.direction = {0, 1, 0};
+    arm.length = 2;
+    arm.dofs = {protocol::Dof::rx};
+    skeleton.bones = {root, arm};
+    return {{m.request_id, skeleton}};
+  }
+  if (const auto* query = std::get_if<protocol::Query>(&m.body)) {
+    const std::size_t per = query->kind == PoseKind::dof_values          ? 0
+                            : query->kind == PoseKind::local_quaternions ? 4
+                            : query->kind == PoseKind::world_transforms  ? 7
+                                                                         : 3;
+    protocol::Poses poses;
+    poses.layout.kind = query->kind;
+    poses.layout.bones = {0, 1};
+    poses.layout.values_per_bone = {static_cast<std::uint8_t>(per == 0 ? 6 : per),
+                                    static_cast<std::uint8_t>(per == 0 ? 1 : per)};
+    poses.clip_times = query->times;
+    for (std::size_t t = 0; t < query->times.size(); ++t)
+      for (std::size_t b = 0; b < 2; ++b)
+        for (std::size_t v = 0; v < poses.layout.values_per_bone[b]; ++v)
+          poses.values.push_back(per >= 4 && v == 3 ? 1.0 : 0.0);  // identity rotations
+    return {{m.request_id, poses}};
+  }
+  return {};
+}
+
+TEST(ConformanceScripted, FailsWhenWorldPosesDisagreeWithForwardKinematics) {
+  MultiScriptedServer server(flat_pose_server);
+  const auto result = run_suite(server, "query_fk");
+  EXPECT_EQ(result.exit_code, 1) << result.out << result.err;
+  EXPECT_NE(result.out.find("FAIL query_fk: raw t=0.000000 bone arm: world_tips vs FK"),
+            std::string::npos)
+      << result.out;
+}
+
+TEST(ConformanceScripted, UsageErrorsExitTwo) {
+  EXPECT_EQ(test::run_command({MOCAP_CONFORMANCE_PATH}).exit_code, 2);
+  EXPECT_EQ(test::run_command({MOCAP_CONFORMANCE_PATH, "--case", "no_such_case", "127.0.0.1:1"})
+                .exit_code,
+            2);
+  EXPECT_EQ(test::run_command({MOCAP_CONFORMANCE_PATH, "--timeout", "-1", "127.0.0.1:1"}).exit_code,
+            2);
+  const auto help = test::run_command({MOCAP_CONFORMANCE_PATH, "--help"});
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.out.find("usage: mocap-conformance"), std::string::npos);
+  const auto list = test::run_command({MOCAP_CONFORMANCE_PATH, "--list"});
+  EXPECT_EQ(list.exit_code, 0);
+  EXPECT_NE(list.out.find("slow_consumer"), std::string::npos);
+}
+
+TEST(ConformanceScripted, UnreachableServerFailsEveryCase) {
+  // Port 1 on loopback: nothing listens there, so the case fails instead of hanging.
+  const auto result = test::run_command(
+      {MOCAP_CONFORMANCE_PATH, "--timeout", "1", "--case", "handshake", "127.0.0.1:1"});
+  EXPECT_EQ(result.exit_code, 1) << result.out << result.err;
+  EXPECT_NE(result.out.find("FAIL handshake: cannot connect"), std::string::npos) << result.out;
+}
+
+}  // namespace
