@@ -82,7 +82,12 @@ void fitted_bytes(benchmark::State& state, const char* asf, const char* amc, dou
   state.counters["raw_bytes"] = static_cast<double>(report.raw_bytes);
   state.counters["acl_bytes"] = acl_bytes;
   state.counters["control_points"] = static_cast<double>(report.control_points);
-  state.counters["bytes_f32_ctrl_only"] = static_cast<double>(report.control_points * 4);
+  std::size_t bits = 0;
+  for (const ChannelFitReport& channel : report.channels)
+    bits += channel.control_points * channel.bits;
+  state.counters["code_bits_per_point"] =
+      static_cast<double>(bits) / static_cast<double>(report.control_points);
+  state.counters["rounds"] = static_cast<double>(report.refine_rounds);
   state.counters["max_tip_error"] = report.max_tip_error;
   state.counters["rms_tip_error"] = report.rms_tip_error;
 }

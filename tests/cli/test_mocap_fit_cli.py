@@ -98,7 +98,9 @@ class FitLoopTestCase(unittest.TestCase):
         self.assertEqual(report["raw_bytes"], 4 * report["raw_values"])
         self.assertGreater(report["control_points"], 0)
         self.assertLessEqual(report["control_points"], report["raw_values"])
-        self.assertGreaterEqual(report["bytes"], 8 * report["control_points"])
+        # Quantized artefact: a 13-byte descriptor per channel plus the packed codes.
+        self.assertGreater(report["bytes"], 13 * len(channels))
+        self.assertLess(report["bytes"], report["raw_bytes"])
         self.assertEqual(len(report["channels"]), len(channels))
         self.assertEqual([(c["bone"], c["dof"]) for c in report["channels"]], channels)
         for channel in report["channels"]:

@@ -8,10 +8,12 @@
 #include <utility>
 #include <vector>
 
-#include "channel_pose.hpp"
+#include <glm/gtx/norm.hpp>
+
+#include "channel_quantizer.hpp"
 #include "mocap/motion/angle_unwrap.hpp"
 #include "mocap/motion/angles.hpp"
-#include "mocap/motion/spline_refine.hpp"
+#include "mocap/motion/fitted_clip_format.hpp"
 
 namespace mocap::motion {
 namespace {
@@ -25,43 +27,40 @@ void check_tolerance(double tolerance) {
         std::to_string(tolerance));
 }
 
-// Longest chain of bone lengths from each bone's origin to any tip below it: an upper bound
-// on how far a tip moves per radian of that bone's rotation (ignores `l` dofs, which the
-// refinement's real FK error still catches).
-std::vector<double> reach_from_origin(const Skeleton& skeleton) {
-  std::vector<double> reach(skeleton.bone_count(), 0.0);
-  const std::span<const int> order = skeleton.evaluation_order();
-  for (auto it = order.rbegin(); it != order.rend(); ++it) {  // children before parents
-    const auto index = static_cast<std::size_t>(*it);
-    const BoneConstants& bone = skeleton.bone(index);
-    reach[index] += bone.length;
-    if (bone.parent >= 0) {
-      double& parent_reach = reach[static_cast<std::size_t>(bone.parent)];
-      parent_reach = std::max(parent_reach, reach[index]);
-    }
-  }
-  return reach;
-}
+// Channel tolerances start at this share of the world tolerance over their lever arm; the
+// world-error rounds then tighten the channels that cause failing joints.
+constexpr double kInitialShare = 0.5;
+// Each tightening multiplies a channel tolerance by 1/demand, clamped to this range.
+constexpr double kMinTighten = 0.5;
+constexpr double kMaxTighten = 0.8;
+constexpr std::size_t kMaxRounds = 200;
 
-// World length per channel unit, the blame weights of blame_weighted_residuals.
-std::vector<double> channel_lever_arms(const Skeleton& skeleton, AngleUnit unit) {
-  const std::vector<double> reach = reach_from_origin(skeleton);
-  std::vector<double> weights(skeleton.channel_count(), 1.0);
-  for (std::size_t b = 0; b < skeleton.bone_count(); ++b) {
-    const BoneConstants& bone = skeleton.bone(b);
-    for (std::size_t k = 0; k < bone.channel_count; ++k) {
-      const std::size_t channel = bone.channel_offset + k;
-      if (is_angle(skeleton.channel_dofs()[channel]))
-        weights[channel] = std::max(reach[b], 1e-9) * to_radians(1.0, unit);
-    }
-  }
-  return weights;
-}
-
-// Joints compared per frame: the root origin (index 0) and every bone tip.
+// Joints compared per frame: 0 is the root origin, 1 + b the tip of bone b.
 void world_joints(std::span<const WorldPose> world, std::span<glm::dvec3> joints) noexcept {
   joints[0] = world[0].origin;
   for (std::size_t b = 0; b < world.size(); ++b) joints[b + 1] = world[b].tip;
+}
+
+// For each joint, the channels that move it: those of every bone on its path from the root
+// (a bone's own rotation moves its tip). The root origin moves with the root's channels only.
+struct JointInfluence {
+  std::vector<std::vector<std::size_t>> bones;  // per joint: bones whose rotation moves it
+};
+
+JointInfluence joint_influence(const Skeleton& skeleton) {
+  JointInfluence influence;
+  influence.bones.resize(skeleton.bone_count() + 1);
+  influence.bones[0].push_back(0);
+  for (std::size_t b = 0; b < skeleton.bone_count(); ++b)
+    for (int a = static_cast<int>(b); a >= 0; a = skeleton.bone(static_cast<std::size_t>(a)).parent)
+      influence.bones[b + 1].push_back(static_cast<std::size_t>(a));
+  return influence;
+}
+
+// Joint index of bone b's origin: its parent's tip, or the root origin.
+std::size_t origin_joint(const Skeleton& skeleton, std::size_t bone) {
+  const int parent = skeleton.bone(bone).parent;
+  return parent < 0 ? 0 : static_cast<std::size_t>(parent) + 1;
 }
 
 }  // namespace
@@ -113,70 +112,154 @@ FittedClip fit_clip(const Skeleton& skeleton, const RawClip& clip, const FitSett
     world_joints(world, std::span<glm::dvec3>(raw_joints).subspan(f * joint_count, joint_count));
   }
 
-  ChannelGrid grid;
-  grid.t0 = 0.0;
-  grid.dt = 1.0 / clip.fps();
-  for (const std::vector<double>& channel : samples) grid.channels.emplace_back(channel);
+  // Lever arm per channel and joint is |joint - origin of the channel's bone| at that frame
+  // (world length per radian); translations and lengths move joints one for one.
+  const JointInfluence influence = joint_influence(skeleton);
+  const double per_unit = to_radians(1.0, unit);
+  const std::span<const Dof> dofs = skeleton.channel_dofs();
+  auto lever = [&](std::size_t frame, std::size_t bone, std::size_t channel, std::size_t joint) {
+    if (!is_angle(dofs[channel])) return 1.0;
+    const glm::dvec3* joints = raw_joints.data() + frame * joint_count;
+    return glm::distance(joints[joint], joints[origin_joint(skeleton, bone)]) * per_unit;
+  };
+  std::vector<double> tolerances(channel_count, 0.0);
+  for (std::size_t b = 0; b < bones; ++b) {
+    const BoneConstants& bone = skeleton.bone(b);
+    double reach = 0.0;  // farthest joint the bone's rotation moves, over the clip
+    for (std::size_t j = 1; j < joint_count; ++j) {
+      const std::vector<std::size_t>& path = influence.bones[j];
+      if (std::find(path.begin(), path.end(), b) == path.end()) continue;
+      for (std::size_t f = 0; f < frames; ++f) {
+        const glm::dvec3* joints = raw_joints.data() + f * joint_count;
+        reach = std::max(reach, glm::distance(joints[j], joints[origin_joint(skeleton, b)]));
+      }
+    }
+    for (std::size_t k = 0; k < bone.channel_count; ++k) {
+      const std::size_t c = bone.channel_offset + k;
+      const double worst_lever = is_angle(dofs[c]) ? reach * per_unit : 1.0;
+      tolerances[c] = kInitialShare * settings.tolerance / std::max(worst_lever, 1e-9);
+    }
+  }
 
-  std::vector<glm::dvec3> fitted_joints(joint_count);
-  // Largest world distance per frame; optionally the sum of squares for the RMS.
-  auto measure = [&](std::span<const CubicBSpline> fits, std::span<double> frame_errors,
-                     double* sum_of_squares) {
+  const double duration = clip.duration();
+  std::vector<detail::ChannelEncoding> encodings(channel_count);
+  std::vector<bool> dirty(channel_count, true);
+  std::vector<std::size_t> channel_bone(channel_count, 0);
+  for (std::size_t b = 0; b < bones; ++b)
+    for (std::size_t k = 0; k < skeleton.bone(b).channel_count; ++k)
+      channel_bone[skeleton.bone(b).channel_offset + k] = b;
+
+  std::vector<glm::dvec3> fitted_joints(frames * joint_count);
+  std::vector<double> channel_values(channel_count);
+  std::vector<double> demand(channel_count);
+  std::size_t rounds = 0;
+  for (;;) {
+    for (std::size_t c = 0; c < channel_count; ++c)
+      if (dirty[c])
+        encodings[c] = detail::encode_channel(samples[c], tolerances[c],
+                                              encodings[c].descriptor.control_points);
+    std::vector<QuantizedChannel> descriptors;
+    std::vector<std::vector<std::uint32_t>> codes;
+    for (const detail::ChannelEncoding& encoding : encodings) {
+      descriptors.push_back(encoding.descriptor);
+      codes.push_back(encoding.codes);
+    }
+    FittedClip candidate(skeleton, unit, clip.fps(), frames,
+                         QuantizedChannels(duration, std::move(descriptors), codes), FitReport{});
+    ++rounds;
+
+    // Real FK of the runtime form at every frame.
+    double worst = 0.0;
+    double sum_of_squares = 0.0;
     for (std::size_t f = 0; f < frames; ++f) {
-      const double time = clip.frame_time(f);
-      detail::local_poses_from_channels(
-          skeleton, unit, [&](std::size_t c) { return fits[c].value(time); }, local, false);
+      FittedSampleJob{&candidate, clip.frame_time(f), local}.Run();
       LocalToWorldJob{&skeleton, local, world}.Run();
-      world_joints(world, fitted_joints);
-      double worst = 0.0;
+      const std::span<glm::dvec3> joints =
+          std::span<glm::dvec3>(fitted_joints).subspan(f * joint_count, joint_count);
+      world_joints(world, joints);
       for (std::size_t j = 0; j < joint_count; ++j) {
-        const glm::dvec3 difference = fitted_joints[j] - raw_joints[f * joint_count + j];
-        const double squared = glm::dot(difference, difference);
-        if (sum_of_squares != nullptr) *sum_of_squares += squared;
+        const double squared = glm::distance2(joints[j], raw_joints[f * joint_count + j]);
+        sum_of_squares += squared;
         worst = std::max(worst, std::sqrt(squared));
       }
-      frame_errors[f] = worst;
     }
-  };
-  FrameErrorFn frame_error = [&](std::span<const CubicBSpline> fits,
-                                 std::span<double> frame_errors) {
-    measure(fits, frame_errors, nullptr);
-  };
-  const DemandFn demand = blame_weighted_residuals(grid, frame_error, settings.tolerance,
-                                                   channel_lever_arms(skeleton, unit));
-  RefineResult refined = refine(grid, demand);
 
-  std::vector<double> frame_errors(frames);
-  double sum_of_squares = 0.0;
-  measure(refined.splines, frame_errors, &sum_of_squares);
-  FitReport report;
-  report.tolerance = settings.tolerance;
-  report.frame_count = frames;
-  report.channel_count = channel_count;
-  report.max_tip_error = *std::max_element(frame_errors.begin(), frame_errors.end());
-  report.rms_tip_error = std::sqrt(sum_of_squares / static_cast<double>(frames * joint_count));
-  if (report.max_tip_error > settings.tolerance)  // refine() guarantees this; never hide it
-    throw std::runtime_error("fit_clip: refinement ended with a world error of " +
-                             std::to_string(report.max_tip_error) + " > tolerance " +
-                             std::to_string(settings.tolerance));
-  report.raw_values = frames * channel_count;
-  report.raw_bytes = report.raw_values * sizeof(float);
-  report.bytes = 2 * sizeof(double);  // shared t0, t1
-  report.refine_rounds = refined.rounds;
-  for (std::size_t c = 0; c < channel_count; ++c) {
-    const CubicBSpline& spline = refined.splines[c];
-    ChannelFitReport channel;
-    channel.control_points = spline.control_point_count();
-    channel.interpolated = refined.interpolated[c];
-    channel.max_error = max_abs_error(spline, grid.channel(c));
-    report.control_points += channel.control_points;
-    report.bytes += channel.control_points * sizeof(double);
-    if (!spline.has_uniform_knots())
-      report.bytes += spline.interior_knots().size() * sizeof(double);
-    report.channels.push_back(channel);
+    if (worst <= settings.tolerance || rounds >= kMaxRounds) {
+      if (worst > settings.tolerance)  // never hide a missed bound
+        throw std::runtime_error("fit_clip: after " + std::to_string(rounds) +
+                                 " rounds the world error is " + std::to_string(worst) +
+                                 " > tolerance " + std::to_string(settings.tolerance));
+      FitReport report;
+      report.tolerance = settings.tolerance;
+      report.frame_count = frames;
+      report.channel_count = channel_count;
+      report.max_tip_error = worst;
+      report.rms_tip_error = std::sqrt(sum_of_squares / static_cast<double>(frames * joint_count));
+      report.raw_values = frames * channel_count;
+      report.raw_bytes = report.raw_values * sizeof(float);
+      report.bytes = encoded_fitted_clip_size(candidate.channels());
+      report.refine_rounds = rounds;
+      for (std::size_t c = 0; c < channel_count; ++c) {
+        ChannelFitReport channel;
+        channel.control_points = encodings[c].descriptor.control_points;
+        channel.bits = encodings[c].descriptor.bits;
+        channel.interpolated = channel.control_points >= frames;
+        for (std::size_t f = 0; f < frames; ++f)
+          channel.max_error =
+              std::max(channel.max_error,
+                       std::abs(candidate.channels().value(c, clip.frame_time(f)) - samples[c][f]));
+        report.control_points += channel.control_points;
+        report.channels.push_back(channel);
+      }
+      return FittedClip(skeleton, unit, clip.fps(), frames, QuantizedChannels(candidate.channels()),
+                        std::move(report));
+    }
+
+    // Blame: at every failing joint, the channels on its path by lever-weighted residual;
+    // demand = joint error / tolerance * share of the largest contributor (as
+    // blame_weighted_residuals, but per joint so only channels that move it are blamed).
+    std::fill(demand.begin(), demand.end(), 0.0);
+    for (std::size_t f = 0; f < frames; ++f) {
+      const glm::dvec3* joints = fitted_joints.data() + f * joint_count;
+      bool sampled = false;
+      for (std::size_t j = 0; j < joint_count; ++j) {
+        const double error = glm::distance(joints[j], raw_joints[f * joint_count + j]);
+        if (error <= settings.tolerance) continue;
+        if (!sampled) {
+          FittedDofSampleJob{&candidate, clip.frame_time(f), channel_values}.Run();
+          sampled = true;
+        }
+        double largest = 0.0;
+        const auto residual = [&](std::size_t c, std::size_t bone) {
+          return lever(f, bone, c, j) * std::abs(channel_values[c] - samples[c][f]);
+        };
+        for (const std::size_t b : influence.bones[j])
+          for (std::size_t k = 0; k < skeleton.bone(b).channel_count; ++k) {
+            const std::size_t c = skeleton.bone(b).channel_offset + k;
+            if (j == 0 && is_angle(dofs[c])) continue;  // root rotation leaves its origin
+            largest = std::max(largest, residual(c, b));
+          }
+        if (largest <= 0.0) continue;
+        for (const std::size_t b : influence.bones[j])
+          for (std::size_t k = 0; k < skeleton.bone(b).channel_count; ++k) {
+            const std::size_t c = skeleton.bone(b).channel_offset + k;
+            if (j == 0 && is_angle(dofs[c])) continue;
+            demand[c] = std::max(demand[c], error / settings.tolerance * residual(c, b) / largest);
+          }
+      }
+    }
+    bool changed = false;
+    for (std::size_t c = 0; c < channel_count; ++c) {
+      dirty[c] = demand[c] > 1.0 && !encodings[c].exhausted;
+      if (!dirty[c]) continue;
+      tolerances[c] *= std::clamp(1.0 / demand[c], kMinTighten, kMaxTighten);
+      changed = true;
+    }
+    if (!changed)
+      throw std::runtime_error("fit_clip: world error " + std::to_string(worst) + " > tolerance " +
+                               std::to_string(settings.tolerance) +
+                               " and no channel can be refined further");
   }
-  return FittedClip(skeleton, unit, clip.fps(), frames, std::move(refined.splines),
-                    std::move(report));
 }
 
 }  // namespace mocap::motion

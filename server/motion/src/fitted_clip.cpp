@@ -1,16 +1,54 @@
 #include "mocap/motion/fitted_clip.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
-#include "channel_pose.hpp"
+#include <glm/gtc/quaternion.hpp>
+
+#include "fast_sincos.hpp"
+#include "mocap/motion/rotation.hpp"
 
 namespace mocap::motion {
 
+namespace {
+
+// (cos, sin * e_axis) * q without the zero products.
+inline glm::dquat rotate_about_axis(int axis, detail::SinCos sc, const glm::dquat& q) noexcept {
+  const double c = sc.cos;
+  const double s = sc.sin;
+  switch (axis) {
+    case 0:
+      return {c * q.w - s * q.x, c * q.x + s * q.w, c * q.y - s * q.z, c * q.z + s * q.y};
+    case 1:
+      return {c * q.w - s * q.y, c * q.x + s * q.z, c * q.y + s * q.w, c * q.z - s * q.x};
+    default:
+      return {c * q.w - s * q.z, c * q.x - s * q.y, c * q.y + s * q.x, c * q.z + s * q.w};
+  }
+}
+
+int dof_axis(Dof dof) noexcept {
+  switch (dof) {
+    case Dof::rx:
+    case Dof::tx:
+      return 0;
+    case Dof::ry:
+    case Dof::ty:
+      return 1;
+    default:
+      return 2;
+  }
+}
+
+bool is_rotation(Dof dof) noexcept { return dof == Dof::rx || dof == Dof::ry || dof == Dof::rz; }
+
+}  // namespace
+
 FittedClip::FittedClip(Skeleton skeleton, AngleUnit angle_unit, double fps, std::size_t frame_count,
-                       std::vector<CubicBSpline> channels, FitReport report)
+                       QuantizedChannels channels, FitReport report)
     : skeleton_(std::move(skeleton)),
       angle_unit_(angle_unit),
       fps_(fps),
@@ -23,23 +61,101 @@ FittedClip::FittedClip(Skeleton skeleton, AngleUnit angle_unit, double fps, std:
   if (frame_count_ < 2)
     throw std::invalid_argument("FittedClip: needs at least 2 frames, got " +
                                 std::to_string(frame_count_));
-  if (channels_.size() != skeleton_.channel_count())
-    throw std::invalid_argument("FittedClip: " + std::to_string(channels_.size()) +
+  if (angle_unit_ != AngleUnit::degrees && angle_unit_ != AngleUnit::radians)
+    throw std::invalid_argument("FittedClip: unknown angle unit");
+  if (channels_.channel_count() != skeleton_.channel_count())
+    throw std::invalid_argument("FittedClip: " + std::to_string(channels_.channel_count()) +
                                 " channel splines for a skeleton with " +
                                 std::to_string(skeleton_.channel_count()) + " channels");
+  if (std::abs(channels_.duration() - duration()) > 1e-9 * std::max(1.0, duration()))
+    throw std::invalid_argument(
+        "FittedClip: the channels span " + std::to_string(channels_.duration()) + " s but " +
+        std::to_string(frame_count_) + " frames at " + std::to_string(fps_) + " fps last " +
+        std::to_string(duration()) + " s");
+  const std::span<const Dof> dofs = skeleton_.channel_dofs();
+  for (const int bone_index : skeleton_.evaluation_order()) {
+    const auto index = static_cast<std::size_t>(bone_index);
+    const BoneConstants& bone = skeleton_.bone(index);
+    BonePlan plan;
+    plan.bone = index;
+    plan.root = bone.parent < 0;
+    plan.channel_offset = bone.channel_offset;
+    plan.channel_count = bone.channel_count;
+    plan.axis = glm::mat3_cast(bone.axis);
+    if (!plan.root) {
+      plan.parent = static_cast<std::size_t>(bone.parent);
+      const BoneConstants& parent = skeleton_.bone(plan.parent);
+      plan.parent_direction = parent.direction;
+      plan.translation_base = parent.direction * parent.length;
+    }
+    for (std::size_t k = 0; k < bone.channel_count; ++k) {
+      const Dof dof = dofs[bone.channel_offset + k];
+      if (dof == Dof::tx || dof == Dof::ty || dof == Dof::tz) plan.has_translation = true;
+    }
+    plan_.push_back(plan);
+  }
+  const double half = angle_unit_ == AngleUnit::degrees ? std::numbers::pi / 360.0 : 0.5;
+  for (std::size_t c = 0; c < channels_.channel_count(); ++c) {
+    const QuantizedChannel& channel = channels_.channel(c);
+    const double scale = is_rotation(dofs[c]) ? half : 1.0;
+    const double step = channel.bits == 0 ? 0.0 : static_cast<double>(channel.step);
+    affine_.push_back({scale * static_cast<double>(channel.minimum), scale * step});
+  }
 }
 
 bool FittedSampleJob::Validate() const {
   return clip != nullptr && std::isfinite(time) && output.size() == clip->bone_count();
 }
 
+// Same equations as DofsToLocalJob (docs/conventions.md): the Euler factors as quaternions from
+// half angles, and axis * R * axis^-1 as R's vector part turned by the axis matrix.
 bool FittedSampleJob::Run() const {
   if (!Validate()) return false;
-  const std::span<const CubicBSpline> channels = clip->channels();
-  detail::local_poses_from_channels(
-      clip->skeleton(), clip->angle_unit(),
-      [&](std::size_t channel) { return channels[channel].value(time); }, output,
-      /*skip_root=*/false);
+  const QuantizedChannels& channels = clip->channels_;
+  const std::span<const Dof> dofs = clip->skeleton_.channel_dofs();
+  const double t = std::clamp(time, 0.0, clip->duration());
+  const std::span<const FittedClip::ChannelAffine> affine = clip->affine_;
+  const auto value = [&](std::size_t c) {
+    return affine[c].offset + affine[c].scale * channels.blend(c, t);
+  };
+  for (const FittedClip::BonePlan& plan : clip->plan_) {
+    LocalPose& local = output[plan.bone];
+    glm::dvec3 translation(0.0);
+    glm::dvec3 root_half_angles(0.0);
+    glm::dquat rotation(1.0, 0.0, 0.0, 0.0);
+    double added_length = 0.0;
+    for (std::size_t k = 0; k < plan.channel_count; ++k) {
+      const std::size_t c = plan.channel_offset + k;
+      const Dof dof = dofs[c];
+      if (is_rotation(dof)) {
+        const double half_angle = value(c);
+        if (plan.root)
+          root_half_angles[dof_axis(dof)] += half_angle;
+        else  // first listed dof is applied first, i.e. is the rightmost factor
+          rotation = rotate_about_axis(dof_axis(dof), detail::fast_sincos(half_angle), rotation);
+      } else if (dof == Dof::l) {
+        added_length += value(c);
+      } else {
+        translation[dof_axis(dof)] += value(c);
+      }
+    }
+    local.added_length = added_length;
+    if (plan.root) {
+      const RootConstants& root = clip->skeleton_.root();
+      for (const char letter : root.axis_order) {
+        const int axis = axis_index(letter);
+        rotation = rotate_about_axis(axis, detail::fast_sincos(root_half_angles[axis]), rotation);
+      }
+      local.rotation = root.orientation * rotation;
+      local.translation = root.position + translation;
+    } else {
+      const glm::dvec3 vector = plan.axis * glm::dvec3(rotation.x, rotation.y, rotation.z);
+      local.rotation = glm::dquat(rotation.w, vector.x, vector.y, vector.z);
+      local.translation =
+          plan.translation_base + plan.parent_direction * output[plan.parent].added_length;
+      if (plan.has_translation) local.translation += plan.axis * translation;
+    }
+  }
   return true;
 }
 
@@ -49,8 +165,9 @@ bool FittedDofSampleJob::Validate() const {
 
 bool FittedDofSampleJob::Run() const {
   if (!Validate()) return false;
-  const std::span<const CubicBSpline> channels = clip->channels();
-  for (std::size_t c = 0; c < channels.size(); ++c) output[c] = channels[c].value(time);
+  const QuantizedChannels& channels = clip->channels();
+  const double t = std::clamp(time, 0.0, clip->duration());
+  for (std::size_t c = 0; c < channels.channel_count(); ++c) output[c] = channels.value(c, t);
   return true;
 }
 

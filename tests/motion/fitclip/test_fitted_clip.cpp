@@ -1,6 +1,9 @@
-// FittedClip: the world-space bound holds at every frame, checked independently by sampling.
+// FittedClip: the world-space bound holds at every frame for the quantized runtime form,
+// checked independently by sampling; storage accounting and the format-1 artefact.
 
 #include <cmath>
+#include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -9,6 +12,7 @@
 #include "fitclip_test_support.hpp"
 #include "mocap/motion/clip_fitter.hpp"
 #include "mocap/motion/fitted_clip.hpp"
+#include "mocap/motion/fitted_clip_format.hpp"
 #include "mocap/motion/raw_clip.hpp"
 
 namespace mocap::motion::test {
@@ -49,13 +53,19 @@ void expect_world_bound(const LoadedClip& loaded, double tolerance) {
   EXPECT_EQ(report.raw_bytes, report.raw_values * 4);
   ASSERT_EQ(report.channels.size(), skeleton.channel_count());
   std::size_t control_points = 0;
+  std::size_t code_bits = 0;
   for (std::size_t c = 0; c < report.channels.size(); ++c) {
     control_points += report.channels[c].control_points;
-    EXPECT_EQ(report.channels[c].control_points, fitted.channels()[c].control_point_count());
+    code_bits += report.channels[c].control_points * report.channels[c].bits;
+    EXPECT_EQ(report.channels[c].control_points, fitted.channels().channel(c).control_points);
+    EXPECT_EQ(report.channels[c].bits, fitted.channels().channel(c).bits);
   }
   EXPECT_EQ(report.control_points, control_points);
-  EXPECT_GE(report.bytes, report.control_points * 8);
-  EXPECT_LT(report.control_points, report.raw_values);  // it compresses
+  EXPECT_EQ(fitted.channels().packed_bits(), code_bits);
+  // Bytes are the artefact's size: it holds the codes plus a descriptor per channel.
+  EXPECT_EQ(report.bytes, encode_fitted_clip(fitted).size());
+  EXPECT_GE(report.bytes, (code_bits + 7) / 8 + 13 * skeleton.channel_count());
+  EXPECT_LT(report.bytes, report.raw_bytes);  // it compresses
 }
 
 TEST(FittedClip, SyntheticRunWithinWorldTolerance) {
@@ -78,11 +88,125 @@ TEST_P(SharedClipFit, WithinWorldToleranceAtEveryFrame) {
   expect_world_bound(loaded, 0.0045);
 }
 
+// The storage target: fewer bytes than the ACL anchor at 0.0045 (checked with the
+// runtime form above; here the byte counts).
+TEST(FittedClip, FewerBytesThanAclAnchorOnSharedClips) {
+  MOCAP_REQUIRE_SHARED_DATA();
+  struct Anchor {
+    const char* asf;
+    const char* amc;
+    std::size_t acl_bytes;
+  };
+  for (const Anchor& anchor : {Anchor{"cmu_09/09-run.asf", "cmu_09/09_06-run.amc", 15068},
+                               Anchor{"cmu_02/02.asf", "cmu_02/02_01.amc", 32655},
+                               Anchor{"cmu_10/10.asf", "cmu_10/10_01.amc", 69915}}) {
+    const LoadedClip loaded = load_shared_clip(anchor.asf, anchor.amc);
+    const Skeleton skeleton(loaded.asf);
+    const FittedClip fitted = fit_clip(skeleton, loaded.motion, FitSettings{0.0045, 120.0});
+    EXPECT_LT(fitted.report().bytes, anchor.acl_bytes) << anchor.amc;
+    EXPECT_LE(fitted.report().max_tip_error, 0.0045) << anchor.amc;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Cmu, SharedClipFit,
                          ::testing::Values(SharedClipCase{"cmu_09/09-run.asf",
                                                           "cmu_09/09_06-run.amc"},
                                            SharedClipCase{"cmu_02/02.asf", "cmu_02/02_01.amc"},
                                            SharedClipCase{"cmu_10/10.asf", "cmu_10/10_01.amc"}));
+
+// Every shared clip that loads and has at least 2 frames: the bound at 0.01.
+class EverySharedClipFit : public ::testing::TestWithParam<SharedClipCase> {};
+
+TEST_P(EverySharedClipFit, WithinWorldToleranceAtEveryFrame) {
+  MOCAP_REQUIRE_SHARED_DATA();
+  const LoadedClip loaded = load_shared_clip(GetParam().asf, GetParam().amc);
+  ASSERT_GE(loaded.motion.frame_count, 2u);
+  const Skeleton skeleton(loaded.asf);
+  const RawClip raw(skeleton, loaded.motion);
+  const FittedClip fitted = fit_clip(skeleton, raw, FitSettings{0.01, 120.0});
+  EXPECT_LE(fitted.report().max_tip_error, 0.01);
+  EXPECT_LE(independent_max_world_error(fitted, raw), 0.01 * (1.0 + 1e-9));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Shared, EverySharedClipFit,
+    ::testing::Values(
+        SharedClipCase{"cmu_02/02.asf", "cmu_02/jumpbalance.amc"},
+        SharedClipCase{"cmu_02/02.asf", "cmu_02/punchstrike.amc"},
+        SharedClipCase{"cmu_07/07-walk.asf", "cmu_07/07_05-walk.amc"},
+        SharedClipCase{"cmu_09/09-run.asf", "cmu_09/run_cyclic.amc"},
+        SharedClipCase{"cmu_10/10.asf", "cmu_10/10_02.amc"},
+        SharedClipCase{"cmu_10/10.asf", "cmu_10/10_03.amc"},
+        SharedClipCase{"cmu_118/118.asf", "cmu_118/118_01.amc"},
+        SharedClipCase{"cmu_118/118.asf", "cmu_118/118_10.amc"},
+        SharedClipCase{"cmu_124/124.asf", "cmu_124/124_01.amc"},
+        SharedClipCase{"cmu_124/124.asf", "cmu_124/124_03.amc"},
+        SharedClipCase{"cmu_131/131-dance.asf", "cmu_131/131_04-dance.amc"},
+        SharedClipCase{"cmu_131/131-dance.asf", "cmu_131/131_04-dance-be-N20.amc"},
+        SharedClipCase{"cmu_64/64.asf", "cmu_64/64_01.amc"},
+        SharedClipCase{"encadyma_motion-out/walk.asf", "encadyma_motion-out/walk_03.amc"},
+        SharedClipCase{"encadyma_motion-out/moderndance.asf", "encadyma_motion-out/md_walk.amc"},
+        SharedClipCase{"encadyma_motion-out/moderndance.asf", "encadyma_motion-out/md_02.amc"},
+        SharedClipCase{"gsimchoni_mocap/lambada.asf", "gsimchoni_mocap/lambada.amc"},
+        SharedClipCase{"gsimchoni_mocap/backflip.asf", "gsimchoni_mocap/backflip.amc"},
+        SharedClipCase{"hdm05/HDM_dg.asf", "hdm05/HDM_dg_06-03_03_120.amc"},
+        SharedClipCase{"cmu_09/09-run.asf", "dm_control/zeros.amc"}));
+
+TEST(FittedClip, EncodedArtefactRoundTripsAndSamplesIdentically) {
+  const LoadedClip loaded = synthetic_clip(SynthKind::run, 1.5);
+  const Skeleton skeleton(loaded.asf);
+  const FittedClip fitted = fit_clip(skeleton, loaded.motion, FitSettings{0.0045, 120.0});
+  const std::vector<std::uint8_t> bytes = encode_fitted_clip(fitted);
+  ASSERT_EQ(bytes.size(), fitted.report().bytes);
+  EXPECT_EQ(bytes[0], 'M');
+  EXPECT_EQ(bytes[4], kFittedClipFormatVersion);
+  const FittedClip decoded = decode_fitted_clip(skeleton, bytes);
+  EXPECT_EQ(decoded.frame_count(), fitted.frame_count());
+  EXPECT_EQ(decoded.fps(), fitted.fps());
+  EXPECT_EQ(decoded.report().control_points, fitted.report().control_points);
+  std::vector<LocalPose> a(skeleton.bone_count());
+  std::vector<LocalPose> b(skeleton.bone_count());
+  for (const double time : {0.0, 0.1234, 0.75, 1.4999, fitted.duration()}) {
+    ASSERT_TRUE((FittedSampleJob{&fitted, time, a}.Run()));
+    ASSERT_TRUE((FittedSampleJob{&decoded, time, b}.Run()));
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].rotation, b[i].rotation);
+      EXPECT_EQ(a[i].translation, b[i].translation);
+    }
+  }
+}
+
+TEST(FittedClip, DecodeRejectsDamagedArtefacts) {
+  const LoadedClip loaded = synthetic_clip(SynthKind::walk, 0.5);
+  const Skeleton skeleton(loaded.asf);
+  const std::vector<std::uint8_t> good =
+      encode_fitted_clip(fit_clip(skeleton, loaded.motion, FitSettings{0.01, 120.0}));
+  const auto message = [&](std::vector<std::uint8_t> bytes) -> std::string {
+    try {
+      decode_fitted_clip(skeleton, bytes);
+    } catch (const std::invalid_argument& error) {
+      return error.what();
+    }
+    return "";
+  };
+  std::vector<std::uint8_t> bad = good;
+  bad[0] = 'X';
+  EXPECT_NE(message(bad).find("magic"), std::string::npos);
+  bad = good;
+  bad[4] = 9;
+  EXPECT_NE(message(bad).find("version 9"), std::string::npos);
+  bad = good;
+  bad.pop_back();
+  EXPECT_NE(message(bad).find("bytes of codes"), std::string::npos);
+  bad = std::vector<std::uint8_t>(good.begin(), good.begin() + 10);
+  EXPECT_NE(message(bad).find("truncated"), std::string::npos);
+  bad = good;
+  bad.push_back(0);
+  EXPECT_NE(message(bad).find("bytes of codes"), std::string::npos);
+  bad = good;
+  bad[23 + 4] = 40;  // first channel's bit width
+  EXPECT_NE(message(bad).find("bits per code"), std::string::npos);
+}
 
 TEST(FittedClip, DofSamplerAgreesWithPoseSampler) {
   const LoadedClip loaded = synthetic_clip(SynthKind::walk, 1.5);

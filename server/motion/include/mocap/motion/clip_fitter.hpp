@@ -1,11 +1,11 @@
 #pragma once
-// Builder raw -> fitted: fits every channel of a clip with a cubic B-spline and refines the
-// fits until FK of the fitted pose is within a world-space tolerance of FK of the raw pose,
-// at every frame, for every bone tip and the root.
+// Builder raw -> fitted: fits every channel of a clip with a quantized uniform cubic B-spline
+// and tightens channels until FK of the quantized runtime form is within a world-space
+// tolerance of FK of the raw pose, at every frame, for every bone tip and the root.
 //
-// Steps: unwrap angle channels; uniform initial fits; then the spline layer's refine() with
-// blame_weighted_residuals, whose per-frame error is the largest world distance and whose
-// channel weights are lever arms (how far a unit change of the channel can move a tip).
+// Steps: unwrap angle channels; per-channel tolerances from lever arms; per channel the
+// control point count and bit width with the fewest bits; then rounds of real FK at every
+// frame, tightening the channels blamed at failing joints. See docs/splines.md.
 
 #include "mocap/motion/acclaim.hpp"
 #include "mocap/motion/fitted_clip.hpp"

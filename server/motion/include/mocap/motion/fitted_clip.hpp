@@ -1,6 +1,7 @@
 #pragma once
-// A clip stored as one cubic B-spline per channel: the compact runtime form built offline by
-// fit_clip (clip_fitter.hpp) with a world-space error bound.
+// A clip stored as one quantized uniform cubic B-spline per channel (quantized_channels.hpp):
+// the compact runtime form built offline by fit_clip (clip_fitter.hpp) with a world-space
+// error bound that holds for exactly this quantized form.
 //
 // Channels keep the AMC layout and units; angle channels are unwrapped (consecutive frames
 // differ by less than half a turn), so a sampled angle may lie outside the file's range while
@@ -10,17 +11,20 @@
 #include <span>
 #include <vector>
 
+#include <glm/mat3x3.hpp>
+
 #include "mocap/motion/acclaim.hpp"
-#include "mocap/motion/bspline.hpp"
 #include "mocap/motion/pose.hpp"
+#include "mocap/motion/quantized_channels.hpp"
 #include "mocap/motion/skeleton.hpp"
 
 namespace mocap::motion {
 
 struct ChannelFitReport {
   std::size_t control_points = 0;
-  double max_error = 0.0;     // max over frames of |fit - unwrapped sample|, channel units
-  bool interpolated = false;  // refinement fell back to the exact interpolant
+  unsigned bits = 0;       // per quantized control point (0: constant channel)
+  double max_error = 0.0;  // max over frames of |quantized fit - unwrapped sample|, channel units
+  bool interpolated = false;  // needed a control point per sample (the most a channel gets)
 };
 
 // What a fit achieved. "Tip" errors are world distances, ASF length units, between FK of the
@@ -34,19 +38,21 @@ struct FitReport {
   double rms_tip_error = 0.0;
   std::size_t control_points = 0;  // over all channels
   std::size_t raw_values = 0;      // frame_count * channel_count
-  // Storage as held: float64 control points, float64 interior knots for channels whose knots
-  // are not uniform, and the shared [t0, t1]. Raw: float32 per value (frames x channels x 4).
+  // Storage: the size of encode_fitted_clip (fitted_clip_format.hpp), i.e. header, channel
+  // descriptors and packed codes; everything but the skeleton. Raw: float32 per value
+  // (frames x channels x 4).
   std::size_t bytes = 0;
   std::size_t raw_bytes = 0;
-  std::size_t refine_rounds = 0;
+  std::size_t refine_rounds = 0;  // world-error measurements during the fit
 };
 
 class FittedClip {
  public:
-  // Throws std::invalid_argument when the splines do not match the skeleton's channels, fps
-  // is not finite and > 0, or frame_count < 2. Normally built by fit_clip.
+  // Throws std::invalid_argument when the channels do not match the skeleton's channels or
+  // span a different duration, fps is not finite and > 0, or frame_count < 2. Normally built
+  // by fit_clip or decode_fitted_clip.
   FittedClip(Skeleton skeleton, AngleUnit angle_unit, double fps, std::size_t frame_count,
-             std::vector<CubicBSpline> channels, FitReport report);
+             QuantizedChannels channels, FitReport report);
 
   const Skeleton& skeleton() const noexcept { return skeleton_; }
   AngleUnit angle_unit() const noexcept { return angle_unit_; }
@@ -55,17 +61,39 @@ class FittedClip {
   double frame_time(std::size_t frame) const noexcept { return static_cast<double>(frame) / fps_; }
   double duration() const noexcept { return frame_time(frame_count_ - 1); }
   std::size_t bone_count() const noexcept { return skeleton_.bone_count(); }
-  std::size_t channel_count() const noexcept { return channels_.size(); }
-  std::span<const CubicBSpline> channels() const noexcept { return channels_; }
+  std::size_t channel_count() const noexcept { return channels_.channel_count(); }
+  const QuantizedChannels& channels() const noexcept { return channels_; }
   const FitReport& report() const noexcept { return report_; }
+
+  // Per-bone constants of the sampler, in evaluation order (built from the skeleton).
+  struct BonePlan {
+    glm::dmat3 axis{1.0};              // rotates the vector part: axis * q * axis_inverse
+    glm::dvec3 translation_base{0.0};  // parent direction * parent length
+    glm::dvec3 parent_direction{0.0};  // scaled by the parent's added length, if any
+    std::size_t bone = 0;
+    std::size_t parent = 0;  // unused for the root
+    std::size_t channel_offset = 0;
+    std::size_t channel_count = 0;
+    bool root = false;
+    bool has_translation = false;  // tx/ty/tz dofs (rotated by the axis)
+  };
 
  private:
   Skeleton skeleton_;
   AngleUnit angle_unit_;
   double fps_;
   std::size_t frame_count_;
-  std::vector<CubicBSpline> channels_;
+  QuantizedChannels channels_;
   FitReport report_;
+  std::vector<BonePlan> plan_;
+  // Per channel: value = offset + scale * blend, angles in half radians (what the sampler needs).
+  struct ChannelAffine {
+    double offset = 0.0;
+    double scale = 0.0;
+  };
+  std::vector<ChannelAffine> affine_;
+
+  friend struct FittedSampleJob;
 };
 
 // Local pose of every bone at `time` seconds: the same LocalPose RawSampleJob gives, so
