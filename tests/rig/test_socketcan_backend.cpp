@@ -49,9 +49,8 @@ TEST(SocketCanBackend, AcceptsOdriveAndMitRigs) {
 }
 
 TEST(SocketCanBackend, RejectsActuatorsItCannotDrive) {
-  const std::string cia402 =
-      message_of([] { SocketCanBackend(rig_from_file("canopen-cia402.toml")); });
-  EXPECT_NE(cia402.find("uses protocol 'cia402'"), std::string::npos) << cia402;
+  // CiA 402 is driven (cyclic synchronous position); HID boards are not on CAN.
+  EXPECT_NO_THROW(SocketCanBackend(rig_from_file("canopen-cia402.toml")));
   const std::string hid =
       message_of([] { SocketCanBackend(rig_from_file("hid-servo-board.toml")); });
   EXPECT_NE(hid.find("not socketcan"), std::string::npos) << hid;

@@ -24,3 +24,54 @@ add_test(NAME vm.socketcan
                  --timeout 170)
 # 77: the harness could not get QEMU or a kernel (not root and nothing installed).
 set_tests_properties(vm.socketcan PROPERTIES LABELS vm TIMEOUT 200 SKIP_RETURN_CODE 77)
+
+# mocapd itself driving ODrive, MIT and CiA 402 rigs on vcan0 (RIG_CONTROL, SIGUSR1, watchdog).
+add_test(NAME vm.daemon_rig
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-vm-test.sh
+                 --scenario ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/daemon_rig.sh
+                 --bin-dir ${CMAKE_BINARY_DIR}/bin
+                 --rig-dir ${CMAKE_SOURCE_DIR}/config/rigs
+                 --extra-rig-dir ${CMAKE_CURRENT_SOURCE_DIR}/rigs
+                 --cache-dir ${MOCAP_VM_CACHE_DIR}
+                 --work-dir ${CMAKE_CURRENT_BINARY_DIR}/daemon_rig
+                 --modules "can can-raw vcan"
+                 --program mocapd
+                 --program mocapctl
+                 --timeout 230)
+set_tests_properties(vm.daemon_rig PROPERTIES LABELS vm TIMEOUT 260 SKIP_RETURN_CODE 77)
+
+# USB servo devices on the real kernel paths: an HID board played through uhid (hidraw +
+# hidapi), and a Maestro played by a FunctionFS gadget behind dummy_hcd (libusb).
+if(MOCAP_RIG_HID OR MOCAP_RIG_USB)
+  mocap_add_executable(mocap-vm-usb-check usb_check.cpp)
+  target_link_libraries(mocap-vm-usb-check PRIVATE mocap::rig CLI11::CLI11)
+endif()
+if(MOCAP_RIG_HID)
+  add_test(NAME vm.hid
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-vm-test.sh
+                   --scenario ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/hid.sh
+                   --bin-dir ${CMAKE_BINARY_DIR}/bin
+                   --rig-dir ${CMAKE_SOURCE_DIR}/config/rigs
+                   --cache-dir ${MOCAP_VM_CACHE_DIR}
+                   --work-dir ${CMAKE_CURRENT_BINARY_DIR}/hid
+                   --modules "hid uhid hid-generic"
+                   --program mocap-vm-usb-check
+                   --timeout 170)
+  set_tests_properties(vm.hid PROPERTIES LABELS vm TIMEOUT 200 SKIP_RETURN_CODE 77)
+endif()
+if(MOCAP_RIG_USB)
+  mocap_add_executable(mocap-vm-maestro-gadget maestro_gadget.cpp)
+  target_link_libraries(mocap-vm-maestro-gadget PRIVATE mocap::rig CLI11::CLI11)
+  add_test(NAME vm.usb
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-vm-test.sh
+                   --scenario ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/usb.sh
+                   --bin-dir ${CMAKE_BINARY_DIR}/bin
+                   --rig-dir ${CMAKE_SOURCE_DIR}/config/rigs
+                   --cache-dir ${MOCAP_VM_CACHE_DIR}
+                   --work-dir ${CMAKE_CURRENT_BINARY_DIR}/usb
+                   --modules "usb-common usbcore udc-core dummy_hcd configfs libcomposite usb_f_fs"
+                   --program mocap-vm-usb-check
+                   --program mocap-vm-maestro-gadget
+                   --timeout 170)
+  set_tests_properties(vm.usb PROPERTIES LABELS vm TIMEOUT 200 SKIP_RETURN_CODE 77)
+endif()

@@ -1,11 +1,15 @@
-// mocap-vm-candump-check: checks a `candump -L` log of a mocap-rig-drive run against the
-// drive's own tick log and the rig file. Asserts, per actuator: the arm sequence precedes
-// motion; every setpoint frame on the bus is byte-for-byte a commanded envelope setpoint (in
-// order, none invented) and decodes inside the limits; the commands follow the sine; an
-// e-stop reaches the bus (ODrive Estop / MIT exit) with no motion after it; a watchdog trip
-// brings the axis to rest (hold) or home, then disables it. Exit 0 when everything holds.
+// mocap-vm-candump-check: checks a `candump -L` log of a mocap-rig-drive run (or of mocapd's
+// rig command log, `[rig] command_log`) against the host's own tick log and the rig file.
+// For mocapd logs it first replays the logged channel values through ChannelMapping and a
+// fresh SafetyEnvelope and requires every logged command to equal the replay's. Asserts, per
+// actuator: the arm sequence precedes motion; every setpoint frame on the bus is byte-for-byte a
+// commanded envelope setpoint (in order, none invented) and decodes inside the limits; the commands
+// follow the sine; an e-stop reaches the bus (ODrive Estop / MIT exit) with no motion after it; a
+// watchdog trip brings the axis to rest (hold) or home, then disables it. Exit 0 when everything
+// holds.
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -16,9 +20,12 @@
 #include <vector>
 
 #include "mocap/rig/can_protocol_driver.hpp"
+#include "mocap/rig/channel_mapping.hpp"
+#include "mocap/rig/codec/cia402.hpp"
 #include "mocap/rig/codec/mit_can.hpp"
 #include "mocap/rig/codec/odrive_can.hpp"
 #include "mocap/rig/rig_file.hpp"
+#include "mocap/rig/safety_envelope.hpp"
 #include "mocap/rig/setpoint_encoding.hpp"
 
 namespace {
@@ -26,11 +33,20 @@ namespace {
 using namespace mocap::rig;
 namespace odrive = codec::odrive;
 namespace mit = codec::mit;
+namespace cia402 = codec::cia402;
 
 struct LoggedTick {
   double t = 0.0;
   std::string command;
   std::vector<ActuatorSetpoint> setpoints;
+  double dt = 0.0;  // mocapd logs only
+};
+
+// One line of a mocapd command log, in order, for the replay.
+struct DaemonEvent {
+  std::string kind;            // pose, tick, envelope-arm, envelope-disarm, -estop, -reset
+  std::vector<double> values;  // pose: channel values; envelope-arm: positions (nan: unknown)
+  std::size_t tick = 0;        // tick: index into DriveLog::ticks
 };
 
 struct DriveLog {
@@ -39,6 +55,9 @@ struct DriveLog {
   double frequency_hz = 0.0;
   std::optional<double> estop_at, poses_stopped_at, sine_start;
   std::vector<std::string> states;
+  bool daemon = false;  // a mocapd command log
+  std::vector<std::string> channels;
+  std::vector<DaemonEvent> events;
 };
 
 DriveLog read_drive_log(const std::string& path) {
@@ -50,9 +69,26 @@ DriveLog read_drive_log(const std::string& path) {
     std::istringstream words(line);
     std::string kind;
     words >> kind;
-    if (kind == "tick") {
+    if (kind == "channels") {
+      log.daemon = true;
+      std::string name;
+      while (words >> name) log.channels.push_back(name);
+    } else if (kind == "pose" || kind.starts_with("envelope-")) {
+      DaemonEvent event{kind, {}, 0};
+      double t = 0, value = 0;
+      words >> t;
+      if (kind == "pose") words >> value;  // clip time
+      std::string text;
+      while (words >> text) event.values.push_back(text == "nan" ? NAN : std::stod(text));
+      if (kind == "envelope-estop" && !log.estop_at) log.estop_at = t;
+      log.events.push_back(std::move(event));
+    } else if (kind == "tick") {
       LoggedTick tick;
       words >> tick.t >> tick.command;
+      if (log.daemon) {
+        words >> tick.dt;
+        log.events.push_back({"tick", {}, log.ticks.size()});
+      }
       ActuatorSetpoint setpoint;
       while (words >> setpoint.position >> setpoint.velocity) tick.setpoints.push_back(setpoint);
       log.ticks.push_back(tick);
@@ -119,6 +155,32 @@ struct ActuatorEvent {
 std::optional<ActuatorEvent> classify(const RigConfig& config, const ActuatorConfig& actuator,
                                       const codec::CanFrame& frame) {
   ActuatorEvent event{BusEvent::request, frame};
+  if (actuator.protocol == Protocol::cia402) {
+    const Cia402Settings& settings = config.transport_of(actuator).cia402;
+    if (auto tpdo = cia402::decode_tpdo(settings, frame)) {
+      if (tpdo->node_id != actuator.address) return std::nullopt;
+      event.kind = BusEvent::device_reply;
+      event.position = tpdo->position_actual;
+      return event;
+    }
+    auto rpdo = cia402::decode_rpdo(settings, frame);
+    if (!rpdo || rpdo->node_id != actuator.address) return std::nullopt;
+    switch (rpdo->controlword) {
+      case cia402::controlword::enable_operation:
+        event.kind = BusEvent::motion;
+        event.position = rpdo->target_position;
+        return event;
+      case cia402::controlword::quick_stop:
+        event.kind = BusEvent::estop;
+        return event;
+      case cia402::controlword::shutdown:
+        event.kind = BusEvent::disable;
+        return event;
+      default:
+        event.kind = BusEvent::arm;  // switch on, disable voltage, fault reset
+        return event;
+    }
+  }
   if (actuator.protocol == Protocol::odrive) {
     if (odrive::node_of(frame.id) != actuator.address) return std::nullopt;
     switch (odrive::command_of(frame.id)) {
@@ -211,7 +273,11 @@ void check_actuator(const RigConfig& config, std::size_t index, const DriveLog& 
   std::vector<double> commanded_t;
   for (const LoggedTick& tick : log.ticks)
     if (tick.command == "motion" && index < tick.setpoints.size()) {
-      commanded.push_back(can_driver::setpoint_frame(config, actuator, tick.setpoints[index]));
+      commanded.push_back(
+          actuator.protocol == Protocol::cia402
+              ? encode_cia402_setpoint(actuator, config.transport_of(actuator).cia402,
+                                       cia402::controlword::enable_operation, tick.setpoints[index])
+              : can_driver::setpoint_frame(config, actuator, tick.setpoints[index]));
       commanded_t.push_back(tick.t);
     }
 
@@ -219,10 +285,13 @@ void check_actuator(const RigConfig& config, std::size_t index, const DriveLog& 
   std::size_t cursor = 0;
   bool unmatched_reported = false, limits_reported = false;
   double min_seen = INFINITY, max_seen = -INFINITY;
-  for (std::size_t e = 0; e < events.size(); ++e) {
-    if (events[e].kind != BusEvent::motion) continue;
-    if (first_motion == events.size()) first_motion = e;
-    last_motion = e;
+  // Setpoints may be superseded (never sent) but never invented or reordered.
+  auto take = [&](std::size_t e) {
+    const auto found = std::find(commanded.begin() + static_cast<std::ptrdiff_t>(cursor),
+                                 commanded.end(), events[e].frame);
+    events[e].kind = BusEvent::motion;
+    first_motion = std::min(first_motion, e);
+    last_motion = std::max(last_motion, e);
     ++motion_count;
     const double position = events[e].position;
     min_seen = std::min(min_seen, position);
@@ -233,16 +302,68 @@ void check_actuator(const RigConfig& config, std::size_t index, const DriveLog& 
                               fmt(actuator.min_position) + ", " + fmt(actuator.max_position) + "]");
       limits_reported = true;
     }
-    // Setpoints may be superseded (never sent) but never invented or reordered.
-    while (cursor < commanded.size() && !(commanded[cursor] == events[e].frame)) ++cursor;
-    if (cursor < commanded.size()) {
+    if (found != commanded.end()) {
       ++matched;
-      ++cursor;
+      cursor = static_cast<std::size_t>(found - commanded.begin()) + 1;
     } else if (!unmatched_reported) {
-      check.expect(false, who + "a setpoint frame on the bus is not (in order) a commanded one");
+      check.expect(false, who + "a setpoint frame on the bus (position " + fmt(position) +
+                              ", after " + std::to_string(matched) +
+                              " matched) is not (in order) a commanded one");
       unmatched_reported = true;
     }
+  };
+  // CiA 402: while arming, the master sends controlword 0x0F holding the drive's reported
+  // position (home before any report) until the drive reports operation enabled and the first
+  // envelope setpoint goes out. Positions are whole counts, so the first setpoints (soft start
+  // from the reported position, or an armed rig waiting for play) can be byte-identical to those
+  // holds. The arm phase ends at the first 0x0F frame that is not a hold; of the hold-identical
+  // frames before it, the longest tail that is (in order) a commanded prefix counts as setpoints
+  // (holds come first), the rest as arm frames. After it every 0x0F frame must be commanded.
+  const bool cia402_drive = actuator.protocol == Protocol::cia402;
+  bool arming = cia402_drive;
+  std::vector<std::size_t> arm_phase;
+  auto end_arm_phase = [&] {
+    arming = false;
+    auto tail_is_commanded = [&](std::size_t from) {
+      std::size_t next = 0;
+      for (std::size_t i = from; i < arm_phase.size(); ++i) {
+        const auto found = std::find(commanded.begin() + static_cast<std::ptrdiff_t>(next),
+                                     commanded.end(), events[arm_phase[i]].frame);
+        if (found == commanded.end()) return false;
+        next = static_cast<std::size_t>(found - commanded.begin()) + 1;
+      }
+      return true;
+    };
+    std::size_t from = 0;
+    while (from < arm_phase.size() && !tail_is_commanded(from)) ++from;
+    for (std::size_t i = from; i < arm_phase.size(); ++i) take(arm_phase[i]);
+  };
+  std::optional<codec::CanFrame> hold, previous_hold;
+  auto hold_frame = [&](double position) {
+    return encode_cia402_setpoint(actuator, config.transport_of(actuator).cia402,
+                                  cia402::controlword::enable_operation, {position, 0.0});
+  };
+  if (cia402_drive) hold = hold_frame(actuator.home_position);
+  for (std::size_t e = 0; e < events.size(); ++e) {
+    if (arming && events[e].kind == BusEvent::device_reply) {
+      // The master may build a frame before it has read the newest report: the hold is the
+      // latest or the one before.
+      previous_hold = hold;
+      hold = hold_frame(events[e].position);
+      continue;
+    }
+    if (events[e].kind != BusEvent::motion) continue;
+    if (arming) {
+      if (events[e].frame == *hold || (previous_hold && events[e].frame == *previous_hold)) {
+        events[e].kind = BusEvent::arm;
+        arm_phase.push_back(e);
+        continue;
+      }
+      end_arm_phase();
+    }
+    take(e);
   }
+  if (arming) end_arm_phase();
   check.expect(motion_count > 0, who + "no setpoint frame on the bus");
   check.expect(matched * 10 >= commanded.size() * 9, who + "only " + std::to_string(matched) +
                                                          " of " + std::to_string(commanded.size()) +
@@ -257,9 +378,26 @@ void check_actuator(const RigConfig& config, std::size_t index, const DriveLog& 
   for (const ActuatorEvent& event : events) device_answered |= event.kind == BusEvent::device_reply;
   check.expect(device_answered, who + "the simulated device never answered");
 
+  if (log.daemon) {
+    // The replay (check_replay) proved the commands are the envelope's answer to the logged
+    // motion; here the bus must carry that motion: it spans at least half of what was
+    // commanded while tracking.
+    double low = INFINITY, high = -INFINITY;
+    for (const LoggedTick& tick : log.ticks)
+      if (tick.command == "motion") {
+        low = std::min(low, tick.setpoints[index].position);
+        high = std::max(high, tick.setpoints[index].position);
+      }
+    check.expect(high > low, who + "the commands never moved");
+    check.expect(max_seen - min_seen >= 0.5 * (high - low), who + "bus positions span only " +
+                                                                fmt(max_seen - min_seen) +
+                                                                " of commanded " + fmt(high - low));
+  }
   // The commands follow the sine once it runs (past the initial acceleration).
-  const auto [center, amplitude] = log.sine.at(index);
-  if (log.sine_start) {
+  const auto [center, amplitude] =
+      log.daemon ? std::pair<double, double>{0.0, 0.0} : log.sine.at(index);
+  if (log.daemon) {
+  } else if (log.sine_start) {
     const double period = log.ticks.size() > 1 ? log.ticks[1].t - log.ticks[0].t : 0.0;
     const double peak_velocity = 2.0 * std::numbers::pi * log.frequency_hz * amplitude;
     // The limiter always keeps the ability to stop at the current target, so it trails a
@@ -313,7 +451,7 @@ void check_actuator(const RigConfig& config, std::size_t index, const DriveLog& 
     check.expect(stop < events.size(), who + "no e-stop frame reached the bus");
     check.expect(stop == events.size() || last_motion < stop,
                  who + "setpoint frames after the e-stop");
-    if (!mit_motor && stop < events.size()) {
+    if (actuator.protocol == Protocol::odrive && stop < events.size()) {
       bool idle_after = false;
       for (std::size_t e = stop; e < events.size(); ++e)
         if (events[e].kind == BusEvent::device_heartbeat) {
@@ -355,6 +493,47 @@ void check_actuator(const RigConfig& config, std::size_t index, const DriveLog& 
   }
 }
 
+// mocapd logs: the logged channel values, mapped and fed to a fresh envelope with the logged
+// arm positions, events and dts, must give exactly the logged commands.
+void check_replay(const RigConfig& config, const DriveLog& log, Checker& check) {
+  const ChannelMapping mapping(config, log.channels);
+  SafetyEnvelope envelope(config);
+  std::size_t compared = 0, reported = 0;
+  for (const DaemonEvent& event : log.events) {
+    if (event.kind == "envelope-arm") {
+      std::vector<std::optional<double>> positions;
+      for (double p : event.values)
+        positions.push_back(std::isnan(p) ? std::nullopt : std::optional<double>(p));
+      check.expect(envelope.arm(positions), "replay: the envelope refused the logged arm");
+    } else if (event.kind == "envelope-disarm") {
+      envelope.disarm();
+    } else if (event.kind == "envelope-estop") {
+      envelope.estop();
+    } else if (event.kind == "envelope-reset") {
+      envelope.reset_estop();
+    } else if (event.kind == "pose") {
+      envelope.submit_pose(mapping.combine(event.values));
+    } else if (event.kind == "tick") {
+      const LoggedTick& tick = log.ticks[event.tick];
+      const EnvelopeOutput out = envelope.tick(tick.dt);
+      static const char* const kNames[] = {"none", "motion", "disable", "estop"};
+      bool same = tick.command == kNames[static_cast<int>(out.command)] &&
+                  tick.setpoints.size() == out.setpoints.size();
+      for (std::size_t i = 0; same && i < out.setpoints.size(); ++i)
+        same = std::abs(tick.setpoints[i].position - out.setpoints[i].position) <=
+               1e-9 * (1.0 + std::abs(out.setpoints[i].position));
+      ++compared;
+      if (!same && reported++ < 3)
+        check.expect(false,
+                     "replay: tick at t=" + fmt(tick.t) + ": mocapd commanded " + tick.command +
+                         (tick.setpoints.empty() ? "" : " " + fmt(tick.setpoints[0].position)) +
+                         ", the envelope replay gives " + kNames[static_cast<int>(out.command)] +
+                         (out.setpoints.empty() ? "" : " " + fmt(out.setpoints[0].position)));
+    }
+  }
+  check.expect(compared > 10, "replay: only " + std::to_string(compared) + " ticks logged");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -377,7 +556,9 @@ int main(int argc, char** argv) {
       if (auto frame = parse_candump_line(line)) bus.push_back(*frame);
     Checker check;
     check.expect(!bus.empty(), "the candump log is empty");
-    check.expect(log.sine.size() == config.actuators.size(), "drive log does not match the rig");
+    check.expect(log.daemon || log.sine.size() == config.actuators.size(),
+                 "drive log does not match the rig");
+    if (log.daemon && check.failures.empty()) check_replay(config, log, check);
     if (check.failures.empty())
       for (std::size_t i = 0; i < config.actuators.size(); ++i)
         check_actuator(config, i, log, bus, check);

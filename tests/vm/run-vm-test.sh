@@ -5,12 +5,13 @@
 #
 #   run-vm-test.sh --scenario FILE --bin-dir DIR --rig-dir DIR [--extra-rig-dir DIR]
 #                  --cache-dir DIR --work-dir DIR --modules "can can-raw vcan" [--timeout S]
-#                  [--env KEY=VALUE]...
+#                  [--env KEY=VALUE]... [--program NAME]...
 # Exit: 0 PASS, 1 FAIL, 77 skipped (no QEMU/kernel to be had).
 set -euo pipefail
 
 scenario="" bin_dir="" rig_dir="" extra_rig_dir="" cache_dir="" work_dir="" modules="" timeout_s=170
 extra_env=()
+programs=(mocap-rig-sim mocap-rig-drive mocap-vm-candump-check)
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=$2; shift 2 ;;
@@ -22,6 +23,7 @@ while [ $# -gt 0 ]; do
     --modules) modules=$2; shift 2 ;;
     --timeout) timeout_s=$2; shift 2 ;;
     --env) extra_env+=("$2"); shift 2 ;;
+    --program) programs+=("$2"); shift 2 ;;  # another program from --bin-dir
     *) echo "run-vm-test: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -121,7 +123,7 @@ copy_with_libs() {
     [ -e "$root$lib" ] || cp -L "$lib" "$root$lib"
   done
 }
-for program in mocap-rig-sim mocap-rig-drive mocap-vm-candump-check; do
+for program in "${programs[@]}"; do
   [ -x "$bin_dir/$program" ] || { log "FAIL: $bin_dir/$program not built"; exit 1; }
   copy_with_libs "$bin_dir/$program" "mocap/bin/$program"
 done
@@ -175,7 +177,7 @@ timeout --kill-after=5 "$timeout_s" qemu-system-x86_64 -machine q35,accel=$accel
 qemu_status=$?
 set -e
 elapsed=$(( $(date +%s) - start ))
-sed -e 's/\r$//' "$console" | grep -E "^(MOCAP|candump-check|mocap-|rig-sim|scenario)" >&2 || true
+sed -e 's/\r$//' "$console" | grep -E "^(MOCAP|candump-check|usb-check|maestro-gadget|mocap-|rig-sim|scenario)" >&2 || true
 if [ $qemu_status -eq 124 ] || [ $qemu_status -eq 137 ]; then
   log "FAIL: the VM did not finish within ${timeout_s}s (console: $console)"
   exit 1

@@ -43,6 +43,8 @@ SimBackend::SimBackend(RigConfig config, std::vector<double> initial_positions)
         std::make_unique<Device>(i, &actuator, ServoModel(servo_params_for(actuator), start)));
     Bus& bus = *bus_by_name.at(actuator.transport);
     bus.devices.push_back(devices_.back().get());
+    if (actuator.protocol == Protocol::cia402)
+      devices_.back()->cia402.emplace(actuator, bus.transport->cia402);
     if (actuator.protocol == Protocol::hid)
       bus.hid_slots[static_cast<std::size_t>(actuator.address)] = counts_position(actuator, start);
   }

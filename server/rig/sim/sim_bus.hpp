@@ -11,6 +11,7 @@
 #include "mocap/rig/codec/can_frame.hpp"
 #include "mocap/rig/codec/cia402.hpp"
 #include "mocap/rig/codec/odrive_can.hpp"
+#include "mocap/rig/sim/cia402_drive.hpp"
 #include "mocap/rig/sim/servo_model.hpp"
 #include "mocap/rig/sim/sim_backend.hpp"
 
@@ -33,10 +34,7 @@ struct SimBackend::Device {
   odrive::AxisState axis_state = odrive::AxisState::idle;
   std::uint32_t axis_error = 0;
   // CiA 402
-  bool nmt_operational = false;
-  cia402::DriveState drive_state = cia402::DriveState::switch_on_disabled;
-  std::optional<cia402::Rpdo> pending_rpdo;
-  std::uint16_t last_controlword = 0;
+  std::optional<Cia402Drive> cia402;
 };
 
 // A transport: the devices on it and the frames they send back to the host.

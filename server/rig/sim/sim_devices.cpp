@@ -71,17 +71,9 @@ void SimBackend::device_receive_can(Bus& bus, const codec::CanFrame& frame) {
         bus.replies.push_back(mit::encode_reply(kMitReplyId, reply, model));
         break;
       }
-      case Protocol::cia402: {
-        if (frame.id == 0x000 && frame.length == 2 &&
-            (frame.data[1] == 0 || frame.data[1] == actuator.address)) {
-          const auto command = static_cast<cia402::NmtCommand>(frame.data[0]);
-          device->nmt_operational = command == cia402::NmtCommand::start;
-        } else if (auto rpdo = cia402::decode_rpdo(bus.transport->cia402, frame);
-                   rpdo && rpdo->node_id == actuator.address && device->nmt_operational) {
-          device->pending_rpdo = rpdo;
-        }
+      case Protocol::cia402:
+        device->cia402->receive(frame);
         break;
-      }
       default:
         break;
     }
@@ -91,46 +83,9 @@ void SimBackend::device_receive_can(Bus& bus, const codec::CanFrame& frame) {
 }
 
 void SimBackend::device_sync(Bus& bus) {
-  using cia402::DriveState;
-  for (Device* device : bus.devices) {
-    if (device->config->protocol != Protocol::cia402 || !device->nmt_operational) continue;
-    ServoModel& servo = device->servo;
-    if (device->pending_rpdo) {
-      const std::uint16_t cw = device->pending_rpdo->controlword;
-      const bool rising_fault_reset = (cw & 0x80) && !(device->last_controlword & 0x80);
-      device->last_controlword = cw;
-      DriveState& state = device->drive_state;
-      const bool disable_voltage = (cw & 0x02) == 0;
-      const bool quick_stop = (cw & 0x07) == 0x02;
-      if (state == DriveState::fault) {
-        if (rising_fault_reset) state = DriveState::switch_on_disabled;
-      } else if (disable_voltage) {
-        state = DriveState::switch_on_disabled;
-      } else if (quick_stop) {
-        state = state == DriveState::operation_enabled ? DriveState::quick_stop_active
-                                                       : DriveState::switch_on_disabled;
-      } else if ((cw & 0x0F) == 0x06) {
-        if (state != DriveState::quick_stop_active) state = DriveState::ready_to_switch_on;
-      } else if ((cw & 0x0F) == 0x07) {
-        if (state == DriveState::ready_to_switch_on || state == DriveState::operation_enabled)
-          state = DriveState::switched_on;
-      } else if ((cw & 0x0F) == 0x0F) {
-        if (state == DriveState::ready_to_switch_on || state == DriveState::switched_on ||
-            state == DriveState::operation_enabled) {
-          if (state != DriveState::operation_enabled) servo.set_target(servo.motor_position());
-          state = DriveState::operation_enabled;
-        }
-      }
-      const bool driving = state == DriveState::operation_enabled;
-      if (driving) servo.set_target(device->pending_rpdo->target_position);
-      if (state == DriveState::quick_stop_active) servo.set_target(servo.motor_position());
-      servo.set_enabled(driving || state == DriveState::quick_stop_active);
-    }
-    bus.replies.push_back(
-        cia402::encode_tpdo(bus.transport->cia402,
-                            {device->config->address, cia402::statusword_for(device->drive_state),
-                             static_cast<std::int32_t>(std::lround(servo.output_position()))}));
-  }
+  for (Device* device : bus.devices)
+    if (device->cia402)
+      if (auto tpdo = device->cia402->on_sync(device->servo)) bus.replies.push_back(*tpdo);
 }
 
 }  // namespace mocap::rig::sim

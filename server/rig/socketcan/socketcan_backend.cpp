@@ -14,17 +14,24 @@
 #include "mocap/rig/rig_validation.hpp"
 #include "mocap/rig/socketcan/can_error.hpp"
 #include "mocap/rig/socketcan/can_socket.hpp"
+#include "mocap/rig/socketcan/cia402_master.hpp"
 #include "mocap/rig/socketcan/tx_queue.hpp"
 
 namespace mocap::rig::socketcan {
 
 struct SocketCanBackend::Bus {
-  Bus(const TransportConfig* config, std::vector<std::size_t> members)
-      : transport(config), actuators(std::move(members)), queue(2 * actuators.size()) {}
+  Bus(const RigConfig& rig, const TransportConfig* config, std::vector<std::size_t> members)
+      : transport(config),
+        actuators(std::move(members)),
+        queue(2 * actuators.size() + 1),
+        cia402(rig, *config, actuators) {}
   const TransportConfig* transport;
   std::vector<std::size_t> actuators;  // RigConfig indices on this bus
-  // Slots 0..n-1: setpoints; n..2n-1: feedback requests (both "only the newest matters").
+  // Slots 0..n-1: setpoints (CiA 402: RPDOs); n..2n-1: feedback requests; 2n: the CiA 402
+  // SYNC. All "only the newest matters".
   TxQueue queue;
+  Cia402Master cia402;
+  bool cycle_sent = false;  // a CiA 402 cycle went out since the last read_feedback()
   std::optional<CanSocket> socket;
   bool faulted = false;
   bool wants_writable = false;
@@ -40,14 +47,15 @@ SocketCanBackend::SocketCanBackend(RigConfig config) : config_(std::move(config)
       throw std::invalid_argument("socketcan backend: actuator '" + actuator.name +
                                   "' is on transport '" + transport.name + "' of kind '" +
                                   to_string(transport.kind) + "', not socketcan");
-    if (!can_driver::speaks(actuator.protocol))
+    if (!can_driver::speaks(actuator.protocol) && actuator.protocol != Protocol::cia402)
       throw std::invalid_argument("socketcan backend: actuator '" + actuator.name +
                                   "' uses protocol '" + to_string(actuator.protocol) +
-                                  "'; this backend drives odrive and mit");
+                                  "'; this backend drives odrive, mit and cia402");
     members[transport.name].push_back(i);
   }
   for (auto& [name, indices] : members)
-    buses_.push_back(std::make_unique<Bus>(&config_.transports.at(name), std::move(indices)));
+    buses_.push_back(
+        std::make_unique<Bus>(config_, &config_.transports.at(name), std::move(indices)));
   feedback_.resize(config_.actuators.size());
   for (std::size_t i = 0; i < feedback_.size(); ++i) feedback_[i].actuator = i;
   feedback_time_.assign(config_.actuators.size(), std::chrono::nanoseconds{0});
@@ -83,6 +91,9 @@ void SocketCanBackend::open() {
       if (::epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, bus.socket->fd(), &event) < 0)
         throw CanSocketError("CAN interface '" + bus.transport->interface +
                              "': epoll_ctl: " + std::strerror(errno));
+      // CANopen nodes must be operational before PDOs flow (also to read their positions).
+      send_control(bus, bus.cia402.start_frames());
+      flush(bus);
     }
   } catch (...) {
     for (auto& bus : buses_) bus->socket.reset();
@@ -100,8 +111,9 @@ void SocketCanBackend::close() {
     try {
       bus->queue.drop_latest();
       for (std::size_t index : bus->actuators)
-        for (const codec::CanFrame& frame : can_driver::disarm_frames(config_.actuators[index]))
-          bus->queue.push_control(frame);
+        for (const codec::CanFrame& frame : disarm_frames_of(index)) bus->queue.push_control(frame);
+      bus->cia402.set_goal(Cia402Master::Goal::disabled);
+      send_control(*bus, bus->cia402.cycle({}));
       flush(*bus);
     } catch (const CanSocketError&) {
     }
@@ -136,6 +148,25 @@ void SocketCanBackend::send_control(Bus& bus, const std::vector<codec::CanFrame>
   for (const codec::CanFrame& frame : frames) bus.queue.push_control(frame);
 }
 
+std::vector<codec::CanFrame> SocketCanBackend::disarm_frames_of(std::size_t index) const {
+  const ActuatorConfig& actuator = config_.actuators[index];
+  return can_driver::speaks(actuator.protocol) ? can_driver::disarm_frames(actuator)
+                                               : std::vector<codec::CanFrame>{};
+}
+
+void SocketCanBackend::put_cycle(Bus& bus, const std::vector<codec::CanFrame>& frames) {
+  // RPDOs go into their nodes' setpoint slots, SYNC into the last slot; the RPDO slots are
+  // flushed first so the SYNC follows them (under a full TX queue the order is not kept: a
+  // drive then applies its RPDO on the next SYNC).
+  std::size_t rpdo = 0;
+  for (std::size_t slot = 0; slot < bus.actuators.size() && rpdo + 1 < frames.size(); ++slot)
+    if (config_.actuators[bus.actuators[slot]].protocol == Protocol::cia402)
+      bus.queue.put_latest(slot, frames[rpdo++]);
+  flush(bus);
+  bus.queue.put_latest(2 * bus.actuators.size(), frames.back());
+  bus.cycle_sent = true;
+}
+
 void SocketCanBackend::arm() {
   require_open("arm");
   for (auto& bus : buses_) {
@@ -145,7 +176,12 @@ void SocketCanBackend::arm() {
       continue;
     }
     for (std::size_t index : bus->actuators)
-      send_control(*bus, can_driver::arm_frames(config_.actuators[index]));
+      if (can_driver::speaks(config_.actuators[index].protocol))
+        send_control(*bus, can_driver::arm_frames(config_.actuators[index]));
+    // CiA 402 drives walk 0x06 -> 0x07 -> 0x0F over the following cycles, holding position.
+    bus->cia402.set_goal(Cia402Master::Goal::operation_enabled);
+    send_control(*bus, bus->cia402.cycle({}));
+    bus->cycle_sent = !bus->cia402.empty();
     flush(*bus);
   }
 }
@@ -154,8 +190,10 @@ void SocketCanBackend::disarm() {
   require_open("disarm");
   for (auto& bus : buses_) {
     bus->queue.drop_latest();
-    for (std::size_t index : bus->actuators)
-      send_control(*bus, can_driver::disarm_frames(config_.actuators[index]));
+    for (std::size_t index : bus->actuators) send_control(*bus, disarm_frames_of(index));
+    bus->cia402.set_goal(Cia402Master::Goal::disabled);
+    send_control(*bus, bus->cia402.cycle({}));
+    bus->cycle_sent = !bus->cia402.empty();
     flush(*bus);
   }
 }
@@ -166,7 +204,12 @@ void SocketCanBackend::estop() {
     // Stale motion must never follow a stop, and the stop goes ahead of anything queued.
     bus->queue.drop_latest();
     for (std::size_t index : bus->actuators)
-      send_control(*bus, can_driver::estop_frames(config_.actuators[index]));
+      if (can_driver::speaks(config_.actuators[index].protocol))
+        send_control(*bus, can_driver::estop_frames(config_.actuators[index]));
+    // CiA 402: controlword 0x02 (quick stop), as control frames so nothing can drop it.
+    bus->cia402.set_goal(Cia402Master::Goal::quick_stop);
+    send_control(*bus, bus->cia402.cycle({}));
+    bus->cycle_sent = !bus->cia402.empty();
     flush(*bus);
   }
 }
@@ -182,9 +225,11 @@ void SocketCanBackend::send_setpoints(std::span<const ActuatorSetpoint> setpoint
     const std::uint64_t before = bus->queue.superseded();
     for (std::size_t slot = 0; slot < bus->actuators.size(); ++slot) {
       const std::size_t index = bus->actuators[slot];
-      bus->queue.put_latest(
-          slot, can_driver::setpoint_frame(config_, config_.actuators[index], setpoints[index]));
+      if (can_driver::speaks(config_.actuators[index].protocol))
+        bus->queue.put_latest(
+            slot, can_driver::setpoint_frame(config_, config_.actuators[index], setpoints[index]));
     }
+    if (!bus->cia402.empty()) put_cycle(*bus, bus->cia402.cycle(setpoints));
     statistics_.setpoints_superseded += bus->queue.superseded() - before;
     flush(*bus);
   }
@@ -207,8 +252,13 @@ void SocketCanBackend::drain(Bus& bus) {
       continue;
     }
     if (received->kind != ReceivedFrame::Kind::data) continue;
+    if (auto index = bus.cia402.receive(received->frame, feedback_)) {
+      feedback_time_[*index] = received->kernel_time;
+      continue;
+    }
     for (std::size_t index : bus.actuators) {
       const ActuatorConfig& actuator = config_.actuators[index];
+      if (!can_driver::speaks(actuator.protocol)) continue;
       auto update = can_driver::decode_feedback(config_, actuator, received->frame);
       if (!update) continue;
       can_driver::merge(feedback_[index], *update);
@@ -237,9 +287,14 @@ std::vector<ActuatorFeedback> SocketCanBackend::read_feedback() {
     drain(*bus);
     if (bus->faulted) continue;
     for (std::size_t slot = 0; slot < bus->actuators.size(); ++slot)
-      for (const codec::CanFrame& frame :
-           can_driver::feedback_request_frames(config_.actuators[bus->actuators[slot]]))
-        bus->queue.put_latest(bus->actuators.size() + slot, frame);
+      if (can_driver::speaks(config_.actuators[bus->actuators[slot]].protocol))
+        for (const codec::CanFrame& frame :
+             can_driver::feedback_request_frames(config_.actuators[bus->actuators[slot]]))
+          bus->queue.put_latest(bus->actuators.size() + slot, frame);
+    // CiA 402 drives report on SYNC: without a cycle since the last call, send a holding one
+    // (it also moves the power state machine on while arming).
+    if (!bus->cia402.empty() && !bus->cycle_sent) put_cycle(*bus, bus->cia402.cycle({}));
+    bus->cycle_sent = false;
     flush(*bus);
   }
   for (const ActuatorFeedback& item : feedback_)

@@ -20,11 +20,14 @@ CanDeviceSim::CanDeviceSim(const RigConfig& config, const std::string& transport
     : config_(config) {
   for (const ActuatorConfig& actuator : config.actuators) {
     if (actuator.transport != transport_name) continue;
-    if (!can_driver::speaks(actuator.protocol))
+    if (!can_driver::speaks(actuator.protocol) && actuator.protocol != Protocol::cia402)
       throw std::invalid_argument("rig-sim: actuator '" + actuator.name + "' uses protocol '" +
-                                  to_string(actuator.protocol) + "'; only odrive and mit");
-    devices_.push_back(
-        {&actuator, sim::ServoModel(sim::servo_params_for(actuator), actuator.home_position)});
+                                  to_string(actuator.protocol) + "'; only odrive, mit and cia402");
+    devices_.push_back({&actuator,
+                        sim::ServoModel(sim::servo_params_for(actuator), actuator.home_position),
+                        codec::odrive::AxisState::idle, 0, std::nullopt});
+    if (actuator.protocol == Protocol::cia402)
+      devices_.back().cia402.emplace(actuator, config.transports.at(transport_name).cia402);
   }
   if (devices_.empty())
     throw std::invalid_argument("rig-sim: no actuator on transport '" + transport_name + "'");
@@ -41,6 +44,14 @@ std::vector<codec::CanFrame> CanDeviceSim::receive(const codec::CanFrame& frame)
   for (Device& device : devices_) {
     const ActuatorConfig& actuator = *device.config;
     sim::ServoModel& servo = device.servo;
+    if (device.cia402) {
+      const codec::cia402::DriveState before = device.cia402->state();
+      if (device.cia402->receive(frame))
+        if (auto tpdo = device.cia402->on_sync(servo)) replies.push_back(*tpdo);
+      if (device.cia402->state() != before)
+        event(device, codec::cia402::to_string(device.cia402->state()));
+      continue;
+    }
     if (actuator.protocol == Protocol::odrive) {
       if (odrive::node_of(frame.id) != actuator.address) continue;
       const odrive::Command command = odrive::command_of(frame.id);

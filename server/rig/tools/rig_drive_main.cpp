@@ -2,7 +2,8 @@
 // the SafetyEnvelope and the SocketCAN backend, at the rig's update rate. Test program for
 // the backend on vcan/real buses (the daemon does this from motion data later). Can trigger
 // an e-stop or stop the poses (watchdog) at a given time, logs every tick's command, and
-// measures period jitter and missed periods.
+// measures period jitter and missed periods. Rigs on hid or usb transports run through
+// device_drive.hpp instead (same options, plus unplug/replug handling).
 
 #include <time.h>
 
@@ -16,6 +17,7 @@
 #include <set>
 #include <thread>
 
+#include "device_drive.hpp"
 #include "mocap/rig/actuator_backend.hpp"
 #include "mocap/rig/safety_envelope.hpp"
 #include "mocap/rig/socketcan/socketcan_backend.hpp"
@@ -220,7 +222,9 @@ int run(const DriveOptions& options) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Drives a rig file's CAN actuators along a sine through the safety envelope"};
+  CLI::App app{
+      "Drives a rig file's CAN, HID or Maestro actuators along a sine through the safety "
+      "envelope"};
   DriveOptions options;
   app.add_option("--rig", options.rig_file, "Rig file (TOML)")
       ->required()
@@ -239,9 +243,20 @@ int main(int argc, char** argv) {
   app.add_option("--settle", options.settle_s,
                  "Seconds to wait for device positions before arming");
   app.add_option("--log", options.log_file, "Write every tick's command to this file");
+  std::string hid_path;
+  app.add_option("--hid-path", hid_path,
+                 "HID rigs: open this hidraw node instead of looking up VID/PID/serial");
   CLI11_PARSE(app, argc, argv);
   tools::install_stop_signals();
   try {
+    if (tools::is_device_rig(tools::load_rig_for_interface(options.rig_file, ""))) {
+      const tools::DeviceDriveOptions device{
+          options.rig_file,     options.log_file,   hid_path,
+          options.duration_s,   options.rate_hz,    options.amplitude,
+          options.frequency_hz, options.estop_at_s, options.stop_poses_at_s,
+          options.settle_s};
+      return tools::run_device_drive(device);
+    }
     return run(options);
   } catch (const std::exception& error) {
     std::fprintf(stderr, "mocap-rig-drive: %s\n", error.what());

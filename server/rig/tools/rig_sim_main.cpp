@@ -1,5 +1,6 @@
 // mocap-rig-sim: answers on a CAN interface like the ODrive / MIT actuators of a rig file, so
-// the SocketCAN backend can be exercised on vcan without hardware.
+// the SocketCAN backend can be exercised on vcan without hardware; with --uhid, plays the rig's
+// HID servo board as a uhid device instead (uhid_board_sim.hpp).
 
 #include <poll.h>
 
@@ -12,6 +13,7 @@
 #include "can_device_sim.hpp"
 #include "mocap/rig/socketcan/can_socket.hpp"
 #include "rig_tool_common.hpp"
+#include "uhid_board_sim.hpp"
 
 namespace {
 
@@ -80,10 +82,13 @@ int run(const std::string& rig_file, const std::string& interface, std::string t
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Simulates the ODrive/MIT actuators of a rig file on a CAN interface"};
-  std::string rig_file, interface, transport, ready_file;
+  CLI::App app{
+      "Simulates the ODrive/MIT actuators of a rig file on a CAN interface, or (--uhid) its HID "
+      "servo board as a uhid device"};
+  std::string rig_file, interface, transport, ready_file, log_file;
   double duration_s = 0.0;
-  bool quiet = false;
+  bool quiet = false, uhid = false;
+  tools::UhidBoardOptions board;
   app.add_option("--rig", rig_file, "Rig file (TOML)")->required()->check(CLI::ExistingFile);
   app.add_option("--interface", interface, "CAN interface to use instead of the rig file's");
   app.add_option("--transport", transport,
@@ -91,9 +96,21 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration_s, "Seconds to run (0: until SIGINT/SIGTERM)");
   app.add_option("--ready-file", ready_file, "File written once the socket is bound");
   app.add_flag("--quiet", quiet, "Do not print device events");
+  app.add_flag("--uhid", uhid,
+               "Play the rig's HID board through /dev/uhid (SIGUSR1 unplugs/replugs it)");
+  app.add_option("--log", log_file, "uhid: write decoded reports and events here (default stdout)");
+  app.add_option("--input-rate", board.input_rate_hz, "uhid: input reports per second (0: none)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--board-timeout", board.board_timeout_s,
+                 "uhid: servos go limp after this many seconds without a report")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--start-offset", board.start_offset,
+                 "uhid: servos start this far from home (actuator units)");
   CLI11_PARSE(app, argc, argv);
   tools::install_stop_signals();
   try {
+    if (uhid)
+      return tools::run_uhid_board(rig_file, transport, duration_s, ready_file, log_file, board);
     return run(rig_file, interface, transport, duration_s, ready_file, quiet);
   } catch (const std::exception& error) {
     std::fprintf(stderr, "mocap-rig-sim: %s\n", error.what());

@@ -1,5 +1,6 @@
 #pragma once
-// The `socketcan` backend: ODrive (CAN Simple) and MIT-mode actuators on Linux SocketCAN.
+// The `socketcan` backend: ODrive (CAN Simple), MIT-mode and CiA 402 (cyclic synchronous
+// position) actuators on Linux SocketCAN.
 // One non-blocking CAN_RAW socket per transport, waited on with epoll. Frames come from the
 // shared CAN protocol driver; a full kernel TX queue keeps only the newest setpoint per
 // actuator; a fatal error frame (bus-off, controller problem, restart) faults the bus and
@@ -26,7 +27,8 @@ struct BackendStatistics {
 
 class SocketCanBackend final : public ActuatorBackend {
  public:
-  // Throws std::invalid_argument when an actuator is not odrive/mit on a socketcan transport.
+  // Throws std::invalid_argument when an actuator is not odrive/mit/cia402 on a socketcan
+  // transport.
   explicit SocketCanBackend(RigConfig config);
   ~SocketCanBackend() override;
 
@@ -55,6 +57,8 @@ class SocketCanBackend final : public ActuatorBackend {
 
   void require_open(const char* operation) const;
   void send_control(Bus& bus, const std::vector<codec::CanFrame>& frames);
+  void put_cycle(Bus& bus, const std::vector<codec::CanFrame>& frames);
+  std::vector<codec::CanFrame> disarm_frames_of(std::size_t index) const;
   void flush(Bus& bus);
   void drain(Bus& bus);
 

@@ -1,0 +1,276 @@
+#include "device_drive.hpp"
+
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <set>
+#include <stdexcept>
+
+#include "mocap/rig/actuator_backend.hpp"
+#include "mocap/rig/safety_envelope.hpp"
+#include "rig_tool_common.hpp"
+#include "sine_trajectory.hpp"
+#ifdef MOCAP_RIG_HAS_HID
+#include "mocap/rig/hid/hid_backend.hpp"
+#endif
+#ifdef MOCAP_RIG_HAS_USB
+#include "mocap/rig/usb/maestro_backend.hpp"
+#endif
+
+namespace mocap::rig::tools {
+
+namespace {
+
+std::int64_t monotonic_ns() {
+  timespec now{};
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  return static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
+}
+
+void sleep_until_ns(std::int64_t deadline) {
+  timespec when{static_cast<time_t>(deadline / 1'000'000'000),
+                static_cast<long>(deadline % 1'000'000'000)};
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &when, nullptr) == EINTR) {
+  }
+}
+
+const char* command_name(CommandKind kind) {
+  switch (kind) {
+    case CommandKind::none:
+      return "none";
+    case CommandKind::motion:
+      return "motion";
+    case CommandKind::disable:
+      return "disable";
+    case CommandKind::estop:
+      return "estop";
+  }
+  return "?";
+}
+
+// The backend plus what the loop needs beyond ActuatorBackend.
+struct DeviceLink {
+  std::unique_ptr<ActuatorBackend> backend;
+  std::function<void(std::chrono::milliseconds)> service;
+  std::function<bool()> connected;
+  std::function<std::string()> statistics;
+};
+
+TransportKind rig_transport_kind(const RigConfig& config) {
+  std::set<TransportKind> kinds;
+  for (const ActuatorConfig& actuator : config.actuators)
+    kinds.insert(config.transport_of(actuator).kind);
+  if (kinds.size() != 1) return TransportKind::sim;
+  return *kinds.begin();
+}
+
+DeviceLink make_link(const RigConfig& config, const DeviceDriveOptions& options) {
+  DeviceLink link;
+  const TransportKind kind = rig_transport_kind(config);
+#ifdef MOCAP_RIG_HAS_HID
+  if (kind == TransportKind::hid) {
+    hid::HidOptions hid_options;
+    hid_options.path_override = options.hid_path;
+    auto backend = std::make_unique<hid::HidBackend>(config, hid_options);
+    hid::HidBackend* raw = backend.get();
+    link.service = [raw](std::chrono::milliseconds timeout) { raw->service(timeout); };
+    link.connected = [raw] { return raw->connected(); };
+    link.statistics = [raw] {
+      const hid::HidStatistics stats = raw->statistics();
+      char text[160];
+      std::snprintf(text, sizeof text,
+                    "reports sent %llu, received %llu, io failures %llu, reconnects %llu",
+                    static_cast<unsigned long long>(stats.reports_sent),
+                    static_cast<unsigned long long>(stats.reports_received),
+                    static_cast<unsigned long long>(stats.io_failures),
+                    static_cast<unsigned long long>(stats.reconnects));
+      return std::string(text);
+    };
+    link.backend = std::move(backend);
+    return link;
+  }
+#endif
+#ifdef MOCAP_RIG_HAS_USB
+  if (kind == TransportKind::usb) {
+    auto backend = std::make_unique<usb::MaestroBackend>(config);
+    usb::MaestroBackend* raw = backend.get();
+    link.service = [raw](std::chrono::milliseconds timeout) { raw->service(timeout); };
+    link.connected = [raw] { return raw->connected(); };
+    link.statistics = [raw] {
+      const usb::MaestroStatistics stats = raw->statistics();
+      char text[128];
+      std::snprintf(text, sizeof text, "control transfers %llu, failed %llu, reconnects %llu",
+                    static_cast<unsigned long long>(stats.transfers),
+                    static_cast<unsigned long long>(stats.failures),
+                    static_cast<unsigned long long>(stats.reconnects));
+      return std::string(text);
+    };
+    link.backend = std::move(backend);
+    return link;
+  }
+#endif
+  (void)options;
+  throw std::invalid_argument("rig '" + config.name + "': the " + to_string(kind) +
+                              " backend is not built into this program");
+}
+
+}  // namespace
+
+bool is_device_rig(const RigConfig& config) {
+  const TransportKind kind = rig_transport_kind(config);
+  return !config.actuators.empty() && (kind == TransportKind::hid || kind == TransportKind::usb);
+}
+
+int run_device_drive(const DeviceDriveOptions& options) {
+  RigConfig config = load_rig_for_interface(options.rig_file, "");
+  if (options.rate_hz > 0.0) {
+    const double timeout_s = config.watchdog_timeout_s();
+    config.update_rate_hz = options.rate_hz;
+    config.watchdog_periods =
+        std::max(1, static_cast<int>(std::lround(timeout_s * options.rate_hz)));
+  }
+  const std::size_t count = config.actuators.size();
+  const double period_s = 1.0 / config.update_rate_hz;
+  const auto period_ns = static_cast<std::int64_t>(std::llround(period_s * 1e9));
+  const SineTrajectory sine(config, options.amplitude, options.frequency_hz);
+
+  std::FILE* log = options.log_file.empty() ? nullptr : std::fopen(options.log_file.c_str(), "w");
+  if (!options.log_file.empty() && log == nullptr)
+    throw std::runtime_error("cannot write the log file " + options.log_file);
+  auto log_line = [&](const char* format, auto... values) {
+    if (log != nullptr) std::fprintf(log, format, values...);
+  };
+  // Events the VM scenario waits for go out at once; tick lines are flushed with them.
+  auto log_event = [&](const char* format, auto... values) {
+    if (log == nullptr) return;
+    std::fprintf(log, format, values...);
+    std::fflush(log);
+  };
+  log_line("rig %s %zu %.17g\n", config.name.c_str(), count, config.update_rate_hz);
+  for (std::size_t i = 0; i < count; ++i)
+    log_line("sine %zu %.17g %.17g %.17g\n", i, sine.axes()[i].center, sine.axes()[i].amplitude,
+             options.frequency_hz);
+
+  DeviceLink link = make_link(config, options);
+  ActuatorBackend& backend = *link.backend;
+  backend.open();
+  auto report_faults = [&](double t) {
+    for (const BackendFault& fault : backend.poll_faults()) {
+      std::fprintf(stderr, "mocap-rig-drive: fault: %s\n", fault.message.c_str());
+      log_event("fault %.6f %s\n", t, fault.message.c_str());
+    }
+  };
+
+  SafetyEnvelope envelope(config);
+  // Arms from the device-reported positions: waits up to --settle for every actuator's, a
+  // board that never reports starts from home.
+  auto arm = [&](double t) {
+    std::vector<ActuatorFeedback> feedback;
+    const std::int64_t settle_end =
+        monotonic_ns() + static_cast<std::int64_t>(options.settle_s * 1e9);
+    while (true) {
+      feedback = backend.read_feedback();
+      if (std::all_of(feedback.begin(), feedback.end(),
+                      [](const ActuatorFeedback& item) { return item.position.has_value(); }) ||
+          monotonic_ns() >= settle_end || !link.connected())
+        break;
+      link.service(std::chrono::milliseconds(10));
+    }
+    const std::vector<std::optional<double>> reported = reported_positions(feedback, count);
+    if (!envelope.arm(reported)) return false;
+    backend.arm();
+    log_line("armed %.6f", t);
+    for (const std::optional<double>& position : reported) {
+      if (position)
+        log_line(" %.17g", *position);
+      else
+        log_line(" home");
+    }
+    log_event("\n");
+    return true;
+  };
+  if (!arm(0.0)) {
+    report_faults(0.0);
+    throw std::runtime_error("the safety envelope refused to arm (a device is outside its limits)");
+  }
+
+  const auto ticks = static_cast<std::int64_t>(std::llround(options.duration_s / period_s));
+  EnvelopeState last_state = envelope.state();
+  bool estop_sent = false, poses_stopped = false, link_up = true;
+  std::int64_t missed = 0, losses = 0;
+  std::optional<double> sine_start_s;
+  std::int64_t next = monotonic_ns() + period_ns;
+  for (std::int64_t tick = 0; tick < ticks && !stop_requested; ++tick) {
+    const double t = static_cast<double>(tick) * period_s;
+    if (options.estop_at_s >= 0.0 && t >= options.estop_at_s && !estop_sent) {
+      envelope.estop();
+      estop_sent = true;
+      log_event("estop-requested %.6f\n", t);
+    }
+    if (link_up && !link.connected()) {
+      link_up = false;
+      ++losses;
+      envelope.disarm();
+      log_event("lost %.6f\n", t);
+    } else if (!link_up && link.connected()) {
+      link_up = true;
+      log_event("reconnected %.6f\n", t);
+      if (!estop_sent && !(poses_stopped && envelope.state() == EnvelopeState::watchdog_disabled))
+        if (!arm(t)) log_event("rearm-refused %.6f\n", t);
+    }
+    if (options.stop_poses_at_s >= 0.0 && t >= options.stop_poses_at_s) {
+      if (!poses_stopped) log_event("poses-stopped %.6f\n", t);
+      poses_stopped = true;
+    } else {
+      envelope.submit_pose(sine.source_values(sine_start_s ? t - *sine_start_s : 0.0));
+    }
+    const EnvelopeOutput out = envelope.tick(period_s);
+    apply(out, backend);
+    log_line("tick %.6f %s", t, command_name(out.command));
+    for (const ActuatorSetpoint& setpoint : out.setpoints)
+      log_line(" %.17g %.17g", setpoint.position, setpoint.velocity);
+    log_line("\n");
+    if (envelope.state() != last_state) {
+      last_state = envelope.state();
+      log_event("state %.6f %s\n", t, to_string(last_state));
+      if (last_state == EnvelopeState::tracking && !sine_start_s) {
+        sine_start_s = t + period_s;
+        log_event("sine-start %.17g\n", *sine_start_s);
+      }
+    }
+    backend.read_feedback();
+    report_faults(t);
+    link.service(std::chrono::milliseconds(0));
+    sleep_until_ns(next);
+    const std::int64_t woke = monotonic_ns();
+    next += period_ns;
+    if (woke > next) {
+      missed += (woke - next) / period_ns + 1;
+      next = woke + period_ns;
+    }
+  }
+  if (!estop_sent && envelope.state() != EnvelopeState::watchdog_disabled) {
+    envelope.disarm();
+    apply(envelope.tick(period_s), backend);
+    log_event("disarmed\n");
+  }
+  report_faults(options.duration_s);
+  const std::string statistics = link.statistics();
+  backend.close();
+  if (log != nullptr) std::fclose(log);
+  std::printf(
+      "mocap-rig-drive: rig '%s', %zu actuators at %.0f Hz for %.2f s: %lld ticks, %lld missed "
+      "periods, %lld device losses; %s; final state %s\n",
+      config.name.c_str(), count, config.update_rate_hz, options.duration_s,
+      static_cast<long long>(ticks), static_cast<long long>(missed), static_cast<long long>(losses),
+      statistics.c_str(), to_string(envelope.state()));
+  return 0;
+}
+
+}  // namespace mocap::rig::tools
