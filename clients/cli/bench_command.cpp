@@ -1,12 +1,13 @@
-// `mocapctl bench --connections N --pipeline P --seconds S`: closed-loop QUERY load, each
-// connection on its own thread keeping P requests in flight.
+// `mocapctl bench --connections N --pipeline P --seconds S [--threads T]`: closed-loop QUERY
+// load. Like `redis-benchmark -P`, each connection writes P requests at once and collects all P
+// answers before the next batch; T threads share the connections (default 1, as
+// redis-benchmark: on a small machine more client threads only take cores from the server).
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <deque>
 #include <exception>
 #include <iostream>
 #include <memory>
@@ -28,6 +29,7 @@ using Clock = std::chrono::steady_clock;
 struct BenchOptions {
   int connections = 4;
   int pipeline = 8;
+  int threads = 1;
   double seconds = 5.0;
   std::string clip;  // empty: the first clip listed
   std::string mode = "raw";
@@ -41,30 +43,39 @@ struct WorkerResult {
   std::exception_ptr failure;
 };
 
+// Runs the connections first..last (indices) on the calling thread.
 void run_worker(const GlobalOptions& global, const protocol::Query& base, double duration_s,
-                int pipeline, int worker, Clock::time_point stop, WorkerResult& result) {
+                int pipeline, int first, int last, Clock::time_point stop, WorkerResult& result) {
   try {
-    client::Client client = connect(global, "mocapctl-bench");
-    std::deque<std::pair<std::uint32_t, Clock::time_point>> in_flight;
-    std::uint64_t counter = static_cast<std::uint64_t>(worker) * 7919u;
-    const auto next_query = [&] {
-      protocol::Query query = base;
-      // Spread the times over the clip so no two consecutive queries sample the same instant.
-      for (double& t : query.times)
-        t = std::fmod(static_cast<double>(counter++) * 0.0137, std::max(duration_s, 1e-3));
-      return query;
-    };
-    for (int i = 0; i < pipeline; ++i)
-      in_flight.emplace_back(client.send(next_query()), Clock::now());
-    while (!in_flight.empty()) {
-      const auto [id, sent] = in_flight.front();
-      in_flight.pop_front();
-      const protocol::Message reply = client.wait(id);
-      const Clock::time_point now = Clock::now();
-      result.latencies_us.push_back(std::chrono::duration<double, std::micro>(now - sent).count());
-      if (const auto* poses = std::get_if<protocol::Poses>(&reply.body))
-        result.poses += poses->clip_times.size();
-      if (now < stop) in_flight.emplace_back(client.send(next_query()), Clock::now());
+    std::vector<client::Client> clients;
+    for (int c = first; c < last; ++c) clients.push_back(connect(global, "mocapctl-bench"));
+    std::uint64_t counter = static_cast<std::uint64_t>(first) * 7919u;
+    std::vector<protocol::Body> batch;
+    std::vector<std::vector<std::uint32_t>> ids(clients.size());
+    while (Clock::now() < stop) {
+      const Clock::time_point sent = Clock::now();
+      for (std::size_t c = 0; c < clients.size(); ++c) {
+        batch.clear();
+        for (int i = 0; i < pipeline; ++i) {
+          protocol::Query query = base;
+          // Spread the times over the clip so no two consecutive queries sample one instant.
+          for (double& t : query.times)
+            t = std::fmod(static_cast<double>(counter++) * 0.0137, std::max(duration_s, 1e-3));
+          batch.emplace_back(std::move(query));
+        }
+        ids[c] = clients[c].send_batch(std::move(batch));
+        batch = {};
+      }
+      for (std::size_t c = 0; c < clients.size(); ++c) {
+        for (const std::uint32_t id : ids[c]) {
+          const protocol::Message reply = clients[c].wait(id);
+          const Clock::time_point now = Clock::now();
+          result.latencies_us.push_back(
+              std::chrono::duration<double, std::micro>(now - sent).count());
+          if (const auto* poses = std::get_if<protocol::Poses>(&reply.body))
+            result.poses += poses->clip_times.size();
+        }
+      }
     }
   } catch (...) {
     result.failure = std::current_exception();
@@ -105,14 +116,17 @@ int run_bench(const GlobalOptions& global, const BenchOptions& options) {
     probe.query(base);
   }
 
-  std::vector<WorkerResult> results(static_cast<std::size_t>(options.connections));
+  const int thread_count = std::min(options.threads, options.connections);
+  std::vector<WorkerResult> results(static_cast<std::size_t>(thread_count));
   std::vector<std::thread> threads;
   const Clock::time_point start = Clock::now();
   const Clock::time_point stop = start + std::chrono::duration_cast<Clock::duration>(
                                              std::chrono::duration<double>(options.seconds));
-  for (int w = 0; w < options.connections; ++w)
+  for (int w = 0; w < thread_count; ++w)
     threads.emplace_back(run_worker, std::cref(global), std::cref(base), duration_s,
-                         options.pipeline, w, stop, std::ref(results[static_cast<std::size_t>(w)]));
+                         options.pipeline, w * options.connections / thread_count,
+                         (w + 1) * options.connections / thread_count, stop,
+                         std::ref(results[static_cast<std::size_t>(w)]));
   for (std::thread& thread : threads) thread.join();
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
 
@@ -126,11 +140,11 @@ int run_bench(const GlobalOptions& global, const BenchOptions& options) {
   std::sort(latencies.begin(), latencies.end());
   char text[512];
   std::snprintf(text, sizeof text,
-                "bench: %d connections x pipeline %d for %.2f s, clip %s, mode %s, kind %s, "
-                "%d time(s) per query\n"
+                "bench: %d connections x pipeline %d on %d thread(s) for %.2f s, clip %s, mode "
+                "%s, kind %s, %d time(s) per query\n"
                 "queries %zu (%.1f/s)  poses %llu (%.1f/s)\n"
                 "latency us: p50 %.1f  p90 %.1f  p99 %.1f  p999 %.1f  max %.1f\n",
-                options.connections, options.pipeline, elapsed, base.clip.c_str(),
+                options.connections, options.pipeline, thread_count, elapsed, base.clip.c_str(),
                 options.mode.c_str(), options.kind.c_str(), options.times_per_query,
                 latencies.size(), static_cast<double>(latencies.size()) / elapsed,
                 static_cast<unsigned long long>(poses), static_cast<double>(poses) / elapsed,
@@ -149,8 +163,13 @@ Command add_bench_command(CLI::App& parent, const GlobalOptions& global) {
   app->add_option("--connections", options->connections, "Parallel connections (threads)")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
-  app->add_option("--pipeline", options->pipeline, "Requests in flight per connection")
+  app->add_option("--pipeline", options->pipeline,
+                  "Requests written at once per connection; all are answered before the next "
+                  "batch (as redis-benchmark -P)")
       ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  app->add_option("--threads", options->threads, "Client threads sharing the connections")
+      ->check(CLI::Range(1, 256))
       ->capture_default_str();
   app->add_option("--seconds", options->seconds, "Duration")->capture_default_str();
   app->add_option("--clip", options->clip, "Clip to query (default: the first listed)");

@@ -12,6 +12,9 @@ add_library(mocapd_core STATIC
             config.cpp
             listener.cpp
             pose_service.cpp
+            rig_driver.cpp
+            rig_playback.cpp
+            rig_stats.cpp
             server.cpp
             server_stats.cpp
             session.cpp
@@ -23,7 +26,7 @@ target_compile_definitions(mocapd_core PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED
 target_link_libraries(mocapd_core
                       PUBLIC mocap::motion mocap::protocol spdlog::spdlog fmt::fmt
                              tomlplusplus::tomlplusplus Threads::Threads
-                      PRIVATE mocap::build_flags)
+                      PRIVATE mocap::build_flags mocap::rig)
 
 mocap_add_executable(mocapd main.cpp)
 target_link_libraries(mocapd PRIVATE mocapd_core CLI11::CLI11)

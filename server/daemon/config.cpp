@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <initializer_list>
 #include <limits>
 #include <sstream>
 
@@ -93,6 +94,74 @@ void parse_server_table(const std::string& file, const toml::table& table, Serve
       fail_at(file, node, name, "unknown key");
     }
   }
+}
+
+double require_number(const std::string& file, const toml::node& node, std::string_view key) {
+  if (!node.is_number()) fail_at(file, node, key, "expected a number, got " + type_name(node));
+  const double value = node.value<double>().value_or(0.0);
+  if (!std::isfinite(value)) fail_at(file, node, key, "must be finite");
+  return value;
+}
+
+bool require_bool(const std::string& file, const toml::node& node, std::string_view key) {
+  if (!node.is_boolean()) fail_at(file, node, key, "expected a boolean, got " + type_name(node));
+  return node.as_boolean()->get();
+}
+
+std::string require_choice(const std::string& file, const toml::node& node, std::string_view key,
+                           std::initializer_list<std::string_view> choices) {
+  std::string value = require_string(file, node, key);
+  std::string list;
+  for (std::string_view choice : choices) {
+    if (value == choice) return value;
+    list += (list.empty() ? "" : ", ") + std::string(choice);
+  }
+  fail_at(file, node, key, fmt::format("must be one of {}; got \"{}\"", list, value));
+}
+
+void parse_rig_table(const std::string& file, const std::filesystem::path& base,
+                     const toml::table& table, ServerConfig& out) {
+  RigSettings rig;
+  for (auto&& [key, node] : table) {
+    const std::string name = "rig." + std::string(key.str());
+    if (key == "file") {
+      rig.file = resolve(base, require_string(file, node, name));
+    } else if (key == "interface") {
+      rig.interface = require_string(file, node, name);
+    } else if (key == "backend") {
+      rig.backend = require_choice(file, node, name, {"auto", "sim"});
+    } else if (key == "clip") {
+      rig.clip = require_string(file, node, name);
+    } else if (key == "mode") {
+      rig.mode = require_choice(file, node, name, {"raw", "fit"});
+    } else if (key == "speed") {
+      rig.speed = require_number(file, node, name);
+      if (rig.speed <= 0.0 || rig.speed > 100.0)
+        fail_at(file, node, name, fmt::format("must be in (0, 100], got {}", rig.speed));
+    } else if (key == "loop") {
+      rig.loop = require_bool(file, node, name);
+    } else if (key == "start_time") {
+      rig.start_time = require_number(file, node, name);
+      if (rig.start_time < 0.0)
+        fail_at(file, node, name, fmt::format("must be >= 0, got {}", rig.start_time));
+    } else if (key == "armed_on_start") {
+      rig.armed_on_start = require_bool(file, node, name);
+    } else if (key == "play_on_start") {
+      rig.play_on_start = require_bool(file, node, name);
+    } else if (key == "estop_signal") {
+      rig.estop_signal = require_choice(file, node, name, {"SIGUSR1", "SIGUSR2", "none"});
+    } else if (key == "realtime_priority") {
+      rig.realtime_priority = static_cast<int>(require_uint(file, node, name, 0, 99));
+    } else if (key == "command_log") {
+      rig.command_log = resolve(base, require_string(file, node, name));
+    } else {
+      fail_at(file, node, name, "unknown key");
+    }
+  }
+  if (rig.file.empty())
+    throw ConfigError(fmt::format("{}: rig.file: missing (the [rig] section needs a rig file)",
+                                  where(file, table.source())));
+  out.rig = std::move(rig);
 }
 
 void parse_log_table(const std::string& file, const toml::table& table, ServerConfig& out) {
@@ -221,8 +290,13 @@ ServerConfig parse_config(std::string_view text, const std::string& file_name,
                             clip.origin, i, clip.name, other.origin));
         config.clips.push_back(std::move(clip));
       }
+    } else if (key == "rig") {
+      const toml::table* table = node.as_table();
+      if (!table) fail_at(file_name, node, "rig", "expected a table, got " + type_name(node));
+      parse_rig_table(file_name, base_dir, *table, config);
     } else {
-      fail_at(file_name, node, key.str(), "unknown key (expected [server], [log] or [[clip]])");
+      fail_at(file_name, node, key.str(),
+              "unknown key (expected [server], [log], [rig] or [[clip]])");
     }
   }
   return config;

@@ -10,6 +10,8 @@
 #include <string_view>
 #include <vector>
 
+#include "rig_settings.hpp"
+
 namespace mocap::daemon {
 
 // A config problem, always naming where: "file:line:column: key: problem".
@@ -49,7 +51,8 @@ struct ServerConfig {
   std::uint32_t handshake_timeout_ms = 5000;           // HELLO must arrive within this
   std::uint32_t idle_timeout_ms = 300000;              // no request and no subscription
   std::string log_level = "info";
-  std::vector<ClipSpec> clips;  // empty: serve the embedded demo clip
+  std::vector<ClipSpec> clips;     // empty: serve the embedded demo clip
+  std::optional<RigSettings> rig;  // [rig] or --rig: drive a servo rig from a playback
 };
 
 // Parses TOML text; `file_name` is used in error messages. Unknown keys and wrong types are

@@ -2,6 +2,8 @@
 // mocapd protocol (protocol/SPEC.md) on TCP and Unix sockets. Exit codes: 0 clean shutdown,
 // 1 runtime failure (bind, clip load), 2 usage or configuration error.
 
+#include <malloc.h>
+
 #include <cstdio>
 #include <exception>
 #include <optional>
@@ -25,6 +27,7 @@ struct CommandLine {
   std::string log_level;
   std::optional<std::string> auth_token;
   std::string port_file;
+  std::string rig_file;
 };
 
 mocap::daemon::ServerOptions build_options(const CommandLine& line) {
@@ -45,16 +48,23 @@ mocap::daemon::ServerOptions build_options(const CommandLine& line) {
   if (!line.log_level.empty()) config.log_level = line.log_level;
   if (line.auth_token) config.auth_token = *line.auth_token;
   if (!line.port_file.empty()) options.port_file = line.port_file;
+  if (!line.rig_file.empty()) {
+    if (!config.rig) config.rig.emplace();
+    config.rig->file = line.rig_file;
+  }
   return options;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A fixed threshold: glibc otherwise raises it to the size of each freed large block, so
+  // multi-megabyte POSES answers would come from the heap and stay resident after they are sent.
+  ::mallopt(M_MMAP_THRESHOLD, 256 * 1024);
   CLI::App app{
       "mocapd: serves motion capture poses over the mocapd protocol (protocol/SPEC.md).\n"
       "With no arguments it serves the embedded demo clip \"demo\" on 127.0.0.1:47800.\n"
-      "SIGHUP reloads the clips; SIGINT/SIGTERM shut down cleanly."};
+      "SIGHUP reloads the clips; SIGINT/SIGTERM shut down cleanly; SIGUSR1 e-stops the rig."};
   CommandLine line;
   app.add_option("--listen", line.listen,
                  "endpoint to listen on (repeatable): HOST:PORT, [V6]:PORT or unix:/path; "
@@ -73,6 +83,10 @@ int main(int argc, char** argv) {
                  "shared secret RELOAD must carry (overrides [server] auth_token)");
   app.add_option("--port-file", line.port_file,
                  "after binding, write the bound endpoints (one per line) to this file")
+      ->type_name("FILE");
+  app.add_option("--rig", line.rig_file,
+                 "rig file to drive (config/rigs/*.toml); replaces [rig] file, the other [rig] "
+                 "keys keep their values or defaults")
       ->type_name("FILE");
   CLI11_PARSE(app, argc, argv);
 

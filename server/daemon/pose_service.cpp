@@ -194,10 +194,20 @@ double PoseSampler::sample(double time, std::span<double> out) {
 std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
                                          const protocol::Query& query, std::uint32_t request_id,
                                          std::vector<std::byte>& frame) {
-  protocol::PoseLayout layout;
-  if (auto error = make_layout(*clip, query.kind, query.velocities, query.bones, "QUERY", layout))
+  QueryScratch scratch;
+  return answer_query(std::move(clip), query, request_id, scratch, frame);
+}
+
+std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
+                                         const protocol::Query& query, std::uint32_t request_id,
+                                         QueryScratch& scratch, std::vector<std::byte>& frame) {
+  if (auto error =
+          make_layout(*clip, query.kind, query.velocities, query.bones, "QUERY", scratch.layout))
     return error;
-  PoseSampler sampler(std::move(clip), std::move(layout), query.mode);
+  if (!scratch.sampler || &scratch.sampler->clip() != clip.get() ||
+      scratch.sampler->mode() != query.mode || scratch.sampler->layout() != scratch.layout)
+    scratch.sampler = std::make_unique<PoseSampler>(std::move(clip), scratch.layout, query.mode);
+  PoseSampler& sampler = *scratch.sampler;
   const std::size_t per_pose = sampler.values_per_pose();
   const std::size_t payload =
       4 + 3 * sampler.layout().bones.size() + 4 + query.times.size() * 8 * (1 + per_pose);
@@ -207,13 +217,13 @@ std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
         fmt::format("QUERY.times: {} time points x {} values need a {} byte "
                     "POSES payload, above the {} byte limit; split the batch",
                     query.times.size(), per_pose, payload, protocol::kMaxPayloadSize)};
-  std::vector<double> clip_times(query.times.size());
-  std::vector<double> values(query.times.size() * per_pose);
+  scratch.clip_times.resize(query.times.size());
+  scratch.values.resize(query.times.size() * per_pose);
   for (std::size_t i = 0; i < query.times.size(); ++i)
-    clip_times[i] =
-        sampler.sample(query.times[i], std::span(values).subspan(i * per_pose, per_pose));
-  protocol::encode_poses(request_id, protocol::view_of(sampler.layout()), clip_times, values,
-                         frame);
+    scratch.clip_times[i] =
+        sampler.sample(query.times[i], std::span(scratch.values).subspan(i * per_pose, per_pose));
+  protocol::encode_poses(request_id, protocol::view_of(sampler.layout()), scratch.clip_times,
+                         scratch.values, frame);
   return std::nullopt;
 }
 

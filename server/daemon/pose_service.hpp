@@ -6,6 +6,7 @@
 // (slerp) interpolation; see docs/server.md.
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -75,5 +76,18 @@ class PoseSampler {
 std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
                                          const protocol::Query& query, std::uint32_t request_id,
                                          std::vector<std::byte>& frame);
+
+// What answer_query needs, kept by a caller that answers many QUERYs on one thread: the sampler
+// survives while clip, mode and layout repeat, so a stream of small QUERYs does not rebuild
+// its buffers each time. It holds its clip until a QUERY for another one replaces it.
+struct QueryScratch {
+  protocol::PoseLayout layout;
+  std::unique_ptr<PoseSampler> sampler;
+  std::vector<double> clip_times, values;
+};
+
+std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
+                                         const protocol::Query& query, std::uint32_t request_id,
+                                         QueryScratch& scratch, std::vector<std::byte>& frame);
 
 }  // namespace mocap::daemon

@@ -25,7 +25,14 @@ Server::Server(asio::io_context& io, ServerOptions options)
       clips_(build_clip_set(options_.config.clips)),
       workers_(options_.config.worker_threads),
       signals_(io, SIGINT, SIGTERM, SIGHUP),
-      started_at_(std::chrono::steady_clock::now()) {}
+      started_at_(std::chrono::steady_clock::now()) {
+  if (options_.config.rig) {
+    rig_ = std::make_unique<RigDriver>(*options_.config.rig, clips_);
+    const std::string& name = options_.config.rig->estop_signal;
+    estop_signal_ = name == "SIGUSR1" ? SIGUSR1 : name == "SIGUSR2" ? SIGUSR2 : 0;
+    if (estop_signal_ != 0) signals_.add(estop_signal_);
+  }
+}
 
 Server::~Server() { join_workers(); }
 
@@ -38,6 +45,7 @@ std::vector<std::string> Server::start() {
     endpoints.push_back(listener->bound());
     listeners_.push_back(std::move(listener));
   }
+  if (rig_) rig_->start();
   if (options_.port_file) write_port_file(endpoints);
   for (auto& listener : listeners_) listener->start();
   wait_for_signal();
@@ -65,6 +73,12 @@ void Server::write_port_file(const std::vector<std::string>& endpoints) const {
 void Server::wait_for_signal() {
   signals_.async_wait([this](const asio::error_code& ec, int signal_number) {
     if (ec) return;
+    if (estop_signal_ != 0 && signal_number == estop_signal_) {
+      if (rig_) rig_->estop();
+      spdlog::warn("{}: rig e-stop", signal_number == SIGUSR1 ? "SIGUSR1" : "SIGUSR2");
+      wait_for_signal();
+      return;
+    }
     if (signal_number == SIGHUP) {
       spdlog::info("SIGHUP: reloading clips");
       reload([](std::optional<std::string>, std::size_t) {});
@@ -82,6 +96,7 @@ void Server::shutdown() {
   for (auto& listener : listeners_) listener->stop();
   asio::error_code ignored;
   signals_.cancel(ignored);
+  if (rig_) rig_->stop();
   // Copied first: a session may unregister itself while being closed.
   std::vector<std::shared_ptr<Session>> open;
   for (auto& [id, weak] : sessions_)

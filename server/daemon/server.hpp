@@ -22,6 +22,7 @@
 #include "clip_store.hpp"
 #include "config.hpp"
 #include "listener.hpp"
+#include "rig_driver.hpp"
 #include "server_stats.hpp"
 
 namespace mocap::daemon {
@@ -70,6 +71,8 @@ class Server {
   ClipStore& clips() noexcept { return clips_; }
   ServerStats& stats() noexcept { return stats_; }
   asio::thread_pool& workers() noexcept { return workers_; }
+  // The rig being driven, or nullptr when none is configured.
+  RigDriver* rig() noexcept { return rig_.get(); }
   std::chrono::steady_clock::time_point started_at() const noexcept { return started_at_; }
 
   void session_closed(std::uint64_t id);
@@ -85,6 +88,8 @@ class Server {
   ServerStats stats_;
   asio::thread_pool workers_;
   asio::signal_set signals_;
+  std::unique_ptr<RigDriver> rig_;
+  int estop_signal_ = 0;  // SIGUSR1/SIGUSR2 when it e-stops the rig
   std::vector<std::unique_ptr<Listener>> listeners_;
   std::map<std::uint64_t, std::weak_ptr<Session>> sessions_;  // io thread only
   std::uint64_t next_session_id_ = 1;

@@ -16,6 +16,7 @@
 #include "clip_messages.hpp"
 #include "mocap/protocol/encode.hpp"
 #include "pose_service.hpp"
+#include "rig_stats.hpp"
 #include "server.hpp"
 
 namespace mocap::daemon {
@@ -121,6 +122,14 @@ bool Session::must_pause_input() const noexcept {
 }
 
 void Session::process_input(std::span<const std::byte> input) {
+  // Answers to a pipelined burst leave in one write instead of one send per request.
+  deferring_flush_ = true;
+  process_frames(input);
+  deferring_flush_ = false;
+  flush();
+}
+
+void Session::process_frames(std::span<const std::byte> input) {
   while (!input.empty() && !closed_ && !failing_) {
     if (must_pause_input()) {
       // Back-pressure: keep the rest for later instead of refusing pipelined requests.
@@ -228,8 +237,7 @@ void Session::handle(const protocol::Message& message) {
       handle_reload(id, std::get<protocol::Reload>(message.body));
       break;
     case MessageType::rig_control:
-      send_error(id, ErrorCode::unsupported, code_of(type),
-                 "RIG_CONTROL: no rig is attached to this server (capability rig-control absent)");
+      handle_rig_control(id, std::get<protocol::RigControl>(message.body));
       break;
     default:
       send_error(id, ErrorCode::internal, code_of(type),
@@ -256,6 +264,7 @@ void Session::handle_hello(std::uint32_t request_id, const protocol::Hello& hell
   welcome.max_payload_size = server_.config().max_frame_size;
   welcome.server_name = kServerName;
   welcome.capabilities = {"query", "subscribe", "time", "stats", "reload"};
+  if (server_.rig() != nullptr) welcome.capabilities.push_back("rig-control");
   send(request_id, std::move(welcome));
 }
 
@@ -270,8 +279,23 @@ void Session::handle_query(std::uint32_t request_id, const protocol::Query& quer
     send_error(request_id, error->code, code_of(MessageType::query), std::move(error->text));
     return;
   }
+  const std::size_t bones = query.bones.empty() ? clip->skeleton.bone_count() : query.bones.size();
+  if (query.times.size() * bones * (query.velocities ? 3 : 1) <= kInlineQueryBoneSamples) {
+    std::vector<std::byte> frame;
+    std::optional<RequestError> error;
+    try {
+      error = answer_query(std::move(clip), query, request_id, query_scratch_, frame);
+    } catch (const std::exception& e) {
+      error = RequestError{ErrorCode::internal, fmt::format("QUERY: {}", e.what())};
+    }
+    if (error)
+      send_error(request_id, error->code, code_of(MessageType::query), std::move(error->text));
+    else
+      send_frame(std::move(frame));
+    return;
+  }
   ++queries_in_flight_;
-  // Evaluation runs on the worker pool; the answer comes back through the strand.
+  // Large batches run on the worker pool; the answer comes back through the strand.
   asio::post(server_.workers(),
              [self = shared_from_this(), clip = std::move(clip), query, request_id]() mutable {
                std::vector<std::byte> frame;
@@ -376,6 +400,7 @@ void Session::handle_stats(std::uint32_t request_id) {
     reply.entries.push_back(
         {"clip." + clip->name + ".modes", std::string(clip->loop ? "raw,fit,loop" : "raw,fit")});
   }
+  if (const RigDriver* rig = server_.rig()) append_rig_stats(rig->status(), reply.entries);
   send(request_id, std::move(reply));
 }
 
@@ -401,6 +426,37 @@ void Session::handle_reload(std::uint32_t request_id, const protocol::Reload& re
   });
 }
 
+void Session::handle_rig_control(std::uint32_t request_id, const protocol::RigControl& request) {
+  const std::uint16_t type = code_of(MessageType::rig_control);
+  RigDriver* rig = server_.rig();
+  if (rig == nullptr) {
+    send_error(request_id, ErrorCode::unsupported, type,
+               "RIG_CONTROL: no rig is attached to this server (capability rig-control absent)");
+    return;
+  }
+  // Stopping is always safe, so an e-stop needs no token; everything else does.
+  const std::string& token = server_.config().auth_token;
+  if (request.command != protocol::RigCommand::estop && !token.empty() && request.token != token) {
+    spdlog::warn("session {}: RIG_CONTROL {} with a wrong token refused", id_,
+                 protocol::rig_command_name(request.command));
+    send_error(request_id, ErrorCode::unauthorized, type,
+               "RIG_CONTROL.token: missing or wrong auth token");
+    return;
+  }
+  const protocol::RigCommand command = request.command;
+  rig->command(command, request.seek_time,
+               [self = shared_from_this(), request_id, command, type](RigCommandResult result) {
+                 asio::post(self->strand_, [self, request_id, command, type,
+                                            result = std::move(result)]() mutable {
+                   if (self->closed_ || self->failing_) return;
+                   if (result.error)
+                     self->send_error(request_id, *result.error, type, std::move(result.text));
+                   else
+                     self->send(request_id, protocol::RigStatus{command, result.state});
+                 });
+               });
+}
+
 // ---------------------------------------------------------------------------------- writing
 
 void Session::send(std::uint32_t request_id, protocol::Body body) {
@@ -420,7 +476,7 @@ void Session::send_frame(std::vector<std::byte> frame) {
   if (closed_) return;
   response_bytes_ += frame.size();
   responses_.push_back(std::move(frame));
-  flush();
+  if (!deferring_flush_) flush();
 }
 
 void Session::send_error(std::uint32_t request_id, ErrorCode code, std::uint16_t failed_type,
@@ -477,7 +533,9 @@ void Session::on_written(const asio::error_code& ec) {
     do_close();
     return;
   }
-  if (write_buffer_.capacity() > 2 * kMaxPendingResponseBytes) write_buffer_ = {};
+  // A big POSES answer must not pin its buffer for the session's lifetime (200 idle sessions
+  // would each keep their largest answer so far).
+  if (write_buffer_.capacity() > kKeptWriteBufferBytes) write_buffer_ = {};
   flush();
   resume_reading_if_drained();
 }

@@ -30,6 +30,11 @@ class Server;
 
 inline constexpr std::size_t kMaxPendingResponseBytes = 4u * 1024u * 1024u;
 inline constexpr std::size_t kMaxQueriesInFlight = 8;
+// Write buffer capacity a session keeps between writes; larger ones are freed once written.
+inline constexpr std::size_t kKeptWriteBufferBytes = 64u * 1024u;
+// QUERYs up to this many bone samples (times x bones, x3 with velocities; 8 full poses) are
+// answered on the I/O thread: a hop to the worker pool and back costs more than evaluating them.
+inline constexpr std::size_t kInlineQueryBoneSamples = 8 * 31;
 inline constexpr std::size_t kMaxSubscriptionsPerSession = 32;
 inline constexpr std::chrono::milliseconds kLingerAfterFatal{200};
 
@@ -56,6 +61,7 @@ class Session : public std::enable_shared_from_this<Session> {
   void read_more();
   void on_read(const asio::error_code& ec, std::size_t size);
   void process_input(std::span<const std::byte> input);
+  void process_frames(std::span<const std::byte> input);
   bool must_pause_input() const noexcept;
   void handle(const protocol::Message& message);
   void handle_hello(std::uint32_t request_id, const protocol::Hello& hello);
@@ -64,6 +70,7 @@ class Session : public std::enable_shared_from_this<Session> {
   void handle_unsubscribe(std::uint32_t request_id, const protocol::Unsubscribe& request);
   void handle_stats(std::uint32_t request_id);
   void handle_reload(std::uint32_t request_id, const protocol::Reload& request);
+  void handle_rig_control(std::uint32_t request_id, const protocol::RigControl& request);
 
   void send(std::uint32_t request_id, protocol::Body body);
   void send_frame(std::vector<std::byte> frame);
@@ -115,6 +122,8 @@ class Session : public std::enable_shared_from_this<Session> {
   SubscriptionMap subscriptions_;
   std::uint32_t next_subscription_id_ = 1;
   std::size_t queries_in_flight_ = 0;
+  QueryScratch query_scratch_;    // inline QUERYs
+  bool deferring_flush_ = false;  // while parsing one read: answers go out in one write
 };
 
 }  // namespace mocap::daemon

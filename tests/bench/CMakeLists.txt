@@ -19,3 +19,10 @@ target_link_libraries(mocap_bench_spline PRIVATE mocap::motion mocap_test_suppor
 # fitted vs raw world-pose evaluation at random times.
 mocap_add_executable(mocap_bench_fit bench_fit.cpp)
 target_link_libraries(mocap_bench_fit PRIVATE mocap::motion mocap_test_support benchmark::benchmark)
+
+# Pose server: load tools and baseline servers for scripts/bench-server.sh.
+add_subdirectory(server)
+
+# Safety envelope cost per actuator per tick (12 actuators) vs a bare clamp in the same run.
+mocap_add_executable(mocap_bench_rig bench_rig.cpp)
+target_link_libraries(mocap_bench_rig PRIVATE mocap::rig benchmark::benchmark)

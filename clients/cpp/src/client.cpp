@@ -193,6 +193,13 @@ std::vector<protocol::StatEntry> Client::stats() {
   return call<protocol::StatsReply>(protocol::StatsRequest{}).entries;
 }
 
+protocol::RigStatus Client::rig_control(protocol::RigCommand command, const std::string& token,
+                                        double seek_time) {
+  require_capability("rig-control");
+  return call<protocol::RigStatus>(
+      protocol::RigControl{.token = token, .command = command, .seek_time = seek_time});
+}
+
 TimeSample Client::time_sample() {
   require_capability("time");
   const std::uint32_t id = send(protocol::TimeRequest{});

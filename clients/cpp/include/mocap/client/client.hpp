@@ -63,6 +63,10 @@ class Client {
   protocol::Skeleton get_skeleton(const std::string& clip);
   protocol::Poses query(const protocol::Query& query);
   std::vector<protocol::StatEntry> stats();
+  // RIG_CONTROL (capability rig-control): the rig state after the command. `token` is the
+  // server's auth token (an e-stop is accepted without one).
+  protocol::RigStatus rig_control(protocol::RigCommand command, const std::string& token = {},
+                                  double seek_time = 0.0);
 
   // One TIME exchange, and `samples` of them reduced to the minimum-delay estimate.
   TimeSample time_sample();

@@ -1,0 +1,159 @@
+#!/usr/bin/env bash
+# Pose-server performance targets (docs/PERFORMANCE.md "Pose server"), each against a baseline
+# measured in the same run on the same machine:
+#   1. throughput: `mocapctl bench` poses/s vs `redis-benchmark` GET of the same payload size,
+#      connections and pipeline depth (redis-server started here on loopback, no persistence)
+#   2. latency: one QUERY round trip vs a bare blocking TCP ping-pong of the same sizes
+#   3. streaming: 1000 subscribers at 120 Hz + 1 at 1 kHz, jitter and drops
+#   4. soak: 200 clients of random valid/invalid requests, mocapd's RSS over time
+#   5. event loop: mocapd (Asio) vs minimal epoll and Asio loops serving canned replies
+#
+#   scripts/bench-server.sh [--short] [--no-build] [BUILD_DIR]     (default build dir: build)
+#
+# Not run in CI: the full run takes about 3 minutes and wants the machine to itself. The load
+# generators share the cores with the servers they measure.
+set -euo pipefail
+
+short=0
+build_first=1
+build=""
+for arg in "$@"; do
+  case "$arg" in
+    --short) short=1 ;;
+    --no-build) build_first=0 ;;
+    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -*) echo "bench-server: unknown option $arg" >&2; exit 2 ;;
+    *) build="$arg" ;;
+  esac
+done
+here="$(cd "$(dirname "$0")/.." && pwd)"
+build="${build:-$here/build}"
+bin="$build/bin"
+
+if [ "$short" -eq 1 ]; then
+  T=3; WARM=1; STREAM_T=5; SOAK_T=15; REDIS_N=300000
+else
+  T=10; WARM=2; STREAM_T=20; SOAK_T=60; REDIS_N=2000000
+fi
+CONNS=4
+PIPE=16
+
+for tool in redis-server redis-benchmark; do
+  command -v "$tool" >/dev/null || { echo "bench-server: $tool missing (scripts/install-deps.sh)" >&2; exit 2; }
+done
+if [ "$build_first" -eq 1 ]; then
+  cmake --build "$build" -j2 --target mocapd mocapctl mocap-bench-baseline mocap-bench-rr \
+    mocap-bench-stream mocap-bench-soak >/dev/null
+fi
+
+work="$(mktemp -d /tmp/bench-server-XXXXXX)"
+pids=()
+cleanup() {
+  for pid in "${pids[@]}"; do kill "$pid" 2>/dev/null || true; done
+  for pid in "${pids[@]}"; do wait "$pid" 2>/dev/null || true; done
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
+figure() { grep "^$1=" "$2" | tail -1 | cut -d= -f2; }
+ratio() { python3 -c "import sys; a,b=float(sys.argv[1]),float(sys.argv[2]); print(f'{a/b:.2f}' if b else 'n/a')" "$1" "$2"; }
+wait_file() { for _ in $(seq 600); do [ -s "$1" ] && return 0; sleep 0.1; done; echo "bench-server: $1 never appeared" >&2; exit 1; }
+
+cat >"$work/mocapd.toml" <<EOF
+[server]
+listen = ["127.0.0.1:0"]
+max_connections = 1200
+worker_threads = 2
+[log]
+level = "warn"
+EOF
+
+start_mocapd() {  # sets MOCAPD_PID and EP
+  rm -f "$work/ep"
+  "$bin/mocapd" --config "$work/mocapd.toml" --port-file "$work/ep" &
+  MOCAPD_PID=$!
+  pids+=("$MOCAPD_PID")
+  wait_file "$work/ep"
+  EP="$(head -1 "$work/ep")"
+}
+stop() { kill "$1" 2>/dev/null || true; wait "$1" 2>/dev/null || true; }
+
+start_baseline() {  # $1 = loop; sets BASE_PID and BASE_EP
+  rm -f "$work/base"
+  "$bin/mocap-bench-baseline" --loop "$1" --response-payload "$PAYLOAD" --port-file "$work/base" 2>/dev/null &
+  BASE_PID=$!
+  pids+=("$BASE_PID")
+  wait_file "$work/base"
+  BASE_EP="$(head -1 "$work/base")"
+}
+
+start_mocapd
+"$bin/mocap-bench-rr" --server "$EP" --print-sizes >"$work/sizes"
+REQ=$(figure request_bytes "$work/sizes")
+PAYLOAD=$(figure response_payload "$work/sizes")
+echo "QUERY frame $REQ bytes; POSES payload $PAYLOAD bytes (31 bones, world_transforms, 1 pose)"
+
+rr() {  # $1 server, $2 target, $3 connections, $4 pipeline, $5 out
+  "$bin/mocap-bench-rr" --server "$1" --target "$2" --connections "$3" --pipeline "$4" \
+    --seconds "$T" --warmup "$WARM" >"$5"
+  head -1 "$5"
+}
+
+echo "== 1. throughput: mocapctl bench vs redis-benchmark GET (-d $PAYLOAD -c $CONNS -P $PIPE)"
+"$bin/mocapctl" --server "$EP" bench --connections "$CONNS" --pipeline "$PIPE" --seconds "$T" \
+  --kind world_transforms | tee "$work/ctl"
+CTL_POSES=$(sed -n 's/.*poses [0-9]* (\([0-9.]*\)\/s).*/\1/p' "$work/ctl")
+RPORT=$(free_port)
+redis-server --port "$RPORT" --bind 127.0.0.1 --save '' --appendonly no --daemonize no \
+  --loglevel warning >"$work/redis.log" 2>&1 &
+REDIS_PID=$!
+pids+=("$REDIS_PID")
+for _ in $(seq 100); do redis-cli -p "$RPORT" ping >/dev/null 2>&1 && break; sleep 0.05; done
+redis-benchmark -h 127.0.0.1 -p "$RPORT" -t set -d "$PAYLOAD" -n 1000 -q >/dev/null
+redis-benchmark -h 127.0.0.1 -p "$RPORT" -t get -d "$PAYLOAD" -c "$CONNS" -P "$PIPE" \
+  -n "$REDIS_N" --csv >"$work/redis"
+REDIS_GET=$(grep -i '"GET"' "$work/redis" | cut -d, -f2 | tr -d '"')
+echo "redis GET: $REDIS_GET requests/s"
+stop "$REDIS_PID"
+
+echo "== 2. latency: 1 connection, 1 QUERY at a time vs blocking ping-pong of the same sizes"
+rr "$EP" mocapd 1 1 "$work/lat_mocapd"
+start_baseline blocking
+rr "$BASE_EP" baseline 1 1 "$work/lat_ping"
+stop "$BASE_PID"
+
+echo "== 5. event loop: same traffic ($CONNS x $PIPE) against mocapd and canned-reply loops"
+rr "$EP" mocapd "$CONNS" "$PIPE" "$work/loop_mocapd"
+for loop in epoll asio; do
+  start_baseline "$loop"
+  rr "$BASE_EP" baseline "$CONNS" "$PIPE" "$work/loop_$loop"
+  rr "$BASE_EP" baseline 1 1 "$work/lat_$loop"
+  stop "$BASE_PID"
+done
+
+echo "== 3. streaming: 1000 x 120 Hz + 1 x 1 kHz, raw mode (repeat), world_transforms"
+"$bin/mocap-bench-stream" --server "$EP" --subscribers 1000 --rate 120 --fast-subscribers 1 \
+  --fast-rate 1000 --mode raw --seconds "$STREAM_T" --warmup "$WARM" | tee "$work/stream" | grep -v '='
+stop "$MOCAPD_PID"
+
+echo "== 4. soak: 200 clients, random valid and invalid requests, ${SOAK_T} s (fresh mocapd)"
+start_mocapd
+soak_rc=0
+"$bin/mocap-bench-soak" --server "$EP" --pid "$MOCAPD_PID" --clients 200 --seconds "$SOAK_T" \
+  | tee "$work/soak" | grep -v '=' || soak_rc=$?
+stop "$MOCAPD_PID"
+
+f() { figure "$1" "$work/$2"; }
+echo
+echo "| target | mocapd | baseline (same run) | ratio | goal |"
+echo "|---|---|---|---|---|"
+echo "| throughput, poses/s ($CONNS conn x $PIPE pipelined) | $CTL_POSES | redis GET $REDIS_GET/s | $(ratio "$CTL_POSES" "$REDIS_GET") | >= 1.0 |"
+echo "| latency p50 us | $(f p50_us lat_mocapd) | ping-pong $(f p50_us lat_ping) | $(ratio "$(f p50_us lat_mocapd)" "$(f p50_us lat_ping)") | |"
+echo "| latency p99 us | $(f p99_us lat_mocapd) | ping-pong $(f p99_us lat_ping) | $(ratio "$(f p99_us lat_mocapd)" "$(f p99_us lat_ping)") | <= 2.0 |"
+echo "| 120 Hz x 1000: p99 jitter us (arrival / server stamp), drops | $(f slow_arrival_p99_us stream) / $(f slow_server_p99_us stream), $(f slow_dropped stream) | period 8333 | | <= 1000, 0 |"
+echo "| 1 kHz x 1: p99 jitter us (arrival / server stamp), drops | $(f fast_arrival_p99_us stream) / $(f fast_server_p99_us stream), $(f fast_dropped stream) | period 1000 | | <= 100, 0 |"
+echo "| soak: RSS KiB settled -> end (growth), answers after | $(f rss_settled_kib soak) -> $(f rss_end_kib soak) ($(f rss_growth_kib soak)), $( [ "$(f answers_after soak)" = 1 ] && echo yes || echo NO) | | | flat, yes |"
+echo "| loop: requests/s mocapd / epoll / asio | $(f requests_per_s loop_mocapd) | $(f requests_per_s loop_epoll) / $(f requests_per_s loop_asio) | $(ratio "$(f requests_per_s loop_mocapd)" "$(f requests_per_s loop_epoll)") (asio/epoll $(ratio "$(f requests_per_s loop_asio)" "$(f requests_per_s loop_epoll)")) | |"
+echo "| loop: 1x1 p99 us mocapd / epoll / asio | $(f p99_us lat_mocapd) | $(f p99_us lat_epoll) / $(f p99_us lat_asio) | asio/epoll $(ratio "$(f p99_us lat_asio)" "$(f p99_us lat_epoll)") | |"
+exit "$soak_rc"

@@ -1,0 +1,572 @@
+#include "rig_driver.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+#include <time.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+#include <utility>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "mocap/rig/actuator_backend.hpp"
+#include "mocap/rig/rig_file.hpp"
+#include "mocap/rig/safety_envelope.hpp"
+#include "rig_playback.hpp"
+#if MOCAP_RIG_HAS_SIM
+#include "mocap/rig/sim/sim_backend.hpp"
+#endif
+#if MOCAP_RIG_HAS_SOCKETCAN
+#include "mocap/rig/socketcan/socketcan_backend.hpp"
+#endif
+
+namespace mocap::daemon {
+namespace {
+
+using protocol::ErrorCode;
+using protocol::RigCommand;
+using protocol::RigState;
+using rig::EnvelopeState;
+
+constexpr std::size_t kJitterWindow = 16384;
+constexpr double kArmFeedbackWait_s = 0.5;  // longest wait for device positions when arming
+
+std::int64_t monotonic_ns() {
+  timespec now{};
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  return static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
+}
+
+void sleep_until_ns(std::int64_t deadline) {
+  const timespec when{static_cast<time_t>(deadline / 1'000'000'000),
+                      static_cast<long>(deadline % 1'000'000'000)};
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &when, nullptr) == EINTR) {
+  }
+}
+
+const char* command_kind_name(rig::CommandKind kind) {
+  switch (kind) {
+    case rig::CommandKind::none:
+      return "none";
+    case rig::CommandKind::motion:
+      return "motion";
+    case rig::CommandKind::disable:
+      return "disable";
+    case rig::CommandKind::estop:
+      return "estop";
+  }
+  return "?";
+}
+
+double percentile(std::vector<double> values, double fraction) {
+  if (values.empty()) return 0.0;
+  const auto index = std::min(
+      values.size() - 1,
+      static_cast<std::size_t>(std::ceil(fraction * static_cast<double>(values.size()))) - 1);
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(index),
+                   values.end());
+  return values[index];
+}
+
+bool in_motion(EnvelopeState state) {
+  return state == EnvelopeState::soft_start || state == EnvelopeState::tracking ||
+         state == EnvelopeState::watchdog_stopping;
+}
+
+rig::RigConfig load_rig(const RigSettings& settings) {
+  rig::RigConfig config;
+  try {
+    config = rig::load_rig_file(settings.file);
+  } catch (const rig::RigFileError& e) {
+    throw std::runtime_error(fmt::format("rig file: {}", e.what()));
+  }
+  if (!settings.interface.empty())
+    for (auto& [name, transport] : config.transports)
+      if (transport.kind == rig::TransportKind::socketcan) transport.interface = settings.interface;
+  return config;
+}
+
+// The backend the rig file's transports call for ("sim" forces the in-process simulation).
+std::string choose_backend(const RigSettings& settings, const rig::RigConfig& config) {
+  if (settings.backend == "sim") return "sim";
+  bool all_sim = true, all_can = true;
+  for (const auto& [name, transport] : config.transports) {
+    all_sim &= transport.kind == rig::TransportKind::sim;
+    all_can &= transport.kind == rig::TransportKind::socketcan;
+  }
+  if (all_sim) return "sim";
+  if (all_can) return "socketcan";
+  throw std::runtime_error(fmt::format(
+      "rig file {}: mocapd drives rigs whose transports are all sim or all socketcan (or any rig "
+      "with rig.backend = \"sim\")",
+      settings.file.string()));
+}
+
+std::unique_ptr<rig::ActuatorBackend> make_backend(const std::string& kind,
+                                                   const rig::RigConfig& config) {
+#if MOCAP_RIG_HAS_SIM
+  if (kind == "sim") return std::make_unique<rig::sim::SimBackend>(config);
+#endif
+#if MOCAP_RIG_HAS_SOCKETCAN
+  if (kind == "socketcan") return std::make_unique<rig::socketcan::SocketCanBackend>(config);
+#endif
+  throw std::runtime_error(
+      fmt::format("rig backend \"{}\" is not built into this mocapd (CMake option)", kind));
+}
+
+}  // namespace
+
+struct RigDriver::Impl {
+  struct Pending {
+    RigCommand command;
+    double seek_time;
+    Done done;
+  };
+
+  RigSettings settings;
+  rig::RigConfig config;
+  std::string backend_kind;
+  std::unique_ptr<rig::ActuatorBackend> backend;
+  std::optional<rig::SafetyEnvelope> envelope;
+  std::optional<RigPlayback> playback;
+  double period_s = 0.0;
+  std::int64_t period_ns = 0;
+
+  std::thread thread;
+  std::atomic<bool> stopping{false};
+  std::atomic<bool> estop_requested{false};
+  bool started = false;
+
+  std::mutex pending_mutex;
+  std::vector<Pending> pending;
+
+  mutable std::mutex status_mutex;
+  RigStatusSnapshot snapshot;
+  std::vector<double> jitter_us;  // ring of kJitterWindow
+  std::size_t jitter_next = 0;
+  double jitter_max_us = 0.0;
+
+  // Rig-thread state.
+  bool playing = false;
+  bool faulted = false;   // a backend fault since the last arm
+  double rig_time = 0.0;  // sum of dt, for the command log
+  std::vector<double> sources;
+  std::vector<rig::ActuatorFeedback> feedback;
+  std::FILE* log = nullptr;
+
+  void log_line(const std::string& text) {
+    if (log != nullptr) std::fputs(text.c_str(), log);
+  }
+
+  RigState rig_state() const {
+    const EnvelopeState state = envelope->state();
+    if (state == EnvelopeState::estopped) return RigState::estopped;
+    if (state == EnvelopeState::watchdog_disabled) return RigState::fault;
+    if (state == EnvelopeState::disarmed) return RigState::disarmed;
+    if (faulted) return RigState::fault;
+    return playing ? RigState::running : RigState::armed;
+  }
+
+  RigCommandResult ok() const { return {rig_state(), std::nullopt, {}}; }
+  RigCommandResult refuse(ErrorCode code, std::string text) const {
+    return {rig_state(), code, std::move(text)};
+  }
+
+  // Lets the backend's world move on: simulated devices advance by `sim_dt`; SocketCAN waits
+  // up to `wait_ms` for frames, receives them and retries a backlog.
+  void service_backend(double sim_dt, int wait_ms) {
+#if MOCAP_RIG_HAS_SIM
+    if (auto* sim = dynamic_cast<rig::sim::SimBackend*>(backend.get())) sim->advance(sim_dt);
+#endif
+#if MOCAP_RIG_HAS_SOCKETCAN
+    if (auto* can = dynamic_cast<rig::socketcan::SocketCanBackend*>(backend.get()))
+      can->service(std::chrono::milliseconds(wait_ms));
+#endif
+    (void)sim_dt;
+    (void)wait_ms;
+  }
+
+  void collect_faults() {
+    for (rig::BackendFault& fault : backend->poll_faults()) {
+      const bool fresh = snapshot.last_fault != fault.message;
+      std::lock_guard lock(status_mutex);
+      ++snapshot.backend_faults;
+      if (fresh) spdlog::warn("rig: {}", fault.message);
+      snapshot.last_fault = std::move(fault.message);
+      if (in_motion(envelope->state())) faulted = true;
+    }
+  }
+
+  RigCommandResult arm() {
+    if (envelope->state() == EnvelopeState::estopped)
+      return refuse(ErrorCode::rig_unavailable,
+                    "RIG_CONTROL arm: the rig is e-stopped; send disarm to acknowledge the e-stop, "
+                    "then arm");
+    if (in_motion(envelope->state())) return ok();
+    backend->arm();
+    // Soft start begins where the devices report they are; wait briefly for their reports.
+    const std::int64_t deadline =
+        monotonic_ns() + static_cast<std::int64_t>(kArmFeedbackWait_s * 1e9);
+    for (;;) {
+      feedback = backend->read_feedback();
+      const auto positions = rig::reported_positions(feedback, config.actuators.size());
+      bool ready = std::all_of(positions.begin(), positions.end(),
+                               [](const auto& p) { return p.has_value(); });
+      // Drives that report their enable state (CiA 402 walks its power states over cycles).
+      for (const rig::ActuatorFeedback& item : feedback)
+        if (item.actuator < config.actuators.size() &&
+            config.actuators[item.actuator].protocol == rig::Protocol::cia402)
+          ready &= item.enabled;
+      if (ready || monotonic_ns() >= deadline || estop_requested) break;
+      service_backend(period_s, 2);
+    }
+    const auto positions = rig::reported_positions(feedback, config.actuators.size());
+    std::string line = fmt::format("envelope-arm {:.17g}", rig_time);
+    for (const auto& p : positions) line += p ? fmt::format(" {:.17g}", *p) : " nan";
+    envelope->clear_faults();
+    if (!envelope->arm(positions)) {
+      backend->disarm();
+      std::string where;
+      for (std::size_t i = 0; i < positions.size() && where.empty(); ++i) {
+        const rig::ActuatorConfig& a = config.actuators[i];
+        if (positions[i] && !(*positions[i] >= a.min_position && *positions[i] <= a.max_position))
+          where = fmt::format("actuator '{}' reports {} outside [{}, {}]", a.name, *positions[i],
+                              a.min_position, a.max_position);
+      }
+      return refuse(ErrorCode::rig_unavailable,
+                    "RIG_CONTROL arm: the safety envelope refused to arm: " +
+                        (where.empty() ? std::string("a device is outside its limits") : where));
+    }
+    log_line(line + "\n");
+    faulted = false;
+    spdlog::info("rig: armed");
+    return ok();
+  }
+
+  RigCommandResult execute(RigCommand command, double seek_time) {
+    switch (command) {
+      case RigCommand::arm:
+        return arm();
+      case RigCommand::disarm:
+        playing = false;
+        if (envelope->state() == EnvelopeState::estopped) {
+          envelope->reset_estop();
+          log_line(fmt::format("envelope-reset {:.17g}\n", rig_time));
+          spdlog::info("rig: e-stop acknowledged");
+        } else {
+          envelope->disarm();
+          log_line(fmt::format("envelope-disarm {:.17g}\n", rig_time));
+        }
+        return ok();
+      case RigCommand::estop:
+        playing = false;
+        envelope->estop();
+        log_line(fmt::format("envelope-estop {:.17g}\n", rig_time));
+        spdlog::warn("rig: e-stop (RIG_CONTROL)");
+        return ok();
+      case RigCommand::start:
+        if (!in_motion(envelope->state()))
+          return refuse(ErrorCode::rig_unavailable,
+                        "RIG_CONTROL start: the rig is not armed (send arm first)");
+        playback->rewind_if_finished();
+        playing = true;
+        return ok();
+      case RigCommand::stop:
+        playing = false;
+        return ok();
+      case RigCommand::seek:
+        if (!playback->seek(seek_time))
+          return refuse(ErrorCode::invalid_argument,
+                        fmt::format("RIG_CONTROL.seek_time: {} is not a time in clip \"{}\" "
+                                    "(0..{:.3f} s{})",
+                                    seek_time, playback->clip_name(), playback->duration(),
+                                    settings.loop ? ", or later: the playback loops" : ""));
+        return ok();
+    }
+    return refuse(ErrorCode::invalid_argument, "RIG_CONTROL.command: unknown command");
+  }
+
+  void run_pending() {
+    std::vector<Pending> batch;
+    {
+      std::lock_guard lock(pending_mutex);
+      batch.swap(pending);
+    }
+    for (Pending& item : batch) {
+      RigCommandResult result;
+      try {
+        result = execute(item.command, item.seek_time);
+      } catch (const std::exception& e) {
+        result = refuse(ErrorCode::rig_unavailable, fmt::format("RIG_CONTROL: {}", e.what()));
+      }
+      publish();
+      item.done(std::move(result));
+    }
+  }
+
+  void tick(double dt) {
+    run_pending();
+    if (estop_requested.exchange(false) && envelope->state() != EnvelopeState::estopped) {
+      playing = false;
+      envelope->estop();
+      log_line(fmt::format("envelope-estop {:.17g}\n", rig_time));
+    }
+    const EnvelopeState before = envelope->state();
+    // Poses feed the envelope while armed; a finished (non-looping) playback stops them and
+    // the watchdog brings the rig to rest and disables it.
+    if (in_motion(before) && !playback->finished()) {
+      playback->evaluate(sources);
+      envelope->submit_pose(sources);
+      if (log != nullptr) {
+        std::string line = fmt::format("pose {:.17g} {:.17g}", rig_time, playback->time());
+        for (double value : playback->used_values()) line += fmt::format(" {:.17g}", value);
+        log_line(line + "\n");
+      }
+    }
+    const rig::EnvelopeOutput out = envelope->tick(dt);
+    if (log != nullptr) {
+      std::string line =
+          fmt::format("tick {:.17g} {} {:.17g}", rig_time, command_kind_name(out.command), dt);
+      for (const rig::ActuatorSetpoint& s : out.setpoints)
+        line += fmt::format(" {:.17g} {:.17g}", s.position, s.velocity);
+      log_line(line + "\n");
+    }
+    rig::apply(out, *backend);
+    if (envelope->state() != before)
+      log_line(fmt::format("state {:.17g} {}\n", rig_time, rig::to_string(envelope->state())));
+    // Time runs only while tracking, so soft start reaches the pose the playback starts at.
+    if (playing && envelope->state() == EnvelopeState::tracking) {
+      playback->advance(dt);
+      if (playback->finished()) {
+        playing = false;
+        log_line(fmt::format("poses-stopped {:.17g}\n", rig_time));
+        spdlog::info("rig: playback reached the end of clip \"{}\"", playback->clip_name());
+      }
+    }
+    if (!in_motion(envelope->state())) playing = false;
+    auto latest = backend->read_feedback();
+    for (rig::ActuatorFeedback& item : latest)
+      if (item.actuator < feedback.size()) feedback[item.actuator] = item;
+    collect_faults();
+    service_backend(dt, 0);
+    rig_time += dt;
+  }
+
+  void publish() {
+    std::lock_guard lock(status_mutex);
+    RigStatusSnapshot& s = snapshot;
+    s.state = rig_state();
+    s.envelope_state = rig::to_string(envelope->state());
+    s.faults = envelope->latched_faults();
+    s.playing = playing;
+    s.playback_time = playback->time();
+    for (std::size_t i = 0; i < s.actuators.size(); ++i) {
+      RigActuatorStatus& a = s.actuators[i];
+      a.commanded = envelope->commanded(i).position;
+      a.target = envelope->target(i);
+      a.actual = i < feedback.size() ? feedback[i].position : std::nullopt;
+      a.error = a.actual ? std::optional<double>(a.commanded - *a.actual) : std::nullopt;
+    }
+  }
+
+  void record_period(double jitter) {
+    std::lock_guard lock(status_mutex);
+    if (jitter_us.size() < kJitterWindow)
+      jitter_us.push_back(jitter);
+    else
+      jitter_us[jitter_next] = jitter;
+    jitter_next = (jitter_next + 1) % kJitterWindow;
+    jitter_max_us = std::max(jitter_max_us, jitter);
+  }
+
+  void run() {
+    pthread_setname_np(pthread_self(), "mocapd-rig");
+    if (settings.realtime_priority > 0) {
+      // A late tick is a late setpoint (or a watchdog trip): ask for real-time scheduling.
+      sched_param param{};
+      param.sched_priority = settings.realtime_priority;
+      if (const int error = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param))
+        spdlog::warn("rig: SCHED_FIFO priority {} refused ({}); ticking with normal scheduling",
+                     settings.realtime_priority, std::strerror(error));
+    }
+    std::int64_t next = monotonic_ns() + period_ns;
+    std::int64_t last_wake = 0;
+    double dt = period_s;
+    while (!stopping) {
+      try {
+        tick(dt);
+      } catch (const std::exception& e) {
+        // A backend that throws (e.g. a vanished interface) must not leave motion running.
+        spdlog::error("rig: {}; e-stopping", e.what());
+        {
+          std::lock_guard lock(status_mutex);
+          ++snapshot.backend_faults;
+          snapshot.last_fault = e.what();
+        }
+        envelope->estop();
+        playing = false;
+        try {
+          backend->estop();
+        } catch (const std::exception&) {
+        }
+      }
+      publish();
+      {
+        std::lock_guard lock(status_mutex);
+        ++snapshot.ticks;
+      }
+      sleep_until_ns(next);
+      const std::int64_t woke = monotonic_ns();
+      if (last_wake != 0)
+        record_period(std::abs(static_cast<double>(woke - last_wake - period_ns)) / 1e3);
+      last_wake = woke;
+      next += period_ns;
+      dt = period_s;
+      // Woke a whole period late: resynchronise rather than burst catch-up ticks; the next
+      // tick integrates the time that really passed.
+      if (woke > next) {
+        const std::int64_t missed = (woke - next) / period_ns + 1;
+        {
+          std::lock_guard lock(status_mutex);
+          snapshot.missed_periods += static_cast<std::uint64_t>(missed);
+        }
+        dt = period_s * static_cast<double>(missed + 1);
+        next = woke + period_ns;
+        last_wake = 0;
+      }
+    }
+    // Leave the drives switched off.
+    try {
+      if (envelope->state() != EnvelopeState::estopped) {
+        envelope->disarm();
+        rig::apply(envelope->tick(period_s), *backend);
+      }
+      backend->close();
+    } catch (const std::exception& e) {
+      spdlog::error("rig: closing the backend: {}", e.what());
+    }
+    std::vector<Pending> left;
+    {
+      std::lock_guard lock(pending_mutex);
+      left.swap(pending);
+    }
+    for (Pending& item : left)
+      item.done(refuse(ErrorCode::rig_unavailable, "RIG_CONTROL: the rig is shutting down"));
+  }
+};
+
+RigDriver::RigDriver(const RigSettings& settings, const ClipStore& clips)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& d = *impl_;
+  d.settings = settings;
+  d.config = load_rig(settings);
+  d.backend_kind = choose_backend(settings, d.config);
+  const auto set = clips.load();
+  std::shared_ptr<const LoadedClip> clip =
+      settings.clip.empty() ? (set->clips().empty() ? nullptr : set->clips().front())
+                            : set->find(settings.clip);
+  if (!clip) throw std::runtime_error(fmt::format("rig.clip: no clip named \"{}\"", settings.clip));
+  try {
+    d.playback.emplace(settings, clip, d.config);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(fmt::format("rig file {}: {}", settings.file.string(), e.what()));
+  }
+  d.envelope.emplace(d.config);
+  d.period_s = 1.0 / d.config.update_rate_hz;
+  d.period_ns = static_cast<std::int64_t>(std::llround(d.period_s * 1e9));
+  d.sources.resize(d.config.actuators.size());
+  d.feedback.resize(d.config.actuators.size());
+  for (std::size_t i = 0; i < d.feedback.size(); ++i) d.feedback[i].actuator = i;
+  RigStatusSnapshot& s = d.snapshot;
+  s.rig_name = d.config.name;
+  s.backend = d.backend_kind;
+  s.rate_hz = d.config.update_rate_hz;
+  s.clip = clip->name;
+  s.mode = settings.mode;
+  s.speed = settings.speed;
+  s.loop = settings.loop;
+  for (const rig::ActuatorConfig& actuator : d.config.actuators)
+    s.actuators.push_back({actuator.name, actuator.home_position, actuator.home_position, {}, {}});
+}
+
+RigDriver::~RigDriver() { stop(); }
+
+void RigDriver::start() {
+  Impl& d = *impl_;
+  if (d.started) return;
+  d.backend = make_backend(d.backend_kind, d.config);
+  d.backend->open();
+  if (!d.settings.command_log.empty()) {
+    d.log = std::fopen(d.settings.command_log.c_str(), "w");
+    if (d.log == nullptr)
+      throw std::runtime_error(
+          fmt::format("rig.command_log {}: cannot write", d.settings.command_log.string()));
+    std::string header = fmt::format("rig {} {} {:.17g}\nclip {} {}\nchannels", d.config.name,
+                                     d.config.actuators.size(), d.config.update_rate_hz,
+                                     d.playback->clip_name(), d.settings.mode);
+    for (const std::string& name : d.playback->used_channels()) header += " " + name;
+    d.log_line(header + "\n");
+  }
+  d.publish();
+  d.started = true;
+  if (d.settings.armed_on_start) {
+    command(RigCommand::arm, 0.0, [](RigCommandResult result) {
+      if (result.error) spdlog::error("rig: armed_on_start: {}", result.text);
+    });
+    if (d.settings.play_on_start)
+      command(RigCommand::start, 0.0, [](RigCommandResult result) {
+        if (result.error) spdlog::error("rig: play_on_start: {}", result.text);
+      });
+  }
+  d.thread = std::thread([&d] { d.run(); });
+  spdlog::info("rig \"{}\": {} actuator(s) at {} Hz on the {} backend, playing clip \"{}\" ({})",
+               d.config.name, d.config.actuators.size(), d.config.update_rate_hz, d.backend_kind,
+               d.playback->clip_name(), d.settings.mode);
+}
+
+void RigDriver::stop() {
+  Impl& d = *impl_;
+  if (!d.started) return;
+  d.stopping = true;
+  if (d.thread.joinable()) d.thread.join();
+  if (d.log != nullptr) {
+    std::fclose(d.log);
+    d.log = nullptr;
+  }
+  d.started = false;
+}
+
+void RigDriver::estop() noexcept { impl_->estop_requested = true; }
+
+void RigDriver::command(RigCommand command, double seek_time, Done done) {
+  Impl& d = *impl_;
+  if (command == RigCommand::estop) d.estop_requested = true;  // even if the queue is slow
+  if (!d.started || d.stopping) {
+    done({protocol::RigState::disarmed, ErrorCode::rig_unavailable,
+          "RIG_CONTROL: the rig is not running"});
+    return;
+  }
+  std::lock_guard lock(d.pending_mutex);
+  d.pending.push_back({command, seek_time, std::move(done)});
+}
+
+RigStatusSnapshot RigDriver::status() const {
+  const Impl& d = *impl_;
+  std::lock_guard lock(d.status_mutex);
+  RigStatusSnapshot copy = d.snapshot;
+  copy.jitter_p50_us = percentile(d.jitter_us, 0.5);
+  copy.jitter_p99_us = percentile(d.jitter_us, 0.99);
+  copy.jitter_max_us = d.jitter_max_us;
+  return copy;
+}
+
+}  // namespace mocap::daemon

@@ -1,0 +1,85 @@
+#pragma once
+// Drives a servo rig from a clip playback: a dedicated thread ticks at the rig's update rate
+// (absolute clock_nanosleep deadlines), evaluates the playback pose with the server's
+// PoseSampler, maps channels to actuators, passes them through the SafetyEnvelope and sends
+// them through the backend. RIG_CONTROL commands are queued to that thread; status is a
+// snapshot any thread may read. See docs/server.md ("Driving a rig").
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "clip_store.hpp"
+#include "mocap/protocol/messages.hpp"
+#include "rig_settings.hpp"
+
+namespace mocap::daemon {
+
+struct RigActuatorStatus {
+  std::string name;
+  double commanded = 0.0;        // last commanded position (actuator units)
+  double target = 0.0;           // the envelope's current target
+  std::optional<double> actual;  // device-reported position, when the device reports one
+  std::optional<double> error;   // commanded - actual
+};
+
+struct RigStatusSnapshot {
+  std::string rig_name;
+  std::string backend;  // "sim" or "socketcan"
+  double rate_hz = 0.0;
+  protocol::RigState state = protocol::RigState::disarmed;
+  std::string envelope_state;  // SafetyEnvelope state name
+  std::uint32_t faults = 0;    // envelope fault bits latched since the last arm
+  std::uint64_t backend_faults = 0;
+  std::string last_fault;  // newest backend fault text
+  bool playing = false;
+  std::string clip, mode;
+  double speed = 1.0;
+  bool loop = true;
+  double playback_time = 0.0;  // clip seconds
+  std::uint64_t ticks = 0;
+  std::uint64_t missed_periods = 0;
+  // Deviation of each tick's period from the nominal one, over the last 16384 ticks.
+  double jitter_p50_us = 0.0, jitter_p99_us = 0.0, jitter_max_us = 0.0;
+  std::vector<RigActuatorStatus> actuators;
+};
+
+// Answer to one RIG_CONTROL command: the state after it, or an error for ERROR.
+struct RigCommandResult {
+  protocol::RigState state = protocol::RigState::disarmed;
+  std::optional<protocol::ErrorCode> error;
+  std::string text;
+};
+
+class RigDriver {
+ public:
+  // Loads and checks the rig file against the playback clip (every mapped channel must exist).
+  // Throws std::runtime_error naming the rig file, the actuator or the channel.
+  RigDriver(const RigSettings& settings, const ClipStore& clips);
+  ~RigDriver();
+  RigDriver(const RigDriver&) = delete;
+  RigDriver& operator=(const RigDriver&) = delete;
+
+  // Opens the backend (throws naming the interface) and starts the rig thread.
+  void start();
+  // Disarms, stops the thread and closes the backend. Idempotent.
+  void stop();
+
+  // Latches the e-stop; the next tick sends the devices' stop command. Thread-safe, lock-free.
+  void estop() noexcept;
+
+  // Runs `command` on the rig thread; `done` is called there with the result.
+  using Done = std::function<void(RigCommandResult)>;
+  void command(protocol::RigCommand command, double seek_time, Done done);
+
+  RigStatusSnapshot status() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace mocap::daemon

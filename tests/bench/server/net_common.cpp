@@ -1,0 +1,212 @@
+#include "net_common.hpp"
+
+#include <fcntl.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+
+#include "mocap/client/endpoint.hpp"
+#include "mocap/protocol/decode.hpp"
+#include "mocap/protocol/encode.hpp"
+
+namespace mocap::bench {
+
+std::int64_t now_ns() noexcept {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+      .count();
+}
+
+namespace {
+
+int connect_unix(const std::string& path) {
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) throw ToolError("socket(AF_UNIX): " + std::string(std::strerror(errno)));
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  if (path.size() >= sizeof address.sun_path) {
+    ::close(fd);
+    throw ToolError("unix:" + path + ": path too long");
+  }
+  std::memcpy(address.sun_path, path.c_str(), path.size() + 1);
+  if (::connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
+    const int error = errno;
+    ::close(fd);
+    throw ToolError("connect unix:" + path + ": " + std::strerror(error));
+  }
+  return fd;
+}
+
+}  // namespace
+
+int connect_to(const std::string& server) {
+  client::Endpoint endpoint;
+  try {
+    endpoint = client::parse_endpoint(server);
+  } catch (const std::exception& e) {
+    throw ToolError(e.what());
+  }
+  if (endpoint.kind == client::Endpoint::Kind::unix_socket) return connect_unix(endpoint.path);
+  addrinfo hints{};
+  hints.ai_socktype = SOCK_STREAM;
+  addrinfo* found = nullptr;
+  const std::string port = std::to_string(endpoint.port);
+  if (const int rc = ::getaddrinfo(endpoint.host.c_str(), port.c_str(), &hints, &found); rc != 0)
+    throw ToolError(server + ": " + ::gai_strerror(rc));
+  int last_error = 0;
+  for (addrinfo* a = found; a; a = a->ai_next) {
+    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
+    if (fd < 0) continue;
+    if (::connect(fd, a->ai_addr, a->ai_addrlen) == 0) {
+      ::freeaddrinfo(found);
+      const int on = 1;
+      ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);
+      return fd;
+    }
+    last_error = errno;
+    ::close(fd);
+  }
+  ::freeaddrinfo(found);
+  throw ToolError("connect " + server + ": " + std::strerror(last_error));
+}
+
+void set_nonblocking(int fd) {
+  const int flags = ::fcntl(fd, F_GETFL, 0);
+  if (flags < 0 || ::fcntl(fd, F_SETFL, flags | O_NONBLOCK) != 0)
+    throw ToolError("fcntl(O_NONBLOCK): " + std::string(std::strerror(errno)));
+}
+
+void close_fd(int fd) noexcept {
+  if (fd >= 0) ::close(fd);
+}
+
+void write_all(int fd, std::span<const std::byte> bytes) {
+  while (!bytes.empty()) {
+    const ssize_t n = ::send(fd, bytes.data(), bytes.size(), MSG_NOSIGNAL);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw ToolError("send: " + std::string(std::strerror(errno)));
+    }
+    bytes = bytes.subspan(static_cast<std::size_t>(n));
+  }
+}
+
+std::span<std::byte> FrameSplitter::space(std::size_t want) {
+  if (begin_ == end_) begin_ = end_ = 0;
+  if (buffer_.size() - end_ < want) {
+    // Compact first; grow only when a frame is larger than what is free.
+    if (begin_ > 0) {
+      std::memmove(buffer_.data(), buffer_.data() + begin_, end_ - begin_);
+      end_ -= begin_;
+      begin_ = 0;
+    }
+    if (buffer_.size() - end_ < want) buffer_.resize(end_ + want);
+  }
+  return std::span(buffer_).subspan(end_, buffer_.size() - end_);
+}
+
+std::optional<FrameSplitter::Frame> FrameSplitter::next() {
+  const std::size_t have = end_ - begin_;
+  if (have < protocol::kHeaderSize) return std::nullopt;
+  const std::span<const std::byte> head(buffer_.data() + begin_, protocol::kHeaderSize);
+  if (!protocol::has_magic_prefix(head))
+    throw ToolError("stream lost: a frame does not start with MCAP");
+  const protocol::FrameHeader header =
+      protocol::read_header(std::span<const std::byte, protocol::kHeaderSize>(head));
+  if (have < protocol::kHeaderSize + header.payload_size) {
+    // Make sure space() can hold the whole frame on the next read.
+    if (buffer_.size() - begin_ < protocol::kHeaderSize + header.payload_size) {
+      std::memmove(buffer_.data(), buffer_.data() + begin_, have);
+      end_ = have;
+      begin_ = 0;
+      buffer_.resize(std::max(buffer_.size(), protocol::kHeaderSize + header.payload_size));
+    }
+    return std::nullopt;
+  }
+  Frame frame{header, std::span<const std::byte>(buffer_.data() + begin_ + protocol::kHeaderSize,
+                                                 header.payload_size)};
+  begin_ += protocol::kHeaderSize + header.payload_size;
+  return frame;
+}
+
+protocol::Message read_message(int fd, FrameSplitter& splitter) {
+  for (;;) {
+    if (auto frame = splitter.next()) {
+      const auto type = protocol::message_type_from_code(frame->header.type_code);
+      if (!type)
+        throw ToolError("server sent unknown type " + std::to_string(frame->header.type_code));
+      protocol::Message message;
+      message.request_id = frame->header.request_id;
+      if (auto error = protocol::decode_payload(*type, frame->payload, message.body))
+        throw ToolError("server sent a bad frame: " + *error);
+      return message;
+    }
+    const auto space = splitter.space();
+    const ssize_t n = ::recv(fd, space.data(), space.size(), 0);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw ToolError(n == 0 ? "server closed the connection" : std::strerror(errno));
+    splitter.commit(static_cast<std::size_t>(n));
+  }
+}
+
+std::vector<std::byte> encode_frame(std::uint32_t request_id, protocol::Body body) {
+  std::vector<std::byte> frame;
+  protocol::encode(protocol::Message{request_id, std::move(body)}, frame);
+  return frame;
+}
+
+void handshake(int fd, const std::string& client_name) {
+  write_all(fd, encode_frame(1, protocol::Hello{{protocol::kProtocolVersion}, client_name}));
+  FrameSplitter splitter;
+  const protocol::Message reply = read_message(fd, splitter);
+  if (const auto* error = std::get_if<protocol::Error>(&reply.body))
+    throw ToolError("HELLO refused: " + error->text);
+  if (!std::holds_alternative<protocol::Welcome>(reply.body))
+    throw ToolError("HELLO answered with something other than WELCOME");
+}
+
+protocol::QueryMode mode_from_name(const std::string& name) {
+  if (name == "raw") return protocol::QueryMode::raw;
+  if (name == "fit") return protocol::QueryMode::fit;
+  if (name == "loop") return protocol::QueryMode::loop;
+  throw ToolError("--mode: expected raw, fit or loop, got '" + name + "'");
+}
+
+protocol::PoseKind kind_from_name(const std::string& name) {
+  if (name == "dof_values") return protocol::PoseKind::dof_values;
+  if (name == "local_quaternions") return protocol::PoseKind::local_quaternions;
+  if (name == "world_transforms") return protocol::PoseKind::world_transforms;
+  if (name == "world_tips") return protocol::PoseKind::world_tips;
+  throw ToolError(
+      "--kind: expected dof_values, local_quaternions, world_transforms or "
+      "world_tips, got '" +
+      name + "'");
+}
+
+double percentile(const std::vector<double>& sorted, double fraction) {
+  if (sorted.empty()) return 0.0;
+  const auto rank =
+      static_cast<std::size_t>(std::ceil(fraction * static_cast<double>(sorted.size())));
+  return sorted[std::min(sorted.size() - 1, rank == 0 ? 0 : rank - 1)];
+}
+
+std::optional<std::uint64_t> resident_kib(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("VmRSS:", 0) == 0) return std::stoull(line.substr(6));
+  return std::nullopt;
+}
+
+void print_figure(const char* key, double value) { std::printf("%s=%.6g\n", key, value); }
+
+}  // namespace mocap::bench
