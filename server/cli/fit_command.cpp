@@ -4,6 +4,7 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -13,6 +14,7 @@
 #include "clip_loading.hpp"
 #include "command.hpp"
 #include "json_writer.hpp"
+#include "multilevel_cli.hpp"
 
 namespace mocap::cli {
 
@@ -24,9 +26,11 @@ struct FitOptions {
   double tolerance = 0.0;
   double fps = 120.0;
   bool json = false;
+  bool multilevel = false;
 };
 
-void print_json(const motion::FitReport& report, const std::vector<ChannelName>& names) {
+void print_json(const motion::FitReport& report, const std::vector<ChannelName>& names,
+                const motion::MultilevelClip* multilevel) {
   JsonWriter json;
   json.begin_object();
   json.key("tolerance").value(report.tolerance);
@@ -43,15 +47,18 @@ void print_json(const motion::FitReport& report, const std::vector<ChannelName>&
     json.key("dof").value(names[c].dof);
     json.key("control_points").value(static_cast<std::uint64_t>(report.channels[c].control_points));
     json.key("max_error").value(report.channels[c].max_error);
+    if (multilevel != nullptr)
+      json.key("levels").value(static_cast<std::uint64_t>(multilevel->report().channels[c].levels));
     json.end_object();
   }
   json.end_array();
+  if (multilevel != nullptr) write_multilevel_summary(json, *multilevel);
   json.end_object();
   std::cout << json.str() << '\n';
 }
 
 void print_text(const FitOptions& options, const motion::FitReport& report,
-                const std::vector<ChannelName>& names) {
+                const std::vector<ChannelName>& names, const motion::MultilevelClip* multilevel) {
   std::ostringstream out;
   const auto ratio = [](std::size_t a, std::size_t b) {
     return b == 0 ? 0.0 : static_cast<double>(a) / static_cast<double>(b);
@@ -67,14 +74,17 @@ void print_text(const FitOptions& options, const motion::FitReport& report,
       << "bytes: " << report.bytes << " vs " << report.raw_bytes << " raw float32 ("
       << ratio(report.bytes, report.raw_bytes) << "x)\n";
   out << std::defaultfloat << "  " << std::left << std::setw(12) << "bone" << std::setw(5) << "dof"
-      << std::right << std::setw(8) << "points" << std::setw(14) << "max error" << '\n';
+      << std::right << std::setw(8) << "points" << std::setw(14) << "max error"
+      << (multilevel != nullptr ? "  levels" : "") << '\n';
   for (std::size_t c = 0; c < report.channels.size(); ++c) {
     const motion::ChannelFitReport& channel = report.channels[c];
     out << "  " << std::left << std::setw(12) << names[c].bone << std::setw(5) << names[c].dof
         << std::right << std::setw(8) << channel.control_points << std::setw(14)
-        << std::setprecision(6) << channel.max_error
-        << (channel.interpolated ? "  (interpolated)" : "") << '\n';
+        << std::setprecision(6) << channel.max_error;
+    if (multilevel != nullptr) out << std::setw(8) << multilevel->report().channels[c].levels;
+    out << (channel.interpolated ? "  (interpolated)" : "") << '\n';
   }
+  if (multilevel != nullptr) print_multilevel_text(out, *multilevel);
   std::cout << out.str();
 }
 
@@ -82,10 +92,13 @@ int run_fit(const FitOptions& options) {
   const LoadedClip clip = load_clip(options.asf_path, options.amc_path, options.fps);
   const motion::FittedClip fitted = fit_loaded_clip(clip, options.tolerance);
   const std::vector<ChannelName> names = channel_names(fitted.skeleton());
+  std::optional<motion::MultilevelClip> multilevel;
+  if (options.multilevel) multilevel.emplace(fit_loaded_multilevel(clip, options.tolerance));
+  const motion::MultilevelClip* levels = multilevel ? &*multilevel : nullptr;
   if (options.json) {
-    print_json(fitted.report(), names);
+    print_json(fitted.report(), names, levels);
   } else {
-    print_text(options, fitted.report(), names);
+    print_text(options, fitted.report(), names, levels);
   }
   return kExitOk;
 }
@@ -105,6 +118,9 @@ Command add_fit_command(CLI::App& parent) {
   app->add_option("--fps", options->fps, "Frame rate of the AMC (frame i is at i / fps)")
       ->capture_default_str();
   app->add_flag("--json", options->json, "Print JSON instead of a table");
+  app->add_flag("--multilevel", options->multilevel,
+                "Also fit multilevel B-splines to the same world bound and report the levels "
+                "each channel and joint needed");
   return {app, [options] { return run_fit(*options); }};
 }
 

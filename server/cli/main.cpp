@@ -18,10 +18,10 @@ int run(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "Print help for every subcommand");
 
-  const std::vector<Command> commands{add_inspect_command(app), add_fk_command(app),
-                                      add_sample_command(app),  add_synth_command(app),
-                                      add_play_command(app),    add_fit_command(app),
-                                      add_loop_command(app),    add_plot_command(app)};
+  const std::vector<Command> commands{
+      add_inspect_command(app), add_fk_command(app),   add_sample_command(app),
+      add_synth_command(app),   add_play_command(app), add_fit_command(app),
+      add_loop_command(app),    add_plot_command(app), add_retarget_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

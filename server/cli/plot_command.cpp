@@ -24,6 +24,7 @@
 #include "mocap/motion/angle_unwrap.hpp"
 #include "mocap/motion/angles.hpp"
 #include "mocap/motion/clip_csv.hpp"
+#include "multilevel_plot.hpp"
 #include "plot_script.hpp"
 #include "pose_evaluator.hpp"
 
@@ -42,6 +43,7 @@ struct PlotOptions {
   std::string channels;  // empty: the channels that move most
   int cycles = 6;
   double fps = 120.0;
+  bool multilevel = false;
 };
 
 constexpr std::size_t kDefaultChannelCount = 4;
@@ -242,6 +244,9 @@ int run_plot(const PlotOptions& options) {
              [&](std::ostream& out) { out << make_plot_script(fit_plot_opt, loop_plot); });
   written.push_back(dir / kPlotScript);
   for (const fs::path& path : written) std::cout << "wrote " << path.string() << '\n';
+  if (options.multilevel)
+    write_multilevel_plots(clip, names,
+                           {dir, clip_name, options.tolerance, channels, loop_request});
 
   const std::optional<fs::path> gnuplot = find_on_path("gnuplot");
   if (!gnuplot) {
@@ -280,6 +285,10 @@ Command add_plot_command(CLI::App& parent) {
                   "Channels to plot raw vs fitted, e.g. lfemur.rx,ltibia.rx (default: the four "
                   "non-root channels that move most)");
   app->add_option("--cycles", options->cycles, "Loop cycles to plot")->capture_default_str();
+  app->add_flag("--multilevel", options->multilevel,
+                "Also plot the multilevel fit: per-level decomposition of the channels, levels "
+                "per joint, a low-band edit, and the multilevel loop's seam next to the "
+                "single-level loop's");
   app->add_option("--fps", options->fps, "Frame rate of the AMC (frame i is at i / fps)")
       ->capture_default_str();
   return {app, [options] { return run_plot(*options); }};

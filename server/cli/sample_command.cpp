@@ -10,9 +10,11 @@
 #include "clip_loading.hpp"
 #include "command.hpp"
 #include "json_writer.hpp"
+#include "multilevel_cli.hpp"
 #include "number_list.hpp"
 #include "pose_json.hpp"
 #include "pose_sampler.hpp"
+#include "retarget_clip.hpp"
 
 namespace mocap::cli {
 
@@ -26,14 +28,31 @@ struct SampleOptions {
   double fps = 120.0;
   std::string times;
   bool json = false;
+  std::string retarget;       // target ASF; empty: play on the motion's own skeleton
+  std::string levels;         // --levels 0-2
+  std::string level_weights;  // --level-weights 1,1,0.5
 };
 
 int run_sample(const SampleOptions& options) {
   // Cheap checks first: fit and loop modes build their clip in make_pose_sampler.
   const std::vector<double> times = parse_number_list(options.times, "--times");
-  const LoadedClip clip = load_clip(options.asf_path, options.amc_path, options.fps);
+  const std::optional<std::vector<double>> level_weights =
+      parse_level_selection(options.levels, options.level_weights);
+  if (level_weights && options.mode != "raw" && options.mode != "fit")
+    throw UsageError(
+        "--levels/--level-weights: band-limited motion comes from the multilevel "
+        "fit of the clip; use --mode fit (or raw, the default), not " +
+        options.mode);
+  const LoadedClip loaded = load_clip(options.asf_path, options.amc_path, options.fps);
+  std::optional<RetargetedClip> retargeted;
+  if (!options.retarget.empty())
+    retargeted.emplace(retarget_loaded_clip(loaded, load_skeleton(options.retarget), options.fps));
+  const LoadedClip& clip = retargeted ? retargeted->clip : loaded;
   const std::unique_ptr<PoseSampler> sampler =
-      make_pose_sampler(options.mode, clip, options.settings);
+      level_weights ? make_multilevel_sampler(
+                          fit_loaded_multilevel(clip, options.settings.tolerance.value_or(0.01)),
+                          *level_weights)
+                    : make_pose_sampler(options.mode, clip, options.settings);
   for (const double t : times) {
     if (t < sampler->begin_time() && std::isinf(sampler->end_time()))
       throw UsageError("--times: " + format_double(t) +
@@ -102,7 +121,15 @@ Command add_sample_command(CLI::App& parent) {
   app->add_option("--fps", options->fps, "Frame rate of the AMC (frame i is at i / fps)")
       ->capture_default_str();
   app->add_option("--times", options->times, "Comma-separated times in seconds")->required();
+  app->add_option("--retarget", options->retarget,
+                  "Play the motion on this ASF skeleton (same bones, other lengths) without foot "
+                  "skate, as `mocap retarget` does");
   app->add_flag("--json", options->json, "Print JSON (same number format as `mocap fk`)");
+  app->add_option("--levels", options->levels,
+                  "Band-limited motion: fit multilevel B-splines (to --tolerance, default 0.01) "
+                  "and sum only these levels, e.g. 0-2 or 0,3-4 (level 0 is the coarsest)");
+  app->add_option("--level-weights", options->level_weights,
+                  "Like --levels with a weight per level, e.g. 1,1,0.5 (missing levels: 0)");
   return {app, [options] { return run_sample(*options); }};
 }
 

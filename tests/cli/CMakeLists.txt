@@ -16,3 +16,19 @@ foreach(_group IN ITEMS synthetic shared_data)
                    --mocap $<TARGET_FILE:mocap> --data ${MOCAP_SHARED_DATA_DIR} --group ${_group})
   set_tests_properties(mocap_fit_cli_${_group} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 endforeach()
+
+# fit --multilevel, sample --levels|--level-weights and plot --multilevel.
+foreach(_group IN ITEMS synthetic shared_data)
+  add_test(NAME mocap_multilevel_cli_${_group}
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_mocap_multilevel_cli.py
+                   --mocap $<TARGET_FILE:mocap> --data ${MOCAP_SHARED_DATA_DIR} --group ${_group})
+  set_tests_properties(mocap_multilevel_cli_${_group} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+endforeach()
+
+# retarget and sample --retarget.
+foreach(_group IN ITEMS synthetic shared_data)
+  add_test(NAME mocap_retarget_cli_${_group}
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_retarget_cli.py
+                   --mocap $<TARGET_FILE:mocap> --data ${MOCAP_SHARED_DATA_DIR} --group ${_group})
+  set_tests_properties(mocap_retarget_cli_${_group} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+endforeach()

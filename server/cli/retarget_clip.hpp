@@ -1,0 +1,25 @@
+#pragma once
+// Retargeting a loaded clip onto another skeleton (motion/retarget.hpp), shared by
+// `mocap retarget` and `mocap sample --retarget`.
+
+#include <string>
+
+#include "clip_loading.hpp"
+#include "mocap/motion/retarget.hpp"
+
+namespace mocap::cli {
+
+struct RetargetedClip {
+  LoadedClip clip;  // the target skeleton with the corrected motion
+  motion::RetargetResult result;
+};
+
+// Throws UsageError naming both files when the skeletons do not match or the legs are
+// degenerate.
+RetargetedClip retarget_loaded_clip(const LoadedClip& source, LoadedSkeleton target, double fps,
+                                    bool correct = true);
+
+// The source skeleton with both femurs and tibias scaled by `factor`, named "<source> legs xF".
+LoadedSkeleton leg_scaled_skeleton(const LoadedSkeleton& source, double factor);
+
+}  // namespace mocap::cli

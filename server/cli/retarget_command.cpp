@@ -1,0 +1,245 @@
+// `mocap retarget SRC.asf MOTION.amc --to DST.asf [--out OUT.amc] [--json]`: play a motion on a
+// skeleton with other bone lengths without foot skate, and report the skate before and after.
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "clip_loading.hpp"
+#include "command.hpp"
+#include "json_writer.hpp"
+#include "mocap/motion/amc.hpp"
+#include "mocap/motion/asf.hpp"
+#include "retarget_clip.hpp"
+
+namespace mocap::cli {
+
+namespace {
+
+struct RetargetOptions {
+  std::string asf_path;
+  std::string amc_path;
+  std::string target_path;
+  double leg_scale = 0.0;
+  std::string out_path;
+  std::string out_asf_path;
+  std::string tracks_path;
+  double fps = 120.0;
+  bool naive = false;
+  bool json = false;
+};
+
+void write_file(const std::string& path, const std::string& text, const char* option) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  out.close();
+  if (!out) throw UsageError(std::string(option) + ": cannot write '" + path + "'");
+}
+
+const char* foot_name(int foot) { return foot == 0 ? "left" : "right"; }
+
+// Per-frame anchor positions (naive and corrected) and planted flags, for plots.
+std::string tracks_csv(const motion::RetargetResult& result, const LoadedClip& naive,
+                       const LoadedClip& corrected) {
+  const std::array<motion::LegBones, 2> legs =
+      motion::find_leg_bones(*corrected.skeleton.skeleton, motion::cmu_leg_bone_names());
+  const auto before = motion::track_feet(*naive.skeleton.skeleton, naive.amc, legs);
+  const auto after = motion::track_feet(*corrected.skeleton.skeleton, corrected.amc, legs);
+  std::array<std::vector<int>, 2> planted{std::vector<int>(corrected.amc.frame_count, 0),
+                                          std::vector<int>(corrected.amc.frame_count, 0)};
+  for (const motion::ContactReport& report : result.reports)
+    for (std::size_t f = report.contact.first_frame; f <= report.contact.last_frame; ++f)
+      planted[static_cast<std::size_t>(report.contact.foot)][f] = 1;
+  std::size_t root_ty = corrected.amc.channels_per_frame;  // none
+  const auto root_dofs = corrected.skeleton.skeleton->bone_dofs(0);
+  for (std::size_t k = 0; k < root_dofs.size(); ++k)
+    if (root_dofs[k] == motion::Dof::ty) root_ty = k;
+  const auto root_height = [&](const LoadedClip& clip, std::size_t f) {
+    return root_ty < clip.amc.channels_per_frame ? clip.amc.frame(f)[root_ty] : 0.0;
+  };
+  std::ostringstream out;
+  out << "frame,left_planted,left_before_x,left_before_y,left_before_z,left_after_x,left_after_y,"
+         "left_after_z,right_planted,right_before_x,right_before_y,right_before_z,right_after_x,"
+         "right_after_y,right_after_z,root_before_y,root_after_y\n";
+  for (std::size_t f = 0; f < corrected.amc.frame_count; ++f) {
+    out << f;
+    for (std::size_t side = 0; side < 2; ++side) {
+      out << ',' << planted[side][f];
+      for (const auto* track : {&before[side], &after[side]}) {
+        const glm::dvec3 p = track->ball[f];
+        out << ',' << format_double(p.x) << ',' << format_double(p.y) << ',' << format_double(p.z);
+      }
+    }
+    out << ',' << format_double(root_height(naive, f)) << ','
+        << format_double(root_height(corrected, f)) << '\n';
+  }
+  return out.str();
+}
+
+void print_json(const RetargetOptions& options, const motion::RetargetResult& result,
+                double mm_per_unit) {
+  JsonWriter json;
+  json.begin_object();
+  json.key("source").value(options.asf_path);
+  json.key("motion").value(options.amc_path);
+  json.key("target").value(options.target_path.empty()
+                               ? "leg-scale " + format_double(options.leg_scale)
+                               : options.target_path);
+  json.key("corrected").value(!options.naive);
+  json.key("mm_per_unit").value(mm_per_unit);
+  json.key("root_scale").value(result.root_scale);
+  json.key("hip_height").begin_object();
+  json.key("source").value(result.source_hip_height);
+  json.key("target").value(result.target_hip_height);
+  json.end_object();
+  json.key("leg_length").begin_object();
+  json.key("source").value(result.source_leg_length);
+  json.key("target").value(result.target_leg_length);
+  json.end_object();
+  json.key("ground_height").value(result.contacts.ground_height);
+  double worst_before = 0.0, worst_after = 0.0;
+  std::vector<std::size_t> unreachable;
+  json.key("contacts").begin_array();
+  for (const motion::ContactReport& report : result.reports) {
+    worst_before = std::max(worst_before, report.slide_before);
+    worst_after = std::max(worst_after, report.slide_after);
+    unreachable.insert(unreachable.end(), report.unreachable_frames.begin(),
+                       report.unreachable_frames.end());
+    json.begin_object();
+    json.key("foot").value(foot_name(report.contact.foot));
+    json.key("first_frame").value(static_cast<std::uint64_t>(report.contact.first_frame));
+    json.key("last_frame").value(static_cast<std::uint64_t>(report.contact.last_frame));
+    json.key("anchor").value(motion::contact_point_name(report.contact.anchor));
+    json.key("source_slide").value(report.source_slide);
+    json.key("slide_before").value(report.slide_before);
+    json.key("slide_after").value(report.slide_after);
+    json.key("slide_before_mm").value(report.slide_before * mm_per_unit);
+    json.key("slide_after_mm").value(report.slide_after * mm_per_unit);
+    json.key("max_pin_error").value(report.max_pin_error);
+    json.key("max_ik_error").value(report.max_ik_error);
+    json.key("unreachable_frames").begin_array();
+    for (const std::size_t f : report.unreachable_frames) json.value(static_cast<std::uint64_t>(f));
+    json.end_array();
+    json.end_object();
+  }
+  json.end_array();
+  json.key("max_slide_before").value(worst_before);
+  json.key("max_slide_after").value(worst_after);
+  json.key("max_slide_before_mm").value(worst_before * mm_per_unit);
+  json.key("max_slide_after_mm").value(worst_after * mm_per_unit);
+  json.key("max_angle_change").begin_object();
+  json.key("value").value(result.max_angle_change);
+  json.key("bone").value(result.max_angle_bone);
+  json.key("dof").value(motion::dof_name(result.max_angle_dof));
+  json.key("frame").value(static_cast<std::uint64_t>(result.max_angle_frame));
+  json.end_object();
+  json.key("max_step").begin_object();
+  json.key("source").value(result.source_max_step);
+  json.key("result").value(result.result_max_step);
+  json.end_object();
+  json.key("max_root_drop").value(result.max_root_drop);
+  json.key("softened_frames").value(static_cast<std::uint64_t>(result.softened_frames.size()));
+  json.key("displacement_levels").value(static_cast<std::uint64_t>(result.displacement_levels));
+  json.key("limits").begin_array();
+  for (const motion::LimitReport& limit : result.limits) {
+    json.begin_object();
+    json.key("bone").value(limit.bone);
+    json.key("frames").value(static_cast<std::uint64_t>(limit.frames));
+    json.key("first_frame").value(static_cast<std::uint64_t>(limit.first_frame));
+    json.end_object();
+  }
+  json.end_array();
+  json.key("unreachable_frames").begin_array();
+  for (const std::size_t f : unreachable) json.value(static_cast<std::uint64_t>(f));
+  json.end_array();
+  json.end_object();
+  std::cout << json.str() << '\n';
+}
+
+void print_text(const motion::RetargetResult& result, double mm_per_unit) {
+  std::ostringstream out;
+  out << "root scale " << format_double(result.root_scale) << " (hip height "
+      << format_double(result.source_hip_height) << " -> "
+      << format_double(result.target_hip_height) << "), " << result.reports.size() << " contacts\n";
+  for (const motion::ContactReport& report : result.reports) {
+    out << "  " << foot_name(report.contact.foot) << " frames " << report.contact.first_frame << "-"
+        << report.contact.last_frame << " (" << motion::contact_point_name(report.contact.anchor)
+        << "): slide " << format_double(report.slide_before * mm_per_unit) << " mm -> "
+        << format_double(report.slide_after * mm_per_unit) << " mm";
+    if (!report.unreachable_frames.empty())
+      out << ", unreachable at " << report.unreachable_frames.size() << " frames (best "
+          << format_double(report.max_pin_error) << " units, IK alone "
+          << format_double(report.max_ik_error) << ")";
+    out << '\n';
+  }
+  out << "max joint-angle change " << format_double(result.max_angle_change) << " ("
+      << result.max_angle_bone << "." << motion::dof_name(result.max_angle_dof) << ", frame "
+      << result.max_angle_frame << "); max frame step " << format_double(result.result_max_step)
+      << " (source " << format_double(result.source_max_step) << "); root lowered up to "
+      << format_double(result.max_root_drop) << " units\n";
+  for (const motion::LimitReport& limit : result.limits)
+    out << "limit binds: " << limit.bone << " at " << limit.frames << " frames (first "
+        << limit.first_frame << ")\n";
+  std::cout << out.str();
+}
+
+int run_retarget(const RetargetOptions& options) {
+  if (options.target_path.empty() == (options.leg_scale == 0.0))
+    throw UsageError("give exactly one of --to DST.asf and --leg-scale F");
+  const LoadedClip source = load_clip(options.asf_path, options.amc_path, options.fps);
+  LoadedSkeleton target = options.target_path.empty()
+                              ? leg_scaled_skeleton(source.skeleton, options.leg_scale)
+                              : load_skeleton(options.target_path);
+  if (!options.out_asf_path.empty())
+    write_file(options.out_asf_path, motion::write_asf(target.asf), "--out-asf");
+  const double mm_per_unit = 25.4 / target.asf.units.length;
+  RetargetedClip retargeted =
+      retarget_loaded_clip(source, std::move(target), options.fps, !options.naive);
+  if (!options.out_path.empty())
+    write_file(options.out_path,
+               motion::write_amc(retargeted.clip.amc, retargeted.clip.skeleton.asf), "--out");
+  if (!options.tracks_path.empty()) {
+    LoadedSkeleton again{retargeted.clip.skeleton.source, retargeted.clip.skeleton.asf,
+                         std::make_unique<motion::Skeleton>(retargeted.clip.skeleton.asf)};
+    const RetargetedClip naive = retarget_loaded_clip(source, std::move(again), options.fps, false);
+    write_file(options.tracks_path, tracks_csv(retargeted.result, naive.clip, retargeted.clip),
+               "--tracks");
+  }
+  if (options.json)
+    print_json(options, retargeted.result, mm_per_unit);
+  else
+    print_text(retargeted.result, mm_per_unit);
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_retarget_command(CLI::App& parent) {
+  auto options = std::make_shared<RetargetOptions>();
+  CLI::App* app = parent.add_subcommand(
+      "retarget",
+      "Play a motion on a skeleton with other bone lengths, keeping planted feet planted");
+  app->add_option("skeleton", options->asf_path, "Source ASF skeleton file")->required();
+  app->add_option("motion", options->amc_path, "AMC motion file for the source skeleton")
+      ->required();
+  app->add_option("--to", options->target_path,
+                  "Target ASF skeleton: the same bones and dofs, other lengths");
+  app->add_option("--leg-scale", options->leg_scale,
+                  "Instead of --to: the source skeleton with femurs and tibias scaled by F");
+  app->add_option("--out", options->out_path, "Write the corrected motion as AMC for the target");
+  app->add_option("--out-asf", options->out_asf_path, "Write the target skeleton as ASF");
+  app->add_option("--tracks", options->tracks_path,
+                  "Write per-frame foot (ball) positions before/after and planted flags as CSV");
+  app->add_option("--fps", options->fps, "Frame rate of the AMC (frame i is at i / fps)")
+      ->capture_default_str();
+  app->add_flag("--naive", options->naive,
+                "Only scale the root translation (no foot correction), for comparison");
+  app->add_flag("--json", options->json,
+                "Print JSON: per-contact slide before/after (units and mm), angle changes");
+  return {app, [options] { return run_retarget(*options); }};
+}
+
+}  // namespace mocap::cli

@@ -1,0 +1,117 @@
+#pragma once
+// Retargeting a motion onto a skeleton with different bone lengths, without foot skate.
+//
+// 1. The root's translation is scaled by the ratio k of rest hip heights (hip joint, i.e. the
+//    femur's origin, above the lowest foot point at the zero pose), DST / SRC: horizontally
+//    about the origin, vertically about the rest height (a source root at its rest height
+//    above the ground maps to the target root at its own), so the hips bob k times as much.
+//    Joint angles are copied. This "naive" retarget keeps the gait's proportions but the feet
+//    slide wherever legs and root no longer agree.
+// 2. Foot contacts are detected on the source (foot_contacts.hpp). Each contact pins its
+//    anchor point at the mean of that point's naive positions over the plant.
+// 3. Where a planted leg would have to stretch into its soft zone, the root is lowered just
+//    enough (the hips lower; the character does not crouch further than the source).
+// 4. Analytic two-bone IK (two_bone_ik.hpp) puts each planted foot on its pin at every contact
+//    frame, keeping the foot's world orientation as far as its dofs allow.
+// 5. The corrections (root height, femur/tibia/foot dofs) are spread over the clip with a
+//    multilevel B-spline displacement map (displacement_map.hpp): no jump at contact ends.
+// See docs/retargeting.md.
+
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "mocap/motion/acclaim.hpp"
+#include "mocap/motion/displacement_map.hpp"
+#include "mocap/motion/foot_contacts.hpp"
+#include "mocap/motion/two_bone_ik.hpp"
+
+namespace mocap::motion {
+
+// A copy of `skeleton` with both legs' femur and tibia lengths multiplied by the factors
+// (e.g. 0.6 and 0.6, or 0.1 and 0.1). Throws std::invalid_argument like scale_bone_lengths.
+AsfSkeleton scale_leg_lengths(const AsfSkeleton& skeleton, double femur_factor, double tibia_factor,
+                              const std::array<LegBoneNames, 2>& legs = cmu_leg_bone_names());
+
+// Throws std::invalid_argument unless `dst` has exactly the bones of `src` (by name) with the
+// same dof lists: the message lists missing bones, extra bones and dof mismatches.
+void check_retarget_compatible(const AsfSkeleton& src, const AsfSkeleton& dst);
+
+// Heights above the lowest foot/toes tip at the zero pose (all channels 0): of the root, and
+// of the hip joints (femur origins, mean of both legs).
+struct RestHeights {
+  double root = 0.0;
+  double hip = 0.0;
+};
+RestHeights rest_heights(const Skeleton& skeleton, const std::array<LegBones, 2>& legs);
+
+// Step 1 alone: `motion` (on `src`) in `dst`'s channel layout with the root's world position
+// mapped to (k x, k y + vertical_offset, k z), k = root_scale.
+AmcMotion scale_root_motion(const AsfSkeleton& src, const AmcMotion& motion, const AsfSkeleton& dst,
+                            double root_scale, double vertical_offset = 0.0);
+
+struct RetargetOptions {
+  std::array<LegBoneNames, 2> legs = cmu_leg_bone_names();
+  FootContactOptions contacts{};
+  LegIkOptions ik{};
+  double fps = 120.0;
+  // Displacement map tolerances: angles in the motion's angle unit (the default 1e-4 degrees
+  // moves a CMU ankle by ~0.01 mm), root height as a fraction of the DST leg length.
+  double angle_tolerance = 1e-4;
+  double root_tolerance = 1e-6;
+  // Pins whose achieved error after the displacement map exceeds this (fraction of the DST
+  // leg length) count as unreachable frames.
+  double reach_tolerance = 1e-4;
+  // The root is lowered at most this fraction of the DST leg length; beyond it a planted foot
+  // turns about its pin instead (the pin has priority over the foot's orientation).
+  double max_root_drop = 0.25;
+  bool correct = true;  // false: stop after step 1 (naive), still measuring skate
+};
+
+struct ContactReport {
+  FootContact contact;         // frames of the source motion
+  double source_slide = 0.0;   // SRC units: the anchor's slide in the source
+  double slide_before = 0.0;   // DST units: naive retarget
+  double slide_after = 0.0;    // DST units: corrected
+  double max_pin_error = 0.0;  // DST units: anchor distance from its pin after correction
+  double max_ik_error = 0.0;   // DST units: the same right after IK (the best achievable)
+  std::vector<std::size_t> unreachable_frames;  // pin error > reach_tolerance * leg length
+};
+
+struct LimitReport {
+  std::string bone;        // femur, tibia (knee range or full reach) or foot
+  std::size_t frames = 0;  // planted frames where a dof limit stopped the solve
+  std::size_t first_frame = 0;
+};
+
+struct RetargetResult {
+  AmcMotion motion;  // for DST
+  double root_scale = 1.0;
+  double source_hip_height = 0.0;
+  double target_hip_height = 0.0;
+  double source_leg_length = 0.0;
+  double target_leg_length = 0.0;
+  FootContactResult contacts;  // detected on the source
+  std::vector<ContactReport> reports;
+  double max_root_drop = 0.0;  // DST units the root was lowered at most
+  // Largest |corrected - naive| over angle channels (motion's angle unit), where and which.
+  double max_angle_change = 0.0;
+  std::string max_angle_bone;
+  Dof max_angle_dof = Dof::rx;
+  std::size_t max_angle_frame = 0;
+  // Largest frame-to-frame change over all angle channels: the source's and the result's.
+  double source_max_step = 0.0;
+  double result_max_step = 0.0;
+  std::vector<LimitReport> limits;
+  std::vector<std::size_t> softened_frames;  // a planted knee entered its soft zone
+  std::size_t displacement_levels = 0;       // most multilevel B-spline levels of any channel
+};
+
+// Throws std::invalid_argument for incompatible skeletons (check_retarget_compatible), missing
+// leg bones, degenerate legs (zero femur/tibia length or zero hip height), or a motion that does
+// not fit `src`.
+RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const AsfSkeleton& dst,
+                        const RetargetOptions& options = {});
+
+}  // namespace mocap::motion

@@ -1,0 +1,430 @@
+#include "mocap/motion/two_bone_ik.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include <glm/geometric.hpp>
+#include <glm/gtc/quaternion.hpp>
+
+#include "mocap/motion/angles.hpp"
+#include "mocap/motion/rotation.hpp"
+
+namespace mocap::motion {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+glm::dvec3 unit_axis(int axis) {
+  glm::dvec3 e(0.0);
+  e[axis] = 1.0;
+  return e;
+}
+
+// Rotation vector (axis * angle) of a unit quaternion, on the short arc.
+glm::dvec3 rotation_vector(glm::dquat q) {
+  if (q.w < 0.0) q = -q;
+  const glm::dvec3 v(q.x, q.y, q.z);
+  const double s = glm::length(v);
+  if (s < 1e-300) return 2.0 * v;
+  return (2.0 * std::atan2(s, q.w) / s) * v;
+}
+
+glm::dquat angle_axis(double angle, const glm::dvec3& unit) {
+  const double s = std::sin(0.5 * angle);
+  return {std::cos(0.5 * angle), s * unit.x, s * unit.y, s * unit.z};
+}
+
+// Smallest rotation taking unit vector `from` onto unit vector `to`.
+glm::dquat rotation_between(const glm::dvec3& from, const glm::dvec3& to) {
+  const double d = glm::dot(from, to);
+  if (d < -1.0 + 1e-12) {
+    glm::dvec3 axis = glm::cross(from, glm::dvec3(1, 0, 0));
+    if (glm::length(axis) < 1e-6) axis = glm::cross(from, glm::dvec3(0, 1, 0));
+    return angle_axis(kPi, glm::normalize(axis));
+  }
+  const glm::dvec3 c = glm::cross(from, to);
+  return glm::normalize(glm::dquat(1.0 + d, c.x, c.y, c.z));
+}
+
+// Solves the small symmetric system A x = b (n <= 6) by Gaussian elimination with pivoting.
+bool solve_small(std::vector<double>& a, std::vector<double>& b, std::size_t n) {
+  for (std::size_t col = 0; col < n; ++col) {
+    std::size_t pivot = col;
+    for (std::size_t r = col + 1; r < n; ++r)
+      if (std::abs(a[r * n + col]) > std::abs(a[pivot * n + col])) pivot = r;
+    if (std::abs(a[pivot * n + col]) < 1e-300) return false;
+    if (pivot != col) {
+      for (std::size_t c = 0; c < n; ++c) std::swap(a[col * n + c], a[pivot * n + c]);
+      std::swap(b[col], b[pivot]);
+    }
+    for (std::size_t r = col + 1; r < n; ++r) {
+      const double factor = a[r * n + col] / a[col * n + col];
+      for (std::size_t c = col; c < n; ++c) a[r * n + c] -= factor * a[col * n + c];
+      b[r] -= factor * b[col];
+    }
+  }
+  for (std::size_t r = n; r-- > 0;) {
+    double sum = b[r];
+    for (std::size_t c = r + 1; c < n; ++c) sum -= a[r * n + c] * b[c];
+    b[r] = sum / a[r * n + r];
+  }
+  return true;
+}
+
+// Hinge terms: femur . R(angle) tibia = c0 + m cos(angle - phi).
+struct HingeTerms {
+  double ff = 0.0, tt = 0.0, c0 = 0.0, m = 0.0, phi = 0.0;
+};
+
+HingeTerms hinge_terms(const KneeHinge& h) {
+  HingeTerms terms;
+  terms.ff = glm::dot(h.femur, h.femur);
+  terms.tt = glm::dot(h.tibia, h.tibia);
+  const glm::dvec3 a = h.hinge_axis;
+  const glm::dvec3 along = glm::dot(a, h.tibia) * a;
+  terms.c0 = glm::dot(h.femur, along);
+  const double p = glm::dot(h.femur, h.tibia - along);
+  const double s = glm::dot(h.femur, glm::cross(a, h.tibia));
+  terms.m = std::hypot(p, s);
+  terms.phi = std::atan2(s, p);
+  return terms;
+}
+
+// Angle wrapped into [-pi, pi).
+double wrap(double angle) { return shortest_angle_difference(0.0, angle, AngleUnit::radians); }
+
+}  // namespace
+
+glm::dquat dof_rotation(const glm::dquat& axis, std::span<const int> axes,
+                        std::span<const double> radians) {
+  glm::dquat r(1.0, 0.0, 0.0, 0.0);
+  for (std::size_t k = 0; k < axes.size(); ++k) r = axis_rotation(axes[k], radians[k]) * r;
+  return axis * r * glm::conjugate(axis);
+}
+
+DofFitResult fit_dof_angles(const glm::dquat& axis, std::span<const int> axes,
+                            const glm::dquat& target, std::span<double> radians,
+                            std::span<const AngleRange> ranges) {
+  const std::size_t n = axes.size();
+  const glm::dquat target_inner = glm::conjugate(axis) * target * axis;
+  const auto inner = [&] {
+    glm::dquat r(1.0, 0.0, 0.0, 0.0);
+    for (std::size_t k = 0; k < n; ++k) r = axis_rotation(axes[k], radians[k]) * r;
+    return r;
+  };
+  DofFitResult result;
+  for (int iteration = 0; iteration < 60 && n > 0; ++iteration) {
+    const glm::dvec3 error = rotation_vector(target_inner * glm::conjugate(inner()));
+    if (glm::length(error) < 1e-15) break;
+    // Column k: the world-side axis of dof k, i.e. (R_n ... R_{k+1}) e_k.
+    std::vector<glm::dvec3> columns(n);
+    glm::dquat outer(1.0, 0.0, 0.0, 0.0);
+    for (std::size_t k = n; k-- > 0;) {
+      columns[k] = outer * unit_axis(axes[k]);
+      outer = outer * axis_rotation(axes[k], radians[k]);
+    }
+    std::vector<double> normal(n * n), rhs(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      rhs[i] = glm::dot(columns[i], error);
+      for (std::size_t j = 0; j < n; ++j) normal[i * n + j] = glm::dot(columns[i], columns[j]);
+      normal[i * n + i] += 1e-9;  // damping keeps gimbal-locked and repeated dofs solvable
+    }
+    if (!solve_small(normal, rhs, n)) break;
+    double step = 0.0;
+    for (const double d : rhs) step = std::max(step, std::abs(d));
+    const double scale = step > 0.5 ? 0.5 / step : 1.0;  // trust region: at most 0.5 rad a step
+    bool clamped = false;
+    for (std::size_t k = 0; k < n; ++k) {
+      double value = radians[k] + scale * rhs[k];
+      if (k < ranges.size()) {
+        const double bounded = std::clamp(value, ranges[k].min, ranges[k].max);
+        clamped = clamped || bounded != value;
+        value = bounded;
+      }
+      radians[k] = value;
+    }
+    result.limited = clamped;
+    if (step * scale < 1e-14) break;
+  }
+  result.residual = glm::length(rotation_vector(target_inner * glm::conjugate(inner())));
+  return result;
+}
+
+double KneeHinge::distance(double angle) const {
+  return glm::length(femur + angle_axis(angle, hinge_axis) * tibia);
+}
+
+double KneeHinge::max_reach() const {
+  const HingeTerms t = hinge_terms(*this);
+  return std::sqrt(std::max(0.0, t.ff + t.tt + 2.0 * (t.c0 + t.m)));
+}
+
+double soften_reach(double distance, double max_reach, double softness) {
+  if (softness <= 0.0) return std::min(distance, max_reach);
+  const double start = max_reach - softness;
+  if (distance <= start) return distance;
+  return start + softness * (1.0 - std::exp(-(distance - start) / softness));
+}
+
+KneeSolution solve_knee(const KneeHinge& hinge, double target_distance, double current_angle,
+                        double softness) {
+  KneeSolution solution;
+  const HingeTerms t = hinge_terms(hinge);
+  const double reach = std::sqrt(std::max(0.0, t.ff + t.tt + 2.0 * (t.c0 + t.m)));
+  const auto in_range = [&](double angle) {
+    return angle >= hinge.range.min && angle <= hinge.range.max;
+  };
+  if (!(t.m > 1e-12 * (t.ff + t.tt)) || !std::isfinite(target_distance)) {
+    // The hinge cannot change the distance (tibia along the axis): keep the knee.
+    solution.angle = std::clamp(current_angle, hinge.range.min, hinge.range.max);
+    solution.distance = hinge.distance(solution.angle);
+    solution.limited = true;
+    return solution;
+  }
+  const double wanted = soften_reach(std::max(0.0, target_distance), reach, softness);
+  solution.softened = wanted < target_distance;
+  double c = (wanted * wanted - t.ff - t.tt - 2.0 * t.c0) / (2.0 * t.m);
+  if (c > 1.0 || c < -1.0) solution.limited = true;
+  c = std::clamp(c, -1.0, 1.0);
+  const double delta = std::acos(c);
+  // Same side of straight as now: the knee keeps bending the way it bends.
+  const double side = wrap(current_angle - t.phi) < 0.0 ? -1.0 : 1.0;
+  double best = NAN;
+  for (const double s : {side, -side}) {
+    const double raw = t.phi + s * delta;
+    const double candidate = current_angle + wrap(raw - current_angle);  // nearest turn
+    if (in_range(candidate)) {
+      best = candidate;
+      break;
+    }
+  }
+  if (std::isnan(best)) {
+    const double raw = t.phi + side * delta;
+    best = std::clamp(current_angle + wrap(raw - current_angle), hinge.range.min, hinge.range.max);
+    solution.limited = true;
+  }
+  solution.angle = best;
+  solution.distance = hinge.distance(best);
+  return solution;
+}
+
+LegIk::LegIk(const AsfSkeleton& asf, const Skeleton& skeleton, LegBones leg, AngleUnit channel_unit,
+             const LegIkOptions& options)
+    : skeleton_(&skeleton),
+      leg_(leg),
+      unit_(channel_unit),
+      foot_iterations_(std::max(1, options.foot_iterations)),
+      local_(skeleton.bone_count()),
+      world_(skeleton.bone_count()) {
+  for (const int bone : {leg.femur, leg.tibia}) {
+    if (glm::length(skeleton.bone(static_cast<std::size_t>(bone)).offset) <= 0.0)
+      throw std::invalid_argument("degenerate leg: bone '" +
+                                  skeleton.bone_name(static_cast<std::size_t>(bone)) +
+                                  "' has zero length");
+  }
+  femur_ = bone_dofs(asf, leg.femur);
+  tibia_ = bone_dofs(asf, leg.tibia);
+  foot_ = bone_dofs(asf, leg.foot);
+  for (const BoneDofs* dofs : {&femur_, &tibia_})
+    if (dofs->axes.empty())
+      throw std::invalid_argument("leg IK: bone '" +
+                                  skeleton.bone_name(static_cast<std::size_t>(dofs->bone)) +
+                                  "' has no rotation dof");
+  leg_length_ = glm::length(skeleton.bone(static_cast<std::size_t>(leg.femur)).offset) +
+                glm::length(skeleton.bone(static_cast<std::size_t>(leg.tibia)).offset);
+  softness_ = std::max(0.0, options.softness) * leg_length_;
+  const std::vector<double> zero(tibia_.axes.size(), 0.0);
+  hinge_reach_ = hinge(zero).max_reach();
+}
+
+LegIk::BoneDofs LegIk::bone_dofs(const AsfSkeleton& asf, int bone) const {
+  BoneDofs dofs;
+  dofs.bone = bone;
+  const auto index = static_cast<std::size_t>(bone);
+  const std::span<const Dof> list = skeleton_->bone_dofs(index);
+  const AsfBone& asf_bone = asf.bones.at(index);
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const Dof dof = list[k];
+    if (dof != Dof::rx && dof != Dof::ry && dof != Dof::rz) continue;
+    dofs.channels.push_back(skeleton_->bone(index).channel_offset + k);
+    dofs.axes.push_back(dof == Dof::rx ? 0 : dof == Dof::ry ? 1 : 2);
+    AngleRange range;
+    if (k < asf_bone.limits.size()) {
+      range.min = to_radians(asf_bone.limits[k].min, asf.units.angle);
+      range.max = to_radians(asf_bone.limits[k].max, asf.units.angle);
+      if (!(range.min <= range.max)) range = AngleRange{};
+    }
+    dofs.limits.push_back(range);
+  }
+  return dofs;
+}
+
+std::vector<double> LegIk::read_radians(const BoneDofs& dofs,
+                                        std::span<const double> channels) const {
+  std::vector<double> radians(dofs.channels.size());
+  for (std::size_t k = 0; k < radians.size(); ++k)
+    radians[k] = to_radians(channels[dofs.channels[k]], unit_);
+  return radians;
+}
+
+void LegIk::write_radians(const BoneDofs& dofs, std::span<const double> radians,
+                          std::span<double> channels) const {
+  for (std::size_t k = 0; k < radians.size(); ++k)
+    if (std::isfinite(radians[k])) channels[dofs.channels[k]] = from_radians(radians[k], unit_);
+}
+
+std::vector<AngleRange> LegIk::widened(const BoneDofs& dofs, std::span<const double> source) const {
+  std::vector<AngleRange> ranges = dofs.limits;
+  const std::vector<double> values = read_radians(dofs, source);
+  for (std::size_t k = 0; k < ranges.size(); ++k) {
+    ranges[k].min = std::min(ranges[k].min, values[k]);
+    ranges[k].max = std::max(ranges[k].max, values[k]);
+  }
+  return ranges;
+}
+
+// The hinge is the tibia's first rotation dof: R = A R_h B with A the dofs listed after it and
+// B none (it is first), so axis = L A e_h and the hinged vector = L A L^-1 d in the femur frame.
+KneeHinge LegIk::hinge(std::span<const double> tibia_radians) const {
+  const BoneConstants& tibia = skeleton_->bone(static_cast<std::size_t>(leg_.tibia));
+  glm::dquat after(1.0, 0.0, 0.0, 0.0);
+  for (std::size_t k = 1; k < tibia_.axes.size(); ++k)
+    after = axis_rotation(tibia_.axes[k], tibia_radians[k]) * after;
+  const glm::dquat frame = tibia.axis * after;
+  KneeHinge h;
+  h.femur = skeleton_->bone(static_cast<std::size_t>(leg_.femur)).offset;
+  h.hinge_axis = glm::normalize(frame * unit_axis(tibia_.axes[0]));
+  h.tibia = frame * (tibia.axis_inverse * tibia.offset);
+  h.range = tibia_.limits[0];
+  return h;
+}
+
+std::span<const WorldPose> LegIk::world(std::span<const double> channels) {
+  if (!DofsToLocalJob{skeleton_, channels, unit_, local_}.Run() ||
+      !LocalToWorldJob{skeleton_, local_, world_}.Run())
+    throw std::invalid_argument("leg IK: channel values do not fit the skeleton or are not finite");
+  return world_;
+}
+
+LegIkResult LegIk::solve(std::span<double> channels, std::span<const double> source_channels,
+                         ContactPoint point, const glm::dvec3& target,
+                         const glm::dquat& foot_rotation) {
+  const auto femur = static_cast<std::size_t>(leg_.femur);
+  const auto tibia = static_cast<std::size_t>(leg_.tibia);
+  const auto foot = static_cast<std::size_t>(leg_.foot);
+  const auto toes = static_cast<std::size_t>(leg_.toes);
+  const std::vector<AngleRange> femur_ranges = widened(femur_, source_channels);
+  const std::vector<AngleRange> tibia_ranges = widened(tibia_, source_channels);
+  const std::vector<AngleRange> foot_ranges = widened(foot_, source_channels);
+
+  LegIkResult result;
+  const std::vector<double> start(channels.begin(), channels.end());
+  std::span<const WorldPose> w = world(channels);
+  const glm::dvec3 point_world = point == ContactPoint::ball ? w[foot].tip : w[toes].tip;
+  const double start_error = glm::distance(point_world, target);
+  // The pinned point in the foot's frame, relative to the ankle (toes stay as they are).
+  const glm::dvec3 point_in_foot =
+      glm::conjugate(w[foot].rotation) * (point_world - w[foot].origin);
+  const glm::dvec3 ankle_from_tibia_tip = w[foot].origin - w[tibia].tip;
+  const glm::dvec3 hinge_before =
+      w[femur].rotation * hinge(read_radians(tibia_, channels)).hinge_axis;
+  glm::dquat foot_used = foot_rotation;
+
+  glm::dquat foot_goal = foot_rotation;
+  for (int pass = 0; pass < foot_iterations_; ++pass) {
+    const glm::dvec3 hip = w[femur].origin;
+    glm::dvec3 ankle_target = target - foot_used * point_in_foot - ankle_from_tibia_tip;
+    // Out of the leg's reach with the foot held as wanted: the pin comes first, so the foot
+    // turns about the pinned point (least rotation) until the ankle is within reach.
+    const double reach = soft_reach() - 1e-3 * leg_length_;
+    const double lever = glm::length(point_in_foot);
+    if (glm::distance(ankle_target, hip) > reach && lever > 1e-12) {
+      const glm::dvec3 d = hip - target;
+      const double dl = glm::length(d);
+      const glm::dvec3 wanted = glm::normalize(ankle_target + ankle_from_tibia_tip - target);
+      glm::dvec3 v = dl > 1e-12 ? d / dl : wanted;
+      const double cos_beta =
+          dl > 1e-12 ? (dl * dl + lever * lever - reach * reach) / (2.0 * lever * dl) : 1.0;
+      if (cos_beta < 1.0 && cos_beta > -1.0) {
+        // Rotate from the hip direction towards `wanted` by beta, in their common plane.
+        glm::dvec3 side = wanted - glm::dot(wanted, v) * v;
+        if (glm::length(side) > 1e-12) {
+          side = glm::normalize(side);
+          const double beta = std::acos(cos_beta);
+          v = std::cos(beta) * v + std::sin(beta) * side;
+        }
+      }
+      if (cos_beta > -1.0) {
+        const glm::dquat turn = rotation_between(wanted, glm::normalize(v));
+        foot_goal = glm::normalize(turn * foot_goal);
+        foot_used = glm::normalize(turn * foot_used);
+        ankle_target = target - foot_used * point_in_foot - ankle_from_tibia_tip;
+      }
+    }
+    const glm::dquat parent = w[static_cast<std::size_t>(skeleton_->bone(femur).parent)].rotation;
+    const glm::dquat femur_world = w[femur].rotation;
+
+    std::vector<double> tibia_radians = read_radians(tibia_, channels);
+    KneeHinge h = hinge(tibia_radians);
+    h.range = tibia_ranges[0];
+    const glm::dvec3 to_target = ankle_target - hip;
+    const double distance = glm::length(to_target);
+    const KneeSolution knee = solve_knee(h, distance, tibia_radians[0], softness_);
+    result.softened = knee.softened;
+    result.knee_limited = knee.limited;
+    tibia_radians[0] = knee.angle;
+
+    const glm::dvec3 leg_local = h.femur + angle_axis(knee.angle, h.hinge_axis) * h.tibia;
+    const glm::dvec3 current = femur_world * leg_local;
+    glm::dquat femur_new = femur_world;
+    if (distance > 1e-12 && glm::length(current) > 1e-12) {
+      const glm::dvec3 u = to_target / distance;
+      femur_new = rotation_between(glm::normalize(current), u) * femur_world;
+      // Twist about the hip-ankle line so the knee hinge axis points as it did before the
+      // solve: unlike the knee's offset from that line it stays defined for a straight leg.
+      const glm::dvec3 axis_now = femur_new * h.hinge_axis;
+      const glm::dvec3 a = axis_now - glm::dot(axis_now, u) * u;
+      const glm::dvec3 b = hinge_before - glm::dot(hinge_before, u) * u;
+      if (glm::length(a) > 1e-6 && glm::length(b) > 1e-6) {
+        const double twist = std::atan2(glm::dot(u, glm::cross(a, b)), glm::dot(a, b));
+        femur_new = angle_axis(twist, u) * femur_new;
+      }
+    }
+    std::vector<double> femur_radians = read_radians(femur_, channels);
+    const DofFitResult femur_fit = fit_dof_angles(
+        skeleton_->bone(femur).axis, femur_.axes,
+        glm::normalize(glm::conjugate(parent) * femur_new), femur_radians, femur_ranges);
+    result.femur_limited = femur_fit.limited;
+    write_radians(femur_, femur_radians, channels);
+    write_radians(tibia_, tibia_radians, channels);
+
+    w = world(channels);
+    if (!foot_.axes.empty()) {
+      std::vector<double> foot_radians = read_radians(foot_, channels);
+      const DofFitResult foot_fit = fit_dof_angles(
+          skeleton_->bone(foot).axis, foot_.axes,
+          glm::normalize(glm::conjugate(w[tibia].rotation) * foot_goal), foot_radians, foot_ranges);
+      result.foot_limited = foot_fit.limited;
+      result.foot_rotation_residual = foot_fit.residual;
+      write_radians(foot_, foot_radians, channels);
+      w = world(channels);
+    }
+    foot_used = w[foot].rotation;  // what the foot's dofs achieved, for the next pass
+    const glm::dvec3 now = point == ContactPoint::ball ? w[foot].tip : w[toes].tip;
+    if (glm::distance(now, target) < 1e-10 * leg_length_) break;
+  }
+  const glm::dvec3 achieved = point == ContactPoint::ball ? w[foot].tip : w[toes].tip;
+  result.error = glm::distance(achieved, target);
+  if (result.error > start_error) {
+    // Limits or the foot's missing dofs made it worse than not moving: keep the start pose.
+    std::copy(start.begin(), start.end(), channels.begin());
+    result.error = start_error;
+  }
+  return result;
+}
+
+}  // namespace mocap::motion

@@ -1,0 +1,135 @@
+#!/usr/bin/env python3
+"""Contract tests of `mocap retarget` and `mocap sample --retarget`.
+
+Run: test_retarget_cli.py --mocap build/bin/mocap [--data ../shared/data] [--group synthetic|shared_data]
+The shared_data group exits 77 (CTest: skipped) when the shared data directory is absent.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+MOCAP = None
+DATA = None
+MM_PER_UNIT = 25.4 / 0.45
+
+
+def run(*args, timeout=300):
+    return subprocess.run([MOCAP, *map(str, args)], capture_output=True, text=True, timeout=timeout)
+
+
+class RetargetCase(unittest.TestCase):
+    def assert_ok(self, result):
+        self.assertEqual(result.returncode, 0, f"stderr:\n{result.stderr[-2000:]}")
+
+    def assert_bad_input(self, result, *fragments):
+        self.assertEqual(result.returncode, 2, f"expected exit 2; stderr:\n{result.stderr}")
+        for fragment in fragments:
+            self.assertIn(fragment, result.stderr)
+
+
+class Synthetic(RetargetCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        result = run("synth", "--out", cls.tmp.name, "--kind", "walk", "--seconds", "3")
+        assert result.returncode == 0, result.stderr
+        cls.asf = os.path.join(cls.tmp.name, "synth.asf")
+        cls.amc = os.path.join(cls.tmp.name, "synth_walk.amc")
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_help(self):
+        result = run("retarget", "--help")
+        self.assert_ok(result)
+        for option in ("--to", "--leg-scale", "--out", "--json", "--tracks"):
+            self.assertIn(option, result.stdout)
+
+    def test_sixty_percent_legs_json_and_written_files(self):
+        out_asf = os.path.join(self.tmp.name, "short.asf")
+        out_amc = os.path.join(self.tmp.name, "short.amc")
+        result = run("retarget", self.asf, self.amc, "--leg-scale", "0.6", "--out-asf", out_asf,
+                     "--out", out_amc, "--json")
+        self.assert_ok(result)
+        report = json.loads(result.stdout)
+        self.assertGreater(len(report["contacts"]), 3)
+        self.assertGreater(report["max_slide_before_mm"], 3.0)
+        self.assertLess(report["max_slide_after_mm"], 1.0)
+        for contact in report["contacts"]:
+            self.assertAlmostEqual(contact["slide_after_mm"], contact["slide_after"] * MM_PER_UNIT)
+            self.assertIn(contact["foot"], ("left", "right"))
+        self.assertLessEqual(report["max_step"]["result"], 1.05 * report["max_step"]["source"])
+        # The written pair loads, and --to with the written skeleton gives the same report.
+        again = run("retarget", self.asf, self.amc, "--to", out_asf, "--json")
+        self.assert_ok(again)
+        self.assertEqual(json.loads(again.stdout)["contacts"], report["contacts"])
+        self.assert_ok(run("inspect", out_asf, out_amc))
+        # sample --retarget serves the corrected motion: equal to sampling the written AMC.
+        a = run("sample", self.asf, self.amc, "--retarget", out_asf, "--times", "0,0.5", "--json")
+        b = run("sample", out_asf, out_amc, "--times", "0,0.5", "--json")
+        self.assert_ok(a)
+        self.assert_ok(b)
+        sa, sb = json.loads(a.stdout)["samples"], json.loads(b.stdout)["samples"]
+        for x, y in zip(sa, sb):
+            for bone, tip in x["tips"].items():
+                for u, v in zip(tip, y["tips"][bone]):
+                    self.assertAlmostEqual(u, v, places=6)
+
+    def test_naive_skates(self):
+        result = run("retarget", self.asf, self.amc, "--leg-scale", "0.6", "--naive", "--json")
+        self.assert_ok(result)
+        report = json.loads(result.stdout)
+        self.assertFalse(report["corrected"])
+        self.assertEqual(report["max_slide_after"], report["max_slide_before"])
+
+    def test_bad_input(self):
+        self.assert_bad_input(run("retarget", self.asf, self.amc), "--to", "--leg-scale")
+        self.assert_bad_input(run("retarget", self.asf, self.amc, "--leg-scale", "-1"), "--leg-scale")
+        with open(self.asf) as f:
+            text = f.read()
+        renamed = os.path.join(self.tmp.name, "renamed.asf")
+        with open(renamed, "w") as f:
+            f.write(text.replace("lhumerus", "lupperarm"))
+        self.assert_bad_input(run("retarget", self.asf, self.amc, "--to", renamed),
+                              "lacks bone(s): lhumerus", "lupperarm")
+        self.assert_bad_input(run("retarget", self.asf, self.amc, "--leg-scale", "1e-300"))
+
+
+class SharedData(RetargetCase):
+    def test_cmu_run_and_walk_sixty_percent(self):
+        for asf, amc in (("cmu_09/09-run.asf", "cmu_09/09_06-run.amc"),
+                         ("cmu_02/02.asf", "cmu_02/02_01.amc")):
+            with self.subTest(amc=amc):
+                result = run("retarget", os.path.join(DATA, "mocap", asf),
+                             os.path.join(DATA, "mocap", amc), "--leg-scale", "0.6", "--json")
+                self.assert_ok(result)
+                report = json.loads(result.stdout)
+                self.assertLess(report["max_slide_after_mm"], 1.0)
+                self.assertEqual(report["unreachable_frames"], [])
+
+
+def main():
+    global MOCAP, DATA
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--mocap", required=True)
+    parser.add_argument("--data")
+    parser.add_argument("--group", choices=("synthetic", "shared_data"), default="synthetic")
+    args, rest = parser.parse_known_args()
+    MOCAP, DATA = args.mocap, args.data
+    if args.group == "shared_data" and not (DATA and os.path.isdir(os.path.join(DATA, "mocap"))):
+        print(f"shared data not found at {DATA}; skipping")
+        return 77
+    suite = unittest.defaultTestLoader.loadTestsFromTestCase(
+        Synthetic if args.group == "synthetic" else SharedData)
+    result = unittest.TextTestRunner(verbosity=2).run(suite)
+    return 0 if result.wasSuccessful() else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
