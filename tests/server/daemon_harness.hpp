@@ -7,6 +7,7 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <sys/wait.h>
@@ -43,6 +44,8 @@ class DaemonProcess {
     args.insert(args.begin(), {MOCAPD_PATH, "--port-file", port_file, "--log-level", "warn"});
     pid_ = ::fork();
     if (pid_ == 0) {
+      // Dies with the test process, so a crashed or timed-out test leaves no daemon behind.
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);
       std::vector<char*> argv;
       for (std::string& arg : args) argv.push_back(arg.data());
       argv.push_back(nullptr);
