@@ -23,7 +23,7 @@ add_test(NAME vm.socketcan
                  --modules "can can-raw vcan"
                  --timeout 170)
 # 77: the harness could not get QEMU or a kernel (not root and nothing installed).
-set_tests_properties(vm.socketcan PROPERTIES LABELS vm TIMEOUT 200 SKIP_RETURN_CODE 77)
+set_tests_properties(vm.socketcan PROPERTIES LABELS vm RESOURCE_LOCK qemu_vm TIMEOUT 200 SKIP_RETURN_CODE 77)
 
 # mocapd itself driving ODrive, MIT and CiA 402 rigs on vcan0 (RIG_CONTROL, SIGUSR1, watchdog).
 add_test(NAME vm.daemon_rig
@@ -38,7 +38,7 @@ add_test(NAME vm.daemon_rig
                  --program mocapd
                  --program mocapctl
                  --timeout 230)
-set_tests_properties(vm.daemon_rig PROPERTIES LABELS vm TIMEOUT 260 SKIP_RETURN_CODE 77)
+set_tests_properties(vm.daemon_rig PROPERTIES LABELS vm RESOURCE_LOCK qemu_vm TIMEOUT 260 SKIP_RETURN_CODE 77)
 
 # USB servo devices on the real kernel paths: an HID board played through uhid (hidraw +
 # hidapi), and a Maestro played by a FunctionFS gadget behind dummy_hcd (libusb).
@@ -57,7 +57,7 @@ if(MOCAP_RIG_HID)
                    --modules "hid uhid hid-generic"
                    --program mocap-vm-usb-check
                    --timeout 170)
-  set_tests_properties(vm.hid PROPERTIES LABELS vm TIMEOUT 200 SKIP_RETURN_CODE 77)
+  set_tests_properties(vm.hid PROPERTIES LABELS vm RESOURCE_LOCK qemu_vm TIMEOUT 200 SKIP_RETURN_CODE 77)
 endif()
 if(MOCAP_RIG_USB)
   mocap_add_executable(mocap-vm-maestro-gadget maestro_gadget.cpp)
@@ -73,5 +73,5 @@ if(MOCAP_RIG_USB)
                    --program mocap-vm-usb-check
                    --program mocap-vm-maestro-gadget
                    --timeout 170)
-  set_tests_properties(vm.usb PROPERTIES LABELS vm TIMEOUT 200 SKIP_RETURN_CODE 77)
+  set_tests_properties(vm.usb PROPERTIES LABELS vm RESOURCE_LOCK qemu_vm TIMEOUT 200 SKIP_RETURN_CODE 77)
 endif()

@@ -51,6 +51,9 @@ fi
 
 # --- kernel: Debian's linux-image package, downloaded once, unpacked, never installed -------
 mkdir -p "$cache_dir"
+# Several VM tests may start at once (ctest -j): one downloads and unpacks, the others wait.
+exec 9>"$cache_dir/.lock"
+flock 9
 deb=$(ls -1 "$cache_dir"/linux-image-6.1.0-*-amd64_*.deb 2>/dev/null | sort -V | tail -n1 || true)
 if [ -z "$deb" ]; then
   pick_kernel() {
@@ -77,6 +80,7 @@ if [ ! -f "$kernel_tree/.unpacked" ]; then
   depmod -b "$kernel_tree" "$(ls -1 "$kernel_tree/lib/modules" | head -n1)"
   touch "$kernel_tree/.unpacked"
 fi
+flock -u 9
 kver=$(ls -1 "$kernel_tree/lib/modules" | head -n1)
 vmlinuz="$kernel_tree/boot/vmlinuz-$kver"
 [ -f "$vmlinuz" ] || { log "FAIL: no $vmlinuz in $deb"; exit 1; }
