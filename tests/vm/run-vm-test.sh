@@ -73,7 +73,7 @@ if [ -z "$deb" ]; then
   deb=$(ls -1 "$cache_dir"/linux-image-6.1.0-*-amd64_*.deb | sort -V | tail -n1)
 fi
 kernel_tree="$cache_dir/$(basename "$deb" .deb)"
-if [ ! -f "$kernel_tree/.unpacked" ]; then
+if [ ! -f "$kernel_tree/.unpacked" ] || ! ls "$kernel_tree"/boot/vmlinuz-* > /dev/null 2>&1; then
   rm -rf "$kernel_tree"
   dpkg -x "$deb" "$kernel_tree"
   # The package ships no modules.dep (its postinst makes it): build one for the tree.
