@@ -26,6 +26,9 @@ add_test(NAME vm.socketcan
 set_tests_properties(vm.socketcan PROPERTIES LABELS vm RESOURCE_LOCK qemu_vm TIMEOUT 200 SKIP_RETURN_CODE 77)
 
 # mocapd itself driving ODrive, MIT and CiA 402 rigs on vcan0 (RIG_CONTROL, SIGUSR1, watchdog).
+# Not in sanitizer builds: an ASan mocapd under TCG needs longer than the VM's time budget for
+# the four cases (the in-process DaemonRig tests cover the same paths under ASan).
+if(NOT MOCAP_SANITIZE)
 add_test(NAME vm.daemon_rig
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-vm-test.sh
                  --scenario ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/daemon_rig.sh
@@ -39,6 +42,7 @@ add_test(NAME vm.daemon_rig
                  --program mocapctl
                  --timeout 230)
 set_tests_properties(vm.daemon_rig PROPERTIES LABELS vm RESOURCE_LOCK qemu_vm TIMEOUT 260 SKIP_RETURN_CODE 77)
+endif()
 
 # USB servo devices on the real kernel paths: an HID board played through uhid (hidraw +
 # hidapi), and a Maestro played by a FunctionFS gadget behind dummy_hcd (libusb).
