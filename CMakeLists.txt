@@ -29,6 +29,7 @@ set(MOCAP_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
 
 find_package(glm REQUIRED)
 
+add_subdirectory(common/jsontext)
 add_subdirectory(server/motion)
 add_subdirectory(protocol)
 add_subdirectory(server/rig)

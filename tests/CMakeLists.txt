@@ -12,6 +12,7 @@ function(mocap_add_gtest name dir)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
+add_subdirectory(common/jsontext)
 add_subdirectory(motion)
 add_subdirectory(protocol)
 add_subdirectory(rig)

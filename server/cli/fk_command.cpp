@@ -66,14 +66,9 @@ int run_fk(const FkOptions& options) {
 
   std::string out;
   for (const std::size_t f : frames) {
-    const auto world = evaluator.from_channels(clip.amc.frame(f), clip.amc.angle);
-    const auto point = [](const glm::dvec3& p) {
-      return format_double(p.x) + " " + format_double(p.y) + " " + format_double(p.z);
-    };
-    out += "frame " + std::to_string(f) + "\n  root " + point(world[0].origin) + "\n";
-    for (const int b : tips)
-      out += "  " + asf.bones[static_cast<std::size_t>(b)].name + " " +
-             point(world[static_cast<std::size_t>(b)].tip) + "\n";
+    out +=
+        "frame " + std::to_string(f) + "\n" +
+        root_and_tips_text(asf, tips, evaluator.from_channels(clip.amc.frame(f), clip.amc.angle));
   }
   std::cout << out;
   return kExitOk;

@@ -9,11 +9,12 @@
 
 #include <glm/vec3.hpp>
 
+#include "mocap/jsontext/json_text.hpp"
+
 namespace mocap::cli {
 
-// Shortest round-trip text of `value` spelled like Python's repr(float): "0.0", "1.5",
-// "1e-05", "1e+16", "NaN", "Infinity", "-Infinity".
-std::string format_double(double value);
+using jsontext::format_double;
+using jsontext::json_quote;
 
 class JsonWriter {
  public:
@@ -52,8 +53,5 @@ class JsonWriter {
   std::vector<Scope> open_;
   bool wrote_top_level_ = false;
 };
-
-// `text` as a JSON string literal with Python's ensure_ascii escaping.
-std::string json_quote(std::string_view text);
 
 }  // namespace mocap::cli

@@ -1,10 +1,7 @@
 #include "multilevel_plot.hpp"
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
-#include <fstream>
 #include <functional>
 #include <iostream>
 #include <sstream>
@@ -19,6 +16,7 @@
 #include "mocap/motion/multilevel_clip.hpp"
 #include "mocap/motion/multilevel_loop.hpp"
 #include "multilevel_cli.hpp"
+#include "output_file.hpp"
 
 namespace mocap::cli {
 
@@ -33,14 +31,6 @@ constexpr double kSeamHalfWidthSeconds = 0.25;
 constexpr std::size_t kLowBand = 2;  // levels 0-1: the gesture, for the edit example
 
 std::string levels_png(const std::string& label) { return "multilevel_" + label + ".png"; }
-
-void write_file(const fs::path& path, const std::function<void(std::ostream&)>& body) {
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  if (!file) throw UsageError("cannot create " + path.string() + ": " + std::strerror(errno));
-  body(file);
-  file.close();
-  if (!file) throw UsageError("cannot write " + path.string() + ": " + std::strerror(errno));
-}
 
 std::string quote(const std::string& text) {
   std::string out = "'";

@@ -2,11 +2,8 @@
 // script, rendered to PNGs when gnuplot is installed.
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <iostream>
 #include <memory>
@@ -25,6 +22,7 @@
 #include "mocap/motion/angles.hpp"
 #include "mocap/motion/clip_csv.hpp"
 #include "multilevel_plot.hpp"
+#include "output_file.hpp"
 #include "plot_script.hpp"
 #include "pose_evaluator.hpp"
 
@@ -50,14 +48,6 @@ constexpr std::size_t kDefaultChannelCount = 4;
 constexpr int kMaxCycles = 1000;
 constexpr int kSeamCycle = 3;  // the close-up shows the seam between cycles 3 and 4
 constexpr double kSeamHalfWidthSeconds = 0.25;
-
-void write_file(const fs::path& path, const std::function<void(std::ostream&)>& body) {
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  if (!file) throw UsageError("cannot create " + path.string() + ": " + std::strerror(errno));
-  body(file);
-  file.close();
-  if (!file) throw UsageError("cannot write " + path.string() + ": " + std::strerror(errno));
-}
 
 bool is_angle(motion::Dof dof) {
   return dof == motion::Dof::rx || dof == motion::Dof::ry || dof == motion::Dof::rz;

@@ -36,4 +36,17 @@ void write_root_and_tips(JsonWriter& json, const motion::AsfSkeleton& skeleton,
   json.end_object();
 }
 
+std::string root_and_tips_text(const motion::AsfSkeleton& skeleton, std::span<const int> tip_order,
+                               std::span<const motion::WorldPose> world) {
+  const auto point = [](const glm::dvec3& p) {
+    return format_double(p.x) + " " + format_double(p.y) + " " + format_double(p.z);
+  };
+  std::string out = "  root " + point(world[0].origin) + "\n";
+  for (const int bone : tip_order) {
+    const auto b = static_cast<std::size_t>(bone);
+    out += "  " + skeleton.bones[b].name + " " + point(world[b].tip) + "\n";
+  }
+  return out;
+}
+
 }  // namespace mocap::cli

@@ -1,8 +1,9 @@
 #pragma once
-// The pose part of `mocap fk` / `mocap sample` JSON: "bones", "root" and "tips", in the layout
-// of /work/shared/data/reference/*.fk.json.
+// The pose part of `mocap fk` / `mocap sample` output: "bones", "root" and "tips" in the JSON
+// layout of /work/shared/data/reference/*.fk.json, and the same pose as text.
 
 #include <span>
+#include <string>
 #include <vector>
 
 #include "json_writer.hpp"
@@ -21,5 +22,9 @@ void write_bone_names(JsonWriter& json, const motion::AsfSkeleton& skeleton);
 // "root": [x, y, z], "tips": {bone: [x, y, z], ...} in `tip_order`.
 void write_root_and_tips(JsonWriter& json, const motion::AsfSkeleton& skeleton,
                          std::span<const int> tip_order, std::span<const motion::WorldPose> world);
+
+// "  root x y z\n", then "  bone x y z\n" for each bone in `tip_order`.
+std::string root_and_tips_text(const motion::AsfSkeleton& skeleton, std::span<const int> tip_order,
+                               std::span<const motion::WorldPose> world);
 
 }  // namespace mocap::cli

@@ -1,34 +1,21 @@
-# Contract tests of the `mocap` tool: Python 3 stdlib unittest scripts that run the binary.
-# The shared-data group exits 77 (reported as skipped) when ../shared/data is absent.
+# Contract tests of the `mocap` tool: Python 3 stdlib unittest scripts that run the binary, with
+# their shared helpers in cli_support.py. Each script is two tests, its synthetic group and its
+# shared-data group; the latter exits 77 (reported as skipped) when ../shared/data is absent.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
-foreach(_group IN ITEMS synthetic shared_data)
-  add_test(NAME mocap_cli_${_group}
-           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_mocap_cli.py
-                   --mocap $<TARGET_FILE:mocap> --data ${MOCAP_SHARED_DATA_DIR} --group ${_group})
-  set_tests_properties(mocap_cli_${_group} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
-endforeach()
+function(mocap_cli_test name script timeout)
+  foreach(_group IN ITEMS synthetic shared_data)
+    add_test(NAME ${name}_${_group}
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/${script}
+                     --mocap $<TARGET_FILE:mocap> --data ${MOCAP_SHARED_DATA_DIR} --group ${_group})
+    set_tests_properties(${name}_${_group} PROPERTIES TIMEOUT ${timeout} SKIP_RETURN_CODE 77)
+  endforeach()
+endfunction()
 
+mocap_cli_test(mocap_cli test_mocap_cli.py 300)
 # fit, loop, sample --mode fit|loop and plot.
-foreach(_group IN ITEMS synthetic shared_data)
-  add_test(NAME mocap_fit_cli_${_group}
-           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_mocap_fit_cli.py
-                   --mocap $<TARGET_FILE:mocap> --data ${MOCAP_SHARED_DATA_DIR} --group ${_group})
-  set_tests_properties(mocap_fit_cli_${_group} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
-endforeach()
-
+mocap_cli_test(mocap_fit_cli test_mocap_fit_cli.py 600)
 # fit --multilevel, sample --levels|--level-weights and plot --multilevel.
-foreach(_group IN ITEMS synthetic shared_data)
-  add_test(NAME mocap_multilevel_cli_${_group}
-           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_mocap_multilevel_cli.py
-                   --mocap $<TARGET_FILE:mocap> --data ${MOCAP_SHARED_DATA_DIR} --group ${_group})
-  set_tests_properties(mocap_multilevel_cli_${_group} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
-endforeach()
-
+mocap_cli_test(mocap_multilevel_cli test_mocap_multilevel_cli.py 600)
 # retarget and sample --retarget.
-foreach(_group IN ITEMS synthetic shared_data)
-  add_test(NAME mocap_retarget_cli_${_group}
-           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_retarget_cli.py
-                   --mocap $<TARGET_FILE:mocap> --data ${MOCAP_SHARED_DATA_DIR} --group ${_group})
-  set_tests_properties(mocap_retarget_cli_${_group} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
-endforeach()
+mocap_cli_test(mocap_retarget_cli test_retarget_cli.py 600)

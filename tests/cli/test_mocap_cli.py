@@ -6,20 +6,16 @@ The shared_data group compares `mocap fk` with every reference/*.fk.json and che
 the broken files; it exits 77 (CTest: skipped) when the shared data directory is absent.
 """
 
-import argparse
 import glob
 import json
-import math
 import os
 import signal
 import subprocess
 import sys
 import tempfile
 import time
-import unittest
 
-MOCAP = None
-DATA = None
+from cli_support import DATA, MOCAP, CliTestCase, have_data, main, mocap_file, run
 
 CMU_BONES = ("lhipjoint lfemur ltibia lfoot ltoes rhipjoint rfemur rtibia rfoot rtoes lowerback "
              "upperback thorax lowerneck upperneck head lclavicle lhumerus lradius lwrist lhand "
@@ -28,42 +24,12 @@ SUBCOMMANDS = ["inspect", "fk", "sample", "synth", "play", "fit", "loop", "plot"
 UNITS_PER_METRE = 0.45 / 0.0254
 
 
-def run(*args, timeout=120):
-    return subprocess.run([MOCAP, *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout)
-
-
-def have_data():
-    return DATA is not None and os.path.isdir(os.path.join(DATA, "mocap"))
-
-
-def mocap_file(relative):
-    return os.path.join(DATA, "mocap", relative)
-
-
 def max_pose_difference(a, b):
     """Largest coordinate difference between two {"root", "tips"} poses with equal keys."""
     worst = max(abs(x - y) for x, y in zip(a["root"], b["root"]))
     for bone, tip in b["tips"].items():
         worst = max(worst, max(abs(x - y) for x, y in zip(a["tips"][bone], tip)))
     return worst
-
-
-class CliTestCase(unittest.TestCase):
-    def assert_ok(self, result):
-        self.assertEqual(result.returncode, 0,
-                         f"stdout:\n{result.stdout[-2000:]}\nstderr:\n{result.stderr[-2000:]}")
-
-    def assert_bad_input(self, result, *fragments):
-        self.assertEqual(result.returncode, 2, f"expected exit 2; stderr:\n{result.stderr}")
-        self.assertNotEqual(result.stderr.strip(), "", "error message missing on stderr")
-        for fragment in fragments:
-            self.assertIn(fragment, result.stderr)
-
-    def assert_python_json_format(self, text):
-        """Output must be byte-identical to Python's json.dumps of its own parse."""
-        stripped = text.rstrip("\n")
-        self.assertEqual(json.dumps(json.loads(stripped)), stripped)
 
 
 class SyntheticData(CliTestCase):
@@ -408,31 +374,5 @@ class SharedData(CliTestCase):
         self.assertGreaterEqual(len(result.stdout.splitlines()), 2)
 
 
-def main():
-    global MOCAP, DATA
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--mocap", required=True, help="path of the mocap binary")
-    parser.add_argument("--data", default=None, help="shared data directory")
-    parser.add_argument("--group", choices=["synthetic", "shared_data", "all"], default="all")
-    args, rest = parser.parse_known_args()
-    MOCAP = os.path.abspath(args.mocap)
-    DATA = os.environ.get("MOCAP_SHARED_DATA_DIR") or args.data
-    if DATA:
-        DATA = os.path.abspath(DATA)
-
-    loader = unittest.TestLoader()
-    suite = unittest.TestSuite()
-    if args.group in ("synthetic", "all"):
-        suite.addTests(loader.loadTestsFromTestCase(SyntheticData))
-    if args.group in ("shared_data", "all"):
-        suite.addTests(loader.loadTestsFromTestCase(SharedData))
-    result = unittest.TextTestRunner(verbosity=2).run(suite)
-    if not result.wasSuccessful():
-        return 1
-    if result.testsRun > 0 and len(result.skipped) == result.testsRun:
-        return 77  # everything skipped: let CTest report it as skipped
-    return 0
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(SyntheticData, SharedData))

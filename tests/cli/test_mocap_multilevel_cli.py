@@ -6,47 +6,24 @@ Run: test_mocap_multilevel_cli.py --mocap build/bin/mocap [--data ../shared/data
 The shared_data group exits 77 (CTest: skipped) when the shared data directory is absent.
 """
 
-import argparse
 import json
-import math
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
-import unittest
 
-MOCAP = None
-DATA = None
+from cli_support import DATA, CliTestCase, have_data, main, max_joint_distance, mocap_file, run
 
 
-def run(*args, timeout=300):
-    return subprocess.run([MOCAP, *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout)
-
-
-def have_data():
-    return DATA is not None and os.path.isdir(os.path.join(DATA, "mocap"))
-
-
-def max_joint_distance(a, b):
-    def d(p, q):
-        return math.sqrt(sum((x - y) ** 2 for x, y in zip(p, q)))
-    worst = d(a["root"], b["root"])
-    for bone, tip in b["tips"].items():
-        worst = max(worst, d(a["tips"][bone], tip))
-    return worst
-
-
-class MultilevelCase(unittest.TestCase):
+class MultilevelCase(CliTestCase):
     def fit(self, tolerance):
         result = run("fit", self.asf, self.amc, "--tolerance", tolerance, "--multilevel", "--json")
-        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assert_ok(result)
         return json.loads(result.stdout)
 
     def sample(self, *extra):
         result = run("sample", self.asf, self.amc, "--times", "0.1,0.4,0.8", "--json", *extra)
-        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assert_ok(result)
         return json.loads(result.stdout)["samples"]
 
     def check_fit(self, tolerance):
@@ -89,7 +66,7 @@ class MultilevelCase(unittest.TestCase):
         try:
             result = run("plot", self.asf, self.amc, "--out", out, "--multilevel",
                          "--tolerance", "0.05", "--channels", self.channel)
-            self.assertEqual(result.returncode, 0, result.stderr)
+            self.assert_ok(result)
             for name in ["multilevel_levels.csv", "multilevel_joints.csv", "multilevel_edit.csv",
                          "multilevel_loop_seam.csv", "multilevel.gnuplot"]:
                 self.assertTrue(os.path.getsize(os.path.join(out, name)) > 0, name)
@@ -135,12 +112,11 @@ class SyntheticData(MultilevelCase):
                              (["--level-weights", "1,nan"], "--level-weights"),
                              (["--levels", "0", "--level-weights", "1"], "one or the other"),
                              (["--levels", "0", "--mode", "loop"], "--mode fit")]:
-            result = run("sample", self.asf, self.amc, "--times", "0.1", *args)
-            self.assertEqual(result.returncode, 2, args)
-            self.assertIn(needle, result.stderr, args)
-        result = run("fit", self.asf, self.amc, "--tolerance", "-1", "--multilevel")
-        self.assertEqual(result.returncode, 2)
-        self.assertIn("tolerance", result.stderr)
+            with self.subTest(args=args):
+                self.assert_bad_input(run("sample", self.asf, self.amc, "--times", "0.1", *args),
+                                      needle)
+        self.assert_bad_input(run("fit", self.asf, self.amc, "--tolerance", "-1", "--multilevel"),
+                              "tolerance")
 
     def test_help_mentions_the_options(self):
         self.assertIn("--multilevel", run("fit", "--help").stdout)
@@ -152,8 +128,8 @@ class SharedData(MultilevelCase):
     def setUp(self):
         if not have_data():
             self.skipTest(f"shared test data not found at {DATA}; skipping")
-        self.asf = os.path.join(DATA, "mocap", "cmu_09", "09-run.asf")
-        self.amc = os.path.join(DATA, "mocap", "cmu_09", "09_06-run.amc")
+        self.asf = mocap_file("cmu_09/09-run.asf")
+        self.amc = mocap_file("cmu_09/09_06-run.amc")
         self.channel = "lfemur.rx"
 
     def test_fit_09_06(self):
@@ -167,30 +143,5 @@ class SharedData(MultilevelCase):
         self.check_plot()
 
 
-def main():
-    global MOCAP, DATA
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--mocap", required=True, help="path of the mocap binary")
-    parser.add_argument("--data", default=None, help="shared data directory")
-    parser.add_argument("--group", choices=["synthetic", "shared_data", "all"], default="all")
-    args, _ = parser.parse_known_args()
-    MOCAP = os.path.abspath(args.mocap)
-    DATA = os.environ.get("MOCAP_SHARED_DATA_DIR") or args.data
-    if DATA:
-        DATA = os.path.abspath(DATA)
-    loader = unittest.TestLoader()
-    suite = unittest.TestSuite()
-    if args.group in ("synthetic", "all"):
-        suite.addTests(loader.loadTestsFromTestCase(SyntheticData))
-    if args.group in ("shared_data", "all"):
-        suite.addTests(loader.loadTestsFromTestCase(SharedData))
-    result = unittest.TextTestRunner(verbosity=2).run(suite)
-    if not result.wasSuccessful():
-        return 1
-    if result.testsRun > 0 and len(result.skipped) == result.testsRun:
-        return 77
-    return 0
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(SyntheticData, SharedData))

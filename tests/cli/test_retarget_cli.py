@@ -5,34 +5,17 @@ Run: test_retarget_cli.py --mocap build/bin/mocap [--data ../shared/data] [--gro
 The shared_data group exits 77 (CTest: skipped) when the shared data directory is absent.
 """
 
-import argparse
 import json
 import os
-import subprocess
 import sys
 import tempfile
-import unittest
 
-MOCAP = None
-DATA = None
+from cli_support import DATA, CliTestCase, have_data, main, mocap_file, run
+
 MM_PER_UNIT = 25.4 / 0.45
 
 
-def run(*args, timeout=300):
-    return subprocess.run([MOCAP, *map(str, args)], capture_output=True, text=True, timeout=timeout)
-
-
-class RetargetCase(unittest.TestCase):
-    def assert_ok(self, result):
-        self.assertEqual(result.returncode, 0, f"stderr:\n{result.stderr[-2000:]}")
-
-    def assert_bad_input(self, result, *fragments):
-        self.assertEqual(result.returncode, 2, f"expected exit 2; stderr:\n{result.stderr}")
-        for fragment in fragments:
-            self.assertIn(fragment, result.stderr)
-
-
-class Synthetic(RetargetCase):
+class Synthetic(CliTestCase):
     @classmethod
     def setUpClass(cls):
         cls.tmp = tempfile.TemporaryDirectory()
@@ -101,35 +84,22 @@ class Synthetic(RetargetCase):
         self.assert_bad_input(run("retarget", self.asf, self.amc, "--leg-scale", "1e-300"))
 
 
-class SharedData(RetargetCase):
+class SharedData(CliTestCase):
+    def setUp(self):
+        if not have_data():
+            self.skipTest(f"shared test data not found at {DATA}; skipping")
+
     def test_cmu_run_and_walk_sixty_percent(self):
         for asf, amc in (("cmu_09/09-run.asf", "cmu_09/09_06-run.amc"),
                          ("cmu_02/02.asf", "cmu_02/02_01.amc")):
             with self.subTest(amc=amc):
-                result = run("retarget", os.path.join(DATA, "mocap", asf),
-                             os.path.join(DATA, "mocap", amc), "--leg-scale", "0.6", "--json")
+                result = run("retarget", mocap_file(asf), mocap_file(amc), "--leg-scale", "0.6",
+                             "--json")
                 self.assert_ok(result)
                 report = json.loads(result.stdout)
                 self.assertLess(report["max_slide_after_mm"], 1.0)
                 self.assertEqual(report["unreachable_frames"], [])
 
 
-def main():
-    global MOCAP, DATA
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--mocap", required=True)
-    parser.add_argument("--data")
-    parser.add_argument("--group", choices=("synthetic", "shared_data"), default="synthetic")
-    args, rest = parser.parse_known_args()
-    MOCAP, DATA = args.mocap, args.data
-    if args.group == "shared_data" and not (DATA and os.path.isdir(os.path.join(DATA, "mocap"))):
-        print(f"shared data not found at {DATA}; skipping")
-        return 77
-    suite = unittest.defaultTestLoader.loadTestsFromTestCase(
-        Synthetic if args.group == "synthetic" else SharedData)
-    result = unittest.TextTestRunner(verbosity=2).run(suite)
-    return 0 if result.wasSuccessful() else 1
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(Synthetic, SharedData))

@@ -2,112 +2,27 @@
 // passes) and ones that break them on purpose (the case fails, exit status 1).
 
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include <atomic>
-#include <functional>
-#include <mutex>
+#include <cstdint>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "child_process.hpp"
-#include "mocap/protocol/encode.hpp"
-#include "mocap/protocol/frame_parser.hpp"
 #include "mocap/protocol/messages.hpp"
+#include "scripted_server.hpp"
 
 namespace {
 
 using namespace mocap;
 using protocol::Message;
-
-// Like tests/clients/scripted_server.hpp, but accepts any number of connections (the suite opens
-// several per case). The handler sees every frame of every connection.
-class MultiScriptedServer {
- public:
-  using Handler = std::function<std::vector<Message>(const Message&)>;
-
-  explicit MultiScriptedServer(Handler handler) : handler_(std::move(handler)) {
-    listen_fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in address{};
-    address.sin_family = AF_INET;
-    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t length = sizeof address;
-    if (listen_fd_ < 0 || ::bind(listen_fd_, reinterpret_cast<sockaddr*>(&address), length) != 0 ||
-        ::listen(listen_fd_, 16) != 0 ||
-        ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&address), &length) != 0)
-      throw std::runtime_error("MultiScriptedServer: cannot listen on 127.0.0.1");
-    port_ = ntohs(address.sin_port);
-    acceptor_ = std::thread([this] { accept_loop(); });
-  }
-
-  ~MultiScriptedServer() {
-    stopping_ = true;
-    ::shutdown(listen_fd_, SHUT_RDWR);
-    acceptor_.join();
-    {
-      std::scoped_lock lock(mutex_);
-      for (const int fd : connections_) ::shutdown(fd, SHUT_RDWR);
-    }
-    for (auto& thread : sessions_) thread.join();
-    for (const int fd : connections_) ::close(fd);
-    ::close(listen_fd_);
-  }
-
-  std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
-
- private:
-  void accept_loop() {
-    while (!stopping_) {
-      const int fd = ::accept(listen_fd_, nullptr, nullptr);
-      if (fd < 0) return;
-      std::scoped_lock lock(mutex_);
-      connections_.push_back(fd);
-      sessions_.emplace_back([this, fd] { serve(fd); });
-    }
-  }
-
-  void serve(int fd) {
-    protocol::FrameParser parser;
-    std::vector<std::byte> chunk(65536);
-    for (;;) {
-      const ssize_t got = ::recv(fd, chunk.data(), chunk.size(), 0);
-      if (got <= 0) return;
-      std::span<const std::byte> input(chunk.data(), static_cast<std::size_t>(got));
-      while (!input.empty()) {
-        Message message;
-        const protocol::ParseResult result = parser.parse(input, message);
-        input = input.subspan(result.consumed);
-        if (result.status == protocol::ParseStatus::bad && !result.recoverable) return;
-        if (result.status != protocol::ParseStatus::complete) continue;
-        std::vector<std::byte> out;
-        {
-          std::scoped_lock lock(handler_mutex_);
-          for (const Message& reply : handler_(message)) protocol::encode(reply, out);
-        }
-        if (!out.empty() && ::send(fd, out.data(), out.size(), MSG_NOSIGNAL) < 0) return;
-      }
-    }
-  }
-
-  Handler handler_;
-  std::mutex handler_mutex_;
-  int listen_fd_ = -1;
-  std::uint16_t port_ = 0;
-  std::atomic<bool> stopping_{false};
-  std::thread acceptor_;
-  std::mutex mutex_;
-  std::vector<int> connections_;
-  std::vector<std::thread> sessions_;
-};
+using test::ScriptedServer;
 
 Message welcome(std::uint32_t id, std::uint16_t version = 1) {
   return {id, protocol::Welcome{version, protocol::kMaxPayloadSize, "scripted", {"time"}}};
 }
 
-test::CommandResult run_suite(const MultiScriptedServer& server, const std::string& cases) {
+test::CommandResult run_suite(const ScriptedServer& server, const std::string& cases) {
   return test::run_command(
       {MOCAP_CONFORMANCE_PATH, "--timeout", "2", "--case", cases, server.address()});
 }
@@ -136,7 +51,7 @@ struct HonestServer {
 
 TEST(ConformanceScripted, PassesOnAServerThatKeepsTheRules) {
   HonestServer honest;
-  MultiScriptedServer server([&](const Message& m) { return honest.answer(m); });
+  ScriptedServer server([&](const Message& m) { return honest.answer(m); });
   const auto result = run_suite(server, "time_monotonic,many_frames_one_write");
   EXPECT_EQ(result.exit_code, 0) << result.out << result.err;
   EXPECT_NE(result.out.find("PASS time_monotonic"), std::string::npos) << result.out;
@@ -147,7 +62,7 @@ TEST(ConformanceScripted, RepliesOutOfOrderAreFine) {
   // Answers in reverse order in groups of ten: SPEC 2.1 allows any order.
   HonestServer honest;
   std::vector<Message> held;
-  MultiScriptedServer server([&](const Message& m) -> std::vector<Message> {
+  ScriptedServer server([&](const Message& m) -> std::vector<Message> {
     if (std::holds_alternative<protocol::Hello>(m.body)) return honest.answer(m);
     for (Message& reply : honest.answer(m)) held.push_back(std::move(reply));
     if (held.size() < 10) return {};
@@ -160,7 +75,7 @@ TEST(ConformanceScripted, RepliesOutOfOrderAreFine) {
 }
 
 TEST(ConformanceScripted, FailsOnAWrongWelcomeVersion) {
-  MultiScriptedServer server([](const Message& m) -> std::vector<Message> {
+  ScriptedServer server([](const Message& m) -> std::vector<Message> {
     if (std::holds_alternative<protocol::Hello>(m.body)) return {welcome(m.request_id, 2)};
     return {};
   });
@@ -171,7 +86,7 @@ TEST(ConformanceScripted, FailsOnAWrongWelcomeVersion) {
 }
 
 TEST(ConformanceScripted, FailsWhenAnUnspokenVersionIsAccepted) {
-  MultiScriptedServer server([](const Message& m) -> std::vector<Message> {
+  ScriptedServer server([](const Message& m) -> std::vector<Message> {
     if (std::holds_alternative<protocol::Hello>(m.body)) return {welcome(m.request_id)};
     return {};
   });
@@ -182,7 +97,7 @@ TEST(ConformanceScripted, FailsWhenAnUnspokenVersionIsAccepted) {
 
 TEST(ConformanceScripted, FailsWhenARequestIsAnsweredTwice) {
   HonestServer honest;
-  MultiScriptedServer server([&](const Message& m) {
+  ScriptedServer server([&](const Message& m) {
     std::vector<Message> replies = honest.answer(m);
     if (std::holds_alternative<protocol::ListClips>(m.body)) replies.push_back(replies.front());
     return replies;
@@ -195,7 +110,7 @@ TEST(ConformanceScripted, FailsWhenARequestIsAnsweredTwice) {
 TEST(ConformanceScripted, FailsWhenTheServerClockGoesBackwards) {
   std::atomic<std::uint64_t> clock{1'000'000'000};
   HonestServer honest;
-  MultiScriptedServer server([&](const Message& m) -> std::vector<Message> {
+  ScriptedServer server([&](const Message& m) -> std::vector<Message> {
     if (const auto* time = std::get_if<protocol::TimeRequest>(&m.body)) {
       const std::uint64_t t = clock -= 1000;
       return {{m.request_id, protocol::TimeReply{time->client_send_ns, t, t + 10}}};
@@ -259,7 +174,7 @@ std::vector<Message> flat_pose_server(const Message& m) {
 }
 
 TEST(ConformanceScripted, FailsWhenWorldPosesDisagreeWithForwardKinematics) {
-  MultiScriptedServer server(flat_pose_server);
+  ScriptedServer server(flat_pose_server);
   const auto result = run_suite(server, "query_fk");
   EXPECT_EQ(result.exit_code, 1) << result.out << result.err;
   EXPECT_NE(result.out.find("FAIL query_fk: raw t=0.000000 bone arm: world_tips vs FK"),

@@ -1,4 +1,4 @@
-#include "json_text.hpp"
+#include "mocap/jsontext/json_text.hpp"
 
 #include <charconv>
 #include <cmath>
@@ -6,13 +6,13 @@
 #include <stdexcept>
 #include <system_error>
 
-namespace mocap::ctl {
+namespace mocap::jsontext {
 
 std::string format_double(double value) {
   if (std::isnan(value)) return "NaN";
   if (std::isinf(value)) return value > 0 ? "Infinity" : "-Infinity";
 
-  // std::to_chars gives the shortest round-trip digits; Python only differs in layout.
+  // Shortest round-trip digits in scientific form, e.g. "-1.2345e+02".
   char buffer[64];
   const auto result =
       std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::scientific);
@@ -20,6 +20,7 @@ std::string format_double(double value) {
   const std::string_view scientific(buffer, static_cast<std::size_t>(result.ptr - buffer));
 
   const std::size_t e_pos = scientific.find('e');
+  const bool negative = scientific.front() == '-';
   std::string digits;
   for (const char c : scientific.substr(0, e_pos))
     if (c >= '0' && c <= '9') digits += c;
@@ -28,10 +29,10 @@ std::string format_double(double value) {
   std::from_chars(exponent_text.data() + (exponent_text.front() == '+' ? 1 : 0),
                   exponent_text.data() + exponent_text.size(), exponent);
 
-  // repr switches to exponent notation outside 1e-4 <= |x| < 1e16.
+  // Python's repr switches to exponent notation outside 1e-4 <= |x| < 1e16.
   if (exponent < -4 || exponent >= 16) return std::string(scientific);
 
-  std::string text = scientific.front() == '-' ? "-" : "";
+  std::string text = negative ? "-" : "";
   const int digit_count = static_cast<int>(digits.size());
   if (exponent < 0) {
     text += "0.";
@@ -51,24 +52,45 @@ std::string format_double(double value) {
 
 namespace {
 
-void append_escape(std::string& out, unsigned code_unit) {
-  char buffer[8];
+void append_unicode_escape(std::string& out, unsigned code_unit) {
+  char buffer[16];
   std::snprintf(buffer, sizeof buffer, "\\u%04x", code_unit & 0xFFFFu);
   out += buffer;
 }
 
-// One UTF-8 sequence at text[i] (the protocol guarantees valid UTF-8); advances i.
+// Decodes one UTF-8 sequence at text[i]; returns the code point (U+FFFD when malformed) and
+// advances i past it.
 unsigned decode_utf8(std::string_view text, std::size_t& i) {
-  const auto lead = static_cast<unsigned char>(text[i]);
-  const std::size_t extra = lead >= 0xF0 ? 3 : lead >= 0xE0 ? 2 : lead >= 0xC0 ? 1 : 0;
-  if (extra == 0 || i + extra >= text.size()) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(text[k]); };
+  const unsigned lead = byte(i);
+  int extra = 0;
+  unsigned code = 0;
+  if (lead >= 0xF0 && lead <= 0xF4) {
+    extra = 3;
+    code = lead & 0x07u;
+  } else if (lead >= 0xE0 && lead < 0xF0) {
+    extra = 2;
+    code = lead & 0x0Fu;
+  } else if (lead >= 0xC2 && lead < 0xE0) {
+    extra = 1;
+    code = lead & 0x1Fu;
+  } else {
     ++i;
     return 0xFFFD;
   }
-  unsigned code = lead & (0x3Fu >> extra);
-  for (std::size_t k = 1; k <= extra; ++k)
-    code = (code << 6) | (static_cast<unsigned char>(text[i + k]) & 0x3Fu);
-  i += extra + 1;
+  if (i + static_cast<std::size_t>(extra) >= text.size()) {
+    ++i;
+    return 0xFFFD;
+  }
+  for (int k = 1; k <= extra; ++k) {
+    const unsigned next = byte(i + static_cast<std::size_t>(k));
+    if ((next & 0xC0u) != 0x80u) {
+      ++i;
+      return 0xFFFD;
+    }
+    code = (code << 6) | (next & 0x3Fu);
+  }
+  i += static_cast<std::size_t>(extra) + 1;
   return code;
 }
 
@@ -81,10 +103,11 @@ std::string json_quote(std::string_view text) {
     if (c >= 0x80) {
       const unsigned code = decode_utf8(text, i);
       if (code >= 0x10000) {
-        append_escape(out, 0xD800 + ((code - 0x10000) >> 10));
-        append_escape(out, 0xDC00 + ((code - 0x10000) & 0x3FFu));
+        const unsigned v = code - 0x10000;
+        append_unicode_escape(out, 0xD800 + (v >> 10));
+        append_unicode_escape(out, 0xDC00 + (v & 0x3FFu));
       } else {
-        append_escape(out, code);
+        append_unicode_escape(out, code);
       }
       continue;
     }
@@ -112,14 +135,15 @@ std::string json_quote(std::string_view text) {
         out += "\\f";
         break;
       default:
-        if (c < 0x20 || c == 0x7F)
-          append_escape(out, c);
-        else
+        if (c < 0x20 || c == 0x7F) {
+          append_unicode_escape(out, c);
+        } else {
           out += static_cast<char>(c);
+        }
     }
   }
   out += '"';
   return out;
 }
 
-}  // namespace mocap::ctl
+}  // namespace mocap::jsontext

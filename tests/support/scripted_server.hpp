@@ -1,16 +1,20 @@
 #pragma once
-// A one-connection protocol server on 127.0.0.1 driven by a test's handler, for client behaviour
-// a real mocapd never shows on demand (replies out of order, POSE frames between replies).
+// A protocol server on 127.0.0.1 driven by a test's handler, for behaviour a real mocapd never
+// shows on demand: replies out of order, POSE frames between replies, or rules broken on purpose.
+// Accepts any number of connections; the handler sees every frame of every one, one at a time.
 
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <mutex>
 #include <span>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -22,7 +26,7 @@ namespace mocap::test {
 
 class ScriptedServer {
  public:
-  // Called for every frame the client sends; returns the frames to send back (in order).
+  // Called for every frame a client sends; returns the frames to send back (in order).
   using Handler = std::function<std::vector<protocol::Message>(const protocol::Message&)>;
 
   explicit ScriptedServer(Handler handler) : handler_(std::move(handler)) {
@@ -32,19 +36,26 @@ class ScriptedServer {
     address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
     socklen_t length = sizeof address;
     if (listen_fd_ < 0 || ::bind(listen_fd_, reinterpret_cast<sockaddr*>(&address), length) != 0 ||
-        ::listen(listen_fd_, 1) != 0 ||
-        ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&address), &length) != 0)
+        ::listen(listen_fd_, 16) != 0 ||
+        ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&address), &length) != 0) {
+      if (listen_fd_ >= 0) ::close(listen_fd_);
       throw std::runtime_error("ScriptedServer: cannot listen on 127.0.0.1");
+    }
     port_ = ntohs(address.sin_port);
-    thread_ = std::thread([this] { serve(); });
+    acceptor_ = std::thread([this] { accept_loop(); });
   }
+
+  ScriptedServer(const ScriptedServer&) = delete;
+  ScriptedServer& operator=(const ScriptedServer&) = delete;
 
   ~ScriptedServer() {
     ::shutdown(listen_fd_, SHUT_RDWR);
-    if (connection_fd_ >= 0) ::shutdown(connection_fd_, SHUT_RDWR);
-    thread_.join();
+    acceptor_.join();
+    // The acceptor is gone, so the lists no longer change.
+    for (const int fd : connections_) ::shutdown(fd, SHUT_RDWR);
+    for (std::thread& session : sessions_) session.join();
+    for (const int fd : connections_) ::close(fd);
     ::close(listen_fd_);
-    if (connection_fd_ >= 0) ::close(connection_fd_);
   }
 
   std::uint16_t port() const noexcept { return port_; }
@@ -58,33 +69,46 @@ class ScriptedServer {
   }
 
  private:
-  void serve() {
-    connection_fd_ = ::accept(listen_fd_, nullptr, nullptr);
-    if (connection_fd_ < 0) return;
+  void accept_loop() {
+    for (;;) {
+      const int fd = ::accept(listen_fd_, nullptr, nullptr);
+      if (fd < 0) return;  // shut down by the destructor
+      connections_.push_back(fd);
+      sessions_.emplace_back([this, fd] { serve(fd); });
+    }
+  }
+
+  void serve(int fd) {
     protocol::FrameParser parser;
-    std::vector<std::byte> chunk(4096);
-    while (true) {
-      const ssize_t got = ::recv(connection_fd_, chunk.data(), chunk.size(), 0);
+    std::vector<std::byte> chunk(65536);
+    for (;;) {
+      const ssize_t got = ::recv(fd, chunk.data(), chunk.size(), 0);
       if (got <= 0) return;
       std::span<const std::byte> input(chunk.data(), static_cast<std::size_t>(got));
       while (!input.empty()) {
         protocol::Message message;
         const protocol::ParseResult result = parser.parse(input, message);
         input = input.subspan(result.consumed);
+        if (result.status == protocol::ParseStatus::bad && !result.recoverable) return;
         if (result.status != protocol::ParseStatus::complete) continue;
         std::vector<std::byte> out;
-        for (const protocol::Message& reply : handler_(message)) protocol::encode(reply, out);
-        if (!out.empty() && ::send(connection_fd_, out.data(), out.size(), MSG_NOSIGNAL) < 0)
-          return;
+        {
+          const std::scoped_lock lock(handler_mutex_);
+          for (const protocol::Message& reply : handler_(message)) protocol::encode(reply, out);
+        }
+        if (!out.empty() && ::send(fd, out.data(), out.size(), MSG_NOSIGNAL) < 0) return;
       }
     }
   }
 
   Handler handler_;
+  std::mutex handler_mutex_;
   int listen_fd_ = -1;
-  std::atomic<int> connection_fd_{-1};
   std::uint16_t port_ = 0;
-  std::thread thread_;
+  std::thread acceptor_;
+  // Written only by the acceptor thread, read by the destructor after joining it.
+  std::vector<int> connections_;
+  std::vector<std::thread> sessions_;
 };
 
 }  // namespace mocap::test
