@@ -50,6 +50,11 @@ void print_json(const motion::LoopReport& report) {
   write_seam(json, report, [](const motion::SeamJump& jump) { return jump.raw_median; });
   json.key("seam_naive_cut");
   write_seam(json, report, [](const motion::SeamJump& jump) { return jump.naive_cut; });
+  // Beyond the documented contract: what the seam cross-fade absorbs and over how long.
+  json.key("seam_heading_yaw_deg").value(report.seam_heading_yaw_deg);
+  json.key("seam_blend_s").begin_array();
+  json.value(report.seam_blend_before_s).value(report.seam_blend_after_s);
+  json.end_array();
   json.end_object();
   std::cout << json.str() << '\n';
 }
@@ -67,7 +72,14 @@ void print_text(const LoopOptions& options, const motion::LoopReport& report) {
       << "stride per cycle: " << format_double(report.stride.x) << ' '
       << format_double(report.stride.y) << ' ' << format_double(report.stride.z)
       << " units, yaw per cycle " << format_double(report.yaw_per_cycle_deg) << " deg"
-      << (report.turning ? " (walks a circle)" : "") << '\n'
+      << (report.turning ? " (walks a circle)" : "") << " (heading at B - A "
+      << format_double(report.seam_heading_yaw_deg) << " deg)\n"
+      << "seam: "
+      << (report.seam_crossfade
+              ? "cross-faded " + format_double(report.seam_blend_before_s) + " s before, " +
+                    format_double(report.seam_blend_after_s) + " s after"
+              : std::string("mismatch spread over the cycle"))
+      << '\n'
       << "control points: " << report.control_points << '\n'
       << "seam jumps (max over root and bone tips):\n";
   jump_row("position", report.position, "units");

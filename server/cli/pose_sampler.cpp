@@ -12,20 +12,32 @@ namespace mocap::cli {
 
 namespace {
 
+// Runs a dof sample job (RawDofSampleJob, FittedDofSampleJob, LoopDofSampleJob) into `out`.
+template <typename Job, typename Clip>
+std::span<const double> run_dof_job(const Clip& clip, double time, std::vector<double>& out) {
+  const Job job{.clip = &clip, .time = time, .output = out};
+  if (!job.Run()) throw std::runtime_error("channel sample job rejected its inputs");
+  return out;
+}
+
 // Frames as recorded, blended between neighbours (RawClip).
 class RawPoseSampler final : public PoseSampler {
  public:
   explicit RawPoseSampler(const LoadedClip& clip)
-      : clip_(*clip.raw), evaluator_(*clip.skeleton.skeleton) {}
+      : clip_(*clip.raw), evaluator_(*clip.skeleton.skeleton), channels_(clip_.channel_count()) {}
   double begin_time() const override { return 0.0; }
   double end_time() const override { return clip_.duration(); }
   std::span<const motion::WorldPose> sample(double time) override {
     return evaluator_.from_clip(clip_, time);
   }
+  std::span<const double> channels(double time) override {
+    return run_dof_job<motion::RawDofSampleJob>(clip_, time, channels_);
+  }
 
  private:
   const motion::RawClip& clip_;
   PoseEvaluator evaluator_;
+  std::vector<double> channels_;
 };
 
 // World poses from the local poses a sample job of a fitted or looped clip writes.
@@ -58,32 +70,45 @@ class JobPoseEvaluator {
 class FittedPoseSampler final : public PoseSampler {
  public:
   explicit FittedPoseSampler(motion::FittedClip fitted)
-      : fitted_(std::move(fitted)), evaluator_(fitted_.skeleton()) {}
+      : fitted_(std::move(fitted)),
+        evaluator_(fitted_.skeleton()),
+        channels_(fitted_.skeleton().channel_count()) {}
   double begin_time() const override { return 0.0; }
   double end_time() const override { return fitted_.duration(); }
   std::span<const motion::WorldPose> sample(double time) override {
     return evaluator_.run<motion::FittedSampleJob>(fitted_, time);
   }
+  std::span<const double> channels(double time) override {
+    return run_dof_job<motion::FittedDofSampleJob>(fitted_, time, channels_);
+  }
 
  private:
   motion::FittedClip fitted_;
   JobPoseEvaluator evaluator_;
+  std::vector<double> channels_;
 };
 
 // A seamless travelling loop: t = 0 is the start of the cycle, any later time is valid.
 class LoopPoseSampler final : public PoseSampler {
  public:
   explicit LoopPoseSampler(motion::LoopClip loop)
-      : loop_(std::move(loop)), evaluator_(loop_.skeleton()) {}
+      : loop_(std::move(loop)),
+        evaluator_(loop_.skeleton()),
+        channels_(loop_.skeleton().channel_count()) {}
   double begin_time() const override { return 0.0; }
   double end_time() const override { return std::numeric_limits<double>::infinity(); }
   std::span<const motion::WorldPose> sample(double time) override {
     return evaluator_.run<motion::LoopSampleJob>(loop_, time);
   }
+  // The root's channels accumulate: translation along the path, ry with the heading.
+  std::span<const double> channels(double time) override {
+    return run_dof_job<motion::LoopDofSampleJob>(loop_, time, channels_);
+  }
 
  private:
   motion::LoopClip loop_;
   JobPoseEvaluator evaluator_;
+  std::vector<double> channels_;
 };
 
 std::unique_ptr<PoseSampler> make_raw(const LoadedClip& clip, const SampleSettings& settings) {
@@ -107,6 +132,10 @@ std::unique_ptr<PoseSampler> make_loop(const LoadedClip& clip, const SampleSetti
 }
 
 }  // namespace
+
+std::span<const double> PoseSampler::channels(double /*time*/) {
+  throw UsageError("--kind dof_values is not available here (raw, fit and loop modes have it)");
+}
 
 const std::vector<SampleMode>& sample_modes() {
   static const std::vector<SampleMode> modes{

@@ -22,6 +22,9 @@ class PoseSampler {
   virtual double end_time() const = 0;
   // World pose at `time` (within [begin_time, end_time]); valid until the next call.
   virtual std::span<const motion::WorldPose> sample(double time) = 0;
+  // Channel values at `time` (Skeleton::channel_dofs layout, AMC units), the dof_values pose
+  // kind; valid until the next call. UsageError for modes without a channel sampler.
+  virtual std::span<const double> channels(double time);
 };
 
 // Options some modes need: fit (tolerance, required) and loop (window, optional tolerance).

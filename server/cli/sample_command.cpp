@@ -4,9 +4,11 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "channel_names.hpp"
 #include "clip_loading.hpp"
 #include "command.hpp"
 #include "json_writer.hpp"
@@ -27,11 +29,47 @@ struct SampleOptions {
   SampleSettings settings;
   double fps = 120.0;
   std::string times;
+  std::string kind = "tips";  // tips | dof_values
   bool json = false;
   std::string retarget;       // target ASF; empty: play on the motion's own skeleton
   std::string levels;         // --levels 0-2
   std::string level_weights;  // --level-weights 1,1,0.5
 };
+
+// --kind dof_values: {"channels": ["root.tx", ...], "samples": [{"time": t, "values": [...]}]}
+// in the AMC frame layout and units, or one "bone.dof value" line per channel.
+void print_channels(const motion::Skeleton& skeleton, const std::vector<double>& times,
+                    PoseSampler& sampler, bool as_json) {
+  const std::vector<ChannelName> names = channel_names(skeleton);
+  if (as_json) {
+    JsonWriter json;
+    json.begin_object();
+    json.key("channels").begin_array();
+    for (const ChannelName& name : names) json.value(name.label());
+    json.end_array();
+    json.key("samples").begin_array();
+    for (const double t : times) {
+      json.begin_object();
+      json.key("time").value(t);
+      json.key("values").begin_array();
+      for (const double value : sampler.channels(t)) json.value(value);
+      json.end_array();
+      json.end_object();
+    }
+    json.end_array();
+    json.end_object();
+    std::cout << json.str() << '\n';
+    return;
+  }
+  std::string out;
+  for (const double t : times) {
+    out += "time " + format_double(t) + "\n";
+    const std::span<const double> values = sampler.channels(t);
+    for (std::size_t c = 0; c < names.size(); ++c)
+      out += "  " + names[c].label() + " " + format_double(values[c]) + "\n";
+  }
+  std::cout << out;
+}
 
 int run_sample(const SampleOptions& options) {
   // Cheap checks first: fit and loop modes build their clip in make_pose_sampler.
@@ -43,6 +81,8 @@ int run_sample(const SampleOptions& options) {
         "--levels/--level-weights: band-limited motion comes from the multilevel "
         "fit of the clip; use --mode fit (or raw, the default), not " +
         options.mode);
+  if (level_weights && options.kind == "dof_values")
+    throw UsageError("--kind dof_values: --levels/--level-weights sample world poses only");
   const LoadedClip loaded = load_clip(options.asf_path, options.amc_path, options.fps);
   std::optional<RetargetedClip> retargeted;
   if (!options.retarget.empty())
@@ -65,6 +105,10 @@ int run_sample(const SampleOptions& options) {
                        " fps");
   }
 
+  if (options.kind == "dof_values") {
+    print_channels(*clip.skeleton.skeleton, times, *sampler, options.json);
+    return kExitOk;
+  }
   const motion::AsfSkeleton& asf = clip.skeleton.asf;
   const std::vector<int> tips = breadth_first_bones(asf);
   if (options.json) {
@@ -86,14 +130,7 @@ int run_sample(const SampleOptions& options) {
 
   std::string out;
   for (const double t : times) {
-    const auto world = sampler->sample(t);
-    const auto point = [](const glm::dvec3& p) {
-      return format_double(p.x) + " " + format_double(p.y) + " " + format_double(p.z);
-    };
-    out += "time " + format_double(t) + "\n  root " + point(world[0].origin) + "\n";
-    for (const int b : tips)
-      out += "  " + asf.bones[static_cast<std::size_t>(b)].name + " " +
-             point(world[static_cast<std::size_t>(b)].tip) + "\n";
+    out += "time " + format_double(t) + "\n" + root_and_tips_text(asf, tips, sampler->sample(t));
   }
   std::cout << out;
   return kExitOk;
@@ -121,6 +158,12 @@ Command add_sample_command(CLI::App& parent) {
   app->add_option("--fps", options->fps, "Frame rate of the AMC (frame i is at i / fps)")
       ->capture_default_str();
   app->add_option("--times", options->times, "Comma-separated times in seconds")->required();
+  app->add_option("--kind", options->kind,
+                  "What to print: tips = root and bone-tip world positions; dof_values = the "
+                  "channels in AMC order and units (loop: the root's translation and ry "
+                  "accumulate over cycles)")
+      ->check(CLI::IsMember({"tips", "dof_values"}))
+      ->capture_default_str();
   app->add_option("--retarget", options->retarget,
                   "Play the motion on this ASF skeleton (same bones, other lengths) without foot "
                   "skate, as `mocap retarget` does");

@@ -5,52 +5,24 @@ Run: test_mocap_fit_cli.py --mocap build/bin/mocap [--data ../shared/data] [--gr
 The shared_data group exits 77 (CTest: skipped) when the shared data directory is absent.
 """
 
-import argparse
 import json
 import math
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
-import unittest
 
-MOCAP = None
-DATA = None
+from cli_support import (DATA, CliTestCase, distance, have_data, main, max_joint_distance,
+                         mocap_file, run)
 
 FIT_KEYS = ["tolerance", "max_error", "rms_error", "control_points", "raw_values", "bytes",
             "raw_bytes", "channels"]
 CHANNEL_KEYS = ["bone", "dof", "control_points", "max_error"]
 LOOP_KEYS = ["start_frame", "end_frame", "period_s", "stride", "yaw_per_cycle_deg", "score",
-             "seam", "seam_raw_median", "seam_naive_cut"]
+             "seam", "seam_raw_median", "seam_naive_cut", "seam_heading_yaw_deg", "seam_blend_s"]
 SEAM_KEYS = ["position", "velocity", "acceleration"]
 FIT_PNGS = ["fit_channels.png", "fit_error.png"]
 LOOP_PNGS = ["loop_path.png", "loop_feet.png", "loop_seam.png"]
-
-
-def run(*args, timeout=300, env=None):
-    return subprocess.run([MOCAP, *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout, env=env)
-
-
-def have_data():
-    return DATA is not None and os.path.isdir(os.path.join(DATA, "mocap"))
-
-
-def mocap_file(relative):
-    return os.path.join(DATA, "mocap", relative)
-
-
-def distance(a, b):
-    return math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b)))
-
-
-def max_joint_distance(a, b):
-    """Largest Euclidean distance over the root and every tip of two poses."""
-    worst = distance(a["root"], b["root"])
-    for bone, tip in b["tips"].items():
-        worst = max(worst, distance(a["tips"][bone], tip))
-    return worst
 
 
 def read_csv(path):
@@ -60,19 +32,8 @@ def read_csv(path):
     return header, [line.split(",") for line in lines[1:]]
 
 
-class FitLoopTestCase(unittest.TestCase):
+class FitLoopTestCase(CliTestCase):
     """Checks shared by the synthetic and the real clips."""
-
-    def assert_ok(self, result):
-        self.assertEqual(result.returncode, 0,
-                         f"stdout:\n{result.stdout[-2000:]}\nstderr:\n{result.stderr[-2000:]}")
-
-    def assert_bad_input(self, result, *fragments):
-        self.assertEqual(result.returncode, 2,
-                         f"expected exit 2; stdout:\n{result.stdout[-500:]}\nstderr:\n{result.stderr}")
-        self.assertNotEqual(result.stderr.strip(), "", "error message missing on stderr")
-        for fragment in fragments:
-            self.assertIn(fragment, result.stderr)
 
     def json_of(self, result):
         self.assert_ok(result)
@@ -146,6 +107,11 @@ class FitLoopTestCase(unittest.TestCase):
             self.assertEqual(list(report[key]), SEAM_KEYS)
             for value in report[key].values():
                 self.assertTrue(math.isfinite(value) and value >= 0.0, f"{key}: {value}")
+        self.assertTrue(math.isfinite(report["seam_heading_yaw_deg"]))
+        self.assertEqual(len(report["seam_blend_s"]), 2)
+        for value in report["seam_blend_s"]:
+            self.assertGreaterEqual(value, 0.0)
+        self.assertLessEqual(sum(report["seam_blend_s"]), report["period_s"] + 1e-12)
         return report
 
     def loop_roots(self, asf, amc, window, times):
@@ -292,13 +258,118 @@ class SyntheticData(FitLoopTestCase):
         self.json_of(result)
 
     def test_sample_loop_starts_at_the_window_start(self):
-        report = self.check_loop(self.asf, self.amc, "20:130")
-        fk = self.json_of(run("fk", self.asf, self.amc, "--frames", "20", "--json"))
-        sample = self.json_of(run("sample", self.asf, self.amc, "--mode", "loop", "--loop",
-                                  "20:130", "--times", "0", "--json"))["samples"][0]
-        # The seam mismatch is spread over the cycle; frame A itself stays close.
-        self.assertLess(max_joint_distance(sample, fk["frames"][0]), 0.5)
-        self.assertEqual(report["start_frame"], 20)
+        """t = 0 is the cycle start: the seam pose, the cross-fade of frame A with frame B.
+
+        The loop plays L(k) = (1 - beta(k)) q(B + k) + beta(k) q(A + k) around the seam
+        (docs/looping.md), so at t = 0 each joint is (1 - beta(0)) of its A/B mismatch from
+        frame A, and one period later beta(0) of it from frame B, where the mismatch M_j is
+        frame B's joint minus frame A's carried onto B's root placement by the cycle's turn.
+        """
+        a, b = 20, 130
+        report = self.check_loop(self.asf, self.amc, f"{a}:{b}")
+        self.assertEqual((report["start_frame"], report["end_frame"]), (a, b))
+        period = report["period_s"]
+        fk = self.json_of(run("fk", self.asf, self.amc, "--frames", f"{a},{b}", "--json"))
+        frame_a, frame_b = fk["frames"]
+        samples = self.json_of(run("sample", self.asf, self.amc, "--mode", "loop", "--loop",
+                                   f"{a}:{b}", "--times", f"0,{period!r}", "--json"))["samples"]
+        before, after = (s * 120 for s in report["seam_blend_s"])
+        u = before / (before + after)
+        beta = u * u * u * (10 - 15 * u + 6 * u * u)  # the quintic smoothstep at the seam
+        yaw = math.radians(report["yaw_per_cycle_deg"])
+
+        def carried(p):  # frame A's placement onto frame B's: the cycle's rigid step
+            ra, rb = frame_a["root"], frame_b["root"]
+            dx, dz = p[0] - ra[0], p[2] - ra[2]
+            return [rb[0] + dx * math.cos(yaw) + dz * math.sin(yaw), p[1],
+                    rb[2] - dx * math.sin(yaw) + dz * math.cos(yaw)]
+
+        # 1.25: the blend is linear in channels, not in world space; 0.25 units: the curve
+        # fit's reach at the default tolerances (test_loop_fidelity.cpp bounds both exactly).
+        fit = 0.25
+        joints = ["root"] + list(frame_a["tips"])
+        def joint(pose, name):
+            return pose["root"] if name == "root" else pose["tips"][name]
+        worst_a = 0.0
+        for name in joints:
+            mismatch = distance(joint(frame_b, name), carried(joint(frame_a, name)))
+            from_a = distance(joint(samples[0], name), joint(frame_a, name))
+            from_b = distance(joint(samples[1], name), joint(frame_b, name))
+            self.assertLessEqual(from_a, 1.25 * (1 - beta) * mismatch + fit, name)
+            self.assertLessEqual(from_b, 1.25 * beta * mismatch + fit, name)
+            worst_a = max(worst_a, from_a)
+        # A blend indeed (this window's mismatch is several units), not frame A itself.
+        self.assertGreater(worst_a, 1.0)
+
+    def amc_frame(self, number):
+        """{bone: [values]} of the frame labelled `number` (the synthetic file starts at 1)."""
+        with open(self.amc) as f:
+            lines = f.read().splitlines()
+        start = lines.index(str(number)) + 1
+        frame = {}
+        for line in lines[start:]:
+            fields = line.split()
+            if len(fields) == 1 and fields[0].isdigit():
+                break
+            frame[fields[0]] = [float(v) for v in fields[1:]]
+        return frame
+
+    def dof_values(self, mode_args, times):
+        result = run("sample", self.asf, self.amc, *mode_args, "--kind", "dof_values",
+                     "--times", ",".join(repr(t) for t in times), "--json")
+        sampled = self.json_of(result)
+        self.assertEqual(list(sampled), ["channels", "samples"])
+        channels, _ = self.skeleton_channels(self.asf, self.amc)
+        self.assertEqual(sampled["channels"], [f"{bone}.{dof}" for bone, dof in channels])
+        self.assertEqual([s["time"] for s in sampled["samples"]], times)
+        return sampled["channels"], [s["values"] for s in sampled["samples"]]
+
+    def test_sample_dof_values_raw_are_the_amc_frames(self):
+        names, values = self.dof_values(["--mode", "raw"], [0.0, 17 / 120])
+        for frame_values, label in zip(values, (1, 18)):
+            frame = self.amc_frame(label)
+            by_bone = {}
+            for name, value in zip(names, frame_values):
+                by_bone.setdefault(name.split(".")[0], []).append(value)
+            self.assertEqual(set(by_bone), set(frame))
+            for bone, expected in frame.items():
+                for got, want in zip(by_bone[bone], expected):
+                    self.assertAlmostEqual(got, want, delta=1e-9, msg=f"frame {label} {bone}")
+
+    def test_sample_dof_values_loop_repeat_and_the_root_travels(self):
+        report = self.check_loop(self.asf, self.amc, "auto")
+        period = report["period_s"]
+        names, values = self.dof_values(["--mode", "loop", "--loop", "auto"],
+                                        [0.0, period, 10 * period, 0.3 * period])
+        index = {name: i for i, name in enumerate(names)}
+        start = values[0]
+        for k, later in ((1, values[1]), (10, values[2])):
+            # Every non-root channel repeats each cycle...
+            for name, i in index.items():
+                if not name.startswith("root."):
+                    self.assertAlmostEqual(later[i], start[i], delta=1e-6, msg=f"{name} cycle {k}")
+            # ... the root's translation advances by the stride, turned by the yaw per cycle
+            # after each cycle, and its height repeats; ry turns by the yaw per cycle.
+            yaw = math.radians(report["yaw_per_cycle_deg"])
+            sx, _, sz = report["stride"]
+            expected = [0.0, 0.0, 0.0]
+            for m in range(k):
+                expected[0] += sx * math.cos(m * yaw) + sz * math.sin(m * yaw)
+                expected[2] += -sx * math.sin(m * yaw) + sz * math.cos(m * yaw)
+            for axis, dof in enumerate(("tx", "ty", "tz")):
+                self.assertAlmostEqual(later[index["root." + dof]] - start[index["root." + dof]],
+                                       expected[axis], delta=1e-6 * k, msg=f"{dof} cycle {k}")
+            self.assertAlmostEqual(later[index["root.ry"]] - start[index["root.ry"]],
+                                   k * report["yaw_per_cycle_deg"], delta=0.5)
+        # Mid-cycle is a different pose.
+        self.assertGreater(max(abs(a - b) for a, b in zip(values[3], start)), 1.0)
+
+    def test_sample_dof_values_bad_input(self):
+        base = ["sample", self.asf, self.amc, "--times", "0"]
+        self.assert_bad_input(run(*base, "--kind", "world"), "--kind")
+        self.assert_bad_input(run(*base, "--kind", "dof_values", "--levels", "0-1"), "--kind")
+        self.assert_bad_input(run(*base, "--mode", "loop", "--loop", "0:5", "--kind",
+                                  "dof_values"), "5")
 
     def test_fit_bad_input(self):
         for tolerance in ("0", "-1", "nan", "inf"):
@@ -427,31 +498,5 @@ class SharedData(FitLoopTestCase):
                         "--cycles", "4")
 
 
-def main():
-    global MOCAP, DATA
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--mocap", required=True, help="path of the mocap binary")
-    parser.add_argument("--data", default=None, help="shared data directory")
-    parser.add_argument("--group", choices=["synthetic", "shared_data", "all"], default="all")
-    args, rest = parser.parse_known_args()
-    MOCAP = os.path.abspath(args.mocap)
-    DATA = os.environ.get("MOCAP_SHARED_DATA_DIR") or args.data
-    if DATA:
-        DATA = os.path.abspath(DATA)
-
-    loader = unittest.TestLoader()
-    suite = unittest.TestSuite()
-    if args.group in ("synthetic", "all"):
-        suite.addTests(loader.loadTestsFromTestCase(SyntheticData))
-    if args.group in ("shared_data", "all"):
-        suite.addTests(loader.loadTestsFromTestCase(SharedData))
-    result = unittest.TextTestRunner(verbosity=2).run(suite)
-    if not result.wasSuccessful():
-        return 1
-    if result.testsRun > 0 and len(result.skipped) == result.testsRun:
-        return 77  # everything skipped: let CTest report it as skipped
-    return 0
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(SyntheticData, SharedData))

@@ -5,5 +5,6 @@ mocap_add_gtest(mocap_motion_fk_tests ${CMAKE_CURRENT_SOURCE_DIR}/fk mocap::moti
 mocap_add_gtest(mocap_motion_spline_tests ${CMAKE_CURRENT_SOURCE_DIR}/spline mocap::motion)
 mocap_add_gtest(mocap_motion_synth_tests ${CMAKE_CURRENT_SOURCE_DIR}/synth mocap::motion)
 mocap_add_gtest(mocap_motion_fitclip_tests ${CMAKE_CURRENT_SOURCE_DIR}/fitclip mocap::motion)
+mocap_add_gtest(mocap_motion_loop_tests ${CMAKE_CURRENT_SOURCE_DIR}/loop mocap::motion)
 mocap_add_gtest(mocap_motion_multilevel_tests ${CMAKE_CURRENT_SOURCE_DIR}/multilevel mocap::motion)
 mocap_add_gtest(mocap_motion_retarget_tests ${CMAKE_CURRENT_SOURCE_DIR}/retarget mocap::motion)

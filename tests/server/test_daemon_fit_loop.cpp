@@ -186,6 +186,28 @@ TEST_F(DaemonFitLoop, LoopRootAdvancesOneStridePerCycle) {
   }
 }
 
+TEST_F(DaemonFitLoop, LoopDofValuesMatchTheLoopSampler) {
+  const FittedDemo demo;
+  const motion::LoopClip loop =
+      motion::build_loop_clip(demo.skeleton, demo.raw, motion::LoopSettings{});
+  Client client(tcp());
+  client.handshake();
+  protocol::Query query;
+  query.clip = "demo";
+  query.mode = protocol::QueryMode::loop;
+  query.kind = protocol::PoseKind::dof_values;
+  query.times = {0.0, 0.37, 9.5};  // 9.5 s: many cycles past the clip's end
+  client.send(3, query);
+  const protocol::Poses dofs = expect_poses(client.expect_reply(3));
+  std::vector<double> channels(demo.skeleton.channel_count());
+  ASSERT_EQ(dofs.values.size(), channels.size() * query.times.size());
+  for (std::size_t i = 0; i < query.times.size(); ++i) {
+    ASSERT_TRUE((motion::LoopDofSampleJob{&loop, query.times[i], channels}.Run()));
+    for (std::size_t c = 0; c < channels.size(); ++c)
+      EXPECT_NEAR(dofs.values[i * channels.size() + c], channels[c], 1e-6) << i << " " << c;
+  }
+}
+
 TEST_F(DaemonFitLoop, LoopSubscriptionRunsPastTheClipEnd) {
   Client client(tcp());
   client.handshake();

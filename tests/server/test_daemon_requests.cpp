@@ -248,9 +248,8 @@ TEST_F(DaemonRequests, InvalidQueriesAreAnsweredWithNamedErrors) {
   query.mode = protocol::QueryMode::loop;
   query.kind = protocol::PoseKind::dof_values;
   client.send(22, query);
-  error = expect_error(client.expect_reply(22));
-  EXPECT_EQ(error.code, ErrorCode::unsupported);
-  EXPECT_NE(error.text.find("QUERY.kind"), std::string::npos) << error.text;
+  // Served (LoopDofSampleJob); SPEC.md lets a server refuse it, mocapd does not.
+  EXPECT_TRUE(std::holds_alternative<protocol::Poses>(client.expect_reply(22).body));
 
   query.mode = protocol::QueryMode::raw;
   query.clip = "nope";

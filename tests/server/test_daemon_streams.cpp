@@ -162,12 +162,6 @@ TEST_F(DaemonStreams, SubscribeRejectsBadArguments) {
   EXPECT_EQ(error.code, ErrorCode::invalid_argument);
   EXPECT_NE(error.text.find("SUBSCRIBE.bones[1]"), std::string::npos) << error.text;
   request.bones = {};
-  request.mode = protocol::QueryMode::loop;  // the loop has no per-channel sampler
-  request.kind = protocol::PoseKind::dof_values;
-  client.send(11, request);
-  error = error_of(client.expect_reply(11));
-  EXPECT_EQ(error.code, ErrorCode::unsupported);
-  EXPECT_NE(error.text.find("SUBSCRIBE.kind"), std::string::npos) << error.text;
   request.kind = protocol::PoseKind::world_tips;
   request.mode = protocol::QueryMode::raw;
   request.rate_hz = 1e6;

@@ -13,8 +13,11 @@
 
 #include "channel_pose.hpp"
 #include "heading_frame.hpp"
+#include "loop_measure.hpp"
+#include "loop_yaw.hpp"
 #include "mocap/motion/angle_unwrap.hpp"
 #include "mocap/motion/angles.hpp"
+#include "mocap/motion/loop_seam.hpp"
 #include "mocap/motion/periodic_fit.hpp"
 
 namespace mocap::motion {
@@ -48,35 +51,13 @@ double median(std::vector<double> values) {
   return *middle;
 }
 
-struct Jumps {
-  double position = 0.0;
-  double velocity = 0.0;
-  double acceleration = 0.0;
-};
+using Jumps = detail::Changes;
 
-// p[0..4] are the joint sets at seam - 2 .. seam + 2 frames.
 Jumps seam_jumps(const std::vector<glm::dvec3> (&p)[5], double dt) {
-  Jumps jumps;
-  for (std::size_t j = 0; j < p[2].size(); ++j) {
-    const glm::dvec3 step_after = p[3][j] - p[2][j];
-    const glm::dvec3 step_before = p[2][j] - p[1][j];
-    const glm::dvec3 curve_after = p[4][j] - 2.0 * p[3][j] + p[2][j];
-    const glm::dvec3 curve_before = p[2][j] - 2.0 * p[1][j] + p[0][j];
-    jumps.position = std::max(jumps.position, glm::length(step_after));
-    jumps.velocity = std::max(jumps.velocity, glm::length(step_after - step_before) / dt);
-    jumps.acceleration =
-        std::max(jumps.acceleration, glm::length(curve_after - curve_before) / (dt * dt));
-  }
-  return jumps;
+  return detail::joint_changes(p, dt);
 }
 
-void world_joints(const Skeleton& skeleton, std::span<const LocalPose> local,
-                  std::vector<WorldPose>& world, std::vector<glm::dvec3>& joints) {
-  LocalToWorldJob{&skeleton, local, world}.Run();
-  joints.resize(world.size() + 1);
-  joints[0] = world[0].origin;
-  for (std::size_t b = 0; b < world.size(); ++b) joints[b + 1] = world[b].tip;
-}
+using detail::world_joints;
 
 }  // namespace
 
@@ -111,7 +92,6 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
       score_loop_window(skeleton, clip, window.start_frame, window.end_frame, settings.search);
   const std::size_t a = scored.start_frame;
   const std::size_t b = scored.end_frame;
-  const std::size_t samples = b - a + 1;
   const double dt = 1.0 / clip.fps();
   const double period = static_cast<double>(b - a) * dt;
   const AngleUnit unit = clip.angle_unit();
@@ -119,11 +99,24 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
   LoopClip loop(skeleton, unit);
   loop.period_ = period;
 
-  // Root placement over the window.
+  // Root placement over the window and the blend margins around it: sample i is frame
+  // a - before + i, so frame A is sample `before` and frame B sample `before + n`.
+  const std::size_t n = b - a;
+  const double wanted_frames = std::round(settings.search.seam_blend_seconds * clip.fps());
+  const SeamBlendSpan blend =
+      choose_seam_blend(a, b, clip.frame_count(), static_cast<std::size_t>(wanted_frames));
+  // Too little recorded motion around the seam to cross-fade over: close the window by
+  // spreading the end mismatch instead (values and end slopes).
+  const bool crossfade = blend.width() >= kMinSeamBlendFrames;
+  const SeamBlendSpan used = crossfade ? blend : SeamBlendSpan{};
+  const std::size_t first = a - used.before;
+  const std::size_t samples = n + 1 + used.width();
+  const std::size_t ia = used.before;
+  const std::size_t ib = used.before + n;
   std::vector<double> heading(samples), swing_x(samples), swing_z(samples), height(samples);
   std::vector<Complex> position(samples);
   for (std::size_t i = 0; i < samples; ++i) {
-    const LocalPose& root = clip.frame_pose(a + i)[0];
+    const LocalPose& root = clip.frame_pose(first + i)[0];
     const detail::HeadingSplit split = detail::split_heading(root.rotation);
     heading[i] = split.heading;
     swing_x[i] = split.swing_x;
@@ -132,10 +125,25 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
     position[i] = horizontal(root.translation);
   }
   unwrap_angles_in_place(heading, 2.0 * std::numbers::pi);
-  const double psi0 = heading.front();
-  const double yaw = heading.back() - psi0;
+  const double psi0 = heading[ia];
+
+  // World joints of every frame: the yaw estimate, the clip's median changes and the naive cut.
+  const std::size_t frames = clip.frame_count();
+  std::vector<WorldPose> world(skeleton.bone_count());
+  std::vector<std::vector<glm::dvec3>> raw(frames);
+  std::vector<glm::dvec3> roots(frames);
+  std::vector<double> clip_heading(frames);
+  for (std::size_t f = 0; f < frames; ++f) {
+    world_joints(skeleton, clip.frame_pose(f), world, raw[f]);
+    roots[f] = raw[f][0];
+    clip_heading[f] = detail::split_heading(world[0].rotation).heading;
+  }
+  unwrap_angles_in_place(clip_heading, 2.0 * std::numbers::pi);
+  const detail::CycleYaw cycle_yaw =
+      detail::estimate_cycle_yaw(roots, clip_heading, detail::body_size(raw), a, b);
+  const double yaw = cycle_yaw.yaw;
   const Complex unturn = std::polar(1.0, -psi0);
-  const Complex stride = unturn * (position.back() - position.front());
+  const Complex stride = unturn * (position[ib] - position[ia]);
   const bool turning = std::abs(yaw) >= kStraightBelowRadians;
   const Complex centre = turning ? stride / (1.0 - std::polar(1.0, yaw)) : Complex(0.0, 0.0);
   loop.start_position_ = clip.frame_pose(a)[0].translation;
@@ -147,19 +155,23 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
   loop.centre_re_ = centre.real();
   loop.centre_im_ = centre.imag();
 
+  // The periodic parts, defined at every sample time t (negative before A, past T after B):
+  // for a cyclic motion q(t + T) = q(t), which is what the seam blend compares.
   std::vector<double> heading_residual(samples), u_re(samples), u_im(samples);
   for (std::size_t i = 0; i < samples; ++i) {
-    const double cycles = static_cast<double>(i) / static_cast<double>(samples - 1);
+    const double cycles =
+        (static_cast<double>(i) - static_cast<double>(ia)) / static_cast<double>(n);
     heading_residual[i] = heading[i] - psi0 - yaw * cycles;
-    const Complex d = unturn * (position[i] - position.front());
+    const Complex d = unturn * (position[i] - position[ia]);
     const Complex u = turning ? std::polar(1.0, -yaw * cycles) * (d - centre) : d - stride * cycles;
     u_re[i] = u.real();
     u_im[i] = u.imag();
   }
 
-  // Spread what is left of the seam mismatch over the cycle, then fit periodically.
+  // Close the cycle (cross-fade around the seam, or spread the mismatch), then fit periodically.
   auto fit_cycle = [&](std::span<const double> values, double tolerance) {
-    const std::vector<double> closed = spread_seam_mismatch(values);
+    const std::vector<double> closed =
+        crossfade ? crossfade_seam(values, n, used) : spread_seam_mismatch(values);
     return fit_periodic_to_tolerance(UniformSamples{0.0, dt, closed}, period, tolerance, false)
         .spline;
   };
@@ -173,6 +185,16 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
   loop.curves_.push_back(fit_cycle(u_re, settings.length_tolerance));
   loop.curves_.push_back(fit_cycle(u_im, settings.length_tolerance));
 
+  {
+    // Root rotation channels at A, for LoopDofSampleJob's choice of angle branches.
+    const BoneConstants& root = skeleton.bone(0);
+    for (std::size_t k = 0; k < root.channel_count; ++k) {
+      const Dof dof = skeleton.channel_dofs()[root.channel_offset + k];
+      if (is_angle(dof))
+        loop.root_angles_at_start_[static_cast<int>(dof) - static_cast<int>(Dof::rx)] +=
+            to_radians(clip.frame_channels(a)[root.channel_offset + k], unit);
+    }
+  }
   loop.channel_curve_.assign(skeleton.channel_count(), -1);
   const BoneConstants& root_bone = skeleton.bone(0);
   const double channel_angle_tolerance = from_radians(angle_tolerance_rad, unit);
@@ -180,7 +202,7 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
   for (std::size_t c = 0; c < skeleton.channel_count(); ++c) {
     if (c >= root_bone.channel_offset && c < root_bone.channel_offset + root_bone.channel_count)
       continue;
-    for (std::size_t i = 0; i < samples; ++i) channel[i] = clip.frame_channels(a + i)[c];
+    for (std::size_t i = 0; i < samples; ++i) channel[i] = clip.frame_channels(first + i)[c];
     const bool angle = is_angle(skeleton.channel_dofs()[c]);
     if (angle) unwrap_angles_in_place(channel, full_turn(unit));
     loop.channel_curve_[c] = static_cast<int>(loop.curves_.size());
@@ -193,15 +215,20 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
   report.end_frame = b;
   report.period_s = period;
   report.yaw_per_cycle_deg = yaw * 180.0 / std::numbers::pi;
+  report.seam_heading_yaw_deg = (heading[ib] - psi0) * 180.0 / std::numbers::pi;
+  report.path_yaw_weight = cycle_yaw.path_weight;
   report.score = scored.score;
   report.turning = turning;
+  report.seam_blend_before_s = static_cast<double>(used.before) * dt;
+  report.seam_blend_after_s = static_cast<double>(used.after) * dt;
+  report.seam_crossfade = crossfade;
+  loop.blend_ = used;
   for (const PeriodicCubicBSpline& curve : loop.curves_)
     report.control_points += curve.control_point_count();
   report.stride = loop.root_motion(period).position - loop.root_motion(0.0).position;
 
   // Seam jumps: the loop, the raw clip's typical frame-to-frame change, and the naive cut.
   std::vector<LocalPose> local(skeleton.bone_count());
-  std::vector<WorldPose> world(skeleton.bone_count());
   std::vector<glm::dvec3> p[5];
   const double seam = static_cast<double>(kSeamCycle) * period;
   for (int j = -2; j <= 2; ++j) {
@@ -210,10 +237,6 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
   }
   const Jumps at_loop_seam = seam_jumps(p, dt);
 
-  const std::size_t frames = clip.frame_count();
-  std::vector<std::vector<glm::dvec3>> raw(frames);
-  for (std::size_t f = 0; f < frames; ++f)
-    world_joints(skeleton, clip.frame_pose(f), world, raw[f]);
   std::vector<double> positions, velocities, accelerations;
   for (std::size_t f = 2; f + 2 < frames; ++f) {
     const std::vector<glm::dvec3> window_around[5] = {raw[f - 2], raw[f - 1], raw[f], raw[f + 1],
@@ -225,11 +248,11 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
   }
 
   // Naive cut: ..., B-1, B, then A+1, A+2 placed where B's root is.
-  const Complex turn_a_to_b = std::polar(1.0, heading.back() - heading.front());
+  const Complex turn_a_to_b = std::polar(1.0, yaw);
   auto moved = [&](const std::vector<glm::dvec3>& joints) {
     std::vector<glm::dvec3> out(joints.size());
     for (std::size_t j = 0; j < joints.size(); ++j) {
-      const Complex w = position.back() + turn_a_to_b * (horizontal(joints[j]) - position.front());
+      const Complex w = position[ib] + turn_a_to_b * (horizontal(joints[j]) - position[ia]);
       out[j] = glm::dvec3(w.imag(), joints[j].y, w.real());
     }
     return out;

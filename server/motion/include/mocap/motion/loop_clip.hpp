@@ -2,8 +2,9 @@
 // A seamless, travelling loop built from one cycle window A..B of a clip (loop_search.hpp).
 //
 // Every curve is a periodic cubic B-spline over the window's period T = (B - A) / fps, so the
-// loop is C2 across every seam by construction; each channel's mismatch between frames A and
-// B is first spread smoothly over the cycle (spread_seam_mismatch) instead of blended.
+// loop is C2 across every seam by construction; the cycle is closed by cross-fading the
+// recorded motion around B into that around A (loop_seam.hpp), or, when the clip has too
+// few frames around the window, by spreading the A/B mismatch (spread_seam_mismatch).
 //
 // Root: its world rotation is split into heading (yaw about world +Y) times a horizontal-axis
 // swing. Heading accumulates: psi(t) = psi_A + yaw_per_cycle * t / T + periodic(t). Swing and
@@ -12,7 +13,10 @@
 // with u periodic and s the window's stride in the heading frame at A: each cycle starts where
 // the last ended, turned by the cycle's net yaw (a turning cycle walks a circle about c). For
 // a net yaw below 1e-6 rad the straight form w_A + e^{i psi_A} (s t / T + u(t)) is used.
-// t = 0 is frame A; t may be any finite time (cycle k = floor(t / T)). See docs/looping.md.
+// The net yaw is the recorded path's turn per cycle for a travelling motion, the heading's for
+// one in place (not psi_B - psi_A: the pelvis drifts while a run goes straight).
+// t = 0 is the start of the cycle, the seam pose (the cross-fade of frames B and A, so not
+// exactly frame A); t may be any finite time (cycle k = floor(t / T)). See docs/looping.md.
 
 #include <cstddef>
 #include <span>
@@ -21,6 +25,7 @@
 #include <glm/ext/quaternion_double.hpp>
 #include <glm/vec3.hpp>
 
+#include "mocap/motion/loop_seam.hpp"
 #include "mocap/motion/loop_search.hpp"
 #include "mocap/motion/periodic_bspline.hpp"
 #include "mocap/motion/pose.hpp"
@@ -32,7 +37,7 @@ namespace mocap::motion {
 struct LoopSettings {
   double angle_tolerance = 0.05;    // per-channel fit tolerance of angles, degrees
   double length_tolerance = 0.002;  // per-channel fit tolerance of translations, ASF units
-  LoopSearchOptions search{};       // window scoring (and the automatic search)
+  LoopSearchOptions search{};       // window scoring, the automatic search and the seam blend
 };
 
 // A world-space jump across the seam of the loop (max over the root and every bone tip),
@@ -53,13 +58,23 @@ struct LoopReport {
   std::size_t end_frame = 0;
   double period_s = 0.0;
   glm::dvec3 stride{0.0};  // world root displacement over the first cycle (dy = 0)
+  // Net yaw per cycle: the path's turn for a travelling motion, the mean heading change for
+  // one in place (path_yaw_weight between); seam_heading_yaw_deg is heading(B) - heading(A),
+  // whose difference from it the seam cross-fade absorbs. See docs/looping.md.
   double yaw_per_cycle_deg = 0.0;
+  double seam_heading_yaw_deg = 0.0;
+  double path_yaw_weight = 0.0;
   double score = 0.0;     // of the window (loop_search.hpp)
   SeamJump position;      // length units
   SeamJump velocity;      // length units / s
   SeamJump acceleration;  // length units / s^2
   std::size_t control_points = 0;
   bool turning = false;  // the circular form of the root path is in use
+  // The seam: cross-faded over [-before, after] seconds around it, or (seam_crossfade false,
+  // too few frames around the window) the mismatch spread over the cycle.
+  bool seam_crossfade = false;
+  double seam_blend_before_s = 0.0;
+  double seam_blend_after_s = 0.0;
 };
 
 // Root placement of the loop at one time.
@@ -85,6 +100,7 @@ class LoopClip {
   const PeriodicCubicBSpline* channel_curve(std::size_t channel) const noexcept;
 
   LoopRootMotion root_motion(double time) const noexcept;
+  SeamBlendSpan seam_blend() const noexcept { return blend_; }  // in frames
 
  private:
   friend LoopClip build_loop_clip(const Skeleton&, const RawClip&, const LoopWindow&,
@@ -104,7 +120,10 @@ class LoopClip {
   double stride_im_ = 0.0;
   double centre_re_ = 0.0;  // c (circular form)
   double centre_im_ = 0.0;
+  SeamBlendSpan blend_;
+  glm::dvec3 root_angles_at_start_{0.0};  // root rx, ry, rz at frame A (radians, unwrapped)
   LoopReport report_;
+  friend struct LoopDofSampleJob;
 };
 
 // Builds the loop over an explicit window (its score is recomputed). Throws
@@ -124,6 +143,21 @@ struct LoopSampleJob {
   const LoopClip* clip = nullptr;
   double time = 0.0;
   std::span<LocalPose> output;  // clip->bone_count()
+
+  bool Validate() const;
+  bool Run() const;
+};
+
+// Channel values (Skeleton::channel_dofs layout, angles in the clip's unit, as in an AMC
+// frame) at `time`: non-root channels from their curves; the root's translation from the
+// accumulated root path and its rotation channels from the accumulated root rotation,
+// decomposed in the root's axis order with the angle about Y kept continuous with the
+// accumulated heading (so ry keeps growing on a turning loop). DofsToLocalJob of the values
+// gives LoopSampleJob's pose. Allocation-free.
+struct LoopDofSampleJob {
+  const LoopClip* clip = nullptr;
+  double time = 0.0;
+  std::span<double> output;  // clip->skeleton().channel_count()
 
   bool Validate() const;
   bool Run() const;

@@ -16,10 +16,15 @@
 
 namespace mocap::motion {
 
+// Narrower cross-fades turn the seam mismatch into a velocity step; below this many frames
+// build_loop_clip spreads the mismatch over the cycle instead.
+inline constexpr std::size_t kMinSeamBlendFrames = 24;
+
 struct LoopWindow {
   std::size_t start_frame = 0;  // A
   std::size_t end_frame = 0;    // B: the pose that should equal A (window inclusive)
   double score = 0.0;           // see above; lower is better
+  bool calm_seam = false;       // find_loop_window: A and B pass the calm-seam test
 };
 
 struct LoopSearchOptions {
@@ -27,6 +32,16 @@ struct LoopSearchOptions {
   double max_cycle_seconds = 0.0;  // longest; 0: the whole clip
   double velocity_weight = 0.1;    // seconds; weight of the velocity term
   double max_score = 2.0;          // find_loop_window fails above this (length units)
+  // Half-width of the cross-fade around the seam (loop_seam.hpp), seconds; build_loop_clip
+  // narrows it where the clip ends and spreads the mismatch instead when under
+  // kMinSeamBlendFrames.
+  double seam_blend_seconds = 0.25;
+  // Calm seams: of the best-scoring windows the automatic search takes the first whose
+  // predicted seam (the cross-fade of the raw frames) changes in position, velocity and
+  // acceleration by at most 0.6 of the clip's median frame-to-frame change (see LoopReport's
+  // SeamJump), else at most 0.7, ... up to this fraction; when none does, the best score.
+  // 0: score only.
+  double calm_seam_fraction = 1.0;
 };
 
 // Score of an explicit window. Throws std::invalid_argument when the window lies outside the
@@ -35,9 +50,9 @@ struct LoopSearchOptions {
 LoopWindow score_loop_window(const Skeleton& skeleton, const RawClip& clip, std::size_t start_frame,
                              std::size_t end_frame, const LoopSearchOptions& options = {});
 
-// Best window over all A < B with min <= (B - A) / fps <= max. Throws std::invalid_argument
-// for bad options or a clip shorter than the minimum cycle, and std::runtime_error naming the
-// best window and score when even the best score exceeds max_score.
+// Best window over all A < B with min <= (B - A) / fps <= max (and calm seams, see above). Throws
+// std::invalid_argument for bad options or a clip shorter than the minimum cycle, and
+// std::runtime_error naming the best window and score when even the best score exceeds max_score.
 LoopWindow find_loop_window(const Skeleton& skeleton, const RawClip& clip,
                             const LoopSearchOptions& options = {});
 

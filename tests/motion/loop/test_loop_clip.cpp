@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "fitclip_test_support.hpp"
+#include "loop_test_support.hpp"
 #include "mocap/motion/loop_clip.hpp"
 #include "mocap/motion/raw_clip.hpp"
 
@@ -39,15 +39,10 @@ LoadedClip synthetic_run_at(double fps) {
 
 Fixture synthetic_run() { return Fixture(synthetic_run_at(kFps), kFps); }
 
-// Adds a constant yaw rate (degrees per second) to the root so the run turns.
+// The run turning at a constant yaw rate (degrees per second): heading and path.
 Fixture turning_run(double degrees_per_second) {
   LoadedClip loaded = synthetic_run_at(kFps);
-  const std::size_t yaw = 4;  // root order TX TY TZ RX RY RZ
-  // The recorded path stays straight; the loop turns because it walks in the heading frame.
-  for (std::size_t f = 0; f < loaded.motion.frame_count; ++f) {
-    double* frame = &loaded.motion.values[f * loaded.motion.channels_per_frame];
-    frame[yaw] += degrees_per_second * static_cast<double>(f) / kFps;
-  }
+  add_constant_turn(loaded.motion, degrees_per_second, kFps);
   return Fixture(std::move(loaded), kFps);
 }
 
@@ -162,6 +157,50 @@ TEST(LoopClip, TurningCycleWalksACircle) {
   expect_root_path_c2(loop);
 }
 
+// The synthetic run with root RY ramped at `degrees_per_second` and, unless `travel`, the
+// horizontal translation held at frame 0's.
+Fixture run_with_heading_ramp(double degrees_per_second, bool travel) {
+  LoadedClip loaded = synthetic_run_at(kFps);
+  AmcMotion& motion = loaded.motion;
+  for (std::size_t f = 0; f < motion.frame_count; ++f) {
+    double* frame = &motion.values[f * motion.channels_per_frame];
+    frame[4] += degrees_per_second * static_cast<double>(f) / kFps;  // TX TY TZ RX RY RZ
+    if (!travel) {
+      frame[0] = motion.values[0];
+      frame[2] = motion.values[2];
+    }
+  }
+  return Fixture(std::move(loaded), kFps);
+}
+
+// The pelvis turning while the path goes straight (09_06 drifts by ~5 degrees per cycle this
+// way): the loop follows the path and keeps running along its stride.
+TEST(LoopClip, HeadingDriftOnAStraightPathKeepsRunningStraight) {
+  const Fixture run = run_with_heading_ramp(20.0, true);
+  const LoopClip loop = build_loop_clip(run.skeleton, run.raw, kRunStart, kRunStart + kRunFrames);
+  const LoopReport& report = loop.report();
+  EXPECT_NEAR(report.seam_heading_yaw_deg, 20.0 * report.period_s, 0.5);
+  EXPECT_NEAR(report.path_yaw_weight, 1.0, 1e-12);
+  EXPECT_LT(std::abs(report.yaw_per_cycle_deg), 0.1);
+  const glm::dvec3 start = loop.root_motion(0.0).position;
+  const double stride = std::hypot(report.stride.x, report.stride.z);
+  for (const int k : {10, 100}) {
+    const glm::dvec3 at = loop.root_motion(k * loop.period()).position - start;
+    EXPECT_NEAR(std::hypot(at.x, at.z) / (k * stride), 1.0, 1e-3) << "after " << k << " cycles";
+  }
+}
+
+// Turning on the spot: no path to follow, so the loop turns with the heading.
+TEST(LoopClip, TurningInPlaceFollowsTheHeading) {
+  const Fixture run = run_with_heading_ramp(20.0, false);
+  const LoopClip loop = build_loop_clip(run.skeleton, run.raw, kRunStart, kRunStart + kRunFrames);
+  const LoopReport& report = loop.report();
+  EXPECT_NEAR(report.path_yaw_weight, 0.0, 1e-12);
+  EXPECT_NEAR(report.yaw_per_cycle_deg, 20.0 * report.period_s, 0.5);
+  EXPECT_NEAR(loop.root_motion(40 * loop.period()).heading - loop.root_motion(0.0).heading,
+              40 * report.yaw_per_cycle_deg * std::numbers::pi / 180.0, 1e-9);
+}
+
 TEST(LoopClip, PoseAtEachCycleStartIsTheFirstPoseMovedAndTurned) {
   const Fixture run = turning_run(20.0);
   const LoopClip loop = build_loop_clip(run.skeleton, run.raw, kRunStart, kRunStart + kRunFrames);
@@ -231,6 +270,15 @@ TEST(LoopClip, RunWindowOnRealData) {
   }
   expect_root_path_c2(loop);
   EXPECT_LT(report.acceleration.loop, report.acceleration.naive_cut + 1e-9);
+  // The path, not the pelvis, sets the turn: the heading at A and B differs by several degrees
+  // (8.8 on the automatic window) while the recorded path bends by about 1 degree per cycle.
+  // After 50 cycles (37 s, 130 m) the run is still within a few degrees of a straight line.
+  EXPECT_NEAR(report.path_yaw_weight, 1.0, 1e-12);
+  EXPECT_GT(std::abs(report.seam_heading_yaw_deg), 4.0);
+  EXPECT_LT(std::abs(report.yaw_per_cycle_deg), 1.5);
+  const glm::dvec3 far = loop.root_motion(50 * loop.period()).position - start;
+  const double stride = std::hypot(report.stride.x, report.stride.z);
+  EXPECT_GT(std::hypot(far.x, far.z) / (50 * stride), 0.9);
 }
 
 TEST(LoopSampleJob, RejectsBadJobs) {

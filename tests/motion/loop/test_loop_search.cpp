@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "fitclip_test_support.hpp"
+#include "../fitclip/fitclip_test_support.hpp"
 #include "mocap/motion/loop_clip.hpp"
 #include "mocap/motion/loop_search.hpp"
 #include "mocap/motion/raw_clip.hpp"
@@ -32,7 +32,9 @@ class LoopSearch : public ::testing::Test {
 };
 
 TEST_F(LoopSearch, FindsTheSyntheticStride) {
-  const LoopWindow window = find_loop_window(skeleton, raw);
+  LoopSearchOptions score_only;
+  score_only.calm_seam_fraction = 0.0;
+  const LoopWindow window = find_loop_window(skeleton, raw, score_only);
   const double stride_frames = synth_stride_seconds(SynthKind::run) * 120.0;
   const double length = static_cast<double>(window.end_frame - window.start_frame);
   // One stride (or two, if the clip allows): the nearest whole number of frames.
@@ -44,6 +46,10 @@ TEST_F(LoopSearch, FindsTheSyntheticStride) {
       score_loop_window(skeleton, raw, window.start_frame,
                         window.start_frame + static_cast<std::size_t>(stride_frames * 1.5));
   EXPECT_GT(off.score, 10.0 * window.score);
+  // With calm seams (the default) still close to a whole stride, at a slightly worse score.
+  const LoopWindow calm = find_loop_window(skeleton, raw);
+  EXPECT_GE(calm.score, window.score);
+  EXPECT_LT(calm.score, off.score);
 }
 
 TEST_F(LoopSearch, ExplicitWindowScoreMatchesSearch) {
@@ -103,8 +109,14 @@ TEST(LoopSearchRealData, RunWindowIsLongEnoughWithAGoodScore) {
   const LoadedClip loaded = load_shared_clip("cmu_09/09-run.asf", "cmu_09/09_06-run.amc");
   const Skeleton skeleton(loaded.asf);
   const RawClip raw(skeleton, loaded.motion);
-  const LoopSearchOptions options;
+  LoopSearchOptions options;
+  options.calm_seam_fraction = 0.0;  // score only; calm seams trade a little score
   const LoopWindow window = find_loop_window(skeleton, raw, options);
+  EXPECT_FALSE(window.calm_seam);
+  const LoopWindow calm = find_loop_window(skeleton, raw, LoopSearchOptions{});
+  EXPECT_TRUE(calm.calm_seam);
+  EXPECT_GE(calm.score, window.score);
+  EXPECT_LT(calm.score, LoopSearchOptions{}.max_score);
   EXPECT_GE(static_cast<double>(window.end_frame - window.start_frame) / raw.fps(),
             options.min_cycle_seconds);
   EXPECT_LT(window.end_frame, raw.frame_count());
