@@ -5,7 +5,8 @@
 // - BM_FittedBytes/<clip>: one fit at tolerance 0.0045; counters give bytes, raw float32 bytes
 //   and the ACL anchor for the clip (15,068 / 32,655 / 69,915 bytes).
 // - BM_FittedWorldPose vs BM_RawWorldPose: one complete 31-bone world pose at random times
-//   (FittedSampleJob or RawSampleJob, then LocalToWorldJob), on 09_06-run.
+//   (FittedWorldJob, the decoded float SIMD evaluator; RawSampleJob + LocalToWorldJob), on
+//   09_06-run. BM_FittedWorldPoseReference: FittedSampleJob + LocalToWorldJob (double).
 
 #include <cstdlib>
 #include <filesystem>
@@ -115,6 +116,25 @@ void BM_FittedWorldPose(benchmark::State& state) {
   const Skeleton skeleton(loaded.asf);
   const FittedClip fitted = fit_clip(skeleton, loaded.motion, FitSettings{0.01, 120.0});
   const std::vector<double> times = random_times(fitted.duration());
+  std::vector<WorldPose> world(skeleton.bone_count());
+  std::size_t i = 0;
+  for (auto _ : state) {
+    FittedWorldJob{&fitted, times[i++ & 4095], world}.Run();
+    benchmark::DoNotOptimize(world.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["bones"] = static_cast<double>(skeleton.bone_count());
+  state.counters["format1_bytes"] = static_cast<double>(fitted.report().bytes);
+  state.counters["decoded_bytes"] = static_cast<double>(fitted.decoded_bytes());
+}
+BENCHMARK(BM_FittedWorldPose)->Unit(benchmark::kNanosecond);
+
+void BM_FittedWorldPoseReference(benchmark::State& state) {
+  Loaded loaded;
+  if (!load("cmu_09/09-run.asf", "cmu_09/09_06-run.amc", loaded, state)) return;
+  const Skeleton skeleton(loaded.asf);
+  const FittedClip fitted = fit_clip(skeleton, loaded.motion, FitSettings{0.01, 120.0});
+  const std::vector<double> times = random_times(fitted.duration());
   std::vector<LocalPose> local(skeleton.bone_count());
   std::vector<WorldPose> world(skeleton.bone_count());
   std::size_t i = 0;
@@ -126,7 +146,7 @@ void BM_FittedWorldPose(benchmark::State& state) {
   }
   state.counters["bones"] = static_cast<double>(skeleton.bone_count());
 }
-BENCHMARK(BM_FittedWorldPose)->Unit(benchmark::kNanosecond);
+BENCHMARK(BM_FittedWorldPoseReference)->Unit(benchmark::kNanosecond);
 
 // The channel evaluation alone (62 spline values), to split the world-pose cost.
 void BM_FittedChannels(benchmark::State& state) {

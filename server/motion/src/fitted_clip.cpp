@@ -9,43 +9,15 @@
 
 #include <glm/gtc/quaternion.hpp>
 
+#include "axis_quaternion.hpp"
 #include "fast_sincos.hpp"
 #include "mocap/motion/rotation.hpp"
 
 namespace mocap::motion {
 
-namespace {
-
-// (cos, sin * e_axis) * q without the zero products.
-inline glm::dquat rotate_about_axis(int axis, detail::SinCos sc, const glm::dquat& q) noexcept {
-  const double c = sc.cos;
-  const double s = sc.sin;
-  switch (axis) {
-    case 0:
-      return {c * q.w - s * q.x, c * q.x + s * q.w, c * q.y - s * q.z, c * q.z + s * q.y};
-    case 1:
-      return {c * q.w - s * q.y, c * q.x + s * q.z, c * q.y + s * q.w, c * q.z - s * q.x};
-    default:
-      return {c * q.w - s * q.z, c * q.x - s * q.y, c * q.y + s * q.x, c * q.z + s * q.w};
-  }
-}
-
-int dof_axis(Dof dof) noexcept {
-  switch (dof) {
-    case Dof::rx:
-    case Dof::tx:
-      return 0;
-    case Dof::ry:
-    case Dof::ty:
-      return 1;
-    default:
-      return 2;
-  }
-}
-
-bool is_rotation(Dof dof) noexcept { return dof == Dof::rx || dof == Dof::ry || dof == Dof::rz; }
-
-}  // namespace
+using detail::dof_axis;
+using detail::is_rotation;
+using detail::rotate_about_axis;
 
 FittedClip::FittedClip(Skeleton skeleton, AngleUnit angle_unit, double fps, std::size_t frame_count,
                        QuantizedChannels channels, FitReport report)
@@ -101,6 +73,7 @@ FittedClip::FittedClip(Skeleton skeleton, AngleUnit angle_unit, double fps, std:
     const double step = channel.bits == 0 ? 0.0 : static_cast<double>(channel.step);
     affine_.push_back({scale * static_cast<double>(channel.minimum), scale * step});
   }
+  build_fast_form();
 }
 
 bool FittedSampleJob::Validate() const {

@@ -37,6 +37,7 @@ TEST(FitClipAllocation, SamplersRunWithoutAllocating) {
     all_ran &= FittedSampleJob{&fitted, time, local}.Run();
     all_ran &= LocalToWorldJob{&skeleton, local, world}.Run();
     all_ran &= FittedDofSampleJob{&fitted, time, channels}.Run();
+    all_ran &= FittedWorldJob{&fitted, time, world}.Run();
     all_ran &= LoopSampleJob{&loop, time * 50.0, local}.Run();
     all_ran &= LocalToWorldJob{&skeleton, local, world}.Run();
     all_ran &= !FittedSampleJob{&fitted, std::nan(""), local}.Run();  // failing Run too

@@ -8,6 +8,7 @@
 // meaning the same rotation. Time is clamped to [0, duration] like RawClip.
 
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -64,6 +65,8 @@ class FittedClip {
   std::size_t channel_count() const noexcept { return channels_.channel_count(); }
   const QuantizedChannels& channels() const noexcept { return channels_; }
   const FitReport& report() const noexcept { return report_; }
+  // Heap bytes of the decoded form FittedWorldJob reads (besides the packed codes).
+  std::size_t decoded_bytes() const noexcept;
 
   // Per-bone constants of the sampler, in evaluation order (built from the skeleton).
   struct BonePlan {
@@ -93,7 +96,46 @@ class FittedClip {
   };
   std::vector<ChannelAffine> affine_;
 
+  // The decoded runtime form FittedWorldJob reads (fitted_world.cpp): every non-root channel as
+  // float32 control points already in sampler units, laid out as SIMD lanes, and per-bone float
+  // constants. Root channels stay on the quantized form, evaluated in double.
+  //
+  // Rotation lanes come in groups of up to 4 bones sharing an axis sequence (a bone with fewer
+  // axes takes identity slots): slot k of a group is 4 consecutive lanes, one per bone, so the
+  // spline values land as SoA vectors that compose 4 local rotations at once.
+  struct FastGroup {
+    std::uint32_t first_lane = 0;
+    std::uint32_t slots = 0;     // 1..3 axes, applied in order
+    std::uint8_t axis[3] = {};   // 0 x, 1 y, 2 z
+    std::uint32_t bone[4] = {};  // kFastMaxBones for an empty bone slot
+    float matrix[9][4] = {};     // axis matrix entry (col * 3 + row) per bone
+  };
+  struct FastBone {
+    float direction[4] = {};  // w = 0
+    float axis[3][4] = {};    // columns of the axis matrix, w = 0 (translation dofs)
+    float length = 0.0f;
+    std::uint32_t bone = 0;
+    std::uint32_t parent = 0;
+    std::int32_t translation_lane[3] = {-1, -1, -1};
+    std::int32_t length_lane = -1;
+    bool has_translation = false;
+    bool has_rotation = false;  // else the local rotation is the identity
+  };
+  struct FastForm {
+    bool usable = false;  // false past kFastMaxBones / kFastMaxLanes or > 3 rotation dofs
+    std::size_t root_plan = 0;
+    // Per lane, padded to a multiple of 4 (padding lanes read the 4 zeros at points[0..3]).
+    std::vector<double> spans_per_second, end, last_span;
+    std::vector<std::int32_t> first_point;
+    std::vector<float> points;
+    std::vector<FastGroup> groups;
+    std::vector<FastBone> bones;  // evaluation order, root excluded
+  };
+  void build_fast_form();
+  FastForm fast_;
+
   friend struct FittedSampleJob;
+  friend struct FittedWorldJob;
 };
 
 // Local pose of every bone at `time` seconds: the same LocalPose RawSampleJob gives, so
@@ -102,6 +144,22 @@ struct FittedSampleJob {
   const FittedClip* clip = nullptr;
   double time = 0.0;            // finite; clamped to [0, duration]
   std::span<LocalPose> output;  // clip->bone_count()
+
+  bool Validate() const;
+  bool Run() const;
+};
+
+// World pose of every bone at `time` seconds, straight from the decoded float form: SIMD spline
+// lanes, 4-wide float sin/cos, float quaternion composition relative to the root (the root in
+// double). Matches FittedSampleJob + LocalToWorldJob to ~1e-5 units (tested to 1e-4);
+// allocation-free. Validate() is false for skeletons over kFastMaxBones bones or
+// kFastMaxLanes non-root channels (use FittedSampleJob + LocalToWorldJob there).
+inline constexpr std::size_t kFastMaxBones = 128;
+inline constexpr std::size_t kFastMaxLanes = 1024;
+struct FittedWorldJob {
+  const FittedClip* clip = nullptr;
+  double time = 0.0;            // finite; clamped to [0, duration]
+  std::span<WorldPose> output;  // clip->bone_count()
 
   bool Validate() const;
   bool Run() const;
