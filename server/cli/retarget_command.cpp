@@ -139,8 +139,13 @@ void print_json(const RetargetOptions& options, const motion::RetargetResult& re
   json.key("max_step").begin_object();
   json.key("source").value(result.source_max_step);
   json.key("result").value(result.result_max_step);
+  json.key("bone").value(result.max_step_bone);
+  json.key("dof").value(motion::dof_name(result.max_step_dof));
+  json.key("frame").value(static_cast<std::uint64_t>(result.max_step_frame));
   json.end_object();
+  json.key("max_root_shift").value(result.max_root_shift);
   json.key("max_root_drop").value(result.max_root_drop);
+  json.key("max_root_raise").value(result.max_root_raise);
   json.key("softened_frames").value(static_cast<std::uint64_t>(result.softened_frames.size()));
   json.key("displacement_levels").value(static_cast<std::uint64_t>(result.displacement_levels));
   json.key("limits").begin_array();
@@ -178,8 +183,10 @@ void print_text(const motion::RetargetResult& result, double mm_per_unit) {
   out << "max joint-angle change " << format_double(result.max_angle_change) << " ("
       << result.max_angle_bone << "." << motion::dof_name(result.max_angle_dof) << ", frame "
       << result.max_angle_frame << "); max frame step " << format_double(result.result_max_step)
-      << " (source " << format_double(result.source_max_step) << "); root lowered up to "
-      << format_double(result.max_root_drop) << " units\n";
+      << " (source " << format_double(result.source_max_step) << "); root moved up to "
+      << format_double(result.max_root_shift) << " units (lowered "
+      << format_double(result.max_root_drop) << ", raised " << format_double(result.max_root_raise)
+      << ")\n";
   for (const motion::LimitReport& limit : result.limits)
     out << "limit binds: " << limit.bone << " at " << limit.frames << " frames (first "
         << limit.first_frame << ")\n";

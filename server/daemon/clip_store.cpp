@@ -1,5 +1,6 @@
 #include "clip_store.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -11,6 +12,7 @@
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
 #include "mocap/motion/clip_fitter.hpp"
+#include "mocap/motion/retarget.hpp"
 #include "mocap/motion/synth.hpp"
 
 namespace mocap::daemon {
@@ -78,6 +80,36 @@ std::optional<motion::LoopClip> build_loop(const motion::Skeleton& skeleton,
   return std::nullopt;
 }
 
+// Key `retarget`: replaces the skeleton and motion by the retargeted ones. A target that does
+// not fit is reported at the key.
+void retarget_clip(const ClipSpec& spec, motion::AsfSkeleton& asf, motion::AmcMotion& amc) {
+  motion::AsfSkeleton target;
+  motion::RetargetResult result;
+  try {
+    target = motion::read_asf_file(spec.retarget);
+    motion::RetargetOptions options;
+    options.fps = spec.fps;
+    result = motion::retarget(asf, amc, target, options);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(fmt::format("{}: cannot retarget onto {}: {}", spec.retarget_origin,
+                                         spec.retarget.string(), e.what()));
+  }
+  double slide_before = 0.0, slide_after = 0.0;
+  std::size_t unreachable = 0;
+  for (const motion::ContactReport& report : result.reports) {
+    slide_before = std::max(slide_before, report.slide_before);
+    slide_after = std::max(slide_after, report.slide_after);
+    unreachable += report.unreachable_frames.size();
+  }
+  spdlog::info(
+      "clip \"{}\": retargeted onto {} (root scale {:.4f}): {} contacts, foot slide {:.4g} -> "
+      "{:.4g} units, {} unreachable frames",
+      spec.name, spec.retarget.string(), result.root_scale, result.reports.size(), slide_before,
+      slide_after, unreachable);
+  asf = std::move(target);
+  amc = std::move(result.motion);
+}
+
 }  // namespace
 
 LoadedClip::LoadedClip(std::string clip_name, motion::AsfSkeleton asf_skeleton,
@@ -142,7 +174,8 @@ std::shared_ptr<const ClipSet> build_clip_set(const std::vector<ClipSpec>& specs
   for (const ClipSpec& spec : specs) {
     try {
       motion::AsfSkeleton asf = motion::read_asf_file(spec.skeleton);
-      const motion::AmcMotion amc = motion::read_amc_file(spec.motion, asf);
+      motion::AmcMotion amc = motion::read_amc_file(spec.motion, asf);
+      if (!spec.retarget.empty()) retarget_clip(spec, asf, amc);
       clips.push_back(std::make_shared<const LoadedClip>(
           spec.name, std::move(asf), amc, spec.fps,
           ClipBuildOptions{.fit_tolerance = spec.fit_tolerance, .loop = spec.loop}));

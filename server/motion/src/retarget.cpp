@@ -11,6 +11,7 @@
 #include "mocap/motion/angles.hpp"
 #include "mocap/motion/pose.hpp"
 #include "mocap/motion/skeleton.hpp"
+#include "root_adjustment.hpp"
 
 namespace mocap::motion {
 
@@ -49,15 +50,30 @@ std::vector<glm::dvec3> anchor_track(const std::array<FootTrack, 2>& tracks,
   return contact.anchor == ContactPoint::ball ? track.ball : track.toe;
 }
 
-// Largest frame-to-frame change over angle channels.
-double max_angle_step(const AmcMotion& motion, std::span<const Dof> dofs) {
-  double worst = 0.0;
+// Largest frame-to-frame change over angle channels, and where.
+struct AngleStep {
+  double value = 0.0;
+  std::size_t channel = 0;
+  std::size_t frame = 0;  // the later frame of the pair
+};
+AngleStep max_angle_step(const AmcMotion& motion, std::span<const Dof> dofs) {
+  AngleStep worst;
   for (std::size_t f = 1; f < motion.frame_count; ++f)
-    for (std::size_t c = 0; c < motion.channels_per_frame; ++c)
-      if (is_angle(dofs[c]))
-        worst = std::max(worst, std::abs(shortest_angle_difference(
-                                    motion.frame(f - 1)[c], motion.frame(f)[c], motion.angle)));
+    for (std::size_t c = 0; c < motion.channels_per_frame; ++c) {
+      if (!is_angle(dofs[c])) continue;
+      const double step = std::abs(
+          shortest_angle_difference(motion.frame(f - 1)[c], motion.frame(f)[c], motion.angle));
+      if (step > worst.value) worst = {step, c, f};
+    }
   return worst;
+}
+
+std::string bone_of_channel(const Skeleton& skeleton, std::size_t channel) {
+  for (std::size_t b = 0; b < skeleton.bone_count(); ++b)
+    if (skeleton.bone(b).channel_offset <= channel &&
+        channel < skeleton.bone(b).channel_offset + skeleton.bone(b).channel_count)
+      return skeleton.bone_name(b);
+  return {};
 }
 
 }  // namespace
@@ -209,10 +225,10 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
     report.slide_after = report.slide_before;
     result.reports.push_back(report);
   }
-  result.source_max_step = max_angle_step(motion, src_skeleton.channel_dofs());
+  result.source_max_step = max_angle_step(motion, src_skeleton.channel_dofs()).value;
   result.motion = naive;
   if (!options.correct || naive.frame_count == 0) {
-    result.result_max_step = max_angle_step(result.motion, dst_skeleton.channel_dofs());
+    result.result_max_step = max_angle_step(result.motion, dst_skeleton.channel_dofs()).value;
     return result;
   }
 
@@ -237,41 +253,48 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
     pins[i] = sum / static_cast<double>(contact.frame_count());
   }
 
-  // Step 3: lower the root where a planted leg would enter its soft zone.
-  int root_ty = -1;
+  // Step 3: move the root (smoothly) where a planted foot would be out of the leg's reach.
+  std::array<int, 3> root_translation{-1, -1, -1};
   const std::span<const Dof> root_dofs = dst_skeleton.bone_dofs(0);
-  for (std::size_t k = 0; k < root_dofs.size(); ++k)
-    if (root_dofs[k] == Dof::ty) root_ty = static_cast<int>(k);
-  if (root_ty >= 0) {
-    std::vector<double> drop(frames, 0.0);
-    std::vector<char> constrained(frames, 0);
+  for (std::size_t k = 0; k < root_dofs.size(); ++k) {
+    if (root_dofs[k] == Dof::tx) root_translation[0] = static_cast<int>(k);
+    if (root_dofs[k] == Dof::ty) root_translation[1] = static_cast<int>(k);
+    if (root_dofs[k] == Dof::tz) root_translation[2] = static_cast<int>(k);
+  }
+  {
+    std::vector<std::vector<detail::ReachBall>> balls(frames);
     for (std::size_t f = 0; f < frames; ++f) {
       const WorldPose* w = naive_world.data() + f * bones;
       for (std::size_t side = 0; side < 2; ++side) {
         const int contact = planted[side][f];
         if (contact < 0) continue;
-        constrained[f] = 1;
         const FootContact& c = result.reports[static_cast<std::size_t>(contact)].contact;
         const LegBones& leg = dst_legs[side];
-        const glm::dvec3 ankle = pins[static_cast<std::size_t>(contact)] -
-                                 (anchor_of(w, leg, c.anchor) - w[leg.foot].origin);
-        const glm::dvec3 hip = w[leg.femur].origin;
-        const double limit = ik[side].soft_reach() - 1e-3 * ik[side].leg_length();
-        const double horizontal = std::hypot(ankle.x - hip.x, ankle.z - hip.z);
-        const double vertical = hip.y - ankle.y;
-        double need = 0.0;
-        if (horizontal * horizontal + vertical * vertical > limit * limit)
-          need = horizontal < limit ? vertical - std::sqrt(limit * limit - horizontal * horizontal)
-                                    : vertical;
-        drop[f] = std::max(drop[f], std::min(need, options.max_root_drop * ik[side].leg_length()));
+        detail::ReachBall ball;
+        ball.ankle = pins[static_cast<std::size_t>(contact)] -
+                     (anchor_of(w, leg, c.anchor) - w[leg.foot].origin);
+        ball.hip = w[leg.femur].origin;
+        ball.reach = ik[side].soft_reach() - options.reach_margin * ik[side].leg_length();
+        // Only axes the root can translate along can help.
+        for (int axis = 0; axis < 3; ++axis)
+          if (root_translation[static_cast<std::size_t>(axis)] < 0)
+            ball.hip[axis] = ball.ankle[axis];
+        balls[f].push_back(ball);
       }
     }
-    const DisplacementMap map = smooth_displacement(
-        drop, constrained, dt, {options.root_tolerance * result.target_leg_length, 4, 12});
-    result.displacement_levels = std::max(result.displacement_levels, map.levels);
+    detail::RootAdjustmentOptions adjust;
+    adjust.window_frames = options.root_window * options.fps;
+    adjust.tolerance = options.root_tolerance * result.target_leg_length;
+    adjust.max_shift = options.max_root_shift * result.target_leg_length;
+    const detail::RootAdjustment root = detail::adjust_root(balls, adjust);
     for (std::size_t f = 0; f < frames; ++f) {
-      result.motion.values[f * channels + static_cast<std::size_t>(root_ty)] -= map.values[f];
-      result.max_root_drop = std::max(result.max_root_drop, map.values[f]);
+      for (std::size_t axis = 0; axis < 3; ++axis)
+        if (root_translation[axis] >= 0)
+          result.motion.values[f * channels + static_cast<std::size_t>(root_translation[axis])] +=
+              root.offsets[f][static_cast<glm::length_t>(axis)];
+      result.max_root_shift = std::max(result.max_root_shift, glm::length(root.offsets[f]));
+      result.max_root_drop = std::max(result.max_root_drop, -root.offsets[f].y);
+      result.max_root_raise = std::max(result.max_root_raise, root.offsets[f].y);
     }
   }
 
@@ -356,13 +379,14 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
         result.max_angle_change = change;
         result.max_angle_frame = f;
         result.max_angle_dof = dofs[c];
-        for (std::size_t b = 0; b < bones; ++b)
-          if (dst_skeleton.bone(b).channel_offset <= c &&
-              c < dst_skeleton.bone(b).channel_offset + dst_skeleton.bone(b).channel_count)
-            result.max_angle_bone = dst_skeleton.bone_name(b);
+        result.max_angle_bone = bone_of_channel(dst_skeleton, c);
       }
     }
-  result.result_max_step = max_angle_step(result.motion, dofs);
+  const AngleStep step = max_angle_step(result.motion, dofs);
+  result.result_max_step = step.value;
+  result.max_step_bone = bone_of_channel(dst_skeleton, step.channel);
+  result.max_step_dof = dofs[step.channel];
+  result.max_step_frame = step.frame;
   return result;
 }
 

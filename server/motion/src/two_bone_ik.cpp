@@ -412,6 +412,22 @@ LegIkResult LegIk::solve(std::span<double> channels, std::span<const double> sou
       result.foot_rotation_residual = foot_fit.residual;
       write_radians(foot_, foot_radians, channels);
       w = world(channels);
+      // Fewer than three foot dofs cannot always follow the goal, and what places the ankle is
+      // where the pinned point's lever points: refit towards the achieved rotation swung so the
+      // lever matches the goal's (twist about the lever is free).
+      const double lever_length = glm::length(point_in_foot);
+      for (int swing = 0; swing < 4 && lever_length > 1e-12; ++swing) {
+        const glm::dvec3 achieved = glm::normalize(w[foot].rotation * point_in_foot);
+        const glm::dvec3 wanted = glm::normalize(foot_goal * point_in_foot);
+        if (glm::dot(achieved, wanted) > 1.0 - 1e-12) break;
+        const glm::dquat swung = rotation_between(achieved, wanted) * w[foot].rotation;
+        const DofFitResult refit = fit_dof_angles(
+            skeleton_->bone(foot).axis, foot_.axes,
+            glm::normalize(glm::conjugate(w[tibia].rotation) * swung), foot_radians, foot_ranges);
+        result.foot_limited = refit.limited;
+        write_radians(foot_, foot_radians, channels);
+        w = world(channels);
+      }
     }
     foot_used = w[foot].rotation;  // what the foot's dofs achieved, for the next pass
     const glm::dvec3 now = point == ContactPoint::ball ? w[foot].tip : w[toes].tip;

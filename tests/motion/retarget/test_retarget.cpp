@@ -187,11 +187,12 @@ TEST(RetargetShared, CmuRunsAndWalksKeepFeetPlanted) {
                                 SharedClip{"cmu_07/07-walk.asf", "cmu_07/07_05-walk.amc"}}) {
     const AsfSkeleton asf = read_asf_file(mocap::test::shared_mocap(clip.asf));
     const AmcMotion motion = read_amc_file(mocap::test::shared_mocap(clip.amc), asf);
-    // 60 %: every plant < 1 mm. 02_01's toe-offs step 17 degrees against the source's 7
-    // (docs/retargeting.md), so only the run and 07_05 are held to the step target.
-    const bool step_checked = std::string(clip.amc) != "cmu_02/02_01.amc";
-    expect_retarget(asf, motion, 0.6, clip.amc, {true, step_checked ? 1.0 : 0.0});
-    // 10 %: toe-offs are out of reach with full-size feet; the rest is < 1 mm.
+    // 60 %: every plant < 1 mm, no step larger than the source's (the root adjustment keeps
+    // the knees out of their soft zone, so 02_01 no longer steps at toe-off).
+    expect_retarget(asf, motion, 0.6, clip.amc, {true, 1.0});
+    // 10 %: toe-offs are out of reach with full-size feet; the rest is < 1 mm. Neither the
+    // plant nor the step target is met yet (docs/retargeting.md), so only reachable plants
+    // are held to 1 mm here.
     expect_retarget(asf, motion, 0.1, clip.amc, {false, 0.0});
   }
 }

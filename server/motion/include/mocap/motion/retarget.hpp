@@ -9,8 +9,8 @@
 //    slide wherever legs and root no longer agree.
 // 2. Foot contacts are detected on the source (foot_contacts.hpp). Each contact pins its
 //    anchor point at the mean of that point's naive positions over the plant.
-// 3. Where a planted leg would have to stretch into its soft zone, the root is lowered just
-//    enough (the hips lower; the character does not crouch further than the source).
+// 3. Where a planted leg would have to stretch into its soft zone, the root moves (in any
+//    direction, smoothed over a window: Lee & Shin's root adjustment) just enough.
 // 4. Analytic two-bone IK (two_bone_ik.hpp) puts each planted foot on its pin at every contact
 //    frame, keeping the foot's world orientation as far as its dofs allow.
 // 5. The corrections (root height, femur/tibia/foot dofs) are spread over the clip with a
@@ -63,9 +63,13 @@ struct RetargetOptions {
   // Pins whose achieved error after the displacement map exceeds this (fraction of the DST
   // leg length) count as unreachable frames.
   double reach_tolerance = 1e-4;
-  // The root is lowered at most this fraction of the DST leg length; beyond it a planted foot
-  // turns about its pin instead (the pin has priority over the foot's orientation).
-  double max_root_drop = 0.25;
+  // Root adjustment: planted ankles are brought this fraction of the DST leg length inside the
+  // soft zone by moving the root, smoothed over a Gaussian window of `root_window` seconds and
+  // at most `max_root_shift` DST leg lengths; beyond it a planted foot turns about its pin
+  // (the pin has priority over the foot's orientation).
+  double reach_margin = 0.01;
+  double root_window = 0.05;
+  double max_root_shift = 1.0;
   bool correct = true;  // false: stop after step 1 (naive), still measuring skate
 };
 
@@ -94,7 +98,9 @@ struct RetargetResult {
   double target_leg_length = 0.0;
   FootContactResult contacts;  // detected on the source
   std::vector<ContactReport> reports;
-  double max_root_drop = 0.0;  // DST units the root was lowered at most
+  double max_root_shift = 0.0;  // DST units: largest root adjustment (length of the offset)
+  double max_root_drop = 0.0;   // DST units the root was lowered at most
+  double max_root_raise = 0.0;  // DST units the root was raised at most
   // Largest |corrected - naive| over angle channels (motion's angle unit), where and which.
   double max_angle_change = 0.0;
   std::string max_angle_bone;
@@ -103,6 +109,9 @@ struct RetargetResult {
   // Largest frame-to-frame change over all angle channels: the source's and the result's.
   double source_max_step = 0.0;
   double result_max_step = 0.0;
+  std::string max_step_bone;  // where the result's largest step is (frame: the later one)
+  Dof max_step_dof = Dof::rx;
+  std::size_t max_step_frame = 0;
   std::vector<LimitReport> limits;
   std::vector<std::size_t> softened_frames;  // a planted knee entered its soft zone
   std::size_t displacement_levels = 0;       // most multilevel B-spline levels of any channel
