@@ -101,6 +101,7 @@ TEST(LimitsEndToEnd, RandomPosesThroughEnvelopeAndEveryCodecStayInLimits) {
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     std::uniform_real_distribution<double> log_dt(std::log(5e-4), std::log(0.1));
     sim::SimBackend backend(rig);
+    backend.record_wire(true);
     SafetyEnvelope envelope(rig);
     backend.open();
     std::vector<double> channels(layout.size(), 0.0);

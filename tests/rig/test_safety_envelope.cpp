@@ -204,6 +204,39 @@ TEST(SafetyEnvelope, WatchdogHoldDeceleratesThenDisables) {
   EXPECT_EQ(envelope.state(), EnvelopeState::soft_start);
 }
 
+// A late tick (the host stalled) is not a missing pose: the watchdog is about poses.
+TEST(SafetyEnvelope, LateTickWithFreshPoseDoesNotTripWatchdog) {
+  SafetyEnvelope envelope(three_axis_rig(WatchdogAction::hold));
+  ASSERT_TRUE(envelope.arm());
+  run_until(envelope, {-30.0, 0.0, 20.0}, 0.01,
+            [&] { return envelope.state() == EnvelopeState::tracking; });
+  // Stalls of 0.25 s and 1 s (timeout 0.1 s), each with a pose that arrived just before.
+  for (double stall : {0.25, 1.0, 0.01, 0.5}) {
+    envelope.submit_pose(std::vector<double>{-29.0, 0.0, 20.0});
+    const EnvelopeOutput out = envelope.tick(stall);
+    EXPECT_FALSE(out.raised & fault::watchdog) << "stall " << stall;
+    EXPECT_EQ(envelope.state(), EnvelopeState::tracking) << "stall " << stall;
+  }
+  EXPECT_FALSE(envelope.latched_faults() & fault::watchdog);
+  // The same stall with no pose in it does trip it.
+  const EnvelopeOutput out = envelope.tick(0.25);
+  EXPECT_TRUE(out.raised & fault::watchdog);
+  EXPECT_NE(envelope.state(), EnvelopeState::tracking);  // at rest already: straight to disabled
+}
+
+// Poses missing over a few late ticks add up: 0.04 + 0.04 + 0.04 s > 0.1 s.
+TEST(SafetyEnvelope, WatchdogAddsUpLateTicksWithoutPoses) {
+  SafetyEnvelope envelope(three_axis_rig(WatchdogAction::hold));
+  ASSERT_TRUE(envelope.arm());
+  run_until(envelope, {-30.0, 0.0, 20.0}, 0.01,
+            [&] { return envelope.state() == EnvelopeState::tracking; });
+  envelope.tick(0.04);
+  envelope.tick(0.04);
+  EXPECT_EQ(envelope.state(), EnvelopeState::tracking);
+  EXPECT_TRUE(envelope.tick(0.04).raised & fault::watchdog);
+  EXPECT_NE(envelope.state(), EnvelopeState::tracking);
+}
+
 TEST(SafetyEnvelope, WatchdogHomeReturnsHome) {
   SafetyEnvelope envelope(three_axis_rig(WatchdogAction::home));
   ASSERT_TRUE(envelope.arm());

@@ -150,7 +150,8 @@ TEST_F(SimLoop, ServosTrackPosesThroughEveryProtocol) {
 
 TEST_F(SimLoop, WireCarriesTheRealProtocolFrames) {
   arm();
-  backend_->take_wire_log();
+  EXPECT_TRUE(backend_->take_wire_log().empty());  // not recording by default
+  backend_->record_wire(true);
   run({30.0, 40.0, -20.0}, 1);
   bool odrive_input_pos = false, cia402_sync = false, hid_report = false, maestro_target = false,
        mit_command = false;

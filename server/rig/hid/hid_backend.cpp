@@ -6,14 +6,13 @@
 #include <cstdio>
 #include <thread>
 
+#include "device_set.hpp"
 #include "mocap/rig/codec/hid_report.hpp"
 #include "mocap/rig/setpoint_encoding.hpp"
 
 namespace mocap::rig::hid {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 std::string narrow(const wchar_t* text) {
   std::string out;
@@ -42,14 +41,10 @@ void ensure_hidapi() {
 
 }  // namespace
 
-struct HidBackend::Device {
-  const TransportConfig* transport = nullptr;
+struct HidBackend::Device : detail::PluggableDevice {
   hid_device* handle = nullptr;
-  std::string path;  // last opened hidraw node
-  std::vector<std::size_t> actuators;
+  std::string path;                 // last opened hidraw node
   std::vector<std::int32_t> slots;  // current slot values; slots no actuator uses stay 0
-  bool lost = false;
-  Clock::time_point next_retry{};
 
   std::string describe() const {
     std::string text =
@@ -59,30 +54,24 @@ struct HidBackend::Device {
     if (!path.empty()) text += ", " + path;
     return text + ")";
   }
+  void release() {
+    if (handle != nullptr) hid_close(handle);
+    handle = nullptr;
+  }
+};
+
+struct HidBackend::Devices : detail::DeviceSet<Device> {
+  using DeviceSet::DeviceSet;
 };
 
 HidBackend::HidBackend(RigConfig config, HidOptions options)
     : config_(std::move(config)), options_(std::move(options)) {
-  std::map<std::string, std::size_t> index_of;
-  for (std::size_t i = 0; i < config_.actuators.size(); ++i) {
-    const ActuatorConfig& actuator = config_.actuators[i];
-    const TransportConfig& transport = config_.transport_of(actuator);
-    if (actuator.protocol != Protocol::hid || transport.kind != TransportKind::hid)
-      throw std::invalid_argument("hid backend: actuator '" + actuator.name +
-                                  "' is not an hid actuator on an hid transport");
-    auto [found, inserted] = index_of.emplace(transport.name, devices_.size());
-    if (inserted) {
-      auto device = std::make_unique<Device>();
-      device->transport = &config_.transports.at(transport.name);
-      device->slots.assign(static_cast<std::size_t>(transport.hid_layout.slots), 0);
-      devices_.push_back(std::move(device));
-    }
-    devices_[found->second]->actuators.push_back(i);
-    device_of_.push_back(found->second);
-    ActuatorFeedback feedback;
-    feedback.actuator = i;
-    feedback_.push_back(feedback);
-  }
+  devices_ = std::make_unique<Devices>(
+      config_, "hid backend", Protocol::hid, TransportKind::hid,
+      "an hid actuator on an hid transport", options_.reopen_interval,
+      [](Device& device, const TransportConfig& transport) {
+        device.slots.assign(static_cast<std::size_t>(transport.hid_layout.slots), 0);
+      });
 }
 
 HidBackend::~HidBackend() { close(); }
@@ -110,76 +99,44 @@ bool HidBackend::try_open(Device& device, std::string& why) {
   }
   device.handle = handle;
   device.path = path;
-  device.lost = false;
-  for (std::size_t actuator : device.actuators) {
-    feedback_[actuator].position.reset();
-    feedback_[actuator].enabled = false;
-  }
   return true;
 }
 
 void HidBackend::open() {
-  if (open_) return;
+  if (devices_->is_open()) return;
   ensure_hidapi();
-  for (auto& device : devices_) {
-    std::string why;
-    if (!try_open(*device, why)) {
-      close();
-      throw HidError(device->describe() + ": " + why);
-    }
-  }
-  open_ = true;
+  devices_->open<HidError>(
+      [this](Device& device, std::string& why) { return try_open(device, why); });
 }
 
 void HidBackend::close() {
-  for (auto& device : devices_) {
-    if (device->handle != nullptr) hid_close(device->handle);
-    device->handle = nullptr;
-    device->lost = false;
-  }
-  open_ = false;
+  devices_->close();
   sending_ = false;
-}
-
-void HidBackend::require_open(const char* operation) const {
-  if (!open_) throw std::logic_error(std::string("hid backend: ") + operation + " before open()");
 }
 
 void HidBackend::lose(Device& device, const std::string& what) {
   ++statistics_.io_failures;
-  faults_.push_back({BackendFault::kWholeRig, device.describe() + " lost: " + what});
-  if (device.handle != nullptr) hid_close(device.handle);
-  device.handle = nullptr;
-  device.lost = true;
-  device.next_retry = Clock::now() + options_.reopen_interval;
-  for (std::size_t actuator : device.actuators) {
-    feedback_[actuator].position.reset();
-    feedback_[actuator].enabled = false;
-  }
+  devices_->lose(device, what);
 }
 
 void HidBackend::arm() {
-  require_open("arm");
+  devices_->require_open("arm");
   sending_ = true;
-  for (auto& device : devices_)
-    for (std::size_t actuator : device->actuators) feedback_[actuator].enabled = !device->lost;
+  devices_->set_enabled(true);
 }
 
 void HidBackend::disarm() {
   sending_ = false;
-  for (ActuatorFeedback& item : feedback_) item.enabled = false;
+  devices_->set_enabled(false);
 }
 
 void HidBackend::estop() { disarm(); }
 
 void HidBackend::send_setpoints(std::span<const ActuatorSetpoint> setpoints) {
-  require_open("send_setpoints");
-  if (setpoints.size() != config_.actuators.size())
-    throw std::invalid_argument("hid backend: " + std::to_string(setpoints.size()) +
-                                " setpoints for " + std::to_string(config_.actuators.size()) +
-                                " actuators");
+  devices_->require_open("send_setpoints");
+  devices_->require_setpoints(setpoints.size());
   if (!sending_) return;
-  for (auto& device : devices_) {
+  for (auto& device : devices_->devices()) {
     if (device->handle == nullptr) continue;
     for (std::size_t actuator : device->actuators) {
       const ActuatorConfig& config = config_.actuators[actuator];
@@ -202,6 +159,7 @@ void HidBackend::drain(Device& device, int first_timeout_ms) {
   // Unnumbered reports (id 0) arrive without the id byte: read after a leading 0.
   const std::size_t skip = layout.report_id == 0 ? 1 : 0;
   std::vector<std::uint8_t> buffer(size + 1, 0);
+  std::vector<ActuatorFeedback>& feedback = devices_->feedback();
   int timeout_ms = first_timeout_ms;
   while (device.handle != nullptr) {
     const int got =
@@ -220,38 +178,27 @@ void HidBackend::drain(Device& device, int first_timeout_ms) {
         codec::hid::decode_report(layout, std::span(buffer.data(), size));
     for (std::size_t actuator : device.actuators) {
       const ActuatorConfig& config = config_.actuators[actuator];
-      feedback_[actuator].position =
+      feedback[actuator].position =
           static_cast<double>(values[static_cast<std::size_t>(config.address)]);
     }
   }
 }
 
 std::vector<ActuatorFeedback> HidBackend::read_feedback() {
-  require_open("read_feedback");
-  for (auto& device : devices_) drain(*device, 0);
-  return feedback_;
+  devices_->require_open("read_feedback");
+  for (auto& device : devices_->devices()) drain(*device, 0);
+  return devices_->feedback();
 }
 
-std::vector<BackendFault> HidBackend::poll_faults() {
-  std::vector<BackendFault> faults;
-  faults.swap(faults_);
-  return faults;
-}
+std::vector<BackendFault> HidBackend::poll_faults() { return devices_->take_faults(); }
 
 void HidBackend::service(std::chrono::milliseconds timeout) {
-  require_open("service");
-  const Clock::time_point now = Clock::now();
-  for (auto& device : devices_) {
-    if (!device->lost || now < device->next_retry) continue;
-    std::string why;
-    if (try_open(*device, why))
-      ++statistics_.reconnects;
-    else
-      device->next_retry = now + options_.reopen_interval;
-  }
+  devices_->require_open("service");
+  statistics_.reconnects += devices_->retry_lost(
+      [this](Device& device, std::string& why) { return try_open(device, why); });
   if (timeout.count() <= 0) return;
   // Wait on the first open device; read_feedback() drains the others.
-  for (auto& device : devices_)
+  for (auto& device : devices_->devices())
     if (device->handle != nullptr) {
       drain(*device, static_cast<int>(timeout.count()));
       return;
@@ -259,14 +206,11 @@ void HidBackend::service(std::chrono::milliseconds timeout) {
   std::this_thread::sleep_for(timeout);
 }
 
-bool HidBackend::connected() const {
-  return open_ && std::none_of(devices_.begin(), devices_.end(),
-                               [](const auto& device) { return device->lost; });
-}
+bool HidBackend::connected() const { return devices_->connected(); }
 
 std::vector<std::string> HidBackend::device_paths() const {
   std::vector<std::string> paths;
-  for (const auto& device : devices_) paths.push_back(device->path);
+  for (const auto& device : devices_->devices()) paths.push_back(device->path);
   return paths;
 }
 

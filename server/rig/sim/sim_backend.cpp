@@ -81,6 +81,19 @@ bool SimBackend::device_enabled(std::size_t actuator) const {
 
 std::vector<WireRecord> SimBackend::take_wire_log() { return std::exchange(wire_log_, {}); }
 
+WireRecord* SimBackend::wire_record(WireRecord::Kind kind, const std::string& transport) {
+  if (!record_wire_) return nullptr;
+  WireRecord& record = wire_log_.emplace_back();
+  record.kind = kind;
+  record.transport = transport;
+  return &record;
+}
+
+void SimBackend::record_wire(bool on) {
+  record_wire_ = on;
+  if (!on) wire_log_.clear();
+}
+
 std::vector<BackendFault> SimBackend::poll_faults() { return std::exchange(faults_, {}); }
 
 // ----- host side -------------------------------------------------------------------------
@@ -92,22 +105,15 @@ std::int32_t SimBackend::hold_target(const Device& device, Bus& bus) {
 }
 
 void SimBackend::host_send_can(const std::string& transport, const codec::CanFrame& frame) {
-  WireRecord record;
-  record.kind = WireRecord::Kind::can;
-  record.transport = transport;
-  record.can = frame;
-  wire_log_.push_back(record);
+  if (WireRecord* record = wire_record(WireRecord::Kind::can, transport)) record->can = frame;
   for (auto& bus : buses_)
     if (bus->transport->name == transport) device_receive_can(*bus, frame);
 }
 
 void SimBackend::host_send_hid(const std::string& transport,
                                const std::vector<std::uint8_t>& report) {
-  WireRecord record;
-  record.kind = WireRecord::Kind::hid_report;
-  record.transport = transport;
-  record.hid_report = report;
-  wire_log_.push_back(record);
+  if (WireRecord* record = wire_record(WireRecord::Kind::hid_report, transport))
+    record->hid_report = report;
   for (auto& bus : buses_) {
     if (bus->transport->name != transport) continue;
     std::vector<std::int32_t> slots;
@@ -127,11 +133,8 @@ void SimBackend::host_send_hid(const std::string& transport,
 
 std::vector<std::uint8_t> SimBackend::host_control_transfer(
     const std::string& transport, const maestro::ControlTransfer& transfer) {
-  WireRecord record;
-  record.kind = WireRecord::Kind::usb_control;
-  record.transport = transport;
-  record.usb = transfer;
-  wire_log_.push_back(record);
+  if (WireRecord* record = wire_record(WireRecord::Kind::usb_control, transport))
+    record->usb = transfer;
   for (auto& bus : buses_) {
     if (bus->transport->name != transport) continue;
     const auto request = static_cast<maestro::Request>(transfer.request);
@@ -182,119 +185,83 @@ void SimBackend::cia402_cycle(Bus& bus, const std::vector<std::int32_t>& targets
   decode_bus_replies(bus, ignored);
 }
 
-void SimBackend::arm() {
-  require_open("arm");
+// What arm, disarm and e-stop send, per protocol: one table row each, one dispatch.
+struct SimBackend::PowerCommand {
+  std::vector<codec::CanFrame> (*can_frames)(const ActuatorConfig&);  // ODrive, MIT
+  cia402::PowerStateMachine::Goal cia402_goal;
+  maestro::ControlTransfer (*maestro_transfer)(const ActuatorConfig&);
+  bool enabled;  // HID output flowing (not frozen), sim servo enabled
+  // CiA 402: walk the power states over up to 8 cycles until reached (arming), or run one
+  // cycle (disabling, quick stop), holding the drives' actual positions.
+  bool cia402_walk;
+};
+
+namespace {
+maestro::ControlTransfer maestro_clear_errors(const ActuatorConfig&) {
+  return maestro::clear_errors();
+}
+maestro::ControlTransfer maestro_pulses_off(const ActuatorConfig& actuator) {
+  return maestro::set_target(actuator.address, 0);
+}
+}  // namespace
+
+void SimBackend::power(const PowerCommand& command) {
   for (auto& bus : buses_) {
     const std::string& name = bus->transport->name;
+    bool any_cia402 = false;
     for (Device* device : bus->devices) {
       const ActuatorConfig& actuator = *device->config;
       switch (actuator.protocol) {
         case Protocol::odrive:
         case Protocol::mit:
-          for (const codec::CanFrame& frame : can_driver::arm_frames(actuator))
+          for (const codec::CanFrame& frame : command.can_frames(actuator))
             host_send_can(name, frame);
           break;
         case Protocol::cia402:
-          bus->power[device->actuator].set_goal(cia402::PowerStateMachine::Goal::operation_enabled);
+          bus->power[device->actuator].set_goal(command.cia402_goal);
+          any_cia402 = true;
           break;
         case Protocol::maestro:
-          host_control_transfer(name, maestro::clear_errors());
+          host_control_transfer(name, command.maestro_transfer(actuator));
           break;
+        // HID boards have no stop command: stop sending, the board's own timeout takes over.
         case Protocol::hid:
-          bus->output_frozen = false;
+          bus->output_frozen = !command.enabled;
           break;
         case Protocol::sim:
-          device->servo.set_enabled(true);
+          device->servo.set_enabled(command.enabled);
           break;
       }
     }
-    // Walk CiA 402 drives through 0x06 -> 0x07 -> 0x0F, holding their actual positions.
-    bool any_cia402 = false;
-    for (Device* device : bus->devices) any_cia402 |= device->config->protocol == Protocol::cia402;
-    for (int cycle = 0; any_cia402 && cycle < 8; ++cycle) {
+    for (int cycle = 0; any_cia402 && cycle < (command.cia402_walk ? 8 : 1); ++cycle) {
       std::vector<std::int32_t> hold;
-      bool all_enabled = true;
+      bool all_reached = true;
       for (Device* device : bus->devices) {
         hold.push_back(hold_target(*device, *bus));
-        all_enabled &= bus->power[device->actuator].reached(bus->statusword[device->actuator]);
+        all_reached &= bus->power[device->actuator].reached(bus->statusword[device->actuator]);
       }
-      if (all_enabled) break;
+      if (command.cia402_walk && all_reached) break;
       cia402_cycle(*bus, hold);
     }
   }
+}
+
+void SimBackend::arm() {
+  require_open("arm");
+  using Goal = cia402::PowerStateMachine::Goal;
+  power({can_driver::arm_frames, Goal::operation_enabled, maestro_clear_errors, true, true});
 }
 
 void SimBackend::disarm() {
   require_open("disarm");
-  for (auto& bus : buses_) {
-    const std::string& name = bus->transport->name;
-    bool any_cia402 = false;
-    for (Device* device : bus->devices) {
-      const ActuatorConfig& actuator = *device->config;
-      switch (actuator.protocol) {
-        case Protocol::odrive:
-        case Protocol::mit:
-          for (const codec::CanFrame& frame : can_driver::disarm_frames(actuator))
-            host_send_can(name, frame);
-          break;
-        case Protocol::cia402:
-          bus->power[device->actuator].set_goal(cia402::PowerStateMachine::Goal::disabled);
-          any_cia402 = true;
-          break;
-        case Protocol::maestro:
-          host_control_transfer(name, maestro::set_target(actuator.address, 0));
-          break;
-        case Protocol::hid:
-          bus->output_frozen = true;
-          break;
-        case Protocol::sim:
-          device->servo.set_enabled(false);
-          break;
-      }
-    }
-    if (any_cia402) {
-      std::vector<std::int32_t> hold;
-      for (Device* device : bus->devices) hold.push_back(hold_target(*device, *bus));
-      cia402_cycle(*bus, hold);
-    }
-  }
+  using Goal = cia402::PowerStateMachine::Goal;
+  power({can_driver::disarm_frames, Goal::disabled, maestro_pulses_off, false, false});
 }
 
 void SimBackend::estop() {
   require_open("estop");
-  for (auto& bus : buses_) {
-    const std::string& name = bus->transport->name;
-    bool any_cia402 = false;
-    for (Device* device : bus->devices) {
-      const ActuatorConfig& actuator = *device->config;
-      switch (actuator.protocol) {
-        case Protocol::odrive:
-        case Protocol::mit:
-          for (const codec::CanFrame& frame : can_driver::estop_frames(actuator))
-            host_send_can(name, frame);
-          break;
-        case Protocol::cia402:
-          bus->power[device->actuator].set_goal(cia402::PowerStateMachine::Goal::quick_stop);
-          any_cia402 = true;
-          break;
-        case Protocol::maestro:
-          host_control_transfer(name, maestro::set_target(actuator.address, 0));
-          break;
-        // HID boards have no stop command: stop sending, the board's own timeout takes over.
-        case Protocol::hid:
-          bus->output_frozen = true;
-          break;
-        case Protocol::sim:
-          device->servo.set_enabled(false);
-          break;
-      }
-    }
-    if (any_cia402) {
-      std::vector<std::int32_t> hold;
-      for (Device* device : bus->devices) hold.push_back(hold_target(*device, *bus));
-      cia402_cycle(*bus, hold);
-    }
-  }
+  using Goal = cia402::PowerStateMachine::Goal;
+  power({can_driver::estop_frames, Goal::quick_stop, maestro_pulses_off, false, false});
 }
 
 void SimBackend::send_setpoints(std::span<const ActuatorSetpoint> setpoints) {
@@ -325,12 +292,10 @@ void SimBackend::send_setpoints(std::span<const ActuatorSetpoint> setpoints) {
           hid_dirty = true;
           break;
         case Protocol::sim: {
-          WireRecord record;
-          record.kind = WireRecord::Kind::direct;
-          record.transport = name;
-          record.actuator = device->actuator;
-          record.direct_position = setpoint.position;
-          wire_log_.push_back(record);
+          if (WireRecord* record = wire_record(WireRecord::Kind::direct, name)) {
+            record->actuator = device->actuator;
+            record->direct_position = setpoint.position;
+          }
           device->servo.set_target(setpoint.position);
           break;
         }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 namespace mocap::rig {
 
@@ -20,6 +21,20 @@ const char* to_string(EnvelopeState state) {
       return "watchdog_disabled";
     case EnvelopeState::estopped:
       return "estopped";
+  }
+  return "?";
+}
+
+const char* to_string(CommandKind kind) {
+  switch (kind) {
+    case CommandKind::none:
+      return "none";
+    case CommandKind::motion:
+      return "motion";
+    case CommandKind::disable:
+      return "disable";
+    case CommandKind::estop:
+      return "estop";
   }
   return "?";
 }
@@ -88,6 +103,7 @@ bool SafetyEnvelope::arm(std::span<const std::optional<double>> reported_positio
   disable_pending_ = false;
   first_pose_taken_ = false;
   pose_pending_ = false;  // only poses that arrive after arming count
+  fresh_pose_ = false;
   since_pose_s_ = 0.0;
   return true;
 }
@@ -119,7 +135,7 @@ void SafetyEnvelope::submit_pose(std::span<const double> source_values) {
   }
   std::copy(source_values.begin(), source_values.end(), pending_pose_.begin());
   pose_pending_ = true;
-  since_pose_s_ = 0.0;
+  fresh_pose_ = true;
 }
 
 void SafetyEnvelope::apply_pending_pose(EnvelopeOutput& out) {
@@ -167,6 +183,7 @@ EnvelopeOutput SafetyEnvelope::tick(double dt) {
   out.raised = pending_raise_;
   pending_raise_ = 0;
   if (!(dt > 0.0) || !std::isfinite(dt)) dt = 0.0;
+  const bool fresh_pose = std::exchange(fresh_pose_, false);
 
   switch (state_) {
     case EnvelopeState::estopped:
@@ -182,8 +199,11 @@ EnvelopeOutput SafetyEnvelope::tick(double dt) {
       break;
   }
 
-  since_pose_s_ += dt;
-  if (state_ != EnvelopeState::watchdog_stopping && since_pose_s_ > watchdog_timeout_s_) {
+  // The watchdog measures how long poses have not arrived, not how late this tick is: a pose
+  // submitted since the last tick is fresh however long that tick took.
+  since_pose_s_ = fresh_pose ? 0.0 : since_pose_s_ + dt;
+  if (state_ != EnvelopeState::watchdog_stopping &&
+      since_pose_s_ >= watchdog_timeout_s_ * (1.0 - 1e-9)) {
     raise(fault::watchdog, out);
     state_ = EnvelopeState::watchdog_stopping;
     for (Axis& axis : axes_) {

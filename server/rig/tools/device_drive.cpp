@@ -1,7 +1,5 @@
 #include "device_drive.hpp"
 
-#include <time.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,6 +11,7 @@
 #include <stdexcept>
 
 #include "mocap/rig/actuator_backend.hpp"
+#include "mocap/rig/cyclic_timer.hpp"
 #include "mocap/rig/safety_envelope.hpp"
 #include "rig_tool_common.hpp"
 #include "sine_trajectory.hpp"
@@ -26,33 +25,6 @@
 namespace mocap::rig::tools {
 
 namespace {
-
-std::int64_t monotonic_ns() {
-  timespec now{};
-  clock_gettime(CLOCK_MONOTONIC, &now);
-  return static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
-}
-
-void sleep_until_ns(std::int64_t deadline) {
-  timespec when{static_cast<time_t>(deadline / 1'000'000'000),
-                static_cast<long>(deadline % 1'000'000'000)};
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &when, nullptr) == EINTR) {
-  }
-}
-
-const char* command_name(CommandKind kind) {
-  switch (kind) {
-    case CommandKind::none:
-      return "none";
-    case CommandKind::motion:
-      return "motion";
-    case CommandKind::disable:
-      return "disable";
-    case CommandKind::estop:
-      return "estop";
-  }
-  return "?";
-}
 
 // The backend plus what the loop needs beyond ActuatorBackend.
 struct DeviceLink {
@@ -203,9 +175,10 @@ int run_device_drive(const DeviceDriveOptions& options) {
   const auto ticks = static_cast<std::int64_t>(std::llround(options.duration_s / period_s));
   EnvelopeState last_state = envelope.state();
   bool estop_sent = false, poses_stopped = false, link_up = true;
-  std::int64_t missed = 0, losses = 0;
+  std::int64_t losses = 0;
   std::optional<double> sine_start_s;
-  std::int64_t next = monotonic_ns() + period_ns;
+  CyclicTimer timer(period_ns, 1);
+  timer.start();
   for (std::int64_t tick = 0; tick < ticks && !stop_requested; ++tick) {
     const double t = static_cast<double>(tick) * period_s;
     if (options.estop_at_s >= 0.0 && t >= options.estop_at_s && !estop_sent) {
@@ -232,7 +205,7 @@ int run_device_drive(const DeviceDriveOptions& options) {
     }
     const EnvelopeOutput out = envelope.tick(period_s);
     apply(out, backend);
-    log_line("tick %.6f %s", t, command_name(out.command));
+    log_line("tick %.6f %s", t, to_string(out.command));
     for (const ActuatorSetpoint& setpoint : out.setpoints)
       log_line(" %.17g %.17g", setpoint.position, setpoint.velocity);
     log_line("\n");
@@ -247,13 +220,7 @@ int run_device_drive(const DeviceDriveOptions& options) {
     backend.read_feedback();
     report_faults(t);
     link.service(std::chrono::milliseconds(0));
-    sleep_until_ns(next);
-    const std::int64_t woke = monotonic_ns();
-    next += period_ns;
-    if (woke > next) {
-      missed += (woke - next) / period_ns + 1;
-      next = woke + period_ns;
-    }
+    timer.wait();
   }
   if (!estop_sent && envelope.state() != EnvelopeState::watchdog_disabled) {
     envelope.disarm();
@@ -268,8 +235,8 @@ int run_device_drive(const DeviceDriveOptions& options) {
       "mocap-rig-drive: rig '%s', %zu actuators at %.0f Hz for %.2f s: %lld ticks, %lld missed "
       "periods, %lld device losses; %s; final state %s\n",
       config.name.c_str(), count, config.update_rate_hz, options.duration_s,
-      static_cast<long long>(ticks), static_cast<long long>(missed), static_cast<long long>(losses),
-      statistics.c_str(), to_string(envelope.state()));
+      static_cast<long long>(ticks), static_cast<long long>(timer.counters().missed_periods),
+      static_cast<long long>(losses), statistics.c_str(), to_string(envelope.state()));
   return 0;
 }
 

@@ -5,8 +5,6 @@
 // measures period jitter and missed periods. Rigs on hid or usb transports run through
 // device_drive.hpp instead (same options, plus unplug/replug handling).
 
-#include <time.h>
-
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
@@ -19,6 +17,7 @@
 
 #include "device_drive.hpp"
 #include "mocap/rig/actuator_backend.hpp"
+#include "mocap/rig/cyclic_timer.hpp"
 #include "mocap/rig/safety_envelope.hpp"
 #include "mocap/rig/socketcan/socketcan_backend.hpp"
 #include "rig_tool_common.hpp"
@@ -38,40 +37,6 @@ struct DriveOptions {
   double stop_poses_at_s = -1.0;
   double settle_s = 0.5;
 };
-
-std::int64_t monotonic_ns() {
-  timespec now{};
-  clock_gettime(CLOCK_MONOTONIC, &now);
-  return static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
-}
-
-void sleep_until_ns(std::int64_t deadline) {
-  timespec when{static_cast<time_t>(deadline / 1'000'000'000),
-                static_cast<long>(deadline % 1'000'000'000)};
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &when, nullptr) == EINTR) {
-  }
-}
-
-const char* command_name(CommandKind kind) {
-  switch (kind) {
-    case CommandKind::none:
-      return "none";
-    case CommandKind::motion:
-      return "motion";
-    case CommandKind::disable:
-      return "disable";
-    case CommandKind::estop:
-      return "estop";
-  }
-  return "?";
-}
-
-double percentile(std::vector<double> values, double fraction) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const auto index = static_cast<std::size_t>(std::ceil(fraction * values.size())) - 1;
-  return values[std::min(index, values.size() - 1)];
-}
 
 int run(const DriveOptions& options) {
   RigConfig config = tools::load_rig_for_interface(options.rig_file, options.interface);
@@ -127,14 +92,11 @@ int run(const DriveOptions& options) {
   log_line("armed\n");
 
   const auto ticks = static_cast<std::int64_t>(std::llround(options.duration_s / period_s));
-  std::vector<double> jitter_us;
-  jitter_us.reserve(static_cast<std::size_t>(ticks));
-  std::int64_t missed = 0;
+  CyclicTimer timer(period_ns, static_cast<std::size_t>(std::max<std::int64_t>(ticks, 1)));
   EnvelopeState last_state = envelope.state();
   bool estop_sent = false, poses_stopped = false;
   std::optional<double> sine_start_s;
-  std::int64_t next = monotonic_ns() + period_ns;
-  std::int64_t last_wake = 0;
+  timer.start();
   for (std::int64_t tick = 0; tick < ticks && !tools::stop_requested; ++tick) {
     const double t = static_cast<double>(tick) * period_s;
     if (options.estop_at_s >= 0.0 && t >= options.estop_at_s && !estop_sent) {
@@ -152,7 +114,7 @@ int run(const DriveOptions& options) {
     }
     const EnvelopeOutput out = envelope.tick(period_s);
     apply(out, backend);
-    log_line("tick %.6f %s", t, command_name(out.command));
+    log_line("tick %.6f %s", t, to_string(out.command));
     for (const ActuatorSetpoint& setpoint : out.setpoints)
       log_line(" %.17g %.17g", setpoint.position, setpoint.velocity);
     log_line("\n");
@@ -168,19 +130,7 @@ int run(const DriveOptions& options) {
     report_faults();
 
     backend.service(std::chrono::milliseconds(0));
-    sleep_until_ns(next);
-    const std::int64_t woke = monotonic_ns();
-    if (last_wake != 0)
-      jitter_us.push_back(std::abs(static_cast<double>(woke - last_wake - period_ns)) / 1e3);
-    last_wake = woke;
-    next += period_ns;
-    // Woke a whole period late: that period's command never went out on time. Resynchronise
-    // instead of sending a burst of catch-up ticks.
-    if (woke > next) {
-      missed += (woke - next) / period_ns + 1;
-      next = woke + period_ns;
-      last_wake = 0;
-    }
+    timer.wait();  // a missed period resynchronises; no catch-up burst
   }
   if (!estop_sent && envelope.state() != EnvelopeState::watchdog_disabled) {
     envelope.disarm();
@@ -200,6 +150,7 @@ int run(const DriveOptions& options) {
       ++stamped;
   }
   const socketcan::BackendStatistics stats = backend.statistics();
+  const CycleStatistics timing = timer.statistics();
   backend.close();
   if (log != nullptr) std::fclose(log);
   std::printf(
@@ -207,8 +158,8 @@ int run(const DriveOptions& options) {
       "periods, period jitter p50 %.1f us, p99 %.1f us, max %.1f us; frames sent %llu, received "
       "%llu, tx-queue-full %llu, superseded %llu, error frames %llu; final state %s\n",
       config.name.c_str(), count, config.update_rate_hz, options.duration_s,
-      static_cast<long long>(ticks), static_cast<long long>(missed), percentile(jitter_us, 0.5),
-      percentile(jitter_us, 0.99), percentile(jitter_us, 1.0),
+      static_cast<long long>(ticks), static_cast<long long>(timing.missed_periods),
+      timing.jitter_p50_us, timing.jitter_p99_us, timing.jitter_max_us,
       static_cast<unsigned long long>(stats.frames_sent),
       static_cast<unsigned long long>(stats.frames_received),
       static_cast<unsigned long long>(stats.tx_queue_full),

@@ -27,14 +27,20 @@ std::vector<double> SineTrajectory::positions(double t) const {
 }
 
 std::vector<double> SineTrajectory::source_values(double t) const {
-  std::vector<double> result = positions(t);
-  for (std::size_t i = 0; i < result.size(); ++i) {
+  std::vector<double> result(axes_.size());
+  source_values(t, result);
+  return result;
+}
+
+void SineTrajectory::source_values(double t, std::span<double> out) const {
+  const double phase = std::sin(2.0 * std::numbers::pi * frequency_hz_ * t);
+  for (std::size_t i = 0; i < axes_.size() && i < out.size(); ++i) {
     const ActuatorConfig& actuator = config_.actuators[i];
     // The envelope maps source s to offset + sign * scale * s.
     const double sign = actuator.invert ? -1.0 : 1.0;
-    result[i] = (result[i] - actuator.offset) / (sign * actuator.scale);
+    out[i] =
+        (axes_[i].center + axes_[i].amplitude * phase - actuator.offset) / (sign * actuator.scale);
   }
-  return result;
 }
 
 }  // namespace mocap::rig::tools

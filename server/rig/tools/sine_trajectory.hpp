@@ -3,6 +3,7 @@
 // sine around the middle of its range. Produces source values (what ChannelMapping would
 // output), so the safety envelope's own scale/offset/invert mapping is exercised.
 
+#include <span>
 #include <vector>
 
 #include "mocap/rig/rig_config.hpp"
@@ -23,6 +24,8 @@ class SineTrajectory {
   std::vector<double> positions(double t) const;
   // The same, mapped back through scale/offset/invert to source values.
   std::vector<double> source_values(double t) const;
+  // The same into `out` (one value per actuator), without allocating.
+  void source_values(double t, std::span<double> out) const;
 
   const std::vector<SineAxis>& axes() const { return axes_; }
   double frequency_hz() const { return frequency_hz_; }

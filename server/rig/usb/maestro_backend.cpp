@@ -5,16 +5,15 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <thread>
 
+#include "device_set.hpp"
 #include "mocap/rig/setpoint_encoding.hpp"
 
 namespace mocap::rig::usb {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
 namespace maestro = codec::maestro;
 
 std::string hex4(std::uint16_t value) {
@@ -40,16 +39,12 @@ std::uint16_t maestro_acceleration_limit(double max_acceleration_us_per_s2) {
   return units >= 1.0 && units <= 255.0 ? static_cast<std::uint16_t>(units) : 0;
 }
 
-struct MaestroBackend::Device {
-  const TransportConfig* transport = nullptr;
+struct MaestroBackend::Device : detail::PluggableDevice {
   // A context per device, made afresh for every open: without a udev daemon libusb's device
   // list never learns of a replugged device, a new context scans the bus again.
   libusb_context* context = nullptr;
   libusb_device_handle* handle = nullptr;
   maestro::StateRead state_read;
-  std::vector<std::size_t> actuators;
-  bool lost = false;
-  Clock::time_point next_retry{};
 
   std::string describe() const {
     std::string text = "Maestro " + hex4(transport->vendor_id) + ":" + hex4(transport->product_id);
@@ -64,28 +59,18 @@ struct MaestroBackend::Device {
   }
 };
 
+struct MaestroBackend::Devices : detail::DeviceSet<Device> {
+  using DeviceSet::DeviceSet;
+};
+
 MaestroBackend::MaestroBackend(RigConfig config, MaestroOptions options)
     : config_(std::move(config)), options_(options) {
-  std::map<std::string, std::size_t> index_of;
-  for (std::size_t i = 0; i < config_.actuators.size(); ++i) {
-    const ActuatorConfig& actuator = config_.actuators[i];
-    const TransportConfig& transport = config_.transport_of(actuator);
-    if (actuator.protocol != Protocol::maestro || transport.kind != TransportKind::usb)
-      throw std::invalid_argument("usb backend: actuator '" + actuator.name +
-                                  "' is not a maestro actuator on a usb transport");
-    auto [found, inserted] = index_of.emplace(transport.name, devices_.size());
-    if (inserted) {
-      auto device = std::make_unique<Device>();
-      device->transport = &config_.transports.at(transport.name);
-      device->state_read = maestro::get_state(transport.product_id);
-      devices_.push_back(std::move(device));
-    }
-    devices_[found->second]->actuators.push_back(i);
-    device_of_.push_back(found->second);
-    ActuatorFeedback feedback;
-    feedback.actuator = i;
-    feedback_.push_back(feedback);
-  }
+  devices_ =
+      std::make_unique<Devices>(config_, "usb backend", Protocol::maestro, TransportKind::usb,
+                                "a maestro actuator on a usb transport", options_.reopen_interval,
+                                [](Device& device, const TransportConfig& transport) {
+                                  device.state_read = maestro::get_state(transport.product_id);
+                                });
 }
 
 MaestroBackend::~MaestroBackend() { close(); }
@@ -129,48 +114,17 @@ bool MaestroBackend::try_open(Device& device, std::string& why) {
     device.release();
     return false;
   }
-  device.lost = false;
-  for (std::size_t actuator : device.actuators) {
-    feedback_[actuator].position.reset();
-    feedback_[actuator].enabled = false;
-  }
   return true;
 }
 
 void MaestroBackend::open() {
-  if (open_) return;
-  for (auto& device : devices_) {
-    std::string why;
-    if (!try_open(*device, why)) {
-      close();
-      throw UsbError(device->describe() + ": " + why);
-    }
-  }
-  open_ = true;
+  devices_->open<UsbError>(
+      [this](Device& device, std::string& why) { return try_open(device, why); });
 }
 
 void MaestroBackend::close() {
-  for (auto& device : devices_) {
-    device->release();
-    device->lost = false;
-  }
-  open_ = false;
+  devices_->close();
   armed_ = false;
-}
-
-void MaestroBackend::require_open(const char* operation) const {
-  if (!open_) throw std::logic_error(std::string("usb backend: ") + operation + " before open()");
-}
-
-void MaestroBackend::lose(Device& device, const std::string& what) {
-  faults_.push_back({BackendFault::kWholeRig, device.describe() + " lost: " + what});
-  device.release();
-  device.lost = true;
-  device.next_retry = Clock::now() + options_.reopen_interval;
-  for (std::size_t actuator : device.actuators) {
-    feedback_[actuator].position.reset();
-    feedback_[actuator].enabled = false;
-  }
 }
 
 bool MaestroBackend::transfer(Device& device, const maestro::ControlTransfer& request,
@@ -187,10 +141,9 @@ bool MaestroBackend::transfer(Device& device, const maestro::ControlTransfer& re
                   "request 0x%02x (value %u, index %u) failed: ", request.request, request.value,
                   request.index);
     if (means_lost(status))
-      lose(device, what + usb_error(status));
+      devices_->lose(device, what + usb_error(status));
     else
-      faults_.push_back(
-          {BackendFault::kWholeRig, device.describe() + ": " + what + usb_error(status)});
+      devices_->fault(device, what + usb_error(status));
     return false;
   }
   ++statistics_.transfers;
@@ -202,8 +155,9 @@ bool MaestroBackend::transfer(Device& device, const maestro::ControlTransfer& re
 }
 
 void MaestroBackend::arm() {
-  require_open("arm");
-  for (auto& device : devices_) {
+  devices_->require_open("arm");
+  std::vector<ActuatorFeedback>& feedback = devices_->feedback();
+  for (auto& device : devices_->devices()) {
     if (!transfer(*device, maestro::clear_errors())) continue;
     for (std::size_t actuator : device->actuators) {
       const ActuatorConfig& config = config_.actuators[actuator];
@@ -211,56 +165,53 @@ void MaestroBackend::arm() {
                maestro::set_speed(config.address, maestro_speed_limit(config.max_velocity)));
       transfer(*device, maestro::set_acceleration(
                             config.address, maestro_acceleration_limit(config.max_acceleration)));
-      if (device->handle != nullptr) feedback_[actuator].enabled = true;
+      if (device->handle != nullptr) feedback[actuator].enabled = true;
     }
   }
   armed_ = true;
 }
 
 void MaestroBackend::stop_pulses() {
-  for (auto& device : devices_)
-    for (std::size_t actuator : device->actuators) {
+  for (auto& device : devices_->devices())
+    for (std::size_t actuator : device->actuators)
       transfer(*device, maestro::set_target(config_.actuators[actuator].address, 0));
-      feedback_[actuator].enabled = false;
-    }
+  devices_->set_enabled(false);
 }
 
 void MaestroBackend::disarm() {
-  if (!open_) return;
+  if (!devices_->is_open()) return;
   armed_ = false;
   stop_pulses();
 }
 
 void MaestroBackend::estop() {
-  require_open("estop");
+  devices_->require_open("estop");
   armed_ = false;
   stop_pulses();
 }
 
 void MaestroBackend::send_setpoints(std::span<const ActuatorSetpoint> setpoints) {
-  require_open("send_setpoints");
-  if (setpoints.size() != config_.actuators.size())
-    throw std::invalid_argument("usb backend: " + std::to_string(setpoints.size()) +
-                                " setpoints for " + std::to_string(config_.actuators.size()) +
-                                " actuators");
+  devices_->require_open("send_setpoints");
+  devices_->require_setpoints(setpoints.size());
   if (!armed_) return;
   for (std::size_t i = 0; i < setpoints.size(); ++i) {
-    Device& device = *devices_[device_of_[i]];
+    Device& device = devices_->device_of(i);
     if (device.handle == nullptr) continue;
     transfer(device, encode_maestro_setpoint(config_.actuators[i], setpoints[i]));
   }
 }
 
 std::vector<ActuatorFeedback> MaestroBackend::read_feedback() {
-  require_open("read_feedback");
-  for (auto& device : devices_) {
+  devices_->require_open("read_feedback");
+  std::vector<ActuatorFeedback>& feedback = devices_->feedback();
+  for (auto& device : devices_->devices()) {
     std::vector<std::uint8_t> reply;
     if (!transfer(*device, device->state_read.transfer, &reply)) continue;
     std::vector<maestro::ServoStatus> servos;
     try {
       servos = maestro::decode_state(device->state_read, reply);
     } catch (const std::invalid_argument& error) {
-      faults_.push_back({BackendFault::kWholeRig, device->describe() + ": " + error.what()});
+      devices_->fault(*device, error.what());
       continue;
     }
     for (std::size_t actuator : device->actuators) {
@@ -268,37 +219,23 @@ std::vector<ActuatorFeedback> MaestroBackend::read_feedback() {
           servos[static_cast<std::size_t>(config_.actuators[actuator].address)];
       // Position 0 means the channel sends no pulses: the servo's position is unknown.
       if (servo.position == 0)
-        feedback_[actuator].position.reset();
+        feedback[actuator].position.reset();
       else
-        feedback_[actuator].position = servo.position / 4.0;
+        feedback[actuator].position = servo.position / 4.0;
     }
   }
-  return feedback_;
+  return feedback;
 }
 
-std::vector<BackendFault> MaestroBackend::poll_faults() {
-  std::vector<BackendFault> faults;
-  faults.swap(faults_);
-  return faults;
-}
+std::vector<BackendFault> MaestroBackend::poll_faults() { return devices_->take_faults(); }
 
 void MaestroBackend::service(std::chrono::milliseconds timeout) {
-  require_open("service");
-  const Clock::time_point now = Clock::now();
-  for (auto& device : devices_) {
-    if (!device->lost || now < device->next_retry) continue;
-    std::string why;
-    if (try_open(*device, why))
-      ++statistics_.reconnects;
-    else
-      device->next_retry = now + options_.reopen_interval;
-  }
+  devices_->require_open("service");
+  statistics_.reconnects += devices_->retry_lost(
+      [this](Device& device, std::string& why) { return try_open(device, why); });
   if (timeout.count() > 0) std::this_thread::sleep_for(timeout);
 }
 
-bool MaestroBackend::connected() const {
-  return open_ && std::none_of(devices_.begin(), devices_.end(),
-                               [](const auto& device) { return device->lost; });
-}
+bool MaestroBackend::connected() const { return devices_->connected(); }
 
 }  // namespace mocap::rig::usb

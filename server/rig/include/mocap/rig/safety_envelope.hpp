@@ -39,6 +39,7 @@ enum class CommandKind {
   disable,  // switch the drives off (sent once on disarm / after a watchdog stop)
   estop,    // the device's own stop command (repeated every tick while latched)
 };
+const char* to_string(CommandKind kind);
 
 struct ActuatorSetpoint {
   double position = 0.0;  // actuator units, always within [min_position, max_position]
@@ -100,6 +101,7 @@ class SafetyEnvelope {
   bool disable_pending_ = false;
   std::vector<double> pending_pose_;
   bool pose_pending_ = false;
+  bool fresh_pose_ = false;  // a pose arrived since the last tick (watchdog)
   bool first_pose_taken_ = false;
   double since_pose_s_ = 0.0;
   std::uint32_t latched_ = 0;

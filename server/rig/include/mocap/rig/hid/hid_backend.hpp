@@ -69,20 +69,16 @@ class HidBackend final : public ActuatorBackend {
 
  private:
   struct Device;
+  struct Devices;  // detail::DeviceSet<Device>
 
-  void require_open(const char* operation) const;
   bool try_open(Device& device, std::string& why);
   void lose(Device& device, const std::string& what);
   void drain(Device& device, int first_timeout_ms);
 
   RigConfig config_;
   HidOptions options_;
-  std::vector<std::unique_ptr<Device>> devices_;
-  std::vector<std::size_t> device_of_;  // per actuator: index into devices_
-  std::vector<ActuatorFeedback> feedback_;
-  std::vector<BackendFault> faults_;
+  std::unique_ptr<Devices> devices_;
   HidStatistics statistics_;
-  bool open_ = false;
   bool sending_ = false;
 };
 

@@ -50,13 +50,19 @@ class SimBackend final : public ActuatorBackend {
 
   const ServoModel& servo(std::size_t actuator) const;
   bool device_enabled(std::size_t actuator) const;
-  // Everything sent since the last call, in order.
+  // Everything sent since the last call, in order, while recording is on (record_wire).
   std::vector<WireRecord> take_wire_log();
+  // Off by default: a log nobody takes would grow by every frame of every tick.
+  void record_wire(bool on);
 
  private:
   struct Device;
   struct Bus;
+  struct PowerCommand;
 
+  void power(const PowerCommand& command);
+  // A new record in the wire log to fill in, or nullptr while not recording.
+  WireRecord* wire_record(WireRecord::Kind kind, const std::string& transport);
   void require_open(const char* operation) const;
   void host_send_can(const std::string& transport, const codec::CanFrame& frame);
   void host_send_hid(const std::string& transport, const std::vector<std::uint8_t>& report);
@@ -72,6 +78,7 @@ class SimBackend final : public ActuatorBackend {
   std::vector<std::unique_ptr<Device>> devices_;
   std::vector<std::unique_ptr<Bus>> buses_;
   std::vector<WireRecord> wire_log_;
+  bool record_wire_ = false;
   std::vector<BackendFault> faults_;
   bool open_ = false;
 };

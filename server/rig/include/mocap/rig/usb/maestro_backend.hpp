@@ -67,22 +67,17 @@ class MaestroBackend final : public ActuatorBackend {
 
  private:
   struct Device;
+  struct Devices;  // detail::DeviceSet<Device>
 
-  void require_open(const char* operation) const;
   bool try_open(Device& device, std::string& why);
   bool transfer(Device& device, const codec::maestro::ControlTransfer& request,
                 std::vector<std::uint8_t>* reply = nullptr);
-  void lose(Device& device, const std::string& what);
   void stop_pulses();
 
   RigConfig config_;
   MaestroOptions options_;
-  std::vector<std::unique_ptr<Device>> devices_;
-  std::vector<std::size_t> device_of_;
-  std::vector<ActuatorFeedback> feedback_;
-  std::vector<BackendFault> faults_;
+  std::unique_ptr<Devices> devices_;
   MaestroStatistics statistics_;
-  bool open_ = false;
   bool armed_ = false;
 };
 

@@ -1,0 +1,89 @@
+#include <unistd.h>
+
+#include <cstdint>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "mocap/rig/cyclic_timer.hpp"
+
+namespace mocap::rig {
+namespace {
+
+constexpr std::int64_t kPeriod = 1'000'000;  // 1 ms
+
+void burn_cpu_ns(std::int64_t amount) {
+  const std::int64_t until = thread_cpu_ns() + amount;
+  volatile std::uint64_t sink = 0;
+  while (thread_cpu_ns() < until) sink = sink + 1;
+}
+
+TEST(Percentile, NearestRank) {
+  EXPECT_EQ(percentile({}, 0.5), 0.0);
+  EXPECT_EQ(percentile({7.0}, 0.99), 7.0);
+  std::vector<double> values;
+  for (int i = 100; i >= 1; --i) values.push_back(i);
+  EXPECT_EQ(percentile(values, 0.5), 50.0);
+  EXPECT_EQ(percentile(values, 0.99), 99.0);
+  EXPECT_EQ(percentile(values, 1.0), 100.0);
+  EXPECT_EQ(percentile(values, 0.0), 1.0);
+}
+
+TEST(CyclicTimer, CountsTicksAndKeepsToThePeriod) {
+  CyclicTimer timer(kPeriod, 64);
+  timer.start();
+  const std::int64_t begin = monotonic_ns();
+  std::int64_t missed = 0;
+  for (int i = 0; i < 20; ++i) missed += timer.wait();
+  const std::int64_t elapsed = monotonic_ns() - begin;
+  const CycleStatistics s = timer.statistics();
+  EXPECT_EQ(s.ticks, 20u);
+  EXPECT_EQ(s.missed_periods, static_cast<std::uint64_t>(missed));
+  EXPECT_EQ(s.cpu_overruns, 0u);
+  // Absolute deadlines: 20 periods take at least 20 ms, however the wake-ups fall.
+  EXPECT_GE(elapsed, 20 * kPeriod - kPeriod / 10);
+}
+
+// Work that takes the CPU for 3 periods misses periods, and the timer says they are its own.
+TEST(CyclicTimer, AttributesMissesAfterCpuOverrunsToTheTick) {
+  CyclicTimer timer(kPeriod, 64);
+  timer.start();
+  timer.wait();
+  burn_cpu_ns(3 * kPeriod);
+  const std::int64_t missed = timer.wait();
+  EXPECT_GE(missed, 2);
+  const CycleStatistics s = timer.statistics();
+  EXPECT_GE(s.cpu_overruns, 1u);
+  EXPECT_GE(s.wall_overruns, 1u);
+  EXPECT_GE(s.missed_after_cpu_overrun, static_cast<std::uint64_t>(missed));
+  EXPECT_GE(s.work_cpu_max_us, 3000.0);
+}
+
+// Time away from the CPU (here a sleep, on a host a stall) is not the tick's own work.
+TEST(CyclicTimer, DoesNotBlameTheTickForTimeOffTheCpu) {
+  CyclicTimer timer(kPeriod, 64);
+  timer.start();
+  timer.wait();
+  ::usleep(3000);
+  const std::int64_t missed = timer.wait();
+  EXPECT_GE(missed, 2);
+  const CycleStatistics s = timer.statistics();
+  EXPECT_GE(s.wall_overruns, 1u);
+  EXPECT_EQ(s.cpu_overruns, 0u);
+  EXPECT_EQ(s.missed_after_cpu_overrun, 0u);
+  EXPECT_GE(s.missed_periods, static_cast<std::uint64_t>(missed));
+}
+
+TEST(CyclicTimer, HistoryIsARingOfTheLatestPeriods) {
+  CyclicTimer timer(kPeriod, 4);
+  timer.start();
+  for (int i = 0; i < 12; ++i) timer.wait();
+  CyclicTimer::Window window;
+  timer.copy_window(window);
+  EXPECT_EQ(window.work_us.size(), 4u);
+  EXPECT_LE(window.jitter_us.size(), 4u);
+  EXPECT_EQ(timer.counters().ticks, 12u);
+}
+
+}  // namespace
+}  // namespace mocap::rig
