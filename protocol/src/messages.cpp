@@ -7,7 +7,7 @@ namespace mocap::protocol {
 namespace {
 
 // Body's alternatives are declared in type-code order, the same order as all_message_types().
-static_assert(std::variant_size_v<Body> == 22);
+static_assert(std::variant_size_v<Body> == 23);
 
 template <std::size_t... Index>
 Body make_body_at(std::size_t index, std::index_sequence<Index...> /*indices*/) {
@@ -57,8 +57,8 @@ std::string_view angle_unit_name(AngleUnit unit) noexcept {
 }
 
 std::string_view rig_command_name(RigCommand command) noexcept {
-  constexpr std::array<std::string_view, 6> kNames{"arm",   "disarm", "estop",
-                                                   "start", "stop",   "seek"};
+  constexpr std::array<std::string_view, 7> kNames{"arm",  "disarm", "estop", "start",
+                                                   "stop", "seek",   "select"};
   const auto index = static_cast<std::size_t>(command);
   return index < kNames.size() ? kNames[index] : "unknown";
 }
@@ -100,7 +100,7 @@ MessageType message_type(const Body& body) noexcept { return all_message_types()
 Body make_body(MessageType type) {
   const auto types = all_message_types();
   for (std::size_t i = 0; i < types.size(); ++i) {
-    if (types[i] == type) return make_body_at(i, std::make_index_sequence<22>{});
+    if (types[i] == type) return make_body_at(i, std::make_index_sequence<23>{});
   }
   return Body{};
 }

@@ -36,6 +36,7 @@ constexpr std::array kTypeNames{
     TypeName{MessageType::reloaded, "RELOADED"},
     TypeName{MessageType::rig_control, "RIG_CONTROL"},
     TypeName{MessageType::rig_status, "RIG_STATUS"},
+    TypeName{MessageType::rig_playback, "RIG_PLAYBACK"},
 };
 
 constexpr std::array<MessageType, kTypeNames.size()> kAllTypes = [] {

@@ -181,6 +181,13 @@ json to_fields(const RigControl& m) {
 json to_fields(const RigStatus& m) {
   return {{"command", rig_command_name(m.command)}, {"state", rig_state_name(m.state)}};
 }
+json to_fields(const RigPlayback& m) {
+  return {{"token", m.token},
+          {"clip", m.clip},
+          {"mode", query_mode_name(m.mode)},
+          {"speed", m.speed},
+          {"loop", m.loop}};
+}
 
 void from_fields(const json& j, Hello& m) {
   m.versions = j.at("versions").get<std::vector<std::uint16_t>>();
@@ -318,12 +325,19 @@ void from_fields(const json& j, Reloaded& m) {
 }
 void from_fields(const json& j, RigControl& m) {
   m.token = j.at("token").get<std::string>();
-  m.command = enum_from_name<RigCommand, 6>(j.at("command"), rig_command_name, "command");
+  m.command = enum_from_name<RigCommand, 7>(j.at("command"), rig_command_name, "command");
   m.seek_time = j.at("seek_time").get<double>();
 }
 void from_fields(const json& j, RigStatus& m) {
-  m.command = enum_from_name<RigCommand, 6>(j.at("command"), rig_command_name, "command");
+  m.command = enum_from_name<RigCommand, 7>(j.at("command"), rig_command_name, "command");
   m.state = enum_from_name<RigState, 5>(j.at("state"), rig_state_name, "state");
+}
+void from_fields(const json& j, RigPlayback& m) {
+  m.token = j.at("token").get<std::string>();
+  m.clip = j.at("clip").get<std::string>();
+  m.mode = enum_from_name<QueryMode, 3>(j.at("mode"), query_mode_name, "mode");
+  m.speed = j.at("speed").get<double>();
+  m.loop = j.at("loop").get<bool>();
 }
 
 }  // namespace

@@ -120,6 +120,8 @@ std::vector<NamedMessage> sample_messages() {
   add("rig_control", 11, RigControl{"s3cret", RigCommand::arm, 0.0});
   add("rig_control_seek", 12, RigControl{"s3cret", RigCommand::seek, 2.5});
   add("rig_status", 11, RigStatus{RigCommand::arm, RigState::armed});
+  add("rig_playback", 13, RigPlayback{"s3cret", "run", QueryMode::fit, 0.5, false});
+  add("rig_status_select", 13, RigStatus{RigCommand::select, RigState::armed});
   return samples;
 }
 

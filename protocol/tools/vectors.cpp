@@ -250,6 +250,14 @@ json make_negative_vectors() {
                 Bytes().u32(2).str("a").u8(0).u64(1).str("a").u8(0).u64(2), "STATS_REPLY.entries"));
   add(malformed("rig_control_bad_command", "command 9", MessageType::rig_control,
                 Bytes().str("t").u8(9).f64(0.0), "RIG_CONTROL.command"));
+  add(malformed("rig_playback_empty_clip", "clip \"\"", MessageType::rig_playback,
+                Bytes().str("t").str("").u8(0).f64(1.0).u8(1), "RIG_PLAYBACK.clip"));
+  add(malformed("rig_playback_bad_mode", "mode 3", MessageType::rig_playback,
+                Bytes().str("t").str("run").u8(3).f64(1.0).u8(1), "RIG_PLAYBACK.mode"));
+  add(malformed("rig_playback_zero_speed", "speed 0", MessageType::rig_playback,
+                Bytes().str("t").str("run").u8(0).f64(0.0).u8(1), "RIG_PLAYBACK.speed"));
+  add(malformed("rig_playback_bad_loop", "loop byte 2", MessageType::rig_playback,
+                Bytes().str("t").str("run").u8(0).f64(1.0).u8(2), "RIG_PLAYBACK.loop"));
   return {{"protocol_version", kProtocolVersion}, {"vectors", vectors}};
 }
 

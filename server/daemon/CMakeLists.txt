@@ -12,6 +12,7 @@ add_library(mocapd_core STATIC
             config.cpp
             listener.cpp
             pose_service.cpp
+            rig_backend.cpp
             rig_driver.cpp
             rig_playback.cpp
             rig_stats.cpp

@@ -133,7 +133,7 @@ void parse_rig_table(const std::string& file, const std::filesystem::path& base,
     } else if (key == "clip") {
       rig.clip = require_string(file, node, name);
     } else if (key == "mode") {
-      rig.mode = require_choice(file, node, name, {"raw", "fit"});
+      rig.mode = require_choice(file, node, name, {"raw", "fit", "loop"});
     } else if (key == "speed") {
       rig.speed = require_number(file, node, name);
       if (rig.speed <= 0.0 || rig.speed > 100.0)
@@ -212,6 +212,11 @@ ClipSpec parse_clip_table(const std::string& file, const std::filesystem::path& 
       } catch (const std::invalid_argument& e) {
         fail_at(file, node, name, e.what());
       }
+    } else if (key == "retarget") {
+      const std::string target = require_string(file, node, name);
+      if (target.empty()) fail_at(file, node, name, "must name an ASF skeleton file");
+      clip.retarget = resolve(base, target);
+      clip.retarget_origin = where(file, node.source()) + ": " + name;
     } else {
       fail_at(file, node, name, "unknown key");
     }

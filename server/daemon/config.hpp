@@ -40,6 +40,10 @@ struct ClipSpec {
   std::string origin;              // where it was declared, for error messages
   double fit_tolerance = 0.01;     // world-space fit bound, ASF length units
   LoopChoice loop{};
+  // Key `retarget`: serve the motion retargeted onto this skeleton (motion/retarget.hpp):
+  // same bones and dofs, other lengths; GET_SKELETON then returns it. Empty: as recorded.
+  std::filesystem::path retarget{};
+  std::string retarget_origin{};  // file:line:column of the key, for errors found at load
 };
 
 struct ServerConfig {

@@ -19,15 +19,11 @@
 #include <spdlog/spdlog.h>
 
 #include "mocap/rig/actuator_backend.hpp"
+#include "mocap/rig/cyclic_timer.hpp"
 #include "mocap/rig/rig_file.hpp"
 #include "mocap/rig/safety_envelope.hpp"
+#include "rig_backend.hpp"
 #include "rig_playback.hpp"
-#if MOCAP_RIG_HAS_SIM
-#include "mocap/rig/sim/sim_backend.hpp"
-#endif
-#if MOCAP_RIG_HAS_SOCKETCAN
-#include "mocap/rig/socketcan/socketcan_backend.hpp"
-#endif
 
 namespace mocap::daemon {
 namespace {
@@ -95,34 +91,6 @@ rig::RigConfig load_rig(const RigSettings& settings) {
   return config;
 }
 
-// The backend the rig file's transports call for ("sim" forces the in-process simulation).
-std::string choose_backend(const RigSettings& settings, const rig::RigConfig& config) {
-  if (settings.backend == "sim") return "sim";
-  bool all_sim = true, all_can = true;
-  for (const auto& [name, transport] : config.transports) {
-    all_sim &= transport.kind == rig::TransportKind::sim;
-    all_can &= transport.kind == rig::TransportKind::socketcan;
-  }
-  if (all_sim) return "sim";
-  if (all_can) return "socketcan";
-  throw std::runtime_error(fmt::format(
-      "rig file {}: mocapd drives rigs whose transports are all sim or all socketcan (or any rig "
-      "with rig.backend = \"sim\")",
-      settings.file.string()));
-}
-
-std::unique_ptr<rig::ActuatorBackend> make_backend(const std::string& kind,
-                                                   const rig::RigConfig& config) {
-#if MOCAP_RIG_HAS_SIM
-  if (kind == "sim") return std::make_unique<rig::sim::SimBackend>(config);
-#endif
-#if MOCAP_RIG_HAS_SOCKETCAN
-  if (kind == "socketcan") return std::make_unique<rig::socketcan::SocketCanBackend>(config);
-#endif
-  throw std::runtime_error(
-      fmt::format("rig backend \"{}\" is not built into this mocapd (CMake option)", kind));
-}
-
 }  // namespace
 
 struct RigDriver::Impl {
@@ -130,14 +98,18 @@ struct RigDriver::Impl {
     RigCommand command;
     double seek_time;
     Done done;
+    std::unique_ptr<RigPlayback> playback;  // select: the playback to swap in
+    RigPlaybackChoice choice;
   };
 
   RigSettings settings;
   rig::RigConfig config;
+  const ClipStore* clips = nullptr;
   std::string backend_kind;
-  std::unique_ptr<rig::ActuatorBackend> backend;
+  std::unique_ptr<RigBackend> port;
+  rig::ActuatorBackend* backend = nullptr;  // port->device()
   std::optional<rig::SafetyEnvelope> envelope;
-  std::optional<RigPlayback> playback;
+  std::unique_ptr<RigPlayback> playback;
   double period_s = 0.0;
   std::int64_t period_ns = 0;
 
@@ -158,6 +130,7 @@ struct RigDriver::Impl {
   // Rig-thread state.
   bool playing = false;
   bool faulted = false;   // a backend fault since the last arm
+  bool connected = true;  // every device present (HID/USB devices can be unplugged)
   double rig_time = 0.0;  // sum of dt, for the command log
   std::vector<double> sources;
   std::vector<rig::ActuatorFeedback> feedback;
@@ -181,19 +154,7 @@ struct RigDriver::Impl {
     return {rig_state(), code, std::move(text)};
   }
 
-  // Lets the backend's world move on: simulated devices advance by `sim_dt`; SocketCAN waits
-  // up to `wait_ms` for frames, receives them and retries a backlog.
-  void service_backend(double sim_dt, int wait_ms) {
-#if MOCAP_RIG_HAS_SIM
-    if (auto* sim = dynamic_cast<rig::sim::SimBackend*>(backend.get())) sim->advance(sim_dt);
-#endif
-#if MOCAP_RIG_HAS_SOCKETCAN
-    if (auto* can = dynamic_cast<rig::socketcan::SocketCanBackend*>(backend.get()))
-      can->service(std::chrono::milliseconds(wait_ms));
-#endif
-    (void)sim_dt;
-    (void)wait_ms;
-  }
+  void service_backend(double sim_dt, int wait_ms) { port->service(sim_dt, wait_ms); }
 
   void collect_faults() {
     for (rig::BackendFault& fault : backend->poll_faults()) {
@@ -206,12 +167,46 @@ struct RigDriver::Impl {
     }
   }
 
+  // An unplugged device may come back anywhere: the rig disarms at once and stays disarmed
+  // until a client arms it again, which soft-starts from the position the device reports.
+  void check_connection() {
+    const bool now = port->connected();
+    if (now == connected) return;
+    connected = now;
+    if (now) {
+      spdlog::info("rig: the device is back ({} reconnect(s)); arm again to resume",
+                   port->reconnects());
+      log_line(fmt::format("reconnected {:.17g}\n", rig_time));
+      return;
+    }
+    log_line(fmt::format("lost {:.17g}\n", rig_time));
+    playing = false;
+    const bool was_armed = envelope->state() != EnvelopeState::disarmed &&
+                           envelope->state() != EnvelopeState::estopped;
+    if (was_armed) {
+      envelope->disarm();
+      log_line(fmt::format("envelope-disarm {:.17g}\n", rig_time));
+      backend->disarm();
+    }
+    std::lock_guard lock(status_mutex);
+    ++snapshot.device_losses;
+    snapshot.last_fault = fmt::format(
+        "{}; rig {}: arm again once the device is back (soft start from its reported position)",
+        snapshot.last_fault.empty() ? "a device was lost" : snapshot.last_fault,
+        was_armed ? "disarmed" : "stays disarmed");
+    spdlog::warn("rig: {}", snapshot.last_fault);
+  }
+
   RigCommandResult arm() {
     if (envelope->state() == EnvelopeState::estopped)
       return refuse(ErrorCode::rig_unavailable,
                     "RIG_CONTROL arm: the rig is e-stopped; send disarm to acknowledge the e-stop, "
                     "then arm");
     if (in_motion(envelope->state())) return ok();
+    if (!port->connected())
+      return refuse(ErrorCode::rig_unavailable,
+                    "RIG_CONTROL arm: a device of the rig is unplugged; arm once it is back "
+                    "(rig.connected in STATS)");
     backend->arm();
     // Soft start begins where the devices report they are; wait briefly for their reports.
     const std::int64_t deadline =
@@ -252,6 +247,24 @@ struct RigDriver::Impl {
     return ok();
   }
 
+  RigCommandResult select(Pending& item) {
+    if (playing)
+      return refuse(ErrorCode::rig_unavailable,
+                    "RIG_PLAYBACK: the rig is playing; send RIG_CONTROL stop first");
+    playback = std::move(item.playback);
+    log_line(fmt::format("clip {} {}\n", playback->clip_name(), item.choice.mode));
+    {
+      std::lock_guard lock(status_mutex);
+      snapshot.clip = playback->clip_name();
+      snapshot.mode = item.choice.mode;
+      snapshot.speed = item.choice.speed;
+      snapshot.loop = item.choice.loop;
+    }
+    spdlog::info("rig: playing clip \"{}\" ({}, speed {}, {})", playback->clip_name(),
+                 item.choice.mode, item.choice.speed, item.choice.loop ? "loop" : "once");
+    return ok();
+  }
+
   RigCommandResult execute(RigCommand command, double seek_time) {
     switch (command) {
       case RigCommand::arm:
@@ -289,8 +302,11 @@ struct RigDriver::Impl {
                         fmt::format("RIG_CONTROL.seek_time: {} is not a time in clip \"{}\" "
                                     "(0..{:.3f} s{})",
                                     seek_time, playback->clip_name(), playback->duration(),
-                                    settings.loop ? ", or later: the playback loops" : ""));
+                                    playback->wraps() ? ", or later: the playback loops" : ""));
         return ok();
+      case RigCommand::select:
+        return refuse(ErrorCode::invalid_argument,
+                      "RIG_CONTROL.command: select is the answer to RIG_PLAYBACK, not a command");
     }
     return refuse(ErrorCode::invalid_argument, "RIG_CONTROL.command: unknown command");
   }
@@ -304,7 +320,7 @@ struct RigDriver::Impl {
     for (Pending& item : batch) {
       RigCommandResult result;
       try {
-        result = execute(item.command, item.seek_time);
+        result = item.playback ? select(item) : execute(item.command, item.seek_time);
       } catch (const std::exception& e) {
         result = refuse(ErrorCode::rig_unavailable, fmt::format("RIG_CONTROL: {}", e.what()));
       }
@@ -358,6 +374,7 @@ struct RigDriver::Impl {
       if (item.actuator < feedback.size()) feedback[item.actuator] = item;
     collect_faults();
     service_backend(dt, 0);
+    check_connection();
     rig_time += dt;
   }
 
@@ -369,6 +386,8 @@ struct RigDriver::Impl {
     s.faults = envelope->latched_faults();
     s.playing = playing;
     s.playback_time = playback->time();
+    s.connected = connected;
+    s.reconnects = port ? port->reconnects() : 0;
     for (std::size_t i = 0; i < s.actuators.size(); ++i) {
       RigActuatorStatus& a = s.actuators[i];
       a.commanded = envelope->commanded(i).position;
@@ -391,12 +410,10 @@ struct RigDriver::Impl {
   void run() {
     pthread_setname_np(pthread_self(), "mocapd-rig");
     if (settings.realtime_priority > 0) {
-      // A late tick is a late setpoint (or a watchdog trip): ask for real-time scheduling.
-      sched_param param{};
-      param.sched_priority = settings.realtime_priority;
-      if (const int error = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param))
-        spdlog::warn("rig: SCHED_FIFO priority {} refused ({}); ticking with normal scheduling",
-                     settings.realtime_priority, std::strerror(error));
+      // A late tick is a late setpoint (or a watchdog trip): real-time scheduling, and locked,
+      // pre-faulted memory so no tick waits for a page fault.
+      const std::string refused = rig::prepare_realtime_thread(settings.realtime_priority);
+      if (!refused.empty()) spdlog::warn("rig: {}", refused);
     }
     std::int64_t next = monotonic_ns() + period_ns;
     std::int64_t last_wake = 0;
@@ -468,15 +485,16 @@ RigDriver::RigDriver(const RigSettings& settings, const ClipStore& clips)
     : impl_(std::make_unique<Impl>()) {
   Impl& d = *impl_;
   d.settings = settings;
+  d.clips = &clips;
   d.config = load_rig(settings);
-  d.backend_kind = choose_backend(settings, d.config);
+  d.backend_kind = choose_rig_backend(settings, d.config);
   const auto set = clips.load();
   std::shared_ptr<const LoadedClip> clip =
       settings.clip.empty() ? (set->clips().empty() ? nullptr : set->clips().front())
                             : set->find(settings.clip);
   if (!clip) throw std::runtime_error(fmt::format("rig.clip: no clip named \"{}\"", settings.clip));
   try {
-    d.playback.emplace(settings, clip, d.config);
+    d.playback = std::make_unique<RigPlayback>(settings, clip, d.config);
   } catch (const std::exception& e) {
     throw std::runtime_error(fmt::format("rig file {}: {}", settings.file.string(), e.what()));
   }
@@ -503,7 +521,8 @@ RigDriver::~RigDriver() { stop(); }
 void RigDriver::start() {
   Impl& d = *impl_;
   if (d.started) return;
-  d.backend = make_backend(d.backend_kind, d.config);
+  d.port = std::make_unique<RigBackend>(d.backend_kind, d.config);
+  d.backend = &d.port->device();
   d.backend->open();
   if (!d.settings.command_log.empty()) {
     d.log = std::fopen(d.settings.command_log.c_str(), "w");
@@ -556,16 +575,61 @@ void RigDriver::command(RigCommand command, double seek_time, Done done) {
     return;
   }
   std::lock_guard lock(d.pending_mutex);
-  d.pending.push_back({command, seek_time, std::move(done)});
+  d.pending.push_back({command, seek_time, std::move(done), nullptr, {}});
+}
+
+void RigDriver::select(const RigPlaybackChoice& choice, Done done) {
+  Impl& d = *impl_;
+  const auto fail = [&](ErrorCode code, std::string text) {
+    done({status().state, code, std::move(text)});
+  };
+  if (!d.started || d.stopping)
+    return fail(ErrorCode::rig_unavailable, "RIG_PLAYBACK: the rig is not running");
+  const std::shared_ptr<const LoadedClip> clip = d.clips->load()->find(choice.clip);
+  if (!clip)
+    return fail(ErrorCode::unknown_clip,
+                fmt::format("RIG_PLAYBACK.clip: no clip named \"{}\"", choice.clip));
+  if (choice.mode != "raw" && choice.mode != "fit" && choice.mode != "loop")
+    return fail(ErrorCode::invalid_argument,
+                fmt::format("RIG_PLAYBACK.mode: \"{}\" is not raw, fit or loop", choice.mode));
+  if (choice.mode == "loop" && !clip->loop)
+    return fail(ErrorCode::unsupported,
+                fmt::format("RIG_PLAYBACK.mode: clip \"{}\" has no loop: {}", clip->name,
+                            clip->loop_unavailable));
+  if (!(choice.speed > 0.0 && choice.speed <= 100.0))
+    return fail(ErrorCode::invalid_argument,
+                fmt::format("RIG_PLAYBACK.speed: must be in (0, 100], got {}", choice.speed));
+  RigSettings settings = d.settings;
+  settings.clip = clip->name;
+  settings.mode = choice.mode;
+  settings.speed = choice.speed;
+  settings.loop = choice.loop;
+  settings.start_time = 0.0;
+  std::unique_ptr<RigPlayback> playback;
+  try {
+    playback = std::make_unique<RigPlayback>(settings, clip, d.config);
+  } catch (const std::exception& e) {
+    return fail(ErrorCode::invalid_argument,
+                fmt::format("RIG_PLAYBACK.clip: clip \"{}\" cannot drive rig \"{}\": {}",
+                            clip->name, d.config.name, e.what()));
+  }
+  std::lock_guard lock(d.pending_mutex);
+  d.pending.push_back({RigCommand::select, 0.0, std::move(done), std::move(playback), choice});
 }
 
 RigStatusSnapshot RigDriver::status() const {
   const Impl& d = *impl_;
-  std::lock_guard lock(d.status_mutex);
-  RigStatusSnapshot copy = d.snapshot;
-  copy.jitter_p50_us = percentile(d.jitter_us, 0.5);
-  copy.jitter_p99_us = percentile(d.jitter_us, 0.99);
-  copy.jitter_max_us = d.jitter_max_us;
+  RigStatusSnapshot copy;
+  std::vector<double> jitter;
+  {
+    // The rig thread takes this lock every tick: copy under it, sort outside it.
+    std::lock_guard lock(d.status_mutex);
+    copy = d.snapshot;
+    jitter = d.jitter_us;
+    copy.jitter_max_us = d.jitter_max_us;
+  }
+  copy.jitter_p50_us = percentile(jitter, 0.5);
+  copy.jitter_p99_us = percentile(std::move(jitter), 0.99);
   return copy;
 }
 

@@ -28,13 +28,16 @@ struct RigActuatorStatus {
 
 struct RigStatusSnapshot {
   std::string rig_name;
-  std::string backend;  // "sim" or "socketcan"
+  std::string backend;  // "sim", "socketcan", "hid" or "usb"
   double rate_hz = 0.0;
   protocol::RigState state = protocol::RigState::disarmed;
   std::string envelope_state;  // SafetyEnvelope state name
   std::uint32_t faults = 0;    // envelope fault bits latched since the last arm
   std::uint64_t backend_faults = 0;
   std::string last_fault;  // newest backend fault text
+  bool connected = true;   // every device present (false while an HID/USB device is unplugged)
+  std::uint64_t device_losses = 0;  // unplugs seen; each one disarms the rig
+  std::uint64_t reconnects = 0;     // re-opens after an unplug
   bool playing = false;
   std::string clip, mode;
   double speed = 1.0;
@@ -52,6 +55,15 @@ struct RigCommandResult {
   protocol::RigState state = protocol::RigState::disarmed;
   std::optional<protocol::ErrorCode> error;
   std::string text;
+};
+
+// What RIG_PLAYBACK selects: the rig follows `clip` in `mode` ("raw", "fit" or "loop") at
+// `speed` clip seconds per second, wrapping at the clip end when `loop` (mode loop never ends).
+struct RigPlaybackChoice {
+  std::string clip;
+  std::string mode = "raw";
+  double speed = 1.0;
+  bool loop = true;
 };
 
 class RigDriver {
@@ -74,6 +86,11 @@ class RigDriver {
   // Runs `command` on the rig thread; `done` is called there with the result.
   using Done = std::function<void(RigCommandResult)>;
   void command(protocol::RigCommand command, double seek_time, Done done);
+
+  // Builds the playback on the calling thread (a bad choice is answered at once, the text
+  // naming the RIG_PLAYBACK field), then swaps it in on the rig thread, from time 0; refused
+  // while the rig is playing. `done` may run on either thread.
+  void select(const RigPlaybackChoice& choice, Done done);
 
   RigStatusSnapshot status() const;
 

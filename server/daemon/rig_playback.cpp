@@ -15,11 +15,13 @@ namespace {
 protocol::QueryMode mode_of(const std::string& name) {
   if (name == "fit") return protocol::QueryMode::fit;
   if (name == "raw") return protocol::QueryMode::raw;
-  throw std::runtime_error(fmt::format(
-      "rig.mode: \"{}\" cannot drive a rig (raw or fit; loop has no per-channel sampler)", name));
+  if (name == "loop") return protocol::QueryMode::loop;
+  throw std::runtime_error(fmt::format("rig.mode: \"{}\" is not raw, fit or loop", name));
 }
 
 PoseSampler make_sampler(const std::shared_ptr<const LoadedClip>& clip, protocol::QueryMode mode) {
+  if (auto error = check_mode(*clip, mode, protocol::PoseKind::dof_values, "rig"))
+    throw std::runtime_error(error->text);
   protocol::PoseLayout layout;
   if (auto error = make_layout(*clip, protocol::PoseKind::dof_values, false, {}, "rig", layout))
     throw std::runtime_error(error->text);
@@ -52,7 +54,8 @@ RigPlayback::RigPlayback(const RigSettings& settings, std::shared_ptr<const Load
         }
       }()),
       speed_(settings.speed),
-      loop_(settings.loop) {
+      loop_(settings.loop),
+      endless_(settings.mode == "loop") {
   channels_.resize(sampler_.values_per_pose());
   const std::vector<std::string> labels = channel_labels(clip_->skeleton);
   std::set<std::string> wanted;
@@ -74,13 +77,15 @@ RigPlayback::RigPlayback(const RigSettings& settings, std::shared_ptr<const Load
 bool RigPlayback::seek(double time) {
   if (!std::isfinite(time) || time < 0.0) return false;
   const double length = duration();
-  if (loop_) {
+  if (endless_) {
+    time_ = time;
+  } else if (loop_) {
     time_ = length > 0.0 ? std::fmod(time, length) : 0.0;
   } else {
     if (time > length) return false;
     time_ = time;
   }
-  finished_ = !loop_ && time_ >= length;
+  finished_ = !wraps() && time_ >= length;
   return true;
 }
 
@@ -88,7 +93,7 @@ void RigPlayback::advance(double dt) {
   if (finished_ || !(dt > 0.0)) return;
   const double length = duration();
   time_ += speed_ * dt;
-  if (time_ < length) return;
+  if (endless_ || time_ < length) return;
   if (loop_ && length > 0.0) {
     time_ = std::fmod(time_, length);
   } else {

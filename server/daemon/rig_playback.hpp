@@ -29,9 +29,12 @@ class RigPlayback {
   const std::string& clip_name() const { return clip_->name; }
   double duration() const { return clip_->raw.duration(); }
   double time() const { return time_; }
+  // The time wraps at the clip end (loop), or runs on for ever (mode loop: cycles repeat).
+  bool wraps() const { return loop_ || endless_; }
   bool finished() const { return finished_; }
-  // Clip seconds; with loop the time wraps into [0, duration). Returns false (and changes
-  // nothing) for a non-finite or negative time, or one past the end without loop.
+  // Clip seconds; with loop the time wraps into [0, duration) (mode loop: any time >= 0).
+  // Returns false (and changes nothing) for a non-finite or negative time, or one past the
+  // end without loop.
   bool seek(double time);
   // Moves on by speed x dt seconds of wall time; without loop it stops at the end (finished).
   void advance(double dt);
@@ -49,6 +52,7 @@ class RigPlayback {
   rig::ChannelMapping mapping_;
   double speed_;
   bool loop_;
+  bool endless_;  // mode loop: the travelling loop has no end, time is not wrapped
   double time_ = 0.0;
   bool finished_ = false;
   std::vector<double> channels_;

@@ -10,11 +10,11 @@ namespace mocap::daemon {
 struct RigSettings {
   std::filesystem::path file;  // rig file (TOML); relative paths: against the config's folder
   std::string interface;       // replaces every socketcan transport's interface when not empty
-  // "auto": the backend the rig file's transports name (sim or socketcan); "sim": every
+  // "auto": the backend the rig file's transports name (sim, socketcan, hid or usb); "sim": every
   // actuator is simulated in-process, speaking its own protocol.
   std::string backend = "auto";
   std::string clip;          // empty: the first served clip
-  std::string mode = "raw";  // "raw" or "fit" (loop has no per-channel sampler)
+  std::string mode = "raw";  // "raw", "fit" or "loop" (never ends; `loop` does not apply)
   double speed = 1.0;        // clip seconds per second, > 0
   bool loop = true;          // wrap at the clip end; false: poses stop there (watchdog)
   double start_time = 0.0;   // clip seconds the playback starts at

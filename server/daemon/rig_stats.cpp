@@ -31,6 +31,9 @@ void append_rig_stats(const RigStatusSnapshot& status, std::vector<protocol::Sta
   count("faults", status.faults);
   count("backend_faults", status.backend_faults);
   text("last_fault", status.last_fault);
+  count("connected", status.connected ? 1 : 0);
+  count("device_losses", status.device_losses);
+  count("reconnects", status.reconnects);
   count("playing", status.playing ? 1 : 0);
   text("clip", status.clip);
   text("mode", status.mode);

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -180,6 +181,55 @@ TEST_F(MocapctlLive, BenchReportsThroughputAndPercentiles) {
   ASSERT_EQ(bench.exit_code, 0) << bench.err;
   for (const char* field : {"queries ", "poses ", "p50 ", "p90 ", "p99 ", "p999 "})
     EXPECT_NE(bench.out.find(field), std::string::npos) << field << " in " << bench.out;
+}
+
+// `rig select` (RIG_PLAYBACK) and `rig status` on mocapd's demo clip with a simulated servo.
+TEST(MocapctlRig, SelectShowsInStatusAndErrorsExitTwo) {
+#ifdef MOCAP_MOCAPD_PATH
+  const std::filesystem::path dir = make_temp_dir("mocapctl-rig-");
+  std::ofstream(dir / "rig.toml") << R"([rig]
+name = "ctl-hip"
+update_rate_hz = 100.0
+watchdog_periods = 20
+watchdog_action = "home"
+[transports.sim]
+kind = "sim"
+[[actuators]]
+name = "hip"
+source = "lfemur.rx"
+transport = "sim"
+address = 0
+protocol = "sim"
+units = "deg"
+min_position = -40.0
+max_position = 40.0
+max_velocity = 200.0
+max_acceleration = 2000.0
+home_position = 0.0
+)";
+  Daemon daemon(MOCAP_MOCAPD_PATH, {"--rig", (dir / "rig.toml").string()});
+  const auto ctl = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), {kMocapctl, "--server", daemon.address(), "rig"});
+    return run_command(args);
+  };
+  const CommandResult selected =
+      ctl({"select", "--clip", "demo", "--mode", "fit", "--speed", "0.5", "--once"});
+  ASSERT_EQ(selected.exit_code, 0) << selected.err;
+  EXPECT_EQ(selected.out, "rig select: disarmed\n");
+  const CommandResult status = ctl({"status"});
+  ASSERT_EQ(status.exit_code, 0) << status.err;
+  EXPECT_NE(status.out.find("rig.mode fit\n"), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find("rig.speed 0.5\n"), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find("rig.loop 0\n"), std::string::npos) << status.out;
+  const CommandResult unknown = ctl({"select", "--clip", "jog"});
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.err.find("RIG_PLAYBACK.clip"), std::string::npos) << unknown.err;
+  EXPECT_EQ(ctl({"select"}).exit_code, 2);                                      // no --clip
+  EXPECT_EQ(ctl({"select", "--clip", "demo", "--mode", "slow"}).exit_code, 2);  // bad mode
+  std::filesystem::remove_all(dir);
+#else
+  GTEST_SKIP() << "mocapd was not built";
+#endif
 }
 
 TEST(Mocapctl, ConnectionFailureExitsOne) {

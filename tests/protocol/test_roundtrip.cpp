@@ -170,6 +170,7 @@ TEST(ProtocolRoundTrip, EachTypeCodeMapsToItsStruct) {
   EXPECT_TRUE(body_is<Reloaded>(MessageType::reloaded));
   EXPECT_TRUE(body_is<RigControl>(MessageType::rig_control));
   EXPECT_TRUE(body_is<RigStatus>(MessageType::rig_status));
+  EXPECT_TRUE(body_is<RigPlayback>(MessageType::rig_playback));
   EXPECT_EQ(static_cast<std::uint16_t>(MessageType::time_request), 0x0040);
   EXPECT_EQ(message_type_name(MessageType::time_request), "TIME");
   EXPECT_EQ(message_type_name(MessageType::stats_request), "STATS");

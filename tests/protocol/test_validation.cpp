@@ -259,9 +259,14 @@ TEST(ProtocolValidation, SessionMessages) {
   expect_encode_rejects(
       StatsReply{{{"a", std::uint64_t{1}}, {"b", std::string("x")}, {"a", std::string("y")}}},
       "STATS_REPLY.entries");
-  expect_encode_rejects(RigControl{"t", static_cast<RigCommand>(6), 0.0}, "RIG_CONTROL.command");
+  expect_encode_rejects(RigControl{"t", static_cast<RigCommand>(7), 0.0}, "RIG_CONTROL.command");
   expect_encode_rejects(RigControl{"t", RigCommand::seek, kNan}, "RIG_CONTROL.seek_time");
   expect_encode_rejects(RigStatus{RigCommand::arm, static_cast<RigState>(5)}, "RIG_STATUS.state");
+  expect_encode_rejects(RigPlayback{"t", "", QueryMode::raw, 1.0, true}, "RIG_PLAYBACK.clip");
+  expect_encode_rejects(RigPlayback{"t", "run", static_cast<QueryMode>(3), 1.0, true},
+                        "RIG_PLAYBACK.mode");
+  expect_encode_rejects(RigPlayback{"t", "run", QueryMode::fit, 0.0, true}, "RIG_PLAYBACK.speed");
+  expect_encode_rejects(RigPlayback{"t", "run", QueryMode::fit, kNan, true}, "RIG_PLAYBACK.speed");
 }
 
 TEST(ProtocolValidation, PayloadLimit) {
@@ -285,6 +290,11 @@ TEST(ProtocolValidation, DecoderChecksTheSameRules) {
   expect_decode_rejects(MessageType::subscribed, Bytes().u32(0).f64(1.0),
                         "SUBSCRIBED.subscription_id");
   expect_decode_rejects(MessageType::rig_status, Bytes().u8(0).u8(9), "RIG_STATUS.state");
+  expect_decode_rejects(MessageType::rig_status, Bytes().u8(7).u8(0), "RIG_STATUS.command");
+  expect_decode_rejects(MessageType::rig_playback,
+                        Bytes().str("t").str("run").u8(1).f64(-2.0).u8(0), "RIG_PLAYBACK.speed");
+  expect_decode_rejects(MessageType::rig_playback, Bytes().str("t").str("run").u8(1).f64(1.0),
+                        "RIG_PLAYBACK.loop");
 
   // A skeleton: header, then one root, then one child whose fields we break.
   auto skeleton = [](std::int32_t child_parent, std::uint8_t dof, double min, double max) {

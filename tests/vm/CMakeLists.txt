@@ -62,6 +62,26 @@ if(MOCAP_RIG_HID)
                    --program mocap-vm-usb-check
                    --timeout 170)
   set_tests_properties(vm.hid PROPERTIES LABELS vm RESOURCE_LOCK qemu_vm TIMEOUT 200 SKIP_RETURN_CODE 77)
+  # mocapd itself driving the uhid board (hidapi by VID/PID): unplug/replug, re-arm, e-stop.
+  # Not in sanitizer builds, like vm.daemon_rig (an ASan mocapd under TCG is too slow).
+  mocap_add_executable(mocap-vm-daemon-hid-check daemon_hid_check.cpp)
+  target_link_libraries(mocap-vm-daemon-hid-check PRIVATE mocap::rig CLI11::CLI11)
+  if(NOT MOCAP_SANITIZE)
+    add_test(NAME vm.daemon_hid
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-vm-test.sh
+                     --scenario ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/daemon_hid.sh
+                     --bin-dir ${CMAKE_BINARY_DIR}/bin
+                     --rig-dir ${CMAKE_SOURCE_DIR}/config/rigs
+                     --extra-rig-dir ${CMAKE_CURRENT_SOURCE_DIR}/rigs
+                     --cache-dir ${MOCAP_VM_CACHE_DIR}
+                     --work-dir ${CMAKE_CURRENT_BINARY_DIR}/daemon_hid
+                     --modules "hid uhid hid-generic"
+                     --program mocapd
+                     --program mocapctl
+                     --program mocap-vm-daemon-hid-check
+                     --timeout 200)
+    set_tests_properties(vm.daemon_hid PROPERTIES LABELS vm RESOURCE_LOCK qemu_vm TIMEOUT 230 SKIP_RETURN_CODE 77)
+  endif()
 endif()
 if(MOCAP_RIG_USB)
   mocap_add_executable(mocap-vm-maestro-gadget maestro_gadget.cpp)
@@ -78,4 +98,21 @@ if(MOCAP_RIG_USB)
                    --program mocap-vm-maestro-gadget
                    --timeout 170)
   set_tests_properties(vm.usb PROPERTIES LABELS vm RESOURCE_LOCK qemu_vm TIMEOUT 200 SKIP_RETURN_CODE 77)
+endif()
+
+# mocap-bench-rig-timing on vcan (12 ODrive axes at 1 kHz) and over uhid (HID at 1 kHz):
+# 1 s loops check the path, MOCAP_VM_BENCH=1 runs the 10 s measurement (docs/PERFORMANCE.md).
+if(MOCAP_RIG_HID AND MOCAP_BUILD_BENCHMARKS AND NOT MOCAP_SANITIZE)
+  add_test(NAME vm.rig_timing
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-vm-test.sh
+                   --scenario ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/rig_timing.sh
+                   --bin-dir ${CMAKE_BINARY_DIR}/bin
+                   --rig-dir ${CMAKE_SOURCE_DIR}/config/rigs
+                   --extra-rig-dir ${CMAKE_CURRENT_SOURCE_DIR}/rigs
+                   --cache-dir ${MOCAP_VM_CACHE_DIR}
+                   --work-dir ${CMAKE_CURRENT_BINARY_DIR}/rig_timing
+                   --modules "can can-raw vcan hid uhid hid-generic"
+                   --program mocap-bench-rig-timing
+                   --timeout 170)
+  set_tests_properties(vm.rig_timing PROPERTIES LABELS vm RESOURCE_LOCK qemu_vm TIMEOUT 200 SKIP_RETURN_CODE 77)
 endif()

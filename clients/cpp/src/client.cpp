@@ -200,6 +200,11 @@ protocol::RigStatus Client::rig_control(protocol::RigCommand command, const std:
       protocol::RigControl{.token = token, .command = command, .seek_time = seek_time});
 }
 
+protocol::RigStatus Client::rig_playback(const protocol::RigPlayback& playback) {
+  require_capability("rig-playback");
+  return call<protocol::RigStatus>(playback);
+}
+
 TimeSample Client::time_sample() {
   require_capability("time");
   const std::uint32_t id = send(protocol::TimeRequest{});

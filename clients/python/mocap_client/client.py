@@ -276,6 +276,20 @@ class Client:
     def server_to_local(self, server_ns):
         return self.clock.server_to_local(server_ns)
 
+    def rig_control(self, command, token="", seek_time=0.0):
+        """RIG_CONTROL (capability rig-control): the rig state after `command` (arm, disarm,
+        estop, start, stop, seek). An e-stop needs no token."""
+        self._require("rig-control")
+        return self._call("RIG_CONTROL", {"token": token, "command": command,
+                                          "seek_time": seek_time}, "RIG_STATUS")["state"]
+
+    def rig_playback(self, clip, mode="raw", speed=1.0, loop=True, token=""):
+        """RIG_PLAYBACK (capability rig-playback): what the rig plays, from time 0; refused
+        while it is playing. Returns the rig state."""
+        self._require("rig-playback")
+        return self._call("RIG_PLAYBACK", {"token": token, "clip": clip, "mode": mode,
+                                           "speed": speed, "loop": loop}, "RIG_STATUS")["state"]
+
     def stats(self):
         """STATS_REPLY as {key: value} (int or str)."""
         self._require("stats")

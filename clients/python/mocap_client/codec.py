@@ -433,6 +433,16 @@ def _rig_status(r):
     return {"command": r.enum("command", wire.RIG_COMMANDS), "state": r.enum("state", wire.RIG_STATES)}
 
 
+def _rig_playback(r):
+    return {
+        "token": r.text("token"),
+        "clip": r.text("clip", non_empty=True),
+        "mode": r.enum("mode", wire.MODES),
+        "speed": r.real("speed", "positive"),
+        "loop": r.boolean("loop"),
+    }
+
+
 _DECODERS = {
     "HELLO": _hello,
     "WELCOME": _welcome,
@@ -456,6 +466,7 @@ _DECODERS = {
     "RELOADED": _reloaded,
     "RIG_CONTROL": _rig_control,
     "RIG_STATUS": _rig_status,
+    "RIG_PLAYBACK": _rig_playback,
 }
 
 
@@ -676,6 +687,12 @@ def _write(w, type_name, f):
     elif type_name == "RIG_STATUS":
         w.enum("command", wire.RIG_COMMANDS, f["command"])
         w.enum("state", wire.RIG_STATES, f["state"])
+    elif type_name == "RIG_PLAYBACK":
+        w.text("token", f.get("token", ""))
+        w.text("clip", f["clip"])
+        w.enum("mode", wire.MODES, f["mode"])
+        w.real("speed", f["speed"])
+        w.u8("loop", 1 if f["loop"] else 0)
     else:
         raise EncodeError(f"unknown message type {type_name!r}")
 

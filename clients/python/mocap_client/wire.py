@@ -32,6 +32,7 @@ MESSAGE_TYPES = {
     "RELOADED": 0x0051,
     "RIG_CONTROL": 0x0052,
     "RIG_STATUS": 0x0053,
+    "RIG_PLAYBACK": 0x0054,
 }
 MESSAGE_NAMES = {code: name for name, code in MESSAGE_TYPES.items()}
 
@@ -61,7 +62,7 @@ MODES = ("raw", "fit", "loop")
 KINDS = ("dof_values", "local_quaternions", "world_transforms", "world_tips")
 DOFS = ("rx", "ry", "rz", "tx", "ty", "tz", "l")
 ANGLE_UNITS = ("degrees", "radians")
-RIG_COMMANDS = ("arm", "disarm", "estop", "start", "stop", "seek")
+RIG_COMMANDS = ("arm", "disarm", "estop", "start", "stop", "seek", "select")
 RIG_STATES = ("disarmed", "armed", "running", "estopped", "fault")
 
 # Values per bone without velocities (section 4.2); dof_values: the bone's dof count.

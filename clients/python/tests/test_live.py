@@ -155,5 +155,53 @@ class LiveServer(unittest.TestCase):
         self.assertTrue(all(isinstance(v, (int, str)) for v in stats.values()))
 
 
+_RIG = """[rig]
+name = "py-hip"
+update_rate_hz = 100.0
+watchdog_periods = 20
+watchdog_action = "home"
+[transports.sim]
+kind = "sim"
+[[actuators]]
+name = "hip"
+source = "lfemur.rx"
+transport = "sim"
+address = 0
+protocol = "sim"
+units = "deg"
+min_position = -40.0
+max_position = 40.0
+max_velocity = 200.0
+max_acceleration = 2000.0
+home_position = 0.0
+"""
+
+
+@unittest.skipUnless(daemon_path(), "MOCAPD is not set: no mocapd binary to test against")
+class LiveRig(unittest.TestCase):
+    def test_rig_playback_and_control(self):
+        with tempfile.TemporaryDirectory(prefix="mocap-py-rig-") as folder:
+            rig = f"{folder}/rig.toml"
+            with open(rig, "w") as out:
+                out.write(_RIG)
+            daemon = Daemon("--rig", rig)
+            try:
+                with mocap_client.Client(daemon.address) as c:
+                    self.assertTrue(c.has_capability("rig-playback"))
+                    self.assertEqual(c.rig_playback("demo", mode="fit", speed=0.5, loop=False),
+                                     "disarmed")
+                    stats = c.stats()
+                    self.assertEqual((stats["rig.mode"], stats["rig.speed"], stats["rig.loop"]),
+                                     ("fit", "0.5", 0))
+                    with self.assertRaises(ServerError) as caught:
+                        c.rig_playback("jog")
+                    self.assertEqual(caught.exception.code, wire.ERROR_CODES["unknown_clip"])
+                    self.assertIn("RIG_PLAYBACK.clip", str(caught.exception))
+                    self.assertEqual(c.rig_control("arm"), "armed")
+                    self.assertEqual(c.rig_control("estop"), "estopped")
+            finally:
+                daemon.stop()
+
+
 if __name__ == "__main__":
     unittest.main()

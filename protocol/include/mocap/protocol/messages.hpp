@@ -37,7 +37,8 @@ enum class RigCommand : std::uint8_t {
   estop = 2,
   start = 3,
   stop = 4,
-  seek = 5
+  seek = 5,
+  select = 6  // RIG_STATUS only: the answer to RIG_PLAYBACK
 };
 enum class RigState : std::uint8_t {
   disarmed = 0,
@@ -256,15 +257,25 @@ struct RigControl {
 };
 
 struct RigStatus {
-  RigCommand command = RigCommand::stop;  // the command being answered
+  RigCommand command = RigCommand::stop;  // the command being answered (select: RIG_PLAYBACK)
   RigState state = RigState::disarmed;
   bool operator==(const RigStatus&) const = default;
+};
+
+// Selects what the rig plays; answered by RIG_STATUS with command `select`.
+struct RigPlayback {
+  std::string token;
+  std::string clip;
+  QueryMode mode = QueryMode::raw;
+  double speed = 1.0;  // clip seconds per second, > 0
+  bool loop = true;
+  bool operator==(const RigPlayback&) const = default;
 };
 
 using Body =
     std::variant<Hello, Welcome, Error, ListClips, Clips, GetSkeleton, Skeleton, Query, Poses,
                  Subscribe, Subscribed, Pose, Unsubscribe, Unsubscribed, TimeRequest, TimeReply,
-                 StatsRequest, StatsReply, Reload, Reloaded, RigControl, RigStatus>;
+                 StatsRequest, StatsReply, Reload, Reloaded, RigControl, RigStatus, RigPlayback>;
 
 struct Message {
   std::uint32_t request_id = 0;  // responses echo the request's id

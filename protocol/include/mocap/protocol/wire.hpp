@@ -43,6 +43,7 @@ enum class MessageType : std::uint16_t {
   reloaded = 0x0051,
   rig_control = 0x0052,
   rig_status = 0x0053,
+  rig_playback = 0x0054,
 };
 
 // Every type of this protocol version, in type-code order.

@@ -67,6 +67,9 @@ class Client {
   // server's auth token (an e-stop is accepted without one).
   protocol::RigStatus rig_control(protocol::RigCommand command, const std::string& token = {},
                                   double seek_time = 0.0);
+  // RIG_PLAYBACK (capability rig-playback): what the rig plays (clip, mode, speed, loop),
+  // from time 0; refused while it is playing. Answered with command `select`.
+  protocol::RigStatus rig_playback(const protocol::RigPlayback& playback);
 
   // One TIME exchange, and `samples` of them reduced to the minimum-delay estimate.
   TimeSample time_sample();
