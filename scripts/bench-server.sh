@@ -4,7 +4,8 @@
 #   1. throughput: `mocapctl bench` poses/s vs `redis-benchmark` GET of the same payload size,
 #      connections and pipeline depth (redis-server started here on loopback, no persistence)
 #   2. latency: one QUERY round trip vs a bare blocking TCP ping-pong of the same sizes
-#   3. streaming: 1000 subscribers at 120 Hz + 1 at 1 kHz, jitter and drops
+#   3. streaming: 1000 subscribers at 120 Hz + 1 at 1 kHz, jitter and drops, against a bare
+#      one-thread server in mocap-bench-stream sending the same frames to the same sockets
 #   4. soak: 200 clients of random valid/invalid requests, mocapd's RSS over time
 #   5. event loop: mocapd (Asio) vs minimal epoll and Asio loops serving canned replies
 #
@@ -21,7 +22,7 @@ for arg in "$@"; do
   case "$arg" in
     --short) short=1 ;;
     --no-build) build_first=0 ;;
-    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "bench-server: unknown option $arg" >&2; exit 2 ;;
     *) build="$arg" ;;
   esac
@@ -88,6 +89,7 @@ start_baseline() {  # $1 = loop; sets BASE_PID and BASE_EP
   BASE_EP="$(head -1 "$work/base")"
 }
 
+echo "machine load at start: $(uptime)"
 start_mocapd
 "$bin/mocap-bench-rr" --server "$EP" --print-sizes >"$work/sizes"
 REQ=$(figure request_bytes "$work/sizes")
@@ -133,8 +135,14 @@ for loop in epoll asio; do
 done
 
 echo "== 3. streaming: 1000 x 120 Hz + 1 x 1 kHz, raw mode (repeat), world_transforms"
-"$bin/mocap-bench-stream" --server "$EP" --subscribers 1000 --rate 120 --fast-subscribers 1 \
-  --fast-rate 1000 --mode raw --seconds "$STREAM_T" --warmup "$WARM" | tee "$work/stream" | grep -v '='
+stream_load() {  # extra args; the same load and reader for mocapd and the baseline
+  "$bin/mocap-bench-stream" --server "$EP" --subscribers 1000 --rate 120 --fast-subscribers 1 \
+    --fast-rate 1000 --mode raw --seconds "$STREAM_T" --warmup "$WARM" "$@"
+}
+echo "-- baseline: one thread sending mocapd's POSE frame (restamped) to the same sockets"
+stream_load --baseline | tee "$work/stream_base" | grep -v '='
+echo "-- mocapd"
+stream_load | tee "$work/stream" | grep -v '='
 stop "$MOCAPD_PID"
 
 echo "== 4. soak: 200 clients, random valid and invalid requests, ${SOAK_T} s (fresh mocapd)"
@@ -146,13 +154,17 @@ stop "$MOCAPD_PID"
 
 f() { figure "$1" "$work/$2"; }
 echo
+echo "machine load at end: $(uptime)"
 echo "| target | mocapd | baseline (same run) | ratio | goal |"
 echo "|---|---|---|---|---|"
 echo "| throughput, poses/s ($CONNS conn x $PIPE pipelined) | $CTL_POSES | redis GET $REDIS_GET/s | $(ratio "$CTL_POSES" "$REDIS_GET") | >= 1.0 |"
 echo "| latency p50 us | $(f p50_us lat_mocapd) | ping-pong $(f p50_us lat_ping) | $(ratio "$(f p50_us lat_mocapd)" "$(f p50_us lat_ping)") | |"
 echo "| latency p99 us | $(f p99_us lat_mocapd) | ping-pong $(f p99_us lat_ping) | $(ratio "$(f p99_us lat_mocapd)" "$(f p99_us lat_ping)") | <= 2.0 |"
-echo "| 120 Hz x 1000: p99 jitter us (arrival / server stamp), drops | $(f slow_arrival_p99_us stream) / $(f slow_server_p99_us stream), $(f slow_dropped stream) | period 8333 | | <= 1000, 0 |"
-echo "| 1 kHz x 1: p99 jitter us (arrival / server stamp), drops | $(f fast_arrival_p99_us stream) / $(f fast_server_p99_us stream), $(f fast_dropped stream) | period 1000 | | <= 100, 0 |"
+for g in slow fast; do
+  if [ "$g" = slow ]; then label="120 Hz x 1000"; goal="<= 1000, 0"; else label="1 kHz x 1"; goal="<= 100, 0"; fi
+  echo "| $label: p99 jitter us arrival / server stamp | $(f ${g}_arrival_p99_us stream) / $(f ${g}_server_p99_us stream) | $(f ${g}_arrival_p99_us stream_base) / $(f ${g}_server_p99_us stream_base) | $(ratio "$(f ${g}_server_p99_us stream)" "$(f ${g}_server_p99_us stream_base)") (stamp) | $goal |"
+  echo "| $label: delivered fraction, dropped | $(f ${g}_schedule_fraction stream), $(f ${g}_dropped stream) | $(f ${g}_schedule_fraction stream_base), $(f ${g}_dropped stream_base) | $(ratio "$(f ${g}_schedule_fraction stream)" "$(f ${g}_schedule_fraction stream_base)") (delivered) | 1.0, 0 |"
+done
 echo "| soak: RSS KiB settled -> end (growth), answers after | $(f rss_settled_kib soak) -> $(f rss_end_kib soak) ($(f rss_growth_kib soak)), $( [ "$(f answers_after soak)" = 1 ] && echo yes || echo NO) | | | flat, yes |"
 echo "| loop: requests/s mocapd / epoll / asio | $(f requests_per_s loop_mocapd) | $(f requests_per_s loop_epoll) / $(f requests_per_s loop_asio) | $(ratio "$(f requests_per_s loop_mocapd)" "$(f requests_per_s loop_epoll)") (asio/epoll $(ratio "$(f requests_per_s loop_asio)" "$(f requests_per_s loop_epoll)")) | |"
 echo "| loop: 1x1 p99 us mocapd / epoll / asio | $(f p99_us lat_mocapd) | $(f p99_us lat_epoll) / $(f p99_us lat_asio) | asio/epoll $(ratio "$(f p99_us lat_asio)" "$(f p99_us lat_epoll)") | |"

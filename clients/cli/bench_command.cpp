@@ -2,6 +2,8 @@
 // load. Like `redis-benchmark -P`, each connection writes P requests at once and collects all P
 // answers before the next batch; T threads share the connections (default 1, as
 // redis-benchmark: on a small machine more client threads only take cores from the server).
+// Replies are checked and counted without decoding the pose values (redis-benchmark does not
+// parse its payloads either); --full-decode measures with a complete decode instead.
 
 #include <algorithm>
 #include <atomic>
@@ -17,8 +19,11 @@
 #include <vector>
 
 #include "arguments.hpp"
+#include "bench_connection.hpp"
 #include "command.hpp"
 #include "json_text.hpp"
+#include "mocap/client/errors.hpp"
+#include "mocap/protocol/encode.hpp"
 
 namespace mocap::ctl {
 
@@ -35,6 +40,7 @@ struct BenchOptions {
   std::string mode = "raw";
   std::string kind = "world_tips";
   int times_per_query = 1;
+  bool full_decode = false;
 };
 
 struct WorkerResult {
@@ -45,35 +51,45 @@ struct WorkerResult {
 
 // Runs the connections first..last (indices) on the calling thread.
 void run_worker(const GlobalOptions& global, const protocol::Query& base, double duration_s,
-                int pipeline, int first, int last, Clock::time_point stop, WorkerResult& result) {
+                int pipeline, bool full_decode, int first, int last, Clock::time_point stop,
+                WorkerResult& result) {
   try {
-    std::vector<client::Client> clients;
-    for (int c = first; c < last; ++c) clients.push_back(connect(global, "mocapctl-bench"));
+    const client::Endpoint endpoint = client::parse_endpoint(global.server);
+    std::vector<BenchConnection> connections;
+    for (int c = first; c < last; ++c)
+      connections.emplace_back(endpoint, global.timeout_ms, full_decode);
     std::uint64_t counter = static_cast<std::uint64_t>(first) * 7919u;
-    std::vector<protocol::Body> batch;
-    std::vector<std::vector<std::uint32_t>> ids(clients.size());
+    std::uint32_t next_id = 2;  // 1 was HELLO
+    std::vector<std::byte> batch;
+    std::vector<std::uint32_t> first_id(connections.size());
+    std::vector<bool> answered(static_cast<std::size_t>(pipeline));
+    protocol::Query query = base;
     while (Clock::now() < stop) {
       const Clock::time_point sent = Clock::now();
-      for (std::size_t c = 0; c < clients.size(); ++c) {
+      for (std::size_t c = 0; c < connections.size(); ++c) {
         batch.clear();
+        first_id[c] = next_id;
         for (int i = 0; i < pipeline; ++i) {
-          protocol::Query query = base;
           // Spread the times over the clip so no two consecutive queries sample one instant.
           for (double& t : query.times)
             t = std::fmod(static_cast<double>(counter++) * 0.0137, std::max(duration_s, 1e-3));
-          batch.emplace_back(std::move(query));
+          protocol::encode(protocol::Message{next_id++, query}, batch);
         }
-        ids[c] = clients[c].send_batch(std::move(batch));
-        batch = {};
+        connections[c].send(batch);
       }
-      for (std::size_t c = 0; c < clients.size(); ++c) {
-        for (const std::uint32_t id : ids[c]) {
-          const protocol::Message reply = clients[c].wait(id);
+      for (std::size_t c = 0; c < connections.size(); ++c) {
+        std::fill(answered.begin(), answered.end(), false);
+        for (int i = 0; i < pipeline; ++i) {
+          const BenchConnection::Reply reply = connections[c].receive_poses();
+          const std::uint32_t slot = reply.request_id - first_id[c];
+          if (slot >= answered.size() || answered[slot])
+            throw client::ProtocolError("reply to unexpected request id " +
+                                        std::to_string(reply.request_id));
+          answered[slot] = true;
           const Clock::time_point now = Clock::now();
           result.latencies_us.push_back(
               std::chrono::duration<double, std::micro>(now - sent).count());
-          if (const auto* poses = std::get_if<protocol::Poses>(&reply.body))
-            result.poses += poses->clip_times.size();
+          result.poses += reply.poses;
         }
       }
     }
@@ -124,7 +140,8 @@ int run_bench(const GlobalOptions& global, const BenchOptions& options) {
                                              std::chrono::duration<double>(options.seconds));
   for (int w = 0; w < thread_count; ++w)
     threads.emplace_back(run_worker, std::cref(global), std::cref(base), duration_s,
-                         options.pipeline, w * options.connections / thread_count,
+                         options.pipeline, options.full_decode,
+                         w * options.connections / thread_count,
                          (w + 1) * options.connections / thread_count, stop,
                          std::ref(results[static_cast<std::size_t>(w)]));
   for (std::thread& thread : threads) thread.join();
@@ -138,14 +155,16 @@ int run_bench(const GlobalOptions& global, const BenchOptions& options) {
     poses += result.poses;
   }
   std::sort(latencies.begin(), latencies.end());
-  char text[512];
+  char text[768];
   std::snprintf(text, sizeof text,
                 "bench: %d connections x pipeline %d on %d thread(s) for %.2f s, clip %s, mode "
-                "%s, kind %s, %d time(s) per query\n"
+                "%s, kind %s, %d time(s) per query, replies %s\n"
                 "queries %zu (%.1f/s)  poses %llu (%.1f/s)\n"
                 "latency us: p50 %.1f  p90 %.1f  p99 %.1f  p999 %.1f  max %.1f\n",
                 options.connections, options.pipeline, thread_count, elapsed, base.clip.c_str(),
                 options.mode.c_str(), options.kind.c_str(), options.times_per_query,
+                options.full_decode ? "fully decoded"
+                                    : "checked (type, id, layout header, size; values not decoded)",
                 latencies.size(), static_cast<double>(latencies.size()) / elapsed,
                 static_cast<unsigned long long>(poses), static_cast<double>(poses) / elapsed,
                 percentile(latencies, 0.50), percentile(latencies, 0.90),
@@ -183,6 +202,9 @@ Command add_bench_command(CLI::App& parent, const GlobalOptions& global) {
   app->add_option("--times-per-query", options->times_per_query, "Time points per QUERY")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
+  app->add_flag("--full-decode", options->full_decode,
+                "Decode and validate every POSES completely (as a real client does) instead of "
+                "checking its header and size and counting its poses");
   return {app, [&global, options] { return run_bench(global, *options); }};
 }
 

@@ -63,6 +63,8 @@ std::string_view real_rule_problem(double value, Real rule) noexcept {
     case Real::not_nan:
       if (std::isnan(value)) return "must not be NaN";
       break;
+    case Real::trusted:
+      break;
   }
   return {};
 }
@@ -133,7 +135,7 @@ void Writer::u8_array(const char* /*field*/, std::span<const std::uint8_t> value
 }
 
 void Writer::real_array(const char* field, std::span<const double> values, Real rule) {
-  for (std::size_t i = 0; i < values.size(); ++i) {
+  for (std::size_t i = 0; rule != Real::trusted && i < values.size(); ++i) {
     if (!real_rule_problem(values[i], rule).empty()) {
       check_real((std::string(field) + "[" + std::to_string(i) + "]").c_str(), values[i], rule);
     }

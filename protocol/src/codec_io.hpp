@@ -30,6 +30,7 @@ enum class Real : std::uint8_t {
   non_negative,  // finite and >= 0
   positive,      // finite and > 0
   not_nan,       // finite or +-infinity (ASF limits)
+  trusted,       // writer only: values the server computed from validated inputs, not re-checked
 };
 
 enum class Text : std::uint8_t { any, non_empty };
@@ -47,7 +48,7 @@ constexpr std::uint8_t enum_count(QueryMode) { return 3; }
 constexpr std::uint8_t enum_count(PoseKind) { return 4; }
 constexpr std::uint8_t enum_count(Dof) { return 7; }
 constexpr std::uint8_t enum_count(AngleUnit) { return 2; }
-constexpr std::uint8_t enum_count(RigCommand) { return 6; }
+constexpr std::uint8_t enum_count(RigCommand) { return 7; }
 constexpr std::uint8_t enum_count(RigState) { return 5; }
 
 // Message name plus the element indices being visited, turned into "CLIPS.clips[2].fps".

@@ -50,17 +50,40 @@ void encode(const Message& message, std::vector<std::byte>& out) {
 }
 
 void encode_pose(std::uint32_t request_id, const PoseStamp& stamp, const PoseLayoutView& layout,
-                 std::span<const double> values, std::vector<std::byte>& out) {
-  encode_frame(MessageType::pose, request_id, out,
-               [&](detail::Writer& writer) { detail::write_pose(writer, stamp, layout, values); });
+                 std::span<const double> values, std::vector<std::byte>& out, ValueCheck check) {
+  out.reserve(out.size() + kHeaderSize + 40 + 3 * layout.bones.size() + 8 * values.size());
+  encode_frame(MessageType::pose, request_id, out, [&](detail::Writer& writer) {
+    detail::write_pose(writer, stamp, layout, values, detail::real_rule_for(check));
+  });
 }
 
 void encode_poses(std::uint32_t request_id, const PoseLayoutView& layout,
                   std::span<const double> clip_times, std::span<const double> values,
-                  std::vector<std::byte>& out) {
+                  std::vector<std::byte>& out, ValueCheck check) {
+  out.reserve(out.size() + kHeaderSize + 8 + 3 * layout.bones.size() + 8 * clip_times.size() +
+              8 * values.size());
   encode_frame(MessageType::poses, request_id, out, [&](detail::Writer& writer) {
-    detail::write_poses(writer, layout, clip_times, values);
+    detail::write_poses(writer, layout, clip_times, values, detail::real_rule_for(check));
   });
+}
+
+void overwrite_pose_stamp(std::span<std::byte> pose_frame, std::uint32_t request_id,
+                          const PoseStamp& stamp) {
+  if (pose_frame.size() < kHeaderSize + 32)
+    throw EncodeError("POSE: frame of " + std::to_string(pose_frame.size()) +
+                      " bytes is too short to hold a stamp");
+  std::byte* const at = pose_frame.data();
+  if (!has_magic_prefix(pose_frame.first(4)) ||
+      detail::load_le<std::uint16_t>(at + 8) != static_cast<std::uint16_t>(MessageType::pose))
+    throw EncodeError("POSE: the frame to restamp is not a POSE frame");
+  if (stamp.subscription_id == 0) throw EncodeError("POSE.subscription_id: must not be 0");
+  detail::store_le(at + 12, request_id);
+  std::byte* const payload = at + kHeaderSize;
+  detail::store_le(payload + 0, stamp.subscription_id);
+  detail::store_le(payload + 4, stamp.sequence);
+  detail::store_le(payload + 12, stamp.server_time_ns);
+  detail::store_le(payload + 20, stamp.clip_time);
+  detail::store_le(payload + 28, stamp.dropped_frames);
 }
 
 }  // namespace mocap::protocol

@@ -314,6 +314,15 @@ void codec(Io& io, Field<Io, RigStatus>& m) {
   io.enumeration("state", m.state);
 }
 
+template <class Io>
+void codec(Io& io, Field<Io, RigPlayback>& m) {
+  io.text("token", m.token);
+  io.text("clip", m.clip, Text::non_empty);
+  io.enumeration("mode", m.mode);
+  io.real("speed", m.speed, Real::positive);
+  io.boolean("loop", m.loop);
+}
+
 // ---- POSE / POSES: the hot path, written from spans and read into reused vectors. ----
 
 // Checks every bone's value count against the kind; returns values per pose.
@@ -324,12 +333,16 @@ std::size_t check_layout(const CodecBase& io, PoseKind kind, bool velocities,
 std::size_t write_layout(Writer& io, const PoseLayoutView& layout);
 std::size_t read_layout(Reader& io, PoseLayout& layout);
 
+constexpr Real real_rule_for(ValueCheck check) noexcept {
+  return check == ValueCheck::trusted ? Real::trusted : Real::finite;
+}
+
 void write_pose(Writer& io, const PoseStamp& stamp, const PoseLayoutView& layout,
-                std::span<const double> values);
+                std::span<const double> values, Real rule = Real::finite);
 void read_pose(Reader& io, Pose& pose);
 
 void write_poses(Writer& io, const PoseLayoutView& layout, std::span<const double> clip_times,
-                 std::span<const double> values);
+                 std::span<const double> values, Real rule = Real::finite);
 void read_poses(Reader& io, Poses& poses);
 
 inline void codec(Writer& io, const Pose& m) {

@@ -61,11 +61,11 @@ std::size_t read_layout(Reader& io, PoseLayout& layout) {
 }
 
 void write_pose(Writer& io, const PoseStamp& stamp, const PoseLayoutView& layout,
-                std::span<const double> values) {
+                std::span<const double> values, Real rule) {
   nonzero_id(io, "subscription_id", stamp.subscription_id);
   io.number("sequence", stamp.sequence);
   io.number("server_time_ns", stamp.server_time_ns);
-  io.real("clip_time", stamp.clip_time);
+  io.real("clip_time", stamp.clip_time, rule);
   io.number("dropped_frames", stamp.dropped_frames);
   const std::size_t per_pose = write_layout(io, layout);
   if (values.size() != per_pose) {
@@ -73,7 +73,7 @@ void write_pose(Writer& io, const PoseStamp& stamp, const PoseLayoutView& layout
                           std::to_string(per_pose));
   }
   io.number("value_count", static_cast<std::uint32_t>(per_pose));
-  io.real_array("values", values);
+  io.real_array("values", values, rule);
 }
 
 void read_pose(Reader& io, Pose& pose) {
@@ -98,7 +98,7 @@ void read_pose(Reader& io, Pose& pose) {
 }
 
 void write_poses(Writer& io, const PoseLayoutView& layout, std::span<const double> clip_times,
-                 std::span<const double> values) {
+                 std::span<const double> values, Real rule) {
   const std::size_t per_pose = write_layout(io, layout);
   io.count32("time_count", clip_times, 8 * (1 + per_pose), 1);
   if (values.size() != clip_times.size() * per_pose) {
@@ -109,8 +109,8 @@ void write_poses(Writer& io, const PoseLayoutView& layout, std::span<const doubl
   }
   for (std::size_t t = 0; t < clip_times.size(); ++t) {
     auto element = io.element("poses", t);
-    io.real("clip_time", clip_times[t]);
-    io.real_array("values", values.subspan(t * per_pose, per_pose));
+    io.real("clip_time", clip_times[t], rule);
+    io.real_array("values", values.subspan(t * per_pose, per_pose), rule);
   }
 }
 

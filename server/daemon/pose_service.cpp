@@ -38,11 +38,7 @@ std::optional<RequestError> check_mode(const LoadedClip& clip, protocol::QueryMo
     return RequestError{protocol::ErrorCode::unsupported,
                         fmt::format("{}.mode: clip \"{}\" has no loop: {}", message, clip.name,
                                     clip.loop_unavailable)};
-  if (kind == protocol::PoseKind::dof_values)
-    return RequestError{protocol::ErrorCode::unsupported,
-                        fmt::format("{}.kind: dof_values are not available in mode loop (ask "
-                                    "for local_quaternions, world_transforms or world_tips)",
-                                    message)};
+  (void)kind;  // every kind, dof_values included (LoopDofSampleJob)
   return std::nullopt;
 }
 
@@ -105,6 +101,11 @@ void PoseSampler::sample_channels(double time) {
     if (!job.Run()) throw std::logic_error("FittedDofSampleJob rejected its inputs");
     return;
   }
+  if (mode_ == protocol::QueryMode::loop) {
+    const motion::LoopDofSampleJob job{.clip = &*clip_->loop, .time = time, .output = channels_};
+    if (!job.Run()) throw std::logic_error("LoopDofSampleJob rejected its inputs");
+    return;
+  }
   const motion::RawDofSampleJob job{.clip = &clip_->raw, .time = time, .output = channels_};
   if (!job.Run()) throw std::logic_error("RawDofSampleJob rejected its inputs");
 }
@@ -157,6 +158,11 @@ void PoseSampler::sample_plain(double time, std::span<double> out) {
   }
 }
 
+protocol::ValueCheck value_check(protocol::QueryMode mode) noexcept {
+  return mode == protocol::QueryMode::loop ? protocol::ValueCheck::finite
+                                           : protocol::ValueCheck::trusted;
+}
+
 double PoseSampler::end_time() const noexcept {
   if (mode_ == protocol::QueryMode::loop) return std::numeric_limits<double>::infinity();
   return clip_->raw.duration();
@@ -201,12 +207,20 @@ std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
 std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
                                          const protocol::Query& query, std::uint32_t request_id,
                                          QueryScratch& scratch, std::vector<std::byte>& frame) {
-  if (auto error =
-          make_layout(*clip, query.kind, query.velocities, query.bones, "QUERY", scratch.layout))
-    return error;
-  if (!scratch.sampler || &scratch.sampler->clip() != clip.get() ||
-      scratch.sampler->mode() != query.mode || scratch.sampler->layout() != scratch.layout)
+  // A repeat of the previous QUERY's clip, mode and layout request reuses its checked layout and
+  // sampler (a pipelined stream of small QUERYs spends real time rebuilding them).
+  const bool same_request =
+      scratch.sampler && &scratch.sampler->clip() == clip.get() &&
+      scratch.sampler->mode() == query.mode && scratch.layout.kind == query.kind &&
+      scratch.layout.velocities == query.velocities && scratch.requested_bones == query.bones;
+  if (!same_request) {
+    scratch.sampler.reset();
+    if (auto error =
+            make_layout(*clip, query.kind, query.velocities, query.bones, "QUERY", scratch.layout))
+      return error;
+    scratch.requested_bones = query.bones;
     scratch.sampler = std::make_unique<PoseSampler>(std::move(clip), scratch.layout, query.mode);
+  }
   PoseSampler& sampler = *scratch.sampler;
   const std::size_t per_pose = sampler.values_per_pose();
   const std::size_t payload =
@@ -223,7 +237,7 @@ std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
     scratch.clip_times[i] =
         sampler.sample(query.times[i], std::span(scratch.values).subspan(i * per_pose, per_pose));
   protocol::encode_poses(request_id, protocol::view_of(sampler.layout()), scratch.clip_times,
-                         scratch.values, frame);
+                         scratch.values, frame, value_check(query.mode));
   return std::nullopt;
 }
 

@@ -14,6 +14,7 @@
 
 #include "clip_store.hpp"
 #include "mocap/motion/pose.hpp"
+#include "mocap/protocol/encode.hpp"
 #include "mocap/protocol/messages.hpp"
 
 namespace mocap::daemon {
@@ -36,6 +37,11 @@ std::optional<RequestError> make_layout(const LoadedClip& clip, protocol::PoseKi
 // dof_values (the loop library has no per-channel sampler). Errors name the field.
 std::optional<RequestError> check_mode(const LoadedClip& clip, protocol::QueryMode mode,
                                        protocol::PoseKind kind, const char* message);
+
+// How a sampled pose is encoded: raw and fit values come from finite, validated clip data at
+// times clamped into the clip, so they skip the per-value finiteness check; loop times have no
+// upper bound (the root's travel could overflow), so loop values stay checked.
+protocol::ValueCheck value_check(protocol::QueryMode mode) noexcept;
 
 // Samples one clip in one mode with one layout; reuses its buffers (one per thread, not
 // shared). The mode must have passed check_mode.
@@ -82,6 +88,7 @@ std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
 // its buffers each time. It holds its clip until a QUERY for another one replaces it.
 struct QueryScratch {
   protocol::PoseLayout layout;
+  std::vector<std::uint16_t> requested_bones;  // QUERY.bones that produced `layout`
   std::unique_ptr<PoseSampler> sampler;
   std::vector<double> clip_times, values;
 };

@@ -5,6 +5,8 @@
 #include <sys/socket.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -39,6 +41,7 @@ bool sent_by_clients(MessageType type) {
     case MessageType::stats_request:
     case MessageType::reload:
     case MessageType::rig_control:
+    case MessageType::rig_playback:
       return true;
     default:
       return false;
@@ -118,7 +121,7 @@ void Session::on_read(const asio::error_code& ec, std::size_t size) {
 }
 
 bool Session::must_pause_input() const noexcept {
-  return response_bytes_ > kMaxPendingResponseBytes || queries_in_flight_ >= kMaxQueriesInFlight;
+  return pending_.size() > kMaxPendingResponseBytes || queries_in_flight_ >= kMaxQueriesInFlight;
 }
 
 void Session::process_input(std::span<const std::byte> input) {
@@ -239,6 +242,9 @@ void Session::handle(const protocol::Message& message) {
     case MessageType::rig_control:
       handle_rig_control(id, std::get<protocol::RigControl>(message.body));
       break;
+    case MessageType::rig_playback:
+      handle_rig_playback(id, std::get<protocol::RigPlayback>(message.body));
+      break;
     default:
       send_error(id, ErrorCode::internal, code_of(type),
                  fmt::format("{}: no handler (server bug)", wire_name(type)));
@@ -264,7 +270,10 @@ void Session::handle_hello(std::uint32_t request_id, const protocol::Hello& hell
   welcome.max_payload_size = server_.config().max_frame_size;
   welcome.server_name = kServerName;
   welcome.capabilities = {"query", "subscribe", "time", "stats", "reload"};
-  if (server_.rig() != nullptr) welcome.capabilities.push_back("rig-control");
+  if (server_.rig() != nullptr) {
+    welcome.capabilities.push_back("rig-control");
+    welcome.capabilities.push_back("rig-playback");
+  }
   send(request_id, std::move(welcome));
 }
 
@@ -281,17 +290,18 @@ void Session::handle_query(std::uint32_t request_id, const protocol::Query& quer
   }
   const std::size_t bones = query.bones.empty() ? clip->skeleton.bone_count() : query.bones.size();
   if (query.times.size() * bones * (query.velocities ? 3 : 1) <= kInlineQueryBoneSamples) {
-    std::vector<std::byte> frame;
+    if (closed_) return;
     std::optional<RequestError> error;
     try {
-      error = answer_query(std::move(clip), query, request_id, query_scratch_, frame);
+      // Straight into the pending output: no intermediate frame (on failure it is unchanged).
+      error = answer_query(std::move(clip), query, request_id, query_scratch_, pending_);
     } catch (const std::exception& e) {
       error = RequestError{ErrorCode::internal, fmt::format("QUERY: {}", e.what())};
     }
     if (error)
       send_error(request_id, error->code, code_of(MessageType::query), std::move(error->text));
-    else
-      send_frame(std::move(frame));
+    else if (!deferring_flush_)
+      flush();
     return;
   }
   ++queries_in_flight_;
@@ -312,8 +322,10 @@ void Session::handle_query(std::uint32_t request_id, const protocol::Query& quer
                  if (error)
                    self->send_error(request_id, error->code, code_of(MessageType::query),
                                     std::move(error->text));
+                 else if (self->pending_.empty())
+                   self->send_frame_owned(std::move(frame));  // a big batch: no copy
                  else
-                   self->send_frame(std::move(frame));
+                   self->send_frame(frame);
                  self->resume_reading_if_drained();
                });
              });
@@ -457,25 +469,59 @@ void Session::handle_rig_control(std::uint32_t request_id, const protocol::RigCo
                });
 }
 
+void Session::handle_rig_playback(std::uint32_t request_id, const protocol::RigPlayback& request) {
+  const std::uint16_t type = code_of(MessageType::rig_playback);
+  RigDriver* rig = server_.rig();
+  if (rig == nullptr) {
+    send_error(request_id, ErrorCode::unsupported, type,
+               "RIG_PLAYBACK: no rig is attached to this server (capability rig-playback absent)");
+    return;
+  }
+  const std::string& token = server_.config().auth_token;
+  if (!token.empty() && request.token != token) {
+    spdlog::warn("session {}: RIG_PLAYBACK with a wrong token refused", id_);
+    send_error(request_id, ErrorCode::unauthorized, type,
+               "RIG_PLAYBACK.token: missing or wrong auth token");
+    return;
+  }
+  const RigPlaybackChoice choice{request.clip, std::string(protocol::query_mode_name(request.mode)),
+                                 request.speed, request.loop};
+  rig->select(choice, [self = shared_from_this(), request_id, type](RigCommandResult result) {
+    asio::post(self->strand_, [self, request_id, type, result = std::move(result)]() mutable {
+      if (self->closed_ || self->failing_) return;
+      if (result.error)
+        self->send_error(request_id, *result.error, type, std::move(result.text));
+      else
+        self->send(request_id, protocol::RigStatus{protocol::RigCommand::select, result.state});
+    });
+  });
+}
+
 // ---------------------------------------------------------------------------------- writing
 
 void Session::send(std::uint32_t request_id, protocol::Body body) {
-  std::vector<std::byte> frame;
+  if (closed_) return;
   try {
-    protocol::encode(protocol::Message{request_id, std::move(body)}, frame);
+    // encode appends to the pending output and leaves it unchanged when it throws.
+    protocol::encode(protocol::Message{request_id, std::move(body)}, pending_);
   } catch (const std::exception& e) {
     // E.g. a STATS key over 65535 bytes: report rather than drop the request silently.
     send_error(request_id, ErrorCode::internal, 0,
                fmt::format("cannot encode reply: {}", e.what()));
     return;
   }
-  send_frame(std::move(frame));
+  if (!deferring_flush_) flush();
 }
 
-void Session::send_frame(std::vector<std::byte> frame) {
+void Session::send_frame(std::span<const std::byte> frame) {
   if (closed_) return;
-  response_bytes_ += frame.size();
-  responses_.push_back(std::move(frame));
+  pending_.insert(pending_.end(), frame.begin(), frame.end());
+  if (!deferring_flush_) flush();
+}
+
+void Session::send_frame_owned(std::vector<std::byte>&& frame) {
+  if (closed_) return;
+  pending_ = std::move(frame);
   if (!deferring_flush_) flush();
 }
 
@@ -486,7 +532,7 @@ void Session::send_error(std::uint32_t request_id, ErrorCode code, std::uint16_t
   protocol::Error error{code, failed_type, std::move(text)};
   std::vector<std::byte> frame;
   protocol::encode(protocol::Message{request_id, std::move(error)}, frame);
-  send_frame(std::move(frame));
+  send_frame(frame);
 }
 
 void Session::fail(std::uint32_t request_id, ErrorCode code, std::uint16_t failed_type,
@@ -503,10 +549,7 @@ void Session::fail(std::uint32_t request_id, ErrorCode code, std::uint16_t faile
 void Session::flush() {
   if (writing_ || closed_) return;
   write_buffer_.clear();
-  for (auto& frame : responses_)
-    write_buffer_.insert(write_buffer_.end(), frame.begin(), frame.end());
-  responses_.clear();
-  response_bytes_ = 0;
+  write_buffer_.swap(pending_);
   for (auto& [id, active] : subscriptions_) {
     while (active.stream->has_queued()) {
       active.stream->take_frame(write_buffer_);
@@ -517,12 +560,43 @@ void Session::flush() {
     if (failing_) linger_then_close();
     return;
   }
+  // Straight to the socket when it has room (the usual case for a POSE tick or a small
+  // answer): no write operation, completion handler or strand hop. Only what the kernel does
+  // not take goes through async_write.
+  std::size_t written = 0;
+  while (written < write_buffer_.size()) {
+    const ssize_t n = ::send(socket_.native_handle(), write_buffer_.data() + written,
+                             write_buffer_.size() - written, MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (n > 0) {
+      written += static_cast<std::size_t>(n);
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) {
+      spdlog::debug("session {}: write failed: {}", id_, std::strerror(errno));
+      do_close();
+      return;
+    }
+    break;  // the socket is full
+  }
+  if (written == write_buffer_.size()) {
+    if (write_buffer_.capacity() > kKeptWriteBufferBytes)
+      write_buffer_ = {};
+    else
+      write_buffer_.clear();
+    if (failing_) linger_then_close();
+    // Reading may have paused on this output; resume outside the caller's parsing loop.
+    if (read_paused_)
+      asio::post(strand_, [self = shared_from_this()] { self->resume_reading_if_drained(); });
+    return;
+  }
   writing_ = true;
-  asio::async_write(socket_, asio::buffer(write_buffer_),
-                    asio::bind_executor(strand_, [self = shared_from_this()](
-                                                     const asio::error_code& ec, std::size_t) {
-                      self->on_written(ec);
-                    }));
+  asio::async_write(
+      socket_, asio::buffer(write_buffer_.data() + written, write_buffer_.size() - written),
+      asio::bind_executor(strand_,
+                          [self = shared_from_this()](const asio::error_code& ec, std::size_t) {
+                            self->on_written(ec);
+                          }));
 }
 
 void Session::on_written(const asio::error_code& ec) {
@@ -584,7 +658,7 @@ void Session::end_subscription(SubscriptionMap::iterator it, std::uint32_t reque
     stream.take_frame(remaining);
     ++server_.stats().frames_sent;
   }
-  if (!remaining.empty()) send_frame(std::move(remaining));
+  if (!remaining.empty()) send_frame(remaining);
   const protocol::Unsubscribed done{stream.id(), stream.frames_sent(), stream.frames_dropped()};
   spdlog::debug("session {}: subscription {} ended ({} sent, {} dropped)", id_,
                 done.subscription_id, done.frames_sent, done.frames_dropped);

@@ -71,9 +71,12 @@ class Session : public std::enable_shared_from_this<Session> {
   void handle_stats(std::uint32_t request_id);
   void handle_reload(std::uint32_t request_id, const protocol::Reload& request);
   void handle_rig_control(std::uint32_t request_id, const protocol::RigControl& request);
+  void handle_rig_playback(std::uint32_t request_id, const protocol::RigPlayback& request);
 
   void send(std::uint32_t request_id, protocol::Body body);
-  void send_frame(std::vector<std::byte> frame);
+  void send_frame(std::span<const std::byte> frame);
+  // Only while nothing is pending: the frame becomes the pending output.
+  void send_frame_owned(std::vector<std::byte>&& frame);
   void send_error(std::uint32_t request_id, protocol::ErrorCode code, std::uint16_t failed_type,
                   std::string text);
   // ERROR, then a short linger and close; nothing further is read.
@@ -110,8 +113,9 @@ class Session : public std::enable_shared_from_this<Session> {
   std::chrono::steady_clock::time_point connected_at_;
   std::chrono::steady_clock::time_point last_activity_;
 
-  std::deque<std::vector<std::byte>> responses_;
-  std::size_t response_bytes_ = 0;
+  // Encoded answers waiting for the next write (inline QUERYs encode straight into it); swapped
+  // with write_buffer_ when a write starts, so neither is copied.
+  std::vector<std::byte> pending_;
   std::vector<std::byte> write_buffer_;
   bool writing_ = false;
   bool read_paused_ = false;

@@ -104,8 +104,8 @@ void Subscription::take_frame(std::vector<std::byte>& out) {
                                   .server_time_ns = frame.server_time_ns,
                                   .clip_time = frame.clip_time,
                                   .dropped_frames = dropped};
-  protocol::encode_pose(request_id_, stamp, protocol::view_of(sampler_.layout()), frame.values,
-                        out);
+  protocol::encode_pose(request_id_, stamp, protocol::view_of(sampler_.layout()), frame.values, out,
+                        value_check(sampler_.mode()));
   next_delivered_sequence_ = frame.sequence + 1;
   ++frames_sent_;
   spare_.push_back(std::move(frame));

@@ -2,6 +2,8 @@
 // existing message does not allocate.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "allocation_counter.hpp"
 #include "mocap/protocol/decode.hpp"
 #include "protocol_test_helpers.hpp"
@@ -51,6 +53,65 @@ TEST(ProtocolHotPath, SpanEncoderChecksValueCount) {
   EXPECT_THROW(encode_pose(1, PoseStamp{3, 0, 0, 0.0, 0}, view_of(pose.layout), short_values, out),
                EncodeError);
   EXPECT_EQ(out.size(), 1u) << "a failed encode must leave the buffer as it was";
+}
+
+TEST(ProtocolHotPath, TrustedEncodersWriteTheSameBytes) {
+  const Pose pose = make_pose(7, 0.25);
+  const PoseStamp stamp{pose.subscription_id, pose.sequence, pose.server_time_ns, pose.clip_time,
+                        pose.dropped_frames};
+  std::vector<std::byte> checked, trusted;
+  encode_pose(9, stamp, view_of(pose.layout), pose.values, checked);
+  encode_pose(9, stamp, view_of(pose.layout), pose.values, trusted, ValueCheck::trusted);
+  EXPECT_EQ(trusted, checked);
+
+  Poses poses;
+  poses.layout = PoseLayout{PoseKind::world_tips, false, {4, 2}, {3, 3}};
+  poses.clip_times = {0.5, 1.5};
+  poses.values = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
+  std::vector<std::byte> poses_trusted{std::byte{7}};  // appends after what is there
+  encode_poses(4, view_of(poses.layout), poses.clip_times, poses.values, poses_trusted,
+               ValueCheck::trusted);
+  ASSERT_EQ(poses_trusted.front(), std::byte{7});
+  EXPECT_EQ(std::vector<std::byte>(poses_trusted.begin() + 1, poses_trusted.end()),
+            test::encoded(Message{4, poses}));
+}
+
+TEST(ProtocolHotPath, TrustedEncodersStillCheckCountsButNotValues) {
+  Pose pose = make_pose(1, 0.0);
+  std::vector<std::byte> out;
+  const std::span<const double> short_values(pose.values.data(), pose.values.size() - 1);
+  EXPECT_THROW(encode_pose(1, PoseStamp{3, 0, 0, 0.0, 0}, view_of(pose.layout), short_values, out,
+                           ValueCheck::trusted),
+               EncodeError);
+  EXPECT_TRUE(out.empty());
+  // A non-finite value is the caller's bug: copied as is, and the decoder refuses the frame.
+  pose.values[5] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(encode_pose(1, PoseStamp{3, 0, 0, 0.0, 0}, view_of(pose.layout), pose.values, out),
+               EncodeError);
+  encode_pose(1, PoseStamp{3, 0, 0, 0.0, 0}, view_of(pose.layout), pose.values, out,
+              ValueCheck::trusted);
+  Body body;
+  const auto error = decode_payload(MessageType::pose, std::span(out).subspan(kHeaderSize), body);
+  ASSERT_TRUE(error.has_value());
+  EXPECT_NE(error->find("values[5]"), std::string::npos) << *error;
+}
+
+TEST(ProtocolHotPath, RestampedPoseEqualsAFreshEncode) {
+  const Pose pose = make_pose(3, 1.0);
+  std::vector<std::byte> frame;
+  encode_pose(9, PoseStamp{pose.subscription_id, 3, 100, 0.5, 0}, view_of(pose.layout), pose.values,
+              frame, ValueCheck::trusted);
+  const PoseStamp other{17, 123456789012ull, 987654321ull, 2.75, 4};
+  overwrite_pose_stamp(frame, 77, other);
+  std::vector<std::byte> fresh;
+  encode_pose(77, other, view_of(pose.layout), pose.values, fresh);
+  EXPECT_EQ(frame, fresh);
+
+  EXPECT_THROW(overwrite_pose_stamp(std::span(frame).first(40), 1, other), EncodeError);
+  EXPECT_THROW(overwrite_pose_stamp(frame, 1, PoseStamp{0, 0, 0, 0.0, 0}), EncodeError);
+  std::vector<std::byte> not_a_pose = test::encoded(Message{1, TimeRequest{5}});
+  not_a_pose.resize(kHeaderSize + 40);
+  EXPECT_THROW(overwrite_pose_stamp(not_a_pose, 1, other), EncodeError);
 }
 
 TEST(ProtocolHotPath, SteadyStreamDecodesWithoutAllocating) {

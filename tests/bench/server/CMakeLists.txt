@@ -16,8 +16,9 @@ target_link_libraries(mocap-bench-baseline PRIVATE mocap_bench_net CLI11::CLI11 
 mocap_add_executable(mocap-bench-rr rr_client.cpp)
 target_link_libraries(mocap-bench-rr PRIVATE mocap_bench_net CLI11::CLI11)
 
-# Many subscribers read by one epoll thread: jitter and drops.
-mocap_add_executable(mocap-bench-stream stream_load.cpp)
+# Many subscribers read by one epoll thread: jitter and drops (--baseline: against a bare
+# canned-frame server in the tool, the same-run baseline).
+mocap_add_executable(mocap-bench-stream stream_load.cpp stream_baseline.cpp)
 target_link_libraries(mocap-bench-stream PRIVATE mocap_bench_net CLI11::CLI11)
 
 # Random valid and invalid requests from many clients while sampling mocapd's RSS.

@@ -1,11 +1,14 @@
 // mocap-bench-stream: many SUBSCRIBE streams read by one thread with epoll. Reports, per rate
 // group, p50/p99/max inter-frame jitter |interval - period| (at arrival on this side, and in
 // the server's own POSE timestamps) and the frames dropped (dropped_frames and sequence gaps).
+// --baseline runs the same load against a bare canned-frame server (stream_baseline.hpp).
 
+#include <poll.h>
 #include <sys/epoll.h>
 #include <sys/socket.h>
 
 #include <algorithm>
+#include <bit>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -18,6 +21,7 @@
 
 #include "mocap/protocol/decode.hpp"
 #include "net_common.hpp"
+#include "stream_baseline.hpp"
 
 namespace mocap::bench {
 namespace {
@@ -55,8 +59,8 @@ struct Stream {
 // HELLO and SUBSCRIBE in one write (the server handles them in order), so a thousand streams
 // start without a thousand sequential round trips; WELCOME and SUBSCRIBED are checked as they
 // arrive in the read loop.
-void subscribe(Stream& s, const Options& o, double rate) {
-  s.fd = connect_to(o.server);
+void subscribe(Stream& s, const Options& o, double rate, const std::string& server) {
+  s.fd = connect_to(server);
   protocol::Subscribe request{.clip = o.clip,
                               .mode = mode_from_name(o.mode),
                               .kind = kind_from_name(o.kind),
@@ -91,6 +95,56 @@ void check_reply(const FrameSplitter::Frame& frame, double rate, protocol::Body&
     throw ToolError("unexpected frame type " + std::to_string(frame.header.type_code));
 }
 
+struct PoseStampView {
+  std::uint64_t sequence = 0;
+  std::uint64_t server_time_ns = 0;
+  std::uint32_t dropped_frames = 0;
+};
+
+template <class T>
+T load_le(const std::byte* at) noexcept {
+  static_assert(std::endian::native == std::endian::little, "the load tools assume little-endian");
+  T value;
+  std::memcpy(&value, at, sizeof value);
+  return value;
+}
+
+PoseStampView read_stamp(std::span<const std::byte> payload) {
+  if (payload.size() < 36)
+    throw ToolError("POSE payload of " + std::to_string(payload.size()) +
+                    " bytes is too short for its stamp");
+  return {load_le<std::uint64_t>(payload.data() + 4), load_le<std::uint64_t>(payload.data() + 12),
+          load_le<std::uint32_t>(payload.data() + 28)};
+}
+
+// One real POSE frame of the requested stream from --server, for the baseline to send.
+std::vector<std::byte> sample_pose_frame(const Options& o) {
+  Stream s;
+  subscribe(s, o, o.rate, o.server);
+  protocol::Body body;
+  pollfd ready{s.fd, POLLIN, 0};
+  for (;;) {
+    if (::poll(&ready, 1, 5000) <= 0) throw ToolError("no POSE from " + o.server + " within 5 s");
+    const auto space = s.in.space();
+    const ssize_t n = ::recv(s.fd, space.data(), space.size(), 0);
+    if (n <= 0) throw ToolError("the server closed the sample stream");
+    s.in.commit(static_cast<std::size_t>(n));
+    while (auto frame = s.in.next()) {
+      if (frame->header.type_code != static_cast<std::uint16_t>(protocol::MessageType::pose)) {
+        check_reply(*frame, o.rate, body);
+        continue;
+      }
+      std::vector<std::byte> bytes(protocol::kHeaderSize + frame->payload.size());
+      protocol::write_header(frame->header, std::span<std::byte, protocol::kHeaderSize>(
+                                                bytes.data(), protocol::kHeaderSize));
+      std::memcpy(bytes.data() + protocol::kHeaderSize, frame->payload.data(),
+                  frame->payload.size());
+      close_fd(s.fd);
+      return bytes;
+    }
+  }
+}
+
 void report(Group& g, double seconds) {
   std::sort(g.arrival_jitter_us.begin(), g.arrival_jitter_us.end());
   std::sort(g.server_jitter_us.begin(), g.server_jitter_us.end());
@@ -118,7 +172,7 @@ void report(Group& g, double seconds) {
   print_figure((prefix + "_server_p99_us").c_str(), percentile(g.server_jitter_us, 0.99));
 }
 
-int run_load(const Options& o) {
+int run_load(const Options& o, const std::string& server) {
   Group slow{"slow", 1e9 / o.rate, {}, {}, 0, 0, 0, 0};
   Group fast{"fast", 1e9 / o.fast_rate, {}, {}, 0, 0, 0, 0};
   slow.rate_hz = o.rate;
@@ -130,7 +184,7 @@ int run_load(const Options& o) {
     auto s = std::make_unique<Stream>();
     const bool is_fast = i < o.fast_subscribers;
     s->group = is_fast ? &fast : &slow;
-    subscribe(*s, o, is_fast ? o.fast_rate : o.rate);
+    subscribe(*s, o, is_fast ? o.fast_rate : o.rate, server);
     ++s->group->subscriptions;
     epoll_event ev{};
     ev.events = EPOLLIN;
@@ -164,10 +218,9 @@ int run_load(const Options& o) {
           check_reply(*frame, s.group->rate_hz, body);
           continue;
         }
-        if (auto error =
-                protocol::decode_payload(protocol::MessageType::pose, frame->payload, body))
-          throw ToolError("bad POSE: " + *error);
-        const auto& pose = std::get<protocol::Pose>(body);
+        // Only the stamp is read (SPEC.md 5.12 offsets 0..31), so the reader costs the same
+        // for mocapd and the baseline and leaves them as much of the machine as it can.
+        const PoseStampView pose = read_stamp(frame->payload);
         const bool in_window = arrival >= window_begin && arrival < window_end;
         if (s.have_last && in_window) {
           Group& g = *s.group;
@@ -223,9 +276,24 @@ int run(int argc, char** argv) {
   app.add_option("--mode", o.mode, "raw, fit or loop (raw/fit repeat)")->capture_default_str();
   app.add_option("--kind", o.kind, "dof_values, local_quaternions, world_transforms, world_tips")
       ->capture_default_str();
+  bool baseline = false;
+  app.add_flag("--baseline", baseline,
+               "Measure the same-run baseline instead of --server: a bare one-thread server in "
+               "this tool sends a real POSE frame taken from --server (restamped) to every "
+               "subscriber at the same rates, with absolute deadlines and non-blocking sends");
   CLI11_PARSE(app, argc, argv);
   try {
-    return run_load(o);
+    if (baseline) {
+      CannedStreamServer canned(sample_pose_frame(o));
+      canned.start(static_cast<std::size_t>(o.subscribers + o.fast_subscribers));
+      const int rc = run_load(o, canned.endpoint());
+      canned.stop();
+      std::printf("baseline sender: %llu frames sent, %llu dropped at the sender\n",
+                  static_cast<unsigned long long>(canned.frames_sent()),
+                  static_cast<unsigned long long>(canned.frames_dropped()));
+      return rc;
+    }
+    return run_load(o, o.server);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "mocap-bench-stream: %s\n", e.what());
     return 1;

@@ -39,13 +39,28 @@ struct PoseStamp {
   std::uint32_t dropped_frames = 0;
 };
 
+// How the hot-path encoders treat the doubles (clip times and pose values). `trusted` is for
+// values a server computed itself from inputs it validated (a finite clip sampled at a clamped
+// time): they are copied without the per-value finiteness check. Layout, counts and sizes are
+// checked either way; a non-finite value encoded as trusted is the caller's bug and makes the
+// peer reject the frame as malformed_payload.
+enum class ValueCheck : std::uint8_t { finite, trusted };
+
 // POSE frame; `values` holds layout's values_per_pose() doubles.
 void encode_pose(std::uint32_t request_id, const PoseStamp& stamp, const PoseLayoutView& layout,
-                 std::span<const double> values, std::vector<std::byte>& out);
+                 std::span<const double> values, std::vector<std::byte>& out,
+                 ValueCheck check = ValueCheck::finite);
 
 // POSES frame; `values` holds clip_times.size() * values_per_pose() doubles, time-major.
 void encode_poses(std::uint32_t request_id, const PoseLayoutView& layout,
                   std::span<const double> clip_times, std::span<const double> values,
-                  std::vector<std::byte>& out);
+                  std::vector<std::byte>& out, ValueCheck check = ValueCheck::finite);
+
+// Rewrites the request id and the stamp fields (SPEC.md 5.12: subscription_id, sequence,
+// server_time_ns, clip_time, dropped_frames) of one encoded POSE frame in place, so a server
+// can encode a pose once and send it to every stream that wants the same one. EncodeError when
+// `pose_frame` does not start with a POSE frame or the subscription id is 0.
+void overwrite_pose_stamp(std::span<std::byte> pose_frame, std::uint32_t request_id,
+                          const PoseStamp& stamp);
 
 }  // namespace mocap::protocol

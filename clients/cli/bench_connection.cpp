@@ -1,0 +1,211 @@
+#include "bench_connection.hpp"
+
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <bit>
+#include <cerrno>
+#include <cstring>
+#include <utility>
+
+#include "mocap/client/errors.hpp"
+#include "mocap/protocol/decode.hpp"
+#include "mocap/protocol/encode.hpp"
+
+namespace mocap::ctl {
+namespace {
+
+template <class T>
+T load(const std::byte* at) noexcept {
+  T value;
+  std::memcpy(&value, at, sizeof value);
+  if constexpr (std::endian::native == std::endian::big) {
+    T swapped = 0;
+    for (std::size_t i = 0; i < sizeof(T); ++i)
+      swapped = static_cast<T>((swapped << 8) | ((value >> (8 * i)) & 0xFF));
+    value = swapped;
+  }
+  return value;
+}
+
+std::string errno_text() { return std::strerror(errno); }
+
+int connect_endpoint(const client::Endpoint& endpoint) {
+  const std::string name = endpoint.to_string();
+  if (endpoint.kind == client::Endpoint::Kind::unix_socket) {
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    if (endpoint.path.size() >= sizeof address.sun_path)
+      throw client::ConnectionError("connect " + name + ": socket path too long");
+    std::memcpy(address.sun_path, endpoint.path.c_str(), endpoint.path.size() + 1);
+    const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (fd < 0) throw client::ConnectionError("socket: " + errno_text());
+    if (::connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
+      const std::string error = errno_text();
+      ::close(fd);
+      throw client::ConnectionError("connect " + name + ": " + error);
+    }
+    return fd;
+  }
+  addrinfo hints{};
+  hints.ai_socktype = SOCK_STREAM;
+  addrinfo* found = nullptr;
+  const std::string port = std::to_string(endpoint.port);
+  if (const int rc = ::getaddrinfo(endpoint.host.c_str(), port.c_str(), &hints, &found); rc != 0)
+    throw client::ConnectionError("connect " + name + ": " + ::gai_strerror(rc));
+  std::string last_error = "no address";
+  for (addrinfo* a = found; a != nullptr; a = a->ai_next) {
+    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
+    if (fd < 0) continue;
+    if (::connect(fd, a->ai_addr, a->ai_addrlen) == 0) {
+      ::freeaddrinfo(found);
+      const int on = 1;
+      ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);
+      return fd;
+    }
+    last_error = errno_text();
+    ::close(fd);
+  }
+  ::freeaddrinfo(found);
+  throw client::ConnectionError("connect " + name + ": " + last_error);
+}
+
+}  // namespace
+
+std::string count_poses(std::span<const std::byte> payload, std::uint32_t& poses) {
+  // SPEC.md 4.3 + 5.9: kind u8, flags u8, bone_count u16, bones u16[n], values_per_bone u8[n],
+  // time_count u32, then time_count x (clip_time f64, values f64[v]).
+  if (payload.size() < 8) return "POSES: payload of " + std::to_string(payload.size()) + " bytes";
+  const std::size_t bones = load<std::uint16_t>(payload.data() + 2);
+  const std::size_t header = 4 + 3 * bones + 4;
+  if (payload.size() < header) return "POSES: layout truncated";
+  std::size_t per_pose = 0;
+  for (std::size_t b = 0; b < bones; ++b)
+    per_pose += static_cast<std::size_t>(payload[4 + 2 * bones + b]);
+  poses = load<std::uint32_t>(payload.data() + 4 + 3 * bones);
+  const std::size_t expected = header + static_cast<std::size_t>(poses) * 8 * (1 + per_pose);
+  if (payload.size() != expected)
+    return "POSES: " + std::to_string(payload.size()) + " payload bytes, the layout and " +
+           std::to_string(poses) + " poses need " + std::to_string(expected);
+  return {};
+}
+
+BenchConnection::BenchConnection(const client::Endpoint& endpoint, int timeout_ms, bool full_decode)
+    : fd_(connect_endpoint(endpoint)), timeout_ms_(timeout_ms), full_decode_(full_decode) {
+  std::vector<std::byte> hello;
+  protocol::encode(
+      protocol::Message{1, protocol::Hello{{protocol::kProtocolVersion}, "mocapctl-bench"}}, hello);
+  send(hello);
+  const Frame frame = next_frame();
+  const auto type = protocol::message_type_from_code(frame.header.type_code);
+  if (type && (*type == protocol::MessageType::welcome || *type == protocol::MessageType::error)) {
+    if (auto error = protocol::decode_payload(*type, frame.payload, body_))
+      throw client::ProtocolError("bad reply to HELLO: " + *error);
+    if (const auto* refused = std::get_if<protocol::Error>(&body_))
+      throw client::ServerError(refused->code, frame.header.request_id, refused->failed_type,
+                                refused->text);
+    return;
+  }
+  throw client::ProtocolError("HELLO answered with type " + std::to_string(frame.header.type_code));
+}
+
+BenchConnection::~BenchConnection() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+BenchConnection::BenchConnection(BenchConnection&& other) noexcept
+    : fd_(std::exchange(other.fd_, -1)),
+      timeout_ms_(other.timeout_ms_),
+      full_decode_(other.full_decode_),
+      in_(std::move(other.in_)),
+      begin_(other.begin_),
+      end_(other.end_),
+      body_(std::move(other.body_)) {}
+
+void BenchConnection::send(std::span<const std::byte> bytes) {
+  while (!bytes.empty()) {
+    const ssize_t n = ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw client::ConnectionError("send: " + errno_text());
+    }
+    bytes = bytes.subspan(static_cast<std::size_t>(n));
+  }
+}
+
+BenchConnection::Frame BenchConnection::next_frame() {
+  for (;;) {
+    const std::size_t have = end_ - begin_;
+    if (have >= protocol::kHeaderSize) {
+      const std::byte* at = in_.data() + begin_;
+      if (!protocol::has_magic_prefix(std::span(at, 4)))
+        throw client::ProtocolError("reply without the MCAP magic");
+      const protocol::FrameHeader header =
+          protocol::read_header(std::span<const std::byte, protocol::kHeaderSize>(at, 16));
+      if (header.payload_size > protocol::kMaxPayloadSize)
+        throw client::ProtocolError("reply payload of " + std::to_string(header.payload_size) +
+                                    " bytes exceeds the limit");
+      const std::size_t whole = protocol::kHeaderSize + header.payload_size;
+      if (have >= whole) {
+        begin_ += whole;
+        return {header, std::span(at + protocol::kHeaderSize, header.payload_size)};
+      }
+      if (in_.size() - begin_ < whole) {  // make room for the whole frame
+        std::memmove(in_.data(), at, have);
+        begin_ = 0;
+        end_ = have;
+        if (in_.size() < whole) in_.resize(whole);
+      }
+    }
+    if (begin_ == end_) begin_ = end_ = 0;
+    if (in_.size() - end_ < 16 * 1024) {
+      std::memmove(in_.data(), in_.data() + begin_, end_ - begin_);
+      end_ -= begin_;
+      begin_ = 0;
+      if (in_.size() - end_ < 16 * 1024) in_.resize(end_ + 256 * 1024);
+    }
+    pollfd ready{fd_, POLLIN, 0};
+    const int rc = ::poll(&ready, 1, timeout_ms_);
+    if (rc == 0)
+      throw client::ConnectionError("no reply within " + std::to_string(timeout_ms_) + " ms");
+    if (rc < 0 && errno != EINTR) throw client::ConnectionError("poll: " + errno_text());
+    const ssize_t n = ::recv(fd_, in_.data() + end_, in_.size() - end_, 0);
+    if (n == 0) throw client::ConnectionError("the server closed the connection");
+    if (n < 0) {
+      if (errno == EINTR || errno == EAGAIN) continue;
+      throw client::ConnectionError("recv: " + errno_text());
+    }
+    end_ += static_cast<std::size_t>(n);
+  }
+}
+
+BenchConnection::Reply BenchConnection::receive_poses() {
+  const Frame frame = next_frame();
+  Reply reply{frame.header.request_id, 0};
+  const auto type = protocol::message_type_from_code(frame.header.type_code);
+  if (type == protocol::MessageType::poses && !full_decode_) {
+    if (auto problem = count_poses(frame.payload, reply.poses); !problem.empty())
+      throw client::ProtocolError(problem);
+    return reply;
+  }
+  if (!type)
+    throw client::ProtocolError("reply of unknown type " + std::to_string(frame.header.type_code));
+  if (auto error = protocol::decode_payload(*type, frame.payload, body_))
+    throw client::ProtocolError("bad reply: " + *error);
+  if (const auto* poses = std::get_if<protocol::Poses>(&body_)) {
+    reply.poses = static_cast<std::uint32_t>(poses->clip_times.size());
+    return reply;
+  }
+  if (const auto* error = std::get_if<protocol::Error>(&body_))
+    throw client::ServerError(error->code, frame.header.request_id, error->failed_type,
+                              error->text);
+  throw client::ProtocolError("QUERY answered with " +
+                              std::string(protocol::message_type_name(*type)));
+}
+
+}  // namespace mocap::ctl
