@@ -36,43 +36,6 @@ using rig::EnvelopeState;
 constexpr std::size_t kJitterWindow = 16384;
 constexpr double kArmFeedbackWait_s = 0.5;  // longest wait for device positions when arming
 
-std::int64_t monotonic_ns() {
-  timespec now{};
-  clock_gettime(CLOCK_MONOTONIC, &now);
-  return static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
-}
-
-void sleep_until_ns(std::int64_t deadline) {
-  const timespec when{static_cast<time_t>(deadline / 1'000'000'000),
-                      static_cast<long>(deadline % 1'000'000'000)};
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &when, nullptr) == EINTR) {
-  }
-}
-
-const char* command_kind_name(rig::CommandKind kind) {
-  switch (kind) {
-    case rig::CommandKind::none:
-      return "none";
-    case rig::CommandKind::motion:
-      return "motion";
-    case rig::CommandKind::disable:
-      return "disable";
-    case rig::CommandKind::estop:
-      return "estop";
-  }
-  return "?";
-}
-
-double percentile(std::vector<double> values, double fraction) {
-  if (values.empty()) return 0.0;
-  const auto index = std::min(
-      values.size() - 1,
-      static_cast<std::size_t>(std::ceil(fraction * static_cast<double>(values.size()))) - 1);
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(index),
-                   values.end());
-  return values[index];
-}
-
 bool in_motion(EnvelopeState state) {
   return state == EnvelopeState::soft_start || state == EnvelopeState::tracking ||
          state == EnvelopeState::watchdog_stopping;
@@ -210,7 +173,7 @@ struct RigDriver::Impl {
     backend->arm();
     // Soft start begins where the devices report they are; wait briefly for their reports.
     const std::int64_t deadline =
-        monotonic_ns() + static_cast<std::int64_t>(kArmFeedbackWait_s * 1e9);
+        rig::monotonic_ns() + static_cast<std::int64_t>(kArmFeedbackWait_s * 1e9);
     for (;;) {
       feedback = backend->read_feedback();
       const auto positions = rig::reported_positions(feedback, config.actuators.size());
@@ -221,7 +184,7 @@ struct RigDriver::Impl {
         if (item.actuator < config.actuators.size() &&
             config.actuators[item.actuator].protocol == rig::Protocol::cia402)
           ready &= item.enabled;
-      if (ready || monotonic_ns() >= deadline || estop_requested) break;
+      if (ready || rig::monotonic_ns() >= deadline || estop_requested) break;
       service_backend(period_s, 2);
     }
     const auto positions = rig::reported_positions(feedback, config.actuators.size());
@@ -351,7 +314,7 @@ struct RigDriver::Impl {
     const rig::EnvelopeOutput out = envelope->tick(dt);
     if (log != nullptr) {
       std::string line =
-          fmt::format("tick {:.17g} {} {:.17g}", rig_time, command_kind_name(out.command), dt);
+          fmt::format("tick {:.17g} {} {:.17g}", rig_time, rig::to_string(out.command), dt);
       for (const rig::ActuatorSetpoint& s : out.setpoints)
         line += fmt::format(" {:.17g} {:.17g}", s.position, s.velocity);
       log_line(line + "\n");
@@ -415,7 +378,7 @@ struct RigDriver::Impl {
       const std::string refused = rig::prepare_realtime_thread(settings.realtime_priority);
       if (!refused.empty()) spdlog::warn("rig: {}", refused);
     }
-    std::int64_t next = monotonic_ns() + period_ns;
+    std::int64_t next = rig::monotonic_ns() + period_ns;
     std::int64_t last_wake = 0;
     double dt = period_s;
     while (!stopping) {
@@ -441,8 +404,8 @@ struct RigDriver::Impl {
         std::lock_guard lock(status_mutex);
         ++snapshot.ticks;
       }
-      sleep_until_ns(next);
-      const std::int64_t woke = monotonic_ns();
+      rig::sleep_until_ns(next);
+      const std::int64_t woke = rig::monotonic_ns();
       if (last_wake != 0)
         record_period(std::abs(static_cast<double>(woke - last_wake - period_ns)) / 1e3);
       last_wake = woke;
@@ -628,8 +591,8 @@ RigStatusSnapshot RigDriver::status() const {
     jitter = d.jitter_us;
     copy.jitter_max_us = d.jitter_max_us;
   }
-  copy.jitter_p50_us = percentile(jitter, 0.5);
-  copy.jitter_p99_us = percentile(std::move(jitter), 0.99);
+  copy.jitter_p50_us = rig::percentile(jitter, 0.5);
+  copy.jitter_p99_us = rig::percentile(std::move(jitter), 0.99);
   return copy;
 }
 

@@ -31,8 +31,10 @@ TEST(Percentile, NearestRank) {
 
 TEST(CyclicTimer, CountsTicksAndKeepsToThePeriod) {
   CyclicTimer timer(kPeriod, 64);
-  timer.start();
+  // Read before start(): the first deadline is one period from start(), so a stall between the
+  // two must not shorten the measured span.
   const std::int64_t begin = monotonic_ns();
+  timer.start();
   std::int64_t missed = 0;
   for (int i = 0; i < 20; ++i) missed += timer.wait();
   const std::int64_t elapsed = monotonic_ns() - begin;

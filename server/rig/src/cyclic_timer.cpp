@@ -23,13 +23,6 @@ std::int64_t read_clock(clockid_t clock) {
   return static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
 }
 
-void sleep_until_ns(std::int64_t deadline) {
-  const timespec when{static_cast<time_t>(deadline / 1'000'000'000),
-                      static_cast<long>(deadline % 1'000'000'000)};
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &when, nullptr) == EINTR) {
-  }
-}
-
 // Touches the stack pages a tick may use, so none faults in later (they stay locked).
 [[gnu::noinline]] void prefault_stack(std::size_t bytes) {
   volatile unsigned char* block = static_cast<volatile unsigned char*>(alloca(bytes));
@@ -40,6 +33,13 @@ void sleep_until_ns(std::int64_t deadline) {
 
 std::int64_t monotonic_ns() { return read_clock(CLOCK_MONOTONIC); }
 std::int64_t thread_cpu_ns() { return read_clock(CLOCK_THREAD_CPUTIME_ID); }
+
+void sleep_until_ns(std::int64_t deadline_ns) {
+  const timespec when{static_cast<time_t>(deadline_ns / 1'000'000'000),
+                      static_cast<long>(deadline_ns % 1'000'000'000)};
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &when, nullptr) == EINTR) {
+  }
+}
 
 double percentile(std::vector<double> values, double fraction) {
   if (values.empty()) return 0.0;

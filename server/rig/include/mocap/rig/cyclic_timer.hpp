@@ -14,6 +14,8 @@ namespace mocap::rig {
 // CLOCK_MONOTONIC and this thread's CPU time, in nanoseconds.
 std::int64_t monotonic_ns();
 std::int64_t thread_cpu_ns();
+// Sleeps until CLOCK_MONOTONIC reaches `deadline_ns` (absolute; resumed after signals).
+void sleep_until_ns(std::int64_t deadline_ns);
 
 // The value at `fraction` (0..1] of the sorted values (nearest rank); 0 for none.
 double percentile(std::vector<double> values, double fraction);
