@@ -12,6 +12,8 @@
 // A motion that travels follows its path, one in place its heading: the path yaw's weight goes
 // from 0 to 1 (smoothstep) as the root's travel over the pairs' span grows from 0.75 to 1.5
 // body sizes (mean distance of the bone tips from the root; about 45 cm on CMU).
+// When the window is nearly the whole clip (fewer than n / 4 such pairs), the path yaw comes
+// from the window's first half cycle carried onto its second, doubled.
 
 #include <cstddef>
 #include <span>
