@@ -164,7 +164,7 @@ BenchConnection::Frame BenchConnection::next_frame() {
     }
     if (begin_ == end_) begin_ = end_ = 0;
     if (in_.size() - end_ < 16 * 1024) {
-      std::memmove(in_.data(), in_.data() + begin_, end_ - begin_);
+      if (end_ > begin_) std::memmove(in_.data(), in_.data() + begin_, end_ - begin_);
       end_ -= begin_;
       begin_ = 0;
       if (in_.size() - end_ < 16 * 1024) in_.resize(end_ + 256 * 1024);
