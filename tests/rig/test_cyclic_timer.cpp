@@ -63,10 +63,14 @@ TEST(CyclicTimer, AttributesMissesAfterCpuOverrunsToTheTick) {
 
 // Time away from the CPU (here a sleep, on a host a stall) is not the tick's own work.
 TEST(CyclicTimer, DoesNotBlameTheTickForTimeOffTheCpu) {
-  CyclicTimer timer(kPeriod, 64);
+  // A long period, so that no CPU noise (a sanitizer's first-call work, a loaded host) in the
+  // tick can reach a whole period, and the only overrun is the time off the CPU.
+  constexpr std::int64_t period = 20 * kPeriod;
+  ::usleep(0);
+  CyclicTimer timer(period, 64);
   timer.start();
   timer.wait();
-  ::usleep(3000);
+  ::usleep(3 * period / 1000);
   const std::int64_t missed = timer.wait();
   EXPECT_GE(missed, 2);
   const CycleStatistics s = timer.statistics();
