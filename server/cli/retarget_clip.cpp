@@ -10,10 +10,11 @@
 namespace mocap::cli {
 
 RetargetedClip retarget_loaded_clip(const LoadedClip& source, LoadedSkeleton target, double fps,
-                                    bool correct) {
+                                    bool correct, bool relax_limits) {
   motion::RetargetOptions options;
   options.fps = fps;
   options.correct = correct;
+  options.ik.relax_limits = relax_limits;
   motion::RetargetResult result;
   try {
     result = motion::retarget(source.skeleton.asf, source.amc, target.asf, options);

@@ -29,6 +29,7 @@ struct RetargetOptions {
   std::string tracks_path;
   double fps = 120.0;
   bool naive = false;
+  bool relax_limits = false;
   bool json = false;
 };
 
@@ -157,6 +158,12 @@ void print_json(const RetargetOptions& options, const motion::RetargetResult& re
     json.end_object();
   }
   json.end_array();
+  // Frames solved past the femur/foot limits, and the most a dof went past them.
+  json.key("limits_relaxed").begin_object();
+  json.key("frames").value(static_cast<std::uint64_t>(result.relaxed_frames));
+  json.key("femur_excess").value(result.femur_limit_excess);
+  json.key("foot_excess").value(result.foot_limit_excess);
+  json.end_object();
   json.key("unreachable_frames").begin_array();
   for (const std::size_t f : unreachable) json.value(static_cast<std::uint64_t>(f));
   json.end_array();
@@ -190,6 +197,10 @@ void print_text(const motion::RetargetResult& result, double mm_per_unit) {
   for (const motion::LimitReport& limit : result.limits)
     out << "limit binds: " << limit.bone << " at " << limit.frames << " frames (first "
         << limit.first_frame << ")\n";
+  if (result.relaxed_frames > 0)
+    out << "limits relaxed at " << result.relaxed_frames << " planted frames (femur up to "
+        << format_double(result.femur_limit_excess) << ", foot up to "
+        << format_double(result.foot_limit_excess) << " past the ASF limits)\n";
   std::cout << out.str();
 }
 
@@ -203,8 +214,8 @@ int run_retarget(const RetargetOptions& options) {
   if (!options.out_asf_path.empty())
     write_file(options.out_asf_path, motion::write_asf(target.asf), "--out-asf");
   const double mm_per_unit = 25.4 / target.asf.units.length;
-  RetargetedClip retargeted =
-      retarget_loaded_clip(source, std::move(target), options.fps, !options.naive);
+  RetargetedClip retargeted = retarget_loaded_clip(source, std::move(target), options.fps,
+                                                   !options.naive, options.relax_limits);
   if (!options.out_path.empty())
     write_file(options.out_path,
                motion::write_amc(retargeted.clip.amc, retargeted.clip.skeleton.asf), "--out");
@@ -244,6 +255,9 @@ Command add_retarget_command(CLI::App& parent) {
       ->capture_default_str();
   app->add_flag("--naive", options->naive,
                 "Only scale the root translation (no foot correction), for comparison");
+  app->add_flag("--relax-limits", options->relax_limits,
+                "Where the femur/foot ASF limits keep a plant out of reach, solve without them "
+                "(JSON limits_relaxed: frames and degrees past the limits)");
   app->add_flag("--json", options->json,
                 "Print JSON: per-contact slide before/after (units and mm), angle changes");
   return {app, [options] { return run_retarget(*options); }};

@@ -318,8 +318,8 @@ ServerConfig load_config_file(const std::filesystem::path& path) {
 
 ClipSpec parse_clip_flag(std::string_view flag) {
   const auto bad = [&](std::string_view problem) {
-    throw ConfigError(
-        fmt::format("--clip \"{}\": {} (expected NAME=SKEL.asf:MOTION.amc[@fps])", flag, problem));
+    throw ConfigError(fmt::format(
+        "--clip \"{}\": {} (expected NAME=SKEL.asf:MOTION.amc[@fps][>DST.asf])", flag, problem));
   };
   ClipSpec clip;
   clip.origin = fmt::format("--clip {}", flag);
@@ -327,6 +327,13 @@ ClipSpec parse_clip_flag(std::string_view flag) {
   if (eq == std::string_view::npos || eq == 0) bad("missing NAME=");
   clip.name = std::string(flag.substr(0, eq));
   std::string_view files = flag.substr(eq + 1);
+  // ">DST.asf": serve the motion retargeted onto DST, like the `retarget` key.
+  if (const std::size_t gt = files.rfind('>'); gt != std::string_view::npos) {
+    if (gt + 1 == files.size()) bad("missing DST.asf after '>'");
+    clip.retarget = std::string(files.substr(gt + 1));
+    clip.retarget_origin = clip.origin;
+    files = files.substr(0, gt);
+  }
   if (const std::size_t at = files.rfind('@'); at != std::string_view::npos) {
     const std::string rate(files.substr(at + 1));
     std::size_t used = 0;

@@ -130,6 +130,16 @@ TEST(ClipFlag, ParsesNameFilesAndRate) {
   EXPECT_THROW(parse_clip_flag("a=x.asf:y.amc@0"), ConfigError);
 }
 
+TEST(ClipFlag, TakesARetargetSkeletonAfterTheRate) {
+  const ClipSpec clip = parse_clip_flag("walk=s.asf:m.amc@60>short.asf");
+  EXPECT_EQ(clip.motion, std::filesystem::path("m.amc"));
+  EXPECT_EQ(clip.fps, 60.0);
+  EXPECT_EQ(clip.retarget, std::filesystem::path("short.asf"));
+  EXPECT_EQ(parse_clip_flag("walk=s.asf:m.amc>short.asf").fps, 120.0);
+  EXPECT_TRUE(parse_clip_flag("walk=s.asf:m.amc").retarget.empty());
+  EXPECT_THROW(parse_clip_flag("walk=s.asf:m.amc>"), ConfigError);
+}
+
 TEST(ClipFlag, OverridesConfigClipsByName) {
   std::vector<ClipSpec> clips{{"a", "1.asf", "1.amc", 120.0, ""},
                               {"b", "2.asf", "2.amc", 120.0, ""}};

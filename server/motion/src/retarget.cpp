@@ -188,8 +188,11 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
   const std::array<LegBones, 2> src_legs = find_leg_bones(src_skeleton, options.legs);
   const std::array<LegBones, 2> dst_legs = find_leg_bones(dst_skeleton, options.legs);
   // Builds the solvers first: they reject zero-length femurs and tibias by name.
-  std::array<LegIk, 2> ik{LegIk(dst, dst_skeleton, dst_legs[0], motion.angle, options.ik),
-                          LegIk(dst, dst_skeleton, dst_legs[1], motion.angle, options.ik)};
+  LegIkOptions ik_options = options.ik;
+  ik_options.branch_jump = options.branch_jump;
+  ik_options.branch_step = options.branch_step;
+  std::array<LegIk, 2> ik{LegIk(dst, dst_skeleton, dst_legs[0], motion.angle, ik_options),
+                          LegIk(dst, dst_skeleton, dst_legs[1], motion.angle, ik_options)};
   static_cast<void>(LegIk(src, src_skeleton, src_legs[0], motion.angle, options.ik));
   static_cast<void>(LegIk(src, src_skeleton, src_legs[1], motion.angle, options.ik));
 
@@ -262,6 +265,34 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
     if (root_dofs[k] == Dof::tz) root_translation[2] = static_cast<int>(k);
   }
   {
+    // Heel lift per planted frame: how far the lever pinned point -> ankle has pitched up
+    // since the flattest frame of its contact (the source's foot orientation: the naive
+    // retarget copies it). 0 = heel down, 1 = heel up (the foot may turn about the pin).
+    std::array<std::vector<double>, 2> heel_up{std::vector<double>(frames, 0.0),
+                                               std::vector<double>(frames, 0.0)};
+    {
+      const auto pitch = [&](std::size_t f, const LegBones& leg, ContactPoint point) {
+        const WorldPose* w = naive_world.data() + f * bones;
+        const glm::dvec3 lever = w[leg.foot].origin - anchor_of(w, leg, point);
+        const double length = glm::length(lever);
+        return length > 0.0 ? std::asin(std::clamp(lever.y / length, -1.0, 1.0)) : 0.0;
+      };
+      const double start = to_radians(options.heel_lift_start, AngleUnit::degrees);
+      const double full =
+          std::max(to_radians(options.heel_lift_full, AngleUnit::degrees), start + 1e-9);
+      for (const ContactReport& report : result.reports) {
+        const FootContact& c = report.contact;
+        const auto side = static_cast<std::size_t>(c.foot);
+        double flattest = INFINITY;
+        for (std::size_t f = c.first_frame; f <= c.last_frame; ++f)
+          flattest = std::min(flattest, pitch(f, dst_legs[side], c.anchor));
+        for (std::size_t f = c.first_frame; f <= c.last_frame; ++f) {
+          const double t = std::clamp(
+              (pitch(f, dst_legs[side], c.anchor) - flattest - start) / (full - start), 0.0, 1.0);
+          heel_up[side][f] = t * t * (3.0 - 2.0 * t);
+        }
+      }
+    }
     std::vector<std::vector<detail::ReachBall>> balls(frames);
     for (std::size_t f = 0; f < frames; ++f) {
       const WorldPose* w = naive_world.data() + f * bones;
@@ -270,11 +301,19 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
         if (contact < 0) continue;
         const FootContact& c = result.reports[static_cast<std::size_t>(contact)].contact;
         const LegBones& leg = dst_legs[side];
+        const glm::dvec3 pin = pins[static_cast<std::size_t>(contact)];
+        const glm::dvec3 ankle = pin - (anchor_of(w, leg, c.anchor) - w[leg.foot].origin);
+        const double lever = glm::distance(ankle, pin);
+        // Heel down: the hip within reach of the ankle as the naive foot holds it. Heel up:
+        // the foot may turn about the pin, so the ankle may lie anywhere on the sphere of
+        // radius `lever` about it and the hip within reach + lever of the pin. In between the
+        // ball slides from one to the other (each contains the one before).
+        const double u = heel_up[side][f];
         detail::ReachBall ball;
-        ball.ankle = pins[static_cast<std::size_t>(contact)] -
-                     (anchor_of(w, leg, c.anchor) - w[leg.foot].origin);
+        ball.ankle = ankle + u * (pin - ankle);
         ball.hip = w[leg.femur].origin;
-        ball.reach = ik[side].soft_reach() - options.reach_margin * ik[side].leg_length();
+        ball.reach =
+            ik[side].soft_reach() - options.reach_margin * ik[side].leg_length() + u * lever;
         // Only axes the root can translate along can help.
         for (int axis = 0; axis < 3; ++axis)
           if (root_translation[static_cast<std::size_t>(axis)] < 0)
@@ -324,6 +363,11 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
       constrained[f] = 1;
       const std::span<const double> current(result.motion.values.data() + f * channels, channels);
       std::copy(current.begin(), current.end(), row.begin());
+      // Within a plant each frame starts from the previous frame's correction, so the solver
+      // follows one branch (a leg and foot stretched back at a 10 % toe-off have several).
+      if (f > 0 && planted[side][f - 1] == contact)
+        for (std::size_t i = 0; i < leg_channels.size(); ++i)
+          row[leg_channels[i]] += displacement[i][f - 1];
       const FootContact& c = result.reports[static_cast<std::size_t>(contact)].contact;
       const LegIkResult solved =
           ik[side].solve(row, naive.frame(f), c.anchor, pins[static_cast<std::size_t>(contact)],
@@ -334,6 +378,13 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
       if (solved.femur_limited) note_limit(leg.femur, f);
       if (solved.knee_limited) note_limit(leg.tibia, f);
       if (solved.foot_limited) note_limit(leg.foot, f);
+      if (solved.relaxed) {
+        ++result.relaxed_frames;
+        result.femur_limit_excess =
+            std::max(result.femur_limit_excess, from_radians(solved.femur_excess, naive.angle));
+        result.foot_limit_excess =
+            std::max(result.foot_limit_excess, from_radians(solved.foot_excess, naive.angle));
+      }
       for (std::size_t i = 0; i < leg_channels.size(); ++i)
         displacement[i][f] =
             shortest_angle_difference(current[leg_channels[i]], row[leg_channels[i]], naive.angle);

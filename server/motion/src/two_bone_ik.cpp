@@ -5,6 +5,7 @@
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/quaternion.hpp>
@@ -218,6 +219,9 @@ LegIk::LegIk(const AsfSkeleton& asf, const Skeleton& skeleton, LegBones leg, Ang
       leg_(leg),
       unit_(channel_unit),
       foot_iterations_(std::max(1, options.foot_iterations)),
+      relax_limits_(options.relax_limits),
+      branch_jump_(to_radians(options.branch_jump, AngleUnit::degrees)),
+      branch_step_(to_radians(options.branch_step, AngleUnit::degrees)),
       local_(skeleton.bone_count()),
       world_(skeleton.bone_count()) {
   for (const int bone : {leg.femur, leg.tibia}) {
@@ -310,16 +314,148 @@ std::span<const WorldPose> LegIk::world(std::span<const double> channels) {
   return world_;
 }
 
+namespace {
+
+// Radians by which `value` lies outside `range` (0 inside).
+double excess(double value, const AngleRange& range) {
+  return std::max({0.0, value - range.max, range.min - value});
+}
+
+}  // namespace
+
 LegIkResult LegIk::solve(std::span<double> channels, std::span<const double> source_channels,
                          ContactPoint point, const glm::dvec3& target,
                          const glm::dquat& foot_rotation) {
+  const Ranges limited{widened(femur_, source_channels), widened(tibia_, source_channels),
+                       widened(foot_, source_channels)};
+  const std::vector<double> start(channels.begin(), channels.end());
+  LegIkResult result = solve_within(channels, point, target, foot_rotation, limited);
+  const bool reached = result.error <= 1e-6 * leg_length_;
+  double largest_change = 0.0;
+  for (const BoneDofs* dofs : {&femur_, &tibia_, &foot_})
+    for (const std::size_t c : dofs->channels)
+      largest_change =
+          std::max(largest_change, std::abs(to_radians(channels[c] - start[c], unit_)));
+  if (!reached || largest_change > std::min(branch_jump_, branch_step_)) {
+    // Out of reach, or reached by a large move: damped least squares from the start pose
+    // alone changes it least. It wins over a jump to another branch (a leg folded back) even
+    // if it ends further from the pin, else if it gets as close with the knee out of its soft
+    // zone (it does not soften).
+    const std::vector<double> analytic(channels.begin(), channels.end());
+    std::copy(start.begin(), start.end(), channels.begin());
+    refine(channels, point, target, limited);
+    const std::span<const WorldPose> w = world(channels);
+    const double error =
+        glm::distance(point == ContactPoint::ball ? w[static_cast<std::size_t>(leg_.foot)].tip
+                                                  : w[static_cast<std::size_t>(leg_.toes)].tip,
+                      target);
+    const bool knee_soft =
+        glm::distance(w[static_cast<std::size_t>(leg_.femur)].origin,
+                      w[static_cast<std::size_t>(leg_.foot)].origin) > soft_reach();
+    if (largest_change > branch_jump_ ||
+        (!knee_soft && error <= std::max(result.error, 1e-6 * leg_length_))) {
+      result.error = error;
+    } else {
+      std::copy(analytic.begin(), analytic.end(), channels.begin());
+    }
+  }
+  if (!relax_limits_ || result.error <= 1e-6 * leg_length_) return result;
+  // The limits of femur and foot keep the pin out of reach: solve again without them (the
+  // knee keeps its range) and keep that if it gets closer, reporting by how much they are
+  // exceeded.
+  const std::vector<double> strict(channels.begin(), channels.end());
+  std::copy(start.begin(), start.end(), channels.begin());
+  Ranges free = limited;
+  for (AngleRange& range : free.femur) range = AngleRange{};
+  for (AngleRange& range : free.foot) range = AngleRange{};
+  LegIkResult relaxed = solve_within(channels, point, target, foot_rotation, free);
+  if (!(relaxed.error < result.error)) {
+    std::copy(strict.begin(), strict.end(), channels.begin());
+    return result;
+  }
+  relaxed.relaxed = true;
+  const std::vector<double> femur_radians = read_radians(femur_, channels);
+  const std::vector<double> foot_radians = read_radians(foot_, channels);
+  for (std::size_t k = 0; k < femur_radians.size(); ++k)
+    relaxed.femur_excess =
+        std::max(relaxed.femur_excess, excess(femur_radians[k], limited.femur[k]));
+  for (std::size_t k = 0; k < foot_radians.size(); ++k)
+    relaxed.foot_excess = std::max(relaxed.foot_excess, excess(foot_radians[k], limited.foot[k]));
+  return relaxed;
+}
+
+void LegIk::refine(std::span<double> channels, ContactPoint point, const glm::dvec3& target,
+                   const Ranges& ranges) {
+  const auto foot = static_cast<std::size_t>(leg_.foot);
+  const auto toes = static_cast<std::size_t>(leg_.toes);
+  std::vector<std::size_t> dofs;
+  std::vector<AngleRange> bounds;
+  const std::array<std::pair<const BoneDofs*, const std::vector<AngleRange>*>, 3> bones{
+      std::pair{&femur_, &ranges.femur}, std::pair{&tibia_, &ranges.tibia},
+      std::pair{&foot_, &ranges.foot}};
+  for (const auto& [bone, range] : bones)
+    for (std::size_t k = 0; k < bone->channels.size(); ++k) {
+      dofs.push_back(bone->channels[k]);
+      bounds.push_back((*range)[k]);
+    }
+  const std::size_t n = dofs.size();
+  const auto pinned = [&] {
+    const std::span<const WorldPose> w = world(channels);
+    return point == ContactPoint::ball ? w[foot].tip : w[toes].tip;
+  };
+  const double h = 1e-6;  // radians
+  const double scale2 = leg_length_ * leg_length_;
+  double lambda = 1e-3 * scale2;
+  glm::dvec3 error = target - pinned();
+  std::vector<glm::dvec3> jacobian(n);
+  std::vector<double> saved(n);
+  for (int iteration = 0; iteration < 60; ++iteration) {
+    const double length = glm::length(error);
+    if (length < 1e-10 * leg_length_) break;
+    const glm::dvec3 base = target - error;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double value = channels[dofs[i]];
+      saved[i] = value;
+      channels[dofs[i]] = value + from_radians(h, unit_);
+      jacobian[i] = (pinned() - base) / h;
+      channels[dofs[i]] = value;
+    }
+    std::vector<double> normal(n * n), rhs(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      rhs[i] = glm::dot(jacobian[i], error);
+      for (std::size_t j = 0; j < n; ++j) normal[i * n + j] = glm::dot(jacobian[i], jacobian[j]);
+      normal[i * n + i] += lambda;
+    }
+    if (!solve_small(normal, rhs, n)) break;
+    double step = 0.0;
+    for (const double d : rhs) step = std::max(step, std::abs(d));
+    const double shrink = step > 0.2 ? 0.2 / step : 1.0;  // at most 0.2 rad a step
+    for (std::size_t i = 0; i < n; ++i)
+      channels[dofs[i]] = from_radians(
+          std::clamp(to_radians(saved[i], unit_) + shrink * rhs[i], bounds[i].min, bounds[i].max),
+          unit_);
+    const glm::dvec3 next = target - pinned();
+    if (glm::length(next) < length) {
+      error = next;
+      lambda = std::max(lambda / 3.0, 1e-12 * scale2);
+    } else {
+      for (std::size_t i = 0; i < n; ++i) channels[dofs[i]] = saved[i];
+      lambda *= 10.0;
+      if (lambda > 1e6 * scale2) break;
+    }
+  }
+}
+
+LegIkResult LegIk::solve_within(std::span<double> channels, ContactPoint point,
+                                const glm::dvec3& target, const glm::dquat& foot_rotation,
+                                const Ranges& ranges) {
+  const std::vector<AngleRange>& femur_ranges = ranges.femur;
+  const std::vector<AngleRange>& tibia_ranges = ranges.tibia;
+  const std::vector<AngleRange>& foot_ranges = ranges.foot;
   const auto femur = static_cast<std::size_t>(leg_.femur);
   const auto tibia = static_cast<std::size_t>(leg_.tibia);
   const auto foot = static_cast<std::size_t>(leg_.foot);
   const auto toes = static_cast<std::size_t>(leg_.toes);
-  const std::vector<AngleRange> femur_ranges = widened(femur_, source_channels);
-  const std::vector<AngleRange> tibia_ranges = widened(tibia_, source_channels);
-  const std::vector<AngleRange> foot_ranges = widened(foot_, source_channels);
 
   LegIkResult result;
   const std::vector<double> start(channels.begin(), channels.end());
@@ -433,7 +569,14 @@ LegIkResult LegIk::solve(std::span<double> channels, std::span<const double> sou
     const glm::dvec3 now = point == ContactPoint::ball ? w[foot].tip : w[toes].tip;
     if (glm::distance(now, target) < 1e-10 * leg_length_) break;
   }
-  const glm::dvec3 achieved = point == ContactPoint::ball ? w[foot].tip : w[toes].tip;
+  glm::dvec3 achieved = point == ContactPoint::ball ? w[foot].tip : w[toes].tip;
+  if (glm::distance(achieved, target) > 1e-10 * leg_length_) {
+    // The leg/foot alternation did not converge (a foot with fewer than three dofs, or
+    // limits): damped least squares on all leg dofs from here, the least change that helps.
+    refine(channels, point, target, ranges);
+    w = world(channels);
+    achieved = point == ContactPoint::ball ? w[foot].tip : w[toes].tip;
+  }
   result.error = glm::distance(achieved, target);
   if (result.error > start_error) {
     // Limits or the foot's missing dofs made it worse than not moving: keep the start pose.

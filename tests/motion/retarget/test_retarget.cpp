@@ -2,6 +2,7 @@
 // present. Targets: slide during every plant < 1 mm (CMU: 1 unit = 25.4 / 0.45 mm) on legs
 // scaled to 60 % and 10 %, and no frame-to-frame joint-angle step larger than the source's.
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -19,7 +20,8 @@ namespace {
 double mm_per_unit(const AsfSkeleton& asf) { return 25.4 / asf.units.length; }
 
 struct Expectation {
-  bool all_reachable = true;  // every plant met: no unreachable frames, all slides < 1 mm
+  bool all_reachable = true;  // no unreachable frames (every pin met to 1e-4 leg lengths)
+  bool all_under_1mm = true;  // every plant slides < 1 mm (reachable ones always must)
   double step_factor = 1.0;   // result max step <= factor * source max step (0: not checked)
 };
 
@@ -42,6 +44,11 @@ void expect_retarget(const AsfSkeleton& src, const AmcMotion& motion, double fac
     EXPECT_TRUE(std::isfinite(report.slide_after));
     EXPECT_TRUE(std::isfinite(report.max_pin_error));
     unreachable += report.unreachable_frames.size();
+    if (expect.all_under_1mm) {
+      EXPECT_LT(report.slide_after * mm, 1.0)
+          << "foot " << report.contact.foot << " frames " << report.contact.first_frame << "-"
+          << report.contact.last_frame << " slides " << report.slide_after * mm << " mm";
+    }
     if (!report.unreachable_frames.empty()) continue;
     worst_reachable_after = std::max(worst_reachable_after, report.slide_after);
     EXPECT_LT(report.slide_after * mm, 1.0)
@@ -71,23 +78,48 @@ TEST(Retarget, SyntheticWalkKeepsFeetPlantedOnSixtyPercentLegs) {
   const AsfSkeleton asf = make_synthetic_skeleton();
   const AmcMotion motion = make_synthetic_motion(asf, SynthKind::walk, 3.0);
   // Steps: 3.84 vs the source's 3.78 degrees (see docs/retargeting.md).
-  expect_retarget(asf, motion, 0.6, "synthetic walk", {true, 1.05});
+  expect_retarget(asf, motion, 0.6, "synthetic walk", {true, true, 1.05});
 }
 
-TEST(Retarget, SyntheticWalkOnTenPercentLegsReportsUnreachableToeOff) {
+TEST(Retarget, SyntheticWalkOnTenPercentLegsKeepsFeetPlanted) {
   const AsfSkeleton asf = make_synthetic_skeleton();
   const AmcMotion motion = make_synthetic_motion(asf, SynthKind::walk, 3.0);
-  expect_retarget(asf, motion, 0.1, "synthetic walk", {false, 0.0});
-  const RetargetResult result = retarget(asf, motion, scale_leg_lengths(asf, 0.1, 0.1));
+  // Every pin is met (the foot turns about it at toe-off, inside the ASF limits). The step
+  // target is not: 4.17 vs the source's 3.78 degrees (docs/retargeting.md), so unchecked.
+  expect_retarget(asf, motion, 0.1, "synthetic walk", {true, true, 0.0});
+}
+
+TEST(Retarget, UnreachablePlantsAreReportedWithinTheirContact) {
+  const AsfSkeleton asf = make_synthetic_skeleton();
+  const AmcMotion motion = make_synthetic_motion(asf, SynthKind::walk, 3.0);
+  // With the root held where step 1 puts it, 5 % legs cannot reach every pin.
+  RetargetOptions options;
+  options.max_root_shift = 0.0;
+  const RetargetResult result = retarget(asf, motion, scale_leg_lengths(asf, 0.05, 0.05), options);
   std::size_t unreachable = 0;
   for (const ContactReport& report : result.reports) {
     unreachable += report.unreachable_frames.size();
+    EXPECT_TRUE(std::isfinite(report.max_pin_error));
     for (const std::size_t f : report.unreachable_frames) {
       EXPECT_GE(f, report.contact.first_frame);
       EXPECT_LE(f, report.contact.last_frame);
     }
   }
-  EXPECT_GT(unreachable, 0u) << "full-size feet on 10 % legs cannot toe off where the source did";
+  EXPECT_GT(unreachable, 0u);
+  for (const double v : result.motion.values) ASSERT_TRUE(std::isfinite(v));
+  EXPECT_EQ(result.relaxed_frames, 0u);  // the limits are kept by default
+  // Relaxed, the femur and foot limits give way where they stop a pin, and say by how much.
+  options.ik.relax_limits = true;
+  const RetargetResult relaxed = retarget(asf, motion, scale_leg_lengths(asf, 0.05, 0.05), options);
+  EXPECT_GT(relaxed.relaxed_frames, 0u);
+  EXPECT_GT(std::max(relaxed.femur_limit_excess, relaxed.foot_limit_excess), 0.0);
+  double strict_error = 0.0, relaxed_error = 0.0;
+  for (const ContactReport& report : result.reports)
+    strict_error = std::max(strict_error, report.max_ik_error);
+  for (const ContactReport& report : relaxed.reports)
+    relaxed_error = std::max(relaxed_error, report.max_ik_error);
+  EXPECT_LT(relaxed_error, strict_error);
+  for (const double v : relaxed.motion.values) ASSERT_TRUE(std::isfinite(v));
 }
 
 TEST(Retarget, SameSkeletonChangesNothingButSkate) {
@@ -178,22 +210,26 @@ TEST(Retarget, DisplacementMapIsContinuousAcrossConstraintBoundaries) {
 struct SharedClip {
   const char* asf;
   const char* amc;
+  Expectation at_10;
 };
 
 TEST(RetargetShared, CmuRunsAndWalksKeepFeetPlanted) {
   MOCAP_REQUIRE_SHARED_DATA();
-  for (const SharedClip clip : {SharedClip{"cmu_09/09-run.asf", "cmu_09/09_06-run.amc"},
-                                SharedClip{"cmu_02/02.asf", "cmu_02/02_01.amc"},
-                                SharedClip{"cmu_07/07-walk.asf", "cmu_07/07_05-walk.amc"}}) {
+  // At 10 %: 09_06 meets both targets; 02_01 (3.9 mm, steps 20.7 vs 7.3 degrees) and 07_05
+  // (2.6 mm) keep toe-off frames out of reach within the ASF limits; 07_05's steps stay the
+  // source's own.
+  for (const SharedClip clip :
+       {SharedClip{"cmu_09/09-run.asf", "cmu_09/09_06-run.amc", {true, true, 1.0}},
+        SharedClip{"cmu_02/02.asf", "cmu_02/02_01.amc", {false, false, 0.0}},
+        SharedClip{"cmu_07/07-walk.asf", "cmu_07/07_05-walk.amc", {false, false, 1.0}}}) {
     const AsfSkeleton asf = read_asf_file(mocap::test::shared_mocap(clip.asf));
     const AmcMotion motion = read_amc_file(mocap::test::shared_mocap(clip.amc), asf);
     // 60 %: every plant < 1 mm, no step larger than the source's (the root adjustment keeps
     // the knees out of their soft zone, so 02_01 no longer steps at toe-off).
-    expect_retarget(asf, motion, 0.6, clip.amc, {true, 1.0});
-    // 10 %: toe-offs are out of reach with full-size feet; the rest is < 1 mm. Neither the
-    // plant nor the step target is met yet (docs/retargeting.md), so only reachable plants
-    // are held to 1 mm here.
-    expect_retarget(asf, motion, 0.1, clip.amc, {false, 0.0});
+    expect_retarget(asf, motion, 0.6, clip.amc, {true, true, 1.0});
+    // 10 %: what each clip meets (docs/retargeting.md, "Limits"); reachable plants are
+    // always held to 1 mm.
+    expect_retarget(asf, motion, 0.1, clip.amc, clip.at_10);
   }
 }
 

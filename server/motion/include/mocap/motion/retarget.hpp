@@ -10,7 +10,9 @@
 // 2. Foot contacts are detected on the source (foot_contacts.hpp). Each contact pins its
 //    anchor point at the mean of that point's naive positions over the plant.
 // 3. Where a planted leg would have to stretch into its soft zone, the root moves (in any
-//    direction, smoothed over a window: Lee & Shin's root adjustment) just enough.
+//    direction, smoothed over a window: Lee & Shin's root adjustment) just enough: within
+//    reach of the ankle while the heel is down, within reach + lever of the pin once it lifts
+//    (the foot may turn about the pin), blended between.
 // 4. Analytic two-bone IK (two_bone_ik.hpp) puts each planted foot on its pin at every contact
 //    frame, keeping the foot's world orientation as far as its dofs allow.
 // 5. The corrections (root height, femur/tibia/foot dofs) are spread over the clip with a
@@ -70,6 +72,19 @@ struct RetargetOptions {
   double reach_margin = 0.01;
   double root_window = 0.05;
   double max_root_shift = 1.0;
+  // Heel lift (degrees the lever from the pinned point to the ankle pitched up since the
+  // flattest frame of its contact): below `start` the root keeps the ankle, as the source
+  // foot holds it, within reach; past `full` only the pin (the foot may turn about it);
+  // smoothstep in between.
+  double heel_lift_start = 2.0;
+  double heel_lift_full = 10.0;
+  // Each planted frame's IK starts from the previous frame's solution; a solve that would
+  // still move a leg dof more than this (degrees) jumped to another branch (a leg folded back
+  // at a 10 % toe-off) and gives way to the least-change solve (LegIkOptions::branch_jump).
+  double branch_jump = 30.0;
+  // ... and one that reaches the pin but moves a dof more than this gives way to the
+  // least-change solve if that reaches it too (LegIkOptions::branch_step).
+  double branch_step = 5.0;
   bool correct = true;  // false: stop after step 1 (naive), still measuring skate
 };
 
@@ -113,6 +128,11 @@ struct RetargetResult {
   Dof max_step_dof = Dof::rx;
   std::size_t max_step_frame = 0;
   std::vector<LimitReport> limits;
+  // Planted frames solved without the femur and foot limits (LegIkOptions::relax_limits) and
+  // the most any of their dofs went outside the source-widened ASF limits (angle unit).
+  std::size_t relaxed_frames = 0;
+  double femur_limit_excess = 0.0;
+  double foot_limit_excess = 0.0;
   std::vector<std::size_t> softened_frames;  // a planted knee entered its soft zone
   std::size_t displacement_levels = 0;       // most multilevel B-spline levels of any channel
 };

@@ -77,6 +77,19 @@ double soften_reach(double distance, double max_reach, double softness);
 struct LegIkOptions {
   double softness = 0.02;    // soft zone near full extension, fraction of the leg length
   int foot_iterations = 16;  // leg/foot passes: the foot's achievable orientation moves the ankle
+  // Where the ASF limits of femur and foot keep the pin out of reach, solve again without
+  // them (the knee keeps its range); LegIkResult says by how much they are exceeded. Off by
+  // default: at 10 % legs it reaches toe-off pins only with feet and femurs turned far past
+  // any human range (docs/retargeting.md).
+  bool relax_limits = false;
+  // A solve that moves any leg dof further than this (degrees) from its start is replaced by
+  // damped least squares from the start alone (least change, even if it misses the pin); one
+  // that misses the pin is replaced when that gets as close. Off (infinite) by default: a
+  // lone solve may move far; retargeting sets it (RetargetOptions::branch_jump).
+  double branch_jump = INFINITY;
+  // A solve that reaches the pin but moves a leg dof further than this (degrees) gives way to
+  // the least-change solve when that reaches it too, with the knee out of its soft zone.
+  double branch_step = INFINITY;
 };
 
 struct LegIkResult {
@@ -86,6 +99,9 @@ struct LegIkResult {
   bool femur_limited = false;
   bool foot_limited = false;
   double foot_rotation_residual = 0.0;  // radians the foot's dofs could not follow
+  bool relaxed = false;                 // solved without the femur and foot limits
+  double femur_excess = 0.0;            // radians outside the (source-widened) ASF limits
+  double foot_excess = 0.0;
 };
 
 // Solves one leg in place on a frame's channel values (AMC layout and angle unit).
@@ -125,12 +141,23 @@ class LegIk {
                      std::span<double> channels) const;
   std::vector<AngleRange> widened(const BoneDofs& dofs, std::span<const double> source) const;
   KneeHinge hinge(std::span<const double> tibia_radians) const;
+  struct Ranges {
+    std::vector<AngleRange> femur, tibia, foot;
+  };
+  LegIkResult solve_within(std::span<double> channels, ContactPoint point, const glm::dvec3& target,
+                           const glm::dquat& foot_rotation, const Ranges& ranges);
+  // Damped least squares on every femur, tibia and foot dof towards the pin.
+  void refine(std::span<double> channels, ContactPoint point, const glm::dvec3& target,
+              const Ranges& ranges);
 
   const Skeleton* skeleton_;
   LegBones leg_;
   AngleUnit unit_;
   double softness_;
   int foot_iterations_;
+  bool relax_limits_;
+  double branch_jump_;
+  double branch_step_;
   double leg_length_ = 0.0;
   double hinge_reach_ = 0.0;
   BoneDofs femur_, tibia_, foot_;
