@@ -98,6 +98,25 @@ if(MOCAP_RIG_USB)
                    --program mocap-vm-maestro-gadget
                    --timeout 170)
   set_tests_properties(vm.usb PROPERTIES LABELS vm RESOURCE_LOCK qemu_vm TIMEOUT 200 SKIP_RETURN_CODE 77)
+  # mocapd itself driving the Maestro gadget (libusb by VID/PID): unplug/replug, re-arm, e-stop.
+  # Not in sanitizer builds, like vm.daemon_rig (an ASan mocapd under TCG is too slow).
+  if(NOT MOCAP_SANITIZE)
+    add_test(NAME vm.daemon_usb
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-vm-test.sh
+                     --scenario ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/daemon_usb.sh
+                     --bin-dir ${CMAKE_BINARY_DIR}/bin
+                     --rig-dir ${CMAKE_SOURCE_DIR}/config/rigs
+                     --extra-rig-dir ${CMAKE_CURRENT_SOURCE_DIR}/rigs
+                     --cache-dir ${MOCAP_VM_CACHE_DIR}
+                     --work-dir ${CMAKE_CURRENT_BINARY_DIR}/daemon_usb
+                     --modules "usb-common usbcore udc-core dummy_hcd configfs libcomposite usb_f_fs"
+                     --program mocapd
+                     --program mocapctl
+                     --program mocap-vm-usb-check
+                     --program mocap-vm-maestro-gadget
+                     --timeout 200)
+    set_tests_properties(vm.daemon_usb PROPERTIES LABELS vm RESOURCE_LOCK qemu_vm TIMEOUT 230 SKIP_RETURN_CODE 77)
+  endif()
 endif()
 
 # mocap-bench-rig-timing on vcan (12 ODrive axes at 1 kHz) and over uhid (HID at 1 kHz):

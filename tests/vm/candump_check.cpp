@@ -19,13 +19,12 @@
 #include <string>
 #include <vector>
 
+#include "envelope_replay.hpp"
 #include "mocap/rig/can_protocol_driver.hpp"
-#include "mocap/rig/channel_mapping.hpp"
 #include "mocap/rig/codec/cia402.hpp"
 #include "mocap/rig/codec/mit_can.hpp"
 #include "mocap/rig/codec/odrive_can.hpp"
 #include "mocap/rig/rig_file.hpp"
-#include "mocap/rig/safety_envelope.hpp"
 #include "mocap/rig/setpoint_encoding.hpp"
 
 namespace {
@@ -34,6 +33,7 @@ using namespace mocap::rig;
 namespace odrive = codec::odrive;
 namespace mit = codec::mit;
 namespace cia402 = codec::cia402;
+using mocap::vm::fmt;
 
 struct LoggedTick {
   double t = 0.0;
@@ -42,53 +42,28 @@ struct LoggedTick {
   double dt = 0.0;  // mocapd logs only
 };
 
-// One line of a mocapd command log, in order, for the replay.
-struct DaemonEvent {
-  std::string kind;            // pose, tick, envelope-arm, envelope-disarm, -estop, -reset
-  std::vector<double> values;  // pose: channel values; envelope-arm: positions (nan: unknown)
-  std::size_t tick = 0;        // tick: index into DriveLog::ticks
-};
-
 struct DriveLog {
   std::vector<LoggedTick> ticks;
   std::vector<std::pair<double, double>> sine;  // center, amplitude per actuator
   double frequency_hz = 0.0;
   std::optional<double> estop_at, poses_stopped_at, sine_start;
   std::vector<std::string> states;
-  bool daemon = false;  // a mocapd command log
-  std::vector<std::string> channels;
-  std::vector<DaemonEvent> events;
+  bool daemon = false;  // a mocapd command log (replayed by envelope_replay.hpp)
 };
 
 DriveLog read_drive_log(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read drive log " + path);
   DriveLog log;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream words(line);
-    std::string kind;
-    words >> kind;
+  const auto on_line = [&](const std::string& kind, std::istringstream& words) {
     if (kind == "channels") {
       log.daemon = true;
-      std::string name;
-      while (words >> name) log.channels.push_back(name);
-    } else if (kind == "pose" || kind.starts_with("envelope-")) {
-      DaemonEvent event{kind, {}, 0};
-      double t = 0, value = 0;
+    } else if (kind == "envelope-estop") {
+      double t = 0;
       words >> t;
-      if (kind == "pose") words >> value;  // clip time
-      std::string text;
-      while (words >> text) event.values.push_back(text == "nan" ? NAN : std::stod(text));
-      if (kind == "envelope-estop" && !log.estop_at) log.estop_at = t;
-      log.events.push_back(std::move(event));
+      if (!log.estop_at) log.estop_at = t;
     } else if (kind == "tick") {
       LoggedTick tick;
       words >> tick.t >> tick.command;
-      if (log.daemon) {
-        words >> tick.dt;
-        log.events.push_back({"tick", {}, log.ticks.size()});
-      }
+      if (log.daemon) words >> tick.dt;
       ActuatorSetpoint setpoint;
       while (words >> setpoint.position >> setpoint.velocity) tick.setpoints.push_back(setpoint);
       log.ticks.push_back(tick);
@@ -115,7 +90,8 @@ DriveLog read_drive_log(const std::string& path) {
       words >> t;
       log.sine_start = t;
     }
-  }
+  };
+  mocap::vm::for_each_log_line(path, "drive log", on_line);
   return log;
 }
 
@@ -254,12 +230,6 @@ struct Checker {
   }
 };
 
-std::string fmt(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.6g", value);
-  return text;
-}
-
 void check_actuator(const RigConfig& config, std::size_t index, const DriveLog& log,
                     const std::vector<codec::CanFrame>& bus, Checker& check) {
   const ActuatorConfig& actuator = config.actuators[index];
@@ -379,7 +349,7 @@ void check_actuator(const RigConfig& config, std::size_t index, const DriveLog& 
   check.expect(device_answered, who + "the simulated device never answered");
 
   if (log.daemon) {
-    // The replay (check_replay) proved the commands are the envelope's answer to the logged
+    // The replay (replay_command_log) proved the commands are the envelope's answer to the logged
     // motion; here the bus must carry that motion: it spans at least half of what was
     // commanded while tracking.
     double low = INFINITY, high = -INFINITY;
@@ -493,47 +463,6 @@ void check_actuator(const RigConfig& config, std::size_t index, const DriveLog& 
   }
 }
 
-// mocapd logs: the logged channel values, mapped and fed to a fresh envelope with the logged
-// arm positions, events and dts, must give exactly the logged commands.
-void check_replay(const RigConfig& config, const DriveLog& log, Checker& check) {
-  const ChannelMapping mapping(config, log.channels);
-  SafetyEnvelope envelope(config);
-  std::size_t compared = 0, reported = 0;
-  for (const DaemonEvent& event : log.events) {
-    if (event.kind == "envelope-arm") {
-      std::vector<std::optional<double>> positions;
-      for (double p : event.values)
-        positions.push_back(std::isnan(p) ? std::nullopt : std::optional<double>(p));
-      check.expect(envelope.arm(positions), "replay: the envelope refused the logged arm");
-    } else if (event.kind == "envelope-disarm") {
-      envelope.disarm();
-    } else if (event.kind == "envelope-estop") {
-      envelope.estop();
-    } else if (event.kind == "envelope-reset") {
-      envelope.reset_estop();
-    } else if (event.kind == "pose") {
-      envelope.submit_pose(mapping.combine(event.values));
-    } else if (event.kind == "tick") {
-      const LoggedTick& tick = log.ticks[event.tick];
-      const EnvelopeOutput out = envelope.tick(tick.dt);
-      static const char* const kNames[] = {"none", "motion", "disable", "estop"};
-      bool same = tick.command == kNames[static_cast<int>(out.command)] &&
-                  tick.setpoints.size() == out.setpoints.size();
-      for (std::size_t i = 0; same && i < out.setpoints.size(); ++i)
-        same = std::abs(tick.setpoints[i].position - out.setpoints[i].position) <=
-               1e-9 * (1.0 + std::abs(out.setpoints[i].position));
-      ++compared;
-      if (!same && reported++ < 3)
-        check.expect(false,
-                     "replay: tick at t=" + fmt(tick.t) + ": mocapd commanded " + tick.command +
-                         (tick.setpoints.empty() ? "" : " " + fmt(tick.setpoints[0].position)) +
-                         ", the envelope replay gives " + kNames[static_cast<int>(out.command)] +
-                         (out.setpoints.empty() ? "" : " " + fmt(out.setpoints[0].position)));
-    }
-  }
-  check.expect(compared > 10, "replay: only " + std::to_string(compared) + " ticks logged");
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -558,7 +487,9 @@ int main(int argc, char** argv) {
     check.expect(!bus.empty(), "the candump log is empty");
     check.expect(log.daemon || log.sine.size() == config.actuators.size(),
                  "drive log does not match the rig");
-    if (log.daemon && check.failures.empty()) check_replay(config, log, check);
+    if (log.daemon && check.failures.empty())
+      check.failures =
+          mocap::vm::replay_command_log(config, mocap::vm::read_command_log(drive_log_file));
     if (check.failures.empty())
       for (std::size_t i = 0; i < config.actuators.size(); ++i)
         check_actuator(config, i, log, bus, check);

@@ -18,62 +18,14 @@
 #include <string>
 #include <vector>
 
-#include "mocap/rig/channel_mapping.hpp"
+#include "envelope_replay.hpp"
 #include "mocap/rig/rig_file.hpp"
-#include "mocap/rig/safety_envelope.hpp"
 #include "mocap/rig/setpoint_encoding.hpp"
 
 namespace {
 
 using namespace mocap::rig;
-
-struct Event {
-  std::string kind;  // pose, tick, envelope-*, lost, reconnected
-  double t = 0.0;
-  std::string command;         // tick
-  double dt = 0.0;             // tick
-  std::vector<double> values;  // pose: channels; tick: positions; envelope-arm: positions
-};
-
-struct CommandLog {
-  std::vector<std::string> channels;
-  std::vector<Event> events;
-};
-
-CommandLog read_command_log(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read the command log " + path);
-  CommandLog log;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream words(line);
-    Event event;
-    words >> event.kind;
-    if (event.kind == "channels") {
-      std::string name;
-      while (words >> name) log.channels.push_back(name);
-      continue;
-    }
-    if (event.kind != "pose" && event.kind != "tick" && !event.kind.starts_with("envelope-") &&
-        event.kind != "lost" && event.kind != "reconnected")
-      continue;
-    words >> event.t;
-    if (event.kind == "pose") {
-      double clip_time = 0;
-      words >> clip_time;
-    }
-    if (event.kind == "tick") words >> event.command >> event.dt;
-    std::string text;
-    std::vector<double> numbers;
-    while (words >> text) numbers.push_back(text == "nan" ? NAN : std::stod(text));
-    if (event.kind == "tick")
-      for (std::size_t i = 0; i < numbers.size(); i += 2) event.values.push_back(numbers[i]);
-    else
-      event.values = numbers;
-    log.events.push_back(std::move(event));
-  }
-  return log;
-}
+using mocap::vm::fmt;
 
 struct BoardOut {
   std::size_t line = 0;
@@ -107,54 +59,12 @@ BoardLog read_board_log(const std::string& path) {
   return log;
 }
 
-std::string fmt(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.6g", value);
-  return text;
-}
-
 struct Checker {
   std::vector<std::string> failures;
   void expect(bool ok, const std::string& what) {
     if (!ok) failures.push_back(what);
   }
 };
-
-void check_replay(const RigConfig& config, const CommandLog& log, Checker& check) {
-  const ChannelMapping mapping(config, log.channels);
-  SafetyEnvelope envelope(config);
-  std::size_t compared = 0, reported = 0;
-  static const char* const kNames[] = {"none", "motion", "disable", "estop"};
-  for (const Event& event : log.events) {
-    if (event.kind == "envelope-arm") {
-      std::vector<std::optional<double>> positions;
-      for (double p : event.values)
-        positions.push_back(std::isnan(p) ? std::nullopt : std::optional<double>(p));
-      check.expect(envelope.arm(positions), "replay: the envelope refused the logged arm");
-    } else if (event.kind == "envelope-disarm") {
-      envelope.disarm();
-    } else if (event.kind == "envelope-estop") {
-      envelope.estop();
-    } else if (event.kind == "envelope-reset") {
-      envelope.reset_estop();
-    } else if (event.kind == "pose") {
-      envelope.submit_pose(mapping.combine(event.values));
-    } else if (event.kind == "tick") {
-      const EnvelopeOutput out = envelope.tick(event.dt);
-      bool same = event.command == kNames[static_cast<int>(out.command)] &&
-                  event.values.size() == out.setpoints.size();
-      for (std::size_t i = 0; same && i < out.setpoints.size(); ++i)
-        same = std::abs(event.values[i] - out.setpoints[i].position) <=
-               1e-9 * (1.0 + std::abs(out.setpoints[i].position));
-      ++compared;
-      if (!same && reported++ < 3)
-        check.expect(false, "replay: tick at t=" + fmt(event.t) + ": mocapd commanded " +
-                                event.command + ", the envelope replay gives " +
-                                kNames[static_cast<int>(out.command)]);
-    }
-  }
-  check.expect(compared > 10, "replay: only " + std::to_string(compared) + " ticks logged");
-}
 
 }  // namespace
 
@@ -174,44 +84,24 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     const RigConfig config = load_rig_file(rig_file);
-    const CommandLog log = read_command_log(command_log_file);
+    const mocap::vm::CommandLog log = mocap::vm::read_command_log(command_log_file);
     const BoardLog board = read_board_log(board_log_file);
     Checker check;
-    check_replay(config, log, check);
+    check.failures = mocap::vm::replay_command_log(config, log);
+    const mocap::vm::Session session =
+        mocap::vm::check_session(config, log, expect_replug, 20.0, check.failures);
 
     // Motion commands in order, as the counts the board must decode.
     std::vector<std::vector<long>> commanded;
-    std::vector<double> motion_t;
-    std::optional<double> estop_at, lost_at, reconnected_at, rearmed_at;
-    double lowest = INFINITY, highest = -INFINITY;
-    std::size_t motion_after_estop = 0;
-    for (const Event& event : log.events) {
-      if (event.kind == "envelope-estop" && !estop_at) estop_at = event.t;
-      if (event.kind == "lost" && !lost_at) lost_at = event.t;
-      if (event.kind == "reconnected" && lost_at && !reconnected_at) reconnected_at = event.t;
-      if (event.kind == "envelope-arm" && reconnected_at && !rearmed_at) {
-        rearmed_at = event.t;
-        for (std::size_t i = 0; i < event.values.size(); ++i)
-          check.expect(!std::isnan(event.values[i]),
-                       "re-arm after the replug: actuator '" + config.actuators[i].name +
-                           "' had no read-back position (soft start must begin there)");
-      }
+    for (const mocap::vm::CommandEvent& event : log.events) {
       if (event.kind != "tick" || event.command != "motion") continue;
-      if (estop_at) ++motion_after_estop;
       std::vector<long> counts;
       for (std::size_t i = 0; i < event.values.size(); ++i)
         counts.push_back(counts_position(config.actuators[i], event.values[i]));
-      lowest = std::min(lowest, event.values[0]);
-      highest = std::max(highest, event.values[0]);
       commanded.push_back(std::move(counts));
-      motion_t.push_back(event.t);
     }
-    check.expect(estop_at.has_value(), "no e-stop in the command log");
-    check.expect(motion_after_estop == 0,
-                 std::to_string(motion_after_estop) + " motion ticks after the e-stop");
-    check.expect(highest - lowest > 20.0, "actuator '" + config.actuators[0].name +
-                                              "' barely moved (" + fmt(lowest) + " .. " +
-                                              fmt(highest) + "): it does not follow the run");
+    const std::vector<double>& motion_t = session.motion_t;
+    const std::optional<double>& rearmed_at = session.rearmed_at;
 
     // Every report inside the limits and matching the commands, in order.
     std::size_t next = 0, matched = 0, invented = 0, outside = 0;
@@ -264,16 +154,6 @@ int main(int argc, char** argv) {
       const std::size_t unplugged = mark_after("unplugged", 0);
       const std::size_t plugged = unplugged ? mark_after("plugged", unplugged) : 0;
       check.expect(unplugged != 0 && plugged != 0, "the board log shows no unplug + replug");
-      check.expect(lost_at.has_value(), "mocapd did not log the unplug");
-      check.expect(reconnected_at.has_value(), "mocapd did not log the reconnect");
-      check.expect(rearmed_at.has_value(), "the rig was not armed again after the replug");
-      // Between the loss and the re-arm the rig was disarmed: no motion at all.
-      if (lost_at && rearmed_at)
-        for (double t : motion_t)
-          if (t > *lost_at + 0.02 && t < *rearmed_at) {
-            check.expect(false, "motion at t=" + fmt(t) + " between the unplug and the re-arm");
-            break;
-          }
       check.expect(first_matched_after_rearm > plugged,
                    "no commanded report reached the board after the replug");
     }
@@ -281,8 +161,8 @@ int main(int argc, char** argv) {
       std::printf("daemon-hid-check: %s: FAIL: %s\n", name.c_str(), failure.c_str());
     if (!check.failures.empty()) return 1;
     std::printf("daemon-hid-check: %s: PASS (%zu reports, %zu of %zu setpoints, hip %s..%s)\n",
-                name.c_str(), board.outs.size(), matched, commanded.size(), fmt(lowest).c_str(),
-                fmt(highest).c_str());
+                name.c_str(), board.outs.size(), matched, commanded.size(),
+                fmt(session.lowest).c_str(), fmt(session.highest).c_str());
     return 0;
   } catch (const std::exception& error) {
     std::printf("daemon-hid-check: %s: FAIL: %s\n", name.c_str(), error.what());

@@ -142,6 +142,9 @@ fi
 cp "$rig_dir"/*.toml "$root/mocap/rigs/"
 [ -n "$extra_rig_dir" ] && cp "$extra_rig_dir"/*.toml "$root/mocap/rigs/"
 cp "$scenario" "$root/mocap/scenario.sh"
+# Helpers the scenarios source (scenarios/common.sh).
+common="$(dirname "$scenario")/common.sh"
+[ -f "$common" ] && cp "$common" "$root/mocap/common.sh"
 
 cat > "$root/init" <<'INIT'
 #!/bin/busybox sh

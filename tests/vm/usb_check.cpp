@@ -1,13 +1,15 @@
 // mocap-vm-usb-check: checks what a USB servo device saw during a mocap-rig-drive run against
-// the drive's own tick log and the rig file. The device log comes from mocap-rig-sim --uhid
-// (HID board: "out T v0 v1 ..." per output report) or mocap-vm-maestro-gadget (Maestro:
-// "target T CH Q" per SET_TARGET request). Asserts: every position the device received lies
-// within the actuator's limits (or is the Maestro's 0 = pulses off); the device's positions are
-// exactly the commanded envelope setpoints, in order, none invented, >= 90 % of them present;
-// they follow the sine; arming started from the position the device reported; e-stop and
-// watchdog stop the device (HID: reports stop and the board times out; Maestro: target 0 on
-// every channel, nothing after); an unplug is seen, and motion resumes after the replug with a
-// new soft start. Exit 0 when everything holds, 1 with the first problems listed otherwise.
+// the drive's own tick log and the rig file, or during a mocapd run against mocapd's command
+// log (--command-log: first replayed through a fresh envelope, see envelope_replay.hpp). The device
+// log comes from mocap-rig-sim --uhid (HID board: "out T v0 v1 ..." per output report) or
+// mocap-vm-maestro-gadget (Maestro: "target T CH Q" per SET_TARGET request). Asserts: every
+// position the device received lies within the actuator's limits (or is the Maestro's 0 = pulses
+// off); the device's positions are exactly the commanded envelope setpoints, in order, none
+// invented, >= 90 % of them present; they follow the sine (mocapd: the replayed clip); arming
+// started from the position the device reported; e-stop and watchdog stop the device (HID: reports
+// stop and the board times out; Maestro: target 0 on every channel, nothing after); an unplug is
+// seen, and motion resumes after the replug with a new soft start. Exit 0 when everything holds, 1
+// with the first problems listed otherwise.
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -20,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "envelope_replay.hpp"
 #include "mocap/rig/rig_file.hpp"
 #include "mocap/rig/setpoint_encoding.hpp"
 #ifdef MOCAP_RIG_HAS_USB
@@ -33,6 +36,7 @@ using namespace mocap::rig;
 struct MotionTick {
   double t = 0.0;
   std::vector<double> positions;
+  double dt = 0.0;  // mocapd logs: the tick's own period (a late wake-up makes it longer)
 };
 
 struct Armed {
@@ -52,14 +56,8 @@ struct DriveLog {
 };
 
 DriveLog read_drive_log(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read drive log " + path);
   DriveLog log;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream words(line);
-    std::string kind;
-    words >> kind;
+  const auto on_line = [&](const std::string& kind, std::istringstream& words) {
     double t = 0.0;
     if (kind == "rig") {
       std::string name;
@@ -68,7 +66,7 @@ DriveLog read_drive_log(const std::string& path) {
     } else if (kind == "tick") {
       std::string command;
       words >> t >> command;
-      if (command != "motion") continue;
+      if (command != "motion") return;
       MotionTick tick{t, {}};
       double position = 0, velocity = 0;
       while (words >> position >> velocity) tick.positions.push_back(position);
@@ -100,6 +98,35 @@ DriveLog read_drive_log(const std::string& path) {
       words >> state;
       log.states.emplace_back(t, state);
     }
+  };
+  mocap::vm::for_each_log_line(path, "drive log", on_line);
+  return log;
+}
+
+// mocapd's command log in the drive log's terms (its replay is checked on its own).
+DriveLog drive_log_from(const mocap::vm::CommandLog& commands) {
+  DriveLog log;
+  log.rate_hz = commands.rate_hz;
+  for (const mocap::vm::CommandEvent& event : commands.events) {
+    if (event.kind == "tick" && event.command == "motion") {
+      if (log.estop_at) ++log.ticks_after_stop;
+      log.motion.push_back({event.t, event.values, event.dt});
+    } else if (event.kind == "envelope-arm") {
+      Armed armed{event.t, {}, log.motion.size()};
+      for (double p : event.values)
+        armed.start.push_back(std::isnan(p) ? std::nullopt : std::optional(p));
+      log.armed.push_back(std::move(armed));
+    } else if (event.kind == "envelope-estop") {
+      if (!log.estop_at) log.estop_at = event.t;
+    } else if (event.kind == "poses-stopped") {
+      log.poses_stopped_at = event.t;
+    } else if (event.kind == "lost") {
+      if (!log.lost_at) log.lost_at = event.t;
+    } else if (event.kind == "reconnected") {
+      if (!log.reconnected_at) log.reconnected_at = event.t;
+    } else if (event.kind == "state") {
+      log.states.emplace_back(event.t, event.command);
+    }
   }
   return log;
 }
@@ -117,15 +144,10 @@ struct DeviceLog {
 };
 
 DeviceLog read_device_log(const std::string& path, bool hid) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read device log " + path);
   DeviceLog log;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream words(line);
-    std::string kind;
+  const auto on_line = [&](const std::string& kind, std::istringstream& words) {
     double t = 0;
-    words >> kind >> t;
+    words >> t;
     if (hid && kind == "out") {
       std::vector<std::int32_t> values;
       std::int32_t value = 0;
@@ -148,7 +170,8 @@ DeviceLog read_device_log(const std::string& path, bool hid) {
       log.events.push_back(kind);
       log.tail_events.push_back(kind);
     }
-  }
+  };
+  mocap::vm::for_each_log_line(path, "device log", on_line);
   return log;
 }
 
@@ -201,6 +224,12 @@ struct Expectations {
   std::optional<double> start_position;  // ... or all at this position
 };
 
+// With a replug expected: the first motion tick of the last arming, which the device must reach.
+std::optional<std::size_t> resumed_at(const DriveLog& drive, const Expectations& expect) {
+  if (!expect.reconnect || drive.armed.size() < 2) return std::nullopt;
+  return drive.armed.back().first_motion;
+}
+
 void check_common(Checker& check, const RigConfig& rig, const DriveLog& drive,
                   const Expectations& expect) {
   if (drive.motion.empty()) check.fail("the drive log has no motion ticks");
@@ -212,7 +241,8 @@ void check_common(Checker& check, const RigConfig& rig, const DriveLog& drive,
       const double start = armed.start[i].value_or(actuator.home_position);
       if (armed.first_motion < drive.motion.size()) {
         const double first = drive.motion[armed.first_motion].positions[i];
-        const double step = actuator.max_velocity / drive.rate_hz;
+        const MotionTick& tick = drive.motion[armed.first_motion];
+        const double step = actuator.max_velocity * std::max(tick.dt, 1.0 / drive.rate_hz);
         if (std::abs(first - start) > step + 1e-9)
           check.fail("actuator " + actuator.name + ": first setpoint after arming at " +
                      std::to_string(armed.t) + " s is " + std::to_string(first) +
@@ -289,7 +319,8 @@ void check_common(Checker& check, const RigConfig& rig, const DriveLog& drive,
 
 void check_matching(Checker& check, const std::string& what,
                     const std::vector<std::vector<std::int32_t>>& device,
-                    const std::vector<std::vector<std::int32_t>>& commanded, bool stop_last) {
+                    const std::vector<std::vector<std::int32_t>>& commanded, bool stop_last,
+                    std::optional<std::size_t> resumed_at) {
   std::optional<std::size_t> unmatched;
   const std::vector<std::size_t> matched = match_in_order(device, commanded, unmatched);
   if (unmatched)
@@ -301,6 +332,9 @@ void check_matching(Checker& check, const std::string& what,
   if (stop_last && !matched.empty() && matched.back() + 1 != commanded.size())
     check.fail(what + ": the last setpoint the device received is #" +
                std::to_string(matched.back()) + " of " + std::to_string(commanded.size()));
+  // After a replug the device must get motion again, not only the soft start's bookkeeping.
+  if (resumed_at && (matched.empty() || matched.back() < *resumed_at))
+    check.fail(what + ": no commanded setpoint reached the device after the replug");
   check.note(what + ": " + std::to_string(matched.size()) + " device values, all commanded, of " +
              std::to_string(commanded.size()) + " commanded");
 }
@@ -341,7 +375,8 @@ void check_hid(Checker& check, const RigConfig& rig, const DriveLog& drive, cons
           counts_position(rig.actuators[i], tick.positions[i]);
     commanded.push_back(report);
   }
-  check_matching(check, "reports", dev.reports, commanded, expect.estop || expect.watchdog);
+  check_matching(check, "reports", dev.reports, commanded, expect.estop || expect.watchdog,
+                 resumed_at(drive, expect));
   if (expect.estop || expect.watchdog) {
     // The board has no stop command: the reports stop and its own timeout lets go.
     if (std::find(dev.tail_events.begin(), dev.tail_events.end(), "timeout") ==
@@ -389,7 +424,8 @@ void check_maestro(Checker& check, const RigConfig& rig, const DriveLog& drive,
     const std::size_t index = static_cast<std::size_t>(&actuator - rig.actuators.data());
     for (const MotionTick& tick : drive.motion)
       commanded.push_back({maestro_quarter_us(actuator, tick.positions[index])});
-    check_matching(check, actuator.name, device, commanded, expect.estop || expect.watchdog);
+    check_matching(check, actuator.name, device, commanded, expect.estop || expect.watchdog,
+                   resumed_at(drive, expect));
     if ((expect.estop || expect.watchdog) && found->second.back() != 0)
       check.fail(actuator.name + ": the last target is " + std::to_string(found->second.back()) +
                  ", not 0 (pulses off)");
@@ -409,12 +445,16 @@ void check_maestro(Checker& check, const RigConfig&, const DriveLog&, const Devi
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Checks a USB servo device's log against a mocap-rig-drive run"};
-  std::string rig_file, drive_file, device_file, name = "run", kind = "hid";
+  CLI::App app{"Checks a USB servo device's log against a mocap-rig-drive or mocapd run"};
+  std::string rig_file, drive_file, command_file, device_file, name = "run", kind = "hid";
   Expectations expect;
   double start_offset = 0.0;
   app.add_option("--rig", rig_file, "Rig file (TOML)")->required()->check(CLI::ExistingFile);
-  app.add_option("--drive-log", drive_file, "mocap-rig-drive --log output")->required();
+  auto* drive_option = app.add_option("--drive-log", drive_file, "mocap-rig-drive --log output");
+  auto* command_option =
+      app.add_option("--command-log", command_file,
+                     "mocapd's [rig] command_log instead of a drive log (replayed first)");
+  drive_option->excludes(command_option);
   app.add_option("--device-log", device_file, "The device's log")->required();
   app.add_option("--kind", kind, "hid (uhid board) or maestro (gadget)")
       ->check(CLI::IsMember({"hid", "maestro"}));
@@ -430,11 +470,31 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (*offset) expect.start_offset = start_offset;
   if (*position) expect.start_position = start_position;
+  if (!*drive_option && !*command_option) {
+    std::fprintf(stderr, "mocap-vm-usb-check: --drive-log or --command-log is required\n");
+    return 2;
+  }
   try {
     const RigConfig rig = load_rig_file(rig_file);
-    const DriveLog drive = read_drive_log(drive_file);
-    const DeviceLog device = read_device_log(device_file, kind == "hid");
     Checker check(name);
+    DriveLog drive;
+    if (*command_option) {
+      // mocapd: its commands must be the envelope's answer to the logged clip values, and the
+      // run must show what every mocapd run shows (e-stop, real motion, unplug handling).
+      const mocap::vm::CommandLog commands = mocap::vm::read_command_log(command_file);
+      std::vector<std::string> problems = mocap::vm::replay_command_log(rig, commands);
+      const mocap::vm::Session session =
+          mocap::vm::check_session(rig, commands, expect.reconnect, 20.0, problems);
+      for (const std::string& problem : problems) check.fail(problem);
+      if (problems.empty())
+        check.note("mocapd's commands are the envelope replay of the logged clip; " +
+                   rig.actuators.front().name + " spans " + mocap::vm::fmt(session.lowest) +
+                   " .. " + mocap::vm::fmt(session.highest));
+      drive = drive_log_from(commands);
+    } else {
+      drive = read_drive_log(drive_file);
+    }
+    const DeviceLog device = read_device_log(device_file, kind == "hid");
     check_common(check, rig, drive, expect);
     if (kind == "hid")
       check_hid(check, rig, drive, device, expect);

@@ -6,25 +6,8 @@
 # in the middle; mocap-vm-usb-check compares what the board decoded with what the envelope
 # commanded. Also checks the error for a board that is not there. mocap_bench=1 on the kernel
 # command line adds a 10 s run at 1 kHz reports.
-failures=0
-fail() { echo "scenario: FAIL: $*"; failures=$((failures + 1)); }
+. /mocap/common.sh
 rig=/mocap/rigs/hid-servo-board.toml
-
-wait_for() {  # wait_for FILE: poll (never a fixed sleep) up to ~10 s
-  i=0
-  while [ ! -e "$1" ] && [ $i -lt 1000 ]; do usleep 10000; i=$((i + 1)); done
-  [ -e "$1" ]
-}
-wait_gone() {  # wait_gone FILE
-  i=0
-  while [ -e "$1" ] && [ $i -lt 1000 ]; do usleep 10000; i=$((i + 1)); done
-  [ ! -e "$1" ]
-}
-wait_line() {  # wait_line FILE PATTERN: poll up to ~20 s for a line matching PATTERN
-  i=0
-  while ! grep -q "$2" "$1" 2>/dev/null && [ $i -lt 2000 ]; do usleep 10000; i=$((i + 1)); done
-  grep -q "$2" "$1" 2>/dev/null
-}
 
 wait_for /dev/uhid || fail "no /dev/uhid (uhid module)"
 
@@ -53,13 +36,9 @@ stop_board() {  # stop_board NAME: once the board let go after its last report, 
   wait_gone /dev/hidraw0
 }
 check() {  # check NAME CHECK-ARGS...
-  name=$1
+  run=$1
   shift
-  mocap-vm-usb-check --rig $rig --kind hid --drive-log /tmp/$name.drive \
-    --device-log /tmp/$name.board --name "$name" --start-offset 80 "$@" || {
-    fail "$name: device check"
-    grep -v -E "^(tick|out)" /tmp/$name.drive /tmp/$name.board | sed "s/^/scenario: $name: /"
-  }
+  device_check hid $run /tmp/$run.board --start-offset 80 "$@"
 }
 
 start_board hid-estop
@@ -69,23 +48,18 @@ stop_board hid-estop
 check hid-estop --expect-estop
 # The checker must be able to fail: an invented out-of-limits report, a report nobody
 # commanded, and a board that never let go (no timeout after the last report) are rejected.
-must_fail() {  # must_fail NAME DEVICE-LOG EXPECTED-TEXT
-  out=$(mocap-vm-usb-check --rig $rig --kind hid --drive-log /tmp/hid-estop.drive \
-    --device-log "$2" --name "$1" --expect-estop)
-  if [ $? -eq 0 ] || ! echo "$out" | grep -q "$3"; then
-    fail "checker accepted a tampered log ($1): $out"
-  else
-    echo "scenario: checker rejects $1: $(echo "$out" | grep FAIL | head -n 1)"
-  fi
+tampered() {  # tampered DEVICE-LOG: the checker on the hid-estop drive log and DEVICE-LOG
+  mocap-vm-usb-check --rig $rig --kind hid --drive-log /tmp/hid-estop.drive --device-log "$1" \
+    --name hid-estop --expect-estop
 }
 cp /tmp/hid-estop.board /tmp/invented.board
 echo "out 9.0 2500 1500 0 0 0 0 0 0" >> /tmp/invented.board
-must_fail out-of-limits /tmp/invented.board "outside"
+must_fail out-of-limits "outside" tampered /tmp/invented.board
 awk '!done && $1 == "out" { $3 = 1234; done = 1 } { print }' /tmp/hid-estop.board \
   > /tmp/uncommanded.board
-must_fail uncommanded /tmp/uncommanded.board "not a commanded setpoint"
+must_fail uncommanded "not a commanded setpoint" tampered /tmp/uncommanded.board
 grep -v "^timeout" /tmp/hid-estop.board > /tmp/no-timeout.board
-must_fail no-stop /tmp/no-timeout.board "did not time out"
+must_fail no-stop "did not time out" tampered /tmp/no-timeout.board
 
 start_board hid-watchdog
 mocap-rig-drive --rig $rig --log /tmp/hid-watchdog.drive --duration 3.5 --frequency 0.5 \
