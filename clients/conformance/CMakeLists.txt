@@ -7,6 +7,7 @@ mocap_add_executable(mocap-conformance
                      cases_framing.cpp
                      cases_query.cpp
                      cases_request_errors.cpp
+                     cases_rig.cpp
                      cases_stream.cpp
                      connection.cpp
                      forward_kinematics.cpp

@@ -245,7 +245,21 @@ void reserved_messages_case(Context& context) {
                   code_of(MessageType::reload), "", "RELOAD without capability reload (SPEC 4)");
     checked = true;
   }
-  if (!checked) throw CaseSkipped("the server offers both reload and rig-control");
+  if (!context.has_capability("rig-playback")) {
+    // SPEC 5.23: a server without rig-playback answers unknown_type or unsupported.
+    const std::uint32_t id = connection.send(
+        protocol::RigPlayback{"x", context.missing_clip_name(), QueryMode::raw, 1.0, true});
+    const protocol::Message reply = connection.reply_to(id, "RIG_PLAYBACK");
+    const auto* error = std::get_if<protocol::Error>(&reply.body);
+    const ErrorCode code = error != nullptr && error->code == ErrorCode::unknown_type
+                               ? ErrorCode::unknown_type
+                               : ErrorCode::unsupported;
+    require_error(reply, id, code, code_of(MessageType::rig_playback), "",
+                  "RIG_PLAYBACK without capability rig-playback (SPEC 5.23: unknown_type or "
+                  "unsupported)");
+    checked = true;
+  }
+  if (!checked) throw CaseSkipped("the server offers reload, rig-control and rig-playback");
 }
 
 void control_auth_case(Context& context) {
@@ -305,7 +319,9 @@ std::vector<Case> request_error_cases() {
        "UNSUBSCRIBE of an unknown id: unknown_subscription; id 0: "
        "malformed_payload",
        unknown_subscription_case},
-      {"reserved_messages", "RELOAD / RIG_CONTROL without their capability: unsupported",
+      {"reserved_messages",
+       "RELOAD / RIG_CONTROL / RIG_PLAYBACK without their capability: unsupported "
+       "(RIG_PLAYBACK: or unknown_type)",
        reserved_messages_case},
       {"control_auth", "RELOAD / RIG_CONTROL with a wrong or no token: unauthorized (--token)",
        control_auth_case},

@@ -28,12 +28,17 @@ constexpr std::string_view kUsage =
 Runs the protocol conformance cases of protocol/SPEC.md against a running server and prints
 one line per case (PASS name / FAIL name: reason / SKIP name: why), then "N passed, M failed".
 Exit status: 0 when every case that ran passed, 1 when any failed, 2 for usage errors.
+A case for an optional capability (rig-playback, ...) the server's WELCOME does not advertise
+prints "SKIP name: the server does not offer capability X" and counts as neither.
+The rig_playback cases change what the server's rig plays (never arming or starting it) and put
+back the selection STATS reported; they skip while the rig is playing.
 
   --list        print the case names with a summary and exit
   --case NAME   run only this case (repeatable; also --case A,B)
   --timeout S   seconds to wait for each answer (default 5)
   --token T     the server's auth token: checks that RELOAD with a wrong token is refused
-                with unauthorized and the right one is accepted (skipped without it)
+                with unauthorized and the right one is accepted (skipped without it); the
+                rig_playback cases need it when the server has one
 )";
 
 int usage_error(const std::string& message) {

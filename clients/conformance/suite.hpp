@@ -79,6 +79,7 @@ std::vector<Case> framing_cases();
 std::vector<Case> request_error_cases();
 std::vector<Case> query_cases();
 std::vector<Case> stream_cases();
+std::vector<Case> rig_cases();
 std::vector<Case> all_cases();
 
 // ---------------------------------------------------------------- helpers shared by cases

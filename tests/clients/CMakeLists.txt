@@ -4,7 +4,8 @@ find_package(nlohmann_json REQUIRED)
 mocap_add_gtest(mocap_client_tests ${CMAKE_CURRENT_SOURCE_DIR} mocap::client
                 nlohmann_json::nlohmann_json)
 target_compile_definitions(mocap_client_tests PRIVATE
-                           MOCAP_MOCAPCTL_PATH="$<TARGET_FILE:mocapctl>")
+                           MOCAP_MOCAPCTL_PATH="$<TARGET_FILE:mocapctl>"
+                           MOCAP_SIM_RIG_PATH="${PROJECT_SOURCE_DIR}/tests/fixtures/sim_rig.toml")
 add_dependencies(mocap_client_tests mocapctl)
 if(TARGET mocapd)
   target_compile_definitions(mocap_client_tests PRIVATE MOCAP_MOCAPD_PATH="$<TARGET_FILE:mocapd>")
@@ -20,7 +21,8 @@ add_test(NAME python_client
          COMMAND Python3::Interpreter -m unittest discover -s
                  ${PROJECT_SOURCE_DIR}/clients/python/tests -t ${PROJECT_SOURCE_DIR}/clients/python
                  -v)
-set(_python_client_env "MOCAP_PROTOCOL_VECTORS_DIR=${PROJECT_SOURCE_DIR}/protocol/vectors")
+set(_python_client_env "MOCAP_PROTOCOL_VECTORS_DIR=${PROJECT_SOURCE_DIR}/protocol/vectors"
+                       "MOCAP_SIM_RIG=${PROJECT_SOURCE_DIR}/tests/fixtures/sim_rig.toml")
 if(TARGET mocapd)
   list(APPEND _python_client_env "MOCAPD=$<TARGET_FILE:mocapd>")
 endif()

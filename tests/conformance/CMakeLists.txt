@@ -13,4 +13,11 @@ if(TARGET mocapd)
                    --mocapd $<TARGET_FILE:mocapd> --suite $<TARGET_FILE:mocap-conformance>
                    --shared-data ${MOCAP_SHARED_DATA_DIR})
   set_tests_properties(conformance PROPERTIES LABELS conformance TIMEOUT 300)
+  # The same mocapd driving a simulated rig, so the RIG_PLAYBACK cases run instead of skipping.
+  add_test(NAME conformance_rig
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/run_conformance.py
+                   --mocapd $<TARGET_FILE:mocapd> --suite $<TARGET_FILE:mocap-conformance>
+                   --shared-data ${MOCAP_SHARED_DATA_DIR}
+                   --rig ${PROJECT_SOURCE_DIR}/tests/fixtures/sim_rig.toml)
+  set_tests_properties(conformance_rig PROPERTIES LABELS conformance TIMEOUT 300)
 endif()

@@ -6,6 +6,10 @@ runs; the whole suite runs over TCP, a few cases again over the Unix socket. Wit
 CMU data present, a second mocapd serves a real CMU clip with its loop off, for the pose cases on
 a real skeleton (non-zero ASF axes) and the loop_unsupported case. Fails if any case fails, if
 mocapd dies during a run, or if it does not exit 0 on SIGTERM afterwards.
+
+With --rig RIG.toml (the `conformance_rig` test, a simulated rig) every mocapd also drives that
+rig, and only the cases that involve it run: the RIG_PLAYBACK cases must then PASS, not skip, on
+the demo clip and (with the shared data) on the CMU clip without a loop.
 """
 
 import argparse
@@ -21,6 +25,8 @@ CMU_CASES = ("loop_unsupported,bad_bone,query_fk,query_kinds,query_subset,query_
              "query_velocities,stream_end")
 CMU_SKELETON = "mocap/cmu_09/09-run.asf"
 CMU_MOTION = "mocap/cmu_09/09_06-run.amc"
+RIG_CASES = ["rig_playback", "rig_playback_fields"]
+RIG_RUN_CASES = ",".join(RIG_CASES + ["reserved_messages", "control_auth"])
 
 
 def start_mocapd(mocapd, directory, extra=()):
@@ -41,10 +47,18 @@ def start_mocapd(mocapd, directory, extra=()):
     return process, log, port_file.read_text().split()
 
 
-def run_suite(suite, endpoint, extra):
+def run_suite(suite, endpoint, extra, must_pass=()):
+    """Runs the suite; 0 when it passed and every case named in must_pass printed PASS."""
     command = [suite, *extra, endpoint]
     print("$", " ".join(command), flush=True)
-    return subprocess.run(command).returncode
+    result = subprocess.run(command, stdout=subprocess.PIPE, text=True)
+    print(result.stdout, end="", flush=True)
+    lines = result.stdout.splitlines()
+    missing = [name for name in must_pass if f"PASS {name}" not in lines]
+    if missing:
+        print("did not pass (skipped or absent): " + ", ".join(missing), flush=True)
+        return 1
+    return result.returncode
 
 
 def with_mocapd(mocapd, extra, runs):
@@ -83,17 +97,24 @@ def main():
     parser.add_argument("--mocapd", required=True, help="path to the mocapd binary")
     parser.add_argument("--suite", required=True, help="path to mocap-conformance")
     parser.add_argument("--shared-data", default="", help="the shared data directory (optional)")
+    parser.add_argument("--rig", default="", help="a rig file: run the rig cases with it")
     args = parser.parse_args()
+    rig = ["--rig", args.rig] if args.rig else []
 
     def demo_runs(tcp, unix):
         failures = []
+        if args.rig:
+            if run_suite(args.suite, tcp, ["--token", TOKEN, "--case", RIG_RUN_CASES],
+                         RIG_CASES) != 0:
+                failures.append(f"rig cases over TCP ({tcp})")
+            return failures
         if run_suite(args.suite, tcp, ["--token", TOKEN]) != 0:
             failures.append(f"suite over TCP ({tcp})")
         if run_suite(args.suite, unix, ["--case", UNIX_CASES]) != 0:
             failures.append(f"suite over the Unix socket ({unix})")
         return failures
 
-    failures = with_mocapd(args.mocapd, [], demo_runs)
+    failures = with_mocapd(args.mocapd, rig, demo_runs)
 
     data = pathlib.Path(args.shared_data) if args.shared_data else None
     if data and (data / CMU_SKELETON).is_file() and (data / CMU_MOTION).is_file():
@@ -105,9 +126,12 @@ def main():
                 f'skeleton = "{data / CMU_SKELETON}"\n'
                 f'motion = "{data / CMU_MOTION}"\n'
                 'loop = "off"\n')
+            cases = ["--token", TOKEN, "--case", RIG_RUN_CASES] if args.rig else [
+                "--case", CMU_CASES]
+            must_pass = RIG_CASES if args.rig else ()
             failures += with_mocapd(
-                args.mocapd, ["--config", str(config)],
-                lambda tcp, unix: [] if run_suite(args.suite, tcp, ["--case", CMU_CASES]) == 0
+                args.mocapd, ["--config", str(config), *rig],
+                lambda tcp, unix: [] if run_suite(args.suite, tcp, cases, must_pass) == 0
                 else [f"suite on the CMU clip ({tcp})"])
     else:
         print(f"shared data absent ({data}): the CMU clip run is skipped", flush=True)

@@ -182,6 +182,103 @@ TEST(ConformanceScripted, FailsWhenWorldPosesDisagreeWithForwardKinematics) {
       << result.out;
 }
 
+// A rig-playback server with one clip ("walk", no loop) that its rig can play; `Flaw` says which
+// rule of SPEC 5.23 it breaks.
+enum class Flaw { none, accepts_unknown_clip, unnamed_field, state_changes, loop_without_loop };
+
+struct RigServer {
+  Flaw flaw;
+  bool armed = false;  // state_changes: every select flips the reported state
+
+  std::vector<Message> answer(const Message& m) {
+    using protocol::ErrorCode;
+    using protocol::RigState;
+    const std::uint16_t type = static_cast<std::uint16_t>(protocol::MessageType::rig_playback);
+    if (std::holds_alternative<protocol::Hello>(m.body))
+      return {{m.request_id,
+               protocol::Welcome{1, protocol::kMaxPayloadSize, "scripted", {"rig-playback"}}}};
+    if (std::holds_alternative<protocol::ListClips>(m.body)) {
+      protocol::ClipInfo clip;
+      clip.name = "walk";
+      clip.duration_s = 1.0;
+      clip.fps = 120.0;
+      clip.frame_count = 121;
+      return {{m.request_id, protocol::Clips{{clip}}}};
+    }
+    if (std::holds_alternative<protocol::StatsRequest>(m.body))
+      return {{m.request_id, protocol::StatsReply{}}};
+    if (const auto* time = std::get_if<protocol::TimeRequest>(&m.body))
+      return {{m.request_id, protocol::TimeReply{time->client_send_ns, 1000, 2000}}};
+    const auto* playback = std::get_if<protocol::RigPlayback>(&m.body);
+    if (playback == nullptr) return {};
+    const auto refuse = [&](ErrorCode code, const std::string& text) -> std::vector<Message> {
+      return {{m.request_id, protocol::Error{code, type, text}}};
+    };
+    if (playback->clip != "walk" && flaw != Flaw::accepts_unknown_clip)
+      return refuse(ErrorCode::unknown_clip,
+                    flaw == Flaw::unnamed_field
+                        ? "no such clip"
+                        : "RIG_PLAYBACK.clip: no clip named " + playback->clip);
+    if (playback->mode == protocol::QueryMode::loop && flaw != Flaw::loop_without_loop)
+      return refuse(ErrorCode::unsupported, "RIG_PLAYBACK.mode: walk has no loop");
+    if (playback->speed > 100.0)
+      return refuse(ErrorCode::invalid_argument, "RIG_PLAYBACK.speed: must be in (0, 100]");
+    if (flaw == Flaw::state_changes) armed = !armed;
+    return {{m.request_id, protocol::RigStatus{protocol::RigCommand::select,
+                                               armed ? RigState::armed : RigState::disarmed}}};
+  }
+};
+
+test::CommandResult run_rig_suite(Flaw flaw, const std::string& cases) {
+  RigServer rig{flaw};
+  ScriptedServer server([&](const Message& m) { return rig.answer(m); });
+  return run_suite(server, cases);
+}
+
+TEST(ConformanceScripted, RigPlaybackSkipsWithoutTheCapability) {
+  HonestServer honest;
+  ScriptedServer server([&](const Message& m) { return honest.answer(m); });
+  const auto result = run_suite(server, "rig_playback,rig_playback_fields");
+  EXPECT_EQ(result.exit_code, 0) << result.out << result.err;
+  EXPECT_NE(result.out.find("SKIP rig_playback: the server does not offer capability rig-playback"),
+            std::string::npos)
+      << result.out;
+  EXPECT_NE(result.out.find("SKIP rig_playback_fields: the server does not offer capability"),
+            std::string::npos)
+      << result.out;
+  EXPECT_NE(result.out.find("0 passed, 0 failed (2 skipped)"), std::string::npos) << result.out;
+}
+
+TEST(ConformanceScripted, RigPlaybackPassesOnAServerThatKeepsTheRules) {
+  const auto result = run_rig_suite(Flaw::none, "rig_playback");
+  EXPECT_EQ(result.exit_code, 0) << result.out << result.err;
+  EXPECT_NE(result.out.find("PASS rig_playback"), std::string::npos) << result.out;
+}
+
+// Each flaw makes its case fail with the reason SPEC 5.23 gives.
+TEST(ConformanceScripted, FailsWhenRigPlaybackBreaksTheRules) {
+  const struct {
+    Flaw flaw;
+    const char* cases;
+    const char* expected;
+  } flaws[] = {
+      {Flaw::accepts_unknown_clip, "rig_playback_fields",
+       "FAIL rig_playback_fields: RIG_PLAYBACK of a clip the server does not list (SPEC 5.23): "
+       "expected ERROR unknown_clip"},
+      {Flaw::unnamed_field, "rig_playback_fields",
+       "ERROR.text \"no such clip\" does not name \"RIG_PLAYBACK.clip\""},
+      {Flaw::state_changes, "rig_playback", "selecting does not change it"},
+      {Flaw::loop_without_loop, "rig_playback",
+       "on a clip without a loop (SPEC 5.23): expected ERROR unsupported"},
+  };
+  for (const auto& [flaw, cases, expected] : flaws) {
+    SCOPED_TRACE(expected);
+    const auto result = run_rig_suite(flaw, cases);
+    EXPECT_EQ(result.exit_code, 1) << result.out << result.err;
+    EXPECT_NE(result.out.find(expected), std::string::npos) << result.out;
+  }
+}
+
 TEST(ConformanceScripted, UsageErrorsExitTwo) {
   EXPECT_EQ(test::run_command({MOCAP_CONFORMANCE_PATH}).exit_code, 2);
   EXPECT_EQ(test::run_command({MOCAP_CONFORMANCE_PATH, "--case", "no_such_case", "127.0.0.1:1"})

@@ -242,4 +242,13 @@ inline std::vector<std::byte> raw_frame(std::uint16_t type, std::uint16_t flags,
   return frame;
 }
 
+// A QUERY of the embedded demo clip (no bones: all of them; times to be filled in).
+inline protocol::Query demo_query(protocol::QueryMode mode, protocol::PoseKind kind) {
+  protocol::Query query;
+  query.clip = "demo";
+  query.mode = mode;
+  query.kind = kind;
+  return query;
+}
+
 }  // namespace mocap::test

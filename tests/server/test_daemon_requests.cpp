@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "daemon_harness.hpp"
+#include "demo_reference.hpp"
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
 #include "mocap/motion/pose.hpp"
@@ -19,24 +20,6 @@ namespace mocap::test {
 namespace {
 
 using protocol::ErrorCode;
-
-// The demo clip built here independently of the daemon: the synthetic run, 4 strides, 120 fps.
-struct DemoReference {
-  motion::AsfSkeleton asf = motion::make_synthetic_skeleton();
-  motion::AmcMotion amc = motion::make_synthetic_motion(
-      asf, motion::SynthKind::run, 4.0 * motion::synth_stride_seconds(motion::SynthKind::run),
-      120.0);
-  motion::Skeleton skeleton{asf};
-  motion::RawClip clip{skeleton, amc, 120.0};
-
-  std::vector<motion::WorldPose> world_at(double time) const {
-    std::vector<motion::LocalPose> local(skeleton.bone_count());
-    std::vector<motion::WorldPose> world(skeleton.bone_count());
-    EXPECT_TRUE((motion::RawSampleJob{&clip, time, local}.Run()));
-    EXPECT_TRUE((motion::LocalToWorldJob{&skeleton, local, world}.Run()));
-    return world;
-  }
-};
 
 class DaemonRequests : public ::testing::Test {
  protected:
@@ -144,10 +127,8 @@ TEST_F(DaemonRequests, RawWorldTransformsEqualInProcessForwardKinematics) {
   const DemoReference reference;
   Client client(tcp());
   client.handshake();
-  protocol::Query query;
-  query.clip = "demo";
-  query.mode = protocol::QueryMode::raw;
-  query.kind = protocol::PoseKind::world_transforms;
+  protocol::Query query =
+      demo_query(protocol::QueryMode::raw, protocol::PoseKind::world_transforms);
   query.times = {0.0, 0.0123, 1.0 / 120.0, 1.5, 2.7, 99.0, -1.0};
   client.send(10, query);
   const auto reply = client.expect_reply(10);
@@ -268,10 +249,7 @@ TEST_F(DaemonRequests, PipelinedRequestsAreAllAnsweredById) {
   std::vector<std::byte> batch;
   constexpr std::uint32_t kCount = 40;
   for (std::uint32_t i = 0; i < kCount; ++i) {
-    protocol::Query query;
-    query.clip = "demo";
-    query.mode = protocol::QueryMode::raw;
-    query.kind = protocol::PoseKind::world_tips;
+    protocol::Query query = demo_query(protocol::QueryMode::raw, protocol::PoseKind::world_tips);
     query.times = {0.01 * i};
     protocol::encode(protocol::Message{100 + i, query}, batch);
     protocol::encode(protocol::Message{1000 + i, protocol::TimeRequest{i}}, batch);

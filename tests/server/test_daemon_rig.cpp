@@ -12,7 +12,7 @@
 #include <sstream>
 #include <thread>
 
-#include "daemon_harness.hpp"
+#include "rig_daemon_fixture.hpp"
 
 namespace mocap::test {
 namespace {
@@ -21,130 +21,40 @@ using protocol::ErrorCode;
 using protocol::RigCommand;
 using protocol::RigState;
 
-constexpr const char* kToken = "s3cret";
-
-// Two simulated servos on the demo clip's left leg; tight velocity limits so the envelope
-// visibly limits the run's hip swing.
-constexpr const char* kRigToml = R"(
-[rig]
-name = "test-legs"
-update_rate_hz = 200.0
-watchdog_periods = 20
-watchdog_action = "home"
-
-[transports.sim]
-kind = "sim"
-
-[[actuators]]
-name = "hip"
-source = "lfemur.rx"
-transport = "sim"
-address = 0
-protocol = "sim"
-units = "deg"
-min_position = -20.0
-max_position = 30.0
-max_velocity = 150.0
-max_acceleration = 1500.0
-home_position = 0.0
-
-[[actuators]]
-name = "knee"
-source = { "ltibia.rx" = 1.0, "lfemur.rx" = -0.25 }
-transport = "sim"
-address = 1
-protocol = "sim"
-units = "deg"
-min_position = 0.0
-max_position = 100.0
-max_velocity = 400.0
-max_acceleration = 4000.0
-home_position = 10.0
-)";
-
-struct Limits {
-  double min, max, max_velocity;
-};
-const Limits kLimits[2] = {{-20.0, 30.0, 150.0}, {0.0, 100.0, 400.0}};
+constexpr const char* kToken = kRigToken;
 
 std::filesystem::path write_file(const std::filesystem::path& path, const std::string& text) {
   std::ofstream(path) << text;
   return path;
 }
 
-class DaemonRig : public ::testing::Test {
+std::string read_file(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// The shared rig (two simulated servos on the demo clip's left leg, tight velocity limits so
+// the envelope visibly limits the run's hip swing) playing the embedded demo clip in a loop.
+class DaemonRig : public RigDaemonTest {
  protected:
   void SetUp() override {
-    dir_ = make_temp_dir();
-    write_file(dir_ / "rig.toml", kRigToml);
-    write_file(dir_ / "mocapd.toml", std::string("[server]\nauth_token = \"") + kToken +
-                                         "\"\n[rig]\nfile = \"rig.toml\"\ncommand_log = "
-                                         "\"rig.log\"\nloop = true\n");
-    daemon_ = std::make_unique<DaemonProcess>(std::vector<std::string>{
-        "--listen", "127.0.0.1:0", "--config", (dir_ / "mocapd.toml").string()});
-    client_ = std::make_unique<Client>(daemon_->endpoints().at(0));
-    welcome_ = client_->handshake();
-  }
-  void TearDown() override {
-    client_.reset();
-    daemon_.reset();
-    std::error_code ignored;
-    std::filesystem::remove_all(dir_, ignored);
+    ASSERT_EQ(limits_.size(), 2u);
+    ASSERT_EQ(limits_[0].name, "hip");
+    ASSERT_EQ(limits_[1].name, "knee");
+    start("[server]\n" + token_line() + "[rig]\n" + rig_file_line() +
+          "command_log = \"rig.log\"\nloop = true\n");
   }
 
-  protocol::Message control(RigCommand command, const std::string& token = kToken,
-                            double seek_time = 0.0) {
-    const std::uint32_t id = next_id_++;
-    client_->send(id, protocol::RigControl{token, command, seek_time});
-    return client_->expect_reply(id, std::chrono::seconds(5));
-  }
   RigState expect_status(RigCommand command, const std::string& token = kToken,
                          double seek_time = 0.0) {
-    const protocol::Message reply = control(command, token, seek_time);
-    const auto* status = std::get_if<protocol::RigStatus>(&reply.body);
-    EXPECT_NE(status, nullptr) << "RIG_CONTROL " << protocol::rig_command_name(command)
-                               << " not answered with RIG_STATUS: "
-                               << (std::holds_alternative<protocol::Error>(reply.body)
-                                       ? std::get<protocol::Error>(reply.body).text
-                                       : "?");
-    if (!status) return RigState::fault;
-    EXPECT_EQ(status->command, command);
-    return status->state;
+    return status_of(control(command, token, seek_time), command);
   }
   protocol::Error expect_error(RigCommand command, const std::string& token = kToken,
                                double seek_time = 0.0) {
-    const protocol::Message reply = control(command, token, seek_time);
-    EXPECT_TRUE(std::holds_alternative<protocol::Error>(reply.body));
-    if (auto* error = std::get_if<protocol::Error>(&reply.body)) return *error;
-    return {};
-  }
-  std::map<std::string, std::string> stats() {
-    const std::uint32_t id = next_id_++;
-    client_->send(id, protocol::StatsRequest{});
-    const protocol::Message reply = client_->expect_reply(id);
-    std::map<std::string, std::string> out;
-    for (const auto& entry : std::get<protocol::StatsReply>(reply.body).entries)
-      out[entry.key] = std::holds_alternative<std::uint64_t>(entry.value)
-                           ? std::to_string(std::get<std::uint64_t>(entry.value))
-                           : std::get<std::string>(entry.value);
-    return out;
-  }
-  // Polls STATS until `key` has `value` (the rig thread applies state changes on its ticks).
-  bool wait_for_stat(const std::string& key, const std::string& value,
-                     std::chrono::milliseconds timeout = std::chrono::seconds(5)) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < deadline) {
-      if (stats()[key] == value) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return false;
+    return error_of(control(command, token, seek_time));
   }
 
-  std::filesystem::path dir_;
-  std::unique_ptr<DaemonProcess> daemon_;
-  std::unique_ptr<Client> client_;
-  protocol::Welcome welcome_;
-  std::uint32_t next_id_ = 10;
+  const std::vector<ActuatorLimits> limits_ = sim_rig_limits();
 };
 
 TEST_F(DaemonRig, AdvertisesRigControlAndReportsTheRigInStats) {
@@ -158,6 +68,10 @@ TEST_F(DaemonRig, AdvertisesRigControlAndReportsTheRigInStats) {
   EXPECT_EQ(s["rig.actuator_count"], "2");
   EXPECT_EQ(s["rig.actuator.knee.commanded"], "10");  // home until armed
   ASSERT_TRUE(wait_for_stat("rig.envelope_state", "disarmed"));
+  // The rig thread ticks on its own; under load its first tick may come after the STATS above.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (std::stoull(stats()["rig.ticks"]) == 0 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   EXPECT_GT(std::stoull(stats()["rig.ticks"]), 0u);
 }
 
@@ -184,8 +98,8 @@ TEST_F(DaemonRig, ArmPlayEstopAndAcknowledge) {
   for (int a = 0; a < 2; ++a) {
     const std::string name = a == 0 ? "hip" : "knee";
     const double commanded = std::stod(s["rig.actuator." + name + ".commanded"]);
-    EXPECT_GE(commanded, kLimits[a].min);
-    EXPECT_LE(commanded, kLimits[a].max);
+    EXPECT_GE(commanded, limits_[a].min);
+    EXPECT_LE(commanded, limits_[a].max);
     EXPECT_NE(s["rig.actuator." + name + ".actual"], "unknown");
     // The simulated servo follows within a few degrees (first-order lag).
     EXPECT_LT(std::abs(std::stod(s["rig.actuator." + name + ".error"])), 25.0) << name;
@@ -234,13 +148,13 @@ TEST_F(DaemonRig, CommandLogMatchesTheClipAndTheLimits) {
   ASSERT_EQ(expect_status(RigCommand::disarm), RigState::disarmed);
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
 
-  std::ifstream in(dir_ / "rig.log");
-  ASSERT_TRUE(in) << "no command log";
-  std::string line, channels_line;
+  const std::vector<std::string> lines = command_log_lines();
+  ASSERT_FALSE(lines.empty()) << "no command log";
+  std::string channels_line;
   std::vector<std::pair<double, std::vector<double>>> poses;  // clip time, channel values
   std::vector<std::vector<double>> motion;                    // positions per motion tick
   std::vector<double> motion_dt;
-  while (std::getline(in, line)) {
+  for (const std::string& line : lines) {
     std::istringstream words(line);
     std::string kind;
     words >> kind;
@@ -271,11 +185,11 @@ TEST_F(DaemonRig, CommandLogMatchesTheClipAndTheLimits) {
   for (std::size_t i = 0; i < motion.size(); ++i) {
     ASSERT_EQ(motion[i].size(), 2u);
     for (int a = 0; a < 2; ++a) {
-      EXPECT_GE(motion[i][a], kLimits[a].min) << "tick " << i;
-      EXPECT_LE(motion[i][a], kLimits[a].max) << "tick " << i;
+      EXPECT_GE(motion[i][a], limits_[a].min) << "tick " << i;
+      EXPECT_LE(motion[i][a], limits_[a].max) << "tick " << i;
       if (i > 0) {
         EXPECT_LE(std::abs(motion[i][a] - motion[i - 1][a]),
-                  kLimits[a].max_velocity * motion_dt[i] * (1 + 1e-9) + 1e-9)
+                  limits_[a].max_velocity * motion_dt[i] * (1 + 1e-9) + 1e-9)
             << "tick " << i;
       }
     }
@@ -327,7 +241,7 @@ TEST(DaemonRigAbsent, BadRigFilesStopTheStart) {
     EXPECT_EQ(daemon.wait_exit(), 1);
   }
   // A rig whose channel the clip lacks is refused at start.
-  std::string rig = kRigToml;
+  std::string rig = read_file(sim_rig_path());
   rig.replace(rig.find("lfemur.rx"), 9, "nosuch.rx");
   write_file(dir / "bad.toml", rig);
   {

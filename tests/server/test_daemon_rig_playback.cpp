@@ -11,10 +11,10 @@
 #include <sstream>
 #include <thread>
 
-#include "daemon_harness.hpp"
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
 #include "mocap/motion/synth.hpp"
+#include "rig_daemon_fixture.hpp"
 
 namespace mocap::test {
 namespace {
@@ -24,106 +24,43 @@ using protocol::QueryMode;
 using protocol::RigCommand;
 using protocol::RigState;
 
-constexpr const char* kToken = "s3cret";
+constexpr const char* kToken = kRigToken;
 
-constexpr const char* kRigToml = R"(
-[rig]
-name = "playback-legs"
-update_rate_hz = 200.0
-watchdog_periods = 20
-watchdog_action = "home"
-
-[transports.sim]
-kind = "sim"
-
-[[actuators]]
-name = "hip"
-source = "lfemur.rx"
-transport = "sim"
-address = 0
-protocol = "sim"
-units = "deg"
-min_position = -40.0
-max_position = 40.0
-max_velocity = 400.0
-max_acceleration = 8000.0
-home_position = 0.0
-)";
-
-class DaemonRigPlayback : public ::testing::Test {
+// The shared rig, with clips run (looped) and walk (loop off) from synthetic gait files.
+class DaemonRigPlayback : public RigDaemonTest {
  protected:
   void SetUp() override {
-    dir_ = make_temp_dir();
+    const std::filesystem::path clips = make_temp_dir();
+    clips_ = clips;
     const motion::AsfSkeleton skeleton = motion::make_synthetic_skeleton();
-    std::ofstream(dir_ / "synth.asf") << motion::write_asf(skeleton);
+    std::ofstream(clips / "synth.asf") << motion::write_asf(skeleton);
     for (const motion::SynthKind kind : {motion::SynthKind::run, motion::SynthKind::walk}) {
       const double seconds = 2.0 * motion::synth_stride_seconds(kind);
-      std::ofstream(dir_ / (std::string(motion::synth_kind_name(kind)) + ".amc"))
+      std::ofstream(clips / (std::string(motion::synth_kind_name(kind)) + ".amc"))
           << motion::write_amc(motion::make_synthetic_motion(skeleton, kind, seconds, 120.0),
                                skeleton);
     }
-    std::ofstream(dir_ / "rig.toml") << kRigToml;
-    std::ofstream(dir_ / "mocapd.toml")
-        << "[server]\nauth_token = \"" << kToken << "\"\n"
-        << "[[clip]]\nname = \"run\"\nskeleton = \"synth.asf\"\nmotion = \"run.amc\"\n"
-        << "[[clip]]\nname = \"walk\"\nskeleton = \"synth.asf\"\nmotion = \"walk.amc\"\n"
-        << "loop = \"off\"\n"
-        << "[rig]\nfile = \"rig.toml\"\nclip = \"run\"\ncommand_log = \"rig.log\"\n";
-    daemon_ = std::make_unique<DaemonProcess>(std::vector<std::string>{
-        "--listen", "127.0.0.1:0", "--config", (dir_ / "mocapd.toml").string()});
-    client_ = std::make_unique<Client>(daemon_->endpoints().at(0));
-    welcome_ = client_->handshake();
+    const std::string asf = (clips / "synth.asf").string();
+    start("[server]\n" + token_line() +  //
+          "[[clip]]\nname = \"run\"\nskeleton = \"" + asf + "\"\nmotion = \"" +
+          (clips / "run.amc").string() + "\"\n" +  //
+          "[[clip]]\nname = \"walk\"\nskeleton = \"" + asf + "\"\nmotion = \"" +
+          (clips / "walk.amc").string() + "\"\nloop = \"off\"\n" +  //
+          "[rig]\n" + rig_file_line() + "clip = \"run\"\ncommand_log = \"rig.log\"\n");
   }
   void TearDown() override {
-    client_.reset();
-    daemon_.reset();
+    RigDaemonTest::TearDown();
     std::error_code ignored;
-    std::filesystem::remove_all(dir_, ignored);
+    std::filesystem::remove_all(clips_, ignored);
   }
 
-  protocol::Message call(protocol::Body body) {
-    const std::uint32_t id = next_id_++;
-    client_->send(id, std::move(body));
-    return client_->expect_reply(id, std::chrono::seconds(5));
-  }
   protocol::Message select(const std::string& clip, QueryMode mode, double speed, bool loop,
                            const std::string& token = kToken) {
     return call(protocol::RigPlayback{token, clip, mode, speed, loop});
   }
-  static std::string describe(const protocol::Message& reply) {
-    if (auto* error = std::get_if<protocol::Error>(&reply.body)) return error->text;
-    return std::string(protocol::message_type_name(protocol::message_type(reply.body)));
-  }
-  RigState status_of(const protocol::Message& reply, RigCommand command) {
-    const auto* status = std::get_if<protocol::RigStatus>(&reply.body);
-    EXPECT_NE(status, nullptr) << describe(reply);
-    if (!status) return RigState::fault;
-    EXPECT_EQ(status->command, command);
-    return status->state;
-  }
-  protocol::Error error_of(const protocol::Message& reply) {
-    EXPECT_TRUE(std::holds_alternative<protocol::Error>(reply.body)) << describe(reply);
-    if (auto* error = std::get_if<protocol::Error>(&reply.body)) return *error;
-    return {};
-  }
-  RigState control(RigCommand command) {
-    return status_of(call(protocol::RigControl{kToken, command, 0.0}), command);
-  }
-  std::map<std::string, std::string> stats() {
-    const protocol::Message reply = call(protocol::StatsRequest{});
-    std::map<std::string, std::string> out;
-    for (const auto& entry : std::get<protocol::StatsReply>(reply.body).entries)
-      out[entry.key] = std::holds_alternative<std::uint64_t>(entry.value)
-                           ? std::to_string(std::get<std::uint64_t>(entry.value))
-                           : std::get<std::string>(entry.value);
-    return out;
-  }
+  RigState control_state(RigCommand command) { return status_of(control(command), command); }
 
-  std::filesystem::path dir_;
-  std::unique_ptr<DaemonProcess> daemon_;
-  std::unique_ptr<Client> client_;
-  protocol::Welcome welcome_;
-  std::uint32_t next_id_ = 10;
+  std::filesystem::path clips_;
 };
 
 TEST_F(DaemonRigPlayback, AdvertisedAndVisibleInStats) {
@@ -147,7 +84,7 @@ TEST_F(DaemonRigPlayback, AdvertisedAndVisibleInStats) {
   // Mode loop: the travelling loop never ends, so any time is a time in it.
   EXPECT_EQ(status_of(select("run", QueryMode::loop, 1.0, true), RigCommand::select),
             RigState::disarmed);
-  EXPECT_EQ(control(RigCommand::seek), RigState::disarmed);
+  EXPECT_EQ(control_state(RigCommand::seek), RigState::disarmed);
   EXPECT_EQ(status_of(call(protocol::RigControl{kToken, RigCommand::seek, 50}), RigCommand::seek),
             RigState::disarmed);
   EXPECT_EQ(stats()["rig.playback_time_s"], "50.000000");
@@ -172,17 +109,17 @@ TEST_F(DaemonRigPlayback, ErrorsNameTheField) {
   EXPECT_EQ(e.code, ErrorCode::invalid_argument);
   EXPECT_NE(e.text.find("RIG_CONTROL.command"), std::string::npos) << e.text;
   // A playing rig keeps its playback until stopped.
-  ASSERT_EQ(control(RigCommand::arm), RigState::armed);
-  ASSERT_EQ(control(RigCommand::start), RigState::running);
+  ASSERT_EQ(control_state(RigCommand::arm), RigState::armed);
+  ASSERT_EQ(control_state(RigCommand::start), RigState::running);
   e = error_of(select("walk", QueryMode::raw, 1.0, true));
   EXPECT_EQ(e.code, ErrorCode::rig_unavailable);
   EXPECT_NE(e.text.find("stop"), std::string::npos) << e.text;
   EXPECT_EQ(stats()["rig.clip"], "run");
-  ASSERT_EQ(control(RigCommand::stop), RigState::armed);
+  ASSERT_EQ(control_state(RigCommand::stop), RigState::armed);
   EXPECT_EQ(status_of(select("walk", QueryMode::raw, 1.0, true), RigCommand::select),
             RigState::armed);
   EXPECT_EQ(stats()["rig.clip"], "walk");
-  EXPECT_EQ(control(RigCommand::disarm), RigState::disarmed);
+  EXPECT_EQ(control_state(RigCommand::disarm), RigState::disarmed);
 }
 
 // After selecting walk (fit, half speed) the logged poses advance by 0.5 x dt per tick and are
@@ -190,19 +127,18 @@ TEST_F(DaemonRigPlayback, ErrorsNameTheField) {
 TEST_F(DaemonRigPlayback, TheRigFollowsTheSelectedClipAtItsSpeed) {
   ASSERT_EQ(status_of(select("walk", QueryMode::fit, 0.5, true), RigCommand::select),
             RigState::disarmed);
-  ASSERT_EQ(control(RigCommand::arm), RigState::armed);
-  ASSERT_EQ(control(RigCommand::start), RigState::running);
+  ASSERT_EQ(control_state(RigCommand::arm), RigState::armed);
+  ASSERT_EQ(control_state(RigCommand::start), RigState::running);
   std::this_thread::sleep_for(std::chrono::milliseconds(1200));
-  ASSERT_EQ(control(RigCommand::disarm), RigState::disarmed);
+  ASSERT_EQ(control_state(RigCommand::disarm), RigState::disarmed);
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
 
-  std::ifstream in(dir_ / "rig.log");
-  ASSERT_TRUE(in) << "no command log";
-  std::string line;
+  const std::vector<std::string> lines = command_log_lines();
+  ASSERT_FALSE(lines.empty()) << "no command log";
   bool selected = false;
   std::vector<std::pair<double, double>> poses;  // rig time, clip time (after the select)
   std::vector<double> values;                    // lfemur.rx per pose
-  while (std::getline(in, line)) {
+  for (const std::string& line : lines) {
     std::istringstream words(line);
     std::string kind;
     words >> kind;

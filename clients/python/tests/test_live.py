@@ -1,6 +1,8 @@
 """The Python client against a real mocapd (set MOCAPD=path, or run_tests.py --mocapd PATH)."""
 
 import math
+import os
+import pathlib
 import tempfile
 import time
 import unittest
@@ -155,52 +157,32 @@ class LiveServer(unittest.TestCase):
         self.assertTrue(all(isinstance(v, (int, str)) for v in stats.values()))
 
 
-_RIG = """[rig]
-name = "py-hip"
-update_rate_hz = 100.0
-watchdog_periods = 20
-watchdog_action = "home"
-[transports.sim]
-kind = "sim"
-[[actuators]]
-name = "hip"
-source = "lfemur.rx"
-transport = "sim"
-address = 0
-protocol = "sim"
-units = "deg"
-min_position = -40.0
-max_position = 40.0
-max_velocity = 200.0
-max_acceleration = 2000.0
-home_position = 0.0
-"""
+# The simulated rig the tests share; MOCAP_SIM_RIG overrides the path (CTest sets it).
+_RIG = os.environ.get("MOCAP_SIM_RIG") or str(
+    pathlib.Path(__file__).resolve().parents[3] / "tests" / "fixtures" / "sim_rig.toml")
 
 
 @unittest.skipUnless(daemon_path(), "MOCAPD is not set: no mocapd binary to test against")
 class LiveRig(unittest.TestCase):
     def test_rig_playback_and_control(self):
-        with tempfile.TemporaryDirectory(prefix="mocap-py-rig-") as folder:
-            rig = f"{folder}/rig.toml"
-            with open(rig, "w") as out:
-                out.write(_RIG)
-            daemon = Daemon("--rig", rig)
-            try:
-                with mocap_client.Client(daemon.address) as c:
-                    self.assertTrue(c.has_capability("rig-playback"))
-                    self.assertEqual(c.rig_playback("demo", mode="fit", speed=0.5, loop=False),
-                                     "disarmed")
-                    stats = c.stats()
-                    self.assertEqual((stats["rig.mode"], stats["rig.speed"], stats["rig.loop"]),
-                                     ("fit", "0.5", 0))
-                    with self.assertRaises(ServerError) as caught:
-                        c.rig_playback("jog")
-                    self.assertEqual(caught.exception.code, wire.ERROR_CODES["unknown_clip"])
-                    self.assertIn("RIG_PLAYBACK.clip", str(caught.exception))
-                    self.assertEqual(c.rig_control("arm"), "armed")
-                    self.assertEqual(c.rig_control("estop"), "estopped")
-            finally:
-                daemon.stop()
+        self.assertTrue(os.path.isfile(_RIG), f"rig fixture {_RIG} is missing")
+        daemon = Daemon("--rig", _RIG)
+        try:
+            with mocap_client.Client(daemon.address) as c:
+                self.assertTrue(c.has_capability("rig-playback"))
+                self.assertEqual(c.rig_playback("demo", mode="fit", speed=0.5, loop=False),
+                                 "disarmed")
+                stats = c.stats()
+                self.assertEqual((stats["rig.mode"], stats["rig.speed"], stats["rig.loop"]),
+                                 ("fit", "0.5", 0))
+                with self.assertRaises(ServerError) as caught:
+                    c.rig_playback("jog")
+                self.assertEqual(caught.exception.code, wire.ERROR_CODES["unknown_clip"])
+                self.assertIn("RIG_PLAYBACK.clip", str(caught.exception))
+                self.assertEqual(c.rig_control("arm"), "armed")
+                self.assertEqual(c.rig_control("estop"), "estopped")
+        finally:
+            daemon.stop()
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@
 #include "mocap/rig/actuator_backend.hpp"
 #include "mocap/rig/cyclic_timer.hpp"
 #include "mocap/rig/safety_envelope.hpp"
+#include "mocap/rig/serviced_backend.hpp"
 #include "rig_tool_common.hpp"
 #include "sine_trajectory.hpp"
 #ifdef MOCAP_RIG_HAS_HID
@@ -26,11 +27,9 @@ namespace mocap::rig::tools {
 
 namespace {
 
-// The backend plus what the loop needs beyond ActuatorBackend.
+// The backend plus its statistics as text (their types differ per backend).
 struct DeviceLink {
-  std::unique_ptr<ActuatorBackend> backend;
-  std::function<void(std::chrono::milliseconds)> service;
-  std::function<bool()> connected;
+  std::unique_ptr<ServicedBackend> backend;
   std::function<std::string()> statistics;
 };
 
@@ -42,7 +41,7 @@ TransportKind rig_transport_kind(const RigConfig& config) {
   return *kinds.begin();
 }
 
-DeviceLink make_link(const RigConfig& config, const DeviceDriveOptions& options) {
+DeviceLink make_link(const RigConfig& config, const DriveOptions& options) {
   DeviceLink link;
   const TransportKind kind = rig_transport_kind(config);
 #ifdef MOCAP_RIG_HAS_HID
@@ -51,8 +50,6 @@ DeviceLink make_link(const RigConfig& config, const DeviceDriveOptions& options)
     hid_options.path_override = options.hid_path;
     auto backend = std::make_unique<hid::HidBackend>(config, hid_options);
     hid::HidBackend* raw = backend.get();
-    link.service = [raw](std::chrono::milliseconds timeout) { raw->service(timeout); };
-    link.connected = [raw] { return raw->connected(); };
     link.statistics = [raw] {
       const hid::HidStatistics stats = raw->statistics();
       char text[160];
@@ -72,8 +69,6 @@ DeviceLink make_link(const RigConfig& config, const DeviceDriveOptions& options)
   if (kind == TransportKind::usb) {
     auto backend = std::make_unique<usb::MaestroBackend>(config);
     usb::MaestroBackend* raw = backend.get();
-    link.service = [raw](std::chrono::milliseconds timeout) { raw->service(timeout); };
-    link.connected = [raw] { return raw->connected(); };
     link.statistics = [raw] {
       const usb::MaestroStatistics stats = raw->statistics();
       char text[128];
@@ -99,14 +94,8 @@ bool is_device_rig(const RigConfig& config) {
   return !config.actuators.empty() && (kind == TransportKind::hid || kind == TransportKind::usb);
 }
 
-int run_device_drive(const DeviceDriveOptions& options) {
-  RigConfig config = load_rig_for_interface(options.rig_file, "");
-  if (options.rate_hz > 0.0) {
-    const double timeout_s = config.watchdog_timeout_s();
-    config.update_rate_hz = options.rate_hz;
-    config.watchdog_periods =
-        std::max(1, static_cast<int>(std::lround(timeout_s * options.rate_hz)));
-  }
+int run_device_drive(const DriveOptions& options) {
+  const RigConfig config = load_drive_rig(options, "");
   const std::size_t count = config.actuators.size();
   const double period_s = 1.0 / config.update_rate_hz;
   const auto period_ns = static_cast<std::int64_t>(std::llround(period_s * 1e9));
@@ -130,7 +119,7 @@ int run_device_drive(const DeviceDriveOptions& options) {
              options.frequency_hz);
 
   DeviceLink link = make_link(config, options);
-  ActuatorBackend& backend = *link.backend;
+  ServicedBackend& backend = *link.backend;
   backend.open();
   auto report_faults = [&](double t) {
     for (const BackendFault& fault : backend.poll_faults()) {
@@ -150,9 +139,9 @@ int run_device_drive(const DeviceDriveOptions& options) {
       feedback = backend.read_feedback();
       if (std::all_of(feedback.begin(), feedback.end(),
                       [](const ActuatorFeedback& item) { return item.position.has_value(); }) ||
-          monotonic_ns() >= settle_end || !link.connected())
+          monotonic_ns() >= settle_end || !backend.connected())
         break;
-      link.service(std::chrono::milliseconds(10));
+      backend.service(std::chrono::milliseconds(10));
     }
     const std::vector<std::optional<double>> reported = reported_positions(feedback, count);
     if (!envelope.arm(reported)) return false;
@@ -173,10 +162,9 @@ int run_device_drive(const DeviceDriveOptions& options) {
   }
 
   const auto ticks = static_cast<std::int64_t>(std::llround(options.duration_s / period_s));
-  EnvelopeState last_state = envelope.state();
-  bool estop_sent = false, poses_stopped = false, link_up = true;
+  bool estop_sent = false, link_up = true;
   std::int64_t losses = 0;
-  std::optional<double> sine_start_s;
+  SineDriveStep step(sine, envelope, period_s, options.stop_poses_at_s);
   CyclicTimer timer(period_ns, 1);
   timer.start();
   for (std::int64_t tick = 0; tick < ticks && !stop_requested; ++tick) {
@@ -186,40 +174,22 @@ int run_device_drive(const DeviceDriveOptions& options) {
       estop_sent = true;
       log_event("estop-requested %.6f\n", t);
     }
-    if (link_up && !link.connected()) {
+    if (link_up && !backend.connected()) {
       link_up = false;
       ++losses;
       envelope.disarm();
       log_event("lost %.6f\n", t);
-    } else if (!link_up && link.connected()) {
+    } else if (!link_up && backend.connected()) {
       link_up = true;
       log_event("reconnected %.6f\n", t);
-      if (!estop_sent && !(poses_stopped && envelope.state() == EnvelopeState::watchdog_disabled))
+      if (!estop_sent &&
+          !(step.poses_stopped() && envelope.state() == EnvelopeState::watchdog_disabled))
         if (!arm(t)) log_event("rearm-refused %.6f\n", t);
     }
-    if (options.stop_poses_at_s >= 0.0 && t >= options.stop_poses_at_s) {
-      if (!poses_stopped) log_event("poses-stopped %.6f\n", t);
-      poses_stopped = true;
-    } else {
-      envelope.submit_pose(sine.source_values(sine_start_s ? t - *sine_start_s : 0.0));
-    }
-    const EnvelopeOutput out = envelope.tick(period_s);
-    apply(out, backend);
-    log_line("tick %.6f %s", t, to_string(out.command));
-    for (const ActuatorSetpoint& setpoint : out.setpoints)
-      log_line(" %.17g %.17g", setpoint.position, setpoint.velocity);
-    log_line("\n");
-    if (envelope.state() != last_state) {
-      last_state = envelope.state();
-      log_event("state %.6f %s\n", t, to_string(last_state));
-      if (last_state == EnvelopeState::tracking && !sine_start_s) {
-        sine_start_s = t + period_s;
-        log_event("sine-start %.17g\n", *sine_start_s);
-      }
-    }
+    step.run(t, backend, log_line, log_event);
     backend.read_feedback();
     report_faults(t);
-    link.service(std::chrono::milliseconds(0));
+    backend.service(std::chrono::milliseconds(0));
     timer.wait();
   }
   if (!estop_sent && envelope.state() != EnvelopeState::watchdog_disabled) {

@@ -27,26 +27,10 @@ namespace {
 
 using namespace mocap::rig;
 
-struct DriveOptions {
-  std::string rig_file, interface, log_file;
-  double duration_s = 2.0;
-  double rate_hz = 0.0;  // 0: the rig file's update rate
-  double amplitude = 0.6;
-  double frequency_hz = 1.0;
-  double estop_at_s = -1.0;
-  double stop_poses_at_s = -1.0;
-  double settle_s = 0.5;
-};
+using tools::DriveOptions;
 
 int run(const DriveOptions& options) {
-  RigConfig config = tools::load_rig_for_interface(options.rig_file, options.interface);
-  if (options.rate_hz > 0.0) {
-    // Keep the watchdog timeout in seconds when the rate changes.
-    const double timeout_s = config.watchdog_timeout_s();
-    config.update_rate_hz = options.rate_hz;
-    config.watchdog_periods =
-        std::max(1, static_cast<int>(std::lround(timeout_s * options.rate_hz)));
-  }
+  const RigConfig config = tools::load_drive_rig(options, options.interface);
   const std::size_t count = config.actuators.size();
   const double period_s = 1.0 / config.update_rate_hz;
   const auto period_ns = static_cast<std::int64_t>(std::llround(period_s * 1e9));
@@ -93,9 +77,8 @@ int run(const DriveOptions& options) {
 
   const auto ticks = static_cast<std::int64_t>(std::llround(options.duration_s / period_s));
   CyclicTimer timer(period_ns, static_cast<std::size_t>(std::max<std::int64_t>(ticks, 1)));
-  EnvelopeState last_state = envelope.state();
-  bool estop_sent = false, poses_stopped = false;
-  std::optional<double> sine_start_s;
+  bool estop_sent = false;
+  tools::SineDriveStep step(sine, envelope, period_s, options.stop_poses_at_s);
   timer.start();
   for (std::int64_t tick = 0; tick < ticks && !tools::stop_requested; ++tick) {
     const double t = static_cast<double>(tick) * period_s;
@@ -104,28 +87,7 @@ int run(const DriveOptions& options) {
       estop_sent = true;
       log_line("estop-requested %.6f\n", t);
     }
-    if (options.stop_poses_at_s >= 0.0 && t >= options.stop_poses_at_s) {
-      if (!poses_stopped) log_line("poses-stopped %.6f\n", t);
-      poses_stopped = true;
-    } else {
-      // The sine starts once soft start has brought the rig to its first pose (the centre),
-      // so tracking begins at rest instead of chasing a sine that ran on meanwhile.
-      envelope.submit_pose(sine.source_values(sine_start_s ? t - *sine_start_s : 0.0));
-    }
-    const EnvelopeOutput out = envelope.tick(period_s);
-    apply(out, backend);
-    log_line("tick %.6f %s", t, to_string(out.command));
-    for (const ActuatorSetpoint& setpoint : out.setpoints)
-      log_line(" %.17g %.17g", setpoint.position, setpoint.velocity);
-    log_line("\n");
-    if (envelope.state() != last_state) {
-      last_state = envelope.state();
-      log_line("state %.6f %s\n", t, to_string(last_state));
-      if (last_state == EnvelopeState::tracking && !sine_start_s) {
-        sine_start_s = t + period_s;
-        log_line("sine-start %.17g\n", *sine_start_s);
-      }
-    }
+    step.run(t, backend, log_line, log_line);
     backend.read_feedback();
     report_faults();
 
@@ -194,19 +156,13 @@ int main(int argc, char** argv) {
   app.add_option("--settle", options.settle_s,
                  "Seconds to wait for device positions before arming");
   app.add_option("--log", options.log_file, "Write every tick's command to this file");
-  std::string hid_path;
-  app.add_option("--hid-path", hid_path,
+  app.add_option("--hid-path", options.hid_path,
                  "HID rigs: open this hidraw node instead of looking up VID/PID/serial");
   CLI11_PARSE(app, argc, argv);
   tools::install_stop_signals();
   try {
     if (tools::is_device_rig(tools::load_rig_for_interface(options.rig_file, ""))) {
-      const tools::DeviceDriveOptions device{
-          options.rig_file,     options.log_file,   hid_path,
-          options.duration_s,   options.rate_hz,    options.amplitude,
-          options.frequency_hz, options.estop_at_s, options.stop_poses_at_s,
-          options.settle_s};
-      return tools::run_device_drive(device);
+      return tools::run_device_drive(options);
     }
     return run(options);
   } catch (const std::exception& error) {

@@ -15,6 +15,7 @@
 
 #include "mocap/rig/actuator_backend.hpp"
 #include "mocap/rig/rig_config.hpp"
+#include "mocap/rig/serviced_backend.hpp"
 
 namespace mocap::rig::hid {
 
@@ -37,7 +38,7 @@ struct HidOptions {
   std::chrono::milliseconds reopen_interval{200};
 };
 
-class HidBackend final : public ActuatorBackend {
+class HidBackend final : public ServicedBackend {
  public:
   // Throws std::invalid_argument when an actuator is not `hid` on an hid transport.
   explicit HidBackend(RigConfig config, HidOptions options = {});
@@ -60,9 +61,9 @@ class HidBackend final : public ActuatorBackend {
   std::vector<BackendFault> poll_faults() override;
 
   // Waits up to `timeout` for input reports and re-opens lost devices when their retry is due.
-  void service(std::chrono::milliseconds timeout);
+  void service(std::chrono::milliseconds timeout) override;
   // Every device is open (false while one is lost).
-  bool connected() const;
+  bool connected() const override;
   HidStatistics statistics() const { return statistics_; }
   // The hidraw path each transport's device was last opened on, in transport order.
   std::vector<std::string> device_paths() const;

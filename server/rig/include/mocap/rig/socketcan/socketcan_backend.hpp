@@ -14,6 +14,7 @@
 #include "mocap/rig/actuator_backend.hpp"
 #include "mocap/rig/codec/can_frame.hpp"
 #include "mocap/rig/rig_config.hpp"
+#include "mocap/rig/serviced_backend.hpp"
 
 namespace mocap::rig::socketcan {
 
@@ -25,7 +26,7 @@ struct BackendStatistics {
   std::uint64_t setpoints_superseded = 0;  // stale setpoints replaced before sending
 };
 
-class SocketCanBackend final : public ActuatorBackend {
+class SocketCanBackend final : public ServicedBackend {
  public:
   // Throws std::invalid_argument when an actuator is not odrive/mit/cia402 on a socketcan
   // transport.
@@ -46,7 +47,7 @@ class SocketCanBackend final : public ActuatorBackend {
 
   // Waits up to `timeout` for the sockets (epoll), then receives what is pending and retries
   // queued frames. Call between ticks.
-  void service(std::chrono::milliseconds timeout);
+  void service(std::chrono::milliseconds timeout) override;
 
   BackendStatistics statistics() const;
   // Kernel receive time of the newest frame from the actuator (0 when none yet).

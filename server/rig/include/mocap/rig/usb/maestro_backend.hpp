@@ -16,6 +16,7 @@
 #include "mocap/rig/actuator_backend.hpp"
 #include "mocap/rig/codec/maestro_usb.hpp"
 #include "mocap/rig/rig_config.hpp"
+#include "mocap/rig/serviced_backend.hpp"
 
 namespace mocap::rig::usb {
 
@@ -41,7 +42,7 @@ struct MaestroOptions {
 std::uint16_t maestro_speed_limit(double max_velocity_us_per_s);
 std::uint16_t maestro_acceleration_limit(double max_acceleration_us_per_s2);
 
-class MaestroBackend final : public ActuatorBackend {
+class MaestroBackend final : public ServicedBackend {
  public:
   // Throws std::invalid_argument when an actuator is not `maestro` on a usb transport.
   explicit MaestroBackend(RigConfig config, MaestroOptions options = {});
@@ -61,8 +62,8 @@ class MaestroBackend final : public ActuatorBackend {
   std::vector<BackendFault> poll_faults() override;
 
   // Looks for lost controllers when their retry is due, then sleeps out `timeout`.
-  void service(std::chrono::milliseconds timeout);
-  bool connected() const;
+  void service(std::chrono::milliseconds timeout) override;
+  bool connected() const override;
   MaestroStatistics statistics() const { return statistics_; }
 
  private:
