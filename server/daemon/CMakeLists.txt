@@ -19,6 +19,8 @@ add_library(mocapd_core STATIC
             server.cpp
             server_stats.cpp
             session.cpp
+            stream_engine.cpp
+            stream_output.cpp
             subscription.cpp)
 add_library(mocap::daemon_core ALIAS mocapd_core)
 target_include_directories(mocapd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

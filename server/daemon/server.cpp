@@ -23,6 +23,7 @@ Server::Server(asio::io_context& io, ServerOptions options)
     : io_(io),
       options_(std::move(options)),
       clips_(build_clip_set(options_.config.clips)),
+      streams_(stats_),
       workers_(options_.config.worker_threads),
       signals_(io, SIGINT, SIGTERM, SIGHUP),
       started_at_(std::chrono::steady_clock::now()) {
@@ -46,6 +47,7 @@ std::vector<std::string> Server::start() {
     listeners_.push_back(std::move(listener));
   }
   if (rig_) rig_->start();
+  streams_.start();
   if (options_.port_file) write_port_file(endpoints);
   for (auto& listener : listeners_) listener->start();
   wait_for_signal();
@@ -104,7 +106,10 @@ void Server::shutdown() {
   for (auto& session : open) session->close();
 }
 
-void Server::join_workers() { workers_.join(); }
+void Server::join_workers() {
+  streams_.stop();
+  workers_.join();
+}
 
 void Server::reload(ReloadDone done) {
   asio::post(workers_, [this, done = std::move(done)] {

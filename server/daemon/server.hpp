@@ -2,7 +2,8 @@
 // The daemon: listeners, sessions, the QUERY worker pool, the clip store, reload and signals.
 //
 // Threading: one thread runs the io_context (all socket I/O, timers and session state, each
-// session on its own strand); QUERY batches and reloads run on the asio::thread_pool and post
+// session on its own strand); the stream thread (StreamEngine) samples and sends every
+// subscription's POSE frames; QUERY batches and reloads run on the asio::thread_pool and post
 // their results back. Clips are immutable and shared, so workers read them without locks.
 
 #include <chrono>
@@ -24,6 +25,7 @@
 #include "listener.hpp"
 #include "rig_driver.hpp"
 #include "server_stats.hpp"
+#include "stream_engine.hpp"
 
 namespace mocap::daemon {
 
@@ -59,7 +61,7 @@ class Server {
   std::vector<std::string> start();
   // Stops accepting, closes every session, stops signal handling; io.run() then returns.
   void shutdown();
-  // Waits for the worker pool after io.run() returned.
+  // Joins the stream thread and the worker pool after io.run() returned.
   void join_workers();
 
   // Rebuilds the clips on a worker and swaps them in; `done(error, clip_count)` runs on a
@@ -71,6 +73,7 @@ class Server {
   ClipStore& clips() noexcept { return clips_; }
   ServerStats& stats() noexcept { return stats_; }
   asio::thread_pool& workers() noexcept { return workers_; }
+  StreamEngine& streams() noexcept { return streams_; }
   // The rig being driven, or nullptr when none is configured.
   RigDriver* rig() noexcept { return rig_.get(); }
   std::chrono::steady_clock::time_point started_at() const noexcept { return started_at_; }
@@ -86,6 +89,7 @@ class Server {
   ServerOptions options_;
   ClipStore clips_;
   ServerStats stats_;
+  StreamEngine streams_;
   asio::thread_pool workers_;
   asio::signal_set signals_;
   std::unique_ptr<RigDriver> rig_;

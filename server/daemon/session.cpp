@@ -62,7 +62,8 @@ Session::Session(Server& server, StreamSocket socket, std::uint64_t id, bool is_
       is_tcp_(is_tcp),
       parser_(server.config().max_frame_size),
       connected_at_(std::chrono::steady_clock::now()),
-      last_activity_(connected_at_) {
+      last_activity_(connected_at_),
+      output_(std::make_shared<SessionOutput>(socket_.native_handle())) {
   asio::error_code ec;
   const auto remote = socket_.remote_endpoint(ec);
   peer_ = ec ? "?" : (is_tcp_ ? "tcp" : "unix");
@@ -74,7 +75,11 @@ Session::Session(Server& server, StreamSocket socket, std::uint64_t id, bool is_
   (void)remote;
 }
 
-Session::~Session() = default;
+Session::~Session() {
+  // do_close has normally done this; a stream still registered then stops at its next tick.
+  const std::lock_guard lock(output_->mutex);
+  output_->closed = true;
+}
 
 void Session::start() {
   asio::dispatch(strand_, [self = shared_from_this()] {
@@ -92,6 +97,31 @@ void Session::reject(std::string reason) {
 
 void Session::close() {
   asio::post(strand_, [self = shared_from_this()] { self->do_close(); });
+}
+
+void Session::stream_output_waiting() {
+  asio::post(strand_, [self = shared_from_this()] { self->write_handoff(); });
+}
+
+void Session::stream_ended(std::uint32_t subscription_id, std::string error) {
+  asio::post(strand_, [self = shared_from_this(), subscription_id, error = std::move(error)] {
+    if (self->closed_ || self->failing_) return;
+    const auto it = self->subscriptions_.find(subscription_id);
+    if (it == self->subscriptions_.end()) return;  // UNSUBSCRIBE got there first
+    const std::uint32_t request_id = it->second->stream->request_id();
+    self->end_subscription(it, request_id);
+    if (!error.empty())
+      self->send_error(
+          request_id, ErrorCode::internal, code_of(MessageType::subscribe),
+          fmt::format("SUBSCRIBE: subscription {} stopped: {}", subscription_id, error));
+  });
+}
+
+void Session::stream_connection_lost() {
+  asio::post(strand_, [self = shared_from_this()] {
+    spdlog::debug("session {}: write failed while streaming", self->id_);
+    self->do_close();
+  });
 }
 
 // ---------------------------------------------------------------------------------- reading
@@ -358,14 +388,17 @@ void Session::handle_subscribe(std::uint32_t request_id, const protocol::Subscri
   const std::uint32_t subscription_id = next_subscription_id_++;
   auto stream = std::make_unique<Subscription>(
       subscription_id, request_id, request, std::move(clip), std::move(layout), SteadyClock::now());
-  send(request_id, protocol::Subscribed{subscription_id, stream->rate_hz()});
+  const double rate = stream->rate_hz();
+  send(request_id, protocol::Subscribed{subscription_id, rate});
+  // SUBSCRIBED must leave before the first POSE, which the stream thread may send at once.
+  flush();
+  if (closed_ || failing_) return;
   spdlog::debug("session {}: subscription {} on \"{}\" at {} Hz", id_, subscription_id,
-                request.clip, stream->rate_hz());
-  subscriptions_.emplace(
-      subscription_id,
-      ActiveSubscription{std::move(stream), std::make_unique<asio::steady_timer>(strand_)});
+                request.clip, rate);
+  auto entry = std::make_shared<StreamEntry>(std::move(stream), output_, weak_from_this());
+  subscriptions_.emplace(subscription_id, entry);
   ++server_.stats().subscriptions_active;
-  on_tick(subscription_id);  // the first frame is due now
+  server_.streams().add(entry);  // the first frame is due now
 }
 
 void Session::handle_unsubscribe(std::uint32_t request_id, const protocol::Unsubscribe& request) {
@@ -538,48 +571,37 @@ void Session::send_error(std::uint32_t request_id, ErrorCode code, std::uint16_t
 void Session::fail(std::uint32_t request_id, ErrorCode code, std::uint16_t failed_type,
                    std::string text) {
   if (failing_ || closed_) return;
-  for (auto& [id, active] : subscriptions_) active.timer->cancel();
-  server_.stats().subscriptions_active -= subscriptions_.size();
-  subscriptions_.clear();
+  drop_subscriptions();
   send_error(request_id, code, failed_type, std::move(text));
   failing_ = true;
-  if (!writing_) flush();
+  flush();
 }
 
 void Session::flush() {
-  if (writing_ || closed_) return;
-  write_buffer_.clear();
-  write_buffer_.swap(pending_);
-  for (auto& [id, active] : subscriptions_) {
-    while (active.stream->has_queued()) {
-      active.stream->take_frame(write_buffer_);
-      ++server_.stats().frames_sent;
-    }
-  }
-  if (write_buffer_.empty()) {
+  if (closed_) return;
+  std::unique_lock lock(output_->mutex);
+  if (output_->busy) return;  // on_written flushes again
+  if (pending_.empty()) {
+    lock.unlock();
     if (failing_) linger_then_close();
     return;
   }
-  // Straight to the socket when it has room (the usual case for a POSE tick or a small
-  // answer): no write operation, completion handler or strand hop. Only what the kernel does
-  // not take goes through async_write.
+  write_buffer_.clear();
+  write_buffer_.swap(pending_);
+  // Straight to the socket when it has room (the usual case for a small answer): no write
+  // operation, completion handler or strand hop. Only what the kernel does not take goes
+  // through async_write. Under the output lock, so no POSE frame lands inside the answer.
   std::size_t written = 0;
-  while (written < write_buffer_.size()) {
-    const ssize_t n = ::send(socket_.native_handle(), write_buffer_.data() + written,
-                             write_buffer_.size() - written, MSG_DONTWAIT | MSG_NOSIGNAL);
-    if (n > 0) {
-      written += static_cast<std::size_t>(n);
-      continue;
-    }
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) {
-      spdlog::debug("session {}: write failed: {}", id_, std::strerror(errno));
-      do_close();
-      return;
-    }
-    break;  // the socket is full
+  const SendStatus status = send_nonblocking(output_->fd, write_buffer_, written);
+  if (status == SendStatus::failed) {
+    const int error = errno;
+    lock.unlock();
+    spdlog::debug("session {}: write failed: {}", id_, std::strerror(error));
+    do_close();
+    return;
   }
-  if (written == write_buffer_.size()) {
+  if (status == SendStatus::complete) {
+    lock.unlock();
     if (write_buffer_.capacity() > kKeptWriteBufferBytes)
       write_buffer_ = {};
     else
@@ -590,17 +612,38 @@ void Session::flush() {
       asio::post(strand_, [self = shared_from_this()] { self->resume_reading_if_drained(); });
     return;
   }
-  writing_ = true;
+  output_->busy = true;
+  lock.unlock();
+  start_async_write(written);
+}
+
+void Session::start_async_write(std::size_t offset) {
   asio::async_write(
-      socket_, asio::buffer(write_buffer_.data() + written, write_buffer_.size() - written),
+      socket_, asio::buffer(write_buffer_.data() + offset, write_buffer_.size() - offset),
       asio::bind_executor(strand_,
                           [self = shared_from_this()](const asio::error_code& ec, std::size_t) {
                             self->on_written(ec);
                           }));
 }
 
+void Session::write_handoff() {
+  if (closed_) return;
+  {
+    const std::lock_guard lock(output_->mutex);
+    if (!output_->busy || output_->handoff.empty()) return;
+    // No Asio write is in flight (the stream thread only hands off while output is idle), so
+    // write_buffer_ is free.
+    write_buffer_.clear();
+    write_buffer_.swap(output_->handoff);
+  }
+  start_async_write(0);
+}
+
 void Session::on_written(const asio::error_code& ec) {
-  writing_ = false;
+  {
+    const std::lock_guard lock(output_->mutex);
+    output_->busy = false;
+  }
   if (closed_) return;
   if (ec) {
     spdlog::debug("session {}: write failed: {}", id_, ec.message());
@@ -616,47 +659,31 @@ void Session::on_written(const asio::error_code& ec) {
 
 // ---------------------------------------------------------------------------- subscriptions
 
-void Session::schedule_tick(std::uint32_t subscription_id) {
-  auto& active = subscriptions_.at(subscription_id);
-  // Absolute deadlines (start + n * period): a late wake-up does not shift later frames.
-  active.timer->expires_at(active.stream->next_deadline());
-  active.timer->async_wait(
-      [self = shared_from_this(), subscription_id](const asio::error_code& ec) {
-        if (!ec) self->on_tick(subscription_id);
-      });
-}
-
-void Session::on_tick(std::uint32_t subscription_id) {
-  if (closed_ || failing_) return;
-  const auto it = subscriptions_.find(subscription_id);
-  if (it == subscriptions_.end()) return;
-  Subscription& stream = *it->second.stream;
-  const std::uint64_t dropped_before = stream.frames_dropped();
-  try {
-    stream.produce(SteadyClock::now());
-  } catch (const std::exception& e) {
-    const std::uint32_t request_id = stream.request_id();
-    end_subscription(it, request_id);
-    send_error(request_id, ErrorCode::internal, code_of(MessageType::subscribe),
-               fmt::format("SUBSCRIBE: subscription {} stopped: {}", subscription_id, e.what()));
-    return;
-  }
-  server_.stats().frames_dropped += stream.frames_dropped() - dropped_before;
-  if (stream.finished()) {
-    end_subscription(it, stream.request_id());  // a non-repeating stream reached the clip end
-    return;
-  }
-  schedule_tick(subscription_id);
-  flush();
+void Session::drop_subscriptions() {
+  for (auto& [id, entry] : subscriptions_) server_.streams().remove(*entry);
+  server_.stats().subscriptions_active -= subscriptions_.size();
+  subscriptions_.clear();
 }
 
 void Session::end_subscription(SubscriptionMap::iterator it, std::uint32_t request_id) {
-  Subscription& stream = *it->second.stream;
-  it->second.timer->cancel();
+  const std::shared_ptr<StreamEntry> entry = it->second;
+  server_.streams().remove(*entry);  // from here on the stream is ours
+  Subscription& stream = *entry->stream;
   std::vector<std::byte> remaining;
-  while (stream.has_queued()) {
-    stream.take_frame(remaining);
-    ++server_.stats().frames_sent;
+  try {
+    while (stream.has_queued()) {
+      const std::size_t before = remaining.size();
+      try {
+        stream.take_frame(remaining);
+      } catch (...) {
+        remaining.resize(before);
+        throw;
+      }
+      ++server_.stats().frames_sent;
+    }
+  } catch (const std::exception& e) {
+    // The frame that stopped the stream (stream_ended reports it); the rest is not sent.
+    spdlog::debug("session {}: subscription {}: {}", id_, stream.id(), e.what());
   }
   if (!remaining.empty()) send_frame(remaining);
   const protocol::Unsubscribed done{stream.id(), stream.frames_sent(), stream.frames_dropped()};
@@ -713,12 +740,15 @@ void Session::linger_then_close() {
 void Session::do_close() {
   if (closed_) return;
   closed_ = true;
+  {
+    // Before the socket closes: the stream thread must not send on a closed (reused) fd.
+    const std::lock_guard lock(output_->mutex);
+    output_->closed = true;
+  }
   asio::error_code ignored;
   deadline_.cancel();
   linger_.cancel();
-  for (auto& [id, active] : subscriptions_) active.timer->cancel();
-  server_.stats().subscriptions_active -= subscriptions_.size();
-  subscriptions_.clear();
+  drop_subscriptions();
   socket_.close(ignored);
   server_.session_closed(id_);
   spdlog::debug("session {}: closed", id_);

@@ -1,9 +1,12 @@
 #pragma once
 // One client connection: frame parsing, request dispatch, bounded output and subscriptions.
 //
-// All members are touched only on the session's strand. Output is bounded: responses are
-// queued until written and reading pauses while more than kMaxPendingResponseBytes wait;
-// subscription frames live in each Subscription's small drop-oldest queue.
+// Session members are touched only on the session's strand (the I/O thread). The exceptions:
+// `output_` is shared with the stream thread under its mutex (stream_output.hpp), and the
+// Subscriptions in `subscriptions_` belong to the stream thread while they are registered with
+// the StreamEngine (stream_engine.hpp). Output is bounded: responses are queued until written
+// and reading pauses while more than kMaxPendingResponseBytes wait; subscription frames live in
+// each Subscription's small drop-oldest queue.
 
 #include <array>
 #include <chrono>
@@ -22,6 +25,8 @@
 #include "listener.hpp"
 #include "mocap/protocol/frame_parser.hpp"
 #include "mocap/protocol/messages.hpp"
+#include "stream_engine.hpp"
+#include "stream_output.hpp"
 #include "subscription.hpp"
 
 namespace mocap::daemon {
@@ -38,10 +43,10 @@ inline constexpr std::size_t kInlineQueryBoneSamples = 8 * 31;
 inline constexpr std::size_t kMaxSubscriptionsPerSession = 32;
 inline constexpr std::chrono::milliseconds kLingerAfterFatal{200};
 
-class Session : public std::enable_shared_from_this<Session> {
+class Session : public std::enable_shared_from_this<Session>, public StreamOwner {
  public:
   Session(Server& server, StreamSocket socket, std::uint64_t id, bool is_tcp);
-  ~Session();
+  ~Session() override;
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
 
@@ -51,12 +56,13 @@ class Session : public std::enable_shared_from_this<Session> {
   // Thread-safe: closes the session on its strand.
   void close();
 
+  // StreamOwner, called on the stream thread: each posts to the strand.
+  void stream_output_waiting() override;
+  void stream_ended(std::uint32_t subscription_id, std::string error) override;
+  void stream_connection_lost() override;
+
  private:
-  struct ActiveSubscription {
-    std::unique_ptr<Subscription> stream;
-    std::unique_ptr<asio::steady_timer> timer;
-  };
-  using SubscriptionMap = std::map<std::uint32_t, ActiveSubscription>;
+  using SubscriptionMap = std::map<std::uint32_t, std::shared_ptr<StreamEntry>>;
 
   void read_more();
   void on_read(const asio::error_code& ec, std::size_t size);
@@ -83,11 +89,15 @@ class Session : public std::enable_shared_from_this<Session> {
   void fail(std::uint32_t request_id, protocol::ErrorCode code, std::uint16_t failed_type,
             std::string text);
   void flush();
+  // Writes write_buffer_ from `offset` with Asio; output_->busy is set.
+  void start_async_write(std::size_t offset);
+  // Writes what the stream thread handed off (SessionOutput::handoff).
+  void write_handoff();
   void on_written(const asio::error_code& ec);
   void resume_reading_if_drained();
 
-  void schedule_tick(std::uint32_t subscription_id);
-  void on_tick(std::uint32_t subscription_id);
+  // Unregisters every stream (the stream thread lets go of them) and forgets them.
+  void drop_subscriptions();
   // Queues the stream's remaining frames and UNSUBSCRIBED (id of `request_id`), then drops it.
   void end_subscription(SubscriptionMap::iterator it, std::uint32_t request_id);
 
@@ -114,10 +124,11 @@ class Session : public std::enable_shared_from_this<Session> {
   std::chrono::steady_clock::time_point last_activity_;
 
   // Encoded answers waiting for the next write (inline QUERYs encode straight into it); swapped
-  // with write_buffer_ when a write starts, so neither is copied.
+  // with write_buffer_ when a write starts, so neither is copied. An Asio write in flight is
+  // output_->busy.
   std::vector<std::byte> pending_;
   std::vector<std::byte> write_buffer_;
-  bool writing_ = false;
+  std::shared_ptr<SessionOutput> output_;
   bool read_paused_ = false;
   bool handshaken_ = false;
   bool failing_ = false;  // a fatal ERROR is on its way; then linger and close

@@ -54,7 +54,7 @@ double Subscription::clip_time_at(double elapsed, bool& past_end) const noexcept
   return std::clamp(t, 0.0, duration);
 }
 
-void Subscription::produce(SteadyClock::time_point now) {
+void Subscription::produce(SteadyClock::time_point now) noexcept {
   if (finished_) return;
   if (next_slot_ == 0) start_ = now;  // the clip clock starts with the first frame
   // The slot due now; slots between next_slot_ and it were missed because the server ran late.
@@ -68,32 +68,28 @@ void Subscription::produce(SteadyClock::time_point now) {
   next_sequence_ += missed;
   frames_dropped_ += missed;
 
-  QueuedFrame frame;
-  if (!spare_.empty()) {
-    frame = std::move(spare_.back());
-    spare_.pop_back();
-  }
-  frame.values.resize(sampler_.values_per_pose());
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   bool past_end = false;
-  const double wanted = clip_time_at(elapsed, past_end);
-  frame.clip_time = sampler_.sample(wanted, frame.values);
-  frame.server_time_ns = monotonic_ns(now);
-  frame.sequence = next_sequence_++;
+  const QueuedFrame frame{.sequence = next_sequence_++,
+                          .server_time_ns = monotonic_ns(now),
+                          .clip_time = clip_time_at(elapsed, past_end)};
   next_slot_ = slot + 1;
   finished_ = past_end;
 
-  if (queue_.size() >= kSubscriptionQueueFrames) {
-    spare_.push_back(std::move(queue_.front()));
-    queue_.pop_front();
+  if (queued_ == queue_.size()) {  // full: the oldest goes
+    queue_head_ = (queue_head_ + 1) % queue_.size();
+    --queued_;
     ++frames_dropped_;
   }
-  queue_.push_back(std::move(frame));
+  queue_[(queue_head_ + queued_) % queue_.size()] = frame;
+  ++queued_;
 }
 
 void Subscription::take_frame(std::vector<std::byte>& out) {
-  if (queue_.empty()) return;
-  QueuedFrame& frame = queue_.front();
+  if (queued_ == 0) return;
+  const QueuedFrame& frame = queue_[queue_head_];
+  values_.resize(sampler_.values_per_pose());
+  const double clip_time = sampler_.sample(frame.clip_time, values_);
   // Sequence numbers count every produced frame, so the gap since the last delivered one is
   // exactly the number dropped in between (missed slots and frames pushed out of the queue).
   const std::uint64_t gap = frame.sequence - next_delivered_sequence_;
@@ -102,14 +98,14 @@ void Subscription::take_frame(std::vector<std::byte>& out) {
   const protocol::PoseStamp stamp{.subscription_id = id_,
                                   .sequence = frame.sequence,
                                   .server_time_ns = frame.server_time_ns,
-                                  .clip_time = frame.clip_time,
+                                  .clip_time = clip_time,
                                   .dropped_frames = dropped};
-  protocol::encode_pose(request_id_, stamp, protocol::view_of(sampler_.layout()), frame.values, out,
+  protocol::encode_pose(request_id_, stamp, protocol::view_of(sampler_.layout()), values_, out,
                         value_check(sampler_.mode()));
   next_delivered_sequence_ = frame.sequence + 1;
   ++frames_sent_;
-  spare_.push_back(std::move(frame));
-  queue_.pop_front();
+  queue_head_ = (queue_head_ + 1) % queue_.size();
+  --queued_;
 }
 
 }  // namespace mocap::daemon

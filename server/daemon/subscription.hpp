@@ -1,11 +1,12 @@
 #pragma once
 // One SUBSCRIBE stream: its schedule (absolute deadlines, so the rate never drifts), its clip
-// clock and its bounded queue of undelivered frames (oldest dropped first). No I/O: the session
-// owns the timer and the socket.
+// clock and its bounded queue of undelivered frames (oldest dropped first). No I/O and no
+// locking: the stream thread (stream_engine.hpp) drives it while it is registered, the session
+// before and after.
 
+#include <array>
 #include <chrono>
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <vector>
 
@@ -36,14 +37,18 @@ class Subscription {
   double rate_hz() const noexcept { return rate_hz_; }
   bool finished() const noexcept { return finished_; }
   SteadyClock::time_point next_deadline() const noexcept;
+  SteadyClock::duration period() const noexcept { return period_; }
 
-  // Samples the frame due at `now` and queues it. Slots missed since the last tick (the server
-  // ran late) and a frame pushed out of a full queue count as dropped. After a non-repeating
-  // stream passes the clip end it queues the final clamped pose and reports finished().
-  void produce(SteadyClock::time_point now);
+  // Queues the frame due at `now` (its stamp and clip time). Slots missed since the last tick
+  // (the server ran late) and a frame pushed out of a full queue count as dropped. After a
+  // non-repeating stream passes the clip end it queues the final clamped pose and reports
+  // finished().
+  void produce(SteadyClock::time_point now) noexcept;
 
-  bool has_queued() const noexcept { return !queue_.empty(); }
-  // Encodes the oldest queued frame as POSE with the drops since the previous delivered one.
+  bool has_queued() const noexcept { return queued_ != 0; }
+  // Samples the oldest queued frame at its clip time and appends it as POSE with the drops
+  // since the previous delivered one. Sampling waits until here because a pose is a function
+  // of its clip time alone: frames dropped from the queue (a slow consumer) are never sampled.
   void take_frame(std::vector<std::byte>& out);
 
   // Clip seconds at `elapsed` wall seconds after the start (speed, wrap or clamp applied);
@@ -57,8 +62,7 @@ class Subscription {
   struct QueuedFrame {
     std::uint64_t sequence = 0;
     std::uint64_t server_time_ns = 0;
-    double clip_time = 0.0;
-    std::vector<double> values;
+    double clip_time = 0.0;  // wanted; clip_time_at keeps it inside what the sampler serves
   };
 
   std::uint32_t id_;
@@ -76,8 +80,10 @@ class Subscription {
   std::uint64_t frames_sent_ = 0;
   std::uint64_t frames_dropped_ = 0;
   bool finished_ = false;
-  std::deque<QueuedFrame> queue_;
-  std::vector<QueuedFrame> spare_;  // recycled value buffers
+  std::array<QueuedFrame, kSubscriptionQueueFrames> queue_{};  // ring, oldest at queue_head_
+  std::size_t queue_head_ = 0;
+  std::size_t queued_ = 0;
+  std::vector<double> values_;  // one pose, reused
 };
 
 }  // namespace mocap::daemon
