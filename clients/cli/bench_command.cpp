@@ -5,15 +5,22 @@
 // Replies are checked and counted without decoding the pose values (redis-benchmark does not
 // parse its payloads either); --full-decode measures with a complete decode instead.
 
+#include <sys/epoll.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <iostream>
 #include <memory>
 #include <mutex>
+#include <span>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -24,6 +31,7 @@
 #include "json_text.hpp"
 #include "mocap/client/errors.hpp"
 #include "mocap/protocol/encode.hpp"
+#include "mocap/protocol/frame_parser.hpp"
 
 namespace mocap::ctl {
 
@@ -49,53 +57,169 @@ struct WorkerResult {
   std::exception_ptr failure;
 };
 
-// Runs the connections first..last (indices) on the calling thread.
+// One connection's closed loop: a batch of `pipeline` requests written with one send, all of
+// them answered (matched by id) before the next batch.
+struct ConnectionState {
+  std::uint32_t first_id = 0;
+  std::size_t unsent = 0;  // bytes of `batch` not yet written
+  std::size_t answered_count = 0;
+  std::vector<std::byte> batch;
+  std::vector<bool> answered;
+  Clock::time_point sent;
+  bool writing = false;  // registered for EPOLLOUT
+  bool done = false;
+};
+
+void store_le(std::byte* at, std::uint64_t bits, std::size_t size) {
+  for (std::size_t i = 0; i < size; ++i) at[i] = static_cast<std::byte>((bits >> (8 * i)) & 0xFF);
+}
+
+// The encoded QUERY, patched per request: request id at header offset 12 (SPEC.md 2) and the
+// times as the last f64[t] of the payload (SPEC.md 5.8), instead of encoding each request anew.
+class RequestTemplate {
+ public:
+  RequestTemplate(const protocol::Query& query, double duration_s, std::uint64_t counter)
+      : times_(query.times.size()), duration_s_(std::max(duration_s, 1e-3)), counter_(counter) {
+    protocol::encode(protocol::Message{0, query}, frame_);
+  }
+  std::size_t size() const noexcept { return frame_.size(); }
+  // Appends one request with the next times, spread over the clip so no two consecutive
+  // queries sample one instant.
+  void append(std::uint32_t request_id, std::vector<std::byte>& out) {
+    const std::size_t at = out.size();
+    out.insert(out.end(), frame_.begin(), frame_.end());
+    std::byte* const frame = out.data() + at;
+    store_le(frame + 12, request_id, 4);
+    std::byte* time_at = frame + frame_.size() - 8 * times_;
+    for (std::size_t i = 0; i < times_; ++i, time_at += 8) {
+      const double t = std::fmod(static_cast<double>(counter_++) * 0.0137, duration_s_);
+      store_le(time_at, std::bit_cast<std::uint64_t>(t), 8);
+    }
+  }
+
+ private:
+  std::vector<std::byte> frame_;
+  std::size_t times_;
+  double duration_s_;
+  std::uint64_t counter_;
+};
+
+// Decodes one patched request to make sure the offsets above are the wire's.
+void check_template(RequestTemplate& requests, const protocol::Query& query) {
+  std::vector<std::byte> probe;
+  requests.append(12345, probe);
+  protocol::FrameParser parser(protocol::kMaxPayloadSize);
+  protocol::Message message;
+  const protocol::ParseResult result = parser.parse(probe, message);
+  const auto* decoded = std::get_if<protocol::Query>(&message.body);
+  if (result.status != protocol::ParseStatus::complete || message.request_id != 12345 ||
+      decoded == nullptr || decoded->times.size() != query.times.size() ||
+      decoded->clip != query.clip || decoded->mode != query.mode || decoded->kind != query.kind ||
+      decoded->bones != query.bones)
+    throw std::logic_error("bench: patched QUERY does not decode as the request");
+}
+
+// Runs the connections first..last (indices) on the calling thread: one epoll loop over all
+// of them, as redis-benchmark does.
 void run_worker(const GlobalOptions& global, const protocol::Query& base, double duration_s,
                 int pipeline, bool full_decode, int first, int last, Clock::time_point stop,
                 WorkerResult& result) {
+  int epoll_fd = -1;
   try {
     const client::Endpoint endpoint = client::parse_endpoint(global.server);
     std::vector<BenchConnection> connections;
     for (int c = first; c < last; ++c)
       connections.emplace_back(endpoint, global.timeout_ms, full_decode);
-    std::uint64_t counter = static_cast<std::uint64_t>(first) * 7919u;
+    RequestTemplate requests(base, duration_s, static_cast<std::uint64_t>(first) * 7919u);
+    check_template(requests, base);
+    const auto depth = static_cast<std::size_t>(pipeline);
+    std::vector<ConnectionState> states(connections.size());
+    epoll_fd = ::epoll_create1(EPOLL_CLOEXEC);
+    if (epoll_fd < 0)
+      throw client::ConnectionError(std::string("epoll_create1: ") + strerror(errno));
+    const auto watch = [&](std::size_t c, int op, std::uint32_t events) {
+      epoll_event event{};
+      event.events = events;
+      event.data.u64 = c;
+      if (::epoll_ctl(epoll_fd, op, connections[c].fd(), &event) != 0)
+        throw client::ConnectionError(std::string("epoll_ctl: ") + strerror(errno));
+    };
     std::uint32_t next_id = 2;  // 1 was HELLO
-    std::vector<std::byte> batch;
-    std::vector<std::uint32_t> first_id(connections.size());
-    std::vector<bool> answered(static_cast<std::size_t>(pipeline));
-    protocol::Query query = base;
-    while (Clock::now() < stop) {
-      const Clock::time_point sent = Clock::now();
-      for (std::size_t c = 0; c < connections.size(); ++c) {
-        batch.clear();
-        first_id[c] = next_id;
-        for (int i = 0; i < pipeline; ++i) {
-          // Spread the times over the clip so no two consecutive queries sample one instant.
-          for (double& t : query.times)
-            t = std::fmod(static_cast<double>(counter++) * 0.0137, std::max(duration_s, 1e-3));
-          protocol::encode(protocol::Message{next_id++, query}, batch);
-        }
-        connections[c].send(batch);
+    const auto write_pending = [&](std::size_t c) {
+      ConnectionState& state = states[c];
+      const std::size_t offset = state.batch.size() - state.unsent;
+      state.unsent -= connections[c].send_some(std::span(state.batch).subspan(offset));
+      const bool want_out = state.unsent != 0;
+      if (want_out != state.writing) {
+        watch(c, EPOLL_CTL_MOD, want_out ? EPOLLIN | EPOLLOUT : EPOLLIN);
+        state.writing = want_out;
       }
-      for (std::size_t c = 0; c < connections.size(); ++c) {
-        std::fill(answered.begin(), answered.end(), false);
-        for (int i = 0; i < pipeline; ++i) {
-          const BenchConnection::Reply reply = connections[c].receive_poses();
-          const std::uint32_t slot = reply.request_id - first_id[c];
-          if (slot >= answered.size() || answered[slot])
+    };
+    const auto start_batch = [&](std::size_t c, Clock::time_point now) {
+      ConnectionState& state = states[c];
+      state.batch.clear();
+      state.first_id = next_id;
+      for (std::size_t i = 0; i < depth; ++i) requests.append(next_id++, state.batch);
+      state.unsent = state.batch.size();
+      state.answered.assign(depth, false);
+      state.answered_count = 0;
+      state.sent = now;
+      write_pending(c);
+    };
+    result.latencies_us.reserve(1 << 20);
+    std::size_t active = connections.size();
+    for (std::size_t c = 0; c < connections.size(); ++c) {
+      states[c].batch.reserve(depth * requests.size());
+      watch(c, EPOLL_CTL_ADD, EPOLLIN);
+    }
+    for (std::size_t c = 0; c < connections.size(); ++c) start_batch(c, Clock::now());
+    std::vector<epoll_event> events(connections.size());
+    std::vector<BenchConnection::Reply> replies;
+    while (active > 0) {
+      const int ready =
+          ::epoll_wait(epoll_fd, events.data(), static_cast<int>(events.size()), global.timeout_ms);
+      if (ready < 0) {
+        if (errno == EINTR) continue;
+        throw client::ConnectionError(std::string("epoll_wait: ") + strerror(errno));
+      }
+      if (ready == 0)
+        throw client::ConnectionError("no reply within " + std::to_string(global.timeout_ms) +
+                                      " ms");
+      // One timestamp per wake-up: every reply read in it arrived by then.
+      const Clock::time_point now = Clock::now();
+      for (int e = 0; e < ready; ++e) {
+        const std::size_t c = events[static_cast<std::size_t>(e)].data.u64;
+        ConnectionState& state = states[c];
+        if (state.unsent != 0 && (events[static_cast<std::size_t>(e)].events & EPOLLOUT) != 0)
+          write_pending(c);
+        if ((events[static_cast<std::size_t>(e)].events & (EPOLLIN | EPOLLERR | EPOLLHUP)) == 0)
+          continue;
+        replies.clear();
+        connections[c].receive(replies);
+        const double latency = std::chrono::duration<double, std::micro>(now - state.sent).count();
+        for (const BenchConnection::Reply& reply : replies) {
+          const std::uint32_t slot = reply.request_id - state.first_id;
+          if (state.done || slot >= depth || state.answered[slot])
             throw client::ProtocolError("reply to unexpected request id " +
                                         std::to_string(reply.request_id));
-          answered[slot] = true;
-          const Clock::time_point now = Clock::now();
-          result.latencies_us.push_back(
-              std::chrono::duration<double, std::micro>(now - sent).count());
+          state.answered[slot] = true;
+          ++state.answered_count;
+          result.latencies_us.push_back(latency);
           result.poses += reply.poses;
+        }
+        if (state.done || state.answered_count < depth) continue;
+        if (now >= stop) {
+          state.done = true;
+          --active;
+        } else {
+          start_batch(c, now);
         }
       }
     }
   } catch (...) {
     result.failure = std::current_exception();
   }
+  if (epoll_fd >= 0) ::close(epoll_fd);
 }
 
 double percentile(const std::vector<double>& sorted, double fraction) {

@@ -1,5 +1,6 @@
 #include "bench_connection.hpp"
 
+#include <fcntl.h>
 #include <netdb.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
@@ -8,6 +9,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <bit>
 #include <cerrno>
 #include <cstring>
@@ -32,6 +34,11 @@ T load(const std::byte* at) noexcept {
   }
   return value;
 }
+
+// One recv takes whatever has arrived (many pipelined replies); a partial frame stays in place
+// and only it moves to the front when the free space runs low.
+constexpr std::size_t kReceiveBuffer = 512 * 1024;
+constexpr std::size_t kMinFree = 64 * 1024;
 
 std::string errno_text() { return std::strerror(errno); }
 
@@ -96,22 +103,35 @@ std::string count_poses(std::span<const std::byte> payload, std::uint32_t& poses
 }
 
 BenchConnection::BenchConnection(const client::Endpoint& endpoint, int timeout_ms, bool full_decode)
-    : fd_(connect_endpoint(endpoint)), timeout_ms_(timeout_ms), full_decode_(full_decode) {
+    : fd_(connect_endpoint(endpoint)),
+      timeout_ms_(timeout_ms),
+      full_decode_(full_decode),
+      in_(kReceiveBuffer) {
   std::vector<std::byte> hello;
   protocol::encode(
       protocol::Message{1, protocol::Hello{{protocol::kProtocolVersion}, "mocapctl-bench"}}, hello);
-  send(hello);
-  const Frame frame = next_frame();
-  const auto type = protocol::message_type_from_code(frame.header.type_code);
-  if (type && (*type == protocol::MessageType::welcome || *type == protocol::MessageType::error)) {
-    if (auto error = protocol::decode_payload(*type, frame.payload, body_))
-      throw client::ProtocolError("bad reply to HELLO: " + *error);
-    if (const auto* refused = std::get_if<protocol::Error>(&body_))
-      throw client::ServerError(refused->code, frame.header.request_id, refused->failed_type,
-                                refused->text);
-    return;
+  std::span<const std::byte> rest(hello);
+  while (!rest.empty()) {
+    const ssize_t n = ::send(fd_, rest.data(), rest.size(), MSG_NOSIGNAL);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw client::ConnectionError("send: " + errno_text());
+    rest = rest.subspan(static_cast<std::size_t>(n));
   }
-  throw client::ProtocolError("HELLO answered with type " + std::to_string(frame.header.type_code));
+  const Frame frame = wait_frame();
+  const auto type = protocol::message_type_from_code(frame.header.type_code);
+  if (!type || (*type != protocol::MessageType::welcome && *type != protocol::MessageType::error))
+    throw client::ProtocolError("HELLO answered with type " +
+                                std::to_string(frame.header.type_code));
+  if (auto error = protocol::decode_payload(*type, frame.payload, body_))
+    throw client::ProtocolError("bad reply to HELLO: " + *error);
+  if (const auto* refused = std::get_if<protocol::Error>(&body_))
+    throw client::ServerError(refused->code, frame.header.request_id, refused->failed_type,
+                              refused->text);
+  if (begin_ != end_) throw client::ProtocolError("unrequested frame after WELCOME");
+  begin_ = end_ = 0;
+  const int flags = ::fcntl(fd_, F_GETFL);
+  if (flags < 0 || ::fcntl(fd_, F_SETFL, flags | O_NONBLOCK) != 0)
+    throw client::ConnectionError("fcntl O_NONBLOCK: " + errno_text());
 }
 
 BenchConnection::~BenchConnection() {
@@ -127,53 +147,67 @@ BenchConnection::BenchConnection(BenchConnection&& other) noexcept
       end_(other.end_),
       body_(std::move(other.body_)) {}
 
-void BenchConnection::send(std::span<const std::byte> bytes) {
-  while (!bytes.empty()) {
-    const ssize_t n = ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL);
+std::size_t BenchConnection::send_some(std::span<const std::byte> bytes) {
+  std::size_t written = 0;
+  while (written < bytes.size()) {
+    const ssize_t n =
+        ::send(fd_, bytes.data() + written, bytes.size() - written, MSG_NOSIGNAL | MSG_DONTWAIT);
     if (n < 0) {
       if (errno == EINTR) continue;
+      if (errno == EAGAIN || errno == EWOULDBLOCK) break;
       throw client::ConnectionError("send: " + errno_text());
     }
-    bytes = bytes.subspan(static_cast<std::size_t>(n));
+    written += static_cast<std::size_t>(n);
   }
+  return written;
 }
 
-BenchConnection::Frame BenchConnection::next_frame() {
-  for (;;) {
-    const std::size_t have = end_ - begin_;
-    if (have >= protocol::kHeaderSize) {
-      const std::byte* at = in_.data() + begin_;
-      if (!protocol::has_magic_prefix(std::span(at, 4)))
-        throw client::ProtocolError("reply without the MCAP magic");
-      const protocol::FrameHeader header =
-          protocol::read_header(std::span<const std::byte, protocol::kHeaderSize>(at, 16));
-      if (header.payload_size > protocol::kMaxPayloadSize)
-        throw client::ProtocolError("reply payload of " + std::to_string(header.payload_size) +
-                                    " bytes exceeds the limit");
-      const std::size_t whole = protocol::kHeaderSize + header.payload_size;
-      if (have >= whole) {
-        begin_ += whole;
-        return {header, std::span(at + protocol::kHeaderSize, header.payload_size)};
-      }
-      if (in_.size() - begin_ < whole) {  // make room for the whole frame
-        std::memmove(in_.data(), at, have);
-        begin_ = 0;
-        end_ = have;
-        if (in_.size() < whole) in_.resize(whole);
-      }
-    }
-    if (begin_ == end_) begin_ = end_ = 0;
-    if (in_.size() - end_ < 16 * 1024) {
-      if (end_ > begin_) std::memmove(in_.data(), in_.data() + begin_, end_ - begin_);
-      end_ -= begin_;
-      begin_ = 0;
-      if (in_.size() - end_ < 16 * 1024) in_.resize(end_ + 256 * 1024);
-    }
+bool BenchConnection::take_frame(Frame& frame) {
+  const std::size_t have = end_ - begin_;
+  if (have < protocol::kHeaderSize) return false;
+  const std::byte* at = in_.data() + begin_;
+  if (!protocol::has_magic_prefix(std::span(at, 4)))
+    throw client::ProtocolError("reply without the MCAP magic");
+  const protocol::FrameHeader header =
+      protocol::read_header(std::span<const std::byte, protocol::kHeaderSize>(at, 16));
+  if (header.payload_size > protocol::kMaxPayloadSize)
+    throw client::ProtocolError("reply payload of " + std::to_string(header.payload_size) +
+                                " bytes exceeds the limit");
+  const std::size_t whole = protocol::kHeaderSize + header.payload_size;
+  if (have < whole) return false;
+  begin_ += whole;
+  frame = {header, std::span(at + protocol::kHeaderSize, header.payload_size)};
+  return true;
+}
+
+void BenchConnection::make_room(std::size_t need) {
+  if (begin_ == end_) begin_ = end_ = 0;
+  if (in_.size() - end_ >= need) return;
+  // Only the partial frame at the end moves (a few bytes to one frame).
+  if (begin_ != 0) {
+    std::memmove(in_.data(), in_.data() + begin_, end_ - begin_);
+    end_ -= begin_;
+    begin_ = 0;
+  }
+  if (in_.size() - end_ < need) in_.resize(end_ + std::max(need, kReceiveBuffer));
+}
+
+BenchConnection::Frame BenchConnection::wait_frame() {
+  Frame frame;
+  while (!take_frame(frame)) {
+    std::size_t need = kMinFree;
+    if (end_ - begin_ >= protocol::kHeaderSize)
+      need = std::max(need, protocol::kHeaderSize + load<std::uint32_t>(in_.data() + begin_ + 4) -
+                                (end_ - begin_));
+    make_room(need);
     pollfd ready{fd_, POLLIN, 0};
     const int rc = ::poll(&ready, 1, timeout_ms_);
     if (rc == 0)
       throw client::ConnectionError("no reply within " + std::to_string(timeout_ms_) + " ms");
-    if (rc < 0 && errno != EINTR) throw client::ConnectionError("poll: " + errno_text());
+    if (rc < 0) {
+      if (errno == EINTR) continue;
+      throw client::ConnectionError("poll: " + errno_text());
+    }
     const ssize_t n = ::recv(fd_, in_.data() + end_, in_.size() - end_, 0);
     if (n == 0) throw client::ConnectionError("the server closed the connection");
     if (n < 0) {
@@ -182,10 +216,29 @@ BenchConnection::Frame BenchConnection::next_frame() {
     }
     end_ += static_cast<std::size_t>(n);
   }
+  return frame;
 }
 
-BenchConnection::Reply BenchConnection::receive_poses() {
-  const Frame frame = next_frame();
+void BenchConnection::receive(std::vector<Reply>& replies) {
+  std::size_t need = kMinFree;
+  if (end_ - begin_ >= protocol::kHeaderSize)  // a partial frame: room for all of it
+    need = std::max(need, protocol::kHeaderSize + load<std::uint32_t>(in_.data() + begin_ + 4) -
+                              (end_ - begin_));
+  make_room(need);
+  ssize_t n;
+  do n = ::recv(fd_, in_.data() + end_, in_.size() - end_, MSG_DONTWAIT);
+  while (n < 0 && errno == EINTR);
+  if (n == 0) throw client::ConnectionError("the server closed the connection");
+  if (n < 0) {
+    if (errno == EAGAIN || errno == EWOULDBLOCK) return;
+    throw client::ConnectionError("recv: " + errno_text());
+  }
+  end_ += static_cast<std::size_t>(n);
+  Frame frame;
+  while (take_frame(frame)) replies.push_back(check_reply(frame));
+}
+
+BenchConnection::Reply BenchConnection::check_reply(const Frame& frame) {
   Reply reply{frame.header.request_id, 0};
   const auto type = protocol::message_type_from_code(frame.header.type_code);
   if (type == protocol::MessageType::poses && !full_decode_) {

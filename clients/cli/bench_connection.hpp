@@ -1,6 +1,9 @@
 #pragma once
-// One `mocapctl bench` connection: a blocking socket that speaks SPEC.md frames directly, so the
-// load generator spends its time on the wire rather than on decoding what it only counts.
+// One `mocapctl bench` connection: a socket that speaks SPEC.md frames directly, so the load
+// generator spends its time on the wire rather than on decoding what it only counts. After the
+// HELLO/WELCOME handshake (blocking) the socket is non-blocking and driven by the caller's epoll
+// loop (bench_command.cpp): send_some() writes what the socket takes, receive() reads what has
+// arrived and checks every complete reply in place in the receive buffer.
 //
 // By default a reply is checked, not decoded: it must be POSES (an ERROR is decoded and thrown)
 // with a valid layout header whose payload size matches its time count exactly; the pose values
@@ -30,22 +33,31 @@ class BenchConnection {
   BenchConnection(const BenchConnection&) = delete;
   BenchConnection& operator=(const BenchConnection&) = delete;
 
-  // Writes `bytes` (several encoded requests) completely.
-  void send(std::span<const std::byte> bytes);
-  // Reads one POSES reply: its request id and pose count. ERROR -> ServerError.
+  int fd() const noexcept { return fd_; }
+
+  // Writes as much of `bytes` as the socket takes without blocking; returns the count written.
+  std::size_t send_some(std::span<const std::byte> bytes);
+
   struct Reply {
     std::uint32_t request_id = 0;
     std::uint32_t poses = 0;
   };
-  Reply receive_poses();
+  // One non-blocking read; appends every complete, checked POSES reply to `replies`. A closed
+  // connection or a bad reply throws; ERROR -> ServerError.
+  void receive(std::vector<Reply>& replies);
 
  private:
-  // The next whole frame (header read, payload in the buffer until the next call).
   struct Frame {
     protocol::FrameHeader header;
     std::span<const std::byte> payload;
   };
-  Frame next_frame();
+  // The next complete frame in the buffer, if any (checks magic and size limit).
+  bool take_frame(Frame& frame);
+  // Makes room for at least `need` more bytes after end_ (moves a partial frame to the front).
+  void make_room(std::size_t need);
+  Reply check_reply(const Frame& frame);
+  // Blocking read of one frame, for the handshake.
+  Frame wait_frame();
 
   int fd_ = -1;
   int timeout_ms_ = 5000;

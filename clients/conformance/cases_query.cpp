@@ -18,6 +18,8 @@ using protocol::QueryMode;
 
 constexpr double kPositionTolerance = 1e-6;  // ASF units, relative to max(1, |p|)
 constexpr double kRotationTolerance = 1e-9;
+// Fit mode is itself an approximation; SPEC 4.2 lets its kinds agree only to 1e-4.
+constexpr double kFitTolerance = 1e-4;
 
 void require_capability(Context& context, std::string_view name) {
   if (!context.has_capability(name))
@@ -55,19 +57,21 @@ std::span<const double> block(const protocol::Poses& poses, std::size_t time, st
 glm::dquat quat_at(std::span<const double> v) { return glm::dquat(v[3], v[0], v[1], v[2]); }
 glm::dvec3 vec_at(std::span<const double> v) { return glm::dvec3(v[0], v[1], v[2]); }
 
-void require_close(const glm::dvec3& got, const glm::dvec3& want, const std::string& what) {
+void require_close(const glm::dvec3& got, const glm::dvec3& want, const std::string& what,
+                   double tolerance = kPositionTolerance) {
   const double scale = std::max(1.0, glm::length(want));
   const double error = glm::length(got - want);
-  require(error <= kPositionTolerance * scale,
-          what + " off by " + std::to_string(error) + " (got " + std::to_string(got.x) + " " +
-              std::to_string(got.y) + " " + std::to_string(got.z) + ", expected " +
-              std::to_string(want.x) + " " + std::to_string(want.y) + " " + std::to_string(want.z) +
-              ")");
+  require(error <= tolerance * scale, what + " off by " + std::to_string(error) + " (got " +
+                                          std::to_string(got.x) + " " + std::to_string(got.y) +
+                                          " " + std::to_string(got.z) + ", expected " +
+                                          std::to_string(want.x) + " " + std::to_string(want.y) +
+                                          " " + std::to_string(want.z) + ")");
 }
 
-void require_close(const glm::dquat& got, const glm::dquat& want, const std::string& what) {
+void require_close(const glm::dquat& got, const glm::dquat& want, const std::string& what,
+                   double tolerance = kRotationTolerance) {
   const double error = rotation_distance(got, want);
-  require(error <= kRotationTolerance, what + " off by " + std::to_string(error));
+  require(error <= tolerance, what + " off by " + std::to_string(error));
 }
 
 std::vector<std::size_t> check_layout(const protocol::Poses& poses,
@@ -155,6 +159,9 @@ void query_kinds_case(Context& context) {
     runs.push_back({QueryMode::loop, {clip.loop.period_s * 0.3, clip.loop.period_s * 2.61}});
   for (const auto& [mode, times] : runs) {
     const std::string m(protocol::query_mode_name(mode));
+    const bool fit = mode == QueryMode::fit;
+    const double rotation_tolerance = fit ? kFitTolerance : kRotationTolerance;
+    const double position_tolerance = fit ? kFitTolerance : kPositionTolerance;
     const auto transforms = query(connection, clip.name, mode, PoseKind::world_transforms, times);
     const auto tips = query(connection, clip.name, mode, PoseKind::world_tips, times);
     const auto locals = query(connection, clip.name, mode, PoseKind::local_quaternions, times);
@@ -171,20 +178,24 @@ void query_kinds_case(Context& context) {
                 where + "world rotation is not a unit quaternion (SPEC 4.2)");
         if (b == 0 || bone.parent < 0) {
           require_close(quat_at(block(locals, t, b)), rotation,
-                        where + "a root's local rotation must equal its world rotation");
+                        where + "a root's local rotation must equal its world rotation",
+                        rotation_tolerance);
         } else {
           const auto parent = static_cast<std::size_t>(bone.parent);
           require_close(quat_at(block(transforms, t, parent)) * quat_at(block(locals, t, b)),
-                        rotation, where + "parent world rotation * local rotation vs world");
+                        rotation, where + "parent world rotation * local rotation vs world",
+                        rotation_tolerance);
           if (!moves_joint(bone))
             require_close(origin, vec_at(block(tips, t, parent)),
-                          where + "origin vs the parent's tip (no translation dofs)");
+                          where + "origin vs the parent's tip (no translation dofs)",
+                          position_tolerance);
         }
         if (!moves_joint(bone)) {
           const glm::dvec3 direction(bone.direction[0], bone.direction[1], bone.direction[2]);
           const glm::dvec3 along = b == 0 ? glm::dvec3(0) : direction * bone.length;
           require_close(vec_at(block(tips, t, b)), origin + rotation * along,
-                        where + "world_tips vs origin + rotation * direction * length");
+                        where + "world_tips vs origin + rotation * direction * length",
+                        position_tolerance);
         }
       }
   }

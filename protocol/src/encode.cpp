@@ -1,5 +1,6 @@
 #include "mocap/protocol/encode.hpp"
 
+#include <cstring>
 #include <string>
 
 #include "message_codec.hpp"
@@ -65,6 +66,40 @@ void encode_poses(std::uint32_t request_id, const PoseLayoutView& layout,
   encode_frame(MessageType::poses, request_id, out, [&](detail::Writer& writer) {
     detail::write_poses(writer, layout, clip_times, values, detail::real_rule_for(check));
   });
+}
+
+PosesPrefix encode_poses_prefix(const PoseLayoutView& layout, std::uint32_t time_count) {
+  PosesPrefix prefix;
+  prefix.time_count = time_count;
+  prefix.values_per_pose = 0;
+  for (const std::uint8_t count : layout.values_per_bone) prefix.values_per_pose += count;
+  // Encoded (and checked) once with zero poses' worth of values, then cut after time_count.
+  const std::vector<double> clip_times(time_count, 0.0);
+  const std::vector<double> values(clip_times.size() * prefix.values_per_pose, 0.0);
+  encode_poses(0, layout, clip_times, values, prefix.bytes, ValueCheck::trusted);
+  prefix.bytes.resize(kHeaderSize + 4 + 3 * layout.bones.size() + 4);
+  return prefix;
+}
+
+void append_poses(const PosesPrefix& prefix, std::uint32_t request_id,
+                  std::span<const double> clip_times, std::span<const double> values,
+                  std::vector<std::byte>& out) {
+  const std::size_t per_pose = prefix.values_per_pose;
+  if (clip_times.size() != prefix.time_count || values.size() != clip_times.size() * per_pose)
+    throw EncodeError("POSES: " + std::to_string(clip_times.size()) + " times and " +
+                      std::to_string(values.size()) + " values for a shape of " +
+                      std::to_string(prefix.time_count) + " poses of " + std::to_string(per_pose));
+  const std::size_t start = out.size();
+  out.resize(start + prefix.bytes.size() + 8 * (clip_times.size() + values.size()));
+  std::byte* at = out.data() + start;
+  std::memcpy(at, prefix.bytes.data(), prefix.bytes.size());
+  detail::store_le(at + 12, request_id);
+  at += prefix.bytes.size();
+  for (std::size_t t = 0; t < clip_times.size(); ++t) {
+    detail::store_le(at, clip_times[t]);
+    detail::store_le_doubles(at + 8, values.data() + t * per_pose, per_pose);
+    at += 8 * (1 + per_pose);
+  }
 }
 
 void overwrite_pose_stamp(std::span<std::byte> pose_frame, std::uint32_t request_id,

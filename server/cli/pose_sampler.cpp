@@ -65,18 +65,26 @@ class JobPoseEvaluator {
   std::vector<motion::WorldPose> world_;
 };
 
-// One cubic B-spline per channel, fitted within a world-space tolerance (FittedClip).
-// Members in this order: the evaluator points into fitted_'s own skeleton.
+// One cubic B-spline per channel, fitted within a world-space tolerance (FittedClip). World
+// poses come from FittedWorldJob (float lanes, within 1e-4 of the double FittedSampleJob +
+// LocalToWorldJob reference), as mocapd serves fit-mode world kinds; the reference path only
+// for a skeleton FittedWorldJob refuses. Members in this order: the evaluator points into
+// fitted_'s own skeleton.
 class FittedPoseSampler final : public PoseSampler {
  public:
   explicit FittedPoseSampler(motion::FittedClip fitted)
       : fitted_(std::move(fitted)),
         evaluator_(fitted_.skeleton()),
-        channels_(fitted_.skeleton().channel_count()) {}
+        channels_(fitted_.skeleton().channel_count()),
+        world_(fitted_.skeleton().bone_count()),
+        fast_(motion::FittedWorldJob{.clip = &fitted_, .time = 0.0, .output = world_}.Validate()) {}
   double begin_time() const override { return 0.0; }
   double end_time() const override { return fitted_.duration(); }
   std::span<const motion::WorldPose> sample(double time) override {
-    return evaluator_.run<motion::FittedSampleJob>(fitted_, time);
+    if (!fast_) return evaluator_.run<motion::FittedSampleJob>(fitted_, time);
+    if (!motion::FittedWorldJob{.clip = &fitted_, .time = time, .output = world_}.Run())
+      throw std::runtime_error("FittedWorldJob rejected its inputs");
+    return world_;
   }
   std::span<const double> channels(double time) override {
     return run_dof_job<motion::FittedDofSampleJob>(fitted_, time, channels_);
@@ -86,6 +94,8 @@ class FittedPoseSampler final : public PoseSampler {
   motion::FittedClip fitted_;
   JobPoseEvaluator evaluator_;
   std::vector<double> channels_;
+  std::vector<motion::WorldPose> world_;
+  bool fast_;
 };
 
 // A seamless travelling loop: t = 0 is the start of the cycle, any later time is valid.

@@ -12,6 +12,9 @@
 namespace mocap::daemon {
 namespace {
 
+constexpr std::size_t kPrefixedTimeCount = 8;           // QUERYs answered with a cached prefix
+constexpr std::size_t kKeptWorkerValues = 1024 * 1024;  // doubles a worker keeps (8 MiB)
+
 std::size_t plain_values_per_bone(protocol::PoseKind kind, std::size_t dof_count) {
   return protocol::values_per_bone(kind, dof_count, false);
 }
@@ -90,6 +93,7 @@ PoseSampler::PoseSampler(std::shared_ptr<const LoadedClip> clip, protocol::PoseL
   channels_.resize(clip_->raw.channel_count());
   local_.resize(clip_->skeleton.bone_count());
   world_.resize(clip_->skeleton.bone_count());
+  fast_world_ = uses_fast_world(*clip_, mode_, layout_.kind, layout_.velocities);
   plain_.resize(plain_total);
   before_.resize(plain_total);
   after_.resize(plain_total);
@@ -130,6 +134,17 @@ void PoseSampler::sample_local(double time) {
   }
 }
 
+void PoseSampler::sample_world(double time) {
+  if (fast_world_) {
+    const motion::FittedWorldJob job{.clip = &clip_->fitted, .time = time, .output = world_};
+    if (!job.Run()) throw std::logic_error("FittedWorldJob rejected its inputs");
+    return;
+  }
+  sample_local(time);
+  const motion::LocalToWorldJob fk{.skeleton = &clip_->skeleton, .input = local_, .output = world_};
+  if (!fk.Run()) throw std::logic_error("LocalToWorldJob rejected its inputs");
+}
+
 void PoseSampler::sample_plain(double time, std::span<double> out) {
   double* cursor = out.data();
   if (layout_.kind == protocol::PoseKind::dof_values) {
@@ -141,13 +156,12 @@ void PoseSampler::sample_plain(double time, std::span<double> out) {
     }
     return;
   }
-  sample_local(time);
   if (layout_.kind == protocol::PoseKind::local_quaternions) {
+    sample_local(time);
     for (const std::uint16_t bone : layout_.bones) put_quat(local_[bone].rotation, cursor);
     return;
   }
-  const motion::LocalToWorldJob fk{.skeleton = &clip_->skeleton, .input = local_, .output = world_};
-  if (!fk.Run()) throw std::logic_error("LocalToWorldJob rejected its inputs");
+  sample_world(time);
   for (const std::uint16_t bone : layout_.bones) {
     if (layout_.kind == protocol::PoseKind::world_transforms) {
       put_quat(world_[bone].rotation, cursor);
@@ -156,6 +170,15 @@ void PoseSampler::sample_plain(double time, std::span<double> out) {
       put_vec(world_[bone].tip, cursor);
     }
   }
+}
+
+bool uses_fast_world(const LoadedClip& clip, protocol::QueryMode mode, protocol::PoseKind kind,
+                     bool velocities) {
+  if (mode != protocol::QueryMode::fit || velocities) return false;
+  if (kind != protocol::PoseKind::world_transforms && kind != protocol::PoseKind::world_tips)
+    return false;
+  std::vector<motion::WorldPose> probe(clip.skeleton.bone_count());
+  return motion::FittedWorldJob{.clip = &clip.fitted, .time = 0.0, .output = probe}.Validate();
 }
 
 protocol::ValueCheck value_check(protocol::QueryMode mode) noexcept {
@@ -200,7 +223,19 @@ double PoseSampler::sample(double time, std::span<double> out) {
 std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
                                          const protocol::Query& query, std::uint32_t request_id,
                                          std::vector<std::byte>& frame) {
-  QueryScratch scratch;
+  // Worker threads answer the big batches: their value buffers stay between batches (a fresh
+  // multi-megabyte vector costs page faults and zero-fill each time), but no clip stays held.
+  thread_local QueryScratch scratch;
+  struct Release {
+    QueryScratch& scratch;
+    ~Release() {
+      scratch.sampler.reset();
+      if (scratch.values.capacity() > kKeptWorkerValues) {
+        scratch.values = {};
+        scratch.clip_times = {};
+      }
+    }
+  } release{scratch};
   return answer_query(std::move(clip), query, request_id, scratch, frame);
 }
 
@@ -236,8 +271,19 @@ std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
   for (std::size_t i = 0; i < query.times.size(); ++i)
     scratch.clip_times[i] =
         sampler.sample(query.times[i], std::span(scratch.values).subspan(i * per_pose, per_pose));
-  protocol::encode_poses(request_id, protocol::view_of(sampler.layout()), scratch.clip_times,
-                         scratch.values, frame, value_check(query.mode));
+  // Big batches (the worker pool's) encode in one pass; a prefix would cost a second encode.
+  if (value_check(query.mode) != protocol::ValueCheck::trusted ||
+      query.times.size() > kPrefixedTimeCount) {
+    protocol::encode_poses(request_id, protocol::view_of(sampler.layout()), scratch.clip_times,
+                           scratch.values, frame, value_check(query.mode));
+    return std::nullopt;
+  }
+  // Trusted values: the layout is encoded and checked once per shape, then only copied.
+  if (!same_request || scratch.prefix.time_count != query.times.size() ||
+      scratch.prefix.bytes.empty())
+    scratch.prefix = protocol::encode_poses_prefix(protocol::view_of(sampler.layout()),
+                                                   static_cast<std::uint32_t>(query.times.size()));
+  protocol::append_poses(scratch.prefix, request_id, scratch.clip_times, scratch.values, frame);
   return std::nullopt;
 }
 

@@ -43,6 +43,14 @@ std::optional<RequestError> check_mode(const LoadedClip& clip, protocol::QueryMo
 // upper bound (the root's travel could overflow), so loop values stay checked.
 protocol::ValueCheck value_check(protocol::QueryMode mode) noexcept;
 
+// Which evaluator serves fit mode (docs/server.md): world_transforms and world_tips without
+// velocities come from FittedWorldJob (float lanes, within 1e-4 of the double reference, the
+// same numbers `mocap sample --mode fit` prints); with velocities, and for dof_values and
+// local_quaternions, the double FittedSampleJob path (float noise divided by the 2e-4 s
+// difference step would swamp the velocities). Also false for a skeleton FittedWorldJob refuses.
+bool uses_fast_world(const LoadedClip& clip, protocol::QueryMode mode, protocol::PoseKind kind,
+                     bool velocities);
+
 // Samples one clip in one mode with one layout; reuses its buffers (one per thread, not
 // shared). The mode must have passed check_mode.
 class PoseSampler {
@@ -63,6 +71,7 @@ class PoseSampler {
   // Values without velocities, bone blocks back to back.
   void sample_plain(double time, std::span<double> out);
   void sample_local(double time);
+  void sample_world(double time);  // world_ from FittedWorldJob or local_ + LocalToWorldJob
   void sample_channels(double time);
   double end_time() const noexcept;  // latest time served; +inf in loop mode
 
@@ -70,6 +79,7 @@ class PoseSampler {
   protocol::PoseLayout layout_;
   protocol::QueryMode mode_;
   std::size_t values_per_pose_ = 0;
+  bool fast_world_ = false;               // uses_fast_world()
   std::vector<std::size_t> plain_sizes_;  // values per bone without velocities
   std::vector<double> channels_;
   std::vector<motion::LocalPose> local_;
@@ -78,7 +88,8 @@ class PoseSampler {
 };
 
 // Answers a QUERY (already checked by make_layout/check_mode) with an encoded POSES frame, or
-// an error when the answer would exceed `max_payload`.
+// an error when the answer would exceed `max_payload`. Reuses per-thread value buffers (up to
+// 8 MiB kept per thread), never a clip.
 std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
                                          const protocol::Query& query, std::uint32_t request_id,
                                          std::vector<std::byte>& frame);
@@ -91,6 +102,7 @@ struct QueryScratch {
   std::vector<std::uint16_t> requested_bones;  // QUERY.bones that produced `layout`
   std::unique_ptr<PoseSampler> sampler;
   std::vector<double> clip_times, values;
+  protocol::PosesPrefix prefix;  // the sampler's layout for prefix.time_count poses
 };
 
 std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,

@@ -86,7 +86,9 @@ class FitLoopTestCase(CliTestCase):
             self.assertEqual(list(sample), ["time", "root", "tips"])
             self.assertEqual(list(sample["tips"]), list(frame["tips"]))
             worst = max(worst, max_joint_distance(sample, frame))
-        self.assertLessEqual(worst, tolerance * (1 + 1e-9))
+        # sample --mode fit evaluates with FittedWorldJob (float lanes, within 1e-4 of the double
+        # reference the bound is measured with: docs/splines.md).
+        self.assertLessEqual(worst, tolerance + 1e-4)
         self.assertGreater(worst, 0.0)  # a fit, not the raw frames
         return worst
 

@@ -106,6 +106,21 @@ TEST_F(MocapctlLive, QueryJsonMatchesMocapSample) {
 #endif
 }
 
+// Fit mode: mocapd and `mocap sample` both evaluate world poses with FittedWorldJob (float
+// lanes) on the same fit (mocapd's default tolerance 0.01), so they agree to 1e-6 too.
+TEST_F(MocapctlLive, FitQueryJsonMatchesMocapSample) {
+#ifdef MOCAP_MOCAP_PATH
+  const std::string times = "0,0.0123,0.25,0.5,1.234,2";
+  const CommandResult ours = ctl({"query", "demo", "--mode", "fit", "--times", times, "--json"});
+  ASSERT_EQ(ours.exit_code, 0) << ours.err;
+  const CommandResult reference =
+      run_command({MOCAP_MOCAP_PATH, "sample", asf(), amc(), "--mode", "fit", "--tolerance", "0.01",
+                   "--times", times, "--json"});
+  ASSERT_EQ(reference.exit_code, 0) << reference.err;
+  expect_same_samples(Json::parse(ours.out), Json::parse(reference.out), 1e-6);
+#endif
+}
+
 TEST_F(MocapctlLive, QueryTextAndBoneSubset) {
   const CommandResult result = ctl({"query", "demo", "--mode", "raw", "--times", "0.5", "--kind",
                                     "dof_values", "--bones", "root,lfemur"});
@@ -186,28 +201,8 @@ TEST_F(MocapctlLive, BenchReportsThroughputAndPercentiles) {
 // `rig select` (RIG_PLAYBACK) and `rig status` on mocapd's demo clip with a simulated servo.
 TEST(MocapctlRig, SelectShowsInStatusAndErrorsExitTwo) {
 #ifdef MOCAP_MOCAPD_PATH
-  const std::filesystem::path dir = make_temp_dir("mocapctl-rig-");
-  std::ofstream(dir / "rig.toml") << R"([rig]
-name = "ctl-hip"
-update_rate_hz = 100.0
-watchdog_periods = 20
-watchdog_action = "home"
-[transports.sim]
-kind = "sim"
-[[actuators]]
-name = "hip"
-source = "lfemur.rx"
-transport = "sim"
-address = 0
-protocol = "sim"
-units = "deg"
-min_position = -40.0
-max_position = 40.0
-max_velocity = 200.0
-max_acceleration = 2000.0
-home_position = 0.0
-)";
-  Daemon daemon(MOCAP_MOCAPD_PATH, {"--rig", (dir / "rig.toml").string()});
+  // The simulated rig the tests share (tests/fixtures/sim_rig.toml).
+  Daemon daemon(MOCAP_MOCAPD_PATH, {"--rig", MOCAP_SIM_RIG_PATH});
   const auto ctl = [&](std::vector<std::string> args) {
     args.insert(args.begin(), {kMocapctl, "--server", daemon.address(), "rig"});
     return run_command(args);
@@ -226,7 +221,6 @@ home_position = 0.0
   EXPECT_NE(unknown.err.find("RIG_PLAYBACK.clip"), std::string::npos) << unknown.err;
   EXPECT_EQ(ctl({"select"}).exit_code, 2);                                      // no --clip
   EXPECT_EQ(ctl({"select", "--clip", "demo", "--mode", "slow"}).exit_code, 2);  // bad mode
-  std::filesystem::remove_all(dir);
 #else
   GTEST_SKIP() << "mocapd was not built";
 #endif

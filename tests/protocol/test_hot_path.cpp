@@ -96,6 +96,34 @@ TEST(ProtocolHotPath, TrustedEncodersStillCheckCountsButNotValues) {
   EXPECT_NE(error->find("values[5]"), std::string::npos) << *error;
 }
 
+TEST(ProtocolHotPath, PrefixedPosesEqualAFreshEncode) {
+  Poses poses;
+  poses.layout = PoseLayout{PoseKind::world_transforms, false, {0, 3, 1}, {7, 7, 7}};
+  poses.clip_times = {0.5, 1.5};
+  for (int i = 0; i < 42; ++i) poses.values.push_back(i * 0.5 - 3.0);
+  const PosesPrefix prefix = encode_poses_prefix(view_of(poses.layout), 2);
+  std::vector<std::byte> out{std::byte{7}};  // appends after what is there
+  append_poses(prefix, 11, poses.clip_times, poses.values, out);
+  append_poses(prefix, 12, poses.clip_times, poses.values, out);  // the prefix is reusable
+  const std::vector<std::byte> first = test::encoded(Message{11, poses});
+  const std::vector<std::byte> second = test::encoded(Message{12, poses});
+  ASSERT_EQ(out.size(), 1 + first.size() + second.size());
+  EXPECT_EQ(std::vector<std::byte>(out.begin() + 1, out.begin() + 1 + first.size()), first);
+  EXPECT_EQ(std::vector<std::byte>(out.begin() + 1 + first.size(), out.end()), second);
+
+  // Counts other than the prefix's are refused and leave the buffer as it was.
+  const std::size_t before = out.size();
+  EXPECT_THROW(append_poses(prefix, 13, std::span(poses.clip_times).first(1),
+                            std::span(poses.values).first(21), out),
+               EncodeError);
+  EXPECT_THROW(append_poses(prefix, 13, poses.clip_times, std::span(poses.values).first(41), out),
+               EncodeError);
+  EXPECT_EQ(out.size(), before);
+  // The layout is still checked once, when the prefix is made.
+  const PoseLayout bad{PoseKind::world_tips, false, {0}, {7}};
+  EXPECT_THROW(encode_poses_prefix(view_of(bad), 1), EncodeError);
+}
+
 TEST(ProtocolHotPath, RestampedPoseEqualsAFreshEncode) {
   const Pose pose = make_pose(3, 1.0);
   std::vector<std::byte> frame;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -11,6 +12,7 @@
 
 #include "config.hpp"
 #include "daemon_harness.hpp"
+#include "demo_reference.hpp"
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
 #include "mocap/motion/clip_fitter.hpp"
@@ -28,26 +30,23 @@ using protocol::ErrorCode;
 
 constexpr double kFitTolerance = 0.01;  // mocapd's default
 
-// The demo clip (synthetic run, 4 strides, 120 fps) and its fit, built here independently.
-struct FittedDemo {
-  motion::AsfSkeleton asf = motion::make_synthetic_skeleton();
-  motion::AmcMotion amc = motion::make_synthetic_motion(
-      asf, motion::SynthKind::run, 4.0 * motion::synth_stride_seconds(motion::SynthKind::run),
-      120.0);
-  motion::Skeleton skeleton{asf};
-  motion::RawClip raw{skeleton, amc, 120.0};
+// The demo clip and its fit, built here independently.
+struct FittedDemo : DemoReference {
+  const motion::RawClip& raw = clip;
   motion::FittedClip fitted =
       motion::fit_clip(skeleton, raw, motion::FitSettings{.tolerance = kFitTolerance});
 
-  std::vector<motion::WorldPose> raw_world(double time) const {
-    std::vector<motion::LocalPose> local(skeleton.bone_count());
-    EXPECT_TRUE((motion::RawSampleJob{&raw, time, local}.Run()));
-    return to_world(local);
-  }
+  // The double reference (FittedSampleJob + LocalToWorldJob).
   std::vector<motion::WorldPose> fitted_world(double time) const {
     std::vector<motion::LocalPose> local(skeleton.bone_count());
     EXPECT_TRUE((motion::FittedSampleJob{&fitted, time, local}.Run()));
     return to_world(local);
+  }
+  // The float-lane evaluator mocapd serves fit-mode world kinds with.
+  std::vector<motion::WorldPose> fitted_world_fast(double time) const {
+    std::vector<motion::WorldPose> world(skeleton.bone_count());
+    EXPECT_TRUE((motion::FittedWorldJob{&fitted, time, world}.Run()));
+    return world;
   }
   std::vector<motion::WorldPose> to_world(const std::vector<motion::LocalPose>& local) const {
     std::vector<motion::WorldPose> world(skeleton.bone_count());
@@ -98,10 +97,8 @@ TEST_F(DaemonFitLoop, FitWorldTransformsEqualInProcessAndStayWithinToleranceOfRa
   const FittedDemo demo;
   Client client(tcp());
   client.handshake();
-  protocol::Query query;
-  query.clip = "demo";
-  query.mode = protocol::QueryMode::fit;
-  query.kind = protocol::PoseKind::world_transforms;
+  protocol::Query query =
+      demo_query(protocol::QueryMode::fit, protocol::PoseKind::world_transforms);
   for (std::size_t frame = 0; frame < demo.raw.frame_count(); frame += 7)
     query.times.push_back(demo.raw.frame_time(frame));
   query.times.push_back(0.0123);  // between frames
@@ -109,18 +106,25 @@ TEST_F(DaemonFitLoop, FitWorldTransformsEqualInProcessAndStayWithinToleranceOfRa
   const protocol::Poses poses = expect_poses(client.expect_reply(2));
   const std::size_t bones = demo.skeleton.bone_count();
   ASSERT_EQ(poses.values.size(), query.times.size() * bones * 7);
-  double worst_vs_library = 0.0;
+  double worst_vs_library = 0.0;    // FittedWorldJob, what mocapd runs
+  double worst_vs_reference = 0.0;  // the double reference, within the float lanes' 1e-4
   double worst_vs_raw = 0.0;
+  const auto seven = [](const motion::WorldPose& pose) {
+    return std::array<double, 7>{pose.rotation.x, pose.rotation.y, pose.rotation.z, pose.rotation.w,
+                                 pose.origin.x,   pose.origin.y,   pose.origin.z};
+  };
   for (std::size_t i = 0; i < query.times.size(); ++i) {
-    const auto fitted = demo.fitted_world(query.times[i]);
-    const auto raw = demo.raw_world(query.times[i]);
+    const auto fast = demo.fitted_world_fast(query.times[i]);
+    const auto reference = demo.fitted_world(query.times[i]);
+    const auto raw = demo.world_at(query.times[i]);
     for (std::size_t b = 0; b < bones; ++b) {
       const double* v = &poses.values[(i * bones + b) * 7];
-      const double expected[7] = {fitted[b].rotation.x, fitted[b].rotation.y, fitted[b].rotation.z,
-                                  fitted[b].rotation.w, fitted[b].origin.x,   fitted[b].origin.y,
-                                  fitted[b].origin.z};
-      for (int k = 0; k < 7; ++k)
+      const auto expected = seven(fast[b]);
+      const auto exact = seven(reference[b]);
+      for (std::size_t k = 0; k < 7; ++k) {
         worst_vs_library = std::max(worst_vs_library, std::abs(v[k] - expected[k]));
+        worst_vs_reference = std::max(worst_vs_reference, std::abs(v[k] - exact[k]));
+      }
       // Bone origins are parent tips (or the root), which the fit bounds at frame times.
       if (i + 1 < query.times.size())
         worst_vs_raw =
@@ -128,8 +132,32 @@ TEST_F(DaemonFitLoop, FitWorldTransformsEqualInProcessAndStayWithinToleranceOfRa
     }
   }
   EXPECT_LE(worst_vs_library, 1e-9);
-  EXPECT_LE(worst_vs_raw, kFitTolerance + 1e-9);
+  EXPECT_LE(worst_vs_reference, 1e-4);
+  EXPECT_GT(worst_vs_reference, 0.0);  // the float lanes really serve it
+  EXPECT_LE(worst_vs_raw, kFitTolerance + 1e-4);
   EXPECT_GT(worst_vs_raw, 0.0);  // a fit, not the raw clip served again
+
+  // With velocities the double reference serves (finite differences of float values would be
+  // noise): values equal it exactly, velocities are its central differences.
+  query.velocities = true;
+  query.times = {0.5};
+  client.send(4, query);
+  const protocol::Poses with_velocities = expect_poses(client.expect_reply(4));
+  ASSERT_EQ(with_velocities.values.size(), bones * 14);
+  const auto at = demo.fitted_world(0.5);
+  const double lo_time = 0.5 - 1e-4, hi_time = 0.5 + 1e-4;  // pose_service.hpp kVelocityStep
+  const auto before = demo.fitted_world(lo_time);
+  const auto after = demo.fitted_world(hi_time);
+  for (std::size_t b = 0; b < bones; ++b) {
+    const double* v = &with_velocities.values[b * 14];
+    const auto value = seven(at[b]), lo = seven(before[b]), hi = seven(after[b]);
+    for (std::size_t k = 0; k < 7; ++k) {
+      EXPECT_NEAR(v[k], value[k], 1e-12) << "bone " << b << " value " << k;
+      EXPECT_NEAR(v[7 + k], (hi[k] - lo[k]) / (hi_time - lo_time), 1e-9)
+          << "bone " << b << " velocity " << k;
+    }
+  }
+  query.velocities = false;
 
   // Dof values come from the fitted channels too.
   query.kind = protocol::PoseKind::dof_values;
@@ -165,10 +193,8 @@ TEST_F(DaemonFitLoop, LoopRootAdvancesOneStridePerCycle) {
   client.handshake();
   const protocol::ClipInfo info = demo_info(client, 2);
   ASSERT_TRUE(info.loop.has_loop);
-  protocol::Query query;
-  query.clip = "demo";
-  query.mode = protocol::QueryMode::loop;
-  query.kind = protocol::PoseKind::world_transforms;
+  protocol::Query query =
+      demo_query(protocol::QueryMode::loop, protocol::PoseKind::world_transforms);
   query.bones = {0};
   for (int k = 0; k <= 5; ++k) query.times.push_back(k * info.loop.period_s);
   client.send(3, query);
@@ -192,10 +218,7 @@ TEST_F(DaemonFitLoop, LoopDofValuesMatchTheLoopSampler) {
       motion::build_loop_clip(demo.skeleton, demo.raw, motion::LoopSettings{});
   Client client(tcp());
   client.handshake();
-  protocol::Query query;
-  query.clip = "demo";
-  query.mode = protocol::QueryMode::loop;
-  query.kind = protocol::PoseKind::dof_values;
+  protocol::Query query = demo_query(protocol::QueryMode::loop, protocol::PoseKind::dof_values);
   query.times = {0.0, 0.37, 9.5};  // 9.5 s: many cycles past the clip's end
   client.send(3, query);
   const protocol::Poses dofs = expect_poses(client.expect_reply(3));

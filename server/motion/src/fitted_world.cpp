@@ -302,6 +302,8 @@ bool FittedWorldJob::Run() const {
     WorldPose& world = output[bone.bone];
     _mm_storeu_pd(&world.rotation.x, _mm_cvtps_pd(rotation));
     _mm_storeu_pd(&world.rotation.z, _mm_cvtps_pd(_mm_movehl_ps(rotation, rotation)));
+    // Float lanes leave |q| off by ~1e-7; SPEC 4.2 promises unit quaternions on the wire.
+    world.rotation = glm::normalize(world.rotation);
     store_position(origin, base_xy, base_z, world.origin);
     store_position(tip, base_xy, base_z, world.tip);
   }

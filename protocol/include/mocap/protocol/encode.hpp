@@ -56,6 +56,24 @@ void encode_poses(std::uint32_t request_id, const PoseLayoutView& layout,
                   std::span<const double> clip_times, std::span<const double> values,
                   std::vector<std::byte>& out, ValueCheck check = ValueCheck::finite);
 
+// The bytes of a POSES frame before its first pose (header with the payload size, layout,
+// time_count) for `time_count` poses of `layout`, checked as encode_poses checks them, so a
+// server answering many QUERYs of one shape encodes and checks the layout once. EncodeError as
+// encode_poses.
+struct PosesPrefix {
+  std::vector<std::byte> bytes;
+  std::uint32_t time_count = 0;
+  std::size_t values_per_pose = 0;
+};
+PosesPrefix encode_poses_prefix(const PoseLayoutView& layout, std::uint32_t time_count);
+
+// Appends the POSES frame `prefix` describes with `request_id`: the same bytes encode_poses
+// gives for trusted values (ValueCheck::trusted), doubles copied as whole arrays. EncodeError
+// (and `out` unchanged) when clip_times or values do not have the prefix's counts.
+void append_poses(const PosesPrefix& prefix, std::uint32_t request_id,
+                  std::span<const double> clip_times, std::span<const double> values,
+                  std::vector<std::byte>& out);
+
 // Rewrites the request id and the stamp fields (SPEC.md 5.12: subscription_id, sequence,
 // server_time_ns, clip_time, dropped_frames) of one encoded POSE frame in place, so a server
 // can encode a pose once and send it to every stream that wants the same one. EncodeError when
