@@ -581,6 +581,10 @@ void Session::flush() {
   if (closed_) return;
   std::unique_lock lock(output_->mutex);
   if (output_->busy) return;  // on_written flushes again
+  flush_locked(lock);
+}
+
+void Session::flush_locked(std::unique_lock<std::mutex>& lock) {
   if (pending_.empty()) {
     lock.unlock();
     if (failing_) linger_then_close();
@@ -640,12 +644,11 @@ void Session::write_handoff() {
 }
 
 void Session::on_written(const asio::error_code& ec) {
-  {
-    const std::lock_guard lock(output_->mutex);
-    output_->busy = false;
-  }
+  std::unique_lock lock(output_->mutex);
+  output_->busy = false;
   if (closed_) return;
   if (ec) {
+    lock.unlock();
     spdlog::debug("session {}: write failed: {}", id_, ec.message());
     do_close();
     return;
@@ -653,7 +656,9 @@ void Session::on_written(const asio::error_code& ec) {
   // A big POSES answer must not pin its buffer for the session's lifetime (200 idle sessions
   // would each keep their largest answer so far).
   if (write_buffer_.capacity() > kKeptWriteBufferBytes) write_buffer_ = {};
-  flush();
+  // Still under the lock: answers queued meanwhile (a SUBSCRIBED among them) leave before the
+  // stream thread can send a POSE on the now idle output.
+  flush_locked(lock);
   resume_reading_if_drained();
 }
 

@@ -15,6 +15,7 @@
 #include <deque>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <span>
 #include <string>
 #include <vector>
@@ -89,6 +90,8 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   void fail(std::uint32_t request_id, protocol::ErrorCode code, std::uint16_t failed_type,
             std::string text);
   void flush();
+  // flush() with the output lock held and the output idle; releases the lock.
+  void flush_locked(std::unique_lock<std::mutex>& lock);
   // Writes write_buffer_ from `offset` with Asio; output_->busy is set.
   void start_async_write(std::size_t offset);
   // Writes what the stream thread handed off (SessionOutput::handoff).

@@ -144,6 +144,51 @@ TEST_F(DaemonStreamConcurrency, UnsubscribeWhileStreamingStopsExactlyThatStream)
             protocol::ErrorCode::unknown_subscription);
 }
 
+// SUBSCRIBE arriving while a large answer is still being written: the rest of the answer
+// and SUBSCRIBED leave through the I/O thread's write while the stream thread is sending
+// another stream's frames on the same connection; no POSE of the new stream may come before
+// its SUBSCRIBED (and nothing may interleave with the answer: the parser would fail).
+TEST_F(DaemonStreamConcurrency, SubscribedPrecedesTheFirstPoseBehindAPendingWrite) {
+  Client client(tcp(), 4096);
+  client.handshake();
+  std::map<std::uint32_t, Tally> tallies;
+  std::map<std::uint32_t, std::uint32_t> unsubscribe_ids;
+  const std::uint32_t running =
+      subscribe(client, 10, fast_subscription("demo", 2000.0), tallies, unsubscribe_ids);
+  auto big = demo_query(protocol::QueryMode::raw, protocol::PoseKind::world_transforms);
+  for (int i = 0; i < 2000; ++i) big.times.push_back(0.0002 * i);  // ~3.7 MB of POSES
+  for (std::uint32_t round = 0; round < 20; ++round) {
+    const std::uint32_t query_id = 100 + 3 * round, subscribe_id = query_id + 1;
+    client.send(query_id, big);
+    // The answer (sampled on a worker) is then being written and the socket is full.
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    client.send(subscribe_id, fast_subscription("demo", 1000.0));
+    std::optional<std::uint32_t> new_stream;
+    bool answered = false;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (!(answered && new_stream) && std::chrono::steady_clock::now() < until) {
+      auto message = client.receive(std::chrono::milliseconds(200));
+      if (!message) continue;
+      if (auto* pose = std::get_if<protocol::Pose>(&message->body)) {
+        ASSERT_TRUE(pose->subscription_id == running || pose->subscription_id == new_stream)
+            << "round " << round << ": POSE of subscription " << pose->subscription_id
+            << " before its SUBSCRIBED";
+      } else if (message->request_id == query_id) {
+        ASSERT_TRUE(std::holds_alternative<protocol::Poses>(message->body));
+        answered = true;
+      } else if (message->request_id == subscribe_id) {
+        ASSERT_TRUE(std::holds_alternative<protocol::Subscribed>(message->body));
+        new_stream = std::get<protocol::Subscribed>(message->body).subscription_id;
+      }
+    }
+    ASSERT_TRUE(answered && new_stream) << "round " << round;
+    unsubscribe_ids[*new_stream] = query_id + 2;
+    const auto ended =
+        request(client, query_id + 2, protocol::Unsubscribe{*new_stream}, tallies, unsubscribe_ids);
+    ASSERT_TRUE(std::holds_alternative<protocol::Unsubscribed>(ended.body));
+  }
+}
+
 TEST_F(DaemonStreamConcurrency, ClosingConnectionsMidStreamLeavesTheServerServing) {
   for (int round = 0; round < 3; ++round) {
     std::vector<std::unique_ptr<Client>> clients;
