@@ -38,6 +38,11 @@ else
 fi
 CONNS=4
 PIPE=16
+# The stream thread runs SCHED_FIFO at this priority (server.stream_realtime_priority); the
+# bare sender is measured both at it and with normal scheduling, and the better one is the
+# baseline. 0 if this shell may not use SCHED_FIFO.
+RT_PRIO=50
+python3 -c 'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))' 2>/dev/null || RT_PRIO=0
 
 for tool in redis-server redis-benchmark; do
   command -v "$tool" >/dev/null || { echo "bench-server: $tool missing (scripts/install-deps.sh)" >&2; exit 2; }
@@ -66,6 +71,7 @@ cat >"$work/mocapd.toml" <<EOF
 listen = ["127.0.0.1:0"]
 max_connections = 1200
 worker_threads = 2
+stream_realtime_priority = $RT_PRIO
 [log]
 level = "warn"
 EOF
@@ -140,8 +146,18 @@ stream_load() {  # extra args; the same load and reader for mocapd and the basel
     --fast-rate 1000 --mode raw --seconds "$STREAM_T" --warmup "$WARM" "$@"
 }
 echo "-- baseline: one thread sending mocapd's POSE frame (restamped) to the same sockets"
-stream_load --baseline | tee "$work/stream_base" | grep -v '='
-echo "-- mocapd"
+stream_load --baseline | tee "$work/stream_base_normal" | grep -v '='
+if [ "$RT_PRIO" -gt 0 ]; then
+  echo "-- baseline at SCHED_FIFO $RT_PRIO"
+  stream_load --baseline --sender-priority "$RT_PRIO" | tee "$work/stream_base_rt" | grep -v '='
+  better=$(python3 -c "import sys; print('rt' if float(sys.argv[1] or 0) > float(sys.argv[2] or 0) else 'normal')" \
+    "$(figure slow_schedule_fraction "$work/stream_base_rt")" "$(figure slow_schedule_fraction "$work/stream_base_normal")")
+else
+  better=normal
+fi
+cp "$work/stream_base_$better" "$work/stream_base"
+echo "baseline used: $better scheduling (the one delivering more at 120 Hz)"
+echo "-- mocapd (stream thread SCHED_FIFO $RT_PRIO)"
 stream_load | tee "$work/stream" | grep -v '='
 stop "$MOCAPD_PID"
 

@@ -4,13 +4,15 @@
 #include <sys/prctl.h>
 
 #include <algorithm>
+#include <cstring>
 #include <exception>
 
 #include <spdlog/spdlog.h>
 
 namespace mocap::daemon {
 
-StreamEngine::StreamEngine(ServerStats& stats) : stats_(stats) {}
+StreamEngine::StreamEngine(ServerStats& stats, int realtime_priority)
+    : stats_(stats), realtime_priority_(realtime_priority) {}
 
 StreamEngine::~StreamEngine() { stop(); }
 
@@ -34,18 +36,21 @@ void StreamEngine::stop() {
 }
 
 bool StreamEngine::later_deadline(const Slot& a, const Slot& b) noexcept {
-  return a.deadline > b.deadline;
+  if (a.deadline != b.deadline) return a.deadline > b.deadline;
+  return a.order > b.order;
 }
 
 bool StreamEngine::lower_priority(const Slot& a, const Slot& b) noexcept {
   if (a.period != b.period) return a.period > b.period;
-  return a.deadline > b.deadline;
+  if (a.deadline != b.deadline) return a.deadline > b.deadline;
+  return a.order > b.order;
 }
 
 void StreamEngine::push_waiting(std::shared_ptr<StreamEntry> entry) {
   const Subscription& stream = *entry->stream;
+  const std::uint64_t order = entry->order_;
   waiting_.push_back(Slot{stream.next_deadline().time_since_epoch().count(),
-                          stream.period().count(), std::move(entry)});
+                          stream.period().count(), order, std::move(entry)});
   std::push_heap(waiting_.begin(), waiting_.end(), later_deadline);
 }
 
@@ -53,6 +58,7 @@ void StreamEngine::add(const std::shared_ptr<StreamEntry>& entry) {
   {
     const std::lock_guard lock(mutex_);
     entry->registered_ = true;
+    entry->order_ = next_order_++;
     push_waiting(entry);
   }
   wake_.notify_all();
@@ -69,6 +75,15 @@ void StreamEngine::run() {
   ::pthread_setname_np(::pthread_self(), "mocapd-stream");
   // The default 50 us timer slack would be half the 1 kHz jitter budget.
   ::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+  if (realtime_priority_ > 0) {
+    sched_param param{};
+    param.sched_priority = realtime_priority_;
+    if (const int error = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &param))
+      spdlog::warn("stream thread: SCHED_FIFO priority {} refused ({}); running it normally",
+                   realtime_priority_, std::strerror(error));
+    else
+      spdlog::info("stream thread: SCHED_FIFO priority {}", realtime_priority_);
+  }
   std::unique_lock lock(mutex_);
   while (!stopping_) {
     const SteadyClock::rep now = SteadyClock::now().time_since_epoch().count();

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <sched.h>
+
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -331,6 +333,56 @@ TEST_F(DaemonReload, BrokenStartupConfigExitsWithUsageError) {
   write_config("[server]\nlisten = [\"127.0.0.1:0\"]\nworker_thread = 4\n");
   DaemonProcess daemon({"--config", (dir_ / "mocapd.toml").string()}, false);
   EXPECT_EQ(daemon.wait_exit(), 2);
+}
+
+// The stream thread of a running mocapd, by its name; -1 when absent.
+pid_t stream_thread_of(pid_t daemon) {
+  const auto tasks = std::filesystem::path("/proc") / std::to_string(daemon) / "task";
+  for (const auto& task : std::filesystem::directory_iterator(tasks)) {
+    std::string name;
+    std::getline(std::ifstream(task.path() / "comm"), name);
+    if (name == "mocapd-stream") return static_cast<pid_t>(std::stol(task.path().filename()));
+  }
+  return -1;
+}
+
+TEST(DaemonStreamThread, RunsAtTheConfiguredRealtimePriority) {
+  sched_param probe{};
+  probe.sched_priority = 1;
+  if (::sched_setscheduler(0, SCHED_FIFO, &probe) != 0)
+    GTEST_SKIP() << "this process may not use SCHED_FIFO (no CAP_SYS_NICE / RLIMIT_RTPRIO)";
+  probe.sched_priority = 0;
+  ::sched_setscheduler(0, SCHED_OTHER, &probe);
+
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("mocapd-rt-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "mocapd.toml") << "[server]\nstream_realtime_priority = 7\n";
+  DaemonProcess realtime({"--listen", "127.0.0.1:0", "--config", (dir / "mocapd.toml").string()});
+  DaemonProcess normal({"--listen", "127.0.0.1:0"});
+  std::filesystem::remove_all(dir);
+
+  const pid_t realtime_thread = stream_thread_of(realtime.pid());
+  ASSERT_GT(realtime_thread, 0);
+  EXPECT_EQ(::sched_getscheduler(realtime_thread), SCHED_FIFO);
+  sched_param param{};
+  ASSERT_EQ(::sched_getparam(realtime_thread, &param), 0);
+  EXPECT_EQ(param.sched_priority, 7);
+
+  const pid_t normal_thread = stream_thread_of(normal.pid());
+  ASSERT_GT(normal_thread, 0);
+  EXPECT_EQ(::sched_getscheduler(normal_thread), SCHED_OTHER);
+
+  // A real-time stream thread still streams.
+  Client client(realtime.endpoints().at(0));
+  client.handshake();
+  client.send(3, demo_subscription(200.0));
+  ASSERT_TRUE(std::holds_alternative<protocol::Subscribed>(client.expect_reply(3).body));
+  for (int i = 0; i < 10; ++i) {
+    auto message = client.receive(std::chrono::seconds(2));
+    ASSERT_TRUE(message);
+    EXPECT_TRUE(std::holds_alternative<protocol::Pose>(message->body));
+  }
 }
 
 }  // namespace

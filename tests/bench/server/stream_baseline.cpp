@@ -1,5 +1,7 @@
 #include "stream_baseline.hpp"
 
+#include <pthread.h>
+
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -56,9 +58,16 @@ CannedStreamServer::~CannedStreamServer() {
 
 std::string CannedStreamServer::endpoint() const { return "127.0.0.1:" + std::to_string(port_); }
 
-void CannedStreamServer::start(std::size_t streams) {
-  thread_ = std::thread([this, streams] {
+void CannedStreamServer::start(std::size_t streams, int realtime_priority) {
+  thread_ = std::thread([this, streams, realtime_priority] {
     try {
+      if (realtime_priority > 0) {
+        sched_param param{};
+        param.sched_priority = realtime_priority;
+        if (const int error = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &param))
+          throw ToolError("SCHED_FIFO " + std::to_string(realtime_priority) + ": " +
+                          std::strerror(error));
+      }
       run(streams);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "mocap-bench-stream baseline: %s\n", e.what());

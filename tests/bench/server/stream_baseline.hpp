@@ -24,8 +24,10 @@ class CannedStreamServer {
   CannedStreamServer& operator=(const CannedStreamServer&) = delete;
 
   std::string endpoint() const;
-  // Starts the thread: it accepts `streams` subscribers, then sends until stop().
-  void start(std::size_t streams);
+  // Starts the thread: it accepts `streams` subscribers, then sends until stop(). With
+  // realtime_priority > 0 the thread runs SCHED_FIFO at that priority (as mocapd's stream
+  // thread does with server.stream_realtime_priority), or the tool fails.
+  void start(std::size_t streams, int realtime_priority = 0);
   void stop();
 
   // After stop(): frames sent and frames dropped at the sender (socket full).

@@ -281,11 +281,17 @@ int run(int argc, char** argv) {
                "Measure the same-run baseline instead of --server: a bare one-thread server in "
                "this tool sends a real POSE frame taken from --server (restamped) to every "
                "subscriber at the same rates, with absolute deadlines and non-blocking sends");
+  int sender_priority = 0;
+  app.add_option("--sender-priority", sender_priority,
+                 "With --baseline: SCHED_FIFO priority of the bare sender thread (match mocapd's "
+                 "server.stream_realtime_priority); 0 = normal scheduling")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
     if (baseline) {
       CannedStreamServer canned(sample_pose_frame(o));
-      canned.start(static_cast<std::size_t>(o.subscribers + o.fast_subscribers));
+      canned.start(static_cast<std::size_t>(o.subscribers + o.fast_subscribers), sender_priority);
       const int rc = run_load(o, canned.endpoint());
       canned.stop();
       std::printf("baseline sender: %llu frames sent, %llu dropped at the sender\n",

@@ -1,0 +1,108 @@
+// Subscription's schedule in-process, on a fake clock: the first frame at once, later frames on
+// the rate's grid (shared by every stream of that rate), missed slots counted as drops, and
+// the clip clock running from the first frame.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+
+#include "clip_store.hpp"
+#include "mocap/protocol/frame_parser.hpp"
+#include "pose_service.hpp"
+#include "subscription.hpp"
+
+namespace mocap::daemon {
+namespace {
+
+using std::chrono::nanoseconds;
+
+protocol::Subscribe request_at(double rate_hz) {
+  protocol::Subscribe request;
+  request.clip = std::string(kDemoClipName);
+  request.mode = protocol::QueryMode::raw;
+  request.kind = protocol::PoseKind::world_tips;
+  request.repeat = true;
+  request.rate_hz = rate_hz;
+  request.start_time = 0.5;
+  request.speed = 1.0;
+  return request;
+}
+
+class SubscriptionSchedule : public ::testing::Test {
+ protected:
+  Subscription make(double rate_hz, SteadyClock::time_point subscribed_at) {
+    const protocol::Subscribe request = request_at(rate_hz);
+    protocol::PoseLayout layout;
+    EXPECT_FALSE(make_layout(*clip_, request.kind, false, {}, "SUBSCRIBE", layout));
+    return Subscription(1, 1, request, clip_, std::move(layout), subscribed_at);
+  }
+  static SteadyClock::time_point at_ns(std::int64_t ns) {
+    return SteadyClock::time_point(nanoseconds(ns));
+  }
+  std::shared_ptr<const LoadedClip> clip_ = make_demo_clip();
+};
+
+TEST_F(SubscriptionSchedule, FirstFrameAtOnceThenOnTheRatesGrid) {
+  const std::int64_t period = 10'000'000;  // 100 Hz
+  const std::int64_t subscribed = 123 * period + 3'456'789;
+  Subscription stream = make(100.0, at_ns(subscribed));
+  EXPECT_EQ(stream.next_deadline(), at_ns(subscribed));
+  stream.produce(at_ns(subscribed));
+  // Slot 1 is the first multiple of the period after the first frame, not first frame + period.
+  EXPECT_EQ(stream.next_deadline(), at_ns(124 * period));
+  stream.produce(at_ns(124 * period + 2000));  // a little late: still slot 1
+  EXPECT_EQ(stream.next_deadline(), at_ns(125 * period));
+  EXPECT_EQ(stream.frames_dropped(), 0u);
+}
+
+TEST_F(SubscriptionSchedule, StreamsOfOneRateShareDeadlines) {
+  const std::int64_t period = 8'333'333;  // 120 Hz as the server rounds it
+  Subscription early = make(120.0, at_ns(40 * period + 17));
+  Subscription late = make(120.0, at_ns(52 * period + 6'000'001));
+  early.produce(at_ns(40 * period + 17));
+  late.produce(at_ns(52 * period + 6'000'001));
+  for (int i = 0; i < 20; ++i) early.produce(early.next_deadline());
+  EXPECT_EQ(early.next_deadline(), late.next_deadline() + nanoseconds(8 * period));
+  EXPECT_EQ((late.next_deadline().time_since_epoch().count()) % period, 0);
+}
+
+TEST_F(SubscriptionSchedule, MissedGridSlotsCountAsDropped) {
+  const std::int64_t period = 10'000'000;
+  Subscription stream = make(100.0, at_ns(5 * period + 1));
+  stream.produce(at_ns(5 * period + 1));
+  // Woken 3.5 periods after slot 1: slots 1..3 were missed, slot 4 is sent now.
+  stream.produce(at_ns(9 * period + period / 2));
+  EXPECT_EQ(stream.frames_dropped(), 3u);
+  EXPECT_EQ(stream.next_deadline(), at_ns(10 * period));
+}
+
+TEST_F(SubscriptionSchedule, ClipClockRunsFromTheFirstFrameNotTheGrid) {
+  const std::int64_t period = 10'000'000;
+  const std::int64_t first = 7 * period + 4'000'000;
+  Subscription stream = make(100.0, at_ns(first));
+  stream.produce(at_ns(first));
+  stream.produce(stream.next_deadline());  // the grid point 6 ms after the first frame
+  std::vector<std::byte> bytes;
+  stream.take_frame(bytes);
+  stream.take_frame(bytes);
+  protocol::FrameParser parser;
+  std::vector<protocol::Pose> poses;
+  std::span<const std::byte> input(bytes);
+  while (!input.empty()) {
+    protocol::Message message;
+    const protocol::ParseResult result = parser.parse(input, message);
+    ASSERT_EQ(result.status, protocol::ParseStatus::complete) << result.reason;
+    poses.push_back(std::get<protocol::Pose>(message.body));
+    input = input.subspan(result.consumed);
+  }
+  ASSERT_EQ(poses.size(), 2u);
+  EXPECT_EQ(poses[0].sequence, 0u);
+  EXPECT_EQ(poses[1].sequence, 1u);
+  EXPECT_EQ(poses[0].server_time_ns, static_cast<std::uint64_t>(first));
+  EXPECT_EQ(poses[1].server_time_ns, static_cast<std::uint64_t>(8 * period));
+  EXPECT_DOUBLE_EQ(poses[0].clip_time, 0.5);
+  EXPECT_NEAR(poses[1].clip_time, 0.506, 1e-12);  // start 0.5 + 6 ms of wall time
+}
+
+}  // namespace
+}  // namespace mocap::daemon
