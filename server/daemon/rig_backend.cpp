@@ -5,6 +5,8 @@
 
 #include <fmt/format.h>
 
+#include "mocap/rig/serviced_backend.hpp"
+
 #if MOCAP_RIG_HAS_SIM
 #include "mocap/rig/sim/sim_backend.hpp"
 #endif
@@ -55,51 +57,21 @@ RigBackend::RigBackend(const std::string& kind, const rig::RigConfig& config) : 
   if (!backend_)
     throw std::runtime_error(
         fmt::format("rig backend \"{}\" is not built into this mocapd (CMake option)", kind));
+  serviced_ = dynamic_cast<rig::ServicedBackend*>(backend_.get());
 }
 
 RigBackend::~RigBackend() = default;
 
 void RigBackend::service(double sim_dt, int wait_ms) {
-  const std::chrono::milliseconds wait(wait_ms);
 #if MOCAP_RIG_HAS_SIM
   if (auto* sim = dynamic_cast<rig::sim::SimBackend*>(backend_.get())) sim->advance(sim_dt);
 #endif
-#if MOCAP_RIG_HAS_SOCKETCAN
-  if (auto* can = dynamic_cast<rig::socketcan::SocketCanBackend*>(backend_.get()))
-    can->service(wait);
-#endif
-#if MOCAP_RIG_HAS_HID
-  if (auto* hid = dynamic_cast<rig::hid::HidBackend*>(backend_.get())) hid->service(wait);
-#endif
-#if MOCAP_RIG_HAS_USB
-  if (auto* usb = dynamic_cast<rig::usb::MaestroBackend*>(backend_.get())) usb->service(wait);
-#endif
+  if (serviced_) serviced_->service(std::chrono::milliseconds(wait_ms));
   (void)sim_dt;
-  (void)wait;
 }
 
-bool RigBackend::connected() const {
-#if MOCAP_RIG_HAS_HID
-  if (auto* hid = dynamic_cast<const rig::hid::HidBackend*>(backend_.get()))
-    return hid->connected();
-#endif
-#if MOCAP_RIG_HAS_USB
-  if (auto* usb = dynamic_cast<const rig::usb::MaestroBackend*>(backend_.get()))
-    return usb->connected();
-#endif
-  return true;
-}
+bool RigBackend::connected() const { return !serviced_ || serviced_->connected(); }
 
-std::uint64_t RigBackend::reconnects() const {
-#if MOCAP_RIG_HAS_HID
-  if (auto* hid = dynamic_cast<const rig::hid::HidBackend*>(backend_.get()))
-    return hid->statistics().reconnects;
-#endif
-#if MOCAP_RIG_HAS_USB
-  if (auto* usb = dynamic_cast<const rig::usb::MaestroBackend*>(backend_.get()))
-    return usb->statistics().reconnects;
-#endif
-  return 0;
-}
+std::uint64_t RigBackend::reconnects() const { return serviced_ ? serviced_->reconnects() : 0; }
 
 }  // namespace mocap::daemon

@@ -11,6 +11,10 @@
 #include "mocap/rig/rig_config.hpp"
 #include "rig_settings.hpp"
 
+namespace mocap::rig {
+class ServicedBackend;
+}
+
 namespace mocap::daemon {
 
 // "sim", "socketcan", "hid" or "usb": the kind every transport of the rig file names ("sim"
@@ -39,6 +43,7 @@ class RigBackend {
  private:
   std::string kind_;
   std::unique_ptr<rig::ActuatorBackend> backend_;
+  rig::ServicedBackend* serviced_ = nullptr;  // the backend, when it has I/O to service
 };
 
 }  // namespace mocap::daemon

@@ -3,6 +3,7 @@
 // controllers), so a driver loop can pump any of them through one interface.
 
 #include <chrono>
+#include <cstdint>
 
 #include "mocap/rig/actuator_backend.hpp"
 
@@ -15,6 +16,8 @@ class ServicedBackend : public ActuatorBackend {
   virtual void service(std::chrono::milliseconds timeout) = 0;
   // Every device is open (false while one is lost). A bus has no device to lose: true.
   virtual bool connected() const { return true; }
+  // Successful re-opens of a lost device since open(); a bus never re-opens: 0.
+  virtual std::uint64_t reconnects() const { return 0; }
 };
 
 }  // namespace mocap::rig

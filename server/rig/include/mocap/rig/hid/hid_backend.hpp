@@ -64,6 +64,7 @@ class HidBackend final : public ServicedBackend {
   void service(std::chrono::milliseconds timeout) override;
   // Every device is open (false while one is lost).
   bool connected() const override;
+  std::uint64_t reconnects() const override { return statistics_.reconnects; }
   HidStatistics statistics() const { return statistics_; }
   // The hidraw path each transport's device was last opened on, in transport order.
   std::vector<std::string> device_paths() const;

@@ -64,6 +64,7 @@ class MaestroBackend final : public ServicedBackend {
   // Looks for lost controllers when their retry is due, then sleeps out `timeout`.
   void service(std::chrono::milliseconds timeout) override;
   bool connected() const override;
+  std::uint64_t reconnects() const override { return statistics_.reconnects; }
   MaestroStatistics statistics() const { return statistics_; }
 
  private:
