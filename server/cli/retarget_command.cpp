@@ -149,6 +149,7 @@ void print_json(const RetargetOptions& options, const motion::RetargetResult& re
   json.key("max_root_raise").value(result.max_root_raise);
   json.key("softened_frames").value(static_cast<std::uint64_t>(result.softened_frames.size()));
   json.key("displacement_levels").value(static_cast<std::uint64_t>(result.displacement_levels));
+  json.key("rounds").value(result.rounds);
   json.key("limits").begin_array();
   for (const motion::LimitReport& limit : result.limits) {
     json.begin_object();

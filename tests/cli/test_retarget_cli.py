@@ -100,6 +100,21 @@ class SharedData(CliTestCase):
                 self.assertLess(report["max_slide_after_mm"], 1.0)
                 self.assertEqual(report["unreachable_frames"], [])
 
+    def test_cmu_walks_ten_percent(self):
+        # The toe-offs the limits held short of their pins (3.9 and 2.6 mm before) are met
+        # within the ASF limits; 02_01 needs the held-foot root rounds.
+        for asf, amc, rounds in (("cmu_02/02.asf", "cmu_02/02_01.amc", 2),
+                                 ("cmu_07/07-walk.asf", "cmu_07/07_05-walk.amc", 1)):
+            with self.subTest(amc=amc):
+                result = run("retarget", mocap_file(asf), mocap_file(amc), "--leg-scale", "0.1",
+                             "--json")
+                self.assert_ok(result)
+                report = json.loads(result.stdout)
+                self.assertLess(report["max_slide_after_mm"], 1.0)
+                self.assertEqual(report["unreachable_frames"], [])
+                self.assertEqual(report["limits_relaxed"]["frames"], 0)
+                self.assertGreaterEqual(report["rounds"], rounds)
+
 
 if __name__ == "__main__":
     sys.exit(main(Synthetic, SharedData))

@@ -181,8 +181,9 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
   if (!std::isfinite(options.fps) || options.fps <= 0.0)
     throw std::invalid_argument("retarget: fps must be positive");
   if (!(options.angle_tolerance > 0.0) || !(options.root_tolerance > 0.0) ||
-      !(options.reach_tolerance > 0.0))
+      !(options.reach_tolerance > 0.0) || !(options.miss_tolerance > 0.0))
     throw std::invalid_argument("retarget: tolerances must be > 0");
+  if (options.root_rounds < 1) throw std::invalid_argument("retarget: root_rounds must be >= 1");
   const Skeleton src_skeleton(src);
   const Skeleton dst_skeleton(dst);
   const std::array<LegBones, 2> src_legs = find_leg_bones(src_skeleton, options.legs);
@@ -191,8 +192,14 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
   LegIkOptions ik_options = options.ik;
   ik_options.branch_jump = options.branch_jump;
   ik_options.branch_step = options.branch_step;
-  std::array<LegIk, 2> ik{LegIk(dst, dst_skeleton, dst_legs[0], motion.angle, ik_options),
-                          LegIk(dst, dst_skeleton, dst_legs[1], motion.angle, ik_options)};
+  // The rounds solve within the limits; relax_limits applies only to a last round for what
+  // they leave out of reach.
+  LegIkOptions strict_options = ik_options;
+  strict_options.relax_limits = false;
+  std::array<LegIk, 2> strict{LegIk(dst, dst_skeleton, dst_legs[0], motion.angle, strict_options),
+                              LegIk(dst, dst_skeleton, dst_legs[1], motion.angle, strict_options)};
+  std::array<LegIk, 2> relaxed{LegIk(dst, dst_skeleton, dst_legs[0], motion.angle, ik_options),
+                               LegIk(dst, dst_skeleton, dst_legs[1], motion.angle, ik_options)};
   static_cast<void>(LegIk(src, src_skeleton, src_legs[0], motion.angle, options.ik));
   static_cast<void>(LegIk(src, src_skeleton, src_legs[1], motion.angle, options.ik));
 
@@ -264,137 +271,187 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
     if (root_dofs[k] == Dof::ty) root_translation[1] = static_cast<int>(k);
     if (root_dofs[k] == Dof::tz) root_translation[2] = static_cast<int>(k);
   }
+  // Heel lift per planted frame: how far the lever pinned point -> ankle has pitched up
+  // since the flattest frame of its contact (the source's foot orientation: the naive
+  // retarget copies it). 0 = heel down, 1 = heel up (the foot may turn about the pin).
+  std::array<std::vector<double>, 2> heel_up{std::vector<double>(frames, 0.0),
+                                             std::vector<double>(frames, 0.0)};
   {
-    // Heel lift per planted frame: how far the lever pinned point -> ankle has pitched up
-    // since the flattest frame of its contact (the source's foot orientation: the naive
-    // retarget copies it). 0 = heel down, 1 = heel up (the foot may turn about the pin).
-    std::array<std::vector<double>, 2> heel_up{std::vector<double>(frames, 0.0),
-                                               std::vector<double>(frames, 0.0)};
-    {
-      const auto pitch = [&](std::size_t f, const LegBones& leg, ContactPoint point) {
-        const WorldPose* w = naive_world.data() + f * bones;
-        const glm::dvec3 lever = w[leg.foot].origin - anchor_of(w, leg, point);
-        const double length = glm::length(lever);
-        return length > 0.0 ? std::asin(std::clamp(lever.y / length, -1.0, 1.0)) : 0.0;
-      };
-      const double start = to_radians(options.heel_lift_start, AngleUnit::degrees);
-      const double full =
-          std::max(to_radians(options.heel_lift_full, AngleUnit::degrees), start + 1e-9);
-      for (const ContactReport& report : result.reports) {
-        const FootContact& c = report.contact;
-        const auto side = static_cast<std::size_t>(c.foot);
-        double flattest = INFINITY;
-        for (std::size_t f = c.first_frame; f <= c.last_frame; ++f)
-          flattest = std::min(flattest, pitch(f, dst_legs[side], c.anchor));
-        for (std::size_t f = c.first_frame; f <= c.last_frame; ++f) {
-          const double t = std::clamp(
-              (pitch(f, dst_legs[side], c.anchor) - flattest - start) / (full - start), 0.0, 1.0);
-          heel_up[side][f] = t * t * (3.0 - 2.0 * t);
-        }
-      }
-    }
-    std::vector<std::vector<detail::ReachBall>> balls(frames);
-    for (std::size_t f = 0; f < frames; ++f) {
+    const auto pitch = [&](std::size_t f, const LegBones& leg, ContactPoint point) {
       const WorldPose* w = naive_world.data() + f * bones;
-      for (std::size_t side = 0; side < 2; ++side) {
-        const int contact = planted[side][f];
-        if (contact < 0) continue;
-        const FootContact& c = result.reports[static_cast<std::size_t>(contact)].contact;
-        const LegBones& leg = dst_legs[side];
-        const glm::dvec3 pin = pins[static_cast<std::size_t>(contact)];
-        const glm::dvec3 ankle = pin - (anchor_of(w, leg, c.anchor) - w[leg.foot].origin);
-        const double lever = glm::distance(ankle, pin);
-        // Heel down: the hip within reach of the ankle as the naive foot holds it. Heel up:
-        // the foot may turn about the pin, so the ankle may lie anywhere on the sphere of
-        // radius `lever` about it and the hip within reach + lever of the pin. In between the
-        // ball slides from one to the other (each contains the one before).
-        const double u = heel_up[side][f];
-        detail::ReachBall ball;
-        ball.ankle = ankle + u * (pin - ankle);
-        ball.hip = w[leg.femur].origin;
-        ball.reach =
-            ik[side].soft_reach() - options.reach_margin * ik[side].leg_length() + u * lever;
-        // Only axes the root can translate along can help.
-        for (int axis = 0; axis < 3; ++axis)
-          if (root_translation[static_cast<std::size_t>(axis)] < 0)
-            ball.hip[axis] = ball.ankle[axis];
-        balls[f].push_back(ball);
+      const glm::dvec3 lever = w[leg.foot].origin - anchor_of(w, leg, point);
+      const double length = glm::length(lever);
+      return length > 0.0 ? std::asin(std::clamp(lever.y / length, -1.0, 1.0)) : 0.0;
+    };
+    const double start = to_radians(options.heel_lift_start, AngleUnit::degrees);
+    const double full =
+        std::max(to_radians(options.heel_lift_full, AngleUnit::degrees), start + 1e-9);
+    for (const ContactReport& report : result.reports) {
+      const FootContact& c = report.contact;
+      const auto side = static_cast<std::size_t>(c.foot);
+      double flattest = INFINITY;
+      for (std::size_t f = c.first_frame; f <= c.last_frame; ++f)
+        flattest = std::min(flattest, pitch(f, dst_legs[side], c.anchor));
+      for (std::size_t f = c.first_frame; f <= c.last_frame; ++f) {
+        const double t = std::clamp(
+            (pitch(f, dst_legs[side], c.anchor) - flattest - start) / (full - start), 0.0, 1.0);
+        heel_up[side][f] = t * t * (3.0 - 2.0 * t);
       }
-    }
-    detail::RootAdjustmentOptions adjust;
-    adjust.window_frames = options.root_window * options.fps;
-    adjust.tolerance = options.root_tolerance * result.target_leg_length;
-    adjust.max_shift = options.max_root_shift * result.target_leg_length;
-    const detail::RootAdjustment root = detail::adjust_root(balls, adjust);
-    for (std::size_t f = 0; f < frames; ++f) {
-      for (std::size_t axis = 0; axis < 3; ++axis)
-        if (root_translation[axis] >= 0)
-          result.motion.values[f * channels + static_cast<std::size_t>(root_translation[axis])] +=
-              root.offsets[f][static_cast<glm::length_t>(axis)];
-      result.max_root_shift = std::max(result.max_root_shift, glm::length(root.offsets[f]));
-      result.max_root_drop = std::max(result.max_root_drop, -root.offsets[f].y);
-      result.max_root_raise = std::max(result.max_root_raise, root.offsets[f].y);
     }
   }
-
-  // Step 4: IK on every planted frame; step 5: spread each leg's corrections.
+  // Rounds of root adjustment (step 3), IK and displacement map (steps 4, 5). The reach balls
+  // assume a heel-up foot may turn freely about its pin, but its dofs and the femur's have
+  // limits: where they hold a planted foot short of its pin, its ankle must be where that
+  // foot, moved onto the pin, puts it, and the next round's root adjustment also brings the
+  // hip within reach of that point (smoothly and bounded like the rest), up to `root_rounds`.
+  std::array<std::vector<std::vector<glm::dvec3>>, 2> held_ankles{
+      std::vector<std::vector<glm::dvec3>>(frames), std::vector<std::vector<glm::dvec3>>(frames)};
   std::map<std::string, LimitReport> limits;
   const auto note_limit = [&](int bone, std::size_t f) {
     LimitReport& report = limits[dst_skeleton.bone_name(static_cast<std::size_t>(bone))];
     if (report.frames++ == 0) report.first_frame = f;
   };
-  for (std::size_t side = 0; side < 2; ++side) {
-    const LegBones& leg = dst_legs[side];
-    std::vector<std::size_t> leg_channels;
-    for (const int bone : {leg.femur, leg.tibia, leg.foot}) {
-      const std::span<const Dof> dofs = dst_skeleton.bone_dofs(static_cast<std::size_t>(bone));
-      for (std::size_t k = 0; k < dofs.size(); ++k)
-        if (is_angle(dofs[k]))
-          leg_channels.push_back(dst_skeleton.bone(static_cast<std::size_t>(bone)).channel_offset +
-                                 k);
-    }
-    std::vector<std::vector<double>> displacement(leg_channels.size(),
-                                                  std::vector<double>(frames, 0.0));
-    std::vector<char> constrained(frames, 0);
-    std::vector<double> row(channels);
-    for (std::size_t f = 0; f < frames; ++f) {
-      const int contact = planted[side][f];
-      if (contact < 0) continue;
-      constrained[f] = 1;
-      const std::span<const double> current(result.motion.values.data() + f * channels, channels);
-      std::copy(current.begin(), current.end(), row.begin());
-      // Within a plant each frame starts from the previous frame's correction, so the solver
-      // follows one branch (a leg and foot stretched back at a 10 % toe-off have several).
-      if (f > 0 && planted[side][f - 1] == contact)
-        for (std::size_t i = 0; i < leg_channels.size(); ++i)
-          row[leg_channels[i]] += displacement[i][f - 1];
-      const FootContact& c = result.reports[static_cast<std::size_t>(contact)].contact;
-      const LegIkResult solved =
-          ik[side].solve(row, naive.frame(f), c.anchor, pins[static_cast<std::size_t>(contact)],
-                         naive_world[f * bones + static_cast<std::size_t>(leg.foot)].rotation);
-      ContactReport& report = result.reports[static_cast<std::size_t>(contact)];
-      report.max_ik_error = std::max(report.max_ik_error, solved.error);
-      if (solved.softened) result.softened_frames.push_back(f);
-      if (solved.femur_limited) note_limit(leg.femur, f);
-      if (solved.knee_limited) note_limit(leg.tibia, f);
-      if (solved.foot_limited) note_limit(leg.foot, f);
-      if (solved.relaxed) {
-        ++result.relaxed_frames;
-        result.femur_limit_excess =
-            std::max(result.femur_limit_excess, from_radians(solved.femur_excess, naive.angle));
-        result.foot_limit_excess =
-            std::max(result.foot_limit_excess, from_radians(solved.foot_excess, naive.angle));
+  const double reached = options.miss_tolerance * result.target_leg_length;
+  bool relaxing = false;
+  for (int round = 0;; ++round) {
+    std::array<LegIk, 2>& ik = relaxing ? relaxed : strict;
+    result.motion = naive;
+    result.max_root_shift = result.max_root_drop = result.max_root_raise = 0.0;
+    limits.clear();
+    result.softened_frames.clear();
+    result.relaxed_frames = 0;
+    result.femur_limit_excess = result.foot_limit_excess = 0.0;
+    result.displacement_levels = 0;
+    for (ContactReport& report : result.reports) report.max_ik_error = 0.0;
+    bool missed = false;
+    {
+      std::vector<std::vector<detail::ReachBall>> balls(frames);
+      for (std::size_t f = 0; f < frames; ++f) {
+        const WorldPose* w = naive_world.data() + f * bones;
+        for (std::size_t side = 0; side < 2; ++side) {
+          const int contact = planted[side][f];
+          if (contact < 0) continue;
+          const FootContact& c = result.reports[static_cast<std::size_t>(contact)].contact;
+          const LegBones& leg = dst_legs[side];
+          const glm::dvec3 pin = pins[static_cast<std::size_t>(contact)];
+          const glm::dvec3 ankle = pin - (anchor_of(w, leg, c.anchor) - w[leg.foot].origin);
+          const double lever = glm::distance(ankle, pin);
+          // Heel down: the hip within reach of the ankle as the naive foot holds it. Heel up:
+          // the foot may turn about the pin, so the ankle may lie anywhere on the sphere of
+          // radius `lever` about it and the hip within reach + lever of the pin. In between the
+          // ball slides from one to the other (each contains the one before).
+          const double u = heel_up[side][f];
+          detail::ReachBall ball;
+          ball.ankle = ankle + u * (pin - ankle);
+          ball.hip = w[leg.femur].origin;
+          ball.reach =
+              ik[side].soft_reach() - options.reach_margin * ik[side].leg_length() + u * lever;
+          // Only axes the root can translate along can help.
+          for (int axis = 0; axis < 3; ++axis)
+            if (root_translation[static_cast<std::size_t>(axis)] < 0)
+              ball.hip[axis] = ball.ankle[axis];
+          balls[f].push_back(ball);
+          // A foot its limits held short of the pin in an earlier round: the hip within reach
+          // of where its ankle must then be (the foot as the limits hold it, moved onto the pin).
+          for (const glm::dvec3& held : held_ankles[side][f]) {
+            detail::ReachBall stop;
+            stop.ankle = held;
+            stop.hip = w[leg.femur].origin;
+            stop.reach = ik[side].soft_reach() - options.reach_margin * ik[side].leg_length();
+            for (int axis = 0; axis < 3; ++axis)
+              if (root_translation[static_cast<std::size_t>(axis)] < 0)
+                stop.hip[axis] = stop.ankle[axis];
+            balls[f].push_back(stop);
+          }
+        }
       }
-      for (std::size_t i = 0; i < leg_channels.size(); ++i)
-        displacement[i][f] =
-            shortest_angle_difference(current[leg_channels[i]], row[leg_channels[i]], naive.angle);
+      detail::RootAdjustmentOptions adjust;
+      adjust.window_frames = options.root_window * options.fps;
+      adjust.tolerance = options.root_tolerance * result.target_leg_length;
+      adjust.max_shift = options.max_root_shift * result.target_leg_length;
+      const detail::RootAdjustment root = detail::adjust_root(balls, adjust);
+      for (std::size_t f = 0; f < frames; ++f) {
+        for (std::size_t axis = 0; axis < 3; ++axis)
+          if (root_translation[axis] >= 0)
+            result.motion.values[f * channels + static_cast<std::size_t>(root_translation[axis])] +=
+                root.offsets[f][static_cast<glm::length_t>(axis)];
+        result.max_root_shift = std::max(result.max_root_shift, glm::length(root.offsets[f]));
+        result.max_root_drop = std::max(result.max_root_drop, -root.offsets[f].y);
+        result.max_root_raise = std::max(result.max_root_raise, root.offsets[f].y);
+      }
     }
-    for (std::size_t i = 0; i < leg_channels.size(); ++i) {
-      const DisplacementMap map =
-          smooth_displacement(displacement[i], constrained, dt, {options.angle_tolerance, 4, 12});
-      result.displacement_levels = std::max(result.displacement_levels, map.levels);
-      for (std::size_t f = 0; f < frames; ++f)
-        result.motion.values[f * channels + leg_channels[i]] += map.values[f];
+    // Step 4: IK on every planted frame; step 5: spread each leg's corrections.
+    for (std::size_t side = 0; side < 2; ++side) {
+      const LegBones& leg = dst_legs[side];
+      std::vector<std::size_t> leg_channels;
+      for (const int bone : {leg.femur, leg.tibia, leg.foot}) {
+        const std::span<const Dof> dofs = dst_skeleton.bone_dofs(static_cast<std::size_t>(bone));
+        for (std::size_t k = 0; k < dofs.size(); ++k)
+          if (is_angle(dofs[k]))
+            leg_channels.push_back(
+                dst_skeleton.bone(static_cast<std::size_t>(bone)).channel_offset + k);
+      }
+      std::vector<std::vector<double>> displacement(leg_channels.size(),
+                                                    std::vector<double>(frames, 0.0));
+      std::vector<char> constrained(frames, 0);
+      std::vector<double> row(channels);
+      // Each planted frame starts from the previous frame's correction, so the solver follows
+      // one branch through a plant (a leg and foot stretched back at a 10 % toe-off have
+      // several).
+      std::vector<double> previous(leg_channels.size(), 0.0);
+      for (std::size_t f = 0; f < frames; ++f) {
+        const int contact = planted[side][f];
+        if (contact < 0) continue;
+        constrained[f] = 1;
+        const std::span<const double> current(result.motion.values.data() + f * channels, channels);
+        std::copy(current.begin(), current.end(), row.begin());
+        if (f > 0 && planted[side][f - 1] == contact)
+          for (std::size_t i = 0; i < leg_channels.size(); ++i) row[leg_channels[i]] += previous[i];
+        const FootContact& c = result.reports[static_cast<std::size_t>(contact)].contact;
+        const glm::dvec3& pin = pins[static_cast<std::size_t>(contact)];
+        const LegIkResult solved =
+            ik[side].solve(row, naive.frame(f), c.anchor, pin,
+                           naive_world[f * bones + static_cast<std::size_t>(leg.foot)].rotation);
+        if (solved.error > reached) {
+          // Held short of the pin: the ankle must be where this foot, as the limits hold it,
+          // puts it with the anchor on the pin; the next round brings the hip within reach.
+          const std::span<const WorldPose> w = ik[side].world(row);
+          missed = true;
+          held_ankles[side][f] = {pin + (w[static_cast<std::size_t>(leg.foot)].origin -
+                                         anchor_of(w.data(), leg, c.anchor))};
+        }
+        ContactReport& report = result.reports[static_cast<std::size_t>(contact)];
+        report.max_ik_error = std::max(report.max_ik_error, solved.error);
+        if (solved.softened) result.softened_frames.push_back(f);
+        if (solved.femur_limited) note_limit(leg.femur, f);
+        if (solved.knee_limited) note_limit(leg.tibia, f);
+        if (solved.foot_limited) note_limit(leg.foot, f);
+        if (solved.relaxed) {
+          ++result.relaxed_frames;
+          result.femur_limit_excess =
+              std::max(result.femur_limit_excess, from_radians(solved.femur_excess, naive.angle));
+          result.foot_limit_excess =
+              std::max(result.foot_limit_excess, from_radians(solved.foot_excess, naive.angle));
+        }
+        for (std::size_t i = 0; i < leg_channels.size(); ++i) {
+          previous[i] = shortest_angle_difference(current[leg_channels[i]], row[leg_channels[i]],
+                                                  naive.angle);
+          displacement[i][f] = previous[i];
+        }
+      }
+      for (std::size_t i = 0; i < leg_channels.size(); ++i) {
+        const DisplacementMap map =
+            smooth_displacement(displacement[i], constrained, dt, {options.angle_tolerance, 4, 12});
+        result.displacement_levels = std::max(result.displacement_levels, map.levels);
+        for (std::size_t f = 0; f < frames; ++f)
+          result.motion.values[f * channels + leg_channels[i]] += map.values[f];
+      }
+    }
+    result.rounds = round + 1;
+    if (!missed || relaxing) break;
+    if (round + 1 >= options.root_rounds) {
+      if (!options.ik.relax_limits) break;
+      relaxing = true;
     }
   }
   std::sort(result.softened_frames.begin(), result.softened_frames.end());

@@ -384,6 +384,21 @@ LegIkResult LegIk::solve(std::span<double> channels, std::span<const double> sou
   return relaxed;
 }
 
+LegIkResult LegIk::solve_least_change(std::span<double> channels,
+                                      std::span<const double> source_channels, ContactPoint point,
+                                      const glm::dvec3& target) {
+  const Ranges limited{widened(femur_, source_channels), widened(tibia_, source_channels),
+                       widened(foot_, source_channels)};
+  refine(channels, point, target, limited);
+  const std::span<const WorldPose> w = world(channels);
+  LegIkResult result;
+  result.error =
+      glm::distance(point == ContactPoint::ball ? w[static_cast<std::size_t>(leg_.foot)].tip
+                                                : w[static_cast<std::size_t>(leg_.toes)].tip,
+                    target);
+  return result;
+}
+
 void LegIk::refine(std::span<double> channels, ContactPoint point, const glm::dvec3& target,
                    const Ranges& ranges) {
   const auto foot = static_cast<std::size_t>(leg_.foot);
@@ -420,13 +435,40 @@ void LegIk::refine(std::span<double> channels, ContactPoint point, const glm::dv
       jacobian[i] = (pinned() - base) / h;
       channels[dofs[i]] = value;
     }
-    std::vector<double> normal(n * n), rhs(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      rhs[i] = glm::dot(jacobian[i], error);
-      for (std::size_t j = 0; j < n; ++j) normal[i * n + j] = glm::dot(jacobian[i], jacobian[j]);
-      normal[i * n + i] += lambda;
+    // Active set: a dof at a bound whose step would push it further out is held there and
+    // the step solved again without it (plain clamping stalls the descent at a limit).
+    std::vector<char> held(n, 0);
+    std::vector<double> rhs(n, 0.0);
+    bool solved = false;
+    for (std::size_t pass = 0; pass <= n; ++pass) {
+      std::vector<double> normal(n * n, 0.0), b(n, 0.0);
+      for (std::size_t i = 0; i < n; ++i) {
+        if (held[i]) {
+          normal[i * n + i] = 1.0;  // step 0
+          continue;
+        }
+        b[i] = glm::dot(jacobian[i], error);
+        for (std::size_t j = 0; j < n; ++j)
+          if (!held[j]) normal[i * n + j] = glm::dot(jacobian[i], jacobian[j]);
+        normal[i * n + i] += lambda;
+      }
+      if (!solve_small(normal, b, n)) break;
+      solved = true;
+      rhs = b;
+      bool changed = false;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (held[i]) continue;
+        const double value = to_radians(saved[i], unit_);
+        const double room = 1e-9;
+        if ((rhs[i] > 0.0 && value >= bounds[i].max - room) ||
+            (rhs[i] < 0.0 && value <= bounds[i].min + room)) {
+          held[i] = 1;
+          changed = true;
+        }
+      }
+      if (!changed) break;
     }
-    if (!solve_small(normal, rhs, n)) break;
+    if (!solved) break;
     double step = 0.0;
     for (const double d : rhs) step = std::max(step, std::abs(d));
     const double shrink = step > 0.2 ? 0.2 / step : 1.0;  // at most 0.2 rad a step

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -85,7 +86,8 @@ TEST(Retarget, SyntheticWalkOnTenPercentLegsKeepsFeetPlanted) {
   const AsfSkeleton asf = make_synthetic_skeleton();
   const AmcMotion motion = make_synthetic_motion(asf, SynthKind::walk, 3.0);
   // Every pin is met (the foot turns about it at toe-off, inside the ASF limits). The step
-  // target is not: 4.17 vs the source's 3.78 degrees (docs/retargeting.md), so unchecked.
+  // target is not: 5.60 vs the source's 3.78 degrees, ltibia where the foot reaches its rx
+  // limit (docs/retargeting.md), so unchecked.
   expect_retarget(asf, motion, 0.1, "synthetic walk", {true, true, 0.0});
 }
 
@@ -215,22 +217,74 @@ struct SharedClip {
 
 TEST(RetargetShared, CmuRunsAndWalksKeepFeetPlanted) {
   MOCAP_REQUIRE_SHARED_DATA();
-  // At 10 %: 09_06 meets both targets; 02_01 (3.9 mm, steps 20.7 vs 7.3 degrees) and 07_05
-  // (2.6 mm) keep toe-off frames out of reach within the ASF limits; 07_05's steps stay the
-  // source's own.
+  // At 10 %: every pin of every clip is met within the ASF limits (the toe-offs of 02_01 and
+  // 07_05 by the active-set least squares and the held-foot root rounds); 09_06 and 07_05 keep
+  // their steps to the source's own, 02_01 does not (21.1 vs 7.34 degrees, lfemur rz at the
+  // toe-off of plant 11-85: docs/retargeting.md), so its steps are unchecked.
   for (const SharedClip clip :
        {SharedClip{"cmu_09/09-run.asf", "cmu_09/09_06-run.amc", {true, true, 1.0}},
-        SharedClip{"cmu_02/02.asf", "cmu_02/02_01.amc", {false, false, 0.0}},
-        SharedClip{"cmu_07/07-walk.asf", "cmu_07/07_05-walk.amc", {false, false, 1.0}}}) {
+        SharedClip{"cmu_02/02.asf", "cmu_02/02_01.amc", {true, true, 0.0}},
+        SharedClip{"cmu_07/07-walk.asf", "cmu_07/07_05-walk.amc", {true, true, 1.0}}}) {
     const AsfSkeleton asf = read_asf_file(mocap::test::shared_mocap(clip.asf));
     const AmcMotion motion = read_amc_file(mocap::test::shared_mocap(clip.amc), asf);
     // 60 %: every plant < 1 mm, no step larger than the source's (the root adjustment keeps
     // the knees out of their soft zone, so 02_01 no longer steps at toe-off).
     expect_retarget(asf, motion, 0.6, clip.amc, {true, true, 1.0});
-    // 10 %: what each clip meets (docs/retargeting.md, "Limits"); reachable plants are
-    // always held to 1 mm.
+    // 10 %: what each clip meets (docs/retargeting.md, "Limits").
     expect_retarget(asf, motion, 0.1, clip.amc, clip.at_10);
   }
+}
+
+TEST(RetargetShared, HeldFeetMoveTheRootInsteadOfSliding) {
+  MOCAP_REQUIRE_SHARED_DATA();
+  // 02_01 on 10 % legs: at the toe-offs the foot's rx limit (-45 degrees) and the femur's hold
+  // the toe short of its pin with the root where the reach balls alone put it. The later
+  // rounds move the root (smoothly, within max_root_shift) so that the hip reaches where that
+  // held foot puts the ankle; the limits stay as they are.
+  const AsfSkeleton asf = read_asf_file(mocap::test::shared_mocap("cmu_02/02.asf"));
+  const AmcMotion motion = read_amc_file(mocap::test::shared_mocap("cmu_02/02_01.amc"), asf);
+  const AsfSkeleton dst = scale_leg_lengths(asf, 0.1, 0.1);
+  const double mm = mm_per_unit(dst);
+  RetargetOptions one_round;
+  one_round.root_rounds = 1;
+  const RetargetResult single = retarget(asf, motion, dst, one_round);
+  const RetargetResult rounds = retarget(asf, motion, dst);
+  std::size_t single_unreachable = 0, unreachable = 0;
+  double single_slide = 0.0, slide = 0.0;
+  for (const ContactReport& report : single.reports) {
+    single_unreachable += report.unreachable_frames.size();
+    single_slide = std::max(single_slide, report.slide_after);
+  }
+  for (const ContactReport& report : rounds.reports) {
+    unreachable += report.unreachable_frames.size();
+    slide = std::max(slide, report.slide_after);
+  }
+  EXPECT_EQ(single.rounds, 1);
+  EXPECT_GT(single_unreachable, 0u) << "one round already meets every pin: the test is moot";
+  EXPECT_GT(single_slide * mm, 1.0);
+  EXPECT_GT(rounds.rounds, 1);
+  EXPECT_LE(rounds.rounds, RetargetOptions{}.root_rounds);
+  EXPECT_EQ(unreachable, 0u);
+  EXPECT_LT(slide * mm, 1.0);
+  EXPECT_EQ(rounds.relaxed_frames, 0u);  // limits kept
+  EXPECT_LE(rounds.max_root_shift,
+            RetargetOptions{}.max_root_shift * rounds.target_leg_length * (1.0 + 1e-12));
+  // The extra root motion is smooth: its largest frame-to-frame change is a small fraction
+  // of the largest extra offset (a Gaussian window of root_window = 0.05 s, 6 frames, spreads
+  // it; a per-frame offset would jump by the whole offset where a foot plants or lifts).
+  double extra = 0.0, extra_step = 0.0;
+  for (std::size_t f = 0; f < motion.frame_count; ++f)
+    for (std::size_t c = 0; c < 3; ++c) {
+      const double d = rounds.motion.frame(f)[c] - single.motion.frame(f)[c];
+      extra = std::max(extra, std::abs(d));
+      if (f > 0)
+        extra_step =
+            std::max(extra_step,
+                     std::abs(d - (rounds.motion.frame(f - 1)[c] - single.motion.frame(f - 1)[c])));
+    }
+  std::printf("extra root offset %.4f, largest step of it %.4f (units)\n", extra, extra_step);
+  EXPECT_GT(extra, 0.0);
+  EXPECT_LT(extra_step, 0.25 * extra);
 }
 
 }  // namespace

@@ -156,6 +156,49 @@ TEST(RetargetIk, UnreachableTargetGivesBestEffortNeverNan) {
   EXPECT_TRUE(result.softened || result.knee_limited || result.femur_limited);
 }
 
+TEST(RetargetIk, LeastChangeSolveSlidesAlongALimit) {
+  // The foot starts at its rx limit and the targets need it there (they are the toe of poses
+  // with the foot at that limit). The damped least squares holds a dof at its bound while its
+  // step would push it further out and moves the others; plain clamping of the full step
+  // stalls short of such targets.
+  const AsfSkeleton asf = make_synthetic_skeleton();
+  const Skeleton skeleton(asf);
+  const auto legs = find_leg_bones(skeleton, cmu_leg_bone_names());
+  LegIk ik(asf, skeleton, legs[0], AngleUnit::degrees);
+  const AsfBone& foot = asf.bones[static_cast<std::size_t>(legs[0].foot)];
+  ASSERT_EQ(foot.dofs.front(), Dof::rx);
+  ASSERT_FALSE(foot.limits.empty());
+  const std::size_t femur_rx =
+      skeleton.bone(static_cast<std::size_t>(legs[0].femur)).channel_offset;
+  const std::size_t knee = skeleton.bone(static_cast<std::size_t>(legs[0].tibia)).channel_offset;
+  const std::size_t foot_rx = skeleton.bone(static_cast<std::size_t>(legs[0].foot)).channel_offset;
+  const auto toes = static_cast<std::size_t>(legs[0].toes);
+  const std::vector<double> source(skeleton.channel_count(), 0.0);
+  std::mt19937 random(11);
+  // Goals inside the femur (rx -160..20) and knee (-10..170) limits.
+  std::uniform_real_distribution<double> hip(-40.0, 10.0), bend(20.0, 90.0), nudge(-8.0, 8.0);
+  int reached = 0;
+  const int trials = 40;
+  for (int trial = 0; trial < trials; ++trial) {
+    for (const double limit : {foot.limits[0].min, foot.limits[0].max}) {
+      std::vector<double> goal(skeleton.channel_count(), 0.0);
+      goal[femur_rx] = hip(random);
+      goal[knee] = bend(random);
+      goal[foot_rx] = limit;
+      const glm::dvec3 target = ik.world(goal)[toes].tip;
+      std::vector<double> channels = goal;
+      channels[femur_rx] += nudge(random);
+      channels[knee] += nudge(random);
+      const LegIkResult result = ik.solve_least_change(channels, source, ContactPoint::toe, target);
+      if (result.error < 1e-6 * ik.leg_length()) ++reached;
+      EXPECT_GE(channels[foot_rx], foot.limits[0].min - 1e-9);
+      EXPECT_LE(channels[foot_rx], foot.limits[0].max + 1e-9);
+      for (const double v : channels) ASSERT_TRUE(std::isfinite(v));
+    }
+  }
+  EXPECT_EQ(reached, 2 * trials);
+}
+
 TEST(RetargetIk, DegenerateLegIsRejectedByName) {
   AsfSkeleton asf = make_synthetic_skeleton();
   asf.bones[static_cast<std::size_t>(asf.find_bone("rtibia"))].length = 0.0;

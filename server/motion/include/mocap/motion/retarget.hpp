@@ -12,7 +12,9 @@
 // 3. Where a planted leg would have to stretch into its soft zone, the root moves (in any
 //    direction, smoothed over a window: Lee & Shin's root adjustment) just enough: within
 //    reach of the ankle while the heel is down, within reach + lever of the pin once it lifts
-//    (the foot may turn about the pin), blended between.
+//    (the foot may turn about the pin), blended between. Where the foot's and femur's limits
+//    then hold a planted foot short of its pin (step 4), steps 3-5 run again with the hip also
+//    kept within reach of where that held foot puts the ankle (RetargetOptions::root_rounds).
 // 4. Analytic two-bone IK (two_bone_ik.hpp) puts each planted foot on its pin at every contact
 //    frame, keeping the foot's world orientation as far as its dofs allow.
 // 5. The corrections (root height, femur/tibia/foot dofs) are spread over the clip with a
@@ -85,6 +87,12 @@ struct RetargetOptions {
   // ... and one that reaches the pin but moves a dof more than this gives way to the
   // least-change solve if that reaches it too (LegIkOptions::branch_step).
   double branch_step = 5.0;
+  // Rounds of root adjustment and IK: after each, a planted frame whose IK missed its pin by
+  // more than `miss_tolerance` DST leg lengths (the foot's or femur's limits held it short)
+  // gives the next round's root adjustment a ball about where that foot, moved onto the pin,
+  // puts the ankle (1: a single round, as before).
+  int root_rounds = 8;
+  double miss_tolerance = 1e-5;
   bool correct = true;  // false: stop after step 1 (naive), still measuring skate
 };
 
@@ -135,6 +143,7 @@ struct RetargetResult {
   double foot_limit_excess = 0.0;
   std::vector<std::size_t> softened_frames;  // a planted knee entered its soft zone
   std::size_t displacement_levels = 0;       // most multilevel B-spline levels of any channel
+  int rounds = 0;                            // root adjustment + IK rounds run
 };
 
 // Throws std::invalid_argument for incompatible skeletons (check_retarget_compatible), missing

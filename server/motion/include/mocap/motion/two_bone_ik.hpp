@@ -125,6 +125,12 @@ class LegIk {
   LegIkResult solve(std::span<double> channels, std::span<const double> source_channels,
                     ContactPoint point, const glm::dvec3& target, const glm::dquat& foot_rotation);
 
+  // Damped least squares alone from `channels` (the least change towards the target, within
+  // the same limits as solve): where a continuous motion from this pose can get.
+  LegIkResult solve_least_change(std::span<double> channels,
+                                 std::span<const double> source_channels, ContactPoint point,
+                                 const glm::dvec3& target);
+
   // World pose of `channels` (buffers are the solver's own; valid until the next call).
   std::span<const WorldPose> world(std::span<const double> channels);
 
