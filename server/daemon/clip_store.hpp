@@ -1,8 +1,8 @@
 #pragma once
 // The clip library: immutable clips, shared by every session and swapped atomically on reload.
 
-#include <atomic>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -63,14 +63,27 @@ std::shared_ptr<const LoadedClip> make_demo_clip();
 std::shared_ptr<const ClipSet> build_clip_set(const std::vector<ClipSpec>& specs);
 
 // Holder of the current clip set. load() gives a snapshot; replace() swaps it in atomically.
+// A mutex, not std::atomic<std::shared_ptr>: libstdc++ 12's version releases its internal lock
+// with a relaxed store after a load, which ThreadSanitizer reports as a race with a concurrent
+// replace(); an uncontended mutex costs about the same as that lock.
 class ClipStore {
  public:
   explicit ClipStore(std::shared_ptr<const ClipSet> initial) : current_(std::move(initial)) {}
-  std::shared_ptr<const ClipSet> load() const noexcept { return current_.load(); }
-  void replace(std::shared_ptr<const ClipSet> next) noexcept { current_.store(std::move(next)); }
+  std::shared_ptr<const ClipSet> load() const {
+    const std::lock_guard lock(mutex_);
+    return current_;
+  }
+  void replace(std::shared_ptr<const ClipSet> next) {
+    {
+      const std::lock_guard lock(mutex_);
+      current_.swap(next);
+    }
+    // `next` now holds the old set: freed here, outside the lock, once no request holds it.
+  }
 
  private:
-  std::atomic<std::shared_ptr<const ClipSet>> current_;
+  mutable std::mutex mutex_;
+  std::shared_ptr<const ClipSet> current_;
 };
 
 }  // namespace mocap::daemon
