@@ -38,11 +38,16 @@ else
 fi
 CONNS=4
 PIPE=16
-# The stream thread runs SCHED_FIFO at this priority (server.stream_realtime_priority); the
-# bare sender is measured both at it and with normal scheduling, and the better one is the
-# baseline. 0 if this shell may not use SCHED_FIFO.
-RT_PRIO=50
-python3 -c 'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))' 2>/dev/null || RT_PRIO=0
+# MOCAP_BENCH_STREAM_PRIORITY=N runs mocapd's stream thread SCHED_FIFO at N
+# (server.stream_realtime_priority) and also measures the bare sender at N; the better bare
+# sender is the baseline. Default 0: both scheduled normally (on the 2-core VM a saturated
+# real-time stream thread is throttled by the kernel and gained nothing, docs/PERFORMANCE.md).
+RT_PRIO="${MOCAP_BENCH_STREAM_PRIORITY:-0}"
+if [ "$RT_PRIO" -gt 0 ] &&
+  ! python3 -c 'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))' 2>/dev/null; then
+  echo "bench-server: SCHED_FIFO not permitted here, streaming with normal scheduling" >&2
+  RT_PRIO=0
+fi
 
 for tool in redis-server redis-benchmark; do
   command -v "$tool" >/dev/null || { echo "bench-server: $tool missing (scripts/install-deps.sh)" >&2; exit 2; }
@@ -157,7 +162,7 @@ else
 fi
 cp "$work/stream_base_$better" "$work/stream_base"
 echo "baseline used: $better scheduling (the one delivering more at 120 Hz)"
-echo "-- mocapd (stream thread SCHED_FIFO $RT_PRIO)"
+echo "-- mocapd (stream thread SCHED_FIFO priority $RT_PRIO; 0 = normal scheduling)"
 stream_load | tee "$work/stream" | grep -v '='
 stop "$MOCAPD_PID"
 

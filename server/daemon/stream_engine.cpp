@@ -36,21 +36,18 @@ void StreamEngine::stop() {
 }
 
 bool StreamEngine::later_deadline(const Slot& a, const Slot& b) noexcept {
-  if (a.deadline != b.deadline) return a.deadline > b.deadline;
-  return a.order > b.order;
+  return a.deadline > b.deadline;
 }
 
 bool StreamEngine::lower_priority(const Slot& a, const Slot& b) noexcept {
   if (a.period != b.period) return a.period > b.period;
-  if (a.deadline != b.deadline) return a.deadline > b.deadline;
-  return a.order > b.order;
+  return a.deadline > b.deadline;
 }
 
 void StreamEngine::push_waiting(std::shared_ptr<StreamEntry> entry) {
   const Subscription& stream = *entry->stream;
-  const std::uint64_t order = entry->order_;
   waiting_.push_back(Slot{stream.next_deadline().time_since_epoch().count(),
-                          stream.period().count(), order, std::move(entry)});
+                          stream.period().count(), std::move(entry)});
   std::push_heap(waiting_.begin(), waiting_.end(), later_deadline);
 }
 
@@ -58,7 +55,6 @@ void StreamEngine::add(const std::shared_ptr<StreamEntry>& entry) {
   {
     const std::lock_guard lock(mutex_);
     entry->registered_ = true;
-    entry->order_ = next_order_++;
     push_waiting(entry);
   }
   wake_.notify_all();

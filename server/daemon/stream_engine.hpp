@@ -13,11 +13,10 @@
 // * The stream thread talks back to a session only through StreamOwner, whose methods post to
 //   the session's strand.
 //
-// Scheduling: a stream's first frame is due at once, later ones on its rate's grid (absolute
-// deadlines shared by every stream of that rate, subscription.hpp; futex waits on
-// CLOCK_MONOTONIC with 1 ns timer slack). Among streams that are due, the shortest period goes
-// first (rate-monotonic), so a 1 kHz stream is not queued behind a thousand 120 Hz ones; streams
-// due together go in registration order, so each keeps its place in the burst from tick to tick.
+// Scheduling: frame n of a stream is due at start + n / rate (absolute deadlines, futex waits
+// on CLOCK_MONOTONIC with 1 ns timer slack). Among streams that are due, the shortest period
+// goes first (rate-monotonic), so a 1 kHz stream is not queued behind a thousand 120 Hz ones
+// when the host runs late.
 
 #include <condition_variable>
 #include <cstdint>
@@ -61,7 +60,6 @@ struct StreamEntry {
   // Guarded by the engine mutex.
   bool registered_ = false;
   bool running_ = false;
-  std::uint64_t order_ = 0;
 };
 
 class StreamEngine {
@@ -89,7 +87,6 @@ class StreamEngine {
   struct Slot {
     SteadyClock::rep deadline;
     SteadyClock::rep period;
-    std::uint64_t order;  // registration order: streams due together go in the same order
     std::shared_ptr<StreamEntry> entry;
   };
   static bool later_deadline(const Slot& a, const Slot& b) noexcept;
@@ -107,7 +104,6 @@ class StreamEngine {
   std::vector<Slot> waiting_;     // min-heap on deadline
   std::vector<Slot> due_;         // shortest period first, then deadline
   bool stopping_ = false;
-  std::uint64_t next_order_ = 0;
   std::thread thread_;
   std::vector<std::byte> buffer_;  // stream thread only: the frames of one send
 };

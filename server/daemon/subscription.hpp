@@ -39,11 +39,9 @@ class Subscription {
   SteadyClock::time_point next_deadline() const noexcept;
   SteadyClock::duration period() const noexcept { return period_; }
 
-  // Queues the frame due at `now` (its stamp and clip time). The first frame goes at once;
-  // later ones fall on the rate's grid (see grid_origin_), so one wake-up of the stream thread
-  // serves every stream of that rate and their readers are woken in one burst. Slots missed since
-  // the last tick (the server ran late) and a frame pushed out of a full queue count as dropped.
-  // After a non-repeating stream passes the clip end it queues the final clamped pose and reports
+  // Queues the frame due at `now` (its stamp and clip time). Slots missed since the last tick
+  // (the server ran late) and a frame pushed out of a full queue count as dropped. After a
+  // non-repeating stream passes the clip end it queues the final clamped pose and reports
   // finished().
   void produce(SteadyClock::time_point now) noexcept;
 
@@ -74,12 +72,9 @@ class Subscription {
   double speed_;
   bool repeat_;
   PoseSampler sampler_;
-  SteadyClock::time_point start_;  // the first frame: the clip clock starts here
+  SteadyClock::time_point start_;
   SteadyClock::duration period_;
-  // Slot n >= 1 is due at grid_origin_ + n * period_: the last multiple of the period (on the
-  // monotonic clock) at or before the first frame, so every stream of one rate ticks together.
-  SteadyClock::time_point grid_origin_;
-  std::uint64_t next_slot_ = 0;
+  std::uint64_t next_slot_ = 0;  // slot n is due at start_ + n * period_
   std::uint64_t next_sequence_ = 0;
   std::uint64_t next_delivered_sequence_ = 0;  // sequence the next frame has if none is dropped
   std::uint64_t frames_sent_ = 0;

@@ -1,6 +1,6 @@
-// Subscription's schedule in-process, on a fake clock: the first frame at once, later frames on
-// the rate's grid (shared by every stream of that rate), missed slots counted as drops, and
-// the clip clock running from the first frame.
+// Subscription's schedule in-process, on a fake clock: the first frame at once, frame n at
+// first + n / rate without drift, missed slots counted as drops, and the clip clock running
+// from the first frame.
 
 #include <gtest/gtest.h>
 
@@ -42,46 +42,50 @@ class SubscriptionSchedule : public ::testing::Test {
   std::shared_ptr<const LoadedClip> clip_ = make_demo_clip();
 };
 
-TEST_F(SubscriptionSchedule, FirstFrameAtOnceThenOnTheRatesGrid) {
+TEST_F(SubscriptionSchedule, FirstFrameAtOnceThenOnePeriodApart) {
   const std::int64_t period = 10'000'000;  // 100 Hz
   const std::int64_t subscribed = 123 * period + 3'456'789;
   Subscription stream = make(100.0, at_ns(subscribed));
   EXPECT_EQ(stream.next_deadline(), at_ns(subscribed));
   stream.produce(at_ns(subscribed));
-  // Slot 1 is the first multiple of the period after the first frame, not first frame + period.
-  EXPECT_EQ(stream.next_deadline(), at_ns(124 * period));
-  stream.produce(at_ns(124 * period + 2000));  // a little late: still slot 1
-  EXPECT_EQ(stream.next_deadline(), at_ns(125 * period));
+  EXPECT_EQ(stream.next_deadline(), at_ns(subscribed + period));
+  stream.produce(at_ns(subscribed + period + 2000));  // a little late: still slot 1
+  EXPECT_EQ(stream.next_deadline(), at_ns(subscribed + 2 * period));
   EXPECT_EQ(stream.frames_dropped(), 0u);
 }
 
-TEST_F(SubscriptionSchedule, StreamsOfOneRateShareDeadlines) {
+TEST_F(SubscriptionSchedule, LateWakeUpsDoNotDrift) {
   const std::int64_t period = 8'333'333;  // 120 Hz as the server rounds it
-  Subscription early = make(120.0, at_ns(40 * period + 17));
-  Subscription late = make(120.0, at_ns(52 * period + 6'000'001));
-  early.produce(at_ns(40 * period + 17));
-  late.produce(at_ns(52 * period + 6'000'001));
-  for (int i = 0; i < 20; ++i) early.produce(early.next_deadline());
-  EXPECT_EQ(early.next_deadline(), late.next_deadline() + nanoseconds(8 * period));
-  EXPECT_EQ((late.next_deadline().time_since_epoch().count()) % period, 0);
+  const std::int64_t first = 40 * period + 17;
+  Subscription stream = make(120.0, at_ns(first));
+  std::vector<std::byte> sent;
+  stream.produce(at_ns(first));
+  for (int i = 0; i < 1000; ++i) {
+    stream.take_frame(sent);  // delivered, so no frame is pushed out of the queue
+    sent.clear();
+    stream.produce(stream.next_deadline() + nanoseconds(300'000));
+  }
+  EXPECT_EQ(stream.next_deadline(), at_ns(first + 1001 * period));
+  EXPECT_EQ(stream.frames_dropped(), 0u);
 }
 
-TEST_F(SubscriptionSchedule, MissedGridSlotsCountAsDropped) {
+TEST_F(SubscriptionSchedule, MissedSlotsCountAsDropped) {
   const std::int64_t period = 10'000'000;
-  Subscription stream = make(100.0, at_ns(5 * period + 1));
-  stream.produce(at_ns(5 * period + 1));
-  // Woken 3.5 periods after slot 1: slots 1..3 were missed, slot 4 is sent now.
-  stream.produce(at_ns(9 * period + period / 2));
-  EXPECT_EQ(stream.frames_dropped(), 3u);
-  EXPECT_EQ(stream.next_deadline(), at_ns(10 * period));
+  const std::int64_t first = 5 * period + 1;
+  Subscription stream = make(100.0, at_ns(first));
+  stream.produce(at_ns(first));
+  // Woken 3.5 periods after the first frame: slots 1 and 2 were missed, slot 3 is sent now.
+  stream.produce(at_ns(first + 3 * period + period / 2));
+  EXPECT_EQ(stream.frames_dropped(), 2u);
+  EXPECT_EQ(stream.next_deadline(), at_ns(first + 4 * period));
 }
 
-TEST_F(SubscriptionSchedule, ClipClockRunsFromTheFirstFrameNotTheGrid) {
+TEST_F(SubscriptionSchedule, ClipClockRunsFromTheFirstFrame) {
   const std::int64_t period = 10'000'000;
   const std::int64_t first = 7 * period + 4'000'000;
   Subscription stream = make(100.0, at_ns(first));
   stream.produce(at_ns(first));
-  stream.produce(stream.next_deadline());  // the grid point 6 ms after the first frame
+  stream.produce(at_ns(first + period + 6'000'000));  // slot 1, 6 ms late
   std::vector<std::byte> bytes;
   stream.take_frame(bytes);
   stream.take_frame(bytes);
@@ -99,9 +103,9 @@ TEST_F(SubscriptionSchedule, ClipClockRunsFromTheFirstFrameNotTheGrid) {
   EXPECT_EQ(poses[0].sequence, 0u);
   EXPECT_EQ(poses[1].sequence, 1u);
   EXPECT_EQ(poses[0].server_time_ns, static_cast<std::uint64_t>(first));
-  EXPECT_EQ(poses[1].server_time_ns, static_cast<std::uint64_t>(8 * period));
+  EXPECT_EQ(poses[1].server_time_ns, static_cast<std::uint64_t>(first + period + 6'000'000));
   EXPECT_DOUBLE_EQ(poses[0].clip_time, 0.5);
-  EXPECT_NEAR(poses[1].clip_time, 0.506, 1e-12);  // start 0.5 + 6 ms of wall time
+  EXPECT_NEAR(poses[1].clip_time, 0.516, 1e-12);  // start 0.5 + the 16 ms its stamp says
 }
 
 }  // namespace
