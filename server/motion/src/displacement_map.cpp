@@ -9,8 +9,19 @@
 namespace mocap::motion {
 
 std::vector<double> fill_displacement(std::span<const double> displacement,
-                                      std::span<const char> constrained) {
+                                      std::span<const char> constrained,
+                                      std::span<const double> step_weights) {
   const std::size_t n = displacement.size();
+  if (!step_weights.empty() && step_weights.size() != n)
+    throw std::invalid_argument("displacement map: " + std::to_string(n) + " values but " +
+                                std::to_string(step_weights.size()) + " step weights");
+  for (const double w : step_weights)
+    if (!std::isfinite(w) || !(w > 0.0))
+      throw std::invalid_argument("displacement map: step weights must be finite and > 0");
+  // Cumulative weight up to frame f (the step into frame f has weight step_weights[f]).
+  std::vector<double> cumulative(n, 0.0);
+  for (std::size_t f = 1; f < n; ++f)
+    cumulative[f] = cumulative[f - 1] + (step_weights.empty() ? 1.0 : step_weights[f]);
   std::vector<double> filled(n, 0.0);
   std::size_t previous = n;  // last constrained frame seen (n: none yet)
   for (std::size_t f = 0; f < n; ++f) {
@@ -22,7 +33,8 @@ std::vector<double> fill_displacement(std::span<const double> displacement,
         filled[g] = displacement[f];
         continue;
       }
-      const double u = static_cast<double>(g - previous) / static_cast<double>(f - previous);
+      const double u =
+          (cumulative[g] - cumulative[previous]) / (cumulative[f] - cumulative[previous]);
       const double s = u * u * (3.0 - 2.0 * u);
       filled[g] = displacement[previous] + s * (displacement[f] - displacement[previous]);
     }
@@ -35,7 +47,8 @@ std::vector<double> fill_displacement(std::span<const double> displacement,
 
 DisplacementMap smooth_displacement(std::span<const double> displacement,
                                     std::span<const char> constrained, double dt,
-                                    const DisplacementMapOptions& options) {
+                                    const DisplacementMapOptions& options,
+                                    std::span<const double> step_weights) {
   if (constrained.size() != displacement.size())
     throw std::invalid_argument("displacement map: " + std::to_string(displacement.size()) +
                                 " values but " + std::to_string(constrained.size()) + " flags");
@@ -49,7 +62,7 @@ DisplacementMap smooth_displacement(std::span<const double> displacement,
                                   " is not finite");
 
   DisplacementMap map;
-  map.values = fill_displacement(displacement, constrained);
+  map.values = fill_displacement(displacement, constrained, step_weights);
   bool all_zero = true;
   for (const double v : map.values) all_zero = all_zero && v == 0.0;
   if (all_zero || map.values.size() < 2) return map;

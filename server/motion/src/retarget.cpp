@@ -394,6 +394,8 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
       std::vector<std::vector<double>> displacement(leg_channels.size(),
                                                     std::vector<double>(frames, 0.0));
       std::vector<char> constrained(frames, 0);
+      std::vector<char> met(frames, 0);  // planted frames whose IK reached the pin
+      std::vector<double> met_error(frames, 0.0);
       std::vector<double> row(channels);
       // Each planted frame starts from the previous frame's correction, so the solver follows
       // one branch through a plant (a leg and foot stretched back at a 10 % toe-off have
@@ -420,6 +422,8 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
           held_ankles[side][f] = {pin + (w[static_cast<std::size_t>(leg.foot)].origin -
                                          anchor_of(w.data(), leg, c.anchor))};
         }
+        met[f] = solved.error <= reached;
+        met_error[f] = std::max(solved.error, 1e-9 * result.target_leg_length);
         ContactReport& report = result.reports[static_cast<std::size_t>(contact)];
         report.max_ik_error = std::max(report.max_ik_error, solved.error);
         if (solved.softened) result.softened_frames.push_back(f);
@@ -439,12 +443,60 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
           displacement[i][f] = previous[i];
         }
       }
+      // Temporal smoothing: each planted frame's correction is pulled to the mean of its planted
+      // neighbours' and projected back onto its pin by the least-change solve; kept only if the
+      // pin is still met, so a limit that starts to bind hands over over several frames.
+      for (int sweep = 0; sweep < options.ik_smoothing_sweeps; ++sweep) {
+        double moved = 0.0;
+        for (std::size_t f = 0; f < frames; ++f) {
+          const int contact = planted[side][f];
+          if (contact < 0 || !met[f]) continue;
+          const bool before = f > 0 && planted[side][f - 1] == contact;
+          const bool after = f + 1 < frames && planted[side][f + 1] == contact;
+          if (!before && !after) continue;
+          const std::span<const double> current(result.motion.values.data() + f * channels,
+                                                channels);
+          std::copy(current.begin(), current.end(), row.begin());
+          for (std::size_t i = 0; i < leg_channels.size(); ++i) {
+            const double mean = before && after
+                                    ? 0.5 * (displacement[i][f - 1] + displacement[i][f + 1])
+                                : before ? displacement[i][f - 1]
+                                         : displacement[i][f + 1];
+            row[leg_channels[i]] += mean;
+          }
+          const FootContact& c = result.reports[static_cast<std::size_t>(contact)].contact;
+          const LegIkResult solved = ik[side].solve_least_change(
+              row, naive.frame(f), c.anchor, pins[static_cast<std::size_t>(contact)]);
+          if (!(solved.error <= met_error[f])) continue;
+          for (std::size_t i = 0; i < leg_channels.size(); ++i) {
+            const double d = shortest_angle_difference(current[leg_channels[i]],
+                                                       row[leg_channels[i]], naive.angle);
+            moved = std::max(moved, std::abs(d - displacement[i][f]));
+            displacement[i][f] = d;
+          }
+        }
+        if (moved < options.angle_tolerance) break;
+      }
       for (std::size_t i = 0; i < leg_channels.size(); ++i) {
-        const DisplacementMap map =
-            smooth_displacement(displacement[i], constrained, dt, {options.angle_tolerance, 4, 12});
+        // Gaps are filled fastest where this channel's own step is furthest below the source's
+        // largest step, so the fill does not push a fast swing past it.
+        std::vector<double> weights(frames, 1.0);
+        if (options.headroom_fill && result.source_max_step > 0.0)
+          for (std::size_t f = 1; f < frames; ++f) {
+            const double own = std::abs(shortest_angle_difference(
+                naive.values[(f - 1) * channels + leg_channels[i]],
+                naive.values[f * channels + leg_channels[i]], naive.angle));
+            weights[f] = std::max(1e-3, 1.0 - own / result.source_max_step);
+          }
+        const DisplacementMap map = smooth_displacement(displacement[i], constrained, dt,
+                                                        {options.angle_tolerance, 4, 12}, weights);
         result.displacement_levels = std::max(result.displacement_levels, map.levels);
+        // Planted frames take their correction exactly (the map is within angle_tolerance of
+        // it there; a smooth correction can meet that tolerance before the last, interpolating
+        // level, which would leave the pins ~1e-4 degrees off).
         for (std::size_t f = 0; f < frames; ++f)
-          result.motion.values[f * channels + leg_channels[i]] += map.values[f];
+          result.motion.values[f * channels + leg_channels[i]] +=
+              constrained[f] ? displacement[i][f] : map.values[f];
       }
     }
     result.rounds = round + 1;

@@ -78,17 +78,19 @@ void expect_retarget(const AsfSkeleton& src, const AmcMotion& motion, double fac
 TEST(Retarget, SyntheticWalkKeepsFeetPlantedOnSixtyPercentLegs) {
   const AsfSkeleton asf = make_synthetic_skeleton();
   const AmcMotion motion = make_synthetic_motion(asf, SynthKind::walk, 3.0);
-  // Steps: 3.84 vs the source's 3.78 degrees (see docs/retargeting.md).
-  expect_retarget(asf, motion, 0.6, "synthetic walk", {true, true, 1.05});
+  // Steps: the source's own (rfoot rx in swing) to within the displacement map's 1e-4 degree
+  // tolerance (docs/retargeting.md); before the weighted gap fill 3.84 vs 3.78.
+  expect_retarget(asf, motion, 0.6, "synthetic walk", {true, true, 1.001});
 }
 
 TEST(Retarget, SyntheticWalkOnTenPercentLegsKeepsFeetPlanted) {
   const AsfSkeleton asf = make_synthetic_skeleton();
   const AmcMotion motion = make_synthetic_motion(asf, SynthKind::walk, 3.0);
-  // Every pin is met (the foot turns about it at toe-off, inside the ASF limits). The step
-  // target is not: 5.60 vs the source's 3.78 degrees, ltibia where the foot reaches its rx
-  // limit (docs/retargeting.md), so unchecked.
-  expect_retarget(asf, motion, 0.1, "synthetic walk", {true, true, 0.0});
+  // Every pin is met (the foot turns about it at toe-off, inside the ASF limits), and no step
+  // exceeds the source's (to the displacement map's 1e-4 degree tolerance): the smoothed IK
+  // spreads the hand-over where the foot reaches its rx limit (5.60 vs 3.78 degrees without
+  // it, ltibia frame 64) and the weighted gap fill keeps the swing's fastest frames as they are.
+  expect_retarget(asf, motion, 0.1, "synthetic walk", {true, true, 1.001});
 }
 
 TEST(Retarget, UnreachablePlantsAreReportedWithinTheirContact) {
@@ -209,6 +211,46 @@ TEST(Retarget, DisplacementMapIsContinuousAcrossConstraintBoundaries) {
   EXPECT_THROW(smooth_displacement(values, constrained, 0.0), std::invalid_argument);
 }
 
+TEST(Retarget, DisplacementMapGapFollowsStepWeights) {
+  // One gap from 0 to 10 between two constrained runs; the frames 20-29 of the gap get weight
+  // 1e-3, the rest 1: nearly the whole change happens outside 20-29.
+  std::vector<double> values(60, 0.0);
+  std::vector<char> constrained(60, 0);
+  for (std::size_t f = 0; f < 5; ++f) constrained[f] = 1;
+  for (std::size_t f = 55; f < 60; ++f) {
+    constrained[f] = 1;
+    values[f] = 10.0;
+  }
+  std::vector<double> weights(60, 1.0);
+  for (std::size_t f = 20; f < 30; ++f) weights[f] = 1e-3;
+  const std::vector<double> uniform = fill_displacement(values, constrained);
+  const std::vector<double> weighted = fill_displacement(values, constrained, weights);
+  double uniform_change = 0.0, weighted_change = 0.0, worst_step = 0.0;
+  for (std::size_t f = 20; f < 30; ++f) {
+    uniform_change += std::abs(uniform[f] - uniform[f - 1]);
+    weighted_change += std::abs(weighted[f] - weighted[f - 1]);
+  }
+  for (std::size_t f = 1; f < 60; ++f) {
+    worst_step = std::max(worst_step, std::abs(weighted[f] - weighted[f - 1]));
+    EXPECT_GE(weighted[f], weighted[f - 1]) << f;  // still monotone
+  }
+  EXPECT_GT(uniform_change, 1.0);
+  EXPECT_LT(weighted_change, 0.01 * uniform_change);
+  EXPECT_NEAR(weighted[4], 0.0, 1e-12);
+  EXPECT_NEAR(weighted[55], 10.0, 1e-12);
+  // The weighted fill still has zero slope at both run boundaries.
+  EXPECT_LT(std::abs(weighted[5] - weighted[4]), 0.05);
+  EXPECT_LT(std::abs(weighted[55] - weighted[54]), 0.05);
+  EXPECT_LT(worst_step, 1.5 * 10.0 / 40.0 + 1e-3);
+  // Empty weights are the uniform fill; bad ones are rejected.
+  EXPECT_EQ(fill_displacement(values, constrained, {}), uniform);
+  weights[7] = 0.0;
+  EXPECT_THROW(fill_displacement(values, constrained, weights), std::invalid_argument);
+  weights.pop_back();
+  EXPECT_THROW(smooth_displacement(values, constrained, 1.0 / 120.0, {}, weights),
+               std::invalid_argument);
+}
+
 struct SharedClip {
   const char* asf;
   const char* amc;
@@ -218,12 +260,12 @@ struct SharedClip {
 TEST(RetargetShared, CmuRunsAndWalksKeepFeetPlanted) {
   MOCAP_REQUIRE_SHARED_DATA();
   // At 10 %: every pin of every clip is met within the ASF limits (the toe-offs of 02_01 and
-  // 07_05 by the active-set least squares and the held-foot root rounds); 09_06 and 07_05 keep
-  // their steps to the source's own, 02_01 does not (21.1 vs 7.34 degrees, lfemur rz at the
-  // toe-off of plant 11-85: docs/retargeting.md), so its steps are unchecked.
+  // 07_05 by the active-set least squares and the held-foot root rounds), and every clip keeps
+  // its steps to the source's own (02_01 stepped 21.1 vs 7.34 degrees, lfemur rz at the toe-off
+  // of plant 11-85, before the IK corrections were smoothed across plants).
   for (const SharedClip clip :
        {SharedClip{"cmu_09/09-run.asf", "cmu_09/09_06-run.amc", {true, true, 1.0}},
-        SharedClip{"cmu_02/02.asf", "cmu_02/02_01.amc", {true, true, 0.0}},
+        SharedClip{"cmu_02/02.asf", "cmu_02/02_01.amc", {true, true, 1.0}},
         SharedClip{"cmu_07/07-walk.asf", "cmu_07/07_05-walk.amc", {true, true, 1.0}}}) {
     const AsfSkeleton asf = read_asf_file(mocap::test::shared_mocap(clip.asf));
     const AmcMotion motion = read_amc_file(mocap::test::shared_mocap(clip.amc), asf);
@@ -285,6 +327,33 @@ TEST(RetargetShared, HeldFeetMoveTheRootInsteadOfSliding) {
   std::printf("extra root offset %.4f, largest step of it %.4f (units)\n", extra, extra_step);
   EXPECT_GT(extra, 0.0);
   EXPECT_LT(extra_step, 0.25 * extra);
+}
+
+TEST(RetargetShared, SmoothedIkSpreadsTheHandOverAtALimit) {
+  MOCAP_REQUIRE_SHARED_DATA();
+  // 02_01 on 10 % legs: at the toe-off of plant 11-85 the foot reaches its rx limit and the
+  // rest of the turn about the pin passes to femur and knee. Solved frame by frame that
+  // hand-over happens in one frame (lfemur rz 21 degrees, frame 79 -> 80); the smoothed IK
+  // corrections spread it so that no step exceeds the source's, with every pin still met.
+  const AsfSkeleton asf = read_asf_file(mocap::test::shared_mocap("cmu_02/02.asf"));
+  const AmcMotion motion = read_amc_file(mocap::test::shared_mocap("cmu_02/02_01.amc"), asf);
+  const AsfSkeleton dst = scale_leg_lengths(asf, 0.1, 0.1);
+  RetargetOptions unsmoothed;
+  unsmoothed.ik_smoothing_sweeps = 0;
+  const RetargetResult before = retarget(asf, motion, dst, unsmoothed);
+  const RetargetResult after = retarget(asf, motion, dst);
+  std::printf("max step unsmoothed %.3f (%s), smoothed %.3f (%s), source %.3f degrees\n",
+              before.result_max_step, before.max_step_bone.c_str(), after.result_max_step,
+              after.max_step_bone.c_str(), after.source_max_step);
+  EXPECT_GT(before.result_max_step, 2.0 * before.source_max_step)
+      << "the unsmoothed solve no longer steps at the limit: the test is moot";
+  EXPECT_LE(after.result_max_step, after.source_max_step);
+  const double mm = mm_per_unit(dst);
+  for (const ContactReport& report : after.reports) {
+    EXPECT_TRUE(report.unreachable_frames.empty());
+    EXPECT_LT(report.slide_after * mm, 1e-3);
+  }
+  EXPECT_EQ(after.relaxed_frames, 0u);  // limits kept
 }
 
 }  // namespace

@@ -27,14 +27,21 @@ struct DisplacementMap {
   double max_error = 0.0;      // max |values - filled samples| over all frames
 };
 
-// `displacement` is read only where constrained[f] != 0. Throws std::invalid_argument for
-// sizes that differ, non-finite constrained values, dt not positive or a bad tolerance.
+// `displacement` is read only where constrained[f] != 0. `step_weights` (empty: uniform)
+// gives, per frame f, how much of a gap's change the step f-1 -> f may take: the smoothstep runs
+// over the gap's cumulative weight instead of its frame count, so frames of weight ~0 keep the
+// filled value still (the retarget weights a frame by how far the motion's own step there is
+// below the source's largest, so the fill does not add to the largest steps). Weights must be
+// finite and > 0. Throws std::invalid_argument for sizes that differ, non-finite constrained
+// values, bad weights, dt not positive or a bad tolerance.
 DisplacementMap smooth_displacement(std::span<const double> displacement,
                                     std::span<const char> constrained, double dt,
-                                    const DisplacementMapOptions& options = {});
+                                    const DisplacementMapOptions& options = {},
+                                    std::span<const double> step_weights = {});
 
 // The filled signal alone (exposed for tests and plots).
 std::vector<double> fill_displacement(std::span<const double> displacement,
-                                      std::span<const char> constrained);
+                                      std::span<const char> constrained,
+                                      std::span<const double> step_weights = {});
 
 }  // namespace mocap::motion

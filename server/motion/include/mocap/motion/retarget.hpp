@@ -93,6 +93,17 @@ struct RetargetOptions {
   // puts the ankle (1: a single round, as before).
   int root_rounds = 8;
   double miss_tolerance = 1e-5;
+  // Temporal smoothing of the IK corrections across each plant, before the displacement map:
+  // up to this many Gauss-Seidel sweeps, each moving a planted frame's correction to the mean
+  // of its planted neighbours' and projecting it back onto the pin by the least-change solve
+  // (within the same limits); a frame keeps a smoothed correction only if its pin is still
+  // met. Where a limit starts to bind (a foot reaching its rx limit at toe-off) this spreads
+  // the hand-over to femur and knee over several frames instead of one (0: off).
+  int ik_smoothing_sweeps = 60;
+  // Unplanted gaps of the displacement map change fastest where the channel's own step is
+  // furthest below the source's largest step (smooth_displacement's step weights), so the
+  // fill does not add to a swing's fastest frames (false: uniform smoothstep, as before).
+  bool headroom_fill = true;
   bool correct = true;  // false: stop after step 1 (naive), still measuring skate
 };
 
