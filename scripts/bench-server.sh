@@ -38,14 +38,14 @@ else
 fi
 CONNS=4
 PIPE=16
-# MOCAP_BENCH_STREAM_PRIORITY=N runs mocapd's stream thread SCHED_FIFO at N
-# (server.stream_realtime_priority) and also measures the bare sender at N; the better bare
-# sender is the baseline. Default 0: both scheduled normally (on the 2-core VM a saturated
-# real-time stream thread is throttled by the kernel and gained nothing, docs/PERFORMANCE.md).
-RT_PRIO="${MOCAP_BENCH_STREAM_PRIORITY:-0}"
+# mocapd streams with 3 stream threads (a fast lane for the 1 kHz stream, two for the 120 Hz
+# bulk) and the fast lane SCHED_FIFO at this priority (server.stream_realtime_priority) when
+# permitted; the bare sender is measured normally scheduled and at the same priority, and the
+# better of the two is the baseline. MOCAP_BENCH_STREAM_PRIORITY=0: all normally scheduled.
+RT_PRIO="${MOCAP_BENCH_STREAM_PRIORITY:-50}"
 if [ "$RT_PRIO" -gt 0 ] &&
   ! python3 -c 'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))' 2>/dev/null; then
-  echo "bench-server: SCHED_FIFO not permitted here, streaming with normal scheduling" >&2
+  echo "bench-server: SCHED_FIFO not permitted here, streaming normally scheduled" >&2
   RT_PRIO=0
 fi
 
@@ -76,6 +76,7 @@ cat >"$work/mocapd.toml" <<EOF
 listen = ["127.0.0.1:0"]
 max_connections = 1200
 worker_threads = 2
+stream_threads = 3
 stream_realtime_priority = $RT_PRIO
 [log]
 level = "warn"
@@ -162,7 +163,7 @@ else
 fi
 cp "$work/stream_base_$better" "$work/stream_base"
 echo "baseline used: $better scheduling (the one delivering more at 120 Hz)"
-echo "-- mocapd (stream thread SCHED_FIFO priority $RT_PRIO; 0 = normal scheduling)"
+echo "-- mocapd (3 stream threads, fast lane SCHED_FIFO priority $RT_PRIO; 0 = normal scheduling)"
 stream_load | tee "$work/stream" | grep -v '='
 stop "$MOCAPD_PID"
 

@@ -90,6 +90,8 @@ void parse_server_table(const std::string& file, const toml::table& table, Serve
       out.handshake_timeout_ms = require_uint(file, node, name, 1, 3600000);
     } else if (key == "idle_timeout_ms") {
       out.idle_timeout_ms = require_uint(file, node, name, 1, 86400000);
+    } else if (key == "stream_threads") {
+      out.stream_threads = require_uint(file, node, name, 1, 64);
     } else if (key == "stream_realtime_priority") {
       out.stream_realtime_priority = require_uint(file, node, name, 0, 99);
     } else {

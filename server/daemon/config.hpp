@@ -54,7 +54,8 @@ struct ServerConfig {
   std::uint32_t worker_threads = 2;                    // QUERY evaluation pool
   std::uint32_t handshake_timeout_ms = 5000;           // HELLO must arrive within this
   std::uint32_t idle_timeout_ms = 300000;              // no request and no subscription
-  std::uint32_t stream_realtime_priority = 0;  // SCHED_FIFO for the stream thread; 0: normal
+  std::uint32_t stream_threads = 1;                    // threads sending SUBSCRIBE streams
+  std::uint32_t stream_realtime_priority = 0;  // SCHED_FIFO for the stream threads; 0: normal
   std::string log_level = "info";
   std::vector<ClipSpec> clips;     // empty: serve the embedded demo clip
   std::optional<RigSettings> rig;  // [rig] or --rig: drive a servo rig from a playback

@@ -11,28 +11,38 @@
 
 namespace mocap::daemon {
 
-StreamEngine::StreamEngine(ServerStats& stats, int realtime_priority)
-    : stats_(stats), realtime_priority_(realtime_priority) {}
+StreamEngine::StreamEngine(ServerStats& stats, int realtime_priority, std::size_t threads)
+    : stats_(stats), realtime_priority_(realtime_priority) {
+  for (std::size_t i = 0; i < std::max<std::size_t>(threads, 1); ++i)
+    threads_.push_back(std::make_unique<Thread>());
+}
 
 StreamEngine::~StreamEngine() { stop(); }
 
 void StreamEngine::start() {
-  if (thread_.joinable()) return;
-  thread_ = std::thread([this] { run(); });
+  for (std::size_t i = 0; i < threads_.size(); ++i) {
+    Thread& thread = *threads_[i];
+    if (thread.thread.joinable()) continue;
+    thread.thread = std::thread([this, &thread, i] { run(thread, i); });
+  }
 }
 
 void StreamEngine::stop() {
-  {
-    const std::lock_guard lock(mutex_);
-    stopping_ = true;
+  for (auto& thread : threads_) {
+    {
+      const std::lock_guard lock(thread->mutex);
+      thread->stopping = true;
+    }
+    thread->wake.notify_all();
   }
-  wake_.notify_all();
-  if (thread_.joinable()) thread_.join();
-  const std::lock_guard lock(mutex_);
-  for (auto* heap : {&waiting_, &due_})
-    for (const Slot& slot : *heap) slot.entry->registered_ = false;
-  waiting_.clear();
-  due_.clear();
+  for (auto& thread : threads_) {
+    if (thread->thread.joinable()) thread->thread.join();
+    const std::lock_guard lock(thread->mutex);
+    for (auto* heap : {&thread->waiting, &thread->due})
+      for (const Slot& slot : *heap) slot.entry->registered_ = false;
+    thread->waiting.clear();
+    thread->due.clear();
+  }
 }
 
 bool StreamEngine::later_deadline(const Slot& a, const Slot& b) noexcept {
@@ -44,77 +54,90 @@ bool StreamEngine::lower_priority(const Slot& a, const Slot& b) noexcept {
   return a.deadline > b.deadline;
 }
 
-void StreamEngine::push_waiting(std::shared_ptr<StreamEntry> entry) {
+void StreamEngine::push_waiting(Thread& thread, std::shared_ptr<StreamEntry> entry) {
   const Subscription& stream = *entry->stream;
-  waiting_.push_back(Slot{stream.next_deadline().time_since_epoch().count(),
-                          stream.period().count(), std::move(entry)});
-  std::push_heap(waiting_.begin(), waiting_.end(), later_deadline);
+  thread.waiting.push_back(Slot{stream.next_deadline().time_since_epoch().count(),
+                                stream.period().count(), std::move(entry)});
+  std::push_heap(thread.waiting.begin(), thread.waiting.end(), later_deadline);
 }
 
 void StreamEngine::add(const std::shared_ptr<StreamEntry>& entry) {
+  // With several threads the first serves only fast streams, so a 1 kHz stream is never behind
+  // hundreds of slower ones sharing its thread; the others are dealt out in turn.
+  std::size_t index = 0;
+  if (threads_.size() > 1 && entry->stream->rate_hz() < kFastStreamHz)
+    index = 1 + next_thread_.fetch_add(1, std::memory_order_relaxed) % (threads_.size() - 1);
+  Thread& thread = *threads_[index];
   {
-    const std::lock_guard lock(mutex_);
+    const std::lock_guard lock(thread.mutex);
+    entry->thread_index_ = index;
     entry->registered_ = true;
-    push_waiting(entry);
+    push_waiting(thread, entry);
   }
-  wake_.notify_all();
+  thread.wake.notify_all();
 }
 
 void StreamEngine::remove(StreamEntry& entry) {
-  std::unique_lock lock(mutex_);
+  // thread_index_ was set under that thread's lock by add(), which happened before this call.
+  Thread& thread = *threads_[entry.thread_index_];
+  std::unique_lock lock(thread.mutex);
   // Left lazily in the heaps: the stream thread drops an unregistered entry when it pops it.
   entry.registered_ = false;
-  idle_.wait(lock, [&] { return !entry.running_; });
+  thread.idle.wait(lock, [&] { return !entry.running_; });
 }
 
-void StreamEngine::run() {
-  ::pthread_setname_np(::pthread_self(), "mocapd-stream");
+void StreamEngine::run(Thread& thread, std::size_t index) {
+  const std::string name =
+      threads_.size() == 1 ? "mocapd-stream" : "mocapd-stream-" + std::to_string(index);
+  ::pthread_setname_np(::pthread_self(), name.c_str());
   // The default 50 us timer slack would be half the 1 kHz jitter budget.
   ::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
-  if (realtime_priority_ > 0) {
+  // Real time only where it cannot starve the machine: the single thread, or the fast lane (a
+  // few streams, little CPU); the bulk threads may saturate a core and stay normal.
+  if (realtime_priority_ > 0 && index == 0) {
     sched_param param{};
     param.sched_priority = realtime_priority_;
     if (const int error = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &param))
-      spdlog::warn("stream thread: SCHED_FIFO priority {} refused ({}); running it normally",
+      spdlog::warn("{}: SCHED_FIFO priority {} refused ({}); running it normally", name,
                    realtime_priority_, std::strerror(error));
     else
-      spdlog::info("stream thread: SCHED_FIFO priority {}", realtime_priority_);
+      spdlog::info("{}: SCHED_FIFO priority {}", name, realtime_priority_);
   }
-  std::unique_lock lock(mutex_);
-  while (!stopping_) {
+  std::unique_lock lock(thread.mutex);
+  while (!thread.stopping) {
     const SteadyClock::rep now = SteadyClock::now().time_since_epoch().count();
-    while (!waiting_.empty() && waiting_.front().deadline <= now) {
-      std::pop_heap(waiting_.begin(), waiting_.end(), later_deadline);
-      if (waiting_.back().entry->registered_) {
-        due_.push_back(std::move(waiting_.back()));
-        std::push_heap(due_.begin(), due_.end(), lower_priority);
+    while (!thread.waiting.empty() && thread.waiting.front().deadline <= now) {
+      std::pop_heap(thread.waiting.begin(), thread.waiting.end(), later_deadline);
+      if (thread.waiting.back().entry->registered_) {
+        thread.due.push_back(std::move(thread.waiting.back()));
+        std::push_heap(thread.due.begin(), thread.due.end(), lower_priority);
       }
-      waiting_.pop_back();
+      thread.waiting.pop_back();
     }
-    if (due_.empty()) {
-      if (waiting_.empty())
-        wake_.wait(lock);
+    if (thread.due.empty()) {
+      if (thread.waiting.empty())
+        thread.wake.wait(lock);
       else
-        wake_.wait_until(lock,
-                         SteadyClock::time_point(SteadyClock::duration(waiting_.front().deadline)));
+        thread.wake.wait_until(
+            lock, SteadyClock::time_point(SteadyClock::duration(thread.waiting.front().deadline)));
       continue;
     }
-    std::pop_heap(due_.begin(), due_.end(), lower_priority);
-    std::shared_ptr<StreamEntry> entry = std::move(due_.back().entry);
-    due_.pop_back();
+    std::pop_heap(thread.due.begin(), thread.due.end(), lower_priority);
+    std::shared_ptr<StreamEntry> entry = std::move(thread.due.back().entry);
+    thread.due.pop_back();
     if (!entry->registered_) continue;
     entry->running_ = true;
     lock.unlock();
     std::string error;
-    const TickResult result = tick(*entry, error);
+    const TickResult result = tick(thread, *entry, error);
     lock.lock();
     entry->running_ = false;
     if (!entry->registered_) {  // removed while its frame was being sent
-      idle_.notify_all();
+      thread.idle.notify_all();
       continue;
     }
     if (result == TickResult::again) {
-      push_waiting(std::move(entry));
+      push_waiting(thread, std::move(entry));
       continue;
     }
     entry->registered_ = false;
@@ -130,7 +153,8 @@ void StreamEngine::run() {
   }
 }
 
-StreamEngine::TickResult StreamEngine::tick(StreamEntry& entry, std::string& error) {
+StreamEngine::TickResult StreamEngine::tick(Thread& thread, StreamEntry& entry,
+                                            std::string& error) {
   Subscription& stream = *entry.stream;
   const std::uint64_t dropped_before = stream.frames_dropped();
   stream.produce(SteadyClock::now());
@@ -143,15 +167,15 @@ StreamEngine::TickResult StreamEngine::tick(StreamEntry& entry, std::string& err
     if (output.closed) return TickResult::output_closed;
     // While a write is pending the frame stays queued (drop-oldest) and leaves with a later one.
     if (!output.busy) {
-      buffer_.clear();
+      thread.buffer.clear();
       std::uint64_t frames = 0;
       try {
         while (stream.has_queued()) {
-          const std::size_t before = buffer_.size();
+          const std::size_t before = thread.buffer.size();
           try {
-            stream.take_frame(buffer_);
+            stream.take_frame(thread.buffer);
           } catch (...) {
-            buffer_.resize(before);  // the frames before this one still go out
+            thread.buffer.resize(before);  // the frames before this one still go out
             throw;
           }
           ++frames;
@@ -162,11 +186,12 @@ StreamEngine::TickResult StreamEngine::tick(StreamEntry& entry, std::string& err
       }
       stats_.frames_sent += frames;
       std::size_t sent = 0;
-      const SendStatus status = send_nonblocking(output.fd, buffer_, sent);
+      const SendStatus status = send_nonblocking(output.fd, thread.buffer, sent);
       if (status == SendStatus::failed) return TickResult::connection_lost;
       if (status == SendStatus::partial) {
         // The rest goes out through the session's Asio write, before anything else.
-        output.handoff.assign(buffer_.begin() + static_cast<std::ptrdiff_t>(sent), buffer_.end());
+        output.handoff.assign(thread.buffer.begin() + static_cast<std::ptrdiff_t>(sent),
+                              thread.buffer.end());
         output.busy = true;
         handed_off = true;
       }
@@ -174,7 +199,7 @@ StreamEngine::TickResult StreamEngine::tick(StreamEntry& entry, std::string& err
   }
   if (handed_off)
     if (auto owner = entry.owner.lock()) owner->stream_output_waiting();
-  if (buffer_.capacity() > 256u * 1024u) buffer_ = {};
+  if (thread.buffer.capacity() > 256u * 1024u) thread.buffer = {};
   if (failed) return TickResult::failed;
   return stream.finished() ? TickResult::finished : TickResult::again;
 }

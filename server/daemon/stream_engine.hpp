@@ -1,15 +1,16 @@
 #pragma once
-// The stream thread: every SUBSCRIBE stream of the server in one deadline heap, sampled,
-// encoded and sent from one thread ("mocapd-stream") instead of an Asio timer and a strand hop
-// per frame.
+// The stream threads: every SUBSCRIBE stream of the server in a deadline heap, sampled, encoded
+// and sent from a stream thread ("mocapd-stream", or "mocapd-stream-N" with several) instead of
+// an Asio timer and a strand hop per frame. With several threads (server.stream_threads) each
+// has its own heap and lock, and streams are dealt to them in turn.
 //
 // Ownership (which thread touches what):
 // * While a StreamEntry is registered, only the stream thread touches its Subscription
-//   (schedule, sampler, queue). remove() returns only once the stream thread has let go of it
+//   (schedule, sampler, queue). remove() returns only once its stream thread has let go of it
 //   (it waits out a frame in progress); from then on the session may read and drain it.
 // * Socket writes of a session, from either thread, go through its SessionOutput under its
 //   mutex (stream_output.hpp).
-// * The heaps and the registered/running flags are guarded by the engine mutex.
+// * A thread's heaps and its entries' registered/running flags are guarded by its mutex.
 // * The stream thread talks back to a session only through StreamOwner, whose methods post to
 //   the session's strand.
 //
@@ -18,6 +19,7 @@
 // goes first (rate-monotonic), so a 1 kHz stream is not queued behind a thousand 120 Hz ones
 // when the host runs late.
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <memory>
@@ -57,27 +59,34 @@ struct StreamEntry {
 
  private:
   friend class StreamEngine;
-  // Guarded by the engine mutex.
+  std::size_t thread_index_ = 0;  // which stream thread; set by add() before it is shared
+  // Guarded by that thread's mutex.
   bool registered_ = false;
   bool running_ = false;
 };
 
+// With more than one stream thread, streams at this rate or above get the first thread to
+// themselves.
+inline constexpr double kFastStreamHz = 250.0;
+
 class StreamEngine {
  public:
-  // realtime_priority > 0: the stream thread asks for SCHED_FIFO at that priority.
-  explicit StreamEngine(ServerStats& stats, int realtime_priority = 0);
+  // `threads` stream threads (at least 1); realtime_priority > 0: each asks for SCHED_FIFO at
+  // that priority.
+  explicit StreamEngine(ServerStats& stats, int realtime_priority = 0, std::size_t threads = 1);
   ~StreamEngine();
   StreamEngine(const StreamEngine&) = delete;
   StreamEngine& operator=(const StreamEngine&) = delete;
 
   void start();
-  // Joins the thread; streams still registered are dropped without being ticked again.
+  // Joins the threads; streams still registered are dropped without being ticked again.
   void stop();
+  std::size_t thread_count() const noexcept { return threads_.size(); }
 
-  // Registers the entry; its first frame is due at once.
+  // Registers the entry with the next stream thread in turn; its first frame is due at once.
   void add(const std::shared_ptr<StreamEntry>& entry);
   // Unregisters the entry (a no-op when it already left); once this returns the stream thread
-  // no longer touches it. Never call from the stream thread.
+  // no longer touches it. Never call from a stream thread.
   void remove(StreamEntry& entry);
 
  private:
@@ -92,20 +101,26 @@ class StreamEngine {
   static bool later_deadline(const Slot& a, const Slot& b) noexcept;
   static bool lower_priority(const Slot& a, const Slot& b) noexcept;
 
-  void push_waiting(std::shared_ptr<StreamEntry> entry);  // under the lock
-  void run();
-  TickResult tick(StreamEntry& entry, std::string& error);
+  // One stream thread and what it owns.
+  struct Thread {
+    std::mutex mutex;
+    std::condition_variable wake;  // a stream was added, or stop
+    std::condition_variable idle;  // a frame of an entry being removed is done
+    std::vector<Slot> waiting;     // min-heap on deadline
+    std::vector<Slot> due;         // shortest period first, then deadline
+    bool stopping = false;
+    std::vector<std::byte> buffer;  // the frames of one send
+    std::thread thread;
+  };
+
+  static void push_waiting(Thread& thread, std::shared_ptr<StreamEntry> entry);  // under its lock
+  void run(Thread& thread, std::size_t index);
+  TickResult tick(Thread& thread, StreamEntry& entry, std::string& error);
 
   ServerStats& stats_;
   const int realtime_priority_;
-  std::mutex mutex_;
-  std::condition_variable wake_;  // a stream was added, or stop
-  std::condition_variable idle_;  // a frame of an entry being removed is done
-  std::vector<Slot> waiting_;     // min-heap on deadline
-  std::vector<Slot> due_;         // shortest period first, then deadline
-  bool stopping_ = false;
-  std::thread thread_;
-  std::vector<std::byte> buffer_;  // stream thread only: the frames of one send
+  std::vector<std::unique_ptr<Thread>> threads_;
+  std::atomic<std::size_t> next_thread_{0};
 };
 
 }  // namespace mocap::daemon

@@ -24,6 +24,7 @@ TEST(Config, DefaultsWhenEmpty) {
   EXPECT_EQ(config.listen, std::vector<std::string>{"127.0.0.1:47800"});
   EXPECT_EQ(config.max_frame_size, 16u * 1024u * 1024u);
   EXPECT_EQ(config.worker_threads, 2u);
+  EXPECT_EQ(config.stream_threads, 1u);
   EXPECT_EQ(config.stream_realtime_priority, 0u);
   EXPECT_EQ(config.log_level, "info");
   EXPECT_TRUE(config.clips.empty());
@@ -39,6 +40,7 @@ max_frame_size = 65536
 worker_threads = 3
 handshake_timeout_ms = 100
 idle_timeout_ms = 2000
+stream_threads = 3
 stream_realtime_priority = 40
 
 [log]
@@ -58,6 +60,7 @@ fps = 60
   EXPECT_EQ(config.worker_threads, 3u);
   EXPECT_EQ(config.handshake_timeout_ms, 100u);
   EXPECT_EQ(config.idle_timeout_ms, 2000u);
+  EXPECT_EQ(config.stream_threads, 3u);
   EXPECT_EQ(config.stream_realtime_priority, 40u);
   EXPECT_EQ(config.log_level, "debug");
   ASSERT_EQ(config.clips.size(), 1u);
@@ -81,6 +84,8 @@ TEST(Config, WrongTypesAndRangesNameTheKey) {
             "test.toml:2:18: server.worker_threads: expected an integer, got string");
   EXPECT_EQ(error_of("[server]\nmax_frame_size = 10\n"),
             "test.toml:2:18: server.max_frame_size: must be in 1024..16777216, got 10");
+  EXPECT_EQ(error_of("[server]\nstream_threads = 0\n"),
+            "test.toml:2:18: server.stream_threads: must be in 1..64, got 0");
   EXPECT_EQ(error_of("[server]\nstream_realtime_priority = 100\n"),
             "test.toml:2:28: server.stream_realtime_priority: must be in 0..99, got 100");
   EXPECT_EQ(error_of("[server]\nlisten = \"127.0.0.1:1\"\n"),

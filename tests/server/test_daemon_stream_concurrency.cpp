@@ -97,16 +97,36 @@ std::uint32_t subscribe(Client& client, std::uint32_t request_id,
   return std::get<protocol::Subscribed>(reply.body).subscription_id;
 }
 
-class DaemonStreamConcurrency : public ::testing::Test {
+// Each case runs with one stream thread and with three (server.stream_threads: a fast lane and
+// two threads dealt the slower streams, so one session's streams land on different threads).
+class DaemonStreamConcurrency : public ::testing::TestWithParam<int> {
  protected:
   void SetUp() override {
-    daemon_ = std::make_unique<DaemonProcess>(std::vector<std::string>{"--listen", "127.0.0.1:0"});
+    config_dir_ =
+        std::filesystem::temp_directory_path() /
+        ("mocapd-threads-" + std::to_string(::getpid()) + "-" + std::to_string(GetParam()));
+    std::filesystem::create_directories(config_dir_);
+    std::ofstream(config_dir_ / "mocapd.toml")
+        << "[server]\nstream_threads = " << GetParam() << "\n";
+    daemon_ = std::make_unique<DaemonProcess>(std::vector<std::string>{
+        "--listen", "127.0.0.1:0", "--config", (config_dir_ / "mocapd.toml").string()});
+  }
+  void TearDown() override {
+    daemon_.reset();
+    std::error_code ignored;
+    std::filesystem::remove_all(config_dir_, ignored);
   }
   const std::string& tcp() const { return daemon_->endpoints().at(0); }
+  std::filesystem::path config_dir_;
   std::unique_ptr<DaemonProcess> daemon_;
 };
 
-TEST_F(DaemonStreamConcurrency, UnsubscribeWhileStreamingStopsExactlyThatStream) {
+INSTANTIATE_TEST_SUITE_P(StreamThreads, DaemonStreamConcurrency, ::testing::Values(1, 3),
+                         [](const ::testing::TestParamInfo<int>& param) {
+                           return std::to_string(param.param) + "_threads";
+                         });
+
+TEST_P(DaemonStreamConcurrency, UnsubscribeWhileStreamingStopsExactlyThatStream) {
   Client client(tcp());
   client.handshake();
   std::vector<std::uint32_t> ids;
@@ -148,7 +168,7 @@ TEST_F(DaemonStreamConcurrency, UnsubscribeWhileStreamingStopsExactlyThatStream)
 // and SUBSCRIBED leave through the I/O thread's write while the stream thread is sending
 // another stream's frames on the same connection; no POSE of the new stream may come before
 // its SUBSCRIBED (and nothing may interleave with the answer: the parser would fail).
-TEST_F(DaemonStreamConcurrency, SubscribedPrecedesTheFirstPoseBehindAPendingWrite) {
+TEST_P(DaemonStreamConcurrency, SubscribedPrecedesTheFirstPoseBehindAPendingWrite) {
   Client client(tcp(), 4096);
   client.handshake();
   std::map<std::uint32_t, Tally> tallies;
@@ -189,7 +209,7 @@ TEST_F(DaemonStreamConcurrency, SubscribedPrecedesTheFirstPoseBehindAPendingWrit
   }
 }
 
-TEST_F(DaemonStreamConcurrency, ClosingConnectionsMidStreamLeavesTheServerServing) {
+TEST_P(DaemonStreamConcurrency, ClosingConnectionsMidStreamLeavesTheServerServing) {
   for (int round = 0; round < 3; ++round) {
     std::vector<std::unique_ptr<Client>> clients;
     for (int i = 0; i < 12; ++i) {
@@ -234,7 +254,7 @@ TEST_F(DaemonStreamConcurrency, ClosingConnectionsMidStreamLeavesTheServerServin
   EXPECT_GT(tallies[id].poses, 20u);
 }
 
-TEST_F(DaemonStreamConcurrency, ManySessionsSubscribeAndUnsubscribeConcurrently) {
+TEST_P(DaemonStreamConcurrency, ManySessionsSubscribeAndUnsubscribeConcurrently) {
   constexpr int kThreads = 8;
   constexpr int kRounds = 15;
   std::atomic<int> failures{0};

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <memory>
 
 #include "daemon_harness.hpp"
@@ -335,13 +336,13 @@ TEST_F(DaemonReload, BrokenStartupConfigExitsWithUsageError) {
   EXPECT_EQ(daemon.wait_exit(), 2);
 }
 
-// The stream thread of a running mocapd, by its name; -1 when absent.
-pid_t stream_thread_of(pid_t daemon) {
+// The thread of a running mocapd with this name; -1 when absent.
+pid_t stream_thread_of(pid_t daemon, const std::string& wanted = "mocapd-stream") {
   const auto tasks = std::filesystem::path("/proc") / std::to_string(daemon) / "task";
   for (const auto& task : std::filesystem::directory_iterator(tasks)) {
     std::string name;
     std::getline(std::ifstream(task.path() / "comm"), name);
-    if (name == "mocapd-stream") return static_cast<pid_t>(std::stol(task.path().filename()));
+    if (name == wanted) return static_cast<pid_t>(std::stol(task.path().filename()));
   }
   return -1;
 }
@@ -383,6 +384,53 @@ TEST(DaemonStreamThread, RunsAtTheConfiguredRealtimePriority) {
     ASSERT_TRUE(message);
     EXPECT_TRUE(std::holds_alternative<protocol::Pose>(message->body));
   }
+}
+
+TEST(DaemonStreamThread, FastLaneIsRealtimeAndTheBulkThreadsAreNot) {
+  sched_param probe{};
+  probe.sched_priority = 1;
+  if (::sched_setscheduler(0, SCHED_FIFO, &probe) != 0)
+    GTEST_SKIP() << "this process may not use SCHED_FIFO (no CAP_SYS_NICE / RLIMIT_RTPRIO)";
+  probe.sched_priority = 0;
+  ::sched_setscheduler(0, SCHED_OTHER, &probe);
+
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("mocapd-lane-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "mocapd.toml")
+      << "[server]\nstream_threads = 3\nstream_realtime_priority = 9\n";
+  DaemonProcess daemon({"--listen", "127.0.0.1:0", "--config", (dir / "mocapd.toml").string()});
+  std::filesystem::remove_all(dir);
+
+  EXPECT_EQ(stream_thread_of(daemon.pid()), -1);  // no single "mocapd-stream" any more
+  const pid_t lane = stream_thread_of(daemon.pid(), "mocapd-stream-0");
+  ASSERT_GT(lane, 0);
+  EXPECT_EQ(::sched_getscheduler(lane), SCHED_FIFO);
+  for (const char* bulk : {"mocapd-stream-1", "mocapd-stream-2"}) {
+    const pid_t thread = stream_thread_of(daemon.pid(), bulk);
+    ASSERT_GT(thread, 0) << bulk;
+    EXPECT_EQ(::sched_getscheduler(thread), SCHED_OTHER) << bulk;
+  }
+
+  // A fast and two slow streams on one connection (three threads write one socket) all flow.
+  Client client(daemon.endpoints().at(0));
+  client.handshake();
+  std::map<std::uint32_t, int> poses;
+  for (const auto& [id, rate] : {std::pair{3u, 1000.0}, {4u, 100.0}, {5u, 120.0}}) {
+    client.send(id, demo_subscription(rate));
+    const auto reply = client.expect_reply(id);
+    ASSERT_TRUE(std::holds_alternative<protocol::Subscribed>(reply.body));
+  }
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(400);
+  while (std::chrono::steady_clock::now() < until) {
+    auto message = client.receive(std::chrono::seconds(2));
+    ASSERT_TRUE(message);
+    ASSERT_TRUE(std::holds_alternative<protocol::Pose>(message->body));
+    ++poses[message->request_id];
+  }
+  EXPECT_GT(poses[3], 200);  // ~400 at 1 kHz
+  EXPECT_GT(poses[4], 20);   // ~40 at 100 Hz
+  EXPECT_GT(poses[5], 24);   // ~48 at 120 Hz
 }
 
 }  // namespace
