@@ -89,16 +89,21 @@ class SharedData(CliTestCase):
         if not have_data():
             self.skipTest(f"shared test data not found at {DATA}; skipping")
 
+    def retarget_planted(self, asf, amc, leg_scale):
+        """Retargets onto scaled legs; every plant must hold (< 1 mm, no frame out of reach)."""
+        result = run("retarget", mocap_file(asf), mocap_file(amc), "--leg-scale", leg_scale,
+                     "--json")
+        self.assert_ok(result)
+        report = json.loads(result.stdout)
+        self.assertLess(report["max_slide_after_mm"], 1.0)
+        self.assertEqual(report["unreachable_frames"], [])
+        return report
+
     def test_cmu_run_and_walk_sixty_percent(self):
         for asf, amc in (("cmu_09/09-run.asf", "cmu_09/09_06-run.amc"),
                          ("cmu_02/02.asf", "cmu_02/02_01.amc")):
             with self.subTest(amc=amc):
-                result = run("retarget", mocap_file(asf), mocap_file(amc), "--leg-scale", "0.6",
-                             "--json")
-                self.assert_ok(result)
-                report = json.loads(result.stdout)
-                self.assertLess(report["max_slide_after_mm"], 1.0)
-                self.assertEqual(report["unreachable_frames"], [])
+                self.retarget_planted(asf, amc, "0.6")
 
     def test_cmu_walks_ten_percent(self):
         # The toe-offs the limits held short of their pins (3.9 and 2.6 mm before) are met
@@ -106,12 +111,7 @@ class SharedData(CliTestCase):
         for asf, amc, rounds in (("cmu_02/02.asf", "cmu_02/02_01.amc", 2),
                                  ("cmu_07/07-walk.asf", "cmu_07/07_05-walk.amc", 1)):
             with self.subTest(amc=amc):
-                result = run("retarget", mocap_file(asf), mocap_file(amc), "--leg-scale", "0.1",
-                             "--json")
-                self.assert_ok(result)
-                report = json.loads(result.stdout)
-                self.assertLess(report["max_slide_after_mm"], 1.0)
-                self.assertEqual(report["unreachable_frames"], [])
+                report = self.retarget_planted(asf, amc, "0.1")
                 self.assertEqual(report["limits_relaxed"]["frames"], 0)
                 self.assertGreaterEqual(report["rounds"], rounds)
 

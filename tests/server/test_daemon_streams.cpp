@@ -347,21 +347,36 @@ pid_t stream_thread_of(pid_t daemon, const std::string& wanted = "mocapd-stream"
   return -1;
 }
 
-TEST(DaemonStreamThread, RunsAtTheConfiguredRealtimePriority) {
+// Whether this process may switch a thread to SCHED_FIFO (it switches itself back).
+bool may_use_sched_fifo() {
   sched_param probe{};
   probe.sched_priority = 1;
-  if (::sched_setscheduler(0, SCHED_FIFO, &probe) != 0)
-    GTEST_SKIP() << "this process may not use SCHED_FIFO (no CAP_SYS_NICE / RLIMIT_RTPRIO)";
+  if (::sched_setscheduler(0, SCHED_FIFO, &probe) != 0) return false;
   probe.sched_priority = 0;
   ::sched_setscheduler(0, SCHED_OTHER, &probe);
+  return true;
+}
 
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("mocapd-rt-" + std::to_string(::getpid()));
+// A mocapd on a free loopback port with these [server] keys.
+std::unique_ptr<DaemonProcess> daemon_with_server_keys(const std::string& keys) {
+  static int made = 0;
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("mocapd-keys-" + std::to_string(::getpid()) + "-" + std::to_string(made++));
   std::filesystem::create_directories(dir);
-  std::ofstream(dir / "mocapd.toml") << "[server]\nstream_realtime_priority = 7\n";
-  DaemonProcess realtime({"--listen", "127.0.0.1:0", "--config", (dir / "mocapd.toml").string()});
+  std::ofstream(dir / "mocapd.toml") << "[server]\n" << keys;
+  auto daemon = std::make_unique<DaemonProcess>(std::vector<std::string>{
+      "--listen", "127.0.0.1:0", "--config", (dir / "mocapd.toml").string()});
+  std::filesystem::remove_all(dir);  // read at start-up
+  return daemon;
+}
+
+TEST(DaemonStreamThread, RunsAtTheConfiguredRealtimePriority) {
+  if (!may_use_sched_fifo())
+    GTEST_SKIP() << "this process may not use SCHED_FIFO (no CAP_SYS_NICE / RLIMIT_RTPRIO)";
+
+  const auto realtime_daemon = daemon_with_server_keys("stream_realtime_priority = 7\n");
+  const DaemonProcess& realtime = *realtime_daemon;
   DaemonProcess normal({"--listen", "127.0.0.1:0"});
-  std::filesystem::remove_all(dir);
 
   const pid_t realtime_thread = stream_thread_of(realtime.pid());
   ASSERT_GT(realtime_thread, 0);
@@ -387,20 +402,12 @@ TEST(DaemonStreamThread, RunsAtTheConfiguredRealtimePriority) {
 }
 
 TEST(DaemonStreamThread, FastLaneIsRealtimeAndTheBulkThreadsAreNot) {
-  sched_param probe{};
-  probe.sched_priority = 1;
-  if (::sched_setscheduler(0, SCHED_FIFO, &probe) != 0)
+  if (!may_use_sched_fifo())
     GTEST_SKIP() << "this process may not use SCHED_FIFO (no CAP_SYS_NICE / RLIMIT_RTPRIO)";
-  probe.sched_priority = 0;
-  ::sched_setscheduler(0, SCHED_OTHER, &probe);
 
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("mocapd-lane-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  std::ofstream(dir / "mocapd.toml")
-      << "[server]\nstream_threads = 3\nstream_realtime_priority = 9\n";
-  DaemonProcess daemon({"--listen", "127.0.0.1:0", "--config", (dir / "mocapd.toml").string()});
-  std::filesystem::remove_all(dir);
+  const auto lane_daemon =
+      daemon_with_server_keys("stream_threads = 3\nstream_realtime_priority = 9\n");
+  const DaemonProcess& daemon = *lane_daemon;
 
   EXPECT_EQ(stream_thread_of(daemon.pid()), -1);  // no single "mocapd-stream" any more
   const pid_t lane = stream_thread_of(daemon.pid(), "mocapd-stream-0");
