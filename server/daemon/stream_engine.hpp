@@ -81,7 +81,6 @@ class StreamEngine {
   void start();
   // Joins the threads; streams still registered are dropped without being ticked again.
   void stop();
-  std::size_t thread_count() const noexcept { return threads_.size(); }
 
   // Registers the entry with the next stream thread in turn; its first frame is due at once.
   void add(const std::shared_ptr<StreamEntry>& entry);

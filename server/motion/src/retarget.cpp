@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -304,8 +305,34 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
   // limits: where they hold a planted foot short of its pin, its ankle must be where that
   // foot, moved onto the pin, puts it, and the next round's root adjustment also brings the
   // hip within reach of that point (smoothly and bounded like the rest), up to `root_rounds`.
-  std::array<std::vector<std::vector<glm::dvec3>>, 2> held_ankles{
-      std::vector<std::vector<glm::dvec3>>(frames), std::vector<std::vector<glm::dvec3>>(frames)};
+  std::array<std::vector<std::optional<glm::dvec3>>, 2> held_ankles{
+      std::vector<std::optional<glm::dvec3>>(frames),
+      std::vector<std::optional<glm::dvec3>>(frames)};
+  // Per leg, the angle channels of femur, tibia and foot (the ones IK corrects), and per such
+  // channel the gap-fill weights: a frame's step fills fastest where the channel's own naive
+  // step is furthest below the source's largest, so the fill does not push a fast swing past it.
+  std::array<std::vector<std::size_t>, 2> leg_channels_of;
+  std::array<std::vector<std::vector<double>>, 2> fill_weights;
+  for (std::size_t side = 0; side < 2; ++side) {
+    const LegBones& leg = dst_legs[side];
+    for (const int bone : {leg.femur, leg.tibia, leg.foot}) {
+      const std::span<const Dof> dofs = dst_skeleton.bone_dofs(static_cast<std::size_t>(bone));
+      for (std::size_t k = 0; k < dofs.size(); ++k)
+        if (is_angle(dofs[k]))
+          leg_channels_of[side].push_back(
+              dst_skeleton.bone(static_cast<std::size_t>(bone)).channel_offset + k);
+    }
+    for (const std::size_t channel : leg_channels_of[side]) {
+      std::vector<double>& weights = fill_weights[side].emplace_back(frames, 1.0);
+      if (!options.headroom_fill || !(result.source_max_step > 0.0)) continue;
+      for (std::size_t f = 1; f < frames; ++f) {
+        const double own =
+            std::abs(shortest_angle_difference(naive.values[(f - 1) * channels + channel],
+                                               naive.values[f * channels + channel], naive.angle));
+        weights[f] = std::max(1e-3, 1.0 - own / result.source_max_step);
+      }
+    }
+  }
   std::map<std::string, LimitReport> limits;
   const auto note_limit = [&](int bone, std::size_t f) {
     LimitReport& report = limits[dst_skeleton.bone_name(static_cast<std::size_t>(bone))];
@@ -340,29 +367,23 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
           // the foot may turn about the pin, so the ankle may lie anywhere on the sphere of
           // radius `lever` about it and the hip within reach + lever of the pin. In between the
           // ball slides from one to the other (each contains the one before).
-          const double u = heel_up[side][f];
-          detail::ReachBall ball;
-          ball.ankle = ankle + u * (pin - ankle);
-          ball.hip = w[leg.femur].origin;
-          ball.reach =
-              ik[side].soft_reach() - options.reach_margin * ik[side].leg_length() + u * lever;
-          // Only axes the root can translate along can help.
-          for (int axis = 0; axis < 3; ++axis)
-            if (root_translation[static_cast<std::size_t>(axis)] < 0)
-              ball.hip[axis] = ball.ankle[axis];
-          balls[f].push_back(ball);
-          // A foot its limits held short of the pin in an earlier round: the hip within reach
-          // of where its ankle must then be (the foot as the limits hold it, moved onto the pin).
-          for (const glm::dvec3& held : held_ankles[side][f]) {
-            detail::ReachBall stop;
-            stop.ankle = held;
-            stop.hip = w[leg.femur].origin;
-            stop.reach = ik[side].soft_reach() - options.reach_margin * ik[side].leg_length();
+          const double reach = ik[side].soft_reach() - options.reach_margin * ik[side].leg_length();
+          const auto add_ball = [&](const glm::dvec3& ball_ankle, double ball_reach) {
+            detail::ReachBall ball;
+            ball.ankle = ball_ankle;
+            ball.hip = w[leg.femur].origin;
+            ball.reach = ball_reach;
+            // Only axes the root can translate along can help.
             for (int axis = 0; axis < 3; ++axis)
               if (root_translation[static_cast<std::size_t>(axis)] < 0)
-                stop.hip[axis] = stop.ankle[axis];
-            balls[f].push_back(stop);
-          }
+                ball.hip[axis] = ball.ankle[axis];
+            balls[f].push_back(ball);
+          };
+          const double u = heel_up[side][f];
+          add_ball(ankle + u * (pin - ankle), reach + u * lever);
+          // A foot its limits held short of the pin in an earlier round: the hip within reach
+          // of where its ankle must then be (the foot as the limits hold it, moved onto the pin).
+          if (const auto& held = held_ankles[side][f]) add_ball(*held, reach);
         }
       }
       detail::RootAdjustmentOptions adjust;
@@ -383,14 +404,7 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
     // Step 4: IK on every planted frame; step 5: spread each leg's corrections.
     for (std::size_t side = 0; side < 2; ++side) {
       const LegBones& leg = dst_legs[side];
-      std::vector<std::size_t> leg_channels;
-      for (const int bone : {leg.femur, leg.tibia, leg.foot}) {
-        const std::span<const Dof> dofs = dst_skeleton.bone_dofs(static_cast<std::size_t>(bone));
-        for (std::size_t k = 0; k < dofs.size(); ++k)
-          if (is_angle(dofs[k]))
-            leg_channels.push_back(
-                dst_skeleton.bone(static_cast<std::size_t>(bone)).channel_offset + k);
-      }
+      const std::vector<std::size_t>& leg_channels = leg_channels_of[side];
       std::vector<std::vector<double>> displacement(leg_channels.size(),
                                                     std::vector<double>(frames, 0.0));
       std::vector<char> constrained(frames, 0);
@@ -419,8 +433,8 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
           // puts it with the anchor on the pin; the next round brings the hip within reach.
           const std::span<const WorldPose> w = ik[side].world(row);
           missed = true;
-          held_ankles[side][f] = {pin + (w[static_cast<std::size_t>(leg.foot)].origin -
-                                         anchor_of(w.data(), leg, c.anchor))};
+          held_ankles[side][f] = pin + (w[static_cast<std::size_t>(leg.foot)].origin -
+                                        anchor_of(w.data(), leg, c.anchor));
         }
         met[f] = solved.error <= reached;
         met_error[f] = std::max(solved.error, 1e-9 * result.target_leg_length);
@@ -478,18 +492,9 @@ RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const A
         if (moved < options.angle_tolerance) break;
       }
       for (std::size_t i = 0; i < leg_channels.size(); ++i) {
-        // Gaps are filled fastest where this channel's own step is furthest below the source's
-        // largest step, so the fill does not push a fast swing past it.
-        std::vector<double> weights(frames, 1.0);
-        if (options.headroom_fill && result.source_max_step > 0.0)
-          for (std::size_t f = 1; f < frames; ++f) {
-            const double own = std::abs(shortest_angle_difference(
-                naive.values[(f - 1) * channels + leg_channels[i]],
-                naive.values[f * channels + leg_channels[i]], naive.angle));
-            weights[f] = std::max(1e-3, 1.0 - own / result.source_max_step);
-          }
-        const DisplacementMap map = smooth_displacement(displacement[i], constrained, dt,
-                                                        {options.angle_tolerance, 4, 12}, weights);
+        const DisplacementMap map =
+            smooth_displacement(displacement[i], constrained, dt, {options.angle_tolerance, 4, 12},
+                                fill_weights[side][i]);
         result.displacement_levels = std::max(result.displacement_levels, map.levels);
         // Planted frames take their correction exactly (the map is within angle_tolerance of
         // it there; a smooth correction can meet that tolerance before the last, interpolating

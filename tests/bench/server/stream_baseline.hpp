@@ -25,8 +25,8 @@ class CannedStreamServer {
 
   std::string endpoint() const;
   // Starts the thread: it accepts `streams` subscribers, then sends until stop(). With
-  // realtime_priority > 0 the thread runs SCHED_FIFO at that priority (as mocapd's stream
-  // thread does with server.stream_realtime_priority), or the tool fails.
+  // realtime_priority > 0 the thread runs SCHED_FIFO at that priority (as mocapd's single stream
+  // thread or fast lane does with server.stream_realtime_priority), or the tool fails.
   void start(std::size_t streams, int realtime_priority = 0);
   void stop();
 
