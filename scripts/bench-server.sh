@@ -39,15 +39,17 @@ fi
 CONNS=4
 PIPE=16
 # mocapd streams with 3 stream threads (a fast lane for the 1 kHz stream, two for the 120 Hz
-# bulk) and the fast lane SCHED_FIFO at this priority (server.stream_realtime_priority) when
-# permitted; the bare sender is measured normally scheduled and at the same priority, and the
-# better of the two is the baseline. MOCAP_BENCH_STREAM_PRIORITY=0: all normally scheduled.
+# bulk), the fast lane SCHED_FIFO at this priority (server.stream_realtime_priority) and the
+# bulk threads 10 below it (server.stream_bulk_realtime_priority) when permitted; the bare
+# sender is measured normally scheduled and at the lane's priority, and the better of the two is
+# the baseline. MOCAP_BENCH_STREAM_PRIORITY=0: all normally scheduled.
 RT_PRIO="${MOCAP_BENCH_STREAM_PRIORITY:-50}"
 if [ "$RT_PRIO" -gt 0 ] &&
   ! python3 -c 'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))' 2>/dev/null; then
   echo "bench-server: SCHED_FIFO not permitted here, streaming normally scheduled" >&2
   RT_PRIO=0
 fi
+BULK_PRIO=$((RT_PRIO > 10 ? RT_PRIO - 10 : RT_PRIO > 1 ? RT_PRIO - 1 : RT_PRIO))
 
 for tool in redis-server redis-benchmark; do
   command -v "$tool" >/dev/null || { echo "bench-server: $tool missing (scripts/install-deps.sh)" >&2; exit 2; }
@@ -78,6 +80,7 @@ max_connections = 1200
 worker_threads = 2
 stream_threads = 3
 stream_realtime_priority = $RT_PRIO
+stream_bulk_realtime_priority = $BULK_PRIO
 [log]
 level = "warn"
 EOF
@@ -163,7 +166,7 @@ else
 fi
 cp "$work/stream_base_$better" "$work/stream_base"
 echo "baseline used: $better scheduling (the one delivering more at 120 Hz)"
-echo "-- mocapd (3 stream threads, fast lane SCHED_FIFO priority $RT_PRIO; 0 = normal scheduling)"
+echo "-- mocapd (3 stream threads, SCHED_FIFO fast lane $RT_PRIO, bulk $BULK_PRIO; 0 = normal scheduling)"
 stream_load | tee "$work/stream" | grep -v '='
 stop "$MOCAPD_PID"
 

@@ -94,6 +94,8 @@ void parse_server_table(const std::string& file, const toml::table& table, Serve
       out.stream_threads = require_uint(file, node, name, 1, 64);
     } else if (key == "stream_realtime_priority") {
       out.stream_realtime_priority = require_uint(file, node, name, 0, 99);
+    } else if (key == "stream_bulk_realtime_priority") {
+      out.stream_bulk_realtime_priority = require_uint(file, node, name, 0, 99);
     } else {
       fail_at(file, node, name, "unknown key");
     }

@@ -55,7 +55,8 @@ struct ServerConfig {
   std::uint32_t handshake_timeout_ms = 5000;           // HELLO must arrive within this
   std::uint32_t idle_timeout_ms = 300000;              // no request and no subscription
   std::uint32_t stream_threads = 1;                    // threads sending SUBSCRIBE streams
-  std::uint32_t stream_realtime_priority = 0;  // SCHED_FIFO for the stream threads; 0: normal
+  std::uint32_t stream_realtime_priority = 0;  // SCHED_FIFO: single thread / fast lane; 0: normal
+  std::uint32_t stream_bulk_realtime_priority = 0;  // SCHED_FIFO: the other stream threads
   std::string log_level = "info";
   std::vector<ClipSpec> clips;     // empty: serve the embedded demo clip
   std::optional<RigSettings> rig;  // [rig] or --rig: drive a servo rig from a playback

@@ -24,7 +24,8 @@ Server::Server(asio::io_context& io, ServerOptions options)
       options_(std::move(options)),
       clips_(build_clip_set(options_.config.clips)),
       streams_(stats_, static_cast<int>(options_.config.stream_realtime_priority),
-               options_.config.stream_threads),
+               options_.config.stream_threads,
+               static_cast<int>(options_.config.stream_bulk_realtime_priority)),
       workers_(options_.config.worker_threads),
       signals_(io, SIGINT, SIGTERM, SIGHUP),
       started_at_(std::chrono::steady_clock::now()) {

@@ -11,8 +11,11 @@
 
 namespace mocap::daemon {
 
-StreamEngine::StreamEngine(ServerStats& stats, int realtime_priority, std::size_t threads)
-    : stats_(stats), realtime_priority_(realtime_priority) {
+StreamEngine::StreamEngine(ServerStats& stats, int realtime_priority, std::size_t threads,
+                           int bulk_realtime_priority)
+    : stats_(stats),
+      realtime_priority_(realtime_priority),
+      bulk_realtime_priority_(bulk_realtime_priority) {
   for (std::size_t i = 0; i < std::max<std::size_t>(threads, 1); ++i)
     threads_.push_back(std::make_unique<Thread>());
 }
@@ -51,13 +54,14 @@ bool StreamEngine::later_deadline(const Slot& a, const Slot& b) noexcept {
 
 bool StreamEngine::lower_priority(const Slot& a, const Slot& b) noexcept {
   if (a.period != b.period) return a.period > b.period;
-  return a.deadline > b.deadline;
+  if (a.deadline != b.deadline) return a.deadline > b.deadline;
+  return a.admission > b.admission;
 }
 
 void StreamEngine::push_waiting(Thread& thread, std::shared_ptr<StreamEntry> entry) {
   const Subscription& stream = *entry->stream;
   thread.waiting.push_back(Slot{stream.next_deadline().time_since_epoch().count(),
-                                stream.period().count(), std::move(entry)});
+                                stream.period().count(), entry->admission_, std::move(entry)});
   std::push_heap(thread.waiting.begin(), thread.waiting.end(), later_deadline);
 }
 
@@ -71,6 +75,7 @@ void StreamEngine::add(const std::shared_ptr<StreamEntry>& entry) {
   {
     const std::lock_guard lock(thread.mutex);
     entry->thread_index_ = index;
+    entry->admission_ = next_admission_.fetch_add(1, std::memory_order_relaxed);
     entry->registered_ = true;
     push_waiting(thread, entry);
   }
@@ -92,16 +97,17 @@ void StreamEngine::run(Thread& thread, std::size_t index) {
   ::pthread_setname_np(::pthread_self(), name.c_str());
   // The default 50 us timer slack would be half the 1 kHz jitter budget.
   ::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
-  // Real time only where it cannot starve the machine: the single thread, or the fast lane (a
-  // few streams, little CPU); the bulk threads may saturate a core and stay normal.
-  if (realtime_priority_ > 0 && index == 0) {
+  // The single thread or the fast lane has its own priority; the bulk threads have theirs (off
+  // by default: a saturated real-time thread is throttled by the kernel).
+  if (const int priority = index == 0 ? realtime_priority_ : bulk_realtime_priority_;
+      priority > 0) {
     sched_param param{};
-    param.sched_priority = realtime_priority_;
+    param.sched_priority = priority;
     if (const int error = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &param))
-      spdlog::warn("{}: SCHED_FIFO priority {} refused ({}); running it normally", name,
-                   realtime_priority_, std::strerror(error));
+      spdlog::warn("{}: SCHED_FIFO priority {} refused ({}); running it normally", name, priority,
+                   std::strerror(error));
     else
-      spdlog::info("{}: SCHED_FIFO priority {}", name, realtime_priority_);
+      spdlog::info("{}: SCHED_FIFO priority {}", name, priority);
   }
   std::unique_lock lock(thread.mutex);
   while (!thread.stopping) {

@@ -14,10 +14,12 @@
 // * The stream thread talks back to a session only through StreamOwner, whose methods post to
 //   the session's strand.
 //
-// Scheduling: frame n of a stream is due at start + n / rate (absolute deadlines, futex waits
-// on CLOCK_MONOTONIC with 1 ns timer slack). Among streams that are due, the shortest period
-// goes first (rate-monotonic), so a 1 kHz stream is not queued behind a thousand 120 Hz ones
-// when the host runs late.
+// Scheduling: a stream's frames are due on its rate's grid (subscription.hpp; absolute
+// deadlines, futex waits on CLOCK_MONOTONIC with 1 ns timer slack). Among streams that are
+// due, the shortest period goes first (rate-monotonic), so a 1 kHz stream is not queued behind
+// a thousand 120 Hz ones when the host runs late; streams due at the same instant go in the
+// order they were added, the same every tick, so a stream's place in its rate's burst (and so
+// its interval) stays steady.
 
 #include <atomic>
 #include <condition_variable>
@@ -60,6 +62,7 @@ struct StreamEntry {
  private:
   friend class StreamEngine;
   std::size_t thread_index_ = 0;  // which stream thread; set by add() before it is shared
+  std::uint64_t admission_ = 0;   // add() order: ties among equal deadlines; set with it
   // Guarded by that thread's mutex.
   bool registered_ = false;
   bool running_ = false;
@@ -71,9 +74,11 @@ inline constexpr double kFastStreamHz = 250.0;
 
 class StreamEngine {
  public:
-  // `threads` stream threads (at least 1); realtime_priority > 0: each asks for SCHED_FIFO at
-  // that priority.
-  explicit StreamEngine(ServerStats& stats, int realtime_priority = 0, std::size_t threads = 1);
+  // `threads` stream threads (at least 1). realtime_priority > 0: the single thread or the fast
+  // lane asks for SCHED_FIFO at that priority; bulk_realtime_priority > 0: the other threads
+  // do, at theirs.
+  explicit StreamEngine(ServerStats& stats, int realtime_priority = 0, std::size_t threads = 1,
+                        int bulk_realtime_priority = 0);
   ~StreamEngine();
   StreamEngine(const StreamEngine&) = delete;
   StreamEngine& operator=(const StreamEngine&) = delete;
@@ -95,6 +100,7 @@ class StreamEngine {
   struct Slot {
     SteadyClock::rep deadline;
     SteadyClock::rep period;
+    std::uint64_t admission;
     std::shared_ptr<StreamEntry> entry;
   };
   static bool later_deadline(const Slot& a, const Slot& b) noexcept;
@@ -118,8 +124,10 @@ class StreamEngine {
 
   ServerStats& stats_;
   const int realtime_priority_;
+  const int bulk_realtime_priority_;
   std::vector<std::unique_ptr<Thread>> threads_;
   std::atomic<std::size_t> next_thread_{0};
+  std::atomic<std::uint64_t> next_admission_{0};
 };
 
 }  // namespace mocap::daemon

@@ -33,7 +33,8 @@ Subscription::Subscription(std::uint32_t id, std::uint32_t request_id,
           std::chrono::duration<double>(1.0 / rate_hz_))) {}
 
 SteadyClock::time_point Subscription::next_deadline() const noexcept {
-  return start_ + period_ * static_cast<std::int64_t>(next_slot_);
+  if (next_slot_ == 0) return start_;
+  return grid_origin_ + period_ * static_cast<std::int64_t>(next_slot_);
 }
 
 double Subscription::clip_time_at(double elapsed, bool& past_end) const noexcept {
@@ -56,12 +57,17 @@ double Subscription::clip_time_at(double elapsed, bool& past_end) const noexcept
 
 void Subscription::produce(SteadyClock::time_point now) noexcept {
   if (finished_) return;
-  if (next_slot_ == 0) start_ = now;  // the clip clock starts with the first frame
+  if (next_slot_ == 0) {
+    start_ = now;  // the clip clock starts with the first frame
+    grid_origin_ = period_.count() > 0
+                       ? SteadyClock::time_point((now.time_since_epoch() / period_) * period_)
+                       : now;
+  }
   // The slot due now; slots between next_slot_ and it were missed because the server ran late.
-  const auto since_start = now - start_;
+  const auto since_origin = now - grid_origin_;
   std::uint64_t slot = next_slot_;
-  if (since_start >= period_ && period_.count() > 0) {
-    const auto current = static_cast<std::uint64_t>(since_start / period_);
+  if (since_origin >= period_ && period_.count() > 0) {
+    const auto current = static_cast<std::uint64_t>(since_origin / period_);
     slot = std::max(slot, current);
   }
   const std::uint64_t missed = slot - next_slot_;

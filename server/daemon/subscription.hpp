@@ -1,8 +1,8 @@
 #pragma once
-// One SUBSCRIBE stream: its schedule (absolute deadlines, so the rate never drifts), its clip
-// clock and its bounded queue of undelivered frames (oldest dropped first). No I/O and no
-// locking: the stream thread (stream_engine.hpp) drives it while it is registered, the session
-// before and after.
+// One SUBSCRIBE stream: its schedule (absolute deadlines on its rate's grid, so the rate never
+// drifts), its clip clock and its bounded queue of undelivered frames (oldest dropped first).
+// No I/O and no locking: the stream thread (stream_engine.hpp) drives it while it is
+// registered, the session before and after.
 
 #include <array>
 #include <chrono>
@@ -72,9 +72,14 @@ class Subscription {
   double speed_;
   bool repeat_;
   PoseSampler sampler_;
-  SteadyClock::time_point start_;
+  SteadyClock::time_point start_;  // the subscription, then the first frame: the clip clock
   SteadyClock::duration period_;
-  std::uint64_t next_slot_ = 0;  // slot n is due at start_ + n * period_
+  // The first frame goes at once; slot n >= 1 is due at grid_origin_ + n * period_, where
+  // grid_origin_ is the first frame's time rounded down to a multiple of the period on the
+  // steady clock. Every stream of one rate so shares one grid, and a stream thread sends a
+  // rate's frames in one burst, in the same order each tick (stream_engine.hpp).
+  SteadyClock::time_point grid_origin_;
+  std::uint64_t next_slot_ = 0;
   std::uint64_t next_sequence_ = 0;
   std::uint64_t next_delivered_sequence_ = 0;  // sequence the next frame has if none is dropped
   std::uint64_t frames_sent_ = 0;

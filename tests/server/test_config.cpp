@@ -26,6 +26,7 @@ TEST(Config, DefaultsWhenEmpty) {
   EXPECT_EQ(config.worker_threads, 2u);
   EXPECT_EQ(config.stream_threads, 1u);
   EXPECT_EQ(config.stream_realtime_priority, 0u);
+  EXPECT_EQ(config.stream_bulk_realtime_priority, 0u);
   EXPECT_EQ(config.log_level, "info");
   EXPECT_TRUE(config.clips.empty());
 }
@@ -42,6 +43,7 @@ handshake_timeout_ms = 100
 idle_timeout_ms = 2000
 stream_threads = 3
 stream_realtime_priority = 40
+stream_bulk_realtime_priority = 30
 
 [log]
 level = "debug"
@@ -62,6 +64,7 @@ fps = 60
   EXPECT_EQ(config.idle_timeout_ms, 2000u);
   EXPECT_EQ(config.stream_threads, 3u);
   EXPECT_EQ(config.stream_realtime_priority, 40u);
+  EXPECT_EQ(config.stream_bulk_realtime_priority, 30u);
   EXPECT_EQ(config.log_level, "debug");
   ASSERT_EQ(config.clips.size(), 1u);
   EXPECT_EQ(config.clips[0].skeleton, std::filesystem::path("/base/09.asf"));
@@ -88,6 +91,8 @@ TEST(Config, WrongTypesAndRangesNameTheKey) {
             "test.toml:2:18: server.stream_threads: must be in 1..64, got 0");
   EXPECT_EQ(error_of("[server]\nstream_realtime_priority = 100\n"),
             "test.toml:2:28: server.stream_realtime_priority: must be in 0..99, got 100");
+  EXPECT_EQ(error_of("[server]\nstream_bulk_realtime_priority = -1\n"),
+            "test.toml:2:33: server.stream_bulk_realtime_priority: must be in 0..99, got -1");
   EXPECT_EQ(error_of("[server]\nlisten = \"127.0.0.1:1\"\n"),
             "test.toml:2:10: server.listen: expected an array of strings, got string");
   EXPECT_NE(error_of("[server]\nlisten = [\"127.0.0.1:99999\"]\n")

@@ -440,5 +440,33 @@ TEST(DaemonStreamThread, FastLaneIsRealtimeAndTheBulkThreadsAreNot) {
   EXPECT_GT(poses[5], 24);   // ~48 at 120 Hz
 }
 
+TEST(DaemonStreamThread, BulkThreadsRunAtTheirOwnRealtimePriority) {
+  if (!may_use_sched_fifo())
+    GTEST_SKIP() << "this process may not use SCHED_FIFO (no CAP_SYS_NICE / RLIMIT_RTPRIO)";
+
+  const auto daemon_process = daemon_with_server_keys(
+      "stream_threads = 3\nstream_realtime_priority = 9\nstream_bulk_realtime_priority = 4\n");
+  const DaemonProcess& daemon = *daemon_process;
+  for (const auto& [name, priority] :
+       {std::pair{"mocapd-stream-0", 9}, {"mocapd-stream-1", 4}, {"mocapd-stream-2", 4}}) {
+    const pid_t thread = stream_thread_of(daemon.pid(), name);
+    ASSERT_GT(thread, 0) << name;
+    EXPECT_EQ(::sched_getscheduler(thread), SCHED_FIFO) << name;
+    sched_param param{};
+    ASSERT_EQ(::sched_getparam(thread, &param), 0) << name;
+    EXPECT_EQ(param.sched_priority, priority) << name;
+  }
+
+  Client client(daemon.endpoints().at(0));
+  client.handshake();
+  client.send(3, demo_subscription(120.0));
+  ASSERT_TRUE(std::holds_alternative<protocol::Subscribed>(client.expect_reply(3).body));
+  for (int i = 0; i < 10; ++i) {
+    auto message = client.receive(std::chrono::seconds(2));
+    ASSERT_TRUE(message);
+    EXPECT_TRUE(std::holds_alternative<protocol::Pose>(message->body));
+  }
+}
+
 }  // namespace
 }  // namespace mocap::test

@@ -1,0 +1,130 @@
+// StreamEngine in-process over socketpairs: streams of one rate subscribed at different times
+// share their rate's grid (one burst per tick), and inside a burst they go in the order they
+// were added, the same every tick.
+
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <thread>
+#include <vector>
+
+#include "clip_store.hpp"
+#include "mocap/protocol/frame_parser.hpp"
+#include "pose_service.hpp"
+#include "stream_engine.hpp"
+
+namespace mocap::daemon {
+namespace {
+
+constexpr double kRateHz = 20.0;
+constexpr std::int64_t kPeriodNs = 50'000'000;
+constexpr int kStreams = 8;
+constexpr int kFramesEach = 8;
+
+struct Pair {
+  int server = -1, client = -1;
+  ~Pair() {
+    if (server >= 0) ::close(server);
+    if (client >= 0) ::close(client);
+  }
+};
+
+std::shared_ptr<StreamEntry> make_entry(const std::shared_ptr<const LoadedClip>& clip, int fd,
+                                        std::uint32_t id) {
+  protocol::Subscribe request;
+  request.clip = std::string(kDemoClipName);
+  request.mode = protocol::QueryMode::raw;
+  request.kind = protocol::PoseKind::world_tips;
+  request.repeat = true;
+  request.rate_hz = kRateHz;
+  request.speed = 1.0;
+  protocol::PoseLayout layout;
+  EXPECT_FALSE(make_layout(*clip, request.kind, false, {}, "SUBSCRIBE", layout));
+  auto stream =
+      std::make_unique<Subscription>(id, id, request, clip, std::move(layout), SteadyClock::now());
+  return std::make_shared<StreamEntry>(std::move(stream), std::make_shared<SessionOutput>(fd),
+                                       std::weak_ptr<StreamOwner>{});
+}
+
+// Every POSE read from `fd` until `count` arrived (blocking reads, 5 s at most).
+std::vector<protocol::Pose> read_poses(int fd, int count) {
+  protocol::FrameParser parser;
+  std::vector<std::byte> pending;
+  std::vector<protocol::Pose> poses;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (static_cast<int>(poses.size()) < count && std::chrono::steady_clock::now() < give_up) {
+    std::byte chunk[8192];
+    const ssize_t n = ::recv(fd, chunk, sizeof chunk, MSG_DONTWAIT);
+    if (n <= 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      continue;
+    }
+    pending.insert(pending.end(), chunk, chunk + n);
+    std::span<const std::byte> input(pending);
+    for (;;) {
+      protocol::Message message;
+      const protocol::ParseResult result = parser.parse(input, message);
+      if (result.status != protocol::ParseStatus::complete) break;
+      poses.push_back(std::get<protocol::Pose>(message.body));
+      input = input.subspan(result.consumed);
+    }
+    pending.erase(pending.begin(), pending.end() - static_cast<std::ptrdiff_t>(input.size()));
+  }
+  return poses;
+}
+
+TEST(StreamBurstOrder, OneRateSharesOneGridAndKeepsItsOrderInEveryBurst) {
+  const auto clip = make_demo_clip();
+  ServerStats stats;
+  StreamEngine engine(stats);
+  engine.start();
+  std::vector<Pair> pairs(kStreams);
+  std::vector<std::shared_ptr<StreamEntry>> entries;
+  for (int i = 0; i < kStreams; ++i) {
+    int fds[2];
+    ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, fds), 0);
+    pairs[static_cast<std::size_t>(i)].server = fds[0];
+    pairs[static_cast<std::size_t>(i)].client = fds[1];
+    entries.push_back(make_entry(clip, fds[0], static_cast<std::uint32_t>(i + 1)));
+    engine.add(entries.back());
+    // Subscribed 7 ms apart: their own schedules would spread a tick's frames over 49 ms.
+    std::this_thread::sleep_for(std::chrono::milliseconds(7));
+  }
+  // Grid tick (stamp rounded down to the period) -> stamps of that tick's frames, by stream.
+  std::map<std::int64_t, std::map<int, std::int64_t>> ticks;
+  for (int i = 0; i < kStreams; ++i) {
+    const auto poses = read_poses(pairs[static_cast<std::size_t>(i)].client, kFramesEach);
+    ASSERT_EQ(static_cast<int>(poses.size()), kFramesEach) << "stream " << i;
+    for (std::size_t k = 1; k < poses.size(); ++k) {  // frame 0 goes at once, off the grid
+      const auto stamp = static_cast<std::int64_t>(poses[k].server_time_ns);
+      ticks[stamp / kPeriodNs][i] = stamp;
+    }
+  }
+  for (auto& entry : entries) engine.remove(*entry);
+  engine.stop();
+
+  int full_ticks = 0;
+  for (const auto& [tick, stamps] : ticks) {
+    if (static_cast<int>(stamps.size()) != kStreams) continue;  // the first and last ticks
+    ++full_ticks;
+    std::int64_t previous = 0;
+    for (const auto& [stream, stamp] : stamps) {
+      EXPECT_GE(stamp, previous) << "tick " << tick << ": stream " << stream
+                                 << " went before a stream added earlier";
+      previous = stamp;
+    }
+    const std::int64_t spread = stamps.rbegin()->second - stamps.begin()->second;
+    EXPECT_LT(spread, 5'000'000) << "tick " << tick << ": one burst spread over " << spread
+                                 << " ns";
+  }
+  // 8 streams, 7 grid frames each, subscribed within ~56 ms: most ticks hold all of them.
+  EXPECT_GE(full_ticks, 4);
+}
+
+}  // namespace
+}  // namespace mocap::daemon
