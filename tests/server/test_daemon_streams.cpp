@@ -370,6 +370,19 @@ std::unique_ptr<DaemonProcess> daemon_with_server_keys(const std::string& keys) 
   return daemon;
 }
 
+// Subscribes to the demo clip at `rate_hz` and expects ten POSE frames, two seconds each at most.
+void expect_ten_poses(const std::string& endpoint, double rate_hz) {
+  Client client(endpoint);
+  client.handshake();
+  client.send(3, demo_subscription(rate_hz));
+  ASSERT_TRUE(std::holds_alternative<protocol::Subscribed>(client.expect_reply(3).body));
+  for (int i = 0; i < 10; ++i) {
+    auto message = client.receive(std::chrono::seconds(2));
+    ASSERT_TRUE(message);
+    EXPECT_TRUE(std::holds_alternative<protocol::Pose>(message->body));
+  }
+}
+
 TEST(DaemonStreamThread, RunsAtTheConfiguredRealtimePriority) {
   if (!may_use_sched_fifo())
     GTEST_SKIP() << "this process may not use SCHED_FIFO (no CAP_SYS_NICE / RLIMIT_RTPRIO)";
@@ -390,15 +403,7 @@ TEST(DaemonStreamThread, RunsAtTheConfiguredRealtimePriority) {
   EXPECT_EQ(::sched_getscheduler(normal_thread), SCHED_OTHER);
 
   // A real-time stream thread still streams.
-  Client client(realtime.endpoints().at(0));
-  client.handshake();
-  client.send(3, demo_subscription(200.0));
-  ASSERT_TRUE(std::holds_alternative<protocol::Subscribed>(client.expect_reply(3).body));
-  for (int i = 0; i < 10; ++i) {
-    auto message = client.receive(std::chrono::seconds(2));
-    ASSERT_TRUE(message);
-    EXPECT_TRUE(std::holds_alternative<protocol::Pose>(message->body));
-  }
+  expect_ten_poses(realtime.endpoints().at(0), 200.0);
 }
 
 TEST(DaemonStreamThread, FastLaneIsRealtimeAndTheBulkThreadsAreNot) {
@@ -457,15 +462,7 @@ TEST(DaemonStreamThread, BulkThreadsRunAtTheirOwnRealtimePriority) {
     EXPECT_EQ(param.sched_priority, priority) << name;
   }
 
-  Client client(daemon.endpoints().at(0));
-  client.handshake();
-  client.send(3, demo_subscription(120.0));
-  ASSERT_TRUE(std::holds_alternative<protocol::Subscribed>(client.expect_reply(3).body));
-  for (int i = 0; i < 10; ++i) {
-    auto message = client.receive(std::chrono::seconds(2));
-    ASSERT_TRUE(message);
-    EXPECT_TRUE(std::holds_alternative<protocol::Pose>(message->body));
-  }
+  expect_ten_poses(daemon.endpoints().at(0), 120.0);
 }
 
 }  // namespace

@@ -13,9 +13,8 @@
 #include <thread>
 #include <vector>
 
-#include "clip_store.hpp"
+#include "demo_stream.hpp"
 #include "mocap/protocol/frame_parser.hpp"
-#include "pose_service.hpp"
 #include "stream_engine.hpp"
 
 namespace mocap::daemon {
@@ -36,18 +35,8 @@ struct Pair {
 
 std::shared_ptr<StreamEntry> make_entry(const std::shared_ptr<const LoadedClip>& clip, int fd,
                                         std::uint32_t id) {
-  protocol::Subscribe request;
-  request.clip = std::string(kDemoClipName);
-  request.mode = protocol::QueryMode::raw;
-  request.kind = protocol::PoseKind::world_tips;
-  request.repeat = true;
-  request.rate_hz = kRateHz;
-  request.speed = 1.0;
-  protocol::PoseLayout layout;
-  EXPECT_FALSE(make_layout(*clip, request.kind, false, {}, "SUBSCRIBE", layout));
-  auto stream =
-      std::make_unique<Subscription>(id, id, request, clip, std::move(layout), SteadyClock::now());
-  return std::make_shared<StreamEntry>(std::move(stream), std::make_shared<SessionOutput>(fd),
+  return std::make_shared<StreamEntry>(make_demo_stream(clip, kRateHz, 0.0, SteadyClock::now(), id),
+                                       std::make_shared<SessionOutput>(fd),
                                        std::weak_ptr<StreamOwner>{});
 }
 

@@ -6,35 +6,18 @@
 
 #include <chrono>
 
-#include "clip_store.hpp"
+#include "demo_stream.hpp"
 #include "mocap/protocol/frame_parser.hpp"
-#include "pose_service.hpp"
-#include "subscription.hpp"
 
 namespace mocap::daemon {
 namespace {
 
 using std::chrono::nanoseconds;
 
-protocol::Subscribe request_at(double rate_hz) {
-  protocol::Subscribe request;
-  request.clip = std::string(kDemoClipName);
-  request.mode = protocol::QueryMode::raw;
-  request.kind = protocol::PoseKind::world_tips;
-  request.repeat = true;
-  request.rate_hz = rate_hz;
-  request.start_time = 0.5;
-  request.speed = 1.0;
-  return request;
-}
-
 class SubscriptionSchedule : public ::testing::Test {
  protected:
   Subscription make(double rate_hz, SteadyClock::time_point subscribed_at) {
-    const protocol::Subscribe request = request_at(rate_hz);
-    protocol::PoseLayout layout;
-    EXPECT_FALSE(make_layout(*clip_, request.kind, false, {}, "SUBSCRIBE", layout));
-    return Subscription(1, 1, request, clip_, std::move(layout), subscribed_at);
+    return std::move(*make_demo_stream(clip_, rate_hz, 0.5, subscribed_at));
   }
   static SteadyClock::time_point at_ns(std::int64_t ns) {
     return SteadyClock::time_point(nanoseconds(ns));
