@@ -23,7 +23,7 @@ namespace {
 constexpr double kRateHz = 20.0;
 constexpr std::int64_t kPeriodNs = 50'000'000;
 constexpr int kStreams = 8;
-constexpr int kFramesEach = 8;
+constexpr int kFramesEach = 12;
 
 struct Pair {
   int server = -1, client = -1;
@@ -111,8 +111,8 @@ TEST(StreamBurstOrder, OneRateSharesOneGridAndKeepsItsOrderInEveryBurst) {
     EXPECT_LT(spread, 5'000'000) << "tick " << tick << ": one burst spread over " << spread
                                  << " ns";
   }
-  // 8 streams, 7 grid frames each, subscribed within ~56 ms: most ticks hold all of them.
-  EXPECT_GE(full_ticks, 4);
+  // 8 streams, 11 grid frames each, subscribed within ~56 ms: most ticks hold all of them.
+  EXPECT_GE(full_ticks, 5);
 }
 
 }  // namespace
