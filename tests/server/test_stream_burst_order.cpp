@@ -40,10 +40,9 @@ std::shared_ptr<StreamEntry> make_entry(const std::shared_ptr<const LoadedClip>&
                                        std::weak_ptr<StreamOwner>{});
 }
 
-// Every POSE read from `fd` until `count` arrived (blocking reads, 5 s at most).
+// The first `count` POSE frames read from `fd` (fewer if 5 s pass first).
 std::vector<protocol::Pose> read_poses(int fd, int count) {
   protocol::FrameParser parser;
-  std::vector<std::byte> pending;
   std::vector<protocol::Pose> poses;
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
   while (static_cast<int>(poses.size()) < count && std::chrono::steady_clock::now() < give_up) {
@@ -53,17 +52,19 @@ std::vector<protocol::Pose> read_poses(int fd, int count) {
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
       continue;
     }
-    pending.insert(pending.end(), chunk, chunk + n);
-    std::span<const std::byte> input(pending);
-    for (;;) {
+    // The parser buffers a partial frame itself (need_more consumes everything it is given).
+    std::span<const std::byte> input(chunk, static_cast<std::size_t>(n));
+    while (!input.empty()) {
       protocol::Message message;
       const protocol::ParseResult result = parser.parse(input, message);
-      if (result.status != protocol::ParseStatus::complete) break;
+      if (result.status == protocol::ParseStatus::need_more) break;
+      EXPECT_EQ(result.status, protocol::ParseStatus::complete) << result.reason;
+      if (result.status != protocol::ParseStatus::complete) return poses;
       poses.push_back(std::get<protocol::Pose>(message.body));
       input = input.subspan(result.consumed);
     }
-    pending.erase(pending.begin(), pending.end() - static_cast<std::ptrdiff_t>(input.size()));
   }
+  if (static_cast<int>(poses.size()) > count) poses.resize(static_cast<std::size_t>(count));
   return poses;
 }
 
