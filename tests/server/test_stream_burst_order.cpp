@@ -7,7 +7,6 @@
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <chrono>
 #include <map>
 #include <thread>
@@ -21,7 +20,7 @@ namespace mocap::daemon {
 namespace {
 
 constexpr double kRateHz = 20.0;
-constexpr std::int64_t kPeriodNs = 50'000'000;
+constexpr auto kPeriodNs = static_cast<std::int64_t>(1e9 / kRateHz);  // exact at 20 Hz
 constexpr int kStreams = 8;
 constexpr int kFramesEach = 12;
 
@@ -70,10 +69,10 @@ std::vector<protocol::Pose> read_poses(int fd, int count) {
 
 TEST(StreamBurstOrder, OneRateSharesOneGridAndKeepsItsOrderInEveryBurst) {
   const auto clip = make_demo_clip();
+  std::vector<Pair> pairs(kStreams);  // outlives the engine, so no send hits a closed socket
   ServerStats stats;
   StreamEngine engine(stats);
   engine.start();
-  std::vector<Pair> pairs(kStreams);
   std::vector<std::shared_ptr<StreamEntry>> entries;
   for (int i = 0; i < kStreams; ++i) {
     int fds[2];
