@@ -96,6 +96,8 @@ void parse_server_table(const std::string& file, const toml::table& table, Serve
       out.stream_realtime_priority = require_uint(file, node, name, 0, 99);
     } else if (key == "stream_bulk_realtime_priority") {
       out.stream_bulk_realtime_priority = require_uint(file, node, name, 0, 99);
+    } else if (key == "stream_standby_us") {
+      out.stream_standby_us = require_uint(file, node, name, 0, 100000);
     } else {
       fail_at(file, node, name, "unknown key");
     }

@@ -23,9 +23,13 @@ Server::Server(asio::io_context& io, ServerOptions options)
     : io_(io),
       options_(std::move(options)),
       clips_(build_clip_set(options_.config.clips)),
-      streams_(stats_, static_cast<int>(options_.config.stream_realtime_priority),
-               options_.config.stream_threads,
-               static_cast<int>(options_.config.stream_bulk_realtime_priority)),
+      streams_(stats_,
+               StreamEngineOptions{
+                   .threads = options_.config.stream_threads,
+                   .realtime_priority = static_cast<int>(options_.config.stream_realtime_priority),
+                   .bulk_realtime_priority =
+                       static_cast<int>(options_.config.stream_bulk_realtime_priority),
+                   .standby_delay = std::chrono::microseconds(options_.config.stream_standby_us)}),
       workers_(options_.config.worker_threads),
       signals_(io, SIGINT, SIGTERM, SIGHUP),
       started_at_(std::chrono::steady_clock::now()) {

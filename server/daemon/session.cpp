@@ -430,6 +430,7 @@ void Session::handle_stats(std::uint32_t request_id) {
   add("errors", stats.errors);
   add("frames_sent", stats.frames_sent);
   add("frames_dropped", stats.frames_dropped);
+  add("frames_standby", stats.frames_standby);
   add("subscriptions_active", stats.subscriptions_active);
   add("reloads", stats.reloads);
   add("reload_failures", stats.reload_failures);

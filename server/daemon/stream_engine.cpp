@@ -1,6 +1,7 @@
 #include "stream_engine.hpp"
 
 #include <pthread.h>
+#include <sched.h>
 #include <sys/prctl.h>
 
 #include <algorithm>
@@ -11,22 +12,53 @@
 
 namespace mocap::daemon {
 
-StreamEngine::StreamEngine(ServerStats& stats, int realtime_priority, std::size_t threads,
-                           int bulk_realtime_priority)
-    : stats_(stats),
-      realtime_priority_(realtime_priority),
-      bulk_realtime_priority_(bulk_realtime_priority) {
-  for (std::size_t i = 0; i < std::max<std::size_t>(threads, 1); ++i)
+StreamEngine::StreamEngine(ServerStats& stats, StreamEngineOptions options)
+    : stats_(stats), options_(options) {
+  for (std::size_t i = 0; i < std::max<std::size_t>(options_.threads, 1); ++i)
     threads_.push_back(std::make_unique<Thread>());
 }
 
 StreamEngine::~StreamEngine() { stop(); }
 
+namespace {
+
+// The CPUs this process may run on, in order.
+std::vector<int> allowed_cpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  std::vector<int> cpus;
+  if (::sched_getaffinity(0, sizeof set, &set) != 0) return cpus;
+  for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu)
+    if (CPU_ISSET(cpu, &set)) cpus.push_back(cpu);
+  return cpus;
+}
+
+}  // namespace
+
 void StreamEngine::start() {
+  // The standby only helps on another CPU than the thread it backs up, so both are pinned.
+  int first_cpu = -1;
+  int standby_cpu = -1;
+  if (options_.standby_delay.count() > 0 && !threads_[0]->thread.joinable()) {
+    const std::vector<int> cpus = allowed_cpus();
+    if (cpus.size() >= 2) {
+      first_cpu = cpus[0];
+      standby_cpu = cpus[1];
+    } else {
+      spdlog::warn("stream standby: needs two CPUs, this process may use {}; not started",
+                   cpus.size());
+    }
+  }
   for (std::size_t i = 0; i < threads_.size(); ++i) {
     Thread& thread = *threads_[i];
     if (thread.thread.joinable()) continue;
-    thread.thread = std::thread([this, &thread, i] { run(thread, i); });
+    const int cpu = i == 0 ? first_cpu : -1;
+    thread.thread = std::thread([this, &thread, i, cpu] { run(thread, i, cpu); });
+  }
+  if (standby_cpu >= 0) {
+    Thread& thread = *threads_[0];
+    thread.standby =
+        std::thread([this, &thread, standby_cpu] { run(thread, kStandby, standby_cpu); });
   }
 }
 
@@ -37,9 +69,11 @@ void StreamEngine::stop() {
       thread->stopping = true;
     }
     thread->wake.notify_all();
+    thread->standby_wake.notify_all();
   }
   for (auto& thread : threads_) {
     if (thread->thread.joinable()) thread->thread.join();
+    if (thread->standby.joinable()) thread->standby.join();
     const std::lock_guard lock(thread->mutex);
     for (auto* heap : {&thread->waiting, &thread->due})
       for (const Slot& slot : *heap) slot.entry->registered_ = false;
@@ -58,11 +92,15 @@ bool StreamEngine::lower_priority(const Slot& a, const Slot& b) noexcept {
   return a.admission > b.admission;
 }
 
-void StreamEngine::push_waiting(Thread& thread, std::shared_ptr<StreamEntry> entry) {
+void StreamEngine::push_waiting(Thread& thread, std::shared_ptr<StreamEntry> entry) const {
   const Subscription& stream = *entry->stream;
-  thread.waiting.push_back(Slot{stream.next_deadline().time_since_epoch().count(),
-                                stream.period().count(), entry->admission_, std::move(entry)});
+  const SteadyClock::rep deadline = stream.next_deadline().time_since_epoch().count();
+  thread.waiting.push_back(
+      Slot{deadline, stream.period().count(), entry->admission_, std::move(entry)});
   std::push_heap(thread.waiting.begin(), thread.waiting.end(), later_deadline);
+  if (thread.wake_at > deadline) thread.wake.notify_one();
+  if (thread.standby_wake_at > deadline + options_.standby_delay.count())
+    thread.standby_wake.notify_one();
 }
 
 void StreamEngine::add(const std::shared_ptr<StreamEntry>& entry) {
@@ -79,7 +117,6 @@ void StreamEngine::add(const std::shared_ptr<StreamEntry>& entry) {
     entry->registered_ = true;
     push_waiting(thread, entry);
   }
-  thread.wake.notify_all();
 }
 
 void StreamEngine::remove(StreamEntry& entry) {
@@ -91,16 +128,17 @@ void StreamEngine::remove(StreamEntry& entry) {
   thread.idle.wait(lock, [&] { return !entry.running_; });
 }
 
-void StreamEngine::run(Thread& thread, std::size_t index) {
-  const std::string name =
-      threads_.size() == 1 ? "mocapd-stream" : "mocapd-stream-" + std::to_string(index);
-  ::pthread_setname_np(::pthread_self(), name.c_str());
-  // The default 50 us timer slack would be half the 1 kHz jitter budget.
-  ::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
-  // The single thread or the fast lane has its own priority; the bulk threads have theirs (off
-  // by default: a saturated real-time thread is throttled by the kernel).
-  if (const int priority = index == 0 ? realtime_priority_ : bulk_realtime_priority_;
-      priority > 0) {
+void StreamEngine::set_scheduling(const std::string& name, int priority, int cpu) const {
+  if (cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(cpu, &set);
+    if (const int error = ::pthread_setaffinity_np(::pthread_self(), sizeof set, &set))
+      spdlog::warn("{}: cannot pin it to CPU {} ({})", name, cpu, std::strerror(error));
+    else
+      spdlog::info("{}: pinned to CPU {}", name, cpu);
+  }
+  if (priority > 0) {
     sched_param param{};
     param.sched_priority = priority;
     if (const int error = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &param))
@@ -109,10 +147,30 @@ void StreamEngine::run(Thread& thread, std::size_t index) {
     else
       spdlog::info("{}: SCHED_FIFO priority {}", name, priority);
   }
+}
+
+void StreamEngine::run(Thread& thread, std::size_t index, int cpu) {
+  const bool standby = index == kStandby;
+  const std::string name = standby                ? std::string("mocapd-standby")
+                           : threads_.size() == 1 ? std::string("mocapd-stream")
+                                                  : "mocapd-stream-" + std::to_string(index);
+  ::pthread_setname_np(::pthread_self(), name.c_str());
+  // The default 50 us timer slack would be half the 1 kHz jitter budget.
+  ::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+  // The single thread or the fast lane (and its standby) has its own priority; the bulk threads
+  // have theirs (off by default: a saturated real-time thread is throttled by the kernel).
+  set_scheduling(
+      name, standby || index == 0 ? options_.realtime_priority : options_.bulk_realtime_priority,
+      cpu);
+  // The standby takes a stream only once it is this overdue.
+  const SteadyClock::rep delay = standby ? options_.standby_delay.count() : 0;
+  std::vector<std::byte> buffer;  // the frames of one send
+  std::condition_variable& wake = standby ? thread.standby_wake : thread.wake;
+  SteadyClock::rep& wake_at = standby ? thread.standby_wake_at : thread.wake_at;
   std::unique_lock lock(thread.mutex);
   while (!thread.stopping) {
     const SteadyClock::rep now = SteadyClock::now().time_since_epoch().count();
-    while (!thread.waiting.empty() && thread.waiting.front().deadline <= now) {
+    while (!thread.waiting.empty() && thread.waiting.front().deadline + delay <= now) {
       std::pop_heap(thread.waiting.begin(), thread.waiting.end(), later_deadline);
       if (thread.waiting.back().entry->registered_) {
         thread.due.push_back(std::move(thread.waiting.back()));
@@ -121,11 +179,14 @@ void StreamEngine::run(Thread& thread, std::size_t index) {
       thread.waiting.pop_back();
     }
     if (thread.due.empty()) {
-      if (thread.waiting.empty())
-        thread.wake.wait(lock);
-      else
-        thread.wake.wait_until(
-            lock, SteadyClock::time_point(SteadyClock::duration(thread.waiting.front().deadline)));
+      if (!thread.waiting.empty()) {
+        wake_at = thread.waiting.front().deadline + delay;
+        wake.wait_until(lock, SteadyClock::time_point(SteadyClock::duration(wake_at)));
+      } else {
+        wake_at = kNever;
+        wake.wait(lock);
+      }
+      wake_at = kAwake;
       continue;
     }
     std::pop_heap(thread.due.begin(), thread.due.end(), lower_priority);
@@ -135,7 +196,10 @@ void StreamEngine::run(Thread& thread, std::size_t index) {
     entry->running_ = true;
     lock.unlock();
     std::string error;
-    const TickResult result = tick(thread, *entry, error);
+    std::uint64_t frames = 0;
+    const TickResult result = tick(*entry, buffer, frames, error);
+    stats_.frames_sent += frames;
+    if (standby) stats_.frames_standby += frames;
     lock.lock();
     entry->running_ = false;
     if (!entry->registered_) {  // removed while its frame was being sent
@@ -159,8 +223,8 @@ void StreamEngine::run(Thread& thread, std::size_t index) {
   }
 }
 
-StreamEngine::TickResult StreamEngine::tick(Thread& thread, StreamEntry& entry,
-                                            std::string& error) {
+StreamEngine::TickResult StreamEngine::tick(StreamEntry& entry, std::vector<std::byte>& buffer,
+                                            std::uint64_t& frames, std::string& error) {
   Subscription& stream = *entry.stream;
   const std::uint64_t dropped_before = stream.frames_dropped();
   stream.produce(SteadyClock::now());
@@ -173,15 +237,14 @@ StreamEngine::TickResult StreamEngine::tick(Thread& thread, StreamEntry& entry,
     if (output.closed) return TickResult::output_closed;
     // While a write is pending the frame stays queued (drop-oldest) and leaves with a later one.
     if (!output.busy) {
-      thread.buffer.clear();
-      std::uint64_t frames = 0;
+      buffer.clear();
       try {
         while (stream.has_queued()) {
-          const std::size_t before = thread.buffer.size();
+          const std::size_t before = buffer.size();
           try {
-            stream.take_frame(thread.buffer);
+            stream.take_frame(buffer);
           } catch (...) {
-            thread.buffer.resize(before);  // the frames before this one still go out
+            buffer.resize(before);  // the frames before this one still go out
             throw;
           }
           ++frames;
@@ -190,14 +253,12 @@ StreamEngine::TickResult StreamEngine::tick(Thread& thread, StreamEntry& entry,
         error = e.what();
         failed = true;
       }
-      stats_.frames_sent += frames;
       std::size_t sent = 0;
-      const SendStatus status = send_nonblocking(output.fd, thread.buffer, sent);
+      const SendStatus status = send_nonblocking(output.fd, buffer, sent);
       if (status == SendStatus::failed) return TickResult::connection_lost;
       if (status == SendStatus::partial) {
         // The rest goes out through the session's Asio write, before anything else.
-        output.handoff.assign(thread.buffer.begin() + static_cast<std::ptrdiff_t>(sent),
-                              thread.buffer.end());
+        output.handoff.assign(buffer.begin() + static_cast<std::ptrdiff_t>(sent), buffer.end());
         output.busy = true;
         handed_off = true;
       }
@@ -205,7 +266,7 @@ StreamEngine::TickResult StreamEngine::tick(Thread& thread, StreamEntry& entry,
   }
   if (handed_off)
     if (auto owner = entry.owner.lock()) owner->stream_output_waiting();
-  if (thread.buffer.capacity() > 256u * 1024u) thread.buffer = {};
+  if (buffer.capacity() > 256u * 1024u) buffer = {};
   if (failed) return TickResult::failed;
   return stream.finished() ? TickResult::finished : TickResult::again;
 }

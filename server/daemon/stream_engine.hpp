@@ -20,10 +20,18 @@
 // a thousand 120 Hz ones when the host runs late; streams due at the same instant go in the
 // order they were added, the same every tick, so a stream's place in its rate's burst (and so
 // its interval) stays steady.
+//
+// Standby (StreamEngineOptions::standby_delay > 0): a second thread, "mocapd-standby", shares
+// the first thread's heaps. The two are pinned to different CPUs, and the standby takes only
+// streams overdue by the delay. On time, the first thread sends everything and the standby
+// wakes and finds nothing to do. When the first thread's CPU stops for longer than a period,
+// which a virtual machine's host does now and then for a millisecond or more, the standby sends
+// the frame and the slot is not lost.
 
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -72,13 +80,19 @@ struct StreamEntry {
 // themselves.
 inline constexpr double kFastStreamHz = 250.0;
 
+struct StreamEngineOptions {
+  std::size_t threads = 1;  // at least 1; with 2 or more the first is the fast lane
+  // > 0: the single thread or the fast lane asks for SCHED_FIFO at this priority (so does the
+  // standby).
+  int realtime_priority = 0;
+  int bulk_realtime_priority = 0;  // > 0: the other threads ask for SCHED_FIFO at this one
+  // > 0: start the standby; it sends what the first thread left overdue by this much.
+  SteadyClock::duration standby_delay{0};
+};
+
 class StreamEngine {
  public:
-  // `threads` stream threads (at least 1). realtime_priority > 0: the single thread or the fast
-  // lane asks for SCHED_FIFO at that priority; bulk_realtime_priority > 0: the other threads
-  // do, at theirs.
-  explicit StreamEngine(ServerStats& stats, int realtime_priority = 0, std::size_t threads = 1,
-                        int bulk_realtime_priority = 0);
+  explicit StreamEngine(ServerStats& stats, StreamEngineOptions options = {});
   ~StreamEngine();
   StreamEngine(const StreamEngine&) = delete;
   StreamEngine& operator=(const StreamEngine&) = delete;
@@ -109,22 +123,37 @@ class StreamEngine {
   // One stream thread and what it owns.
   struct Thread {
     std::mutex mutex;
-    std::condition_variable wake;  // a stream was added, or stop
+    // Each runner (the thread, its standby) waits on its own condition until the time it set in
+    // wake_at (kNever: until notified; kAwake while it runs). Whoever puts a stream in the heap
+    // wakes a runner only when that stream is due before the runner would look anyway.
+    std::condition_variable wake;
+    std::condition_variable standby_wake;
+    SteadyClock::rep wake_at = kAwake;
+    SteadyClock::rep standby_wake_at = kAwake;
     std::condition_variable idle;  // a frame of an entry being removed is done
     std::vector<Slot> waiting;     // min-heap on deadline
     std::vector<Slot> due;         // shortest period first, then deadline
     bool stopping = false;
-    std::vector<std::byte> buffer;  // the frames of one send
     std::thread thread;
+    std::thread standby;  // only for the first thread, with a standby delay
   };
+  static constexpr SteadyClock::rep kAwake = std::numeric_limits<SteadyClock::rep>::min();
+  static constexpr SteadyClock::rep kNever = std::numeric_limits<SteadyClock::rep>::max();
 
-  static void push_waiting(Thread& thread, std::shared_ptr<StreamEntry> entry);  // under its lock
-  void run(Thread& thread, std::size_t index);
-  TickResult tick(Thread& thread, StreamEntry& entry, std::string& error);
+  // Both under the thread's lock: puts the entry back on its next deadline, then wakes a
+  // runner that would otherwise look too late.
+  void push_waiting(Thread& thread, std::shared_ptr<StreamEntry> entry) const;
+  // Runs one stream thread, or the standby of threads_[0] (index kStandby). `cpu` >= 0 pins it.
+  void run(Thread& thread, std::size_t index, int cpu);
+  void set_scheduling(const std::string& name, int priority, int cpu) const;
+  // Sends the entry's due frame (and any still queued); `frames` counts the ones encoded.
+  TickResult tick(StreamEntry& entry, std::vector<std::byte>& buffer, std::uint64_t& frames,
+                  std::string& error);
+
+  static constexpr std::size_t kStandby = static_cast<std::size_t>(-1);
 
   ServerStats& stats_;
-  const int realtime_priority_;
-  const int bulk_realtime_priority_;
+  const StreamEngineOptions options_;
   std::vector<std::unique_ptr<Thread>> threads_;
   std::atomic<std::size_t> next_thread_{0};
   std::atomic<std::uint64_t> next_admission_{0};

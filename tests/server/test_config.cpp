@@ -27,6 +27,7 @@ TEST(Config, DefaultsWhenEmpty) {
   EXPECT_EQ(config.stream_threads, 1u);
   EXPECT_EQ(config.stream_realtime_priority, 0u);
   EXPECT_EQ(config.stream_bulk_realtime_priority, 0u);
+  EXPECT_EQ(config.stream_standby_us, 0u);
   EXPECT_EQ(config.log_level, "info");
   EXPECT_TRUE(config.clips.empty());
 }
@@ -44,6 +45,7 @@ idle_timeout_ms = 2000
 stream_threads = 3
 stream_realtime_priority = 40
 stream_bulk_realtime_priority = 30
+stream_standby_us = 250
 
 [log]
 level = "debug"
@@ -65,6 +67,7 @@ fps = 60
   EXPECT_EQ(config.stream_threads, 3u);
   EXPECT_EQ(config.stream_realtime_priority, 40u);
   EXPECT_EQ(config.stream_bulk_realtime_priority, 30u);
+  EXPECT_EQ(config.stream_standby_us, 250u);
   EXPECT_EQ(config.log_level, "debug");
   ASSERT_EQ(config.clips.size(), 1u);
   EXPECT_EQ(config.clips[0].skeleton, std::filesystem::path("/base/09.asf"));
@@ -93,6 +96,8 @@ TEST(Config, WrongTypesAndRangesNameTheKey) {
             "test.toml:2:28: server.stream_realtime_priority: must be in 0..99, got 100");
   EXPECT_EQ(error_of("[server]\nstream_bulk_realtime_priority = -1\n"),
             "test.toml:2:33: server.stream_bulk_realtime_priority: must be in 0..99, got -1");
+  EXPECT_EQ(error_of("[server]\nstream_standby_us = 100001\n"),
+            "test.toml:2:21: server.stream_standby_us: must be in 0..100000, got 100001");
   EXPECT_EQ(error_of("[server]\nlisten = \"127.0.0.1:1\"\n"),
             "test.toml:2:10: server.listen: expected an array of strings, got string");
   EXPECT_NE(error_of("[server]\nlisten = [\"127.0.0.1:99999\"]\n")

@@ -301,7 +301,7 @@ TEST_F(DaemonRequests, StatsReportCountersAndClips) {
     entries[entry.key] = entry.value;
   for (const char* key :
        {"uptime_s", "connections_total", "connections_active", "requests", "errors", "frames_sent",
-        "frames_dropped", "rss_bytes", "clip_count", "clip.demo.frames"})
+        "frames_dropped", "frames_standby", "rss_bytes", "clip_count", "clip.demo.frames"})
     ASSERT_TRUE(entries.count(key)) << key;
   EXPECT_GE(std::get<std::uint64_t>(entries["connections_active"]), 1u);
   EXPECT_GE(std::get<std::uint64_t>(entries["requests"]), 2u);

@@ -97,17 +97,27 @@ std::uint32_t subscribe(Client& client, std::uint32_t request_id,
   return std::get<protocol::Subscribed>(reply.body).subscription_id;
 }
 
-// Each case runs with one stream thread and with three (server.stream_threads: a fast lane and
-// two threads dealt the slower streams, so one session's streams land on different threads).
-class DaemonStreamConcurrency : public ::testing::TestWithParam<int> {
+struct StreamThreading {
+  int threads;
+  int standby_us;  // server.stream_standby_us
+  std::string name() const {
+    return std::to_string(threads) + "_threads" + (standby_us > 0 ? "_standby" : "");
+  }
+};
+
+// Each case runs with one stream thread, with three (server.stream_threads: a fast lane and two
+// threads dealt the slower streams, so one session's streams land on different threads), and
+// with three and a standby so short that it often takes the fast streams' frames, racing the
+// lane for the same heap.
+class DaemonStreamConcurrency : public ::testing::TestWithParam<StreamThreading> {
  protected:
   void SetUp() override {
-    config_dir_ =
-        std::filesystem::temp_directory_path() /
-        ("mocapd-threads-" + std::to_string(::getpid()) + "-" + std::to_string(GetParam()));
+    config_dir_ = std::filesystem::temp_directory_path() /
+                  ("mocapd-threads-" + std::to_string(::getpid()) + "-" + GetParam().name());
     std::filesystem::create_directories(config_dir_);
     std::ofstream(config_dir_ / "mocapd.toml")
-        << "[server]\nstream_threads = " << GetParam() << "\n";
+        << "[server]\nstream_threads = " << GetParam().threads
+        << "\nstream_standby_us = " << GetParam().standby_us << "\n";
     daemon_ = std::make_unique<DaemonProcess>(std::vector<std::string>{
         "--listen", "127.0.0.1:0", "--config", (config_dir_ / "mocapd.toml").string()});
   }
@@ -121,9 +131,11 @@ class DaemonStreamConcurrency : public ::testing::TestWithParam<int> {
   std::unique_ptr<DaemonProcess> daemon_;
 };
 
-INSTANTIATE_TEST_SUITE_P(StreamThreads, DaemonStreamConcurrency, ::testing::Values(1, 3),
-                         [](const ::testing::TestParamInfo<int>& param) {
-                           return std::to_string(param.param) + "_threads";
+INSTANTIATE_TEST_SUITE_P(StreamThreads, DaemonStreamConcurrency,
+                         ::testing::Values(StreamThreading{1, 0}, StreamThreading{3, 0},
+                                           StreamThreading{3, 20}),
+                         [](const ::testing::TestParamInfo<StreamThreading>& param) {
+                           return param.param.name();
                          });
 
 TEST_P(DaemonStreamConcurrency, UnsubscribeWhileStreamingStopsExactlyThatStream) {

@@ -4,10 +4,12 @@
 
 #include <sched.h>
 
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <memory>
+#include <thread>
 
 #include "daemon_harness.hpp"
 #include "mocap/motion/amc.hpp"
@@ -463,6 +465,55 @@ TEST(DaemonStreamThread, BulkThreadsRunAtTheirOwnRealtimePriority) {
   }
 
   expect_ten_poses(daemon.endpoints().at(0), 120.0);
+}
+
+// The one CPU `thread` may run on; -1 when after two seconds it may still run on several (a
+// thread pins itself when it starts, which may be just after the port file appeared).
+int pinned_cpu(pid_t thread) {
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  do {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    if (::sched_getaffinity(thread, sizeof set, &set) == 0 && CPU_COUNT(&set) == 1)
+      for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu)
+        if (CPU_ISSET(cpu, &set)) return cpu;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  } while (std::chrono::steady_clock::now() < give_up);
+  return -1;
+}
+
+TEST(DaemonStreamThread, StandbyRunsOnAnotherCpuThanTheFastLane) {
+  cpu_set_t own;
+  CPU_ZERO(&own);
+  ASSERT_EQ(::sched_getaffinity(0, sizeof own, &own), 0);
+  if (CPU_COUNT(&own) < 2) GTEST_SKIP() << "the standby needs two CPUs; this process has one";
+  const bool realtime = may_use_sched_fifo();
+  const auto daemon_process =
+      daemon_with_server_keys(std::string("stream_threads = 2\nstream_standby_us = 250\n") +
+                              (realtime ? "stream_realtime_priority = 9\n" : ""));
+  const DaemonProcess& daemon = *daemon_process;
+  const pid_t lane = stream_thread_of(daemon.pid(), "mocapd-stream-0");
+  const pid_t standby = stream_thread_of(daemon.pid(), "mocapd-standby");
+  ASSERT_GT(lane, 0);
+  ASSERT_GT(standby, 0);
+  const int lane_cpu = pinned_cpu(lane);
+  const int standby_cpu = pinned_cpu(standby);
+  EXPECT_GE(lane_cpu, 0);
+  EXPECT_GE(standby_cpu, 0);
+  EXPECT_NE(lane_cpu, standby_cpu);
+  if (realtime) {  // the standby stands in for the lane, so it runs at the lane's priority
+    EXPECT_EQ(::sched_getscheduler(standby), SCHED_FIFO);
+    sched_param param{};
+    ASSERT_EQ(::sched_getparam(standby, &param), 0);
+    EXPECT_EQ(param.sched_priority, 9);
+  }
+  expect_ten_poses(daemon.endpoints().at(0), 500.0);
+}
+
+TEST(DaemonStreamThread, NoStandbyUnlessConfigured) {
+  const auto daemon_process = daemon_with_server_keys("stream_threads = 2\n");
+  EXPECT_GT(stream_thread_of(daemon_process->pid(), "mocapd-stream-0"), 0);
+  EXPECT_EQ(stream_thread_of(daemon_process->pid(), "mocapd-standby"), -1);
 }
 
 }  // namespace
