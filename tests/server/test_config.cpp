@@ -4,6 +4,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
 
 #include "config.hpp"
 
@@ -32,8 +35,8 @@ TEST(Config, DefaultsWhenEmpty) {
   EXPECT_TRUE(config.clips.empty());
 }
 
-TEST(Config, ReadsEveryKey) {
-  const ServerConfig config = parse_config(R"(
+// Every key of [server] and [log], none at its default, and one clip.
+constexpr const char* kEveryKey = R"(
 [server]
 listen = ["127.0.0.1:0", "[::1]:4000", "unix:/tmp/m.sock"]
 auth_token = "t0k"
@@ -55,8 +58,10 @@ name = "run"
 skeleton = "09.asf"
 motion = "/abs/09_06.amc"
 fps = 60
-)",
-                                           "test.toml", "/base");
+)";
+
+TEST(Config, ReadsEveryKey) {
+  const ServerConfig config = parse_config(kEveryKey, "test.toml", "/base");
   EXPECT_EQ(config.listen.size(), 3u);
   EXPECT_EQ(config.auth_token, "t0k");
   EXPECT_EQ(config.max_connections, 8u);
@@ -73,6 +78,40 @@ fps = 60
   EXPECT_EQ(config.clips[0].skeleton, std::filesystem::path("/base/09.asf"));
   EXPECT_EQ(config.clips[0].motion, std::filesystem::path("/abs/09_06.amc"));
   EXPECT_EQ(config.clips[0].fps, 60.0);
+}
+
+TEST(Config, ReferenceFileHasEveryKeyAtItsDefault) {
+  const std::filesystem::path path = MOCAP_REFERENCE_CONFIG_PATH;
+  std::ifstream in(path);
+  ASSERT_TRUE(in) << path;
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // Every [server] and [log] key is there, uncommented.
+  std::istringstream keys(kEveryKey);
+  std::string section;
+  for (std::string line; std::getline(keys, line);) {
+    if (line.starts_with("[")) section = line;
+    const auto equals = line.find(" = ");
+    if (equals == std::string::npos || (section != "[server]" && section != "[log]")) continue;
+    EXPECT_NE(text.find("\n" + line.substr(0, equals + 3)), std::string::npos)
+        << path.filename().string() << " lacks " << section << " " << line.substr(0, equals);
+  }
+  // And each one states the default.
+  const ServerConfig reference = parse_config(text, path.string());
+  const ServerConfig defaults = parse_config("", "empty.toml");
+  EXPECT_EQ(reference.listen, defaults.listen);
+  EXPECT_EQ(reference.auth_token, defaults.auth_token);
+  EXPECT_EQ(reference.max_connections, defaults.max_connections);
+  EXPECT_EQ(reference.max_frame_size, defaults.max_frame_size);
+  EXPECT_EQ(reference.worker_threads, defaults.worker_threads);
+  EXPECT_EQ(reference.handshake_timeout_ms, defaults.handshake_timeout_ms);
+  EXPECT_EQ(reference.idle_timeout_ms, defaults.idle_timeout_ms);
+  EXPECT_EQ(reference.stream_threads, defaults.stream_threads);
+  EXPECT_EQ(reference.stream_realtime_priority, defaults.stream_realtime_priority);
+  EXPECT_EQ(reference.stream_bulk_realtime_priority, defaults.stream_bulk_realtime_priority);
+  EXPECT_EQ(reference.stream_standby_us, defaults.stream_standby_us);
+  EXPECT_EQ(reference.log_level, defaults.log_level);
+  EXPECT_TRUE(reference.clips.empty());
+  EXPECT_FALSE(reference.rig.has_value());
 }
 
 TEST(Config, UnknownKeysAreErrorsWithTheirLine) {
