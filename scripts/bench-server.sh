@@ -8,6 +8,8 @@
 #      one-thread server in mocap-bench-stream sending the same frames to the same sockets
 #   4. soak: 200 clients of random valid/invalid requests, mocapd's RSS over time
 #   5. event loop: mocapd (Asio) vs minimal epoll and Asio loops serving canned replies
+#   0. host: how often the host stops a vCPU for 1 ms or more (mocap-bench-host-stalls), the
+#      context for the 1 kHz figures
 #
 #   scripts/bench-server.sh [--short] [--no-build] [BUILD_DIR]     (default build dir: build)
 #
@@ -42,7 +44,8 @@ PIPE=16
 # bulk), the fast lane SCHED_FIFO at this priority (server.stream_realtime_priority) and the
 # bulk threads 10 below it (server.stream_bulk_realtime_priority) when permitted; the bare
 # sender is measured normally scheduled and at the lane's priority, and the better of the two is
-# the baseline. MOCAP_BENCH_STREAM_PRIORITY=0: all normally scheduled.
+# the baseline. MOCAP_BENCH_STREAM_PRIORITY=0: all normally scheduled. The fast lane has a
+# standby on the other CPU 250 us behind it (server.stream_standby_us).
 RT_PRIO="${MOCAP_BENCH_STREAM_PRIORITY:-50}"
 if [ "$RT_PRIO" -gt 0 ] &&
   ! python3 -c 'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))' 2>/dev/null; then
@@ -56,7 +59,7 @@ for tool in redis-server redis-benchmark; do
 done
 if [ "$build_first" -eq 1 ]; then
   cmake --build "$build" -j2 --target mocapd mocapctl mocap-bench-baseline mocap-bench-rr \
-    mocap-bench-stream mocap-bench-soak >/dev/null
+    mocap-bench-stream mocap-bench-soak mocap-bench-host-stalls >/dev/null
 fi
 
 work="$(mktemp -d /tmp/bench-server-XXXXXX)"
@@ -81,6 +84,7 @@ worker_threads = 2
 stream_threads = 3
 stream_realtime_priority = $RT_PRIO
 stream_bulk_realtime_priority = $BULK_PRIO
+stream_standby_us = 250
 [log]
 level = "warn"
 EOF
@@ -105,6 +109,9 @@ start_baseline() {  # $1 = loop; sets BASE_PID and BASE_EP
 }
 
 echo "machine load at start: $(uptime)"
+echo "== 0. host: stretches in which a CPU ran none of a busy SCHED_FIFO thread"
+"$bin/mocap-bench-host-stalls" --seconds "$STREAM_T" --priority "$((RT_PRIO > 0 ? 99 : 0))" \
+  | tee "$work/stalls" | grep -v '='
 start_mocapd
 "$bin/mocap-bench-rr" --server "$EP" --print-sizes >"$work/sizes"
 REQ=$(figure request_bytes "$work/sizes")
@@ -168,6 +175,7 @@ cp "$work/stream_base_$better" "$work/stream_base"
 echo "baseline used: $better scheduling (the one delivering more at 120 Hz)"
 echo "-- mocapd (3 stream threads, SCHED_FIFO fast lane $RT_PRIO, bulk $BULK_PRIO; 0 = normal scheduling)"
 stream_load | tee "$work/stream" | grep -v '='
+"$bin/mocapctl" --server "$EP" stats | sed -n 's/^frames_standby[ =:]*\([0-9]*\).*/frames_standby=\1/p' >"$work/standby"
 stop "$MOCAPD_PID"
 
 echo "== 4. soak: 200 clients, random valid and invalid requests, ${SOAK_T} s (fresh mocapd)"
@@ -190,6 +198,8 @@ for g in slow fast; do
   echo "| $label: p99 jitter us arrival / server stamp | $(f ${g}_arrival_p99_us stream) / $(f ${g}_server_p99_us stream) | $(f ${g}_arrival_p99_us stream_base) / $(f ${g}_server_p99_us stream_base) | $(ratio "$(f ${g}_server_p99_us stream)" "$(f ${g}_server_p99_us stream_base)") (stamp) | $goal |"
   echo "| $label: delivered fraction, dropped | $(f ${g}_schedule_fraction stream), $(f ${g}_dropped stream) | $(f ${g}_schedule_fraction stream_base), $(f ${g}_dropped stream_base) | $(ratio "$(f ${g}_schedule_fraction stream)" "$(f ${g}_schedule_fraction stream_base)") (delivered) | 1.0, 0 |"
 done
+echo "| host: vCPU stalls >= 1 ms per CPU per s (overlapping another CPU's) | $(f stalls_1ms_per_s_per_cpu stalls) ($(f stalls_1ms_overlapping_fraction stalls)) | | | |"
+echo "| 1 kHz x 1: frames the standby sent (lane late by 250 us or more) | $(f frames_standby standby) | | | |"
 echo "| soak: RSS KiB settled -> end (growth), answers after | $(f rss_settled_kib soak) -> $(f rss_end_kib soak) ($(f rss_growth_kib soak)), $( [ "$(f answers_after soak)" = 1 ] && echo yes || echo NO) | | | flat, yes |"
 echo "| loop: requests/s mocapd / epoll / asio | $(f requests_per_s loop_mocapd) | $(f requests_per_s loop_epoll) / $(f requests_per_s loop_asio) | $(ratio "$(f requests_per_s loop_mocapd)" "$(f requests_per_s loop_epoll)") (asio/epoll $(ratio "$(f requests_per_s loop_asio)" "$(f requests_per_s loop_epoll)")) | |"
 echo "| loop: 1x1 p99 us mocapd / epoll / asio | $(f p99_us lat_mocapd) | $(f p99_us lat_epoll) / $(f p99_us lat_asio) | asio/epoll $(ratio "$(f p99_us lat_asio)" "$(f p99_us lat_epoll)") | |"

@@ -24,3 +24,8 @@ target_link_libraries(mocap-bench-stream PRIVATE mocap_bench_net CLI11::CLI11)
 # Random valid and invalid requests from many clients while sampling mocapd's RSS.
 mocap_add_executable(mocap-bench-soak soak.cpp)
 target_link_libraries(mocap-bench-soak PRIVATE mocap_bench_net CLI11::CLI11)
+
+# One busy clock-reading thread per CPU: how often and how long the host stops running a vCPU
+# (context for the 1 kHz streaming figures).
+mocap_add_executable(mocap-bench-host-stalls host_stalls.cpp)
+target_link_libraries(mocap-bench-host-stalls PRIVATE mocap_bench_net CLI11::CLI11 Threads::Threads)
