@@ -144,8 +144,8 @@ int main(int argc, char** argv) {
     long_total += long_stalls;
     long_overlapping += overlapping;
     std::printf(
-        "cpu %d: %zu stalls >= %.0f us, %zu >= 1 ms (%.2f/s), longest %.0f us; %zu of the >= 1 ms "
-        "overlap a stall on another CPU; %zu throttled\n",
+        "cpu %d: %zu stalls of %.0f us or more, %zu of 1 ms or more (%.2f/s), longest %.0f us; "
+        "%zu of those overlap a stall on another CPU; %zu throttled\n",
         result.cpu, result.stalls.size(), threshold_us, long_stalls,
         static_cast<double>(long_stalls) / seconds, static_cast<double>(longest) / 1e3, overlapping,
         result.throttled);
