@@ -37,6 +37,13 @@ struct Options {
   std::string clip = "demo";
   std::string mode = "loop";
   std::string kind = "world_transforms";
+  bool list_gaps = false;
+};
+
+// A run of dropped frames of one stream: the server stamps of the frames on either side.
+struct Gap {
+  std::uint64_t missing = 0;
+  std::uint64_t before_ns = 0, after_ns = 0;
 };
 
 struct Group {
@@ -45,6 +52,7 @@ struct Group {
   std::vector<double> arrival_jitter_us, server_jitter_us;
   std::uint64_t frames = 0, dropped = 0, gaps = 0, subscriptions = 0;
   double rate_hz = 0.0;
+  std::vector<Gap> gap_list{};  // with --list-gaps
 };
 
 struct Stream {
@@ -227,6 +235,9 @@ int run_load(const Options& o, const std::string& server) {
           ++g.frames;
           g.dropped += pose.dropped_frames;
           g.gaps += pose.sequence - s.last_sequence - 1;
+          if (o.list_gaps && pose.sequence != s.last_sequence + 1 && g.gap_list.size() < 10000)
+            g.gap_list.push_back(
+                {pose.sequence - s.last_sequence - 1, s.last_server, pose.server_time_ns});
           // A dropped frame makes one long interval; jitter is measured between neighbours.
           if (pose.sequence == s.last_sequence + 1) {
             g.arrival_jitter_us.push_back(
@@ -247,6 +258,12 @@ int run_load(const Options& o, const std::string& server) {
   close_fd(ep);
   if (o.fast_subscribers > 0) report(fast, o.seconds);
   if (o.subscribers > 0) report(slow, o.seconds);
+  for (const Group* g : {&fast, &slow})
+    for (const Gap& gap : g->gap_list)
+      std::printf("gap: %s, %llu frame(s) missing between server stamps %llu and %llu ns\n",
+                  g->name, static_cast<unsigned long long>(gap.missing),
+                  static_cast<unsigned long long>(gap.before_ns),
+                  static_cast<unsigned long long>(gap.after_ns));
   return 0;
 }
 
@@ -276,6 +293,9 @@ int run(int argc, char** argv) {
   app.add_option("--mode", o.mode, "raw, fit or loop (raw/fit repeat)")->capture_default_str();
   app.add_option("--kind", o.kind, "dof_values, local_quaternions, world_transforms, world_tips")
       ->capture_default_str();
+  app.add_flag("--list-gaps", o.list_gaps,
+               "Print each run of dropped frames with the server stamps around it (steady "
+               "clock: compare with a trace taken with trace_clock mono)");
   bool baseline = false;
   app.add_flag("--baseline", baseline,
                "Measure the same-run baseline instead of --server: a bare one-thread server in "
