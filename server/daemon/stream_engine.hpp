@@ -140,7 +140,7 @@ class StreamEngine {
   static constexpr SteadyClock::rep kAwake = std::numeric_limits<SteadyClock::rep>::min();
   static constexpr SteadyClock::rep kNever = std::numeric_limits<SteadyClock::rep>::max();
 
-  // Both under the thread's lock: puts the entry back on its next deadline, then wakes a
+  // Under the thread's lock: puts the entry in the heap on its next deadline, then wakes a
   // runner that would otherwise look too late.
   void push_waiting(Thread& thread, std::shared_ptr<StreamEntry> entry) const;
   // Runs one stream thread, or the standby of threads_[0] (index kStandby). `cpu` >= 0 pins it.
