@@ -11,6 +11,7 @@
 #include <memory>
 #include <thread>
 
+#include "allowed_cpus.hpp"
 #include "daemon_harness.hpp"
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
@@ -483,10 +484,7 @@ int pinned_cpu(pid_t thread) {
 }
 
 TEST(DaemonStreamThread, StandbyRunsOnAnotherCpuThanTheFastLane) {
-  cpu_set_t own;
-  CPU_ZERO(&own);
-  ASSERT_EQ(::sched_getaffinity(0, sizeof own, &own), 0);
-  if (CPU_COUNT(&own) < 2) GTEST_SKIP() << "the standby needs two CPUs; this process has one";
+  if (allowed_cpu_count() < 2) GTEST_SKIP() << "the standby needs two CPUs; this process has one";
   const bool realtime = may_use_sched_fifo();
   const auto daemon_process =
       daemon_with_server_keys(std::string("stream_threads = 2\nstream_standby_us = 250\n") +

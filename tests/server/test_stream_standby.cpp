@@ -2,8 +2,6 @@
 // cannot. The thread is held up for real: it blocks inside one stream's tick on that stream's
 // output lock, which the test holds, while a second stream on the same thread falls due.
 
-#include <sched.h>
-
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -11,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include "allowed_cpus.hpp"
 #include "socket_streams.hpp"
 
 namespace mocap::daemon {
@@ -19,12 +18,6 @@ namespace {
 constexpr double kRateHz = 100.0;
 constexpr auto kHold = std::chrono::milliseconds(200);  // 20 periods of the second stream
 constexpr auto kStandbyDelay = std::chrono::milliseconds(2);
-
-int allowed_cpu_count() {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  return ::sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set) : 0;
-}
 
 struct HeldThreadRun {
   std::uint64_t second_stream_drops = 0;  // as reported in its POSE frames

@@ -1,13 +1,12 @@
 // StreamEngine in-process over socketpairs: a stream thread is woken only when a stream is put
 // in its heap due before it would look anyway. These check the cases where it must be woken.
 
-#include <sched.h>
-
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <thread>
 
+#include "allowed_cpus.hpp"
 #include "socket_streams.hpp"
 
 namespace mocap::daemon {
@@ -43,10 +42,7 @@ TEST(StreamEngineWakeups, AddWakesAThreadSleepingTowardsALaterDeadline) {
 }
 
 TEST(StreamEngineWakeups, AStreamTheStandbyHandsBackWakesTheThreadItBacksUp) {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  ASSERT_EQ(::sched_getaffinity(0, sizeof set, &set), 0);
-  if (CPU_COUNT(&set) < 2) GTEST_SKIP() << "the standby needs two CPUs; this process has one";
+  if (allowed_cpu_count() < 2) GTEST_SKIP() << "the standby needs two CPUs; this process has one";
   const auto clip = make_demo_clip();
   SocketPair held_pair, pair;
   ASSERT_GE(held_pair.server, 0);
