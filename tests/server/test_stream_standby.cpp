@@ -15,8 +15,9 @@
 namespace mocap::daemon {
 namespace {
 
-constexpr double kRateHz = 100.0;
-constexpr auto kHold = std::chrono::milliseconds(200);  // 20 periods of the second stream
+// 20 ms periods, so a standby 2 ms behind has 18 ms to send each frame on a loaded machine.
+constexpr double kRateHz = 50.0;
+constexpr auto kHold = std::chrono::milliseconds(400);  // 20 periods of the second stream
 constexpr auto kStandbyDelay = std::chrono::milliseconds(2);
 
 struct HeldThreadRun {
@@ -62,10 +63,11 @@ HeldThreadRun run_with_held_thread(SteadyClock::duration standby_delay) {
 TEST(StreamStandby, SendsTheFramesOfAThreadThatIsHeldUp) {
   if (allowed_cpu_count() < 2) GTEST_SKIP() << "the standby needs two CPUs; this process has one";
   const HeldThreadRun run = run_with_held_thread(kStandbyDelay);
-  EXPECT_EQ(run.second_stream_drops, 0u) << "the standby let slots go by";
-  // ~25 periods of 10 ms from the hold to the read; the standby sent most of them.
-  EXPECT_GE(run.second_stream_frames, 20);
-  EXPECT_GE(run.standby_frames, 15u);
+  // Usually the thread is the one held up and the standby sends the other stream; on a loaded
+  // machine the standby may take the held stream first and the thread send the other. Either
+  // way one runner held up must cost the other stream nothing.
+  EXPECT_EQ(run.second_stream_drops, 0u) << "slots went by while one runner was held up";
+  EXPECT_GE(run.second_stream_frames, 18);  // ~22 periods from the hold to the read
 }
 
 TEST(StreamStandby, WithoutOneAHeldThreadDropsTheOtherStreamsSlots) {

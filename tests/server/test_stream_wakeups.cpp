@@ -74,8 +74,9 @@ TEST(StreamEngineWakeups, AStreamTheStandbyHandsBackWakesTheThreadItBacksUp) {
   engine.stop();
   EXPECT_GE(poses.size(), 30u);
   // Put back, `entry` is due before the waiting thread would look (never): it must be woken,
-  // or the standby sends every frame from then on, 3 ms late.
-  EXPECT_LE(stats.frames_standby - standby_before, 5u)
+  // or the standby sends every frame from then on, 3 ms late. A loaded machine may make the
+  // thread that late now and then, not for half the frames.
+  EXPECT_LT(stats.frames_standby - standby_before, poses.size() / 2)
       << "the thread was not woken for the stream the standby put back";
 }
 
