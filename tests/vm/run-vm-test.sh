@@ -173,8 +173,15 @@ log "initramfs $(du -h "$initrd" | cut -f1), kernel $kver"
 
 # --- boot ------------------------------------------------------------------------------------
 console="$work_dir/console.log"
+# KVM only where the CPU offers hardware virtualisation: a /dev/kvm without vmx/svm (e.g. a
+# paravirtual kvm-pvm host) cannot boot a stock guest kernel, which then hangs at the ROM.
+# MOCAP_VM_ACCEL=kvm|tcg overrides the choice.
 accel=tcg
-[ -w /dev/kvm ] && accel=kvm
+if [ -w /dev/kvm ] && grep -qwE 'vmx|svm' /proc/cpuinfo && [ ! -d /sys/module/kvm_pvm ]; then
+  accel=kvm
+fi
+accel="${MOCAP_VM_ACCEL:-$accel}"
+log "accelerator: $accel"
 start=$(date +%s)
 # Kernel command-line key=value pairs the kernel does not know reach /init as environment.
 set +e
