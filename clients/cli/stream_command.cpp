@@ -25,6 +25,7 @@ struct StreamOptions {
   double start_time = 0.0;
   double speed = 1.0;
   bool repeat = false;
+  bool catch_up = false;
   bool velocities = false;
   bool values = false;
 };
@@ -42,7 +43,8 @@ int run_stream(const GlobalOptions& global, const StreamOptions& options) {
                               .rate_hz = options.rate_hz,
                               .start_time = options.start_time,
                               .speed = options.speed,
-                              .bones = {}};
+                              .bones = {},
+                              .catch_up = options.catch_up};
   if (!options.bones.empty()) request.bones = parse_bones(options.bones, skeleton);
   // Age of each frame needs the server clock mapped onto ours.
   const bool synced = client.has_capability("time");
@@ -122,6 +124,8 @@ Command add_stream_command(CLI::App& parent, const GlobalOptions& global) {
   app->add_option("--speed", options->speed, "Clip seconds per wall-clock second")
       ->capture_default_str();
   app->add_flag("--repeat", options->repeat, "raw/fit: wrap at the clip end instead of stopping");
+  app->add_flag("--catch-up", options->catch_up,
+                "Send slots the server missed late instead of dropping them (capability catch-up)");
   app->add_flag("--velocities", options->velocities, "Also stream time derivatives");
   app->add_flag("--values", options->values, "Print every frame's values, one bone per line");
   return {app, [&global, options] { return run_stream(global, *options); }};

@@ -126,7 +126,7 @@ void bad_subscribe_fields_case(Context& context) {
        [&](auto& f) { put_f64(f, kHeader + 13 + c, std::numeric_limits<double>::quiet_NaN()); }},
       {"mode 3", "SUBSCRIBE.mode", [&](auto& f) { f[kHeader + 2 + c] = std::byte{3}; }},
       {"kind 4", "SUBSCRIBE.kind", [&](auto& f) { f[kHeader + 3 + c] = std::byte{4}; }},
-      {"flags 0x04", "SUBSCRIBE.flags", [&](auto& f) { f[kHeader + 4 + c] = std::byte{0x04}; }},
+      {"flags 0x08", "SUBSCRIBE.flags", [&](auto& f) { f[kHeader + 4 + c] = std::byte{0x08}; }},
       {"bones [0, 0]", "SUBSCRIBE.bones", [&](auto& f) { f[kHeader + 33 + c] = std::byte{0}; }},
   };
   for (const Patch& patch : patches) {

@@ -1,5 +1,5 @@
 // Cases for SUBSCRIBE / POSE / UNSUBSCRIBE and TIME (SPEC.md 5.10 - 5.16): rate, clocks and
-// counters of a stream, its end, and the slow-consumer rule.
+// counters of a stream (catch_up ones too), its end, and the slow-consumer rule.
 
 #include <algorithm>
 #include <cmath>
@@ -114,6 +114,37 @@ std::uint64_t check_counters(const std::vector<protocol::Pose>& frames) {
   return reported_drops;
 }
 
+// clip_time advances at `speed` clip seconds per second of the server clock (SPEC 5.10, 5.12).
+void check_clip_clock(const std::vector<protocol::Pose>& frames, const protocol::Subscribe& request,
+                      double duration) {
+  for (std::size_t i = 1; i < frames.size(); ++i) {
+    const double dt =
+        static_cast<double>(frames[i].server_time_ns - frames[0].server_time_ns) * 1e-9;
+    double advance = frames[i].clip_time - frames[0].clip_time;
+    if (request.mode != QueryMode::loop && duration > 0)
+      advance -= duration * std::round((advance - request.speed * dt) / duration);  // repeat wraps
+    require(std::abs(advance - request.speed * dt) <= 0.002 + 0.01 * dt,
+            "clip_time advanced " + std::to_string(advance) + " s in " + std::to_string(dt) +
+                " s of server time at speed " + std::to_string(request.speed) + " (SPEC 5.10)");
+  }
+}
+
+// Slot count over the sequence span matches the rate, and the server stamps span as long.
+void check_slots(const std::vector<protocol::Pose>& frames, double rate, double seconds) {
+  const double slots = static_cast<double>(frames.back().sequence - frames.front().sequence);
+  const double expected = rate * seconds;
+  require(std::abs(slots + 1 - expected) <= std::max(3.0, 0.05 * expected),
+          std::to_string(slots + 1) + " frame slots (" + std::to_string(frames.size()) +
+              " delivered) in " + std::to_string(seconds) + " s at " + std::to_string(rate) +
+              " Hz");
+  const double span_s =
+      static_cast<double>(frames.back().server_time_ns - frames.front().server_time_ns) * 1e-9;
+  const double measured = slots / span_s;
+  require(std::abs(measured - rate) <= 0.03 * rate,
+          "sequence numbers over server timestamps give " + std::to_string(measured) +
+              " Hz for SUBSCRIBED rate " + std::to_string(rate));
+}
+
 void subscribe_rate_case(Context& context) {
   require_capability(context, "subscribe");
   const auto& clip = context.any_clip();
@@ -132,17 +163,7 @@ void subscribe_rate_case(Context& context) {
   check_counters(frames);
   // Slots, not deliveries: a server that runs late skips slots and counts them as dropped
   // (SPEC 5.12), which a loaded host makes happen even for a client that keeps reading.
-  const double slots = static_cast<double>(frames.back().sequence - frames.front().sequence);
-  const double expected = rate * 1.0;
-  require(std::abs(slots + 1 - expected) <= std::max(3.0, 0.05 * expected),
-          std::to_string(slots + 1) + " frame slots (" + std::to_string(frames.size()) +
-              " delivered) in 1 s at " + std::to_string(rate) + " Hz");
-  const double span_s =
-      static_cast<double>(frames.back().server_time_ns - frames.front().server_time_ns) * 1e-9;
-  const double measured = slots / span_s;
-  require(std::abs(measured - rate) <= 0.03 * rate,
-          "sequence numbers over server timestamps give " + std::to_string(measured) +
-              " Hz for SUBSCRIBED rate " + std::to_string(rate));
+  check_slots(frames, rate, 1.0);
   for (const auto& pose : frames) {
     require(pose.layout.kind == PoseKind::world_tips &&
                 pose.layout.bones.size() == skeleton.bones.size(),
@@ -151,18 +172,30 @@ void subscribe_rate_case(Context& context) {
       require(pose.layout.bones[b] == b && pose.layout.values_per_bone[b] == 3,
               "POSE layout bone " + std::to_string(b) + " does not match SUBSCRIBE (SPEC 4.3)");
   }
-  // clip_time advances at `speed` clip seconds per second of the server clock.
-  const double duration = clip.duration_s;
-  for (std::size_t i = 1; i < frames.size(); ++i) {
-    const double dt =
-        static_cast<double>(frames[i].server_time_ns - frames[0].server_time_ns) * 1e-9;
-    double advance = frames[i].clip_time - frames[0].clip_time;
-    if (request.mode != QueryMode::loop && duration > 0)
-      advance -= duration * std::round((advance - request.speed * dt) / duration);  // repeat wraps
-    require(std::abs(advance - request.speed * dt) <= 0.002 + 0.01 * dt,
-            "clip_time advanced " + std::to_string(advance) + " s in " + std::to_string(dt) +
-                " s of server time at speed " + std::to_string(request.speed) + " (SPEC 5.10)");
-  }
+  check_clip_clock(frames, request, clip.duration_s);
+  require(done.frames_sent == frames.size(),
+          "UNSUBSCRIBED.frames_sent " + std::to_string(done.frames_sent) + " but " +
+              std::to_string(frames.size()) + " POSE frames arrived (SPEC 5.14)");
+}
+
+// A catch_up stream: the same rate, counters and clip clock as any stream. Slots sent late carry
+// their own slot's stamp and the clip time of that stamp, so the clip clock check covers them.
+void catch_up_case(Context& context) {
+  require_capability(context, "subscribe");
+  require_capability(context, "catch-up");
+  const auto& clip = context.any_clip();
+  Connection connection = context.session();
+  protocol::Subscribe request = endless(clip, 500.0, PoseKind::world_tips);
+  request.catch_up = true;
+  Stream stream = subscribe(connection, request);
+  const double rate = stream.subscribed.rate_hz;
+  read_for(connection, stream, Millis(500));
+  const auto done = unsubscribe(connection, stream);
+  const auto& frames = stream.frames;
+  require(frames.size() >= 2, "fewer than 2 POSE frames in 0.5 s at 500 Hz with catch_up");
+  check_counters(frames);
+  check_slots(frames, rate, 0.5);
+  check_clip_clock(frames, request, clip.duration_s);
   require(done.frames_sent == frames.size(),
           "UNSUBSCRIBED.frames_sent " + std::to_string(done.frames_sent) + " but " +
               std::to_string(frames.size()) + " POSE frames arrived (SPEC 5.14)");
@@ -310,6 +343,8 @@ std::vector<Case> stream_cases() {
   return {
       {"subscribe_rate", "100 Hz for 1 s: frame count, timestamps, sequence, clip clock, layout",
        subscribe_rate_case},
+      {"catch_up", "SUBSCRIBE catch_up at 500 Hz: rate, counters, clip clock of late slots",
+       catch_up_case},
       {"unsubscribe", "no frames after UNSUBSCRIBED; frames_sent counts what arrived",
        unsubscribe_case},
       {"stream_end", "a non-repeating raw stream ends with UNSUBSCRIBED from the server",

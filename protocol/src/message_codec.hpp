@@ -16,6 +16,7 @@ namespace mocap::protocol::detail {
 
 inline constexpr std::uint8_t kFlagVelocities = 0x01;
 inline constexpr std::uint8_t kFlagRepeat = 0x02;
+inline constexpr std::uint8_t kFlagCatchUp = 0x04;
 inline constexpr std::size_t kMaxHelloVersions = 64;
 inline constexpr std::uint32_t kMinAdvertisedPayload = 1024;
 
@@ -202,12 +203,14 @@ void codec(Io& io, Field<Io, Subscribe>& m) {
   io.text("clip", m.clip, Text::non_empty);
   io.enumeration("mode", m.mode);
   io.enumeration("kind", m.kind);
-  std::uint8_t flags = static_cast<std::uint8_t>((m.velocities ? kFlagVelocities : 0) |
-                                                 (m.repeat ? kFlagRepeat : 0));
-  io.flags("flags", flags, kFlagVelocities | kFlagRepeat);
+  std::uint8_t flags =
+      static_cast<std::uint8_t>((m.velocities ? kFlagVelocities : 0) |
+                                (m.repeat ? kFlagRepeat : 0) | (m.catch_up ? kFlagCatchUp : 0));
+  io.flags("flags", flags, kFlagVelocities | kFlagRepeat | kFlagCatchUp);
   if constexpr (Io::reading) {
     m.velocities = (flags & kFlagVelocities) != 0;
     m.repeat = (flags & kFlagRepeat) != 0;
+    m.catch_up = (flags & kFlagCatchUp) != 0;
   }
   io.real("rate_hz", m.rate_hz, Real::positive);
   io.real("start_time", m.start_time);

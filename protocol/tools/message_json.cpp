@@ -135,7 +135,8 @@ json to_fields(const Subscribe& m) {
           {"rate_hz", m.rate_hz},
           {"start_time", m.start_time},
           {"speed", m.speed},
-          {"bones", m.bones}};
+          {"bones", m.bones},
+          {"catch_up", m.catch_up}};
 }
 json to_fields(const Subscribed& m) {
   return {{"subscription_id", m.subscription_id}, {"rate_hz", m.rate_hz}};
@@ -273,6 +274,7 @@ void from_fields(const json& j, Subscribe& m) {
   m.start_time = j.at("start_time").get<double>();
   m.speed = j.at("speed").get<double>();
   m.bones = j.at("bones").get<std::vector<std::uint16_t>>();
+  m.catch_up = j.at("catch_up").get<bool>();
 }
 void from_fields(const json& j, Subscribed& m) {
   m.subscription_id = j.at("subscription_id").get<std::uint32_t>();

@@ -94,6 +94,14 @@ std::vector<NamedMessage> sample_messages() {
           "run", QueryMode::loop, PoseKind::world_transforms, false, false, 500.0, 0.0, 1.0, {1}});
   add("subscribe_repeat", 5,
       Subscribe{"kick", QueryMode::fit, PoseKind::dof_values, true, true, 2000.0, 1.5, -0.5, {}});
+  add("subscribe_catch_up", 5,
+      Subscribe{.clip = "run",
+                .mode = QueryMode::raw,
+                .kind = PoseKind::world_tips,
+                .repeat = true,
+                .rate_hz = 1000.0,
+                .bones = {},
+                .catch_up = true});
   add("subscribed", 5, Subscribed{1, 500.0});
   {
     Pose pose;

@@ -220,8 +220,8 @@ json make_negative_vectors() {
   add(malformed("subscribe_zero_rate", "rate_hz 0", MessageType::subscribe,
                 Bytes().str("run").u8(2).u8(0).u8(0).f64(0.0).f64(0.0).f64(1.0).u16(0),
                 "SUBSCRIBE.rate_hz"));
-  add(malformed("subscribe_unknown_flag", "flags 0x04", MessageType::subscribe,
-                Bytes().str("run").u8(2).u8(0).u8(4).f64(60.0).f64(0.0).f64(1.0).u16(0),
+  add(malformed("subscribe_unknown_flag", "flags 0x08", MessageType::subscribe,
+                Bytes().str("run").u8(2).u8(0).u8(8).f64(60.0).f64(0.0).f64(1.0).u16(0),
                 "SUBSCRIBE.flags"));
   add(malformed("poses_wrong_values_per_bone", "world_tips bone with 4 values", MessageType::poses,
                 Bytes().u8(3).u8(0).u16(1).u16(0).u8(4).u32(1).f64(0).f64(0).f64(0).f64(0).f64(0),

@@ -14,7 +14,8 @@ struct ServerStats {
   std::atomic<std::uint64_t> errors{0};  // ERROR frames sent
   std::atomic<std::uint64_t> frames_sent{0};
   std::atomic<std::uint64_t> frames_dropped{0};
-  std::atomic<std::uint64_t> frames_standby{0};  // sent by the stream standby (stream_engine.hpp)
+  std::atomic<std::uint64_t> frames_standby{0};    // sent by the stream standby (stream_engine.hpp)
+  std::atomic<std::uint64_t> frames_caught_up{0};  // missed slots sent late (SUBSCRIBE catch_up)
   std::atomic<std::uint64_t> subscriptions_active{0};
   std::atomic<std::uint64_t> reloads{0};
   std::atomic<std::uint64_t> reload_failures{0};

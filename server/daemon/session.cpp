@@ -299,7 +299,7 @@ void Session::handle_hello(std::uint32_t request_id, const protocol::Hello& hell
   welcome.version = protocol::kProtocolVersion;
   welcome.max_payload_size = server_.config().max_frame_size;
   welcome.server_name = kServerName;
-  welcome.capabilities = {"query", "subscribe", "time", "stats", "reload"};
+  welcome.capabilities = {"query", "subscribe", "catch-up", "time", "stats", "reload"};
   if (server_.rig() != nullptr) {
     welcome.capabilities.push_back("rig-control");
     welcome.capabilities.push_back("rig-playback");
@@ -431,6 +431,7 @@ void Session::handle_stats(std::uint32_t request_id) {
   add("frames_sent", stats.frames_sent);
   add("frames_dropped", stats.frames_dropped);
   add("frames_standby", stats.frames_standby);
+  add("frames_caught_up", stats.frames_caught_up);
   add("subscriptions_active", stats.subscriptions_active);
   add("reloads", stats.reloads);
   add("reload_failures", stats.reload_failures);

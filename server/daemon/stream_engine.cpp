@@ -227,6 +227,7 @@ StreamEngine::TickResult StreamEngine::tick(StreamEntry& entry, std::vector<std:
                                             std::uint64_t& frames, std::string& error) {
   Subscription& stream = *entry.stream;
   const std::uint64_t dropped_before = stream.frames_dropped();
+  const std::uint64_t caught_up_before = stream.frames_caught_up();
   stream.produce(SteadyClock::now());
   stats_.frames_dropped += stream.frames_dropped() - dropped_before;
   bool handed_off = false;
@@ -264,6 +265,7 @@ StreamEngine::TickResult StreamEngine::tick(StreamEntry& entry, std::vector<std:
       }
     }
   }
+  stats_.frames_caught_up += stream.frames_caught_up() - caught_up_before;
   if (handed_off)
     if (auto owner = entry.owner.lock()) owner->stream_output_waiting();
   if (buffer.capacity() > 256u * 1024u) buffer = {};

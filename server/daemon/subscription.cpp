@@ -27,14 +27,19 @@ Subscription::Subscription(std::uint32_t id, std::uint32_t request_id,
       start_time_(request.start_time),
       speed_(request.speed),
       repeat_(request.repeat),
+      catch_up_(request.catch_up),
       sampler_(std::move(clip), std::move(layout), request.mode),
       start_(start),
       period_(std::chrono::duration_cast<SteadyClock::duration>(
           std::chrono::duration<double>(1.0 / rate_hz_))) {}
 
+SteadyClock::time_point Subscription::slot_time(std::uint64_t slot) const noexcept {
+  if (slot == 0) return start_;
+  return grid_origin_ + period_ * static_cast<std::int64_t>(slot);
+}
+
 SteadyClock::time_point Subscription::next_deadline() const noexcept {
-  if (next_slot_ == 0) return start_;
-  return grid_origin_ + period_ * static_cast<std::int64_t>(next_slot_);
+  return slot_time(next_slot_);
 }
 
 double Subscription::clip_time_at(double elapsed, bool& past_end) const noexcept {
@@ -70,18 +75,30 @@ void Subscription::produce(SteadyClock::time_point now) noexcept {
     const auto current = static_cast<std::uint64_t>(since_origin / period_);
     slot = std::max(slot, current);
   }
-  const std::uint64_t missed = slot - next_slot_;
+  std::uint64_t missed = slot - next_slot_;
+  if (catch_up_) {
+    // Only as many as the queue holds: older ones would be pushed out again at once.
+    const std::uint64_t late = std::min<std::uint64_t>(missed, queue_.size() - 1);
+    next_sequence_ += missed - late;
+    frames_dropped_ += missed - late;
+    for (std::uint64_t s = slot - late; s < slot && !finished_; ++s)
+      queue_frame(slot_time(s), true);
+    missed = 0;
+  }
   next_sequence_ += missed;
   frames_dropped_ += missed;
+  next_slot_ = slot + 1;
+  if (!finished_) queue_frame(now, false);
+}
 
-  const double elapsed = std::chrono::duration<double>(now - start_).count();
+void Subscription::queue_frame(SteadyClock::time_point at, bool late) noexcept {
+  const double elapsed = std::chrono::duration<double>(at - start_).count();
   bool past_end = false;
   const QueuedFrame frame{.sequence = next_sequence_++,
-                          .server_time_ns = monotonic_ns(now),
-                          .clip_time = clip_time_at(elapsed, past_end)};
-  next_slot_ = slot + 1;
+                          .server_time_ns = monotonic_ns(at),
+                          .clip_time = clip_time_at(elapsed, past_end),
+                          .late = late};
   finished_ = past_end;
-
   if (queued_ == queue_.size()) {  // full: the oldest goes
     queue_head_ = (queue_head_ + 1) % queue_.size();
     --queued_;
@@ -110,6 +127,7 @@ void Subscription::take_frame(std::vector<std::byte>& out) {
                         value_check(sampler_.mode()));
   next_delivered_sequence_ = frame.sequence + 1;
   ++frames_sent_;
+  if (frame.late) ++frames_caught_up_;
   queue_head_ = (queue_head_ + 1) % queue_.size();
   --queued_;
 }

@@ -40,7 +40,8 @@ class Subscription {
   SteadyClock::duration period() const noexcept { return period_; }
 
   // Queues the frame due at `now` (its stamp and clip time). Slots missed since the last tick
-  // (the server ran late) and a frame pushed out of a full queue count as dropped. After a
+  // (the server ran late) count as dropped, or with catch_up are queued first, each stamped
+  // with its own slot's time; a frame pushed out of a full queue counts as dropped. After a
   // non-repeating stream passes the clip end it queues the final clamped pose and reports
   // finished().
   void produce(SteadyClock::time_point now) noexcept;
@@ -57,13 +58,20 @@ class Subscription {
 
   std::uint64_t frames_sent() const noexcept { return frames_sent_; }
   std::uint64_t frames_dropped() const noexcept { return frames_dropped_; }
+  // Missed slots sent late (catch_up), included in frames_sent().
+  std::uint64_t frames_caught_up() const noexcept { return frames_caught_up_; }
 
  private:
   struct QueuedFrame {
     std::uint64_t sequence = 0;
     std::uint64_t server_time_ns = 0;
     double clip_time = 0.0;  // wanted; clip_time_at keeps it inside what the sampler serves
+    bool late = false;       // a missed slot queued by catch_up
   };
+
+  SteadyClock::time_point slot_time(std::uint64_t slot) const noexcept;
+  // Queues a frame for `at`; sets finished_ when a non-repeating stream is past its end.
+  void queue_frame(SteadyClock::time_point at, bool late) noexcept;
 
   std::uint32_t id_;
   std::uint32_t request_id_;
@@ -71,6 +79,7 @@ class Subscription {
   double start_time_;
   double speed_;
   bool repeat_;
+  bool catch_up_;
   PoseSampler sampler_;
   SteadyClock::time_point start_;  // the subscription, then the first frame: the clip clock
   SteadyClock::duration period_;
@@ -84,6 +93,7 @@ class Subscription {
   std::uint64_t next_delivered_sequence_ = 0;  // sequence the next frame has if none is dropped
   std::uint64_t frames_sent_ = 0;
   std::uint64_t frames_dropped_ = 0;
+  std::uint64_t frames_caught_up_ = 0;
   bool finished_ = false;
   std::array<QueuedFrame, kSubscriptionQueueFrames> queue_{};  // ring, oldest at queue_head_
   std::size_t queue_head_ = 0;

@@ -48,7 +48,7 @@ TEST_F(ClientLive, Handshake) {
   EXPECT_EQ(client_->version(), protocol::kProtocolVersion);
   EXPECT_EQ(client_->welcome().server_name.rfind("mocapd", 0), 0u)
       << client_->welcome().server_name;
-  for (const char* capability : {"query", "subscribe", "time", "stats"})
+  for (const char* capability : {"query", "subscribe", "catch-up", "time", "stats"})
     EXPECT_TRUE(client_->has_capability(capability)) << capability;
 }
 

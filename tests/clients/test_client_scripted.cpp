@@ -1,5 +1,6 @@
 // The client library against a scripted server: pipelining, id matching, errors, POSE queueing.
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <string>
@@ -176,6 +177,21 @@ TEST(ClientScripted, MissingCapabilityIsRefusedLocally) {
   Client client(parse_endpoint(server.address()), quick());
   EXPECT_THROW(client.sync_clock(2), CapabilityError);
   EXPECT_THROW(client.stats(), CapabilityError);
+}
+
+TEST(ClientScripted, CatchUpNeedsItsCapability) {
+  std::atomic<bool> subscribe_sent = false;
+  ScriptedServer server([&](const Message& m) -> std::vector<Message> {
+    if (std::holds_alternative<protocol::Subscribe>(m.body)) subscribe_sent = true;
+    Message welcome = ScriptedServer::welcome(m.request_id);
+    std::get<protocol::Welcome>(welcome.body).capabilities = {"subscribe"};
+    return {welcome};
+  });
+  Client client(parse_endpoint(server.address()), quick());
+  EXPECT_THROW(client.subscribe(protocol::Subscribe{.clip = "run", .bones = {}, .catch_up = true},
+                                [](const protocol::Pose&) {}),
+               CapabilityError);
+  EXPECT_FALSE(subscribe_sent);
 }
 
 TEST(ClientScripted, ConnectionRefusedIsAConnectionError) {

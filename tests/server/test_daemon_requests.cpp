@@ -51,7 +51,7 @@ TEST_F(DaemonRequests, HandshakeOverTcpAndUnixSocket) {
     const protocol::Welcome welcome = client.handshake();
     EXPECT_EQ(welcome.version, 1) << endpoint;
     EXPECT_EQ(welcome.server_name, "mocapd 0.1.0");
-    for (const char* capability : {"query", "subscribe", "time", "stats", "reload"})
+    for (const char* capability : {"query", "subscribe", "catch-up", "time", "stats", "reload"})
       EXPECT_NE(std::find(welcome.capabilities.begin(), welcome.capabilities.end(), capability),
                 welcome.capabilities.end())
           << capability;
@@ -299,9 +299,9 @@ TEST_F(DaemonRequests, StatsReportCountersAndClips) {
   std::map<std::string, std::variant<std::uint64_t, std::string>> entries;
   for (const auto& entry : std::get<protocol::StatsReply>(reply.body).entries)
     entries[entry.key] = entry.value;
-  for (const char* key :
-       {"uptime_s", "connections_total", "connections_active", "requests", "errors", "frames_sent",
-        "frames_dropped", "frames_standby", "rss_bytes", "clip_count", "clip.demo.frames"})
+  for (const char* key : {"uptime_s", "connections_total", "connections_active", "requests",
+                          "errors", "frames_sent", "frames_dropped", "frames_standby",
+                          "frames_caught_up", "rss_bytes", "clip_count", "clip.demo.frames"})
     ASSERT_TRUE(entries.count(key)) << key;
   EXPECT_GE(std::get<std::uint64_t>(entries["connections_active"]), 1u);
   EXPECT_GE(std::get<std::uint64_t>(entries["requests"]), 2u);

@@ -233,6 +233,7 @@ ClockSync Client::sync_clock(int samples) {
 protocol::Subscribed Client::subscribe(const protocol::Subscribe& request, PoseCallback on_pose,
                                        SubscriptionEndCallback on_end) {
   require_capability("subscribe");
+  if (request.catch_up) require_capability("catch-up");
   if (!on_pose) throw std::invalid_argument("subscribe: a pose callback is required");
   auto subscribed = call<protocol::Subscribed>(request);
   auto& entry = subscriptions_[subscribed.subscription_id];

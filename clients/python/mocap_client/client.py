@@ -238,12 +238,16 @@ class Client:
                                     "times": list(times)}, "POSES")
 
     def subscribe(self, clip, rate_hz=60.0, mode="loop", kind="world_tips", velocities=False,
-                  repeat=False, start_time=0.0, speed=1.0, bones=()):
+                  repeat=False, start_time=0.0, speed=1.0, bones=(), catch_up=False):
+        """catch_up (capability catch-up): slots the server missed arrive late, not dropped."""
         self._require("subscribe")
+        if catch_up:
+            self._require("catch-up")
         fields = self._call("SUBSCRIBE", {"clip": clip, "mode": mode, "kind": kind,
                                           "velocities": velocities, "repeat": repeat,
                                           "rate_hz": rate_hz, "start_time": start_time,
-                                          "speed": speed, "bones": list(bones)}, "SUBSCRIBED")
+                                          "speed": speed, "bones": list(bones),
+                                          "catch_up": catch_up}, "SUBSCRIBED")
         return self._subscriptions.setdefault(
             fields["subscription_id"],
             Subscription(self, fields["subscription_id"], fields["rate_hz"]))

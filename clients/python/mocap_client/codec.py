@@ -25,6 +25,7 @@ _F64 = struct.Struct("<d")
 
 FLAG_VELOCITIES = 0x01
 FLAG_REPEAT = 0x02
+FLAG_CATCH_UP = 0x04
 _MIN_CLIP_BYTES = 2 + 8 + 8 + 4 + 1 + 8 + 24 + 8 + 8 + 8
 _MIN_BONE_BYTES = 2 + 4 + 24 + 8 + 24 + 3 + 1 + 1
 
@@ -339,13 +340,14 @@ def _subscribe(r):
     request = {"clip": r.text("clip", non_empty=True)}
     request["mode"] = r.enum("mode", wire.MODES)
     request["kind"] = r.enum("kind", wire.KINDS)
-    flags = r.flags("flags", FLAG_VELOCITIES | FLAG_REPEAT)
+    flags = r.flags("flags", FLAG_VELOCITIES | FLAG_REPEAT | FLAG_CATCH_UP)
     request["velocities"] = bool(flags & FLAG_VELOCITIES)
     request["repeat"] = bool(flags & FLAG_REPEAT)
     request["rate_hz"] = r.real("rate_hz", "positive")
     request["start_time"] = r.real("start_time")
     request["speed"] = r.real("speed")
     request["bones"] = _bone_subset(r)
+    request["catch_up"] = bool(flags & FLAG_CATCH_UP)
     return request
 
 
@@ -632,7 +634,9 @@ def _write(w, type_name, f):
         w.text("clip", f["clip"])
         w.enum("mode", wire.MODES, f["mode"])
         w.enum("kind", wire.KINDS, f["kind"])
-        w.u8("flags", (FLAG_VELOCITIES if f.get("velocities") else 0) | (FLAG_REPEAT if f.get("repeat") else 0))
+        w.u8("flags", (FLAG_VELOCITIES if f.get("velocities") else 0)
+             | (FLAG_REPEAT if f.get("repeat") else 0)
+             | (FLAG_CATCH_UP if f.get("catch_up") else 0))
         w.real("rate_hz", f["rate_hz"])
         w.real("start_time", f.get("start_time", 0.0))
         w.real("speed", f.get("speed", 1.0))

@@ -39,7 +39,7 @@ class LiveServer(unittest.TestCase):
     def test_handshake(self):
         self.assertEqual(self.client.version, wire.PROTOCOL_VERSION)
         self.assertTrue(self.client.welcome["server_name"].startswith("mocapd"))
-        for capability in ("query", "subscribe", "time", "stats"):
+        for capability in ("query", "subscribe", "time", "stats", "catch-up"):
             self.assertTrue(self.client.has_capability(capability), capability)
 
     def test_unoffered_version_is_refused(self):
@@ -125,6 +125,20 @@ class LiveServer(unittest.TestCase):
         self.assertEqual(ended["subscription_id"], subscription.subscription_id)
         self.assertGreaterEqual(ended["frames_sent"], 10)
         self.assertEqual(list(subscription), [])
+
+    def test_catch_up_stream_keeps_its_schedule(self):
+        subscription = self.client.subscribe("demo", rate_hz=500.0, mode="raw", repeat=True,
+                                             kind="world_tips", bones=[0], catch_up=True)
+        frames = []
+        for pose in subscription:
+            frames.append(pose)
+            if len(frames) == 20:
+                break
+        sequences = [pose["sequence"] for pose in frames]
+        self.assertEqual(sequences, sorted(set(sequences)))
+        stamps = [pose["server_time_ns"] for pose in frames]
+        self.assertEqual(stamps, sorted(stamps))
+        subscription.unsubscribe()
 
     def test_time_sync(self):
         sync = self.client.sync_clock(8)

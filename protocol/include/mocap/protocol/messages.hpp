@@ -179,6 +179,8 @@ struct Subscribe {
   double start_time = 0.0;  // clip seconds
   double speed = 1.0;       // clip seconds per wall second; may be 0 or negative
   std::vector<std::uint16_t> bones;
+  // Slots the server missed (it ran late) are sent late instead of skipped (SPEC.md 5.12).
+  bool catch_up = false;
   bool operator==(const Subscribe&) const = default;
 };
 
