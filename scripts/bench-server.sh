@@ -173,9 +173,9 @@ else
 fi
 cp "$work/stream_base_$better" "$work/stream_base"
 echo "baseline used: $better scheduling (the one delivering more at 120 Hz)"
-echo "-- mocapd (3 stream threads, SCHED_FIFO fast lane $RT_PRIO, bulk $BULK_PRIO; 0 = normal scheduling)"
-stream_load | tee "$work/stream" | grep -v '='
-"$bin/mocapctl" --server "$EP" stats | sed -n 's/^frames_standby[ =:]*\([0-9]*\).*/frames_standby=\1/p' >"$work/standby"
+echo "-- mocapd (3 stream threads, SCHED_FIFO fast lane $RT_PRIO, bulk $BULK_PRIO; 0 = normal scheduling; 1 kHz stream with catch_up)"
+stream_load --fast-catch-up | tee "$work/stream" | grep -v '='
+"$bin/mocapctl" --server "$EP" stats | sed -n 's/^\(frames_standby\|frames_caught_up\)[ =:]*\([0-9]*\).*/\1=\2/p' >"$work/standby"
 stop "$MOCAPD_PID"
 
 echo "== 4. soak: 200 clients, random valid and invalid requests, ${SOAK_T} s (fresh mocapd)"
@@ -200,6 +200,7 @@ for g in slow fast; do
 done
 echo "| host: vCPU stalls >= 1 ms per CPU per s (overlapping another CPU's) | $(f stalls_1ms_per_s_per_cpu stalls) ($(f stalls_1ms_overlapping_fraction stalls)) | | | |"
 echo "| 1 kHz x 1: frames the standby sent (lane late by 250 us or more) | $(f frames_standby standby) | | | |"
+echo "| 1 kHz x 1 (catch_up): missed slots sent late (server), frames > 1 ms late, max lag us | $(f frames_caught_up standby), $(f fast_late stream), $(f fast_lag_max_us stream) | $(f fast_late stream_base), $(f fast_lag_max_us stream_base) | | |"
 echo "| soak: RSS KiB settled -> end (growth), answers after | $(f rss_settled_kib soak) -> $(f rss_end_kib soak) ($(f rss_growth_kib soak)), $( [ "$(f answers_after soak)" = 1 ] && echo yes || echo NO) | | | flat, yes |"
 echo "| loop: requests/s mocapd / epoll / asio | $(f requests_per_s loop_mocapd) | $(f requests_per_s loop_epoll) / $(f requests_per_s loop_asio) | $(ratio "$(f requests_per_s loop_mocapd)" "$(f requests_per_s loop_epoll)") (asio/epoll $(ratio "$(f requests_per_s loop_asio)" "$(f requests_per_s loop_epoll)")) | |"
 echo "| loop: 1x1 p99 us mocapd / epoll / asio | $(f p99_us lat_mocapd) | $(f p99_us lat_epoll) / $(f p99_us lat_asio) | asio/epoll $(ratio "$(f p99_us lat_asio)" "$(f p99_us lat_epoll)") | |"

@@ -1,6 +1,8 @@
 // mocap-bench-stream: many SUBSCRIBE streams read by one thread with epoll. Reports, per rate
 // group, p50/p99/max inter-frame jitter |interval - period| (at arrival on this side, and in
-// the server's own POSE timestamps) and the frames dropped (dropped_frames and sequence gaps).
+// the server's own POSE timestamps), the frames dropped (dropped_frames and sequence gaps) and
+// each frame's delivery lag (arrival minus its server stamp: one clock, as both ends share the
+// host), which shows the slots a catch-up stream sent late.
 // --baseline runs the same load against a bare canned-frame server (stream_baseline.hpp).
 
 #include <poll.h>
@@ -38,6 +40,7 @@ struct Options {
   std::string mode = "loop";
   std::string kind = "world_transforms";
   bool list_gaps = false;
+  bool fast_catch_up = false;
 };
 
 // A run of dropped frames of one stream: the server stamps of the frames on either side.
@@ -51,6 +54,8 @@ struct Group {
   double period_ns;
   std::vector<double> arrival_jitter_us, server_jitter_us;
   std::uint64_t frames = 0, dropped = 0, gaps = 0, subscriptions = 0;
+  std::vector<double> lag_us{};  // arrival - server stamp
+  std::uint64_t late = 0;        // frames arriving more than one period after their stamp
   double rate_hz = 0.0;
   std::vector<Gap> gap_list{};  // with --list-gaps
 };
@@ -67,7 +72,8 @@ struct Stream {
 // HELLO and SUBSCRIBE in one write (the server handles them in order), so a thousand streams
 // start without a thousand sequential round trips; WELCOME and SUBSCRIBED are checked as they
 // arrive in the read loop.
-void subscribe(Stream& s, const Options& o, double rate, const std::string& server) {
+void subscribe(Stream& s, const Options& o, double rate, const std::string& server,
+               bool catch_up = false) {
   s.fd = connect_to(server);
   protocol::Subscribe request{.clip = o.clip,
                               .mode = mode_from_name(o.mode),
@@ -77,7 +83,8 @@ void subscribe(Stream& s, const Options& o, double rate, const std::string& serv
                               .rate_hz = rate,
                               .start_time = 0.0,
                               .speed = 1.0,
-                              .bones = {}};
+                              .bones = {},
+                              .catch_up = catch_up};
   auto bytes = encode_frame(1, protocol::Hello{{protocol::kProtocolVersion}, "mocap-bench-stream"});
   const auto subscribe_frame = encode_frame(2, request);
   bytes.insert(bytes.end(), subscribe_frame.begin(), subscribe_frame.end());
@@ -156,6 +163,7 @@ std::vector<std::byte> sample_pose_frame(const Options& o) {
 void report(Group& g, double seconds) {
   std::sort(g.arrival_jitter_us.begin(), g.arrival_jitter_us.end());
   std::sort(g.server_jitter_us.begin(), g.server_jitter_us.end());
+  std::sort(g.lag_us.begin(), g.lag_us.end());
   const double expected = static_cast<double>(g.subscriptions) * seconds * 1e9 / g.period_ns;
   std::printf(
       "%s: %llu subscriptions at %.0f Hz: %llu frames (%.4f of the schedule), "
@@ -170,6 +178,11 @@ void report(Group& g, double seconds) {
       g.arrival_jitter_us.empty() ? 0.0 : g.arrival_jitter_us.back(),
       percentile(g.server_jitter_us, 0.5), percentile(g.server_jitter_us, 0.99),
       g.server_jitter_us.empty() ? 0.0 : g.server_jitter_us.back());
+  std::printf(
+      "  delivery lag us (arrival - server stamp): p50 %.1f p99 %.1f max %.1f; %llu "
+      "frames more than one period late\n",
+      percentile(g.lag_us, 0.5), percentile(g.lag_us, 0.99),
+      g.lag_us.empty() ? 0.0 : g.lag_us.back(), static_cast<unsigned long long>(g.late));
   const std::string prefix = g.name;
   print_figure((prefix + "_frames").c_str(), static_cast<double>(g.frames));
   print_figure((prefix + "_schedule_fraction").c_str(),
@@ -178,6 +191,8 @@ void report(Group& g, double seconds) {
   print_figure((prefix + "_arrival_p50_us").c_str(), percentile(g.arrival_jitter_us, 0.5));
   print_figure((prefix + "_arrival_p99_us").c_str(), percentile(g.arrival_jitter_us, 0.99));
   print_figure((prefix + "_server_p99_us").c_str(), percentile(g.server_jitter_us, 0.99));
+  print_figure((prefix + "_lag_max_us").c_str(), g.lag_us.empty() ? 0.0 : g.lag_us.back());
+  print_figure((prefix + "_late").c_str(), static_cast<double>(g.late));
 }
 
 int run_load(const Options& o, const std::string& server) {
@@ -192,7 +207,7 @@ int run_load(const Options& o, const std::string& server) {
     auto s = std::make_unique<Stream>();
     const bool is_fast = i < o.fast_subscribers;
     s->group = is_fast ? &fast : &slow;
-    subscribe(*s, o, is_fast ? o.fast_rate : o.rate, server);
+    subscribe(*s, o, is_fast ? o.fast_rate : o.rate, server, is_fast && o.fast_catch_up);
     ++s->group->subscriptions;
     epoll_event ev{};
     ev.events = EPOLLIN;
@@ -235,6 +250,10 @@ int run_load(const Options& o, const std::string& server) {
           ++g.frames;
           g.dropped += pose.dropped_frames;
           g.gaps += pose.sequence - s.last_sequence - 1;
+          const double lag_ns =
+              static_cast<double>(arrival) - static_cast<double>(pose.server_time_ns);
+          g.lag_us.push_back(lag_ns / 1e3);
+          if (lag_ns > g.period_ns) ++g.late;
           if (o.list_gaps && pose.sequence != s.last_sequence + 1 && g.gap_list.size() < 10000)
             g.gap_list.push_back(
                 {pose.sequence - s.last_sequence - 1, s.last_server, pose.server_time_ns});
@@ -296,6 +315,9 @@ int run(int argc, char** argv) {
   app.add_flag("--list-gaps", o.list_gaps,
                "Print each run of dropped frames with the server stamps around it (steady "
                "clock: compare with a trace taken with trace_clock mono)");
+  app.add_flag("--fast-catch-up", o.fast_catch_up,
+               "SUBSCRIBE the --fast-rate streams with catch_up: slots the server missed arrive "
+               "late instead of being dropped (capability catch-up)");
   bool baseline = false;
   app.add_flag("--baseline", baseline,
                "Measure the same-run baseline instead of --server: a bare one-thread server in "
