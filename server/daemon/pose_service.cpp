@@ -141,7 +141,10 @@ void PoseSampler::sample_world(double time) {
     return;
   }
   sample_local(time);
-  const motion::LocalToWorldJob fk{.skeleton = &clip_->skeleton, .input = local_, .output = world_};
+  const motion::LocalToWorldJob fk{.skeleton = &clip_->skeleton,
+                                   .input = local_,
+                                   .output = world_,
+                                   .tips = layout_.kind != protocol::PoseKind::world_transforms};
   if (!fk.Run()) throw std::logic_error("LocalToWorldJob rejected its inputs");
 }
 

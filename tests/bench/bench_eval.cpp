@@ -213,7 +213,8 @@ void naive_world_pose(benchmark::State& state, bool sequential) {
   report(state);
 }
 
-void raw_clip_world_pose(benchmark::State& state, bool sequential) {
+// tips = false: frames only, as mocapd evaluates the world_transforms kind.
+void raw_clip_world_pose(benchmark::State& state, bool sequential, bool tips = true) {
   const RunClip& data = run_clip();
   if (!data.error.empty()) {
     state.SkipWithError(data.error.c_str());
@@ -241,7 +242,7 @@ void raw_clip_world_pose(benchmark::State& state, bool sequential) {
   for (auto _ : state) {
     const RawSampleJob sample{data.clip.get(),
                               next_time(sequential, step++, data.clip->duration(), table), local};
-    const LocalToWorldJob to_world{&skeleton, local, world};
+    const LocalToWorldJob to_world{&skeleton, local, world, tips};
     if (!sample.Run() || !to_world.Run()) {
       state.SkipWithError("job failed");
       return;
@@ -256,6 +257,7 @@ BENCHMARK_CAPTURE(naive_world_pose, sequential, true);
 BENCHMARK_CAPTURE(naive_world_pose, random, false);
 BENCHMARK_CAPTURE(raw_clip_world_pose, sequential, true);
 BENCHMARK_CAPTURE(raw_clip_world_pose, random, false);
+BENCHMARK_CAPTURE(raw_clip_world_pose, random_frames_only, false, false);
 
 }  // namespace
 

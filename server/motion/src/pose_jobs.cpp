@@ -46,8 +46,9 @@ bool LocalToWorldJob::Run() const {
       world.rotation = parent.rotation * local.rotation;
       world.origin = parent.origin + parent.rotation * local.translation;
     }
-    world.tip =
-        world.origin + world.rotation * (bone.direction * (bone.length + local.added_length));
+    if (tips)
+      world.tip =
+          world.origin + world.rotation * (bone.direction * (bone.length + local.added_length));
   }
   return true;
 }

@@ -89,6 +89,31 @@ TEST(RawClip, ReproducesEveryFrameExactly) {
   }
 }
 
+// LocalToWorldJob with tips = false: the same frames bit for bit, and the tips left untouched.
+TEST(LocalToWorld, FramesWithoutTipsAreTheSameFrames) {
+  AsfSkeleton asf = make_skeleton();
+  add_bone(asf, "a", 0, kX, 1.5, {10, 20, 30}, {Dof::rx, Dof::ry, Dof::rz});
+  add_bone(asf, "b", 1, kZ, 0.5, {0, 90, 0}, {Dof::rz, Dof::tx, Dof::l});
+  add_bone(asf, "c", 2, kX, 0.7, {}, {Dof::ry});
+  const Skeleton skeleton(asf);
+  std::vector<double> values(skeleton.channel_count());
+  for (std::size_t c = 0; c < values.size(); ++c) values[c] = 7.0 * static_cast<double>(c) - 20.0;
+  const AmcMotion motion = make_motion(asf, {values});
+  const RawClip clip(skeleton, motion, 120.0);
+  const std::vector<LocalPose> local = sample(clip, 0.0);
+  std::vector<WorldPose> with_tips(skeleton.bone_count());
+  const glm::dvec3 marker(-7.0, 8.0, -9.0);
+  std::vector<WorldPose> frames_only(skeleton.bone_count(), WorldPose{.tip = marker});
+  ASSERT_TRUE((LocalToWorldJob{&skeleton, local, with_tips}.Run()));
+  ASSERT_TRUE((LocalToWorldJob{&skeleton, local, frames_only, false}.Run()));
+  for (std::size_t b = 0; b < skeleton.bone_count(); ++b) {
+    EXPECT_EQ(frames_only[b].rotation, with_tips[b].rotation) << "bone " << b;
+    EXPECT_EQ(frames_only[b].origin, with_tips[b].origin) << "bone " << b;
+    EXPECT_EQ(frames_only[b].tip, marker) << "bone " << b;
+    EXPECT_NE(with_tips[b].tip, marker) << "bone " << b;
+  }
+}
+
 TEST(RawClip, LocatesFrameTimesExactly) {
   const AsfSkeleton asf = single_bone();
   const Skeleton skeleton(asf);

@@ -46,6 +46,9 @@ struct LocalToWorldJob {
   const Skeleton* skeleton = nullptr;
   std::span<const LocalPose> input;  // skeleton->bone_count()
   std::span<WorldPose> output;       // skeleton->bone_count()
+  // false: WorldPose::tip is left as it was. A child's origin comes from its parent's frame, not
+  // its tip, so frames alone cost a third less (one rotation of a vector per bone fewer).
+  bool tips = true;
 
   bool Validate() const;
   bool Run() const;
