@@ -153,8 +153,13 @@ LoadedClip::LoadedClip(std::string clip_name, motion::AsfSkeleton asf_skeleton,
 ClipSet::ClipSet(std::vector<std::shared_ptr<const LoadedClip>> clips) : clips_(std::move(clips)) {}
 
 std::shared_ptr<const LoadedClip> ClipSet::find(std::string_view name) const noexcept {
+  const auto* clip = lookup(name);
+  return clip ? *clip : nullptr;
+}
+
+const std::shared_ptr<const LoadedClip>* ClipSet::lookup(std::string_view name) const noexcept {
   for (const auto& clip : clips_)
-    if (clip->name == name) return clip;
+    if (clip->name == name) return &clip;
   return nullptr;
 }
 

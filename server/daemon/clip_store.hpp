@@ -1,6 +1,8 @@
 #pragma once
 // The clip library: immutable clips, shared by every session and swapped atomically on reload.
 
+#include <atomic>
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -48,6 +50,8 @@ class ClipSet {
   explicit ClipSet(std::vector<std::shared_ptr<const LoadedClip>> clips);
   const std::vector<std::shared_ptr<const LoadedClip>>& clips() const noexcept { return clips_; }
   std::shared_ptr<const LoadedClip> find(std::string_view name) const noexcept;
+  // The set's own pointer (no reference count touched), or nullptr.
+  const std::shared_ptr<const LoadedClip>* lookup(std::string_view name) const noexcept;
 
  private:
   std::vector<std::shared_ptr<const LoadedClip>> clips_;
@@ -77,13 +81,19 @@ class ClipStore {
     {
       const std::lock_guard lock(mutex_);
       current_.swap(next);
+      generation_.fetch_add(1, std::memory_order_release);
     }
     // `next` now holds the old set: freed here, outside the lock, once no request holds it.
   }
 
+  // Counts replace() calls, so a caller holding a snapshot can tell, without the lock, that it
+  // is still the current set.
+  std::uint64_t generation() const noexcept { return generation_.load(std::memory_order_acquire); }
+
  private:
   mutable std::mutex mutex_;
   std::shared_ptr<const ClipSet> current_;
+  std::atomic<std::uint64_t> generation_{0};
 };
 
 }  // namespace mocap::daemon

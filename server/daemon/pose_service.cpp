@@ -239,10 +239,10 @@ std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
       }
     }
   } release{scratch};
-  return answer_query(std::move(clip), query, request_id, scratch, frame);
+  return answer_query(clip, query, request_id, scratch, frame);
 }
 
-std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
+std::optional<RequestError> answer_query(const std::shared_ptr<const LoadedClip>& clip,
                                          const protocol::Query& query, std::uint32_t request_id,
                                          QueryScratch& scratch, std::vector<std::byte>& frame) {
   // A repeat of the previous QUERY's clip, mode and layout request reuses its checked layout and
@@ -257,7 +257,7 @@ std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
             make_layout(*clip, query.kind, query.velocities, query.bones, "QUERY", scratch.layout))
       return error;
     scratch.requested_bones = query.bones;
-    scratch.sampler = std::make_unique<PoseSampler>(std::move(clip), scratch.layout, query.mode);
+    scratch.sampler = std::make_unique<PoseSampler>(clip, scratch.layout, query.mode);
   }
   PoseSampler& sampler = *scratch.sampler;
   const std::size_t per_pose = sampler.values_per_pose();

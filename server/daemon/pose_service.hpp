@@ -105,7 +105,7 @@ struct QueryScratch {
   protocol::PosesPrefix prefix;  // the sampler's layout for prefix.time_count poses
 };
 
-std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
+std::optional<RequestError> answer_query(const std::shared_ptr<const LoadedClip>& clip,
                                          const protocol::Query& query, std::uint32_t request_id,
                                          QueryScratch& scratch, std::vector<std::byte>& frame);
 

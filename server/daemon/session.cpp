@@ -307,24 +307,34 @@ void Session::handle_hello(std::uint32_t request_id, const protocol::Hello& hell
   send(request_id, std::move(welcome));
 }
 
+const ClipSet& Session::clip_set() {
+  const std::uint64_t generation = server_.clips().generation();
+  if (!clip_set_ || generation != clip_set_generation_) {
+    clip_set_ = server_.clips().load();  // may be newer than `generation`: then looked up again
+    clip_set_generation_ = generation;
+  }
+  return *clip_set_;
+}
+
 void Session::handle_query(std::uint32_t request_id, const protocol::Query& query) {
-  auto clip = server_.clips().load()->find(query.clip);
+  const std::shared_ptr<const LoadedClip>* clip = clip_set().lookup(query.clip);
   if (!clip) {
     send_error(request_id, ErrorCode::unknown_clip, code_of(MessageType::query),
                fmt::format("QUERY.clip: no clip named \"{}\"", query.clip));
     return;
   }
-  if (auto error = check_mode(*clip, query.mode, query.kind, "QUERY")) {
+  if (auto error = check_mode(**clip, query.mode, query.kind, "QUERY")) {
     send_error(request_id, error->code, code_of(MessageType::query), std::move(error->text));
     return;
   }
-  const std::size_t bones = query.bones.empty() ? clip->skeleton.bone_count() : query.bones.size();
+  const std::size_t bones =
+      query.bones.empty() ? (*clip)->skeleton.bone_count() : query.bones.size();
   if (query.times.size() * bones * (query.velocities ? 3 : 1) <= kInlineQueryBoneSamples) {
     if (closed_) return;
     std::optional<RequestError> error;
     try {
       // Straight into the pending output: no intermediate frame (on failure it is unchanged).
-      error = answer_query(std::move(clip), query, request_id, query_scratch_, pending_);
+      error = answer_query(*clip, query, request_id, query_scratch_, pending_);
     } catch (const std::exception& e) {
       error = RequestError{ErrorCode::internal, fmt::format("QUERY: {}", e.what())};
     }
@@ -337,7 +347,7 @@ void Session::handle_query(std::uint32_t request_id, const protocol::Query& quer
   ++queries_in_flight_;
   // Large batches run on the worker pool; the answer comes back through the strand.
   asio::post(server_.workers(),
-             [self = shared_from_this(), clip = std::move(clip), query, request_id]() mutable {
+             [self = shared_from_this(), clip = *clip, query, request_id]() mutable {
                std::vector<std::byte> frame;
                std::optional<RequestError> error;
                try {

@@ -72,6 +72,7 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   bool must_pause_input() const noexcept;
   void handle(const protocol::Message& message);
   void handle_hello(std::uint32_t request_id, const protocol::Hello& hello);
+  const ClipSet& clip_set();  // the current clip set (clip_set_ refreshed when a reload swapped it)
   void handle_query(std::uint32_t request_id, const protocol::Query& query);
   void handle_subscribe(std::uint32_t request_id, const protocol::Subscribe& request);
   void handle_unsubscribe(std::uint32_t request_id, const protocol::Unsubscribe& request);
@@ -140,7 +141,11 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   SubscriptionMap subscriptions_;
   std::uint32_t next_subscription_id_ = 1;
   std::size_t queries_in_flight_ = 0;
-  QueryScratch query_scratch_;    // inline QUERYs
+  QueryScratch query_scratch_;  // inline QUERYs
+  // The clip set of the last QUERY, kept while the store's generation says it is current, so a
+  // QUERY takes neither the store's lock nor a reference count. Held until the next QUERY.
+  std::shared_ptr<const ClipSet> clip_set_;
+  std::uint64_t clip_set_generation_ = 0;
   bool deferring_flush_ = false;  // while parsing one read: answers go out in one write
 };
 

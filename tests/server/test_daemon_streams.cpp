@@ -280,6 +280,18 @@ class DaemonReload : public ::testing::Test {
     for (const auto& clip : std::get<protocol::Clips>(reply.body).clips) names.push_back(clip.name);
     return names;
   }
+  // Whether a QUERY for `clip` on this connection is answered with POSES (else unknown_clip).
+  bool query_answered(Client& client, std::uint32_t id, const std::string& clip) {
+    client.send(id, protocol::Query{.clip = clip,
+                                    .mode = protocol::QueryMode::raw,
+                                    .kind = protocol::PoseKind::world_tips,
+                                    .bones = {},
+                                    .times = {0.25}});
+    const auto reply = client.expect_reply(id);
+    if (std::holds_alternative<protocol::Poses>(reply.body)) return true;
+    EXPECT_EQ(error_of(reply).code, ErrorCode::unknown_clip);
+    return false;
+  }
   std::filesystem::path dir_;
 };
 
@@ -289,6 +301,8 @@ TEST_F(DaemonReload, ReloadMessageAndSighupSwapClipsAndSurviveBrokenConfigs) {
   Client client(daemon.endpoints().at(0));
   client.handshake();
   EXPECT_EQ(clip_names(client, 2), std::vector<std::string>{"walk"});
+  EXPECT_TRUE(query_answered(client, 20, "walk"));
+  EXPECT_FALSE(query_answered(client, 21, "walk2"));
 
   client.send(3, protocol::Reload{"wrong"});
   EXPECT_EQ(error_of(client.expect_reply(3)).code, ErrorCode::unauthorized);
@@ -301,6 +315,8 @@ TEST_F(DaemonReload, ReloadMessageAndSighupSwapClipsAndSurviveBrokenConfigs) {
   ASSERT_TRUE(std::holds_alternative<protocol::Reloaded>(reply.body));
   EXPECT_EQ(std::get<protocol::Reloaded>(reply.body).clip_count, 2u);
   EXPECT_EQ(clip_names(client, 5), (std::vector<std::string>{"walk", "walk2"}));
+  // The same connection's QUERYs see the new set (the session's cached set is replaced).
+  EXPECT_TRUE(query_answered(client, 22, "walk2"));
 
   // A broken config: the reload fails, says where, and the old clips stay.
   write_config("[[clip]]\nname = \"walk\"\nskeleton = 42\n");
@@ -329,6 +345,8 @@ TEST_F(DaemonReload, ReloadMessageAndSighupSwapClipsAndSurviveBrokenConfigs) {
     names = clip_names(client, 100 + static_cast<std::uint32_t>(attempt));
   }
   EXPECT_EQ(names, std::vector<std::string>{"again"});
+  EXPECT_TRUE(query_answered(client, 23, "again"));
+  EXPECT_FALSE(query_answered(client, 24, "walk"));
   daemon.signal(SIGTERM);
   EXPECT_EQ(daemon.wait_exit(), 0);
 }
