@@ -145,6 +145,13 @@ void check_slots(const std::vector<protocol::Pose>& frames, double rate, double 
               " Hz for SUBSCRIBED rate " + std::to_string(rate));
 }
 
+// UNSUBSCRIBED.frames_sent counts exactly the POSE frames that arrived (SPEC 5.14).
+void check_frames_sent(const protocol::Unsubscribed& done, std::size_t arrived) {
+  require(done.frames_sent == arrived,
+          "UNSUBSCRIBED.frames_sent " + std::to_string(done.frames_sent) + " but " +
+              std::to_string(arrived) + " POSE frames arrived (SPEC 5.14)");
+}
+
 void subscribe_rate_case(Context& context) {
   require_capability(context, "subscribe");
   const auto& clip = context.any_clip();
@@ -173,9 +180,7 @@ void subscribe_rate_case(Context& context) {
               "POSE layout bone " + std::to_string(b) + " does not match SUBSCRIBE (SPEC 4.3)");
   }
   check_clip_clock(frames, request, clip.duration_s);
-  require(done.frames_sent == frames.size(),
-          "UNSUBSCRIBED.frames_sent " + std::to_string(done.frames_sent) + " but " +
-              std::to_string(frames.size()) + " POSE frames arrived (SPEC 5.14)");
+  check_frames_sent(done, frames.size());
 }
 
 // A catch_up stream: the same rate, counters and clip clock as any stream. Slots sent late carry
@@ -196,9 +201,7 @@ void catch_up_case(Context& context) {
   check_counters(frames);
   check_slots(frames, rate, 0.5);
   check_clip_clock(frames, request, clip.duration_s);
-  require(done.frames_sent == frames.size(),
-          "UNSUBSCRIBED.frames_sent " + std::to_string(done.frames_sent) + " but " +
-              std::to_string(frames.size()) + " POSE frames arrived (SPEC 5.14)");
+  check_frames_sent(done, frames.size());
 }
 
 void unsubscribe_case(Context& context) {
@@ -208,9 +211,7 @@ void unsubscribe_case(Context& context) {
   Stream stream = subscribe(connection, endless(clip, 200.0, PoseKind::world_tips));
   read_for(connection, stream, Millis(200));
   const auto done = unsubscribe(connection, stream);
-  require(done.frames_sent == stream.frames.size(),
-          "UNSUBSCRIBED.frames_sent " + std::to_string(done.frames_sent) + " but " +
-              std::to_string(stream.frames.size()) + " POSE frames arrived");
+  check_frames_sent(done, stream.frames.size());
   // Nothing of the stream may follow UNSUBSCRIBED.
   read_for(connection, stream, Millis(300));
   const std::uint32_t again =
@@ -248,9 +249,7 @@ void stream_end_case(Context& context) {
     if (i > 0)
       require(t >= stream.frames[i - 1].clip_time, "clip_time went backwards at speed > 0");
   }
-  require(stream.ended->frames_sent == stream.frames.size(),
-          "UNSUBSCRIBED.frames_sent " + std::to_string(stream.ended->frames_sent) + " but " +
-              std::to_string(stream.frames.size()) + " POSE frames arrived");
+  check_frames_sent(*stream.ended, stream.frames.size());
   read_for(connection, stream, Millis(200));  // and nothing after it
 }
 
@@ -278,9 +277,7 @@ void slow_consumer_case(Context& context) {
                             "(SPEC 5.12: memory must stay bounded, oldest frames dropped)");
   require(frames.size() + reported == produced,
           "delivered + reported drops != sequence span (SPEC 5.12)");
-  require(done.frames_sent == frames.size(),
-          "UNSUBSCRIBED.frames_sent " + std::to_string(done.frames_sent) + " but " +
-              std::to_string(frames.size()) + " POSE frames arrived");
+  check_frames_sent(done, frames.size());
   require(done.frames_dropped >= reported,
           "UNSUBSCRIBED.frames_dropped " + std::to_string(done.frames_dropped) +
               " below the drops POSE frames reported (" + std::to_string(reported) + ")");

@@ -169,19 +169,7 @@ TEST_F(SubscriptionSchedule, ClipClockRunsFromTheFirstFrame) {
   Subscription stream = make(100.0, at_ns(first));
   stream.produce(at_ns(first));
   stream.produce(at_ns(first + period + 2'000'000));  // slot 1 (due at 8 periods), 6 ms late
-  std::vector<std::byte> bytes;
-  stream.take_frame(bytes);
-  stream.take_frame(bytes);
-  protocol::FrameParser parser;
-  std::vector<protocol::Pose> poses;
-  std::span<const std::byte> input(bytes);
-  while (!input.empty()) {
-    protocol::Message message;
-    const protocol::ParseResult result = parser.parse(input, message);
-    ASSERT_EQ(result.status, protocol::ParseStatus::complete) << result.reason;
-    poses.push_back(std::get<protocol::Pose>(message.body));
-    input = input.subspan(result.consumed);
-  }
+  const std::vector<protocol::Pose> poses = take_all(stream);
   ASSERT_EQ(poses.size(), 2u);
   EXPECT_EQ(poses[0].sequence, 0u);
   EXPECT_EQ(poses[1].sequence, 1u);
