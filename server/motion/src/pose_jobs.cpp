@@ -1,6 +1,7 @@
 #include <cmath>
 
 #include "channel_pose.hpp"
+#include "cpu_clones.hpp"
 #include "mocap/motion/angles.hpp"
 #include "mocap/motion/pose.hpp"
 #include "mocap/motion/rotation.hpp"
@@ -30,7 +31,7 @@ bool LocalToWorldJob::Validate() const {
   return input.size() == skeleton->bone_count() && output.size() == skeleton->bone_count();
 }
 
-bool LocalToWorldJob::Run() const {
+MOCAP_CPU_CLONES bool LocalToWorldJob::Run() const {
   if (!Validate()) return false;
   const std::span<const BoneConstants> bones = skeleton->bones();
   for (const int bone_index : skeleton->evaluation_order()) {

@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "cpu_clones.hpp"
 #include "mocap/motion/angles.hpp"
 
 namespace mocap::motion {
@@ -128,7 +129,7 @@ bool RawSampleJob::Validate() const {
   return clip != nullptr && std::isfinite(time) && output.size() == clip->bone_count();
 }
 
-bool RawSampleJob::Run() const {
+MOCAP_CPU_CLONES bool RawSampleJob::Run() const {
   if (!Validate()) return false;
   const RawClip::Position at = clip->locate(time);
   const std::span<const LocalPose> from = clip->frame_pose(at.frame);
