@@ -49,17 +49,26 @@ void StreamEngine::start() {
                    cpus.size());
     }
   }
+  std::ptrdiff_t starting = standby_cpu >= 0 ? 1 : 0;
+  for (const auto& thread : threads_)
+    if (!thread->thread.joinable()) ++starting;
+  // Shared with the threads: one may still be returning from count_down() when start() wakes.
+  const auto configured = std::make_shared<std::latch>(starting);
   for (std::size_t i = 0; i < threads_.size(); ++i) {
     Thread& thread = *threads_[i];
     if (thread.thread.joinable()) continue;
     const int cpu = i == 0 ? first_cpu : -1;
-    thread.thread = std::thread([this, &thread, i, cpu] { run(thread, i, cpu); });
+    thread.thread =
+        std::thread([this, &thread, i, cpu, configured] { run(thread, i, cpu, *configured); });
   }
   if (standby_cpu >= 0) {
     Thread& thread = *threads_[0];
-    thread.standby =
-        std::thread([this, &thread, standby_cpu] { run(thread, kStandby, standby_cpu); });
+    thread.standby = std::thread([this, &thread, standby_cpu, configured] {
+      run(thread, kStandby, standby_cpu, *configured);
+    });
   }
+  // So the port file (written after this) means the threads run as configured.
+  configured->wait();
 }
 
 void StreamEngine::stop() {
@@ -149,7 +158,7 @@ void StreamEngine::set_scheduling(const std::string& name, int priority, int cpu
   }
 }
 
-void StreamEngine::run(Thread& thread, std::size_t index, int cpu) {
+void StreamEngine::run(Thread& thread, std::size_t index, int cpu, std::latch& configured) {
   const bool standby = index == kStandby;
   const std::string name = standby                ? std::string("mocapd-standby")
                            : threads_.size() == 1 ? std::string("mocapd-stream")
@@ -162,6 +171,7 @@ void StreamEngine::run(Thread& thread, std::size_t index, int cpu) {
   set_scheduling(
       name, standby || index == 0 ? options_.realtime_priority : options_.bulk_realtime_priority,
       cpu);
+  configured.count_down();
   // The standby takes a stream only once it is this overdue.
   const SteadyClock::rep delay = standby ? options_.standby_delay.count() : 0;
   std::vector<std::byte> buffer;  // the frames of one send

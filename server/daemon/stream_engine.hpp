@@ -31,6 +31,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <latch>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -97,6 +98,7 @@ class StreamEngine {
   StreamEngine(const StreamEngine&) = delete;
   StreamEngine& operator=(const StreamEngine&) = delete;
 
+  // Returns once every thread it started has its name, CPU and scheduling policy.
   void start();
   // Joins the threads; streams still registered are dropped without being ticked again.
   void stop();
@@ -144,7 +146,8 @@ class StreamEngine {
   // runner that would otherwise look too late.
   void push_waiting(Thread& thread, std::shared_ptr<StreamEntry> entry) const;
   // Runs one stream thread, or the standby of threads_[0] (index kStandby). `cpu` >= 0 pins it.
-  void run(Thread& thread, std::size_t index, int cpu);
+  // Counts `configured` down once named, pinned and scheduled, then serves the heaps.
+  void run(Thread& thread, std::size_t index, int cpu, std::latch& configured);
   void set_scheduling(const std::string& name, int priority, int cpu) const;
   // Sends the entry's due frame (and any still queued); `frames` counts the ones encoded.
   TickResult tick(StreamEntry& entry, std::vector<std::byte>& buffer, std::uint64_t& frames,
