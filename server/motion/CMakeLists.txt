@@ -7,6 +7,12 @@ target_include_directories(mocap_motion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(mocap_motion PUBLIC glm::glm PRIVATE mocap::build_flags)
 target_compile_definitions(mocap_motion PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+# src/lanes.hpp hands 32-byte vectors between always-inlined functions; GCC's note on how they
+# would be passed by value across a real call is moot there, and an error under -Werror (Clang
+# warns the same way).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(mocap_motion PRIVATE -Wno-psabi)
+endif()
 
 # Eigen is used only inside the offline spline fitters (sparse LDL^T); never in public headers.
 find_package(Eigen3 REQUIRED)

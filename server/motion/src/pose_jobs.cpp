@@ -1,7 +1,9 @@
 #include <cmath>
+#include <cstddef>
 
 #include "channel_pose.hpp"
 #include "cpu_clones.hpp"
+#include "lanes.hpp"
 #include "mocap/motion/angles.hpp"
 #include "mocap/motion/pose.hpp"
 #include "mocap/motion/rotation.hpp"
@@ -33,23 +35,32 @@ bool LocalToWorldJob::Validate() const {
 
 MOCAP_CPU_CLONES bool LocalToWorldJob::Run() const {
   if (!Validate()) return false;
+  using detail::Lanes4;
+  static_assert(offsetof(LocalPose, added_length) == offsetof(LocalPose, translation) + 24);
+  static_assert(offsetof(WorldPose, tip) == offsetof(WorldPose, origin) + 24);
   const std::span<const BoneConstants> bones = skeleton->bones();
   for (const int bone_index : skeleton->evaluation_order()) {
     const auto index = static_cast<std::size_t>(bone_index);
     const BoneConstants& bone = bones[index];
     const LocalPose& local = input[index];
     WorldPose& world = output[index];
-    if (bone.parent < 0) {
-      world.rotation = local.rotation;
-      world.origin = local.translation;
-    } else {
+    Lanes4 rotation = detail::quat_lanes(local.rotation);
+    Lanes4 origin = detail::load4(&local.translation.x);  // lane 3: added_length, unused
+    if (bone.parent >= 0) {
       const WorldPose& parent = output[static_cast<std::size_t>(bone.parent)];
-      world.rotation = parent.rotation * local.rotation;
-      world.origin = parent.origin + parent.rotation * local.translation;
+      const Lanes4 parent_rotation = detail::quat_lanes(parent.rotation);
+      origin = detail::load4(&parent.origin.x) + detail::rotate(parent_rotation, origin);
+      rotation = detail::quat_multiply(parent_rotation, rotation);
     }
-    if (tips)
-      world.tip =
-          world.origin + world.rotation * (bone.direction * (bone.length + local.added_length));
+    detail::store_quat(world.rotation, rotation);
+    // One 4-lane store, which the children's 4-lane loads forward from (three element stores
+    // cost a store-forwarding stall on every parent-child step); lane 3 keeps tip.x as it was.
+    origin[3] = world.tip.x;
+    detail::store4(&world.origin.x, origin);
+    if (tips) {
+      const Lanes4 offset = detail::load3(&bone.direction.x) * (bone.length + local.added_length);
+      detail::store3(&world.tip.x, origin + detail::rotate(rotation, offset));
+    }
   }
   return true;
 }

@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 
 #include "cpu_clones.hpp"
+#include "lanes.hpp"
 #include "mocap/motion/angles.hpp"
 
 namespace mocap::motion {
@@ -93,9 +95,16 @@ RawClip::RawClip(const Skeleton& skeleton, const AmcMotion& motion, double fps)
       glm::dquat& current = poses_[frame * bone_count_ + bone].rotation;
       if (glm::dot(previous, current) < 0.0) current = -current;
     }
-  arcs_.resize((frame_count_ - 1) * bone_count_);
-  for (std::size_t index = 0; index < arcs_.size(); ++index)
-    arcs_[index] = slerp_arc(poses_[index].rotation, poses_[index + bone_count_].rotation);
+  arc_stride_ = (bone_count_ + 3) / 4 * 4;
+  arc_thetas_.assign((frame_count_ - 1) * arc_stride_, 0.0);
+  arc_inv_sins_.assign(arc_thetas_.size(), 0.0);
+  for (std::size_t frame = 0; frame + 1 < frame_count_; ++frame)
+    for (std::size_t bone = 0; bone < bone_count_; ++bone) {
+      const std::size_t index = frame * bone_count_ + bone;
+      const SlerpArc arc = slerp_arc(poses_[index].rotation, poses_[index + bone_count_].rotation);
+      arc_thetas_[frame * arc_stride_ + bone] = arc.theta;
+      arc_inv_sins_[frame * arc_stride_ + bone] = arc.inv_sin_theta;
+    }
 }
 
 std::span<const LocalPose> RawClip::frame_pose(std::size_t frame) const {
@@ -108,9 +117,10 @@ std::span<const double> RawClip::frame_channels(std::size_t frame) const {
   return std::span<const double>(channels_).subspan(frame * channel_count(), channel_count());
 }
 
-std::span<const SlerpArc> RawClip::arcs(std::size_t frame) const {
-  if (frame + 1 >= frame_count_) throw std::out_of_range("RawClip::arcs: frame out of range");
-  return std::span<const SlerpArc>(arcs_).subspan(frame * bone_count_, bone_count_);
+SlerpArc RawClip::arc(std::size_t frame, std::size_t bone) const {
+  if (frame + 1 >= frame_count_ || bone >= bone_count_)
+    throw std::out_of_range("RawClip::arc: frame or bone out of range");
+  return {arc_thetas(frame)[bone], arc_inv_sins(frame)[bone]};
 }
 
 RawClip::Position RawClip::locate(double time) const noexcept {
@@ -137,16 +147,53 @@ MOCAP_CPU_CLONES bool RawSampleJob::Run() const {
     std::copy(from.begin(), from.end(), output.begin());
     return true;
   }
+  using detail::Lanes4;
   const std::span<const LocalPose> to = clip->frame_pose(at.frame + 1);
-  const std::span<const SlerpArc> arcs = clip->arcs(at.frame);
+  const double* thetas = clip->arc_thetas(at.frame);
+  const double* inv_sins = clip->arc_inv_sins(at.frame);
   const double u = at.blend;
-  for (std::size_t bone = 0; bone < output.size(); ++bone) {
-    const LocalPose& a = from[bone];
-    const LocalPose& b = to[bone];
-    LocalPose& result = output[bone];
-    result.rotation = slerp_on_arc(a.rotation, b.rotation, arcs[bone], u);
-    result.translation = a.translation + (b.translation - a.translation) * u;
-    result.added_length = a.added_length + (b.added_length - a.added_length) * u;
+  const Lanes4 u4 = detail::broadcast(u);
+  const Lanes4 rest4 = detail::broadcast(1.0 - u);
+  // Four bones at a time: the slerp weights (slerp_on_arc's, lane by lane), then each bone's
+  // rotation, and its translation and added length as four neighbouring doubles.
+  static_assert(sizeof(glm::dquat) == 4 * sizeof(double));
+  static_assert(offsetof(LocalPose, added_length) == offsetof(LocalPose, translation) + 24);
+  for (std::size_t first = 0; first < output.size(); first += 4) {
+    const Lanes4 theta = detail::load4(thetas + first);
+    const Lanes4 inv_sin = detail::load4(inv_sins + first);
+    Lanes4 weight_from = detail::sin_small(rest4 * theta) * inv_sin;
+    Lanes4 weight_to = detail::sin_small(u4 * theta) * inv_sin;
+    const detail::LaneMask4 linear = inv_sin == 0.0;
+    weight_from = linear ? rest4 : weight_from;
+    weight_to = linear ? u4 : weight_to;
+    const detail::LaneMask4 wide = theta > detail::kSinSmallLimit;
+    if (wide[0] | wide[1] | wide[2] | wide[3])
+      for (int lane = 0; lane < 4; ++lane)
+        if (wide[lane]) {
+          weight_from[lane] = std::sin((1.0 - u) * theta[lane]) * inv_sin[lane];
+          weight_to[lane] = std::sin(u * theta[lane]) * inv_sin[lane];
+        }
+    const auto blend_bone = [&](std::size_t bone, Lanes4 from_weight, Lanes4 to_weight) {
+      const LocalPose& a = from[bone];
+      const LocalPose& b = to[bone];
+      LocalPose& result = output[bone];
+      detail::store_quat(result.rotation, from_weight * detail::quat_lanes(a.rotation) +
+                                              to_weight * detail::quat_lanes(b.rotation));
+      const Lanes4 a_rest = detail::load4(&a.translation.x);
+      const Lanes4 b_rest = detail::load4(&b.translation.x);
+      detail::store4(&result.translation.x, a_rest + (b_rest - a_rest) * u4);
+    };
+    if (first + 4 <= output.size()) {
+      // Each weight spread across a register by a shuffle, not through memory.
+      blend_bone(first, detail::splat<0>(weight_from), detail::splat<0>(weight_to));
+      blend_bone(first + 1, detail::splat<1>(weight_from), detail::splat<1>(weight_to));
+      blend_bone(first + 2, detail::splat<2>(weight_from), detail::splat<2>(weight_to));
+      blend_bone(first + 3, detail::splat<3>(weight_from), detail::splat<3>(weight_to));
+    } else {
+      for (std::size_t lane = 0; first + lane < output.size(); ++lane)
+        blend_bone(first + lane, detail::broadcast(weight_from[lane]),
+                   detail::broadcast(weight_to[lane]));
+    }
   }
   return true;
 }

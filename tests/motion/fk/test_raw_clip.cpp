@@ -5,6 +5,7 @@
 #include <numbers>
 #include <random>
 #include <stdexcept>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -17,6 +18,7 @@ namespace mocap::motion::test {
 namespace {
 
 const glm::dvec3 kX(1, 0, 0), kZ(0, 0, 1);
+constexpr double kSinSmallLimitForTests = detail::kSinSmallLimit;
 
 AsfSkeleton single_bone(std::vector<Dof> dofs = {Dof::rz}, AngleUnit unit = AngleUnit::degrees) {
   AsfSkeleton asf = make_skeleton(unit);
@@ -149,6 +151,47 @@ TEST(RawClip, WideArcBetweenFrames) {
                        axis_rotation(2, 85.0 * std::numbers::pi / 180.0), 1e-15);
   expect_same_rotation(sample(clip, 0.3 / 120.0)[1].rotation,
                        axis_rotation(2, 51.0 * std::numbers::pi / 180.0), 1e-14);
+}
+
+// RawSampleJob works on four bones at a time: every bone of a full group and of the remainder
+// must equal the one-bone slerp, whichever of its three weight forms (series, std::sin for a
+// wide arc, linear for an unchanged rotation) its neighbours in the group take.
+TEST(RawClip, EveryBoneInAGroupOfFourMatchesTheOneBoneSlerp) {
+  AsfSkeleton asf = make_skeleton();
+  for (int bone = 1; bone <= 10; ++bone) {
+    std::vector<Dof> dofs = {Dof::rx, Dof::ry, Dof::rz};
+    if (bone == 3 || bone == 6) dofs.push_back(Dof::l);
+    add_bone(asf, "bone" + std::to_string(bone), bone - 1, kX, 0.5, {}, std::move(dofs));
+  }
+  add_bone(asf, "fixed", 2, kZ, 1.0, {}, {});         // no dofs: the same rotation in every frame
+  add_bone(asf, "tail", 11, kZ, 0.2, {}, {Dof::rz});  // 13 bones: three groups and one more
+  const Skeleton skeleton(asf);
+  std::mt19937 random(20261224);
+  std::uniform_real_distribution<double> angle(-40.0, 40.0);
+  std::vector<std::vector<double>> frames(2, std::vector<double>(skeleton.channel_count()));
+  for (std::size_t c = 0; c < skeleton.channel_count(); ++c) {
+    frames[0][c] = angle(random);
+    frames[1][c] = frames[0][c] + angle(random) / 20.0;  // small arcs: the series
+  }
+  for (const std::size_t wide : {std::size_t{5}, std::size_t{12}})  // lane 1 and the remainder
+    frames[1][skeleton.channel_offsets()[wide]] += 150.0;
+  const RawClip clip(skeleton, make_motion(asf, frames));
+  for (const double u : {0.37, 0.5, 0.91}) {
+    const std::vector<LocalPose> pose = sample(clip, u / 120.0);
+    for (std::size_t b = 0; b < skeleton.bone_count(); ++b) {
+      const LocalPose& a = clip.frame_pose(0)[b];
+      const LocalPose& c = clip.frame_pose(1)[b];
+      const glm::dquat expected = slerp_on_arc(a.rotation, c.rotation, clip.arc(0, b), u);
+      EXPECT_NEAR(glm::length(pose[b].rotation - expected), 0.0, 1e-15) << "bone " << b;
+      expect_near(pose[b].translation, a.translation + (c.translation - a.translation) * u, 1e-15,
+                  "translation");
+      EXPECT_NEAR(pose[b].added_length, a.added_length + (c.added_length - a.added_length) * u,
+                  1e-15);
+    }
+  }
+  EXPECT_EQ(clip.arc(0, 11).inv_sin_theta, 0.0) << "the fixed bone should take the linear form";
+  EXPECT_GT(clip.arc(0, 5).theta, kSinSmallLimitForTests);
+  EXPECT_GT(clip.arc(0, 12).theta, kSinSmallLimitForTests);
 }
 
 // 170 -> -170 degrees: the short way is through 180, not back through 0.

@@ -50,8 +50,18 @@ class RawClip {
   };
   Position locate(double time) const noexcept;
 
-  // Slerp arc from frame f to f + 1 for each bone (frame-major).
-  std::span<const SlerpArc> arcs(std::size_t frame) const;
+  // Slerp arc from frame f to f + 1 for each bone.
+  SlerpArc arc(std::size_t frame, std::size_t bone) const;
+
+  // The same arcs as two arrays per frame, each bone_count() rounded up to a multiple of 4 long
+  // (padding: theta 0, inv_sin_theta 0), so RawSampleJob reads them four bones at a time.
+  std::size_t arc_stride() const noexcept { return arc_stride_; }
+  const double* arc_thetas(std::size_t frame) const noexcept {
+    return arc_thetas_.data() + frame * arc_stride_;
+  }
+  const double* arc_inv_sins(std::size_t frame) const noexcept {
+    return arc_inv_sins_.data() + frame * arc_stride_;
+  }
 
  private:
   double fps_;
@@ -61,7 +71,8 @@ class RawClip {
   std::vector<Dof> channel_dofs_;
   std::vector<double> channels_;  // frame-major, AMC values
   std::vector<LocalPose> poses_;  // frame-major
-  std::vector<SlerpArc> arcs_;    // frame-major, frame_count - 1 frames
+  std::size_t arc_stride_ = 0;
+  std::vector<double> arc_thetas_, arc_inv_sins_;  // frame-major, frame_count - 1 frames
 };
 
 // Local pose of every bone at `time` seconds.

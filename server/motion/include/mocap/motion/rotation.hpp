@@ -81,9 +81,11 @@ inline SlerpArc slerp_arc(const glm::dquat& from, const glm::dquat& to) noexcept
 namespace detail {
 // sin(x) for 0 <= x <= 0.5 by its Taylor series up to x^15: the truncation error is below
 // 3e-20, so the result is as exact as std::sin while costing a handful of multiply-adds.
-inline double sin_small(double x) noexcept {
-  const double x2 = x * x;
-  double p = -1.0 / 1307674368000.0;  // -1/15!
+// T: double, or four lanes of them (lanes.hpp).
+template <typename T>
+inline T sin_small(T x) noexcept {
+  const T x2 = x * x;
+  T p = T{} - 1.0 / 1307674368000.0;  // -1/15!
   p = p * x2 + 1.0 / 6227020800.0;    // 1/13!
   p = p * x2 - 1.0 / 39916800.0;      // -1/11!
   p = p * x2 + 1.0 / 362880.0;        // 1/9!
