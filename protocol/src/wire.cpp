@@ -79,11 +79,17 @@ constexpr std::array<ErrorCode, kCodeNames.size()> kAllCodes = [] {
 
 std::span<const MessageType> all_message_types() noexcept { return kAllTypes; }
 
+// Every frame header is looked up, twice: a table indexed by code instead of a search.
+constexpr std::size_t kTypeCodeLimit = 0x60;  // above every version-1 code
+constexpr std::array<std::optional<MessageType>, kTypeCodeLimit> kTypeByCode = [] {
+  std::array<std::optional<MessageType>, kTypeCodeLimit> table{};
+  for (const auto& entry : kTypeNames)
+    table.at(static_cast<std::uint16_t>(entry.type)) = entry.type;
+  return table;
+}();
+
 std::optional<MessageType> message_type_from_code(std::uint16_t code) noexcept {
-  for (const auto& entry : kTypeNames) {
-    if (static_cast<std::uint16_t>(entry.type) == code) return entry.type;
-  }
-  return std::nullopt;
+  return code < kTypeCodeLimit ? kTypeByCode[code] : std::nullopt;
 }
 
 std::string_view message_type_name(MessageType type) noexcept {

@@ -50,7 +50,14 @@ TEST(ProtocolRoundTrip, TypeNamesAndCodesAreConsistent) {
     EXPECT_EQ(message_type_from_name(message_type_name(type)), type);
     EXPECT_EQ(message_type(make_body(type)), type);
   }
+  // Exactly the listed codes are types: every other code of 16 bits is not.
+  std::size_t known = 0;
+  for (std::uint32_t code = 0; code <= 0xFFFF; ++code)
+    known += message_type_from_code(static_cast<std::uint16_t>(code)).has_value() ? 1 : 0;
+  EXPECT_EQ(known, all_message_types().size());
   EXPECT_FALSE(message_type_from_code(0x0000));
+  EXPECT_FALSE(message_type_from_code(0x0004));
+  EXPECT_FALSE(message_type_from_code(0x0060));
   EXPECT_FALSE(message_type_from_code(0x7777));
   for (ErrorCode code : all_error_codes()) {
     EXPECT_EQ(error_code_from_name(error_code_name(code)), code);
