@@ -2,7 +2,9 @@
 # Pose-server performance targets (docs/PERFORMANCE.md "Pose server"), each against a baseline
 # measured in the same run on the same machine:
 #   1. throughput: `mocapctl bench` poses/s vs `redis-benchmark` GET of the same payload size,
-#      connections and pipeline depth (redis-server started here on loopback, no persistence)
+#      connections and pipeline depth (redis-server started here on loopback, no persistence),
+#      in PAIRS alternating rounds (the host's speed drifts): every pair's ratio, the median
+#      and the lowest
 #   2. latency: one QUERY round trip vs a bare blocking TCP ping-pong of the same sizes
 #   3. streaming: 1000 subscribers at 120 Hz + 1 at 1 kHz, jitter and drops, against a bare
 #      one-thread server in mocap-bench-stream sending the same frames to the same sockets
@@ -13,7 +15,7 @@
 #
 #   scripts/bench-server.sh [--short] [--no-build] [BUILD_DIR]     (default build dir: build)
 #
-# Not run in CI: the full run takes about 3 minutes and wants the machine to itself. The load
+# Not run in CI: the full run takes about 5 minutes and wants the machine to itself. The load
 # generators share the cores with the servers they measure.
 set -euo pipefail
 
@@ -24,7 +26,7 @@ for arg in "$@"; do
   case "$arg" in
     --short) short=1 ;;
     --no-build) build_first=0 ;;
-    -h|--help) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "bench-server: unknown option $arg" >&2; exit 2 ;;
     *) build="$arg" ;;
   esac
@@ -34,9 +36,9 @@ build="${build:-$here/build}"
 bin="$build/bin"
 
 if [ "$short" -eq 1 ]; then
-  T=3; WARM=1; STREAM_T=5; SOAK_T=15; REDIS_N=300000
+  T=3; WARM=1; STREAM_T=5; SOAK_T=15; PAIRS=2; PAIR_T=2
 else
-  T=10; WARM=2; STREAM_T=20; SOAK_T=60; REDIS_N=2000000
+  T=10; WARM=2; STREAM_T=20; SOAK_T=60; PAIRS=5; PAIR_T=4
 fi
 CONNS=4
 PIPE=16
@@ -124,10 +126,7 @@ rr() {  # $1 server, $2 target, $3 connections, $4 pipeline, $5 out
   head -1 "$5"
 }
 
-echo "== 1. throughput: mocapctl bench vs redis-benchmark GET (-d $PAYLOAD -c $CONNS -P $PIPE)"
-"$bin/mocapctl" --server "$EP" bench --connections "$CONNS" --pipeline "$PIPE" --seconds "$T" \
-  --kind world_transforms | tee "$work/ctl"
-CTL_POSES=$(sed -n 's/.*poses [0-9]* (\([0-9.]*\)\/s).*/\1/p' "$work/ctl")
+echo "== 1. throughput: mocapctl bench vs redis-benchmark GET (-d $PAYLOAD -c $CONNS -P $PIPE), $PAIRS pairs"
 RPORT=$(free_port)
 redis-server --port "$RPORT" --bind 127.0.0.1 --save '' --appendonly no --daemonize no \
   --loglevel warning >"$work/redis.log" 2>&1 &
@@ -135,11 +134,26 @@ REDIS_PID=$!
 pids+=("$REDIS_PID")
 for _ in $(seq 100); do redis-cli -p "$RPORT" ping >/dev/null 2>&1 && break; sleep 0.05; done
 redis-benchmark -h 127.0.0.1 -p "$RPORT" -t set -d "$PAYLOAD" -n 1000 -q >/dev/null
-redis-benchmark -h 127.0.0.1 -p "$RPORT" -t get -d "$PAYLOAD" -c "$CONNS" -P "$PIPE" \
-  -n "$REDIS_N" --csv >"$work/redis"
-REDIS_GET=$(grep -i '"GET"' "$work/redis" | cut -d, -f2 | tr -d '"')
-echo "redis GET: $REDIS_GET requests/s"
+: >"$work/pairs"
+for pair in $(seq "$PAIRS"); do
+  "$bin/mocapctl" --server "$EP" bench --connections "$CONNS" --pipeline "$PIPE" --seconds "$PAIR_T" \
+    --kind world_transforms >"$work/ctl"
+  poses=$(sed -n 's/.*poses [0-9]* (\([0-9.]*\)\/s).*/\1/p' "$work/ctl")
+  # About PAIR_T seconds of GETs at the rate mocapd just reached.
+  redis-benchmark -h 127.0.0.1 -p "$RPORT" -t get -d "$PAYLOAD" -c "$CONNS" -P "$PIPE" \
+    -n "$(python3 -c "print(max(100000, int(float('$poses') * $PAIR_T)))")" --csv >"$work/redis"
+  gets=$(grep -i '"GET"' "$work/redis" | cut -d, -f2 | tr -d '"')
+  echo "pair $pair: mocapd $poses poses/s, redis GET $gets/s, ratio $(ratio "$poses" "$gets")"
+  echo "$poses $gets" >>"$work/pairs"
+done
 stop "$REDIS_PID"
+read -r CTL_POSES REDIS_GET PAIR_MEDIAN PAIR_MIN PAIR_MAX < <(python3 -c '
+import statistics, sys
+pairs = [tuple(map(float, line.split())) for line in open(sys.argv[1]) if line.strip()]
+ratios = [m / r for m, r in pairs]
+print(f"{statistics.median(m for m, _ in pairs):.0f} {statistics.median(r for _, r in pairs):.0f}",
+      f"{statistics.median(ratios):.2f} {min(ratios):.2f} {max(ratios):.2f}")' "$work/pairs")
+echo "throughput ratio: median $PAIR_MEDIAN, lowest $PAIR_MIN, highest $PAIR_MAX"
 
 echo "== 2. latency: 1 connection, 1 QUERY at a time vs blocking ping-pong of the same sizes"
 rr "$EP" mocapd 1 1 "$work/lat_mocapd"
@@ -190,7 +204,7 @@ echo
 echo "machine load at end: $(uptime)"
 echo "| target | mocapd | baseline (same run) | ratio | goal |"
 echo "|---|---|---|---|---|"
-echo "| throughput, poses/s ($CONNS conn x $PIPE pipelined) | $CTL_POSES | redis GET $REDIS_GET/s | $(ratio "$CTL_POSES" "$REDIS_GET") | >= 1.0 |"
+echo "| throughput, poses/s ($CONNS conn x $PIPE pipelined; medians of $PAIRS pairs) | $CTL_POSES | redis GET $REDIS_GET/s | $PAIR_MEDIAN (pairs $PAIR_MIN-$PAIR_MAX) | >= 1.0 |"
 echo "| latency p50 us | $(f p50_us lat_mocapd) | ping-pong $(f p50_us lat_ping) | $(ratio "$(f p50_us lat_mocapd)" "$(f p50_us lat_ping)") | |"
 echo "| latency p99 us | $(f p99_us lat_mocapd) | ping-pong $(f p99_us lat_ping) | $(ratio "$(f p99_us lat_mocapd)" "$(f p99_us lat_ping)") | <= 2.0 |"
 for g in slow fast; do
