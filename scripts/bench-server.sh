@@ -47,7 +47,8 @@ PIPE=16
 # bulk threads 10 below it (server.stream_bulk_realtime_priority) when permitted; the bare
 # sender is measured normally scheduled and at the lane's priority, and the better of the two is
 # the baseline. MOCAP_BENCH_STREAM_PRIORITY=0: all normally scheduled. The fast lane has a
-# standby on the other CPU 250 us behind it (server.stream_standby_us).
+# standby on the other CPU 250 us behind it (server.stream_standby_us), and polls the clock for
+# the last 100 us before each frame (server.stream_spin_us; MOCAP_BENCH_STREAM_SPIN_US).
 RT_PRIO="${MOCAP_BENCH_STREAM_PRIORITY:-50}"
 if [ "$RT_PRIO" -gt 0 ] &&
   ! python3 -c 'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))' 2>/dev/null; then
@@ -87,6 +88,7 @@ stream_threads = 3
 stream_realtime_priority = $RT_PRIO
 stream_bulk_realtime_priority = $BULK_PRIO
 stream_standby_us = 250
+stream_spin_us = ${MOCAP_BENCH_STREAM_SPIN_US:-100}
 [log]
 level = "warn"
 EOF
@@ -187,7 +189,7 @@ else
 fi
 cp "$work/stream_base_$better" "$work/stream_base"
 echo "baseline used: $better scheduling (the one delivering more at 120 Hz)"
-echo "-- mocapd (3 stream threads, SCHED_FIFO fast lane $RT_PRIO, bulk $BULK_PRIO; 0 = normal scheduling; 1 kHz stream with catch_up)"
+echo "-- mocapd (3 stream threads, SCHED_FIFO fast lane $RT_PRIO, bulk $BULK_PRIO; 0 = normal scheduling; lane spin ${MOCAP_BENCH_STREAM_SPIN_US:-100} us; 1 kHz stream with catch_up)"
 stream_load --fast-catch-up | tee "$work/stream" | grep -v '='
 "$bin/mocapctl" --server "$EP" stats | sed -n 's/^\(frames_standby\|frames_caught_up\)[ =:]*\([0-9]*\).*/\1=\2/p' >"$work/standby"
 stop "$MOCAPD_PID"

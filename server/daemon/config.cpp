@@ -98,6 +98,8 @@ void parse_server_table(const std::string& file, const toml::table& table, Serve
       out.stream_bulk_realtime_priority = require_uint(file, node, name, 0, 99);
     } else if (key == "stream_standby_us") {
       out.stream_standby_us = require_uint(file, node, name, 0, 100000);
+    } else if (key == "stream_spin_us") {
+      out.stream_spin_us = require_uint(file, node, name, 0, 1000);
     } else {
       fail_at(file, node, name, "unknown key");
     }

@@ -58,6 +58,7 @@ struct ServerConfig {
   std::uint32_t stream_realtime_priority = 0;  // SCHED_FIFO: single thread / fast lane; 0: normal
   std::uint32_t stream_bulk_realtime_priority = 0;  // SCHED_FIFO: the other stream threads
   std::uint32_t stream_standby_us = 0;  // > 0: standby for the first stream thread, this late
+  std::uint32_t stream_spin_us = 0;     // > 0: the first stream thread polls this long per deadline
   std::string log_level = "info";
   std::vector<ClipSpec> clips;     // empty: serve the embedded demo clip
   std::optional<RigSettings> rig;  // [rig] or --rig: drive a servo rig from a playback

@@ -29,7 +29,8 @@ Server::Server(asio::io_context& io, ServerOptions options)
                    .realtime_priority = static_cast<int>(options_.config.stream_realtime_priority),
                    .bulk_realtime_priority =
                        static_cast<int>(options_.config.stream_bulk_realtime_priority),
-                   .standby_delay = std::chrono::microseconds(options_.config.stream_standby_us)}),
+                   .standby_delay = std::chrono::microseconds(options_.config.stream_standby_us),
+                   .spin = std::chrono::microseconds(options_.config.stream_spin_us)}),
       workers_(options_.config.worker_threads),
       signals_(io, SIGINT, SIGTERM, SIGHUP),
       started_at_(std::chrono::steady_clock::now()) {

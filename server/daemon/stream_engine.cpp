@@ -33,6 +33,15 @@ std::vector<int> allowed_cpus() {
   return cpus;
 }
 
+// One step of a busy wait: tells the CPU (and a hypervisor) that this thread only polls.
+inline void relax_cpu() noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#elif defined(__aarch64__)
+  asm volatile("yield");
+#endif
+}
+
 }  // namespace
 
 void StreamEngine::start() {
@@ -191,7 +200,17 @@ void StreamEngine::run(Thread& thread, std::size_t index, int cpu, std::latch& c
     if (thread.due.empty()) {
       if (!thread.waiting.empty()) {
         wake_at = thread.waiting.front().deadline + delay;
-        wake.wait_until(lock, SteadyClock::time_point(SteadyClock::duration(wake_at)));
+        const SteadyClock::rep spin = standby || index != 0 ? 0 : options_.spin.count();
+        const std::cv_status woke =
+            wake.wait_until(lock, SteadyClock::time_point(SteadyClock::duration(wake_at - spin)));
+        if (spin > 0 && woke == std::cv_status::timeout) {
+          // Unlocked, so sessions can still add streams; one due earlier than wake_at waits
+          // at most `spin` (it is found on the next pass).
+          const SteadyClock::rep until = wake_at;
+          lock.unlock();
+          while (SteadyClock::now().time_since_epoch().count() < until) relax_cpu();
+          lock.lock();
+        }
       } else {
         wake_at = kNever;
         wake.wait(lock);

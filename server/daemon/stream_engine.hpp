@@ -27,6 +27,10 @@
 // wakes and finds nothing to do. When the first thread's CPU stops for longer than a period,
 // which a virtual machine's host does now and then for a millisecond or more, the standby sends
 // the frame and the slot is not lost.
+//
+// Spin (StreamEngineOptions::spin > 0): the first thread wakes that long before each deadline
+// and polls the clock until it. A timer wake-up takes ~20 us on a virtual machine and, now and
+// then, 100 us or more under load; polling costs up to `spin` of CPU per deadline instead.
 
 #include <atomic>
 #include <condition_variable>
@@ -89,6 +93,9 @@ struct StreamEngineOptions {
   int bulk_realtime_priority = 0;  // > 0: the other threads ask for SCHED_FIFO at this one
   // > 0: start the standby; it sends what the first thread left overdue by this much.
   SteadyClock::duration standby_delay{0};
+  // > 0: the single thread or the fast lane sleeps until this long before each deadline and
+  // polls the clock for the rest, so the kernel's wake-up latency does not delay the frame.
+  SteadyClock::duration spin{0};
 };
 
 class StreamEngine {

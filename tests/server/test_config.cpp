@@ -31,6 +31,7 @@ TEST(Config, DefaultsWhenEmpty) {
   EXPECT_EQ(config.stream_realtime_priority, 0u);
   EXPECT_EQ(config.stream_bulk_realtime_priority, 0u);
   EXPECT_EQ(config.stream_standby_us, 0u);
+  EXPECT_EQ(config.stream_spin_us, 0u);
   EXPECT_EQ(config.log_level, "info");
   EXPECT_TRUE(config.clips.empty());
 }
@@ -49,6 +50,7 @@ stream_threads = 3
 stream_realtime_priority = 40
 stream_bulk_realtime_priority = 30
 stream_standby_us = 250
+stream_spin_us = 100
 
 [log]
 level = "debug"
@@ -73,6 +75,7 @@ TEST(Config, ReadsEveryKey) {
   EXPECT_EQ(config.stream_realtime_priority, 40u);
   EXPECT_EQ(config.stream_bulk_realtime_priority, 30u);
   EXPECT_EQ(config.stream_standby_us, 250u);
+  EXPECT_EQ(config.stream_spin_us, 100u);
   EXPECT_EQ(config.log_level, "debug");
   ASSERT_EQ(config.clips.size(), 1u);
   EXPECT_EQ(config.clips[0].skeleton, std::filesystem::path("/base/09.asf"));
@@ -109,6 +112,7 @@ TEST(Config, ReferenceFileHasEveryKeyAtItsDefault) {
   EXPECT_EQ(reference.stream_realtime_priority, defaults.stream_realtime_priority);
   EXPECT_EQ(reference.stream_bulk_realtime_priority, defaults.stream_bulk_realtime_priority);
   EXPECT_EQ(reference.stream_standby_us, defaults.stream_standby_us);
+  EXPECT_EQ(reference.stream_spin_us, defaults.stream_spin_us);
   EXPECT_EQ(reference.log_level, defaults.log_level);
   EXPECT_TRUE(reference.clips.empty());
   EXPECT_FALSE(reference.rig.has_value());
@@ -137,6 +141,8 @@ TEST(Config, WrongTypesAndRangesNameTheKey) {
             "test.toml:2:33: server.stream_bulk_realtime_priority: must be in 0..99, got -1");
   EXPECT_EQ(error_of("[server]\nstream_standby_us = 100001\n"),
             "test.toml:2:21: server.stream_standby_us: must be in 0..100000, got 100001");
+  EXPECT_EQ(error_of("[server]\nstream_spin_us = 1001\n"),
+            "test.toml:2:18: server.stream_spin_us: must be in 0..1000, got 1001");
   EXPECT_EQ(error_of("[server]\nlisten = \"127.0.0.1:1\"\n"),
             "test.toml:2:10: server.listen: expected an array of strings, got string");
   EXPECT_NE(error_of("[server]\nlisten = [\"127.0.0.1:99999\"]\n")
