@@ -206,7 +206,7 @@ echo
 echo "machine load at end: $(uptime)"
 echo "| target | mocapd | baseline (same run) | ratio | goal |"
 echo "|---|---|---|---|---|"
-echo "| throughput, poses/s ($CONNS conn x $PIPE pipelined; medians of $PAIRS pairs) | $CTL_POSES | redis GET $REDIS_GET/s | $PAIR_MEDIAN (pairs $PAIR_MIN-$PAIR_MAX) | >= 1.0 |"
+echo "| throughput, poses/s ($CONNS conn x $PIPE pipelined; medians of $PAIRS pairs) | $CTL_POSES | redis GET $REDIS_GET/s | $PAIR_MEDIAN median of the pairs' ratios ($PAIR_MIN-$PAIR_MAX) | >= 1.0 |"
 echo "| latency p50 us | $(f p50_us lat_mocapd) | ping-pong $(f p50_us lat_ping) | $(ratio "$(f p50_us lat_mocapd)" "$(f p50_us lat_ping)") | |"
 echo "| latency p99 us | $(f p99_us lat_mocapd) | ping-pong $(f p99_us lat_ping) | $(ratio "$(f p99_us lat_mocapd)" "$(f p99_us lat_ping)") | <= 2.0 |"
 for g in slow fast; do
