@@ -3,8 +3,12 @@
 // quaternion (x, y, z, w as GLM stores it), a vector with a spare lane, or one quantity of four
 // bones. The x86-64-v3 clones run each operation as one AVX2 instruction, the baseline as two
 // SSE2 ones. Same formulas as GLM's scalar code, so results differ at most in the last bits
-// (fused multiply-adds), as between the clones already. Everything is inlined: the ABI for
-// passing such vectors, which GCC's -Wpsabi is about, never applies (CMakeLists.txt).
+// (fused multiply-adds), as between the clones already.
+//
+// Rule: every function that takes or returns Lanes4 is always inlined (so no lambdas taking
+// them). A real call would pass them in AVX registers from an x86-64-v3 clone but in memory
+// from baseline code, and the two would disagree (a sanitizer build, which inlines less,
+// showed it). So the ABI that GCC's -Wpsabi warns about never applies (CMakeLists.txt).
 
 #include <cstring>
 

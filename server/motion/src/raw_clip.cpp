@@ -66,6 +66,20 @@ void check_values(const Skeleton& skeleton, const AmcMotion& motion) {
   }
 }
 
+// One bone of RawSampleJob: the rotation by the slerp weights, translation and added length
+// (four neighbouring doubles) by u. A function, not a lambda, so that it is always inlined
+// (lanes.hpp: four-lane values never cross a real call).
+[[gnu::always_inline]] inline void blend_bone(const LocalPose& a, const LocalPose& b,
+                                              LocalPose& result, detail::Lanes4 from_weight,
+                                              detail::Lanes4 to_weight, detail::Lanes4 u4) {
+  using namespace detail;
+  store_quat(result.rotation,
+             from_weight * quat_lanes(a.rotation) + to_weight * quat_lanes(b.rotation));
+  const Lanes4 a_rest = load4(&a.translation.x);
+  const Lanes4 b_rest = load4(&b.translation.x);
+  store4(&result.translation.x, a_rest + (b_rest - a_rest) * u4);
+}
+
 }  // namespace
 
 RawClip::RawClip(const Skeleton& skeleton, const AmcMotion& motion, double fps)
@@ -173,26 +187,21 @@ MOCAP_CPU_CLONES bool RawSampleJob::Run() const {
           weight_from[lane] = std::sin((1.0 - u) * theta[lane]) * inv_sin[lane];
           weight_to[lane] = std::sin(u * theta[lane]) * inv_sin[lane];
         }
-    const auto blend_bone = [&](std::size_t bone, Lanes4 from_weight, Lanes4 to_weight) {
-      const LocalPose& a = from[bone];
-      const LocalPose& b = to[bone];
-      LocalPose& result = output[bone];
-      detail::store_quat(result.rotation, from_weight * detail::quat_lanes(a.rotation) +
-                                              to_weight * detail::quat_lanes(b.rotation));
-      const Lanes4 a_rest = detail::load4(&a.translation.x);
-      const Lanes4 b_rest = detail::load4(&b.translation.x);
-      detail::store4(&result.translation.x, a_rest + (b_rest - a_rest) * u4);
-    };
     if (first + 4 <= output.size()) {
       // Each weight spread across a register by a shuffle, not through memory.
-      blend_bone(first, detail::splat<0>(weight_from), detail::splat<0>(weight_to));
-      blend_bone(first + 1, detail::splat<1>(weight_from), detail::splat<1>(weight_to));
-      blend_bone(first + 2, detail::splat<2>(weight_from), detail::splat<2>(weight_to));
-      blend_bone(first + 3, detail::splat<3>(weight_from), detail::splat<3>(weight_to));
+      const std::size_t b = first;
+      blend_bone(from[b], to[b], output[b], detail::splat<0>(weight_from),
+                 detail::splat<0>(weight_to), u4);
+      blend_bone(from[b + 1], to[b + 1], output[b + 1], detail::splat<1>(weight_from),
+                 detail::splat<1>(weight_to), u4);
+      blend_bone(from[b + 2], to[b + 2], output[b + 2], detail::splat<2>(weight_from),
+                 detail::splat<2>(weight_to), u4);
+      blend_bone(from[b + 3], to[b + 3], output[b + 3], detail::splat<3>(weight_from),
+                 detail::splat<3>(weight_to), u4);
     } else {
-      for (std::size_t lane = 0; first + lane < output.size(); ++lane)
-        blend_bone(first + lane, detail::broadcast(weight_from[lane]),
-                   detail::broadcast(weight_to[lane]));
+      for (std::size_t b = first; b < output.size(); ++b)
+        blend_bone(from[b], to[b], output[b], detail::broadcast(weight_from[b - first]),
+                   detail::broadcast(weight_to[b - first]), u4);
     }
   }
   return true;

@@ -81,9 +81,15 @@ inline SlerpArc slerp_arc(const glm::dquat& from, const glm::dquat& to) noexcept
 namespace detail {
 // sin(x) for 0 <= x <= 0.5 by its Taylor series up to x^15: the truncation error is below
 // 3e-20, so the result is as exact as std::sin while costing a handful of multiply-adds.
-// T: double, or four lanes of them (lanes.hpp).
+// T: double, or four lanes of them (src/lanes.hpp). Always inlined: a function that takes or
+// returns four lanes must never be a real call between code built for different CPUs (the
+// x86-64-v3 clones pass them in AVX registers, baseline code in memory).
 template <typename T>
-inline T sin_small(T x) noexcept {
+#if defined(__GNUC__)
+[[gnu::always_inline]]
+#endif
+inline T
+sin_small(T x) noexcept {
   const T x2 = x * x;
   T p = T{} - 1.0 / 1307674368000.0;  // -1/15!
   p = p * x2 + 1.0 / 6227020800.0;    // 1/13!
