@@ -18,7 +18,6 @@ namespace mocap::motion::test {
 namespace {
 
 const glm::dvec3 kX(1, 0, 0), kZ(0, 0, 1);
-constexpr double kSinSmallLimitForTests = detail::kSinSmallLimit;
 
 AsfSkeleton single_bone(std::vector<Dof> dofs = {Dof::rz}, AngleUnit unit = AngleUnit::degrees) {
   AsfSkeleton asf = make_skeleton(unit);
@@ -190,8 +189,8 @@ TEST(RawClip, EveryBoneInAGroupOfFourMatchesTheOneBoneSlerp) {
     }
   }
   EXPECT_EQ(clip.arc(0, 11).inv_sin_theta, 0.0) << "the fixed bone should take the linear form";
-  EXPECT_GT(clip.arc(0, 5).theta, kSinSmallLimitForTests);
-  EXPECT_GT(clip.arc(0, 12).theta, kSinSmallLimitForTests);
+  EXPECT_GT(clip.arc(0, 5).theta, detail::kSinSmallLimit);
+  EXPECT_GT(clip.arc(0, 12).theta, detail::kSinSmallLimit);
 }
 
 // 170 -> -170 degrees: the short way is through 180, not back through 0.

@@ -55,7 +55,6 @@ class RawClip {
 
   // The same arcs as two arrays per frame, each bone_count() rounded up to a multiple of 4 long
   // (padding: theta 0, inv_sin_theta 0), so RawSampleJob reads them four bones at a time.
-  std::size_t arc_stride() const noexcept { return arc_stride_; }
   const double* arc_thetas(std::size_t frame) const noexcept {
     return arc_thetas_.data() + frame * arc_stride_;
   }
