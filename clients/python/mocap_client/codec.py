@@ -5,6 +5,10 @@ A message body is a plain dict with the field names of SPEC.md, the same shape a
 limits as [min, max] floats (infinities as float("inf")), STATS entries as
 {"key", "type": "u64" | "string", "value"}, POSES values flat and time-major.
 
+Each message layout is written down once, in `_MESSAGES` at the end of this file: one row per
+row of its SPEC.md table, naming the field and its wire type (with the type's rule). Decoding
+and encoding both walk that one table; a wire type knows how to read, check and write itself.
+
 Decoding validates like the C++ reference decoder and raises MalformedPayload whose text starts
 with the field path ("CLIPS.clips[2].fps: must be finite and > 0, got -120.0"). Encoding
 validates by decoding what it produced, so whatever encodes also decodes.
@@ -16,471 +20,51 @@ import struct
 from . import wire
 from .errors import EncodeError, MalformedPayload
 
-_U8 = struct.Struct("<B")
-_U16 = struct.Struct("<H")
-_U32 = struct.Struct("<I")
-_U64 = struct.Struct("<Q")
-_I32 = struct.Struct("<i")
-_F64 = struct.Struct("<d")
-
 FLAG_VELOCITIES = 0x01
 FLAG_REPEAT = 0x02
 FLAG_CATCH_UP = 0x04
-_MIN_CLIP_BYTES = 2 + 8 + 8 + 4 + 1 + 8 + 24 + 8 + 8 + 8
-_MIN_BONE_BYTES = 2 + 4 + 24 + 8 + 24 + 3 + 1 + 1
+
+_F64 = struct.Struct("<d")
+_REQUIRED = object()  # default of a field the encoder must be given
+
+
+def _join(prefix, name):
+    return f"{prefix}.{name}" if prefix else name
+
+
+def _sibling(path, name):
+    """Path of field `name` in the same struct as `path` ("bones[1].dofs" -> "bones[1].dof_count")."""
+    head, dot, _ = path.rpartition(".")
+    return head + dot + name
 
 
 class _Reader:
-    """Cursor over one payload that names the field it is reading in every error."""
+    """Cursor over one payload; every error names the message and the field path."""
 
     def __init__(self, message, payload):
         self.message = message
         self.data = bytes(payload)
         self.pos = 0
-        self.scope = []  # element prefixes such as "clips[2]"
 
-    def path(self, field):
-        parts = [self.message] + self.scope + ([field] if field else [])
-        return ".".join(parts)
-
-    def fail(self, field, why):
-        raise MalformedPayload(f"{self.path(field)}: {why}")
+    def fail(self, path, why):
+        raise MalformedPayload(f"{self.message}.{path}: {why}")
 
     def remaining(self):
         return len(self.data) - self.pos
 
-    def take(self, size, field):
+    def take(self, size, path):
         if size > self.remaining():
-            self.fail(field, f"truncated: needs {size} bytes, only {self.remaining()} left")
+            self.fail(path, f"truncated: needs {size} bytes, only {self.remaining()} left")
         chunk = self.data[self.pos : self.pos + size]
         self.pos += size
         return chunk
 
-    def number(self, field, form):
-        return form.unpack(self.take(form.size, field))[0]
-
-    def u8(self, field):
-        return self.number(field, _U8)
-
-    def u16(self, field):
-        return self.number(field, _U16)
-
-    def u32(self, field):
-        return self.number(field, _U32)
-
-    def u64(self, field):
-        return self.number(field, _U64)
-
-    def i32(self, field):
-        return self.number(field, _I32)
-
-    def nonzero_u32(self, field):
-        value = self.u32(field)
-        if value == 0:
-            self.fail(field, "must not be 0")
-        return value
-
-    def real(self, field, rule="finite"):
-        value = self.number(field, _F64)
-        if math.isnan(value):
-            self.fail(field, "must not be NaN")
-        if rule != "not_nan" and math.isinf(value):
-            self.fail(field, f"must be finite, got {value}")
-        if rule == "positive" and not value > 0:
-            self.fail(field, f"must be finite and > 0, got {value}")
-        if rule == "non_negative" and not value >= 0:
-            self.fail(field, f"must be finite and >= 0, got {value}")
-        return value
-
-    def reals(self, field, count):
-        raw = self.take(8 * count, field)
-        values = list(struct.unpack(f"<{count}d", raw))
-        for i, value in enumerate(values):
-            if not math.isfinite(value):
-                self.fail(f"{field}[{i}]", f"must be finite, got {value}")
-        return values
-
-    def boolean(self, field):
-        value = self.u8(field)
-        if value > 1:
-            self.fail(field, f"must be 0 or 1, got {value}")
-        return value == 1
-
-    def enum(self, field, names):
-        value = self.u8(field)
-        if value >= len(names):
-            self.fail(field, f"must be 0..{len(names) - 1}, got {value}")
-        return names[value]
-
-    def flags(self, field, allowed):
-        value = self.u8(field)
-        if value & ~allowed:
-            self.fail(field, f"undefined bits set in 0x{value:02x}")
-        return value
-
-    def text(self, field, non_empty=False):
-        size = self.u16(field)
-        raw = self.take(size, field)
-        try:
-            value = raw.decode("utf-8")  # strict: rejects overlongs, surrogates, > U+10FFFF
-        except UnicodeDecodeError as error:
-            self.fail(field, f"invalid UTF-8 at byte {error.start}")
-        if non_empty and not value:
-            self.fail(field, "must not be empty")
-        return value
-
-    def count(self, field, form, min_element_bytes, minimum=0, maximum=None):
-        value = self.number(field, form)
-        if value < minimum or (maximum is not None and value > maximum):
-            bound = f"{minimum}..{maximum}" if maximum is not None else f">= {minimum}"
-            self.fail(field, f"must be {bound}, got {value}")
-        if value * min_element_bytes > self.remaining():
-            self.fail(field, f"{value} elements cannot fit in the {self.remaining()} bytes left")
-        return value
-
-    def u16_array(self, field, count):
-        return list(struct.unpack(f"<{count}H", self.take(2 * count, field)))
-
-    def element(self, field, index):
-        reader = self
-
-        class _Scope:
-            def __enter__(self):
-                reader.scope.append(f"{field}[{index}]")
-
-            def __exit__(self, *exc):
-                reader.scope.pop()
-
-        return _Scope()
+    def unpack(self, form, path):
+        return form.unpack(self.take(form.size, path))[0]
 
     def end(self):
         if self.remaining():
             raise MalformedPayload(f"{self.message}: {self.remaining()} trailing bytes")
-
-
-# ---------------------------------------------------------------- decoding, per message type
-
-
-def _bone_subset(r):
-    count = r.count("bone_count", _U16, 2)
-    bones = r.u16_array("bones", count)
-    if len(set(bones)) != len(bones):
-        twin = next(b for b in bones if bones.count(b) > 1)
-        r.fail("bones", f"bone {twin} listed twice")
-    return bones
-
-
-def _layout(r):
-    kind = r.enum("kind", wire.KINDS)
-    velocities = bool(r.flags("flags", FLAG_VELOCITIES) & FLAG_VELOCITIES)
-    count = r.count("bone_count", _U16, 3)
-    bones = r.u16_array("bones", count)
-    values_per_bone = list(r.take(count, "values_per_bone"))
-    factor = 2 if velocities else 1
-    for i, n in enumerate(values_per_bone):
-        if kind == "dof_values":
-            if n > 7 * factor or (velocities and n % 2):
-                r.fail(f"values_per_bone[{i}]", f"must be 0..{7 * factor} for dof_values, got {n}")
-        elif n != wire.VALUES_PER_BONE[kind] * factor:
-            r.fail(
-                f"values_per_bone[{i}]",
-                f"must be {wire.VALUES_PER_BONE[kind] * factor} for {kind}, got {n}",
-            )
-    layout = {
-        "bones": bones,
-        "kind": kind,
-        "values_per_bone": values_per_bone,
-        "velocities": velocities,
-    }
-    return layout, sum(values_per_bone)
-
-
-def _hello(r):
-    count = r.count("version_count", _U16, 2, 1, 64)
-    versions = r.u16_array("versions", count)
-    for i, version in enumerate(versions):
-        if version == 0:
-            r.fail(f"versions[{i}]", "must not be 0")
-    return {"versions": versions, "client_name": r.text("client_name")}
-
-
-def _welcome(r):
-    version = r.u16("version")
-    if version == 0:
-        r.fail("version", "must not be 0")
-    max_payload = r.u32("max_payload_size")
-    if not 1024 <= max_payload <= wire.MAX_PAYLOAD_SIZE:
-        r.fail("max_payload_size", f"must be 1024..{wire.MAX_PAYLOAD_SIZE}, got {max_payload}")
-    server_name = r.text("server_name")
-    capabilities = []
-    for i in range(r.count("capability_count", _U16, 2)):
-        capabilities.append(r.text(f"capabilities[{i}]", non_empty=True))
-    return {
-        "version": version,
-        "max_payload_size": max_payload,
-        "server_name": server_name,
-        "capabilities": capabilities,
-    }
-
-
-def _error(r):
-    code = r.u16("code")
-    if code == 0:
-        r.fail("code", "must not be 0")
-    return {"code": code, "failed_type": r.u16("failed_type"), "text": r.text("text")}
-
-
-def _empty(r):
-    return {}
-
-
-def _clips(r):
-    clips = []
-    for i in range(r.count("clip_count", _U32, _MIN_CLIP_BYTES)):
-        with r.element("clips", i):
-            clip = {"name": r.text("name", non_empty=True)}
-            clip["duration_s"] = r.real("duration_s", "non_negative")
-            clip["fps"] = r.real("fps", "positive")
-            clip["frame_count"] = r.u32("frame_count")
-            clip["has_loop"] = r.boolean("has_loop")
-            clip["loop_period_s"] = r.real(
-                "loop_period_s", "positive" if clip["has_loop"] else "non_negative"
-            )
-            clip["loop_stride"] = r.reals("loop_stride", 3)
-            clip["loop_yaw_per_cycle_rad"] = r.real("loop_yaw_per_cycle_rad")
-            if not clip["has_loop"] and (
-                clip["loop_period_s"] or any(clip["loop_stride"]) or clip["loop_yaw_per_cycle_rad"]
-            ):
-                r.fail("has_loop", "is 0 but the loop fields are not all 0")
-            clip["fit_rms_error"] = r.real("fit_rms_error", "non_negative")
-            clip["fit_max_error"] = r.real("fit_max_error", "non_negative")
-            clips.append(clip)
-    return {"clips": clips}
-
-
-def _get_skeleton(r):
-    return {"clip": r.text("clip", non_empty=True)}
-
-
-def _bone(r, index, bone_count):
-    bone = {"name": r.text("name", non_empty=True)}
-    parent = r.i32("parent")
-    if index == 0 and parent != -1:
-        r.fail("parent", "the root (bone 0) must have parent -1")
-    if parent < -1 or parent >= bone_count or parent == index:
-        r.fail("parent", f"must be -1 or another bone's index below {bone_count}, got {parent}")
-    bone["parent"] = parent
-    bone["direction"] = r.reals("direction", 3)
-    bone["length"] = r.real("length", "non_negative")
-    bone["axis"] = r.reals("axis", 3)
-    order = r.take(3, "axis_order")
-    if sorted(order) != sorted(b"XYZ"):
-        r.fail("axis_order", f"must be a permutation of XYZ, got {order!r}")
-    bone["axis_order"] = order.decode("ascii")
-    dof_count = r.u8("dof_count")
-    if dof_count > 7:
-        r.fail("dof_count", f"must be 0..7, got {dof_count}")
-    dofs = []
-    for k in range(dof_count):
-        dof = r.enum(f"dofs[{k}]", wire.DOFS)
-        if dof in dofs:
-            r.fail(f"dofs[{k}]", "dof listed twice")
-        dofs.append(dof)
-    bone["dofs"] = dofs
-    limits = []
-    if r.boolean("has_limits"):
-        for k in range(dof_count):
-            with r.element("limits", k):
-                low = r.real("min", "not_nan")
-                high = r.real("max", "not_nan")
-                if low > high:
-                    r.fail("min", "is greater than max")
-                limits.append([low, high])
-    bone["limits"] = limits
-    return bone
-
-
-def _skeleton(r):
-    skeleton = {"clip": r.text("clip", non_empty=True), "name": r.text("name")}
-    skeleton["length_unit"] = r.real("length_unit", "positive")
-    skeleton["angle_unit"] = r.enum("angle_unit", wire.ANGLE_UNITS)
-    skeleton["root_position"] = r.reals("root_position", 3)
-    skeleton["root_orientation"] = r.reals("root_orientation", 3)
-    count = r.count("bone_count", _U16, _MIN_BONE_BYTES, 1)
-    bones = []
-    for i in range(count):
-        with r.element("bones", i):
-            bones.append(_bone(r, i, count))
-    skeleton["bones"] = bones
-    return skeleton
-
-
-def _query(r):
-    query = {"clip": r.text("clip", non_empty=True)}
-    query["mode"] = r.enum("mode", wire.MODES)
-    query["kind"] = r.enum("kind", wire.KINDS)
-    query["velocities"] = bool(r.flags("flags", FLAG_VELOCITIES) & FLAG_VELOCITIES)
-    query["bones"] = _bone_subset(r)
-    query["times"] = r.reals("times", r.count("time_count", _U32, 8, 1))
-    return query
-
-
-def _poses(r):
-    layout, per_pose = _layout(r)
-    time_count = r.count("time_count", _U32, 8 * (1 + per_pose), 1)
-    clip_times, values = [], []
-    for t in range(time_count):
-        with r.element("poses", t):
-            clip_times.append(r.real("clip_time"))
-            values.extend(r.reals("values", per_pose))
-    return {"layout": layout, "clip_times": clip_times, "values": values}
-
-
-def _subscribe(r):
-    request = {"clip": r.text("clip", non_empty=True)}
-    request["mode"] = r.enum("mode", wire.MODES)
-    request["kind"] = r.enum("kind", wire.KINDS)
-    flags = r.flags("flags", FLAG_VELOCITIES | FLAG_REPEAT | FLAG_CATCH_UP)
-    request["velocities"] = bool(flags & FLAG_VELOCITIES)
-    request["repeat"] = bool(flags & FLAG_REPEAT)
-    request["rate_hz"] = r.real("rate_hz", "positive")
-    request["start_time"] = r.real("start_time")
-    request["speed"] = r.real("speed")
-    request["bones"] = _bone_subset(r)
-    request["catch_up"] = bool(flags & FLAG_CATCH_UP)
-    return request
-
-
-def _subscribed(r):
-    return {"subscription_id": r.nonzero_u32("subscription_id"), "rate_hz": r.real("rate_hz", "positive")}
-
-
-def _pose(r):
-    pose = {"subscription_id": r.nonzero_u32("subscription_id")}
-    pose["sequence"] = r.u64("sequence")
-    pose["server_time_ns"] = r.u64("server_time_ns")
-    pose["clip_time"] = r.real("clip_time")
-    pose["dropped_frames"] = r.u32("dropped_frames")
-    pose["layout"], per_pose = _layout(r)
-    value_count = r.u32("value_count")
-    if value_count != per_pose:
-        r.fail("value_count", f"is {value_count} but the layout needs {per_pose}")
-    pose["values"] = r.reals("values", per_pose)
-    return pose
-
-
-def _unsubscribe(r):
-    return {"subscription_id": r.nonzero_u32("subscription_id")}
-
-
-def _unsubscribed(r):
-    return {
-        "subscription_id": r.nonzero_u32("subscription_id"),
-        "frames_sent": r.u64("frames_sent"),
-        "frames_dropped": r.u64("frames_dropped"),
-    }
-
-
-def _time(r):
-    return {"client_send_ns": r.u64("client_send_ns")}
-
-
-def _time_reply(r):
-    reply = {
-        "client_send_ns": r.u64("client_send_ns"),
-        "server_receive_ns": r.u64("server_receive_ns"),
-        "server_send_ns": r.u64("server_send_ns"),
-    }
-    if reply["server_send_ns"] < reply["server_receive_ns"]:
-        r.fail("server_send_ns", "is earlier than server_receive_ns")
-    return reply
-
-
-def _stats_reply(r):
-    entries = []
-    for i in range(r.count("entry_count", _U32, 2 + 1 + 2)):
-        with r.element("entries", i):
-            key = r.text("key", non_empty=True)
-            value_type = r.u8("value_type")
-            if value_type == 0:
-                entries.append({"key": key, "type": "u64", "value": r.u64("value")})
-            elif value_type == 1:
-                entries.append({"key": key, "type": "string", "value": r.text("value")})
-            else:
-                r.fail("value_type", f"must be 0 (u64) or 1 (string), got {value_type}")
-    keys = [entry["key"] for entry in entries]
-    for key in keys:
-        if keys.count(key) > 1:
-            r.fail("entries", f'key "{key}" appears twice')
-    return {"entries": entries}
-
-
-def _reload(r):
-    return {"token": r.text("token")}
-
-
-def _reloaded(r):
-    return {"clip_count": r.u32("clip_count")}
-
-
-def _rig_control(r):
-    return {
-        "token": r.text("token"),
-        "command": r.enum("command", wire.RIG_COMMANDS),
-        "seek_time": r.real("seek_time"),
-    }
-
-
-def _rig_status(r):
-    return {"command": r.enum("command", wire.RIG_COMMANDS), "state": r.enum("state", wire.RIG_STATES)}
-
-
-def _rig_playback(r):
-    return {
-        "token": r.text("token"),
-        "clip": r.text("clip", non_empty=True),
-        "mode": r.enum("mode", wire.MODES),
-        "speed": r.real("speed", "positive"),
-        "loop": r.boolean("loop"),
-    }
-
-
-_DECODERS = {
-    "HELLO": _hello,
-    "WELCOME": _welcome,
-    "ERROR": _error,
-    "LIST_CLIPS": _empty,
-    "CLIPS": _clips,
-    "GET_SKELETON": _get_skeleton,
-    "SKELETON": _skeleton,
-    "QUERY": _query,
-    "POSES": _poses,
-    "SUBSCRIBE": _subscribe,
-    "SUBSCRIBED": _subscribed,
-    "POSE": _pose,
-    "UNSUBSCRIBE": _unsubscribe,
-    "UNSUBSCRIBED": _unsubscribed,
-    "TIME": _time,
-    "TIME_REPLY": _time_reply,
-    "STATS": _empty,
-    "STATS_REPLY": _stats_reply,
-    "RELOAD": _reload,
-    "RELOADED": _reloaded,
-    "RIG_CONTROL": _rig_control,
-    "RIG_STATUS": _rig_status,
-    "RIG_PLAYBACK": _rig_playback,
-}
-
-
-def decode_payload(type_name, payload):
-    """Fields of a payload of message `type_name`; MalformedPayload names the bad field."""
-    reader = _Reader(type_name, payload)
-    fields = _DECODERS[type_name](reader)
-    reader.end()
-    return fields
-
-
-# ---------------------------------------------------------------- encoding
 
 
 class _Writer:
@@ -488,224 +72,734 @@ class _Writer:
         self.message = message
         self.out = bytearray()
 
-    def fail(self, field, why):
-        raise EncodeError(f"{self.message}.{field}: {why}")
+    def fail(self, path, why):
+        raise EncodeError(f"{self.message}.{path}: {why}")
 
-    def pack(self, field, form, value):
+    def pack(self, path, form, value):
         try:
             self.out += form.pack(value)
         except (struct.error, TypeError) as error:
-            self.fail(field, f"cannot encode {value!r}: {error}")
+            self.fail(path, f"cannot encode {value!r}: {error}")
 
-    def u8(self, field, value):
-        self.pack(field, _U8, value)
 
-    def u16(self, field, value):
-        self.pack(field, _U16, value)
+class _Within:
+    """Where a value sits: the fields of its struct (read so far, or being written) and, for an
+    array element, its index and the array's length."""
 
-    def u32(self, field, value):
-        self.pack(field, _U32, value)
+    def __init__(self, fields=None, index=None, count=None):
+        self.fields = fields
+        self.index = index
+        self.count = count
 
-    def u64(self, field, value):
-        self.pack(field, _U64, value)
 
-    def i32(self, field, value):
-        self.pack(field, _I32, value)
+# ---------------------------------------------------------------- wire types (SPEC.md section 3)
+# Each has min_size (its smallest encoding, for the count checks), read(reader, path, within)
+# returning the value, and write(writer, path, value, within).
 
-    def real(self, field, value):
-        self.pack(field, _F64, float(value))
 
-    def reals(self, field, values):
+class _Int:
+    """u8 … u64 and i32; optionally "≠ 0" or bounded."""
+
+    def __init__(self, code, nonzero=False, bounds=None):
+        self.form = struct.Struct("<" + code)
+        self.code = code
+        self.min_size = self.form.size
+        self.nonzero = nonzero
+        self.bounds = bounds
+
+    def check(self, r, path, value):
+        if self.nonzero and value == 0:
+            r.fail(path, "must not be 0")
+        if self.bounds and not self.bounds[0] <= value <= self.bounds[1]:
+            r.fail(path, f"must be {self.bounds[0]}..{self.bounds[1]}, got {value}")
+
+    def read(self, r, path, within):
+        value = r.unpack(self.form, path)
+        self.check(r, path, value)
+        return value
+
+    def read_many(self, r, path, count):
+        """`count` of them in one block (the elements of an array whose count was checked)."""
+        values = list(struct.unpack(f"<{count}{self.code}", r.take(self.min_size * count, path)))
+        if self.nonzero or self.bounds:
+            for i, value in enumerate(values):
+                self.check(r, f"{path}[{i}]", value)
+        return values
+
+    def write(self, w, path, value, within):
+        w.pack(path, self.form, value)
+
+
+class _Real:
+    """f64 under a rule: "finite", "not_nan" (±inf allowed), "positive" or "non_negative" (both
+    finite). The rule may depend on earlier fields of the struct: a function of them."""
+
+    min_size = 8
+
+    def __init__(self, rule="finite"):
+        self.rule = rule
+
+    def read(self, r, path, within):
+        value = r.unpack(_F64, path)
+        rule = self.rule(within.fields) if callable(self.rule) else self.rule
+        if math.isnan(value):
+            r.fail(path, "must not be NaN")
+        if rule != "not_nan" and math.isinf(value):
+            r.fail(path, f"must be finite, got {value}")
+        if rule == "positive" and not value > 0:
+            r.fail(path, f"must be finite and > 0, got {value}")
+        if rule == "non_negative" and not value >= 0:
+            r.fail(path, f"must be finite and >= 0, got {value}")
+        return value
+
+    def write(self, w, path, value, within):
+        w.pack(path, _F64, float(value))
+
+
+class _Reals:
+    """Finite f64×n: a fixed n (`f64×3`), or f64[n] after its count."""
+
+    def __init__(self, size=None, count=None):
+        self.size = size
+        self.count = count
+        self.min_size = 8 * size if count is None else count.min_size
+
+    def read(self, r, path, within):
+        if self.count is None:
+            return self.read_block(r, path, self.size)
+        return self.read_block(r, path, self.count.read(r, _sibling(path, self.count.name), 8))
+
+    @staticmethod
+    def read_block(r, path, size):
+        values = list(struct.unpack(f"<{size}d", r.take(8 * size, path)))
         for i, value in enumerate(values):
-            self.real(f"{field}[{i}]", value)
+            if not math.isfinite(value):
+                r.fail(f"{path}[{i}]", f"must be finite, got {value}")
+        return values
 
-    def enum(self, field, names, value):
-        if value not in names:
-            self.fail(field, f"must be one of {', '.join(names)}, got {value!r}")
-        self.u8(field, names.index(value))
+    def write(self, w, path, values, within):
+        if self.count is not None:
+            self.count.write(w, _sibling(path, self.count.name), len(values))
+        self.write_block(w, path, values)
 
-    def text(self, field, value):
+    @staticmethod
+    def write_block(w, path, values):
+        for i, value in enumerate(values):
+            w.pack(f"{path}[{i}]", _F64, float(value))
+
+
+class _Bool:
+    min_size = 1
+
+    def read(self, r, path, within):
+        value = r.unpack(_U8.form, path)
+        if value > 1:
+            r.fail(path, f"must be 0 or 1, got {value}")
+        return value == 1
+
+    def write(self, w, path, value, within):
+        w.pack(path, _U8.form, 1 if value else 0)
+
+
+class _Enum:
+    """A u8 indexing `names` (SPEC.md 4.1); the dict holds the name."""
+
+    min_size = 1
+
+    def __init__(self, names):
+        self.names = names
+
+    def read(self, r, path, within):
+        value = r.unpack(_U8.form, path)
+        if value >= len(self.names):
+            r.fail(path, f"must be 0..{len(self.names) - 1}, got {value}")
+        return self.names[value]
+
+    def write(self, w, path, value, within):
+        if value not in self.names:
+            w.fail(path, f"must be one of {', '.join(self.names)}, got {value!r}")
+        w.pack(path, _U8.form, self.names.index(value))
+
+
+class _Text:
+    """str: u16 byte length, then strict UTF-8; a name must not be empty."""
+
+    min_size = 2
+
+    def __init__(self, non_empty=False):
+        self.non_empty = non_empty
+
+    def read(self, r, path, within):
+        raw = r.take(r.unpack(_U16.form, path), path)
+        try:
+            value = raw.decode("utf-8")  # strict: rejects overlongs, surrogates, > U+10FFFF
+        except UnicodeDecodeError as error:
+            r.fail(path, f"invalid UTF-8 at byte {error.start}")
+        if self.non_empty and not value:
+            r.fail(path, "must not be empty")
+        return value
+
+    def write(self, w, path, value, within):
         if not isinstance(value, str):
-            self.fail(field, f"must be a string, got {value!r}")
+            w.fail(path, f"must be a string, got {value!r}")
         raw = value.encode("utf-8")
         if len(raw) > 0xFFFF:
-            self.fail(field, f"{len(raw)} bytes, at most 65535")
-        self.u16(field, len(raw))
-        self.out += raw
-
-    def u16_list(self, count_field, field, values):
-        self.u16(count_field, len(values))
-        for i, value in enumerate(values):
-            self.u16(f"{field}[{i}]", value)
+            w.fail(path, f"{len(raw)} bytes, at most 65535")
+        w.pack(path, _U16.form, len(raw))
+        w.out += raw
 
 
-def _write_layout(w, layout):
-    w.enum("kind", wire.KINDS, layout["kind"])
-    w.u8("flags", FLAG_VELOCITIES if layout["velocities"] else 0)
-    bones, counts = layout["bones"], layout["values_per_bone"]
-    if len(bones) != len(counts):
-        w.fail("values_per_bone", "must have one entry per bone")
-    w.u16_list("bone_count", "bones", bones)
-    for i, count in enumerate(counts):
-        w.u8(f"values_per_bone[{i}]", count)
-    return sum(counts)
+class _AxisOrder:
+    """u8×3: an ASCII permutation of XYZ, as a 3-letter string."""
+
+    min_size = 3
+
+    def read(self, r, path, within):
+        order = r.take(3, path)
+        if sorted(order) != sorted(b"XYZ"):
+            r.fail(path, f"must be a permutation of XYZ, got {order!r}")
+        return order.decode("ascii")
+
+    def write(self, w, path, order, within):
+        if not isinstance(order, str) or len(order.encode("ascii", "replace")) != 3:
+            w.fail(path, f"must be 3 letters, got {order!r}")
+        w.out += order.encode("ascii", "replace")
 
 
-def _write(w, type_name, f):
-    if type_name == "HELLO":
-        w.u16_list("version_count", "versions", f["versions"])
-        w.text("client_name", f.get("client_name", ""))
-    elif type_name == "WELCOME":
-        w.u16("version", f["version"])
-        w.u32("max_payload_size", f["max_payload_size"])
-        w.text("server_name", f["server_name"])
-        w.u16("capability_count", len(f["capabilities"]))
-        for i, capability in enumerate(f["capabilities"]):
-            w.text(f"capabilities[{i}]", capability)
-    elif type_name == "ERROR":
-        w.u16("code", f["code"])
-        w.u16("failed_type", f.get("failed_type", 0))
-        w.text("text", f["text"])
-    elif type_name in ("LIST_CLIPS", "STATS"):
-        pass
-    elif type_name == "CLIPS":
-        w.u32("clip_count", len(f["clips"]))
-        for i, clip in enumerate(f["clips"]):
-            p = f"clips[{i}]."
-            w.text(p + "name", clip["name"])
-            w.real(p + "duration_s", clip["duration_s"])
-            w.real(p + "fps", clip["fps"])
-            w.u32(p + "frame_count", clip["frame_count"])
-            w.u8(p + "has_loop", 1 if clip["has_loop"] else 0)
-            w.real(p + "loop_period_s", clip["loop_period_s"])
-            w.reals(p + "loop_stride", clip["loop_stride"])
-            w.real(p + "loop_yaw_per_cycle_rad", clip["loop_yaw_per_cycle_rad"])
-            w.real(p + "fit_rms_error", clip["fit_rms_error"])
-            w.real(p + "fit_max_error", clip["fit_max_error"])
-    elif type_name == "GET_SKELETON":
-        w.text("clip", f["clip"])
-    elif type_name == "SKELETON":
-        w.text("clip", f["clip"])
-        w.text("name", f["name"])
-        w.real("length_unit", f["length_unit"])
-        w.enum("angle_unit", wire.ANGLE_UNITS, f["angle_unit"])
-        w.reals("root_position", f["root_position"])
-        w.reals("root_orientation", f["root_orientation"])
-        w.u16("bone_count", len(f["bones"]))
-        for i, bone in enumerate(f["bones"]):
-            p = f"bones[{i}]."
-            w.text(p + "name", bone["name"])
-            w.i32(p + "parent", bone["parent"])
-            w.reals(p + "direction", bone["direction"])
-            w.real(p + "length", bone["length"])
-            w.reals(p + "axis", bone["axis"])
-            order = bone["axis_order"]
-            if not isinstance(order, str) or len(order.encode("ascii", "replace")) != 3:
-                w.fail(p + "axis_order", f"must be 3 letters, got {order!r}")
-            w.out += order.encode("ascii", "replace")
-            w.u8(p + "dof_count", len(bone["dofs"]))
-            for k, dof in enumerate(bone["dofs"]):
-                w.enum(f"{p}dofs[{k}]", wire.DOFS, dof)
-            limits = bone.get("limits", [])
-            if limits and len(limits) != len(bone["dofs"]):
-                w.fail(p + "limits", "must be empty or one per dof")
-            w.u8(p + "has_limits", 1 if limits else 0)
-            for k, (low, high) in enumerate(limits):
-                w.real(f"{p}limits[{k}].min", low)
-                w.real(f"{p}limits[{k}].max", high)
-    elif type_name == "QUERY":
-        w.text("clip", f["clip"])
-        w.enum("mode", wire.MODES, f["mode"])
-        w.enum("kind", wire.KINDS, f["kind"])
-        w.u8("flags", FLAG_VELOCITIES if f.get("velocities") else 0)
-        w.u16_list("bone_count", "bones", f.get("bones", []))
-        w.u32("time_count", len(f["times"]))
-        w.reals("times", f["times"])
-    elif type_name == "POSES":
-        per_pose = _write_layout(w, f["layout"])
-        clip_times, values = f["clip_times"], f["values"]
-        if len(values) != len(clip_times) * per_pose:
-            w.fail("values", f"holds {len(values)} values, {len(clip_times)} poses of {per_pose} need {len(clip_times) * per_pose}")
-        w.u32("time_count", len(clip_times))
-        for t, clip_time in enumerate(clip_times):
-            w.real(f"poses[{t}].clip_time", clip_time)
-            w.reals(f"poses[{t}].values", values[t * per_pose : (t + 1) * per_pose])
-    elif type_name == "SUBSCRIBE":
-        w.text("clip", f["clip"])
-        w.enum("mode", wire.MODES, f["mode"])
-        w.enum("kind", wire.KINDS, f["kind"])
-        w.u8("flags", (FLAG_VELOCITIES if f.get("velocities") else 0)
-             | (FLAG_REPEAT if f.get("repeat") else 0)
-             | (FLAG_CATCH_UP if f.get("catch_up") else 0))
-        w.real("rate_hz", f["rate_hz"])
-        w.real("start_time", f.get("start_time", 0.0))
-        w.real("speed", f.get("speed", 1.0))
-        w.u16_list("bone_count", "bones", f.get("bones", []))
-    elif type_name == "SUBSCRIBED":
-        w.u32("subscription_id", f["subscription_id"])
-        w.real("rate_hz", f["rate_hz"])
-    elif type_name == "POSE":
-        w.u32("subscription_id", f["subscription_id"])
-        w.u64("sequence", f["sequence"])
-        w.u64("server_time_ns", f["server_time_ns"])
-        w.real("clip_time", f["clip_time"])
-        w.u32("dropped_frames", f["dropped_frames"])
-        per_pose = _write_layout(w, f["layout"])
-        w.u32("value_count", per_pose)
-        if len(f["values"]) != per_pose:
-            w.fail("values", f"holds {len(f['values'])} values, the layout needs {per_pose}")
-        w.reals("values", f["values"])
-    elif type_name == "UNSUBSCRIBE":
-        w.u32("subscription_id", f["subscription_id"])
-    elif type_name == "UNSUBSCRIBED":
-        w.u32("subscription_id", f["subscription_id"])
-        w.u64("frames_sent", f["frames_sent"])
-        w.u64("frames_dropped", f["frames_dropped"])
-    elif type_name == "TIME":
-        w.u64("client_send_ns", f["client_send_ns"])
-    elif type_name == "TIME_REPLY":
-        w.u64("client_send_ns", f["client_send_ns"])
-        w.u64("server_receive_ns", f["server_receive_ns"])
-        w.u64("server_send_ns", f["server_send_ns"])
-    elif type_name == "STATS_REPLY":
-        w.u32("entry_count", len(f["entries"]))
-        for i, entry in enumerate(f["entries"]):
-            p = f"entries[{i}]."
-            w.text(p + "key", entry["key"])
-            if entry["type"] == "u64":
-                w.u8(p + "value_type", 0)
-                w.u64(p + "value", entry["value"])
-            elif entry["type"] == "string":
-                w.u8(p + "value_type", 1)
-                w.text(p + "value", entry["value"])
+class _Count:
+    """The count n in front of a T[n] array (named `name`, next to the array), with its bounds.
+    `fits`: n elements must fit in the bytes left (where the element size is known up front)."""
+
+    def __init__(self, name, code, minimum=0, maximum=None, fits=True):
+        self.name = name
+        self.form = struct.Struct("<" + code)
+        self.min_size = self.form.size
+        self.minimum = minimum
+        self.maximum = maximum
+        self.fits = fits
+
+    def read(self, r, path, element_size):
+        value = r.unpack(self.form, path)
+        if value < self.minimum or (self.maximum is not None and value > self.maximum):
+            bound = f">= {self.minimum}" if self.maximum is None else f"{self.minimum}..{self.maximum}"
+            r.fail(path, f"must be {bound}, got {value}")
+        if self.fits and value * element_size > r.remaining():
+            r.fail(path, f"{value} elements cannot fit in the {r.remaining()} bytes left")
+        return value
+
+    def write(self, w, path, value):
+        w.pack(path, self.form, value)
+
+
+class _Array:
+    """T[n] after its count; `distinct`: the error for an element equal to an earlier one."""
+
+    def __init__(self, count, item, distinct=None):
+        self.count = count
+        self.item = item
+        self.distinct = distinct
+        self.min_size = count.min_size
+
+    def read(self, r, path, within):
+        size = self.count.read(r, _sibling(path, self.count.name), self.item.min_size)
+        if hasattr(self.item, "read_many") and not self.distinct:
+            return self.item.read_many(r, path, size)
+        items = []
+        for i in range(size):
+            item = self.item.read(r, f"{path}[{i}]", _Within(within.fields, i, size))
+            if self.distinct and item in items:
+                r.fail(f"{path}[{i}]", self.distinct)
+            items.append(item)
+        return items
+
+    def write(self, w, path, items, within):
+        self.count.write(w, _sibling(path, self.count.name), len(items))
+        for i, item in enumerate(items):
+            self.item.write(w, f"{path}[{i}]", item, _Within(within.fields, i, len(items)))
+
+
+class _Struct:
+    """Rows in wire order (see _Field and the rows after it); the value is a dict."""
+
+    def __init__(self, *rows):
+        self.rows = rows
+        self.min_size = sum(row.min_size for row in rows)
+
+    def read(self, r, path, within):
+        fields = {}
+        inner = _Within(fields, within.index, within.count)
+        for row in self.rows:
+            row.read(r, path, inner)
+        return fields
+
+    def write(self, w, path, fields, within):
+        inner = _Within(fields, within.index, within.count)
+        for row in self.rows:
+            row.write(w, path, inner)
+
+
+class _Limits:
+    """`has_limits` (bool), then when set one (min, max) per DOF of `dofs`: f64 that may be
+    ±inf, min ≤ max (SPEC.md 5.7). The dict holds [] or [[min, max], ...]."""
+
+    min_size = 1
+
+    def read(self, r, path, within):
+        if not _BOOL.read(r, _sibling(path, "has_limits"), within):
+            return []
+        limits = []
+        for k in range(len(within.fields["dofs"])):
+            low = _LIMIT.read(r, f"{path}[{k}].min", within)
+            high = _LIMIT.read(r, f"{path}[{k}].max", within)
+            if low > high:
+                r.fail(f"{path}[{k}].min", "is greater than max")
+            limits.append([low, high])
+        return limits
+
+    def write(self, w, path, limits, within):
+        if limits and len(limits) != len(within.fields["dofs"]):
+            w.fail(path, "must be empty or one per dof")
+        _BOOL.write(w, _sibling(path, "has_limits"), limits, within)
+        for k, (low, high) in enumerate(limits):
+            _LIMIT.write(w, f"{path}[{k}].min", low, within)
+            _LIMIT.write(w, f"{path}[{k}].max", high, within)
+
+
+def _values_per_pose(layout):
+    return sum(layout["values_per_bone"])
+
+
+class _PoseValues:
+    """POSE `value_count` (u32, must equal the layout's values_per_pose), then the values."""
+
+    min_size = 4
+
+    def read(self, r, path, within):
+        count_path = _sibling(path, "value_count")
+        needed = _values_per_pose(within.fields["layout"])
+        value_count = r.unpack(_U32.form, count_path)
+        if value_count != needed:
+            r.fail(count_path, f"is {value_count} but the layout needs {needed}")
+        return _Reals.read_block(r, path, needed)
+
+    def write(self, w, path, values, within):
+        needed = _values_per_pose(within.fields["layout"])
+        w.pack(_sibling(path, "value_count"), _U32.form, needed)
+        if len(values) != needed:
+            w.fail(path, f"holds {len(values)} values, the layout needs {needed}")
+        _Reals.write_block(w, path, values)
+
+
+# ---------------------------------------------------------------- rows of a struct
+# A row reads its wire bytes into the struct's dict (within.fields) and writes them from it.
+# Most rows are one field; a few map one wire item to several keys or the other way round.
+
+
+class _Field:
+    """One field `name` of wire type `kind`. `default`: what the encoder writes when the dict
+    lacks it. `check(value, within)`: a rule against other fields, returning the complaint.
+    `flat`: its own fields are named without its name (the POSE/POSES layout: "POSE.kind")."""
+
+    def __init__(self, name, kind, default=_REQUIRED, check=None, flat=False):
+        self.name = name
+        self.kind = kind
+        self.default = default
+        self.check = check
+        self.flat = flat
+        self.min_size = kind.min_size
+
+    def path(self, prefix):
+        return prefix if self.flat else _join(prefix, self.name)
+
+    def read(self, r, prefix, within):
+        path = self.path(prefix)
+        value = self.kind.read(r, path, within)
+        if self.check:
+            complaint = self.check(value, within)
+            if complaint:
+                r.fail(path, complaint)
+        within.fields[self.name] = value
+
+    def write(self, w, prefix, within):
+        if self.default is _REQUIRED:
+            value = within.fields[self.name]
+        else:
+            value = within.fields.get(self.name, self.default)
+        self.kind.write(w, self.path(prefix), value, within)
+
+
+class _Flags:
+    """A flags u8: each defined bit is a boolean field; undefined bits must be 0."""
+
+    min_size = 1
+
+    def __init__(self, name, bits, default=False):
+        self.name = name
+        self.bits = bits  # field name -> bit
+        self.defined = sum(bits.values())
+        self.default = default
+
+    def read(self, r, prefix, within):
+        path = _join(prefix, self.name)
+        value = r.unpack(_U8.form, path)
+        if value & ~self.defined:
+            r.fail(path, f"undefined bits set in 0x{value:02x}")
+        for field, bit in self.bits.items():
+            within.fields[field] = bool(value & bit)
+
+    def write(self, w, prefix, within):
+        value = 0
+        for field, bit in self.bits.items():
+            if self.default is _REQUIRED:
+                is_set = within.fields[field]
             else:
-                w.fail(p + "type", f'must be "u64" or "string", got {entry["type"]!r}')
-    elif type_name == "RELOAD":
-        w.text("token", f["token"])
-    elif type_name == "RELOADED":
-        w.u32("clip_count", f["clip_count"])
-    elif type_name == "RIG_CONTROL":
-        w.text("token", f["token"])
-        w.enum("command", wire.RIG_COMMANDS, f["command"])
-        w.real("seek_time", f.get("seek_time", 0.0))
-    elif type_name == "RIG_STATUS":
-        w.enum("command", wire.RIG_COMMANDS, f["command"])
-        w.enum("state", wire.RIG_STATES, f["state"])
-    elif type_name == "RIG_PLAYBACK":
-        w.text("token", f.get("token", ""))
-        w.text("clip", f["clip"])
-        w.enum("mode", wire.MODES, f["mode"])
-        w.real("speed", f["speed"])
-        w.u8("loop", 1 if f["loop"] else 0)
-    else:
-        raise EncodeError(f"unknown message type {type_name!r}")
+                is_set = within.fields.get(field, self.default)
+            value |= bit if is_set else 0
+        w.pack(_join(prefix, self.name), _U8.form, value)
+
+
+class _Columns:
+    """Arrays that share one count, one after the other (the layout's bones, values_per_bone)."""
+
+    def __init__(self, count, *columns, mismatch):
+        self.count = count
+        self.columns = columns  # (name, wire type)
+        self.mismatch = mismatch  # the encoder's complaint when the lengths differ
+        self.min_size = count.min_size
+
+    def read(self, r, prefix, within):
+        row_size = sum(kind.min_size for _, kind in self.columns)
+        size = self.count.read(r, _join(prefix, self.count.name), row_size)
+        for name, kind in self.columns:
+            within.fields[name] = kind.read_many(r, _join(prefix, name), size)
+
+    def write(self, w, prefix, within):
+        columns = [within.fields[name] for name, _ in self.columns]
+        for (name, _), column in zip(self.columns[1:], columns[1:]):
+            if len(columns[0]) != len(column):
+                w.fail(_join(prefix, name), self.mismatch)
+        self.count.write(w, _join(prefix, self.count.name), len(columns[0]))
+        for (name, kind), column in zip(self.columns, columns):
+            for i, item in enumerate(column):
+                kind.write(w, f"{_join(prefix, name)}[{i}]", item, within)
+
+
+class _Tagged:
+    """A u8 tag choosing the wire type of the value after it. The dict holds the choice's name
+    under `name_key` and the value under `value_key` (STATS_REPLY entries)."""
+
+    def __init__(self, tag, name_key, value_key, choices):
+        self.tag = tag
+        self.name_key = name_key
+        self.value_key = value_key
+        self.choices = choices  # tag -> (name, wire type)
+        self.min_size = 1 + min(kind.min_size for _, kind in choices.values())
+
+    def read(self, r, prefix, within):
+        path = _join(prefix, self.tag)
+        tag = r.unpack(_U8.form, path)
+        if tag not in self.choices:
+            allowed = " or ".join(f"{code} ({name})" for code, (name, _) in self.choices.items())
+            r.fail(path, f"must be {allowed}, got {tag}")
+        name, kind = self.choices[tag]
+        within.fields[self.name_key] = name
+        within.fields[self.value_key] = kind.read(r, _join(prefix, self.value_key), within)
+
+    def write(self, w, prefix, within):
+        chosen = within.fields[self.name_key]
+        for tag, (name, kind) in self.choices.items():
+            if chosen == name:
+                w.pack(_join(prefix, self.tag), _U8.form, tag)
+                kind.write(w, _join(prefix, self.value_key), within.fields[self.value_key], within)
+                return
+        allowed = " or ".join(f'"{name}"' for name, _ in self.choices.values())
+        w.fail(_join(prefix, self.name_key), f"must be {allowed}, got {chosen!r}")
+
+
+class _PoseSeries:
+    """POSES `time_count` (≥ 1), then per time point its clip_time (f64) and values
+    (f64[values_per_pose]); the dict holds them as the flat lists clip_times and values."""
+
+    min_size = 4
+
+    def read(self, r, prefix, within):
+        per_pose = _values_per_pose(within.fields["layout"])
+        size = _TIME_COUNT.read(r, _join(prefix, _TIME_COUNT.name), 8 * (1 + per_pose))
+        clip_times, values = [], []
+        for t in range(size):
+            clip_times.append(_REAL.read(r, _join(prefix, f"poses[{t}].clip_time"), within))
+            values.extend(_Reals.read_block(r, _join(prefix, f"poses[{t}].values"), per_pose))
+        within.fields["clip_times"] = clip_times
+        within.fields["values"] = values
+
+    def write(self, w, prefix, within):
+        per_pose = _values_per_pose(within.fields["layout"])
+        clip_times, values = within.fields["clip_times"], within.fields["values"]
+        if len(values) != len(clip_times) * per_pose:
+            w.fail(_join(prefix, "values"), f"holds {len(values)} values, {len(clip_times)} poses "
+                   f"of {per_pose} need {len(clip_times) * per_pose}")
+        _TIME_COUNT.write(w, _join(prefix, _TIME_COUNT.name), len(clip_times))
+        for t, clip_time in enumerate(clip_times):
+            _REAL.write(w, _join(prefix, f"poses[{t}].clip_time"), clip_time, within)
+            _Reals.write_block(w, _join(prefix, f"poses[{t}].values"),
+                               values[t * per_pose : (t + 1) * per_pose])
+
+
+class _Check:
+    """A rule over fields read so far, at its place in the wire order (so the first bad byte is
+    the one reported). `rule(fields)` returns None or (field path, complaint)."""
+
+    min_size = 0
+
+    def __init__(self, rule):
+        self.rule = rule
+
+    def read(self, r, prefix, within):
+        complaint = self.rule(within.fields)
+        if complaint:
+            r.fail(_join(prefix, complaint[0]), complaint[1])
+
+    def write(self, w, prefix, within):
+        pass  # the encoder checks by decoding its output
+
+
+# ---------------------------------------------------------------- rules across fields
+
+
+def _no_repeats(field, complaint, key=lambda item: item):
+    """The first element of `field` that occurs twice, as `complaint` formatted with it."""
+
+    def rule(fields):
+        keys = [key(item) for item in fields[field]]
+        if len(set(keys)) == len(keys):
+            return None
+        twin = next(k for k in keys if keys.count(k) > 1)
+        return field, complaint.format(twin)
+
+    return rule
+
+
+def _loop_fields_zero_without_loop(clip):
+    if not clip["has_loop"] and (
+        clip["loop_period_s"] or any(clip["loop_stride"]) or clip["loop_yaw_per_cycle_rad"]
+    ):
+        return "has_loop", "is 0 but the loop fields are not all 0"
+    return None
+
+
+def _parent_of_bone(parent, bone):
+    if bone.index == 0 and parent != -1:
+        return "the root (bone 0) must have parent -1"
+    if parent < -1 or parent >= bone.count or parent == bone.index:
+        return f"must be -1 or another bone's index below {bone.count}, got {parent}"
+    return None
+
+
+def _values_per_bone_fit_kind(layout):
+    """SPEC.md 4.2: a fixed count per kind, doubled with velocities; dof_values 0..7 (even, ≤ 14
+    with velocities)."""
+    kind = layout["kind"]
+    factor = 2 if layout["velocities"] else 1
+    for i, n in enumerate(layout["values_per_bone"]):
+        if kind == "dof_values":
+            if n > 7 * factor or (layout["velocities"] and n % 2):
+                return f"values_per_bone[{i}]", f"must be 0..{7 * factor} for dof_values, got {n}"
+        elif n != wire.VALUES_PER_BONE[kind] * factor:
+            return (f"values_per_bone[{i}]",
+                    f"must be {wire.VALUES_PER_BONE[kind] * factor} for {kind}, got {n}")
+    return None
+
+
+def _sent_after_received(server_send_ns, reply):
+    if server_send_ns < reply.fields["server_receive_ns"]:
+        return "is earlier than server_receive_ns"
+    return None
+
+
+# ---------------------------------------------------------------- the layouts (SPEC.md 4.3, 5)
+
+_U8, _U16, _U32, _U64, _I32 = (_Int(code) for code in "BHIQi")
+_ID = _Int("I", nonzero=True)
+_REAL = _Real()
+_LIMIT = _Real("not_nan")
+_BOOL = _Bool()
+_TEXT = _Text()
+_NAME = _Text(non_empty=True)
+_MODE = _Enum(wire.MODES)
+_KIND = _Enum(wire.KINDS)
+_COMMAND = _Enum(wire.RIG_COMMANDS)
+_TIME_COUNT = _Count("time_count", "I", minimum=1)
+
+_VELOCITIES = {"velocities": FLAG_VELOCITIES}
+
+_BONE_SUBSET = (
+    _Field("bones", _Array(_Count("bone_count", "H"), _U16), default=[]),
+    _Check(_no_repeats("bones", "bone {} listed twice")),
+)
+
+_LAYOUT = _Struct(
+    _Field("kind", _KIND),
+    _Flags("flags", _VELOCITIES, default=_REQUIRED),
+    _Columns(_Count("bone_count", "H"), ("bones", _U16), ("values_per_bone", _U8),
+             mismatch="must have one entry per bone"),
+    _Check(_values_per_bone_fit_kind),
+)
+
+_CLIP = _Struct(
+    _Field("name", _NAME),
+    _Field("duration_s", _Real("non_negative")),
+    _Field("fps", _Real("positive")),
+    _Field("frame_count", _U32),
+    _Field("has_loop", _BOOL),
+    _Field("loop_period_s", _Real(lambda clip: "positive" if clip["has_loop"] else "non_negative")),
+    _Field("loop_stride", _Reals(3)),
+    _Field("loop_yaw_per_cycle_rad", _REAL),
+    _Check(_loop_fields_zero_without_loop),
+    _Field("fit_rms_error", _Real("non_negative")),
+    _Field("fit_max_error", _Real("non_negative")),
+)
+
+_BONE = _Struct(
+    _Field("name", _NAME),
+    _Field("parent", _I32, check=_parent_of_bone),
+    _Field("direction", _Reals(3)),
+    _Field("length", _Real("non_negative")),
+    _Field("axis", _Reals(3)),
+    _Field("axis_order", _AxisOrder()),
+    _Field("dofs", _Array(_Count("dof_count", "B", maximum=7, fits=False), _Enum(wire.DOFS),
+                          distinct="dof listed twice")),
+    _Field("limits", _Limits(), default=[]),  # with has_limits
+)
+
+_STATS_ENTRY = _Struct(
+    _Field("key", _NAME),
+    _Tagged("value_type", "type", "value", {0: ("u64", _U64), 1: ("string", _TEXT)}),
+)
+
+_MESSAGES = {
+    "HELLO": _Struct(
+        _Field("versions", _Array(_Count("version_count", "H", minimum=1, maximum=64),
+                                  _Int("H", nonzero=True))),
+        _Field("client_name", _TEXT, default=""),
+    ),
+    "WELCOME": _Struct(
+        _Field("version", _Int("H", nonzero=True)),
+        _Field("max_payload_size", _Int("I", bounds=(1024, wire.MAX_PAYLOAD_SIZE))),
+        _Field("server_name", _TEXT),
+        _Field("capabilities", _Array(_Count("capability_count", "H"), _NAME)),
+    ),
+    "ERROR": _Struct(
+        _Field("code", _Int("H", nonzero=True)),
+        _Field("failed_type", _U16, default=0),
+        _Field("text", _TEXT),
+    ),
+    "LIST_CLIPS": _Struct(),
+    "CLIPS": _Struct(_Field("clips", _Array(_Count("clip_count", "I"), _CLIP))),
+    "GET_SKELETON": _Struct(_Field("clip", _NAME)),
+    "SKELETON": _Struct(
+        _Field("clip", _NAME),
+        _Field("name", _TEXT),
+        _Field("length_unit", _Real("positive")),
+        _Field("angle_unit", _Enum(wire.ANGLE_UNITS)),
+        _Field("root_position", _Reals(3)),
+        _Field("root_orientation", _Reals(3)),
+        _Field("bones", _Array(_Count("bone_count", "H", minimum=1), _BONE)),
+    ),
+    "QUERY": _Struct(
+        _Field("clip", _NAME),
+        _Field("mode", _MODE),
+        _Field("kind", _KIND),
+        _Flags("flags", _VELOCITIES),
+        *_BONE_SUBSET,
+        _Field("times", _Reals(count=_Count("time_count", "I", minimum=1))),
+    ),
+    "POSES": _Struct(
+        _Field("layout", _LAYOUT, flat=True),
+        _PoseSeries(),
+    ),
+    "SUBSCRIBE": _Struct(
+        _Field("clip", _NAME),
+        _Field("mode", _MODE),
+        _Field("kind", _KIND),
+        _Flags("flags", {"velocities": FLAG_VELOCITIES, "repeat": FLAG_REPEAT,
+                         "catch_up": FLAG_CATCH_UP}),
+        _Field("rate_hz", _Real("positive")),
+        _Field("start_time", _REAL, default=0.0),
+        _Field("speed", _REAL, default=1.0),
+        *_BONE_SUBSET,
+    ),
+    "SUBSCRIBED": _Struct(
+        _Field("subscription_id", _ID),
+        _Field("rate_hz", _Real("positive")),
+    ),
+    "POSE": _Struct(
+        _Field("subscription_id", _ID),
+        _Field("sequence", _U64),
+        _Field("server_time_ns", _U64),
+        _Field("clip_time", _REAL),
+        _Field("dropped_frames", _U32),
+        _Field("layout", _LAYOUT, flat=True),
+        _Field("values", _PoseValues()),  # with value_count
+    ),
+    "UNSUBSCRIBE": _Struct(_Field("subscription_id", _ID)),
+    "UNSUBSCRIBED": _Struct(
+        _Field("subscription_id", _ID),
+        _Field("frames_sent", _U64),
+        _Field("frames_dropped", _U64),
+    ),
+    "TIME": _Struct(_Field("client_send_ns", _U64)),
+    "TIME_REPLY": _Struct(
+        _Field("client_send_ns", _U64),
+        _Field("server_receive_ns", _U64),
+        _Field("server_send_ns", _U64, check=_sent_after_received),
+    ),
+    "STATS": _Struct(),
+    "STATS_REPLY": _Struct(
+        _Field("entries", _Array(_Count("entry_count", "I"), _STATS_ENTRY)),
+        _Check(_no_repeats("entries", 'key "{}" appears twice', key=lambda entry: entry["key"])),
+    ),
+    "RELOAD": _Struct(_Field("token", _TEXT)),
+    "RELOADED": _Struct(_Field("clip_count", _U32)),
+    "RIG_CONTROL": _Struct(
+        _Field("token", _TEXT),
+        _Field("command", _COMMAND),
+        _Field("seek_time", _REAL, default=0.0),
+    ),
+    "RIG_STATUS": _Struct(
+        _Field("command", _COMMAND),
+        _Field("state", _Enum(wire.RIG_STATES)),
+    ),
+    "RIG_PLAYBACK": _Struct(
+        _Field("token", _TEXT, default=""),
+        _Field("clip", _NAME),
+        _Field("mode", _MODE),
+        _Field("speed", _Real("positive")),
+        _Field("loop", _BOOL),
+    ),
+}
+
+
+# ---------------------------------------------------------------- public entry points
+
+
+def decode_payload(type_name, payload):
+    """Fields of a payload of message `type_name`; MalformedPayload names the bad field."""
+    layout = _MESSAGES[type_name]
+    reader = _Reader(type_name, payload)
+    fields = layout.read(reader, "", _Within())
+    reader.end()
+    return fields
 
 
 def encode_payload(type_name, fields):
     """Payload bytes of one message; EncodeError names the field that cannot be sent."""
+    try:
+        layout = _MESSAGES[type_name]
+    except (KeyError, TypeError):
+        raise EncodeError(f"unknown message type {type_name!r}") from None
     writer = _Writer(type_name)
     try:
-        _write(writer, type_name, fields)
+        layout.write(writer, "", fields, _Within())
     except KeyError as missing:
         raise EncodeError(f"{type_name}: missing field {missing}") from None
     payload = bytes(writer.out)
