@@ -33,7 +33,7 @@ add_subdirectory(common/jsontext)
 add_subdirectory(server/motion)
 add_subdirectory(protocol)
 add_subdirectory(server/rig)
-add_subdirectory(server/cli)
+add_subdirectory(server/mocap)
 add_subdirectory(server/daemon)
 add_subdirectory(clients)
 

@@ -2,6 +2,6 @@
 # `mocap-conformance` suite. They link only
 # mocap::protocol. The Python client (clients/python) needs no build; tests/clients runs it.
 add_subdirectory(cpp)
-add_subdirectory(cli)
+add_subdirectory(mocapctl)
 add_subdirectory(viewer)
 add_subdirectory(conformance)

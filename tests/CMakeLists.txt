@@ -12,6 +12,10 @@ function(mocap_add_gtest name dir)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
+# Programs the tests run (rig device simulator and driver, protocol vector generator and the
+# JSON form of messages); not part of any library.
+add_subdirectory(tools)
+
 add_subdirectory(common/jsontext)
 add_subdirectory(motion)
 add_subdirectory(protocol)

@@ -30,7 +30,7 @@ target_link_libraries(mocap_bench_rig PRIVATE mocap::rig benchmark::benchmark)
 # Rig tick loop timing at 1 kHz (12 actuators) against a bare timer loop in the same run; on
 # the host (sim backend) and in the VM (SocketCAN on vcan, HID over uhid). See PERFORMANCE.md.
 mocap_add_executable(mocap-bench-rig-timing bench_rig_timing.cpp
-                     ${PROJECT_SOURCE_DIR}/server/rig/tools/sine_trajectory.cpp)
-target_include_directories(mocap-bench-rig-timing PRIVATE ${PROJECT_SOURCE_DIR}/server/rig/tools)
+                     ${PROJECT_SOURCE_DIR}/tests/tools/rig/sine_trajectory.cpp)
+target_include_directories(mocap-bench-rig-timing PRIVATE ${PROJECT_SOURCE_DIR}/tests/tools/rig)
 target_compile_definitions(mocap-bench-rig-timing PRIVATE MOCAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(mocap-bench-rig-timing PRIVATE mocap::rig benchmark::benchmark)
