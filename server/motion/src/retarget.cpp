@@ -176,383 +176,536 @@ AmcMotion scale_root_motion(const AsfSkeleton& src, const AmcMotion& motion, con
   return out;
 }
 
-RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const AsfSkeleton& dst,
-                        const RetargetOptions& options) {
-  check_retarget_compatible(src, dst);
+namespace {
+
+void check_retarget_options(const RetargetOptions& options) {
   if (!std::isfinite(options.fps) || options.fps <= 0.0)
     throw std::invalid_argument("retarget: fps must be positive");
   if (!(options.angle_tolerance > 0.0) || !(options.root_tolerance > 0.0) ||
       !(options.reach_tolerance > 0.0) || !(options.miss_tolerance > 0.0))
     throw std::invalid_argument("retarget: tolerances must be > 0");
   if (options.root_rounds < 1) throw std::invalid_argument("retarget: root_rounds must be >= 1");
-  const Skeleton src_skeleton(src);
-  const Skeleton dst_skeleton(dst);
-  const std::array<LegBones, 2> src_legs = find_leg_bones(src_skeleton, options.legs);
-  const std::array<LegBones, 2> dst_legs = find_leg_bones(dst_skeleton, options.legs);
-  // Builds the solvers first: they reject zero-length femurs and tibias by name.
-  LegIkOptions ik_options = options.ik;
-  ik_options.branch_jump = options.branch_jump;
-  ik_options.branch_step = options.branch_step;
-  // The rounds solve within the limits; relax_limits applies only to a last round for what
-  // they leave out of reach.
-  LegIkOptions strict_options = ik_options;
-  strict_options.relax_limits = false;
-  std::array<LegIk, 2> strict{LegIk(dst, dst_skeleton, dst_legs[0], motion.angle, strict_options),
-                              LegIk(dst, dst_skeleton, dst_legs[1], motion.angle, strict_options)};
-  std::array<LegIk, 2> relaxed{LegIk(dst, dst_skeleton, dst_legs[0], motion.angle, ik_options),
-                               LegIk(dst, dst_skeleton, dst_legs[1], motion.angle, ik_options)};
-  static_cast<void>(LegIk(src, src_skeleton, src_legs[0], motion.angle, options.ik));
-  static_cast<void>(LegIk(src, src_skeleton, src_legs[1], motion.angle, options.ik));
+}
 
-  RetargetResult result;
-  const RestHeights src_rest = rest_heights(src_skeleton, src_legs);
-  const RestHeights dst_rest = rest_heights(dst_skeleton, dst_legs);
-  result.source_hip_height = src_rest.hip;
-  result.target_hip_height = dst_rest.hip;
+// The target's leg solvers. The rounds solve within the limits (`strict`); relax_limits applies
+// only to a last round (`relaxed`) for what they leave out of reach.
+struct LegSolvers {
+  std::array<LegIk, 2> strict;
+  std::array<LegIk, 2> relaxed;
+};
+
+LegSolvers make_leg_solvers(const AsfSkeleton& asf, const Skeleton& skeleton,
+                            const std::array<LegBones, 2>& legs, AngleUnit unit,
+                            const RetargetOptions& options) {
+  LegIkOptions relaxed = options.ik;
+  relaxed.branch_jump = options.branch_jump;
+  relaxed.branch_step = options.branch_step;
+  LegIkOptions strict = relaxed;
+  strict.relax_limits = false;
+  return LegSolvers{
+      {LegIk(asf, skeleton, legs[0], unit, strict), LegIk(asf, skeleton, legs[1], unit, strict)},
+      {LegIk(asf, skeleton, legs[0], unit, relaxed), LegIk(asf, skeleton, legs[1], unit, relaxed)}};
+}
+
+// One leg's IK corrections over the clip (per corrected channel, per frame), and which frames
+// a plant constrains.
+struct LegCorrection {
+  LegCorrection(std::size_t channels, std::size_t frames)
+      : displacement(channels, std::vector<double>(frames, 0.0)),
+        constrained(frames, 0),
+        met(frames, 0),
+        met_error(frames, 0.0) {}
+
+  std::vector<std::vector<double>> displacement;
+  std::vector<char> constrained;
+  std::vector<char> met;  // planted frames whose IK reached the pin
+  std::vector<double> met_error;
+};
+
+// The retarget's steps, in order: (1) the naive retarget (root scaled, angles copied) and the
+// source's contacts; (2) a pin per contact; then rounds of (3) moving the root where a planted
+// foot would be out of reach, (4) IK on every planted frame and (5) spreading each leg's
+// corrections with a displacement map; and last, measuring what the result achieves.
+class Retargeter {
+ public:
+  Retargeter(const AsfSkeleton& src, const AmcMotion& motion, const AsfSkeleton& dst,
+             const RetargetOptions& options)
+      : src_(src),
+        motion_(motion),
+        dst_(dst),
+        options_(options),
+        src_skeleton_(src),
+        dst_skeleton_(dst),
+        src_legs_(find_leg_bones(src_skeleton_, options.legs)),
+        dst_legs_(find_leg_bones(dst_skeleton_, options.legs)),
+        // Built first: the solvers reject zero-length femurs and tibias by name.
+        solvers_(make_leg_solvers(dst, dst_skeleton_, dst_legs_, motion.angle, options)) {
+    static_cast<void>(LegIk(src, src_skeleton_, src_legs_[0], motion.angle, options.ik));
+    static_cast<void>(LegIk(src, src_skeleton_, src_legs_[1], motion.angle, options.ik));
+  }
+
+  RetargetResult run() {
+    retarget_naively();
+    result_.source_max_step = max_angle_step(motion_, src_skeleton_.channel_dofs()).value;
+    result_.motion = naive_;
+    if (!options_.correct || naive_.frame_count == 0) {
+      result_.result_max_step = max_angle_step(result_.motion, dst_skeleton_.channel_dofs()).value;
+      return std::move(result_);
+    }
+    prepare_correction();
+    correct_in_rounds();
+    collect_limit_reports();
+    measure_result();
+    return std::move(result_);
+  }
+
+ private:
+  // ---- step 1: scales, contacts, the naive retarget
+  void retarget_naively();
+  // ---- step 2 and what every round needs
+  void prepare_correction();
+  void place_pins();
+  void find_root_translation();
+  void measure_heel_lift();
+  void choose_leg_channels();
+  // ---- steps 3-5 in rounds
+  void correct_in_rounds();
+  void start_round();
+  std::vector<std::vector<detail::ReachBall>> reach_balls(std::array<LegIk, 2>& ik) const;
+  void adjust_root(std::array<LegIk, 2>& ik);
+  bool solve_planted_frames(std::size_t side, LegIk& ik, LegCorrection& correction);
+  void smooth_corrections(std::size_t side, LegIk& ik, LegCorrection& correction);
+  void apply_corrections(std::size_t side, const LegCorrection& correction);
+  void note_limit(int bone, std::size_t frame);
+  // ---- reports
+  void collect_limit_reports();
+  void measure_result();
+
+  const AsfSkeleton& src_;
+  const AmcMotion& motion_;
+  const AsfSkeleton& dst_;
+  const RetargetOptions& options_;
+  const Skeleton src_skeleton_;
+  const Skeleton dst_skeleton_;
+  const std::array<LegBones, 2> src_legs_;
+  const std::array<LegBones, 2> dst_legs_;
+  LegSolvers solvers_;
+
+  RetargetResult result_;
+  AmcMotion naive_;
+  std::array<FootTrack, 2> naive_tracks_;
+  std::vector<WorldPose> naive_world_;  // frame-major
+  std::size_t frames_ = 0;
+  std::size_t channels_ = 0;
+  std::size_t bones_ = 0;
+  double reached_ = 0.0;  // an IK error up to this meets its pin
+  // A pin per contact (index of result_.reports), and which contact (if any) holds each foot
+  // at each frame.
+  std::vector<glm::dvec3> pins_;
+  std::array<std::vector<int>, 2> planted_;
+  std::array<int, 3> root_translation_{-1, -1, -1};  // root channel of tx, ty, tz (-1: none)
+  std::array<std::vector<double>, 2> heel_up_;
+  // Where a foot its limits held short of the pin in an earlier round needs its ankle.
+  std::array<std::vector<std::optional<glm::dvec3>>, 2> held_ankles_;
+  // Per leg, the angle channels of femur, tibia and foot (the ones IK corrects), and per such
+  // channel the gap-fill weights.
+  std::array<std::vector<std::size_t>, 2> leg_channels_;
+  std::array<std::vector<std::vector<double>>, 2> fill_weights_;
+  std::map<std::string, LimitReport> limits_;
+};
+
+void Retargeter::retarget_naively() {
+  const RestHeights src_rest = rest_heights(src_skeleton_, src_legs_);
+  const RestHeights dst_rest = rest_heights(dst_skeleton_, dst_legs_);
+  result_.source_hip_height = src_rest.hip;
+  result_.target_hip_height = dst_rest.hip;
   if (!(src_rest.hip > 0.0) || !(dst_rest.hip > 0.0))
     throw std::invalid_argument(
         "degenerate legs: the hips must be above the feet at the zero pose (hip heights " +
         std::to_string(src_rest.hip) + " source, " + std::to_string(dst_rest.hip) + " target)");
-  result.root_scale = dst_rest.hip / src_rest.hip;
-  result.source_leg_length = mean_leg_length(src_skeleton, src_legs);
-  result.target_leg_length = mean_leg_length(dst_skeleton, dst_legs);
+  result_.root_scale = dst_rest.hip / src_rest.hip;
+  result_.source_leg_length = mean_leg_length(src_skeleton_, src_legs_);
+  result_.target_leg_length = mean_leg_length(dst_skeleton_, dst_legs_);
 
-  const std::array<FootTrack, 2> src_tracks = track_feet(src_skeleton, motion, src_legs);
-  result.contacts =
-      detect_foot_contacts(src_tracks, options.fps, result.source_leg_length, options.contacts);
+  const std::array<FootTrack, 2> src_tracks = track_feet(src_skeleton_, motion_, src_legs_);
+  result_.contacts =
+      detect_foot_contacts(src_tracks, options_.fps, result_.source_leg_length, options_.contacts);
   // Root at rest height above the source's ground -> target root at its rest height.
-  const double ground = result.contacts.ground_height;
+  const double ground = result_.contacts.ground_height;
   const double vertical_offset =
-      ground + dst_rest.root - result.root_scale * (ground + src_rest.root);
-  AmcMotion naive = scale_root_motion(src, motion, dst, result.root_scale, vertical_offset);
-  const std::array<FootTrack, 2> naive_tracks = track_feet(dst_skeleton, naive, dst_legs);
-  for (const FootContact& contact : result.contacts.contacts) {
+      ground + dst_rest.root - result_.root_scale * (ground + src_rest.root);
+  naive_ = scale_root_motion(src_, motion_, dst_, result_.root_scale, vertical_offset);
+  naive_tracks_ = track_feet(dst_skeleton_, naive_, dst_legs_);
+  for (const FootContact& contact : result_.contacts.contacts) {
     ContactReport report;
     report.contact = contact;
     report.source_slide = horizontal_slide(anchor_track(src_tracks, contact), contact.first_frame,
                                            contact.last_frame);
-    report.slide_before = horizontal_slide(anchor_track(naive_tracks, contact), contact.first_frame,
-                                           contact.last_frame);
+    report.slide_before = horizontal_slide(anchor_track(naive_tracks_, contact),
+                                           contact.first_frame, contact.last_frame);
     report.slide_after = report.slide_before;
-    result.reports.push_back(report);
+    result_.reports.push_back(report);
   }
-  result.source_max_step = max_angle_step(motion, src_skeleton.channel_dofs()).value;
-  result.motion = naive;
-  if (!options.correct || naive.frame_count == 0) {
-    result.result_max_step = max_angle_step(result.motion, dst_skeleton.channel_dofs()).value;
-    return result;
-  }
+}
 
-  const std::size_t frames = naive.frame_count;
-  const std::size_t channels = naive.channels_per_frame;
-  const std::size_t bones = dst_skeleton.bone_count();
-  const double dt = 1.0 / options.fps;
-  const std::vector<WorldPose> naive_world = world_frames(dst_skeleton, naive);
+void Retargeter::prepare_correction() {
+  frames_ = naive_.frame_count;
+  channels_ = naive_.channels_per_frame;
+  bones_ = dst_skeleton_.bone_count();
+  reached_ = options_.miss_tolerance * result_.target_leg_length;
+  naive_world_ = world_frames(dst_skeleton_, naive_);
+  place_pins();
+  find_root_translation();
+  measure_heel_lift();
+  choose_leg_channels();
+  for (auto& held : held_ankles_) held.assign(frames_, std::nullopt);
+}
 
-  // Pins, and which contact (if any) holds each foot at each frame.
-  std::vector<glm::dvec3> pins(result.reports.size());
-  std::array<std::vector<int>, 2> planted{std::vector<int>(frames, -1),
-                                          std::vector<int>(frames, -1)};
-  for (std::size_t i = 0; i < result.reports.size(); ++i) {
-    const FootContact& contact = result.reports[i].contact;
-    const std::vector<glm::dvec3> track = anchor_track(naive_tracks, contact);
+void Retargeter::place_pins() {
+  pins_.assign(result_.reports.size(), glm::dvec3(0.0));
+  for (auto& foot : planted_) foot.assign(frames_, -1);
+  for (std::size_t i = 0; i < result_.reports.size(); ++i) {
+    const FootContact& contact = result_.reports[i].contact;
+    const std::vector<glm::dvec3> track = anchor_track(naive_tracks_, contact);
     glm::dvec3 sum(0.0);
     for (std::size_t f = contact.first_frame; f <= contact.last_frame; ++f) {
       sum += track[f];
-      planted[static_cast<std::size_t>(contact.foot)][f] = static_cast<int>(i);
+      planted_[static_cast<std::size_t>(contact.foot)][f] = static_cast<int>(i);
     }
-    pins[i] = sum / static_cast<double>(contact.frame_count());
+    pins_[i] = sum / static_cast<double>(contact.frame_count());
   }
+}
 
-  // Step 3: move the root (smoothly) where a planted foot would be out of the leg's reach.
-  std::array<int, 3> root_translation{-1, -1, -1};
-  const std::span<const Dof> root_dofs = dst_skeleton.bone_dofs(0);
+void Retargeter::find_root_translation() {
+  const std::span<const Dof> root_dofs = dst_skeleton_.bone_dofs(0);
   for (std::size_t k = 0; k < root_dofs.size(); ++k) {
-    if (root_dofs[k] == Dof::tx) root_translation[0] = static_cast<int>(k);
-    if (root_dofs[k] == Dof::ty) root_translation[1] = static_cast<int>(k);
-    if (root_dofs[k] == Dof::tz) root_translation[2] = static_cast<int>(k);
+    if (root_dofs[k] == Dof::tx) root_translation_[0] = static_cast<int>(k);
+    if (root_dofs[k] == Dof::ty) root_translation_[1] = static_cast<int>(k);
+    if (root_dofs[k] == Dof::tz) root_translation_[2] = static_cast<int>(k);
   }
-  // Heel lift per planted frame: how far the lever pinned point -> ankle has pitched up
-  // since the flattest frame of its contact (the source's foot orientation: the naive
-  // retarget copies it). 0 = heel down, 1 = heel up (the foot may turn about the pin).
-  std::array<std::vector<double>, 2> heel_up{std::vector<double>(frames, 0.0),
-                                             std::vector<double>(frames, 0.0)};
-  {
-    const auto pitch = [&](std::size_t f, const LegBones& leg, ContactPoint point) {
-      const WorldPose* w = naive_world.data() + f * bones;
-      const glm::dvec3 lever = w[leg.foot].origin - anchor_of(w, leg, point);
-      const double length = glm::length(lever);
-      return length > 0.0 ? std::asin(std::clamp(lever.y / length, -1.0, 1.0)) : 0.0;
-    };
-    const double start = to_radians(options.heel_lift_start, AngleUnit::degrees);
-    const double full =
-        std::max(to_radians(options.heel_lift_full, AngleUnit::degrees), start + 1e-9);
-    for (const ContactReport& report : result.reports) {
-      const FootContact& c = report.contact;
-      const auto side = static_cast<std::size_t>(c.foot);
-      double flattest = INFINITY;
-      for (std::size_t f = c.first_frame; f <= c.last_frame; ++f)
-        flattest = std::min(flattest, pitch(f, dst_legs[side], c.anchor));
-      for (std::size_t f = c.first_frame; f <= c.last_frame; ++f) {
-        const double t = std::clamp(
-            (pitch(f, dst_legs[side], c.anchor) - flattest - start) / (full - start), 0.0, 1.0);
-        heel_up[side][f] = t * t * (3.0 - 2.0 * t);
-      }
+}
+
+// Heel lift per planted frame: how far the lever pinned point -> ankle has pitched up since the
+// flattest frame of its contact (the source's foot orientation: the naive retarget copies it).
+// 0 = heel down, 1 = heel up (the foot may turn about the pin).
+void Retargeter::measure_heel_lift() {
+  for (auto& foot : heel_up_) foot.assign(frames_, 0.0);
+  const auto pitch = [&](std::size_t f, const LegBones& leg, ContactPoint point) {
+    const WorldPose* w = naive_world_.data() + f * bones_;
+    const glm::dvec3 lever = w[leg.foot].origin - anchor_of(w, leg, point);
+    const double length = glm::length(lever);
+    return length > 0.0 ? std::asin(std::clamp(lever.y / length, -1.0, 1.0)) : 0.0;
+  };
+  const double start = to_radians(options_.heel_lift_start, AngleUnit::degrees);
+  const double full =
+      std::max(to_radians(options_.heel_lift_full, AngleUnit::degrees), start + 1e-9);
+  for (const ContactReport& report : result_.reports) {
+    const FootContact& c = report.contact;
+    const auto side = static_cast<std::size_t>(c.foot);
+    double flattest = INFINITY;
+    for (std::size_t f = c.first_frame; f <= c.last_frame; ++f)
+      flattest = std::min(flattest, pitch(f, dst_legs_[side], c.anchor));
+    for (std::size_t f = c.first_frame; f <= c.last_frame; ++f) {
+      const double t = std::clamp(
+          (pitch(f, dst_legs_[side], c.anchor) - flattest - start) / (full - start), 0.0, 1.0);
+      heel_up_[side][f] = t * t * (3.0 - 2.0 * t);
     }
   }
-  // Rounds of root adjustment (step 3), IK and displacement map (steps 4, 5). The reach balls
-  // assume a heel-up foot may turn freely about its pin, but its dofs and the femur's have
-  // limits: where they hold a planted foot short of its pin, its ankle must be where that
-  // foot, moved onto the pin, puts it, and the next round's root adjustment also brings the
-  // hip within reach of that point (smoothly and bounded like the rest), up to `root_rounds`.
-  std::array<std::vector<std::optional<glm::dvec3>>, 2> held_ankles{
-      std::vector<std::optional<glm::dvec3>>(frames),
-      std::vector<std::optional<glm::dvec3>>(frames)};
-  // Per leg, the angle channels of femur, tibia and foot (the ones IK corrects), and per such
-  // channel the gap-fill weights: a frame's step fills fastest where the channel's own naive
-  // step is furthest below the source's largest, so the fill does not push a fast swing past it.
-  std::array<std::vector<std::size_t>, 2> leg_channels_of;
-  std::array<std::vector<std::vector<double>>, 2> fill_weights;
+}
+
+// The gap-fill weights: a frame's step fills fastest where the channel's own naive step is
+// furthest below the source's largest, so the fill does not push a fast swing past it.
+void Retargeter::choose_leg_channels() {
   for (std::size_t side = 0; side < 2; ++side) {
-    const LegBones& leg = dst_legs[side];
+    const LegBones& leg = dst_legs_[side];
     for (const int bone : {leg.femur, leg.tibia, leg.foot}) {
-      const std::span<const Dof> dofs = dst_skeleton.bone_dofs(static_cast<std::size_t>(bone));
+      const std::span<const Dof> dofs = dst_skeleton_.bone_dofs(static_cast<std::size_t>(bone));
       for (std::size_t k = 0; k < dofs.size(); ++k)
         if (is_angle(dofs[k]))
-          leg_channels_of[side].push_back(
-              dst_skeleton.bone(static_cast<std::size_t>(bone)).channel_offset + k);
+          leg_channels_[side].push_back(
+              dst_skeleton_.bone(static_cast<std::size_t>(bone)).channel_offset + k);
     }
-    for (const std::size_t channel : leg_channels_of[side]) {
-      std::vector<double>& weights = fill_weights[side].emplace_back(frames, 1.0);
-      if (!options.headroom_fill || !(result.source_max_step > 0.0)) continue;
-      for (std::size_t f = 1; f < frames; ++f) {
-        const double own =
-            std::abs(shortest_angle_difference(naive.values[(f - 1) * channels + channel],
-                                               naive.values[f * channels + channel], naive.angle));
-        weights[f] = std::max(1e-3, 1.0 - own / result.source_max_step);
+    for (const std::size_t channel : leg_channels_[side]) {
+      std::vector<double>& weights = fill_weights_[side].emplace_back(frames_, 1.0);
+      if (!options_.headroom_fill || !(result_.source_max_step > 0.0)) continue;
+      for (std::size_t f = 1; f < frames_; ++f) {
+        const double own = std::abs(
+            shortest_angle_difference(naive_.values[(f - 1) * channels_ + channel],
+                                      naive_.values[f * channels_ + channel], naive_.angle));
+        weights[f] = std::max(1e-3, 1.0 - own / result_.source_max_step);
       }
     }
   }
-  std::map<std::string, LimitReport> limits;
-  const auto note_limit = [&](int bone, std::size_t f) {
-    LimitReport& report = limits[dst_skeleton.bone_name(static_cast<std::size_t>(bone))];
-    if (report.frames++ == 0) report.first_frame = f;
-  };
-  const double reached = options.miss_tolerance * result.target_leg_length;
+}
+
+// The reach balls assume a heel-up foot may turn freely about its pin, but its dofs and the
+// femur's have limits: where they hold a planted foot short of its pin, its ankle must be where
+// that foot, moved onto the pin, puts it, and the next round's root adjustment also brings the
+// hip within reach of that point (smoothly and bounded like the rest), up to `root_rounds`.
+void Retargeter::correct_in_rounds() {
   bool relaxing = false;
   for (int round = 0;; ++round) {
-    std::array<LegIk, 2>& ik = relaxing ? relaxed : strict;
-    result.motion = naive;
-    result.max_root_shift = result.max_root_drop = result.max_root_raise = 0.0;
-    limits.clear();
-    result.softened_frames.clear();
-    result.relaxed_frames = 0;
-    result.femur_limit_excess = result.foot_limit_excess = 0.0;
-    result.displacement_levels = 0;
-    for (ContactReport& report : result.reports) report.max_ik_error = 0.0;
+    std::array<LegIk, 2>& ik = relaxing ? solvers_.relaxed : solvers_.strict;
+    start_round();
+    adjust_root(ik);
     bool missed = false;
-    {
-      std::vector<std::vector<detail::ReachBall>> balls(frames);
-      for (std::size_t f = 0; f < frames; ++f) {
-        const WorldPose* w = naive_world.data() + f * bones;
-        for (std::size_t side = 0; side < 2; ++side) {
-          const int contact = planted[side][f];
-          if (contact < 0) continue;
-          const FootContact& c = result.reports[static_cast<std::size_t>(contact)].contact;
-          const LegBones& leg = dst_legs[side];
-          const glm::dvec3 pin = pins[static_cast<std::size_t>(contact)];
-          const glm::dvec3 ankle = pin - (anchor_of(w, leg, c.anchor) - w[leg.foot].origin);
-          const double lever = glm::distance(ankle, pin);
-          // Heel down: the hip within reach of the ankle as the naive foot holds it. Heel up:
-          // the foot may turn about the pin, so the ankle may lie anywhere on the sphere of
-          // radius `lever` about it and the hip within reach + lever of the pin. In between the
-          // ball slides from one to the other (each contains the one before).
-          const double reach = ik[side].soft_reach() - options.reach_margin * ik[side].leg_length();
-          const auto add_ball = [&](const glm::dvec3& ball_ankle, double ball_reach) {
-            detail::ReachBall ball;
-            ball.ankle = ball_ankle;
-            ball.hip = w[leg.femur].origin;
-            ball.reach = ball_reach;
-            // Only axes the root can translate along can help.
-            for (int axis = 0; axis < 3; ++axis)
-              if (root_translation[static_cast<std::size_t>(axis)] < 0)
-                ball.hip[axis] = ball.ankle[axis];
-            balls[f].push_back(ball);
-          };
-          const double u = heel_up[side][f];
-          add_ball(ankle + u * (pin - ankle), reach + u * lever);
-          // A foot its limits held short of the pin in an earlier round: the hip within reach
-          // of where its ankle must then be (the foot as the limits hold it, moved onto the pin).
-          if (const auto& held = held_ankles[side][f]) add_ball(*held, reach);
-        }
-      }
-      detail::RootAdjustmentOptions adjust;
-      adjust.window_frames = options.root_window * options.fps;
-      adjust.tolerance = options.root_tolerance * result.target_leg_length;
-      adjust.max_shift = options.max_root_shift * result.target_leg_length;
-      const detail::RootAdjustment root = detail::adjust_root(balls, adjust);
-      for (std::size_t f = 0; f < frames; ++f) {
-        for (std::size_t axis = 0; axis < 3; ++axis)
-          if (root_translation[axis] >= 0)
-            result.motion.values[f * channels + static_cast<std::size_t>(root_translation[axis])] +=
-                root.offsets[f][static_cast<glm::length_t>(axis)];
-        result.max_root_shift = std::max(result.max_root_shift, glm::length(root.offsets[f]));
-        result.max_root_drop = std::max(result.max_root_drop, -root.offsets[f].y);
-        result.max_root_raise = std::max(result.max_root_raise, root.offsets[f].y);
-      }
-    }
-    // Step 4: IK on every planted frame; step 5: spread each leg's corrections.
     for (std::size_t side = 0; side < 2; ++side) {
-      const LegBones& leg = dst_legs[side];
-      const std::vector<std::size_t>& leg_channels = leg_channels_of[side];
-      std::vector<std::vector<double>> displacement(leg_channels.size(),
-                                                    std::vector<double>(frames, 0.0));
-      std::vector<char> constrained(frames, 0);
-      std::vector<char> met(frames, 0);  // planted frames whose IK reached the pin
-      std::vector<double> met_error(frames, 0.0);
-      std::vector<double> row(channels);
-      // Each planted frame starts from the previous frame's correction, so the solver follows
-      // one branch through a plant (a leg and foot stretched back at a 10 % toe-off have
-      // several).
-      std::vector<double> previous(leg_channels.size(), 0.0);
-      for (std::size_t f = 0; f < frames; ++f) {
-        const int contact = planted[side][f];
-        if (contact < 0) continue;
-        constrained[f] = 1;
-        const std::span<const double> current(result.motion.values.data() + f * channels, channels);
-        std::copy(current.begin(), current.end(), row.begin());
-        if (f > 0 && planted[side][f - 1] == contact)
-          for (std::size_t i = 0; i < leg_channels.size(); ++i) row[leg_channels[i]] += previous[i];
-        const FootContact& c = result.reports[static_cast<std::size_t>(contact)].contact;
-        const glm::dvec3& pin = pins[static_cast<std::size_t>(contact)];
-        const LegIkResult solved =
-            ik[side].solve(row, naive.frame(f), c.anchor, pin,
-                           naive_world[f * bones + static_cast<std::size_t>(leg.foot)].rotation);
-        if (solved.error > reached) {
-          // Held short of the pin: the ankle must be where this foot, as the limits hold it,
-          // puts it with the anchor on the pin; the next round brings the hip within reach.
-          const std::span<const WorldPose> w = ik[side].world(row);
-          missed = true;
-          held_ankles[side][f] = pin + (w[static_cast<std::size_t>(leg.foot)].origin -
-                                        anchor_of(w.data(), leg, c.anchor));
-        }
-        met[f] = solved.error <= reached;
-        met_error[f] = std::max(solved.error, 1e-9 * result.target_leg_length);
-        ContactReport& report = result.reports[static_cast<std::size_t>(contact)];
-        report.max_ik_error = std::max(report.max_ik_error, solved.error);
-        if (solved.softened) result.softened_frames.push_back(f);
-        if (solved.femur_limited) note_limit(leg.femur, f);
-        if (solved.knee_limited) note_limit(leg.tibia, f);
-        if (solved.foot_limited) note_limit(leg.foot, f);
-        if (solved.relaxed) {
-          ++result.relaxed_frames;
-          result.femur_limit_excess =
-              std::max(result.femur_limit_excess, from_radians(solved.femur_excess, naive.angle));
-          result.foot_limit_excess =
-              std::max(result.foot_limit_excess, from_radians(solved.foot_excess, naive.angle));
-        }
-        for (std::size_t i = 0; i < leg_channels.size(); ++i) {
-          previous[i] = shortest_angle_difference(current[leg_channels[i]], row[leg_channels[i]],
-                                                  naive.angle);
-          displacement[i][f] = previous[i];
-        }
-      }
-      // Temporal smoothing: each planted frame's correction is pulled to the mean of its planted
-      // neighbours' and projected back onto its pin by the least-change solve; kept only if the
-      // pin is still met, so a limit that starts to bind hands over over several frames.
-      for (int sweep = 0; sweep < options.ik_smoothing_sweeps; ++sweep) {
-        double moved = 0.0;
-        for (std::size_t f = 0; f < frames; ++f) {
-          const int contact = planted[side][f];
-          if (contact < 0 || !met[f]) continue;
-          const bool before = f > 0 && planted[side][f - 1] == contact;
-          const bool after = f + 1 < frames && planted[side][f + 1] == contact;
-          if (!before && !after) continue;
-          const std::span<const double> current(result.motion.values.data() + f * channels,
-                                                channels);
-          std::copy(current.begin(), current.end(), row.begin());
-          for (std::size_t i = 0; i < leg_channels.size(); ++i) {
-            const double mean = before && after
-                                    ? 0.5 * (displacement[i][f - 1] + displacement[i][f + 1])
-                                : before ? displacement[i][f - 1]
-                                         : displacement[i][f + 1];
-            row[leg_channels[i]] += mean;
-          }
-          const FootContact& c = result.reports[static_cast<std::size_t>(contact)].contact;
-          const LegIkResult solved = ik[side].solve_least_change(
-              row, naive.frame(f), c.anchor, pins[static_cast<std::size_t>(contact)]);
-          if (!(solved.error <= met_error[f])) continue;
-          for (std::size_t i = 0; i < leg_channels.size(); ++i) {
-            const double d = shortest_angle_difference(current[leg_channels[i]],
-                                                       row[leg_channels[i]], naive.angle);
-            moved = std::max(moved, std::abs(d - displacement[i][f]));
-            displacement[i][f] = d;
-          }
-        }
-        if (moved < options.angle_tolerance) break;
-      }
-      for (std::size_t i = 0; i < leg_channels.size(); ++i) {
-        const DisplacementMap map =
-            smooth_displacement(displacement[i], constrained, dt, {options.angle_tolerance, 4, 12},
-                                fill_weights[side][i]);
-        result.displacement_levels = std::max(result.displacement_levels, map.levels);
-        // Planted frames take their correction exactly (the map is within angle_tolerance of
-        // it there; a smooth correction can meet that tolerance before the last, interpolating
-        // level, which would leave the pins ~1e-4 degrees off).
-        for (std::size_t f = 0; f < frames; ++f)
-          result.motion.values[f * channels + leg_channels[i]] +=
-              constrained[f] ? displacement[i][f] : map.values[f];
-      }
+      LegCorrection correction(leg_channels_[side].size(), frames_);
+      missed |= solve_planted_frames(side, ik[side], correction);
+      smooth_corrections(side, ik[side], correction);
+      apply_corrections(side, correction);
     }
-    result.rounds = round + 1;
+    result_.rounds = round + 1;
     if (!missed || relaxing) break;
-    if (round + 1 >= options.root_rounds) {
-      if (!options.ik.relax_limits) break;
+    if (round + 1 >= options_.root_rounds) {
+      if (!options_.ik.relax_limits) break;
       relaxing = true;
     }
   }
-  std::sort(result.softened_frames.begin(), result.softened_frames.end());
-  result.softened_frames.erase(
-      std::unique(result.softened_frames.begin(), result.softened_frames.end()),
-      result.softened_frames.end());
-  for (auto& [bone, report] : limits) {
-    report.bone = bone;
-    result.limits.push_back(report);
-  }
+}
 
-  // Measure what the corrected motion achieves.
-  const std::array<FootTrack, 2> final_tracks = track_feet(dst_skeleton, result.motion, dst_legs);
-  const double reach_tolerance = options.reach_tolerance * result.target_leg_length;
-  for (std::size_t i = 0; i < result.reports.size(); ++i) {
-    ContactReport& report = result.reports[i];
+void Retargeter::start_round() {
+  result_.motion = naive_;
+  result_.max_root_shift = result_.max_root_drop = result_.max_root_raise = 0.0;
+  limits_.clear();
+  result_.softened_frames.clear();
+  result_.relaxed_frames = 0;
+  result_.femur_limit_excess = result_.foot_limit_excess = 0.0;
+  result_.displacement_levels = 0;
+  for (ContactReport& report : result_.reports) report.max_ik_error = 0.0;
+}
+
+std::vector<std::vector<detail::ReachBall>> Retargeter::reach_balls(
+    std::array<LegIk, 2>& ik) const {
+  std::vector<std::vector<detail::ReachBall>> balls(frames_);
+  for (std::size_t f = 0; f < frames_; ++f) {
+    const WorldPose* w = naive_world_.data() + f * bones_;
+    for (std::size_t side = 0; side < 2; ++side) {
+      const int contact = planted_[side][f];
+      if (contact < 0) continue;
+      const FootContact& c = result_.reports[static_cast<std::size_t>(contact)].contact;
+      const LegBones& leg = dst_legs_[side];
+      const glm::dvec3 pin = pins_[static_cast<std::size_t>(contact)];
+      const glm::dvec3 ankle = pin - (anchor_of(w, leg, c.anchor) - w[leg.foot].origin);
+      const double lever = glm::distance(ankle, pin);
+      // Heel down: the hip within reach of the ankle as the naive foot holds it. Heel up: the
+      // foot may turn about the pin, so the ankle may lie anywhere on the sphere of radius
+      // `lever` about it and the hip within reach + lever of the pin. In between the ball
+      // slides from one to the other (each contains the one before).
+      const double reach = ik[side].soft_reach() - options_.reach_margin * ik[side].leg_length();
+      const auto add_ball = [&](const glm::dvec3& ball_ankle, double ball_reach) {
+        detail::ReachBall ball;
+        ball.ankle = ball_ankle;
+        ball.hip = w[leg.femur].origin;
+        ball.reach = ball_reach;
+        // Only axes the root can translate along can help.
+        for (int axis = 0; axis < 3; ++axis)
+          if (root_translation_[static_cast<std::size_t>(axis)] < 0)
+            ball.hip[axis] = ball.ankle[axis];
+        balls[f].push_back(ball);
+      };
+      const double u = heel_up_[side][f];
+      add_ball(ankle + u * (pin - ankle), reach + u * lever);
+      // A foot its limits held short of the pin in an earlier round: the hip within reach of
+      // where its ankle must then be (the foot as the limits hold it, moved onto the pin).
+      if (const auto& held = held_ankles_[side][f]) add_ball(*held, reach);
+    }
+  }
+  return balls;
+}
+
+// Step 3: move the root (smoothly) where a planted foot would be out of the leg's reach.
+void Retargeter::adjust_root(std::array<LegIk, 2>& ik) {
+  detail::RootAdjustmentOptions adjust;
+  adjust.window_frames = options_.root_window * options_.fps;
+  adjust.tolerance = options_.root_tolerance * result_.target_leg_length;
+  adjust.max_shift = options_.max_root_shift * result_.target_leg_length;
+  const detail::RootAdjustment root = detail::adjust_root(reach_balls(ik), adjust);
+  for (std::size_t f = 0; f < frames_; ++f) {
+    for (std::size_t axis = 0; axis < 3; ++axis)
+      if (root_translation_[axis] >= 0)
+        result_.motion.values[f * channels_ + static_cast<std::size_t>(root_translation_[axis])] +=
+            root.offsets[f][static_cast<glm::length_t>(axis)];
+    result_.max_root_shift = std::max(result_.max_root_shift, glm::length(root.offsets[f]));
+    result_.max_root_drop = std::max(result_.max_root_drop, -root.offsets[f].y);
+    result_.max_root_raise = std::max(result_.max_root_raise, root.offsets[f].y);
+  }
+}
+
+void Retargeter::note_limit(int bone, std::size_t frame) {
+  LimitReport& report = limits_[dst_skeleton_.bone_name(static_cast<std::size_t>(bone))];
+  if (report.frames++ == 0) report.first_frame = frame;
+}
+
+// Step 4: IK on every planted frame of one leg. Returns whether a pin was missed (the limits
+// held the foot short of it: the next round then brings the hip within reach of where the
+// ankle must be).
+bool Retargeter::solve_planted_frames(std::size_t side, LegIk& ik, LegCorrection& correction) {
+  const LegBones& leg = dst_legs_[side];
+  const std::vector<std::size_t>& leg_channels = leg_channels_[side];
+  bool missed = false;
+  std::vector<double> row(channels_);
+  // Each planted frame starts from the previous frame's correction, so the solver follows one
+  // branch through a plant (a leg and foot stretched back at a 10 % toe-off have several).
+  std::vector<double> previous(leg_channels.size(), 0.0);
+  for (std::size_t f = 0; f < frames_; ++f) {
+    const int contact = planted_[side][f];
+    if (contact < 0) continue;
+    correction.constrained[f] = 1;
+    const std::span<const double> current(result_.motion.values.data() + f * channels_, channels_);
+    std::copy(current.begin(), current.end(), row.begin());
+    if (f > 0 && planted_[side][f - 1] == contact)
+      for (std::size_t i = 0; i < leg_channels.size(); ++i) row[leg_channels[i]] += previous[i];
+    const FootContact& c = result_.reports[static_cast<std::size_t>(contact)].contact;
+    const glm::dvec3& pin = pins_[static_cast<std::size_t>(contact)];
+    const LegIkResult solved =
+        ik.solve(row, naive_.frame(f), c.anchor, pin,
+                 naive_world_[f * bones_ + static_cast<std::size_t>(leg.foot)].rotation);
+    if (solved.error > reached_) {
+      // The ankle must be where this foot, as the limits hold it, puts it with the anchor on
+      // the pin.
+      const std::span<const WorldPose> w = ik.world(row);
+      missed = true;
+      held_ankles_[side][f] =
+          pin + (w[static_cast<std::size_t>(leg.foot)].origin - anchor_of(w.data(), leg, c.anchor));
+    }
+    correction.met[f] = solved.error <= reached_;
+    correction.met_error[f] = std::max(solved.error, 1e-9 * result_.target_leg_length);
+    ContactReport& report = result_.reports[static_cast<std::size_t>(contact)];
+    report.max_ik_error = std::max(report.max_ik_error, solved.error);
+    if (solved.softened) result_.softened_frames.push_back(f);
+    if (solved.femur_limited) note_limit(leg.femur, f);
+    if (solved.knee_limited) note_limit(leg.tibia, f);
+    if (solved.foot_limited) note_limit(leg.foot, f);
+    if (solved.relaxed) {
+      ++result_.relaxed_frames;
+      result_.femur_limit_excess =
+          std::max(result_.femur_limit_excess, from_radians(solved.femur_excess, naive_.angle));
+      result_.foot_limit_excess =
+          std::max(result_.foot_limit_excess, from_radians(solved.foot_excess, naive_.angle));
+    }
+    for (std::size_t i = 0; i < leg_channels.size(); ++i) {
+      previous[i] =
+          shortest_angle_difference(current[leg_channels[i]], row[leg_channels[i]], naive_.angle);
+      correction.displacement[i][f] = previous[i];
+    }
+  }
+  return missed;
+}
+
+// Temporal smoothing: each planted frame's correction is pulled to the mean of its planted
+// neighbours' and projected back onto its pin by the least-change solve; kept only if the pin
+// is still met, so a limit that starts to bind hands over over several frames.
+void Retargeter::smooth_corrections(std::size_t side, LegIk& ik, LegCorrection& correction) {
+  const std::vector<std::size_t>& leg_channels = leg_channels_[side];
+  std::vector<std::vector<double>>& displacement = correction.displacement;
+  std::vector<double> row(channels_);
+  for (int sweep = 0; sweep < options_.ik_smoothing_sweeps; ++sweep) {
+    double moved = 0.0;
+    for (std::size_t f = 0; f < frames_; ++f) {
+      const int contact = planted_[side][f];
+      if (contact < 0 || !correction.met[f]) continue;
+      const bool before = f > 0 && planted_[side][f - 1] == contact;
+      const bool after = f + 1 < frames_ && planted_[side][f + 1] == contact;
+      if (!before && !after) continue;
+      const std::span<const double> current(result_.motion.values.data() + f * channels_,
+                                            channels_);
+      std::copy(current.begin(), current.end(), row.begin());
+      for (std::size_t i = 0; i < leg_channels.size(); ++i) {
+        const double mean = before && after
+                                ? 0.5 * (displacement[i][f - 1] + displacement[i][f + 1])
+                            : before ? displacement[i][f - 1]
+                                     : displacement[i][f + 1];
+        row[leg_channels[i]] += mean;
+      }
+      const FootContact& c = result_.reports[static_cast<std::size_t>(contact)].contact;
+      const LegIkResult solved = ik.solve_least_change(row, naive_.frame(f), c.anchor,
+                                                       pins_[static_cast<std::size_t>(contact)]);
+      if (!(solved.error <= correction.met_error[f])) continue;
+      for (std::size_t i = 0; i < leg_channels.size(); ++i) {
+        const double d =
+            shortest_angle_difference(current[leg_channels[i]], row[leg_channels[i]], naive_.angle);
+        moved = std::max(moved, std::abs(d - displacement[i][f]));
+        displacement[i][f] = d;
+      }
+    }
+    if (moved < options_.angle_tolerance) break;
+  }
+}
+
+// Step 5: spread each channel's corrections over the unplanted frames with a displacement map.
+void Retargeter::apply_corrections(std::size_t side, const LegCorrection& correction) {
+  const std::vector<std::size_t>& leg_channels = leg_channels_[side];
+  const double dt = 1.0 / options_.fps;
+  for (std::size_t i = 0; i < leg_channels.size(); ++i) {
+    const DisplacementMap map =
+        smooth_displacement(correction.displacement[i], correction.constrained, dt,
+                            {options_.angle_tolerance, 4, 12}, fill_weights_[side][i]);
+    result_.displacement_levels = std::max(result_.displacement_levels, map.levels);
+    // Planted frames take their correction exactly (the map is within angle_tolerance of it
+    // there; a smooth correction can meet that tolerance before the last, interpolating level,
+    // which would leave the pins ~1e-4 degrees off).
+    for (std::size_t f = 0; f < frames_; ++f)
+      result_.motion.values[f * channels_ + leg_channels[i]] +=
+          correction.constrained[f] ? correction.displacement[i][f] : map.values[f];
+  }
+}
+
+void Retargeter::collect_limit_reports() {
+  std::vector<std::size_t>& softened = result_.softened_frames;
+  std::sort(softened.begin(), softened.end());
+  softened.erase(std::unique(softened.begin(), softened.end()), softened.end());
+  for (auto& [bone, report] : limits_) {
+    report.bone = bone;
+    result_.limits.push_back(report);
+  }
+}
+
+// What the corrected motion achieves: slide and pin error per contact, the largest change from
+// the naive retarget, and the largest frame-to-frame step.
+void Retargeter::measure_result() {
+  const std::array<FootTrack, 2> final_tracks =
+      track_feet(dst_skeleton_, result_.motion, dst_legs_);
+  const double reach_tolerance = options_.reach_tolerance * result_.target_leg_length;
+  for (std::size_t i = 0; i < result_.reports.size(); ++i) {
+    ContactReport& report = result_.reports[i];
     const std::vector<glm::dvec3> track = anchor_track(final_tracks, report.contact);
     report.slide_after =
         horizontal_slide(track, report.contact.first_frame, report.contact.last_frame);
     for (std::size_t f = report.contact.first_frame; f <= report.contact.last_frame; ++f) {
-      const double error = glm::distance(track[f], pins[i]);
+      const double error = glm::distance(track[f], pins_[i]);
       report.max_pin_error = std::max(report.max_pin_error, error);
       if (error > reach_tolerance) report.unreachable_frames.push_back(f);
     }
   }
-  const std::span<const Dof> dofs = dst_skeleton.channel_dofs();
-  for (std::size_t f = 0; f < frames; ++f)
-    for (std::size_t c = 0; c < channels; ++c) {
+  const std::span<const Dof> dofs = dst_skeleton_.channel_dofs();
+  for (std::size_t f = 0; f < frames_; ++f)
+    for (std::size_t c = 0; c < channels_; ++c) {
       if (!is_angle(dofs[c])) continue;
-      const double change = std::abs(shortest_angle_difference(
-          naive.values[f * channels + c], result.motion.values[f * channels + c], naive.angle));
-      if (change > result.max_angle_change) {
-        result.max_angle_change = change;
-        result.max_angle_frame = f;
-        result.max_angle_dof = dofs[c];
-        result.max_angle_bone = bone_of_channel(dst_skeleton, c);
+      const double change = std::abs(
+          shortest_angle_difference(naive_.values[f * channels_ + c],
+                                    result_.motion.values[f * channels_ + c], naive_.angle));
+      if (change > result_.max_angle_change) {
+        result_.max_angle_change = change;
+        result_.max_angle_frame = f;
+        result_.max_angle_dof = dofs[c];
+        result_.max_angle_bone = bone_of_channel(dst_skeleton_, c);
       }
     }
-  const AngleStep step = max_angle_step(result.motion, dofs);
-  result.result_max_step = step.value;
-  result.max_step_bone = bone_of_channel(dst_skeleton, step.channel);
-  result.max_step_dof = dofs[step.channel];
-  result.max_step_frame = step.frame;
-  return result;
+  const AngleStep step = max_angle_step(result_.motion, dofs);
+  result_.result_max_step = step.value;
+  result_.max_step_bone = bone_of_channel(dst_skeleton_, step.channel);
+  result_.max_step_dof = dofs[step.channel];
+  result_.max_step_frame = step.frame;
+}
+
+}  // namespace
+
+RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const AsfSkeleton& dst,
+                        const RetargetOptions& options) {
+  check_retarget_compatible(src, dst);
+  check_retarget_options(options);
+  return Retargeter(src, motion, dst, options).run();
 }
 
 }  // namespace mocap::motion

@@ -7,6 +7,8 @@
 #include <string>
 #include <utility>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <glm/geometric.hpp>
 #include <glm/gtc/quaternion.hpp>
 
@@ -51,29 +53,17 @@ glm::dquat rotation_between(const glm::dvec3& from, const glm::dvec3& to) {
   return glm::normalize(glm::dquat(1.0 + d, c.x, c.y, c.z));
 }
 
-// Solves the small symmetric system A x = b (n <= 6) by Gaussian elimination with pivoting.
+// Solves the small damped normal equations A x = b (symmetric, n <= 6) with Eigen's LDL^T;
+// b becomes x. False when A is singular.
 bool solve_small(std::vector<double>& a, std::vector<double>& b, std::size_t n) {
-  for (std::size_t col = 0; col < n; ++col) {
-    std::size_t pivot = col;
-    for (std::size_t r = col + 1; r < n; ++r)
-      if (std::abs(a[r * n + col]) > std::abs(a[pivot * n + col])) pivot = r;
-    if (std::abs(a[pivot * n + col]) < 1e-300) return false;
-    if (pivot != col) {
-      for (std::size_t c = 0; c < n; ++c) std::swap(a[col * n + c], a[pivot * n + c]);
-      std::swap(b[col], b[pivot]);
-    }
-    for (std::size_t r = col + 1; r < n; ++r) {
-      const double factor = a[r * n + col] / a[col * n + col];
-      for (std::size_t c = col; c < n; ++c) a[r * n + c] -= factor * a[col * n + c];
-      b[r] -= factor * b[col];
-    }
-  }
-  for (std::size_t r = n; r-- > 0;) {
-    double sum = b[r];
-    for (std::size_t c = r + 1; c < n; ++c) sum -= a[r * n + c] * b[c];
-    b[r] = sum / a[r * n + r];
-  }
-  return true;
+  using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const auto size = static_cast<Eigen::Index>(n);
+  const Eigen::LDLT<Matrix> ldlt(Eigen::Map<const Matrix>(a.data(), size, size));
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().cwiseAbs().minCoeff() > 1e-300))
+    return false;
+  Eigen::Map<Eigen::VectorXd> x(b.data(), size);
+  x = ldlt.solve(x).eval();
+  return x.allFinite();
 }
 
 // Hinge terms: femur . R(angle) tibia = c0 + m cos(angle - phi).
