@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "mocap/protocol/text.hpp"
+
 namespace mocap::protocol::detail {
 
 std::string format_real(double value) {
@@ -12,42 +14,7 @@ std::string format_real(double value) {
   return text.data();
 }
 
-bool is_valid_utf8(std::string_view text) noexcept {
-  std::size_t i = 0;
-  while (i < text.size()) {
-    const auto lead = static_cast<unsigned char>(text[i]);
-    if (lead < 0x80) {
-      ++i;
-      continue;
-    }
-    std::size_t length = 0;
-    std::uint32_t code_point = 0;
-    if ((lead & 0xE0) == 0xC0) {
-      length = 2;
-      code_point = lead & 0x1F;
-    } else if ((lead & 0xF0) == 0xE0) {
-      length = 3;
-      code_point = lead & 0x0F;
-    } else if ((lead & 0xF8) == 0xF0) {
-      length = 4;
-      code_point = lead & 0x07;
-    } else {
-      return false;
-    }
-    if (text.size() - i < length) return false;
-    for (std::size_t k = 1; k < length; ++k) {
-      const auto continuation = static_cast<unsigned char>(text[i + k]);
-      if ((continuation & 0xC0) != 0x80) return false;
-      code_point = (code_point << 6) | (continuation & 0x3F);
-    }
-    constexpr std::array<std::uint32_t, 5> kSmallest{0, 0, 0x80, 0x800, 0x10000};
-    if (code_point < kSmallest[length]) return false;  // overlong form
-    if (code_point > 0x10FFFF) return false;
-    if (code_point >= 0xD800 && code_point <= 0xDFFF) return false;  // UTF-16 surrogate
-    i += length;
-  }
-  return true;
-}
+bool is_valid_utf8(std::string_view text) noexcept { return protocol::is_valid_utf8(text); }
 
 std::string_view real_rule_problem(double value, Real rule) noexcept {
   switch (rule) {

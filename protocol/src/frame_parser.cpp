@@ -20,7 +20,14 @@ std::string hex_byte(std::byte value) {
 
 }  // namespace
 
-FrameParser::FrameParser(std::uint32_t max_payload_size) : max_payload_size_(max_payload_size) {}
+FrameParser::FrameParser(std::uint32_t max_payload_size)
+    : max_payload_size_(max_payload_size), max_decoded_size_(max_payload_size) {}
+
+void FrameParser::set_limits(std::uint32_t max_payload_size,
+                             std::uint32_t max_decoded_size) noexcept {
+  max_payload_size_ = max_payload_size;
+  max_decoded_size_ = std::min(max_decoded_size, max_payload_size);
+}
 
 void FrameParser::reset() noexcept {
   state_ = State::header;
@@ -141,6 +148,11 @@ ParseResult FrameParser::parse(std::span<const std::byte> input, Message& out) {
           skip_error_ = ErrorCode::bad_flags;
           skip_reason_ = "frame header flags " + std::to_string(header_.flags) +
                          " has bits set that version 1 does not define";
+        } else if (header_.payload_size > max_decoded_size_) {
+          skip_error_ = ErrorCode::malformed_payload;
+          skip_reason_ = "frame header payload_size " + std::to_string(header_.payload_size) +
+                         " is above the " + std::to_string(max_decoded_size_) +
+                         " bytes decoded here; the frame was skipped unread";
         } else {
           skip_error_ = ErrorCode::none;
         }
@@ -193,6 +205,7 @@ ParseResult FrameParser::parse(std::span<const std::byte> input, Message& out) {
         result.header_valid = true;
         result.error = skip_error_;
         result.recoverable = true;
+        result.oversized = skip_error_ == ErrorCode::malformed_payload;
         result.reason = std::move(skip_reason_);
         skip_reason_.clear();
         return result;

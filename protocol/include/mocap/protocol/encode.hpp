@@ -40,10 +40,10 @@ struct PoseStamp {
 };
 
 // How the hot-path encoders treat the doubles (clip times and pose values). `trusted` is for
-// values a server computed itself from inputs it validated (a finite clip sampled at a clamped
-// time): they are copied without the per-value finiteness check. Layout, counts and sizes are
-// checked either way; a non-finite value encoded as trusted is the caller's bug and makes the
-// peer reject the frame as malformed_payload.
+// values the caller has already checked finite itself (finite inputs are not enough: forward
+// kinematics can overflow; mocapd checks every sampled pose): they are copied without the
+// per-value check. Layout, counts and sizes are checked either way; a non-finite value encoded
+// as trusted is the caller's bug and makes the peer reject the frame as malformed_payload.
 enum class ValueCheck : std::uint8_t { finite, trusted };
 
 // POSE frame; `values` holds layout's values_per_pose() doubles.

@@ -31,6 +31,9 @@ struct ParseResult {
   // bad only: true when the frame was skipped and the next byte starts a new frame. false for
   // bad_magic / frame_too_large: the stream is lost, the parser stays failed until reset().
   bool recoverable = false;
+  // bad only: the payload was larger than the decode limit (set_max_decoded_size) and was
+  // skipped unread; error is malformed_payload and recoverable is true.
+  bool oversized = false;
   std::string reason;  // bad only: what and where, e.g. "payload size 20000000 exceeds ..."
 };
 
@@ -42,6 +45,15 @@ class FrameParser {
   // message (decoded in place, reusing its storage when the type repeats); call again with
   // input.subspan(consumed) for further frames in the same chunk.
   ParseResult parse(std::span<const std::byte> input, Message& out);
+
+  // Limits for the frames whose header has not been read yet. A payload above
+  // `max_payload_size` is the fatal frame_too_large. One above `max_decoded_size` (but within
+  // the first) is skipped without being stored and reported as a recoverable malformed_payload
+  // with `oversized` set, so a receiver can accept a large frame while buffering little (e.g.
+  // before a handshake, when only a small message is of use). max_decoded_size defaults to, and
+  // is capped at, max_payload_size.
+  void set_limits(std::uint32_t max_payload_size, std::uint32_t max_decoded_size) noexcept;
+  std::uint32_t max_payload_size() const noexcept { return max_payload_size_; }
 
   // Forgets any partial frame and a fatal error.
   void reset() noexcept;
@@ -57,6 +69,7 @@ class FrameParser {
   ParseResult fail(ErrorCode code, std::string reason, std::size_t consumed);
 
   std::uint32_t max_payload_size_;
+  std::uint32_t max_decoded_size_;
   State state_ = State::header;
   std::array<std::byte, kHeaderSize> header_bytes_{};
   std::size_t header_have_ = 0;
