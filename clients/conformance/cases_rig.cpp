@@ -1,17 +1,23 @@
 // Cases for RIG_PLAYBACK (SPEC 5.23), behind capability `rig-playback`: a valid selection is
 // answered RIG_STATUS `select` with the rig state unchanged, and every invalid field gets the
-// ERROR code SPEC names with a text naming the field.
+// ERROR code SPEC names with a text naming the field; and the client deadman of RIG_CONTROL
+// (SPEC 5.21).
 //
 // Selecting changes what the rig plays for every client, but never arms or starts it: the
 // cases only select while the rig is not playing (a playing rig refuses, and the cases skip),
 // and afterwards put back the selection STATS reported (mocapd's rig.clip / rig.mode /
 // rig.speed / rig.loop keys) when the server reports one.
+//
+// rig_deadman (SPEC 5.21) arms and plays the rig, so it runs only with --allow-motion, and
+// disarms it again at the end.
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <map>
+#include <thread>
 #include <tuple>
 
 #include "suite.hpp"
@@ -263,6 +269,59 @@ void rig_playback_fields_case(Context& context) {
   restore(rig);
 }
 
+// The RIG_STATUS state after `command` on `connection` (CaseSkipped when the server will not
+// let this client move the rig now: no token, or the rig cannot be armed).
+protocol::RigState rig_control(Connection& connection, const Context& context,
+                               protocol::RigCommand command, const std::string& what) {
+  const std::uint32_t id = connection.send(protocol::RigControl{token_of(context), command, 0.0});
+  const protocol::Message answer = connection.reply_to(id, what);
+  if (const auto* error = std::get_if<protocol::Error>(&answer.body)) {
+    if (error->code == ErrorCode::unauthorized && !context.options().token)
+      throw CaseSkipped("the server wants a token for RIG_CONTROL (pass --token)");
+    if (error->code == ErrorCode::rig_unavailable)
+      throw CaseSkipped(what + " refused now (" + error->text + ")");
+  }
+  const auto& status = require_body<protocol::RigStatus>(
+      answer, what + " must be answered with RIG_STATUS (SPEC 5.21)");
+  require(status.command == command, what + ": RIG_STATUS.command is " +
+                                         std::string(protocol::rig_command_name(status.command)) +
+                                         " (SPEC 5.22)");
+  return status.state;
+}
+
+// SPEC 5.21, the client deadman: the rig must not go on `running` once the session whose arm
+// or start was accepted last has ended.
+void rig_deadman_case(Context& context) {
+  if (!context.has_capability("rig-control"))
+    throw CaseSkipped("the server does not offer capability rig-control");
+  if (!context.options().allow_motion)
+    throw CaseSkipped("arms and plays the rig: pass --allow-motion where the rig may move");
+  Connection watcher = context.session();
+  {
+    Connection controller = context.session();
+    rig_control(controller, context, protocol::RigCommand::arm, "RIG_CONTROL arm");
+    const protocol::RigState playing =
+        rig_control(controller, context, protocol::RigCommand::start, "RIG_CONTROL start");
+    require(playing == protocol::RigState::running,
+            "RIG_CONTROL start on an armed rig: state " +
+                std::string(protocol::rig_state_name(playing)) + ", expected running (SPEC 5.21)");
+  }  // the controlling session ends: its connection closes
+  // `seek` is answered in any state with the state, and changes nothing but the clip time.
+  const auto deadline = std::chrono::steady_clock::now() + context.options().timeout;
+  protocol::RigState state = protocol::RigState::running;
+  while (state == protocol::RigState::running && std::chrono::steady_clock::now() < deadline) {
+    state = rig_control(watcher, context, protocol::RigCommand::seek, "RIG_CONTROL seek 0");
+    if (state == protocol::RigState::running)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  // Put the rig back at rest before judging.
+  rig_control(watcher, context, protocol::RigCommand::disarm, "RIG_CONTROL disarm");
+  require(state != protocol::RigState::running,
+          "the rig was still running " + std::to_string(context.options().timeout.count()) +
+              " ms after the session that armed and started it closed its connection (SPEC "
+              "5.21: the client deadman stops or holds it)");
+}
+
 }  // namespace
 
 std::vector<Case> rig_cases() {
@@ -275,6 +334,10 @@ std::vector<Case> rig_cases() {
        "RIG_PLAYBACK unknown clip, absurd speed, wrong token, bad mode/speed/loop bytes: the "
        "SPEC's error code naming the field (capability rig-playback)",
        rig_playback_fields_case},
+      {"rig_deadman",
+       "arm and start from one session, close it: another session sees the rig leave running "
+       "(SPEC 5.21 client deadman; capability rig-control, needs --allow-motion)",
+       rig_deadman_case},
   };
 }
 

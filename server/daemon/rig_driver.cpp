@@ -7,8 +7,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <mutex>
 #include <stdexcept>
@@ -19,6 +19,7 @@
 #include <spdlog/spdlog.h>
 
 #include "mocap/rig/actuator_backend.hpp"
+#include "mocap/rig/command_log.hpp"
 #include "mocap/rig/cyclic_timer.hpp"
 #include "mocap/rig/rig_file.hpp"
 #include "mocap/rig/safety_envelope.hpp"
@@ -32,6 +33,7 @@ using protocol::ErrorCode;
 using protocol::RigCommand;
 using protocol::RigState;
 using rig::EnvelopeState;
+namespace command_log = rig::command_log;
 
 constexpr std::size_t kJitterWindow = 16384;
 constexpr double kArmFeedbackWait_s = 0.5;  // longest wait for device positions when arming
@@ -57,9 +59,13 @@ rig::RigConfig load_rig(const RigSettings& settings) {
 }  // namespace
 
 struct RigDriver::Impl {
+  // Work queued for the rig thread: a RIG_CONTROL command, a RIG_PLAYBACK selection (with the
+  // playback built on the caller's thread), or the end of a session.
   struct Pending {
-    RigCommand command;
-    double seek_time;
+    enum class Kind { control, select, session_ended } kind = Kind::control;
+    RigCommand command = RigCommand::stop;
+    double seek_time = 0.0;
+    std::uint64_t session = 0;
     Done done;
     std::unique_ptr<RigPlayback> playback;  // select: the playback to swap in
     RigPlaybackChoice choice;
@@ -92,16 +98,19 @@ struct RigDriver::Impl {
 
   // Rig-thread state.
   bool playing = false;
-  bool faulted = false;   // a backend fault since the last arm
-  bool connected = true;  // every device present (HID/USB devices can be unplugged)
-  double rig_time = 0.0;  // sum of dt, for the command log
+  std::uint64_t controller = 0;  // session whose arm or start was accepted last; 0: none
+  bool poses_withheld = false;   // on_client_lost = stop: no poses until the next arm
+  bool faulted = false;          // a backend fault since the last arm
+  bool connected = true;         // every device present (HID/USB devices can be unplugged)
+  double rig_time = 0.0;         // sum of dt, for the command log
   std::vector<double> sources;
   std::vector<rig::ActuatorFeedback> feedback;
-  std::FILE* log = nullptr;
+  std::unique_ptr<RigCommandLog> log;
 
-  void log_line(const std::string& text) {
-    if (log != nullptr) std::fputs(text.c_str(), log);
+  void record(const command_log::Line& line) {
+    if (log) log->append(command_log::format(line));
   }
+  void record_event(command_log::Kind kind) { record(command_log::event_line(kind, rig_time)); }
 
   RigState rig_state() const {
     const EnvelopeState state = envelope->state();
@@ -139,16 +148,16 @@ struct RigDriver::Impl {
     if (now) {
       spdlog::info("rig: the device is back ({} reconnect(s)); arm again to resume",
                    port->reconnects());
-      log_line(fmt::format("reconnected {:.17g}\n", rig_time));
+      record_event(command_log::Kind::reconnected);
       return;
     }
-    log_line(fmt::format("lost {:.17g}\n", rig_time));
+    record_event(command_log::Kind::lost);
     playing = false;
     const bool was_armed = envelope->state() != EnvelopeState::disarmed &&
                            envelope->state() != EnvelopeState::estopped;
     if (was_armed) {
       envelope->disarm();
-      log_line(fmt::format("envelope-disarm {:.17g}\n", rig_time));
+      record_event(command_log::Kind::envelope_disarm);
       backend->disarm();
     }
     std::lock_guard lock(status_mutex);
@@ -188,8 +197,6 @@ struct RigDriver::Impl {
       service_backend(period_s, 2);
     }
     const auto positions = rig::reported_positions(feedback, config.actuators.size());
-    std::string line = fmt::format("envelope-arm {:.17g}", rig_time);
-    for (const auto& p : positions) line += p ? fmt::format(" {:.17g}", *p) : " nan";
     envelope->clear_faults();
     if (!envelope->arm(positions)) {
       backend->disarm();
@@ -204,8 +211,9 @@ struct RigDriver::Impl {
                     "RIG_CONTROL arm: the safety envelope refused to arm: " +
                         (where.empty() ? std::string("a device is outside its limits") : where));
     }
-    log_line(line + "\n");
+    record(command_log::arm_line(rig_time, positions));
     faulted = false;
+    poses_withheld = false;
     spdlog::info("rig: armed");
     return ok();
   }
@@ -215,7 +223,7 @@ struct RigDriver::Impl {
       return refuse(ErrorCode::rig_unavailable,
                     "RIG_PLAYBACK: the rig is playing; send RIG_CONTROL stop first");
     playback = std::move(item.playback);
-    log_line(fmt::format("clip {} {}\n", playback->clip_name(), item.choice.mode));
+    record(command_log::clip_line(playback->clip_name(), item.choice.mode));
     {
       std::lock_guard lock(status_mutex);
       snapshot.clip = playback->clip_name();
@@ -223,38 +231,44 @@ struct RigDriver::Impl {
       snapshot.speed = item.choice.speed;
       snapshot.loop = item.choice.loop;
     }
-    spdlog::info("rig: playing clip \"{}\" ({}, speed {}, {})", playback->clip_name(),
-                 item.choice.mode, item.choice.speed, item.choice.loop ? "loop" : "once");
+    spdlog::info("rig: playing clip \"{}\" ({}, speed {}, {}; selected by session {})",
+                 playback->clip_name(), item.choice.mode, item.choice.speed,
+                 item.choice.loop ? "loop" : "once", item.session);
     return ok();
   }
 
-  RigCommandResult execute(RigCommand command, double seek_time) {
+  RigCommandResult execute(RigCommand command, double seek_time, std::uint64_t session) {
     switch (command) {
       case RigCommand::arm:
-        return arm();
+      case RigCommand::start: {
+        if (poses_withheld && in_motion(envelope->state()))
+          return refuse(ErrorCode::rig_unavailable,
+                        fmt::format("RIG_CONTROL {}: the rig is stopping because its controlling "
+                                    "client left (on_client_lost = stop); arm once it has stopped",
+                                    protocol::rig_command_name(command)));
+        RigCommandResult result = command == RigCommand::arm ? arm() : start();
+        // The session whose arm or start was accepted last controls the rig (the deadman).
+        if (!result.error) controller = session;
+        return result;
+      }
       case RigCommand::disarm:
         playing = false;
+        controller = 0;
         if (envelope->state() == EnvelopeState::estopped) {
           envelope->reset_estop();
-          log_line(fmt::format("envelope-reset {:.17g}\n", rig_time));
+          record_event(command_log::Kind::envelope_reset);
           spdlog::info("rig: e-stop acknowledged");
         } else {
           envelope->disarm();
-          log_line(fmt::format("envelope-disarm {:.17g}\n", rig_time));
+          record_event(command_log::Kind::envelope_disarm);
         }
         return ok();
       case RigCommand::estop:
         playing = false;
+        controller = 0;
         envelope->estop();
-        log_line(fmt::format("envelope-estop {:.17g}\n", rig_time));
+        record_event(command_log::Kind::envelope_estop);
         spdlog::warn("rig: e-stop (RIG_CONTROL)");
-        return ok();
-      case RigCommand::start:
-        if (!in_motion(envelope->state()))
-          return refuse(ErrorCode::rig_unavailable,
-                        "RIG_CONTROL start: the rig is not armed (send arm first)");
-        playback->rewind_if_finished();
-        playing = true;
         return ok();
       case RigCommand::stop:
         playing = false;
@@ -274,6 +288,57 @@ struct RigDriver::Impl {
     return refuse(ErrorCode::invalid_argument, "RIG_CONTROL.command: unknown command");
   }
 
+  RigCommandResult start() {
+    if (!in_motion(envelope->state()))
+      return refuse(ErrorCode::rig_unavailable,
+                    "RIG_CONTROL start: the rig is not armed (send arm first)");
+    playback->rewind_if_finished();
+    playing = true;
+    return ok();
+  }
+
+  // The client deadman: the controlling session ended while the rig moves.
+  void session_ended(std::uint64_t session) {
+    if (session == 0 || session != controller) return;
+    controller = 0;
+    if (!in_motion(envelope->state())) return;
+    const std::string& policy = settings.on_client_lost;
+    std::string what;
+    if (policy == "stop") {
+      playing = false;
+      poses_withheld = true;
+      what = fmt::format(
+          "poses stopped: the watchdog brings the rig to rest ({}) within {:.3g} s and disables "
+          "it; arm again to go on",
+          rig::to_string(config.watchdog_action), config.watchdog_timeout_s());
+    } else if (policy == "hold") {
+      playing = false;
+      what = "playback paused: the rig holds its pose, armed, until a client sends start";
+    } else {
+      what = "the rig goes on (on_client_lost = continue)";
+    }
+    record(command_log::client_lost_line(rig_time, session, policy));
+    const std::string text =
+        fmt::format("session {}, which controlled the rig, ended: {}", session, what);
+    spdlog::warn("rig: {}", text);
+    std::lock_guard lock(status_mutex);
+    ++snapshot.clients_lost;
+    snapshot.last_client_lost = text;
+  }
+
+  RigCommandResult apply_pending(Pending& item) {
+    switch (item.kind) {
+      case Pending::Kind::select:
+        return select(item);
+      case Pending::Kind::session_ended:
+        session_ended(item.session);
+        return ok();
+      case Pending::Kind::control:
+        break;
+    }
+    return execute(item.command, item.seek_time, item.session);
+  }
+
   void run_pending() {
     std::vector<Pending> batch;
     {
@@ -283,12 +348,12 @@ struct RigDriver::Impl {
     for (Pending& item : batch) {
       RigCommandResult result;
       try {
-        result = item.playback ? select(item) : execute(item.command, item.seek_time);
+        result = apply_pending(item);
       } catch (const std::exception& e) {
         result = refuse(ErrorCode::rig_unavailable, fmt::format("RIG_CONTROL: {}", e.what()));
       }
       publish();
-      item.done(std::move(result));
+      if (item.done) item.done(std::move(result));
     }
   }
 
@@ -297,41 +362,33 @@ struct RigDriver::Impl {
     if (estop_requested.exchange(false) && envelope->state() != EnvelopeState::estopped) {
       playing = false;
       envelope->estop();
-      log_line(fmt::format("envelope-estop {:.17g}\n", rig_time));
+      record_event(command_log::Kind::envelope_estop);
     }
     const EnvelopeState before = envelope->state();
-    // Poses feed the envelope while armed; a finished (non-looping) playback stops them and
-    // the watchdog brings the rig to rest and disables it.
-    if (in_motion(before) && !playback->finished()) {
+    // Poses feed the envelope while armed; a finished (non-looping) playback, or the deadman's
+    // stop, ends them and the watchdog brings the rig to rest and disables it.
+    if (in_motion(before) && !playback->finished() && !poses_withheld) {
       playback->evaluate(sources);
       envelope->submit_pose(sources);
-      if (log != nullptr) {
-        std::string line = fmt::format("pose {:.17g} {:.17g}", rig_time, playback->time());
-        for (double value : playback->used_values()) line += fmt::format(" {:.17g}", value);
-        log_line(line + "\n");
-      }
+      if (log) record(command_log::pose_line(rig_time, playback->time(), playback->used_values()));
     }
     const rig::EnvelopeOutput out = envelope->tick(dt);
-    if (log != nullptr) {
-      std::string line =
-          fmt::format("tick {:.17g} {} {:.17g}", rig_time, rig::to_string(out.command), dt);
-      for (const rig::ActuatorSetpoint& s : out.setpoints)
-        line += fmt::format(" {:.17g} {:.17g}", s.position, s.velocity);
-      log_line(line + "\n");
-    }
+    if (log) record(command_log::tick_line(rig_time, out, dt));
     rig::apply(out, *backend);
-    if (envelope->state() != before)
-      log_line(fmt::format("state {:.17g} {}\n", rig_time, rig::to_string(envelope->state())));
+    if (envelope->state() != before) record(command_log::state_line(rig_time, envelope->state()));
     // Time runs only while tracking, so soft start reaches the pose the playback starts at.
     if (playing && envelope->state() == EnvelopeState::tracking) {
       playback->advance(dt);
       if (playback->finished()) {
         playing = false;
-        log_line(fmt::format("poses-stopped {:.17g}\n", rig_time));
+        record_event(command_log::Kind::poses_stopped);
         spdlog::info("rig: playback reached the end of clip \"{}\"", playback->clip_name());
       }
     }
-    if (!in_motion(envelope->state())) playing = false;
+    if (!in_motion(envelope->state())) {
+      playing = false;
+      controller = 0;  // nothing moves: nobody needs to be watched
+    }
     auto latest = backend->read_feedback();
     for (rig::ActuatorFeedback& item : latest)
       if (item.actuator < feedback.size()) feedback[item.actuator] = item;
@@ -351,6 +408,8 @@ struct RigDriver::Impl {
     s.playback_time = playback->time();
     s.connected = connected;
     s.reconnects = port ? port->reconnects() : 0;
+    s.controller = controller;
+    if (log) s.command_log = log->status();
     for (std::size_t i = 0; i < s.actuators.size(); ++i) {
       RigActuatorStatus& a = s.actuators[i];
       a.commanded = envelope->commanded(i).position;
@@ -399,6 +458,7 @@ struct RigDriver::Impl {
         } catch (const std::exception&) {
         }
       }
+      if (log) log->flush_if_due(rig::monotonic_ns());
       publish();
       {
         std::lock_guard lock(status_mutex);
@@ -440,7 +500,8 @@ struct RigDriver::Impl {
       left.swap(pending);
     }
     for (Pending& item : left)
-      item.done(refuse(ErrorCode::rig_unavailable, "RIG_CONTROL: the rig is shutting down"));
+      if (item.done)
+        item.done(refuse(ErrorCode::rig_unavailable, "RIG_CONTROL: the rig is shutting down"));
   }
 };
 
@@ -475,6 +536,7 @@ RigDriver::RigDriver(const RigSettings& settings, const ClipStore& clips)
   s.mode = settings.mode;
   s.speed = settings.speed;
   s.loop = settings.loop;
+  s.on_client_lost = settings.on_client_lost;
   for (const rig::ActuatorConfig& actuator : d.config.actuators)
     s.actuators.push_back({actuator.name, actuator.home_position, actuator.home_position, {}, {}});
 }
@@ -488,24 +550,24 @@ void RigDriver::start() {
   d.backend = &d.port->device();
   d.backend->open();
   if (!d.settings.command_log.empty()) {
-    d.log = std::fopen(d.settings.command_log.c_str(), "w");
-    if (d.log == nullptr)
-      throw std::runtime_error(
-          fmt::format("rig.command_log {}: cannot write", d.settings.command_log.string()));
-    std::string header = fmt::format("rig {} {} {:.17g}\nclip {} {}\nchannels", d.config.name,
-                                     d.config.actuators.size(), d.config.update_rate_hz,
-                                     d.playback->clip_name(), d.settings.mode);
-    for (const std::string& name : d.playback->used_channels()) header += " " + name;
-    d.log_line(header + "\n");
+    // Written at once: a log that cannot take its header stops the start, with the reason.
+    const std::string header =
+        command_log::format(command_log::rig_line(d.config.name, d.config.actuators.size(),
+                                                  d.config.update_rate_hz)) +
+        command_log::format(command_log::clip_line(d.playback->clip_name(), d.settings.mode)) +
+        command_log::format(command_log::channels_line(d.playback->used_channels()));
+    d.log = std::make_unique<RigCommandLog>(
+        d.settings.command_log, std::chrono::milliseconds(d.settings.command_log_flush_ms), header);
   }
   d.publish();
   d.started = true;
   if (d.settings.armed_on_start) {
-    command(RigCommand::arm, 0.0, [](RigCommandResult result) {
+    // Session 0: started by the configuration, so no client's departure stops it.
+    command(RigCommand::arm, 0.0, 0, [](RigCommandResult result) {
       if (result.error) spdlog::error("rig: armed_on_start: {}", result.text);
     });
     if (d.settings.play_on_start)
-      command(RigCommand::start, 0.0, [](RigCommandResult result) {
+      command(RigCommand::start, 0.0, 0, [](RigCommandResult result) {
         if (result.error) spdlog::error("rig: play_on_start: {}", result.text);
       });
   }
@@ -520,16 +582,21 @@ void RigDriver::stop() {
   if (!d.started) return;
   d.stopping = true;
   if (d.thread.joinable()) d.thread.join();
-  if (d.log != nullptr) {
-    std::fclose(d.log);
-    d.log = nullptr;
+  if (d.log) {
+    d.log->close();
+    const RigCommandLogStatus status = d.log->status();
+    if (status.state == "ok")
+      spdlog::info("rig: command log {} closed ({} bytes)", d.settings.command_log.string(),
+                   status.bytes);
+    std::lock_guard lock(d.status_mutex);
+    d.snapshot.command_log = status;
   }
   d.started = false;
 }
 
 void RigDriver::estop() noexcept { impl_->estop_requested = true; }
 
-void RigDriver::command(RigCommand command, double seek_time, Done done) {
+void RigDriver::command(RigCommand command, double seek_time, std::uint64_t session, Done done) {
   Impl& d = *impl_;
   if (command == RigCommand::estop) d.estop_requested = true;  // even if the queue is slow
   if (!d.started || d.stopping) {
@@ -537,11 +604,27 @@ void RigDriver::command(RigCommand command, double seek_time, Done done) {
           "RIG_CONTROL: the rig is not running"});
     return;
   }
+  Impl::Pending item;
+  item.kind = Impl::Pending::Kind::control;
+  item.command = command;
+  item.seek_time = seek_time;
+  item.session = session;
+  item.done = std::move(done);
   std::lock_guard lock(d.pending_mutex);
-  d.pending.push_back({command, seek_time, std::move(done), nullptr, {}});
+  d.pending.push_back(std::move(item));
 }
 
-void RigDriver::select(const RigPlaybackChoice& choice, Done done) {
+void RigDriver::session_ended(std::uint64_t session) {
+  Impl& d = *impl_;
+  if (!d.started || d.stopping || session == 0) return;
+  Impl::Pending item;
+  item.kind = Impl::Pending::Kind::session_ended;
+  item.session = session;
+  std::lock_guard lock(d.pending_mutex);
+  d.pending.push_back(std::move(item));
+}
+
+void RigDriver::select(const RigPlaybackChoice& choice, std::uint64_t session, Done done) {
   Impl& d = *impl_;
   const auto fail = [&](ErrorCode code, std::string text) {
     done({status().state, code, std::move(text)});
@@ -576,8 +659,15 @@ void RigDriver::select(const RigPlaybackChoice& choice, Done done) {
                 fmt::format("RIG_PLAYBACK.clip: clip \"{}\" cannot drive rig \"{}\": {}",
                             clip->name, d.config.name, e.what()));
   }
+  Impl::Pending item;
+  item.kind = Impl::Pending::Kind::select;
+  item.command = RigCommand::select;
+  item.session = session;
+  item.done = std::move(done);
+  item.playback = std::move(playback);
+  item.choice = choice;
   std::lock_guard lock(d.pending_mutex);
-  d.pending.push_back({RigCommand::select, 0.0, std::move(done), std::move(playback), choice});
+  d.pending.push_back(std::move(item));
 }
 
 RigStatusSnapshot RigDriver::status() const {

@@ -14,6 +14,7 @@
 
 #include "clip_store.hpp"
 #include "mocap/protocol/messages.hpp"
+#include "rig_command_log.hpp"
 #include "rig_settings.hpp"
 
 namespace mocap::daemon {
@@ -48,6 +49,12 @@ struct RigStatusSnapshot {
   // Deviation of each tick's period from the nominal one, over the last 16384 ticks.
   double jitter_p50_us = 0.0, jitter_p99_us = 0.0, jitter_max_us = 0.0;
   std::vector<RigActuatorStatus> actuators;
+  // The client deadman (docs/rig-safety.md, "When the controlling client goes away").
+  std::uint64_t controller = 0;    // session whose arm or start was accepted last; 0: none
+  std::string on_client_lost;      // "stop", "hold" or "continue"
+  std::uint64_t clients_lost = 0;  // times the controlling session ended while the rig moved
+  std::string last_client_lost;    // what was done the last time
+  RigCommandLogStatus command_log;
 };
 
 // Answer to one RIG_CONTROL command: the state after it, or an error for ERROR.
@@ -83,14 +90,21 @@ class RigDriver {
   // Latches the e-stop; the next tick sends the devices' stop command. Thread-safe, lock-free.
   void estop() noexcept;
 
-  // Runs `command` on the rig thread; `done` is called there with the result.
+  // Runs `command` on the rig thread; `done` is called there with the result. `session` is the
+  // server's id of the session that sent it (0: none, e.g. armed_on_start): an accepted arm or
+  // start makes that session the rig's controller (see session_ended).
   using Done = std::function<void(RigCommandResult)>;
-  void command(protocol::RigCommand command, double seek_time, Done done);
+  void command(protocol::RigCommand command, double seek_time, std::uint64_t session, Done done);
 
   // Builds the playback on the calling thread (a bad choice is answered at once, the text
   // naming the RIG_PLAYBACK field), then swaps it in on the rig thread, from time 0; refused
   // while the rig is playing. `done` may run on either thread.
-  void select(const RigPlaybackChoice& choice, Done done);
+  void select(const RigPlaybackChoice& choice, std::uint64_t session, Done done);
+
+  // The client deadman: a session ended (disconnect or close). If it controls the rig while
+  // the rig moves, the next tick applies `[rig] on_client_lost` (stop, hold or continue).
+  // Thread-safe; does nothing once the rig is stopped.
+  void session_ended(std::uint64_t session);
 
   RigStatusSnapshot status() const;
 

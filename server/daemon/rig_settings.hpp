@@ -22,7 +22,12 @@ struct RigSettings {
   bool play_on_start = false;            // start the playback once armed (with armed_on_start)
   std::string estop_signal = "SIGUSR1";  // "SIGUSR1", "SIGUSR2" or "none"
   std::filesystem::path command_log;     // every tick's command (for bus checks); empty: none
+  int command_log_flush_ms = 100;        // longest time a logged line waits for its write
   int realtime_priority = 10;            // SCHED_FIFO priority of the rig thread; 0: normal
+  // The client deadman: what the rig does when the session that armed or started it ends
+  // while it moves. "stop": no more poses, the watchdog brings it to rest and disables it;
+  // "hold": the playback pauses, the rig stays armed holding its pose; "continue": nothing.
+  std::string on_client_lost = "stop";
 };
 
 }  // namespace mocap::daemon

@@ -45,6 +45,15 @@ void append_rig_stats(const RigStatusSnapshot& status, std::vector<protocol::Sta
   text("period_jitter_p50_us", fmt::format("{:.1f}", status.jitter_p50_us));
   text("period_jitter_p99_us", fmt::format("{:.1f}", status.jitter_p99_us));
   text("period_jitter_max_us", fmt::format("{:.1f}", status.jitter_max_us));
+  count("controller", status.controller);
+  text("on_client_lost", status.on_client_lost);
+  count("clients_lost", status.clients_lost);
+  text("last_client_lost", status.last_client_lost);
+  text("command_log", status.command_log.state);
+  count("command_log_errors", status.command_log.errors);
+  count("command_log_bytes", status.command_log.bytes);
+  count("command_log_lines_dropped", status.command_log.lines_dropped);
+  text("command_log_error", status.command_log.last_error);
   count("actuator_count", status.actuators.size());
   for (const RigActuatorStatus& actuator : status.actuators) {
     const std::string prefix = "actuator." + actuator.name + ".";

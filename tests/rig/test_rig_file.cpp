@@ -1,3 +1,6 @@
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -137,6 +140,58 @@ TEST(RigFile, RejectsBadValues) {
   }
 }
 
+// Rates and periods outside the documented ranges (docs/rig-safety.md, "Rates and periods") are
+// refused, located at their key: 1e-300 Hz made the rig thread sleep forever and the sim servo
+// loop forever, 1e9 Hz burnt a core.
+TEST(RigFile, RejectsRatesAndPeriodsOutsideTheirRanges) {
+  struct Case {
+    const char* from;
+    const char* to;
+    const char* key;
+    const char* message_part;
+    int line;
+  };
+  const Case cases[] = {
+      {"update_rate_hz = 100.0", "update_rate_hz = 1e-300", "rig.update_rate_hz",
+       "must be in [10, 2000] Hz", 3},
+      {"update_rate_hz = 100.0", "update_rate_hz = 1e9", "rig.update_rate_hz",
+       "must be in [10, 2000] Hz", 3},
+      {"update_rate_hz = 100.0", "update_rate_hz = 9.99", "rig.update_rate_hz", "got 9.99", 3},
+      {"update_rate_hz = 100.0", "update_rate_hz = 2000.5", "rig.update_rate_hz", "got 2000.5", 3},
+      // 1001 periods at 100 Hz: a 10.01 s watchdog.
+      {"watchdog_periods = 5", "watchdog_periods = 1001", "rig.watchdog_periods",
+       "must be at most 10 s", 4},
+      {"home_position = 0.0", "home_position = 0.0\nsim = { time_constant_s = 10.5 }",
+       "actuators[0].sim.time_constant_s", "must be in [0, 10] s", 22},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.to);
+    RigFileError error = parse_error(minimal_with(c.from, c.to));
+    EXPECT_EQ(error.key(), c.key);
+    EXPECT_NE(error.message().find(c.message_part), std::string::npos) << error.what();
+    EXPECT_EQ(error.line(), c.line) << error.what();
+  }
+  // The bounds themselves are accepted.
+  EXPECT_NO_THROW(parse_rig(minimal_with("update_rate_hz = 100.0", "update_rate_hz = 10"), "a"));
+  EXPECT_NO_THROW(
+      parse_rig(minimal_with("update_rate_hz = 100.0", "update_rate_hz = 2000.0"), "b"));
+  EXPECT_NO_THROW(parse_rig(minimal_with("watchdog_periods = 5", "watchdog_periods = 1000"), "c"));
+
+  // A config built in code gets the same checks.
+  RigConfig rig = parse_rig(kMinimal, "mini.toml");
+  for (const double rate : {0.0, 1e-300, 9.0, 2001.0, 1e9, double{NAN}, double{INFINITY}}) {
+    SCOPED_TRACE(rate);
+    rig.update_rate_hz = rate;
+    const auto problem = find_rig_problem(rig);
+    ASSERT_TRUE(problem.has_value());
+    EXPECT_EQ(problem->key, "rig.update_rate_hz");
+    EXPECT_THROW(validate_rig(rig), std::invalid_argument);
+  }
+  rig.update_rate_hz = 100.0;
+  rig.actuators[0].sim.time_constant_s = NAN;
+  EXPECT_EQ(find_rig_problem(rig).value_or(RigProblem{}).key, "sim.time_constant_s");
+}
+
 TEST(RigFile, RejectsMissingAndUnknownKeys) {
   RigFileError missing = parse_error(minimal_with("home_position = 0.0\n", ""));
   EXPECT_EQ(missing.key(), "actuators[0].home_position");
@@ -221,6 +276,31 @@ TEST(ChannelMapping, MissingChannelNamesActuatorAndChannel) {
 
 TEST(RigFile, MissingFileIsAClearError) {
   EXPECT_THROW(load_rig_file("/nonexistent/rig.toml"), RigFileError);
+}
+
+}  // namespace
+}  // namespace mocap::rig
+
+namespace mocap::rig {
+namespace {
+
+TEST(RigFile, SpecialFilesAreRefusedWithoutBlocking) {
+  // A FIFO as the rig file used to block startup in open(), waiting for a writer forever.
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("mocap-rig-fifo-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path fifo = dir / "rig.toml";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::filesystem::path& path : {fifo, dir}) {
+    try {
+      load_rig_file(path);
+      ADD_FAILURE() << path << " was read";
+    } catch (const RigFileError& e) {
+      EXPECT_NE(std::string(e.what()).find("not a regular file"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+    }
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

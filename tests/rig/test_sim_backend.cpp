@@ -1,6 +1,13 @@
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -58,6 +65,58 @@ TEST(ServoModel, DisabledServoDoesNotMove) {
   servo.set_target(5.0);
   servo.step(1.0);
   EXPECT_DOUBLE_EQ(servo.output_position(), 1.0);
+}
+
+// Runs `body` in a child process; true when it returned within `timeout` (a hang is killed).
+bool returns_within(std::chrono::milliseconds timeout, const std::function<void()>& body) {
+  const pid_t child = ::fork();
+  if (child == 0) {
+    body();
+    ::_exit(0);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  int status = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (::waitpid(child, &status, WNOHANG) == child) return WIFEXITED(status);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ::kill(child, SIGKILL);
+  ::waitpid(child, &status, 0);
+  return false;
+}
+
+// A step of any length costs a bounded time and ends where a long step must: at the target.
+// (1e300 s is what a rate of 1e-300 Hz asked for: `dt -= 1 ms` never brought it down.)
+TEST(ServoModel, HugeStepsReturnAndSettle) {
+  for (const double dt : {1e300, 3600.0, 1.7e308}) {
+    SCOPED_TRACE(dt);
+    EXPECT_TRUE(returns_within(std::chrono::seconds(5),
+                               [dt] {
+                                 sim::ServoModel servo({0.02, 10.0, 100.0, 0.5}, 0.0);
+                                 servo.set_enabled(true);
+                                 servo.set_target(5.0);
+                                 servo.step(dt);
+                               }))
+        << "step(" << dt << ") did not return within 5 s";
+    sim::ServoModel servo({0.02, 10.0, 100.0, 0.5}, 0.0);
+    servo.set_enabled(true);
+    servo.set_target(5.0);
+    const auto started = std::chrono::steady_clock::now();
+    servo.step(dt);
+    EXPECT_LT(std::chrono::steady_clock::now() - started, std::chrono::milliseconds(100));
+    EXPECT_NEAR(servo.motor_position(), 5.0, 1e-9);
+    EXPECT_NEAR(servo.output_position(), 4.75, 1e-9);  // half the backlash behind
+    EXPECT_TRUE(std::isfinite(servo.velocity()));
+  }
+  // A normal period is integrated in 1 ms sub-steps exactly as before.
+  sim::ServoModel a({0.02, 10.0, 100.0, 0.0}, 0.0), b({0.02, 10.0, 100.0, 0.0}, 0.0);
+  a.set_enabled(true);
+  b.set_enabled(true);
+  a.set_target(5.0);
+  b.set_target(5.0);
+  a.step(0.005);
+  for (int i = 0; i < 5; ++i) b.step(0.001);
+  EXPECT_DOUBLE_EQ(a.motor_position(), b.motor_position());
 }
 
 // Runs the whole chain (mapping -> envelope -> codec -> sim device -> decode) in-process.

@@ -9,9 +9,9 @@
 #include <fstream>
 #include <map>
 #include <memory>
-#include <sstream>
 #include <thread>
 
+#include "mocap/rig/command_log.hpp"
 #include "rig_daemon_fixture.hpp"
 
 namespace mocap::test {
@@ -20,6 +20,7 @@ namespace {
 using protocol::ErrorCode;
 using protocol::RigCommand;
 using protocol::RigState;
+namespace command_log = rig::command_log;
 
 constexpr const char* kToken = kRigToken;
 
@@ -154,27 +155,15 @@ TEST_F(DaemonRig, CommandLogMatchesTheClipAndTheLimits) {
   std::vector<std::pair<double, std::vector<double>>> poses;  // clip time, channel values
   std::vector<std::vector<double>> motion;                    // positions per motion tick
   std::vector<double> motion_dt;
-  for (const std::string& line : lines) {
-    std::istringstream words(line);
-    std::string kind;
-    words >> kind;
-    if (kind == "channels") {
-      channels_line = line;
-    } else if (kind == "pose") {
-      double rig_time = 0, clip_time = 0, value = 0;
-      words >> rig_time >> clip_time;
-      std::vector<double> values;
-      while (words >> value) values.push_back(value);
-      poses.emplace_back(clip_time, values);
-    } else if (kind == "tick") {
-      double t = 0, dt = 0, position = 0, velocity = 0;
-      std::string command;
-      words >> t >> command >> dt;
-      if (command != "motion") continue;
-      std::vector<double> positions;
-      while (words >> position >> velocity) positions.push_back(position);
-      motion.push_back(positions);
-      motion_dt.push_back(dt);
+  for (const std::string& text : lines) {
+    const command_log::Line line = command_log::parse(text);  // the one line format
+    if (line.kind == command_log::Kind::channels) {
+      channels_line = text;
+    } else if (line.kind == command_log::Kind::pose) {
+      poses.emplace_back(line.number, line.values);
+    } else if (line.kind == command_log::Kind::tick && line.words.at(0) == "motion") {
+      motion.push_back(command_log::tick_positions(line));
+      motion_dt.push_back(line.number);
     }
   }
   EXPECT_EQ(channels_line, "channels lfemur.rx ltibia.rx");

@@ -8,12 +8,12 @@
 #include <fstream>
 #include <map>
 #include <memory>
-#include <sstream>
 #include <thread>
 
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
 #include "mocap/motion/synth.hpp"
+#include "mocap/rig/command_log.hpp"
 #include "rig_daemon_fixture.hpp"
 
 namespace mocap::test {
@@ -23,6 +23,7 @@ using protocol::ErrorCode;
 using protocol::QueryMode;
 using protocol::RigCommand;
 using protocol::RigState;
+namespace command_log = rig::command_log;
 
 constexpr const char* kToken = kRigToken;
 
@@ -138,19 +139,13 @@ TEST_F(DaemonRigPlayback, TheRigFollowsTheSelectedClipAtItsSpeed) {
   bool selected = false;
   std::vector<std::pair<double, double>> poses;  // rig time, clip time (after the select)
   std::vector<double> values;                    // lfemur.rx per pose
-  for (const std::string& line : lines) {
-    std::istringstream words(line);
-    std::string kind;
-    words >> kind;
-    if (kind == "clip") {
-      std::string name, mode;
-      words >> name >> mode;
-      selected = name == "walk" && mode == "fit";
-    } else if (kind == "pose" && selected) {
-      double rig_time = 0, clip_time = 0, value = 0;
-      words >> rig_time >> clip_time >> value;
-      poses.emplace_back(rig_time, clip_time);
-      values.push_back(value);
+  for (const std::string& text : lines) {
+    const command_log::Line line = command_log::parse(text);
+    if (line.kind == command_log::Kind::clip) {
+      selected = line.words == std::vector<std::string>{"walk", "fit"};
+    } else if (line.kind == command_log::Kind::pose && selected) {
+      poses.emplace_back(line.t, line.number);
+      values.push_back(line.values.at(0));
     }
   }
   ASSERT_TRUE(selected) << "no \"clip walk fit\" line in the command log";

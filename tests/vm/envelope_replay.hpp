@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "mocap/rig/channel_mapping.hpp"
+#include "mocap/rig/command_log.hpp"
 #include "mocap/rig/rig_file.hpp"
 #include "mocap/rig/safety_envelope.hpp"
 
@@ -56,40 +57,47 @@ struct CommandLog {
   std::vector<CommandEvent> events;
 };
 
+// Read through the one definition of the line format (mocap/rig/command_log.hpp): a line that
+// does not follow it is an error naming its line number; clip and client-lost lines are not
+// used by the checks.
 inline CommandLog read_command_log(const std::string& path) {
+  namespace format = rig::command_log;
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read the command log " + path);
   CommandLog log;
-  for_each_log_line(path, "command log", [&](const std::string& kind, std::istringstream& words) {
-    CommandEvent event{kind, 0.0, {}, 0.0, {}};
-    if (kind == "rig") {
-      std::string name;
-      std::size_t count = 0;
-      words >> name >> count >> log.rate_hz;
-      return;
+  std::string text;
+  for (int number = 1; std::getline(in, text); ++number) {
+    format::Line line;
+    try {
+      line = format::parse(text);
+    } catch (const std::invalid_argument& error) {
+      throw std::runtime_error(path + ":" + std::to_string(number) + ": " + error.what());
     }
-    if (kind == "channels") {
-      std::string name;
-      while (words >> name) log.channels.push_back(name);
-      return;
+    switch (line.kind) {
+      case format::Kind::rig:
+        log.rate_hz = line.number;
+        break;
+      case format::Kind::channels:
+        log.channels.insert(log.channels.end(), line.words.begin(), line.words.end());
+        break;
+      case format::Kind::clip:
+      case format::Kind::client_lost:
+        break;
+      default: {
+        CommandEvent event{std::string(format::kind_name(line.kind)), line.t, {}, 0.0, {}};
+        if (line.kind == format::Kind::tick) {
+          event.command = line.words.at(0);
+          event.dt = line.number;
+          event.values = format::tick_positions(line);
+        } else if (line.kind == format::Kind::state) {
+          event.command = line.words.at(0);
+        } else {
+          event.values = line.values;  // pose: channel values; envelope-arm: positions
+        }
+        log.events.push_back(std::move(event));
+      }
     }
-    if (kind != "pose" && kind != "tick" && !kind.starts_with("envelope-") && kind != "lost" &&
-        kind != "reconnected" && kind != "state" && kind != "poses-stopped")
-      return;
-    words >> event.t;
-    if (kind == "pose") {
-      double clip_time = 0;
-      words >> clip_time;
-    }
-    if (kind == "tick") words >> event.command >> event.dt;
-    if (kind == "state") words >> event.command;
-    std::string text;
-    std::vector<double> numbers;
-    while (words >> text) numbers.push_back(text == "nan" ? NAN : std::stod(text));
-    if (kind == "tick")  // position, velocity pairs
-      for (std::size_t i = 0; i < numbers.size(); i += 2) event.values.push_back(numbers[i]);
-    else
-      event.values = std::move(numbers);
-    log.events.push_back(std::move(event));
-  });
+  }
   return log;
 }
 

@@ -34,10 +34,15 @@ void ServoModel::set_enabled(bool enabled) {
 
 void ServoModel::step(double dt) {
   if (!(dt > 0.0) || !std::isfinite(dt)) return;
-  // Fixed 1 ms sub-steps keep the lag stable whatever the caller's period.
+  // Sub-steps of at most 1 ms keep the lag stable whatever the caller's period. Their number is
+  // bounded, so a huge dt (a host that stalled for minutes, or 1e300 s, which `dt -= 1 ms` would
+  // never bring down) costs a bounded time: beyond kMaxSubsteps ms the sub-steps lengthen, which
+  // stays stable because the lag is never shorter than a sub-step and the limits clamp.
   constexpr double kMaxStep = 1e-3;
-  while (dt > 0.0) {
-    const double h = std::min(dt, kMaxStep);
+  constexpr int kMaxSubsteps = 1000;
+  const double longest = std::max(kMaxStep, dt / kMaxSubsteps);
+  for (int i = 0; i <= kMaxSubsteps && dt > 0.0; ++i) {
+    const double h = std::min(dt, longest);
     integrate(h);
     dt -= h;
   }

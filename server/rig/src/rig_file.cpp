@@ -1,5 +1,12 @@
 #include "mocap/rig/rig_file.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -397,7 +404,7 @@ RigConfig parse_rig(std::string_view toml_text, const std::string& source_name) 
   {
     TableReader rig(source_name, top.subtable("rig"), "rig");
     config.name = rig.string("name");
-    config.update_rate_hz = rig.positive("update_rate_hz");
+    config.update_rate_hz = rig.positive("update_rate_hz");  // range: rig_validation
     config.watchdog_periods = static_cast<int>(rig.integer("watchdog_periods", 1, 1'000'000));
     config.watchdog_action = rig.choice<WatchdogAction>(
         "watchdog_action", {{"hold", WatchdogAction::hold}, {"home", WatchdogAction::home}});
@@ -434,14 +441,17 @@ RigConfig parse_rig(std::string_view toml_text, const std::string& source_name) 
   // Cross-checks (names, transports, protocol/units, wire ranges) live in rig_validation so
   // that programmatically built configs get the same checks.
   if (auto problem = find_rig_problem(config)) {
+    // Located at the key when the file has it (keys may be dotted: "sim.time_constant_s").
     const toml::node* node = nullptr;
     std::string key = problem->key;
     if (problem->actuator_index >= 0) {
       const toml::table& table =
           *actuator_nodes[static_cast<std::size_t>(problem->actuator_index)]->as_table();
-      node = table.get(problem->key);
+      node = table.at_path(problem->key).node();
       if (!node) node = actuator_nodes[static_cast<std::size_t>(problem->actuator_index)];
       key = "actuators[" + std::to_string(problem->actuator_index) + "]." + problem->key;
+    } else {
+      node = root.at_path(problem->key).node();
     }
     const toml::source_region& where = node ? node->source() : root.source();
     throw RigFileError(source_name, static_cast<int>(where.begin.line),
@@ -451,11 +461,33 @@ RigConfig parse_rig(std::string_view toml_text, const std::string& source_name) 
 }
 
 RigConfig load_rig_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw RigFileError(path.string(), 0, 0, "", "cannot open rig file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_rig(text.str(), path.string());
+  const auto fail = [&](const std::string& problem) {
+    throw RigFileError(path.string(), 0, 0, "", problem);
+  };
+  // O_NONBLOCK and a regular-file check: a FIFO would otherwise block startup in open().
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) fail(std::string("cannot open rig file: ") + std::strerror(errno));
+  std::string text;
+  struct stat info {};
+  const bool regular = ::fstat(fd, &info) == 0 && S_ISREG(info.st_mode);
+  if (regular) {
+    char buffer[16384];
+    for (;;) {
+      const ssize_t got = ::read(fd, buffer, sizeof buffer);
+      if (got < 0 && errno == EINTR) continue;
+      if (got <= 0) {
+        const int error = got < 0 ? errno : 0;
+        ::close(fd);
+        if (error != 0) fail(std::string("cannot read rig file: ") + std::strerror(error));
+        break;
+      }
+      text.append(buffer, static_cast<std::size_t>(got));
+    }
+  } else {
+    ::close(fd);
+    fail("cannot read rig file: not a regular file (a FIFO, device, socket or directory)");
+  }
+  return parse_rig(text, path.string());
 }
 
 }  // namespace mocap::rig

@@ -4,6 +4,7 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 #include <utility>
 
@@ -13,6 +14,12 @@
 namespace mocap::rig {
 
 namespace {
+
+std::string format_number(double value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
 
 TransportKind transport_kind_for(Protocol protocol) {
   switch (protocol) {
@@ -75,6 +82,11 @@ std::optional<RigProblem> actuator_problem(const RigConfig& config, const Actuat
   if (!(actuator.max_velocity > 0.0)) return problem("max_velocity", "must be > 0");
   if (!(actuator.max_acceleration > 0.0)) return problem("max_acceleration", "must be > 0");
   if (actuator.deadband < 0.0) return problem("deadband", "must be >= 0");
+  if (!(actuator.sim.time_constant_s >= 0.0 &&
+        actuator.sim.time_constant_s <= kMaxSimTimeConstant_s))
+    return problem("sim.time_constant_s", "must be in [0, " + format_number(kMaxSimTimeConstant_s) +
+                                              "] s, got " +
+                                              format_number(actuator.sim.time_constant_s));
 
   auto transport = config.transports.find(actuator.transport);
   if (transport == config.transports.end())
@@ -154,13 +166,27 @@ std::optional<RigProblem> actuator_problem(const RigConfig& config, const Actuat
   return std::nullopt;
 }
 
+// The rig thread's period and the watchdog timeout derived from it (docs/rig-safety.md).
+std::optional<RigProblem> rate_problem(const RigConfig& config) {
+  const double rate = config.update_rate_hz;
+  if (!(rate >= kMinUpdateRateHz && rate <= kMaxUpdateRateHz))
+    return RigProblem{-1, "rig.update_rate_hz",
+                      "must be in [" + format_number(kMinUpdateRateHz) + ", " +
+                          format_number(kMaxUpdateRateHz) + "] Hz, got " + format_number(rate)};
+  if (config.watchdog_periods < 1) return RigProblem{-1, "rig.watchdog_periods", "must be >= 1"};
+  if (config.watchdog_timeout_s() > kMaxWatchdogTimeout_s)
+    return RigProblem{
+        -1, "rig.watchdog_periods",
+        "watchdog_periods / update_rate_hz = " + format_number(config.watchdog_timeout_s()) +
+            " s; must be at most " + format_number(kMaxWatchdogTimeout_s) + " s"};
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::optional<RigProblem> find_rig_problem(const RigConfig& config) {
   if (config.name.empty()) return RigProblem{-1, "rig.name", "must not be empty"};
-  if (!(config.update_rate_hz > 0.0) || !std::isfinite(config.update_rate_hz))
-    return RigProblem{-1, "rig.update_rate_hz", "must be a finite number > 0"};
-  if (config.watchdog_periods < 1) return RigProblem{-1, "rig.watchdog_periods", "must be >= 1"};
+  if (auto problem = rate_problem(config)) return problem;
   if (!(config.soft_start_speed_scale > 0.0 && config.soft_start_speed_scale <= 1.0))
     return RigProblem{-1, "rig.soft_start_speed_scale", "must be in (0, 1]"};
   if (config.actuators.empty()) return RigProblem{-1, "actuators", "the rig has no actuator"};

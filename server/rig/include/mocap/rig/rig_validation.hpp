@@ -10,6 +10,16 @@
 
 namespace mocap::rig {
 
+// The rates and periods a rig is held to (docs/rig-safety.md, "Rates and periods"). The rig
+// thread sleeps one period between ticks, so the slowest rate bounds how long an e-stop or a
+// shutdown waits; the fastest keeps a tick within what the host and a CAN bus can carry.
+inline constexpr double kMinUpdateRateHz = 10.0;
+inline constexpr double kMaxUpdateRateHz = 2000.0;
+// watchdog_periods / update_rate_hz: a watchdog slower than this no longer guards a moving rig.
+inline constexpr double kMaxWatchdogTimeout_s = 10.0;
+// actuators[].sim.time_constant_s of the simulated servos.
+inline constexpr double kMaxSimTimeConstant_s = 10.0;
+
 struct RigProblem {
   int actuator_index = -1;  // -1: not about one actuator
   std::string key;          // key inside the actuator (or a top-level path)
