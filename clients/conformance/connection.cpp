@@ -1,16 +1,13 @@
 #include "connection.hpp"
 
-#include <netdb.h>
-#include <netinet/in.h>
-#include <netinet/tcp.h>
 #include <poll.h>
 #include <sys/socket.h>
-#include <sys/un.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
 
+#include "mocap/net/connect.hpp"
 #include "mocap/protocol/encode.hpp"
 #include "suite.hpp"
 
@@ -24,62 +21,16 @@ int remaining_ms(Clock::time_point deadline) {
   return left <= 0 ? 0 : static_cast<int>(left);
 }
 
-void set_receive_buffer(int fd, int receive_buffer) {
-  if (receive_buffer > 0)
-    ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &receive_buffer, sizeof receive_buffer);
-}
-
-int connect_unix(const std::string& path, int receive_buffer) {
-  sockaddr_un address{};
-  if (path.size() >= sizeof address.sun_path)
-    throw CaseFailure("unix socket path too long: " + path);
-  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) throw CaseFailure(std::string("socket(AF_UNIX): ") + std::strerror(errno));
-  set_receive_buffer(fd, receive_buffer);
-  address.sun_family = AF_UNIX;
-  std::memcpy(address.sun_path, path.c_str(), path.size());
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0) {
-    const int error = errno;
-    ::close(fd);
-    throw CaseFailure("cannot connect to unix:" + path + ": " + std::strerror(error));
-  }
-  return fd;
-}
-
-int connect_tcp(const std::string& host, std::uint16_t port, int receive_buffer) {
-  addrinfo hints{};
-  hints.ai_family = AF_UNSPEC;
-  hints.ai_socktype = SOCK_STREAM;
-  addrinfo* found = nullptr;
-  const std::string service = std::to_string(port);
-  if (const int rc = ::getaddrinfo(host.c_str(), service.c_str(), &hints, &found); rc != 0)
-    throw CaseFailure("cannot resolve " + host + ": " + ::gai_strerror(rc));
-  std::string last_error = "no address";
-  int fd = -1;
-  for (addrinfo* entry = found; entry && fd < 0; entry = entry->ai_next) {
-    fd = ::socket(entry->ai_family, entry->ai_socktype | SOCK_CLOEXEC, entry->ai_protocol);
-    if (fd < 0) continue;
-    set_receive_buffer(fd, receive_buffer);
-    if (::connect(fd, entry->ai_addr, entry->ai_addrlen) != 0) {
-      last_error = std::strerror(errno);
-      ::close(fd);
-      fd = -1;
-    }
-  }
-  ::freeaddrinfo(found);
-  if (fd < 0) throw CaseFailure("cannot connect to " + host + ":" + service + ": " + last_error);
-  const int on = 1;
-  ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);  // SPEC.md section 1
-  return fd;
-}
-
 }  // namespace
 
 Connection::Connection(const client::Endpoint& endpoint, Millis timeout, int receive_buffer)
     : timeout_(timeout) {
-  fd_ = endpoint.kind == client::Endpoint::Kind::unix_socket
-            ? connect_unix(endpoint.path, receive_buffer)
-            : connect_tcp(endpoint.host, endpoint.port, receive_buffer);
+  try {
+    fd_ = net::connect_stream(net::from_mirror(endpoint),
+                              {.timeout = timeout, .receive_buffer_bytes = receive_buffer});
+  } catch (const net::ConnectError& error) {
+    throw CaseFailure(error.what());
+  }
 }
 
 Connection::~Connection() {

@@ -20,8 +20,9 @@ using Millis = std::chrono::milliseconds;
 
 class Connection {
  public:
-  // Connects (TCP_NODELAY on TCP). receive_buffer > 0 sets SO_RCVBUF before connecting, which
-  // keeps the TCP window small for slow-consumer cases. Throws CaseFailure.
+  // Connects within `timeout` (net::connect_stream: TCP_NODELAY on TCP). receive_buffer > 0 sets
+  // SO_RCVBUF before connecting, which keeps the TCP window small for slow-consumer cases.
+  // Throws CaseFailure.
   Connection(const client::Endpoint& endpoint, Millis timeout, int receive_buffer = 0);
   ~Connection();
   Connection(Connection&& other) noexcept;

@@ -1,21 +1,19 @@
 #include "bench_connection.hpp"
 
 #include <fcntl.h>
-#include <netdb.h>
-#include <netinet/in.h>
-#include <netinet/tcp.h>
 #include <poll.h>
 #include <sys/socket.h>
-#include <sys/un.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <bit>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <utility>
 
 #include "mocap/client/errors.hpp"
+#include "mocap/net/connect.hpp"
 #include "mocap/protocol/decode.hpp"
 #include "mocap/protocol/encode.hpp"
 
@@ -42,44 +40,13 @@ constexpr std::size_t kMinFree = 64 * 1024;
 
 std::string errno_text() { return std::strerror(errno); }
 
-int connect_endpoint(const client::Endpoint& endpoint) {
-  const std::string name = endpoint.to_string();
-  if (endpoint.kind == client::Endpoint::Kind::unix_socket) {
-    sockaddr_un address{};
-    address.sun_family = AF_UNIX;
-    if (endpoint.path.size() >= sizeof address.sun_path)
-      throw client::ConnectionError("connect " + name + ": socket path too long");
-    std::memcpy(address.sun_path, endpoint.path.c_str(), endpoint.path.size() + 1);
-    const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    if (fd < 0) throw client::ConnectionError("socket: " + errno_text());
-    if (::connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
-      const std::string error = errno_text();
-      ::close(fd);
-      throw client::ConnectionError("connect " + name + ": " + error);
-    }
-    return fd;
+int connect_endpoint(const client::Endpoint& endpoint, int timeout_ms) {
+  try {
+    return net::connect_stream(net::from_mirror(endpoint),
+                               {.timeout = std::chrono::milliseconds(timeout_ms)});
+  } catch (const net::ConnectError& error) {
+    throw client::ConnectionError(error.what());
   }
-  addrinfo hints{};
-  hints.ai_socktype = SOCK_STREAM;
-  addrinfo* found = nullptr;
-  const std::string port = std::to_string(endpoint.port);
-  if (const int rc = ::getaddrinfo(endpoint.host.c_str(), port.c_str(), &hints, &found); rc != 0)
-    throw client::ConnectionError("connect " + name + ": " + ::gai_strerror(rc));
-  std::string last_error = "no address";
-  for (addrinfo* a = found; a != nullptr; a = a->ai_next) {
-    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
-    if (fd < 0) continue;
-    if (::connect(fd, a->ai_addr, a->ai_addrlen) == 0) {
-      ::freeaddrinfo(found);
-      const int on = 1;
-      ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);
-      return fd;
-    }
-    last_error = errno_text();
-    ::close(fd);
-  }
-  ::freeaddrinfo(found);
-  throw client::ConnectionError("connect " + name + ": " + last_error);
 }
 
 }  // namespace
@@ -103,7 +70,7 @@ std::string count_poses(std::span<const std::byte> payload, std::uint32_t& poses
 }
 
 BenchConnection::BenchConnection(const client::Endpoint& endpoint, int timeout_ms, bool full_decode)
-    : fd_(connect_endpoint(endpoint)),
+    : fd_(connect_endpoint(endpoint, timeout_ms)),
       timeout_ms_(timeout_ms),
       full_decode_(full_decode),
       in_(kReceiveBuffer) {

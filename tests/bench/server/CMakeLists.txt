@@ -4,8 +4,7 @@ find_package(Threads REQUIRED)
 
 add_library(mocap_bench_net STATIC net_common.cpp)
 target_include_directories(mocap_bench_net PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mocap_bench_net PUBLIC mocap::protocol mocap::client
-                                      PRIVATE mocap::build_flags)
+target_link_libraries(mocap_bench_net PUBLIC mocap::protocol PRIVATE mocap::build_flags mocap::net)
 
 # Minimal epoll / Asio / blocking servers answering framed requests with canned replies.
 mocap_add_executable(mocap-bench-baseline baseline_server.cpp)

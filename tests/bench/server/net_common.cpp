@@ -1,11 +1,7 @@
 #include "net_common.hpp"
 
 #include <fcntl.h>
-#include <netdb.h>
-#include <netinet/in.h>
-#include <netinet/tcp.h>
 #include <sys/socket.h>
-#include <sys/un.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -15,7 +11,8 @@
 #include <cstring>
 #include <fstream>
 
-#include "mocap/client/endpoint.hpp"
+#include "mocap/net/connect.hpp"
+#include "mocap/net/endpoint.hpp"
 #include "mocap/protocol/decode.hpp"
 #include "mocap/protocol/encode.hpp"
 
@@ -26,57 +23,18 @@ std::int64_t now_ns() noexcept {
       .count();
 }
 
-namespace {
-
-int connect_unix(const std::string& path) {
-  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) throw ToolError("socket(AF_UNIX): " + std::string(std::strerror(errno)));
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  if (path.size() >= sizeof address.sun_path) {
-    ::close(fd);
-    throw ToolError("unix:" + path + ": path too long");
-  }
-  std::memcpy(address.sun_path, path.c_str(), path.size() + 1);
-  if (::connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
-    const int error = errno;
-    ::close(fd);
-    throw ToolError("connect unix:" + path + ": " + std::strerror(error));
-  }
-  return fd;
-}
-
-}  // namespace
-
 int connect_to(const std::string& server) {
-  client::Endpoint endpoint;
+  net::Endpoint endpoint;
   try {
-    endpoint = client::parse_endpoint(server);
-  } catch (const std::exception& e) {
+    endpoint = net::parse_endpoint(server, net::Role::connect);
+  } catch (const net::EndpointError& e) {
+    throw ToolError("server address '" + server + "': " + e.what());
+  }
+  try {
+    return net::connect_stream(endpoint, {});
+  } catch (const net::ConnectError& e) {
     throw ToolError(e.what());
   }
-  if (endpoint.kind == client::Endpoint::Kind::unix_socket) return connect_unix(endpoint.path);
-  addrinfo hints{};
-  hints.ai_socktype = SOCK_STREAM;
-  addrinfo* found = nullptr;
-  const std::string port = std::to_string(endpoint.port);
-  if (const int rc = ::getaddrinfo(endpoint.host.c_str(), port.c_str(), &hints, &found); rc != 0)
-    throw ToolError(server + ": " + ::gai_strerror(rc));
-  int last_error = 0;
-  for (addrinfo* a = found; a; a = a->ai_next) {
-    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
-    if (fd < 0) continue;
-    if (::connect(fd, a->ai_addr, a->ai_addrlen) == 0) {
-      ::freeaddrinfo(found);
-      const int on = 1;
-      ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);
-      return fd;
-    }
-    last_error = errno;
-    ::close(fd);
-  }
-  ::freeaddrinfo(found);
-  throw ToolError("connect " + server + ": " + std::strerror(last_error));
 }
 
 void set_nonblocking(int fd) {

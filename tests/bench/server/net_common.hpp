@@ -31,8 +31,8 @@ class ToolError : public std::runtime_error {
 
 std::int64_t now_ns() noexcept;
 
-// "HOST:PORT", "[V6]:PORT" or "unix:/PATH" (mocap::client::parse_endpoint syntax). Blocking fd
-// with TCP_NODELAY. Throws ToolError naming the endpoint.
+// "HOST:PORT", "[V6]:PORT" or "unix:/PATH" (mocap::net syntax), connected within 5 s by
+// net::connect_stream: blocking fd with TCP_NODELAY. Throws ToolError naming the endpoint.
 int connect_to(const std::string& server);
 void set_nonblocking(int fd);
 void close_fd(int fd) noexcept;

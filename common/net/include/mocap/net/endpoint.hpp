@@ -1,0 +1,65 @@
+#pragma once
+// The one spelling of a socket address, shared by mocapd's listen addresses and every client's
+// server address: "HOST:PORT" (IPv4 or a host name), "[IPV6]:PORT" or "unix:/path/to/socket".
+
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+namespace mocap::net {
+
+struct Endpoint {
+  enum class Kind : std::uint8_t { tcp, unix_socket };
+  Kind kind = Kind::tcp;
+  std::string host;  // tcp: name or address literal, without IPv6 brackets
+  std::uint16_t port = 0;
+  std::string path;  // unix_socket
+
+  // The text parse_endpoint accepts: "[::1]:47800" (brackets when the host holds a ':'),
+  // "unix:/run/mocapd.sock".
+  std::string to_string() const;
+  bool operator==(const Endpoint&) const = default;
+};
+
+// What an address is for. A listener may ask for port 0 (the kernel picks a free one); a client
+// cannot connect to port 0.
+enum class Role : std::uint8_t { connect, listen };
+
+// sockaddr_un::sun_path holds 108 bytes including the terminating NUL.
+inline constexpr std::size_t kMaxUnixPathBytes = 107;
+
+// The problem with an address text, followed by the forms that are accepted, e.g.
+// "missing ':port' (expected HOST:PORT, [IPV6]:PORT or unix:/PATH)". It does not repeat the text:
+// each program quotes it in its own way ("server address '...'", a config file location).
+class EndpointError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+// Throws EndpointError. The port is decimal, 1..65535 (0..65535 for Role::listen); an IPv6 host
+// needs brackets; a unix path is at most kMaxUnixPathBytes bytes.
+Endpoint parse_endpoint(std::string_view text, Role role);
+
+// The same address in a type with the same members and Kind enumerators: mocap::client::Endpoint,
+// which the client library's installed header defines itself because it cannot include this one.
+template <class Mirror>
+Endpoint from_mirror(const Mirror& mirror) {
+  return Endpoint{
+      mirror.kind == Mirror::Kind::unix_socket ? Endpoint::Kind::unix_socket : Endpoint::Kind::tcp,
+      mirror.host, mirror.port, mirror.path};
+}
+
+template <class Mirror>
+Mirror to_mirror(const Endpoint& endpoint) {
+  Mirror mirror;
+  mirror.kind =
+      endpoint.kind == Endpoint::Kind::unix_socket ? Mirror::Kind::unix_socket : Mirror::Kind::tcp;
+  mirror.host = endpoint.host;
+  mirror.port = endpoint.port;
+  mirror.path = endpoint.path;
+  return mirror;
+}
+
+}  // namespace mocap::net
