@@ -2,13 +2,15 @@
 // Hot path: one string_view scan per line, bone lookup by predicted order or hash, from_chars.
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
 #include "bone_name_index.hpp"
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/parse_error.hpp"
-#include "read_whole_file.hpp"
+#include "mocap/motion/read_whole_file.hpp"
+#include "mocap/motion/skeleton.hpp"
 #include "text_scanner.hpp"
 
 namespace mocap::motion {
@@ -224,7 +226,10 @@ class AmcParser {
             detail::describe_bad_number(
                 status, token, "value " + std::to_string(k + 1) + " of bone " + quote_token(name)));
       }
-      if (k < info.dof_count) frame_values[k] = value;
+      if (k < info.dof_count) {
+        if (std::abs(value) > kMaxMagnitude) value_too_large(b, k, token, cursor, line);
+        frame_values[k] = value;
+      }
     }
     if (!cursor.at_end()) {
       std::size_t count = info.value_count;
@@ -233,6 +238,18 @@ class AmcParser {
       while (!cursor.next().empty()) ++count;
       value_count_error(b, count + 1, line, column);
     }
+  }
+
+  // Far beyond any capture, and what a Skeleton and RawClip refuse (skeleton.hpp).
+  [[noreturn]] void value_too_large(std::size_t bone, std::size_t k, std::string_view token,
+                                    const TokenCursor& cursor, const TextLine& line) const {
+    const AsfBone& asf_bone = skeleton_.bones[bone];
+    const std::string dof = std::string(" (") + dof_name(asf_bone.dofs[k]) + ")";
+    std::string limit;
+    detail::append_double(limit, kMaxMagnitude);
+    fail(line.number, cursor.column_of(token),
+         "value " + std::to_string(k + 1) + " of bone " + quote_token(asf_bone.name) + dof + " " +
+             quote_token(token) + " is beyond +-" + limit + ", the largest magnitude accepted");
   }
 
   [[noreturn]] void value_count_error(std::size_t bone, std::size_t found, const TextLine& line,
@@ -312,7 +329,7 @@ AmcMotion parse_amc(std::string_view text, const AsfSkeleton& skeleton,
 
 AmcMotion read_amc_file(const std::filesystem::path& path, const AsfSkeleton& skeleton,
                         const AmcReadOptions& options) {
-  const std::string text = detail::read_whole_file(path);
+  const std::string text = read_whole_file(path);
   return parse_amc(text, skeleton, options, path.string());
 }
 

@@ -1,15 +1,18 @@
 // ASF reader: a line-driven state machine over the file's ':' sections.
 
 #include <cmath>
-#include <fstream>
 #include <string>
 #include <vector>
+
+#include <glm/geometric.hpp>
 
 #include "bone_name_index.hpp"
 #include "mocap/motion/asf.hpp"
 #include "mocap/motion/parse_error.hpp"
-#include "read_whole_file.hpp"
+#include "mocap/motion/read_whole_file.hpp"
+#include "mocap/motion/skeleton.hpp"
 #include "text_scanner.hpp"
+#include "utf8.hpp"
 
 namespace mocap::motion {
 
@@ -23,11 +26,17 @@ using detail::TokenCursor;
 
 enum class Section { none, units, documentation, root, bonedata, hierarchy, unknown };
 
-// Where each bone was defined, for errors found only after the whole file is read.
+// Where each bone was defined (or a value was read), for errors found later.
 struct BoneSource {
   int line = 0;
   int column = 0;
 };
+
+std::string number_text(double value) {
+  std::string text;
+  detail::append_double(text, value);
+  return text;
+}
 
 // Keys of a bone block or of :root, as bits, to catch duplicates and missing lines.
 enum KeyBit : unsigned {
@@ -45,8 +54,8 @@ enum KeyBit : unsigned {
 
 class AsfParser {
  public:
-  AsfParser(std::string_view text, std::string_view file_name)
-      : text_(text), file_name_(file_name) {}
+  AsfParser(std::string_view text, std::string_view file_name, const AsfReadOptions& options)
+      : text_(text), file_name_(file_name), options_(options) {}
 
   AsfSkeleton run() {
     detail::LineReader lines(text_);
@@ -65,12 +74,36 @@ class AsfParser {
     }
     if (!saw_content) fail(0, 0, "empty file: expected ASF sections (:version, :root, ...)");
     finish(lines.line_number());
+    check_rest_pose_reach();
     return std::move(skeleton_);
   }
 
  private:
   [[noreturn]] void fail(int line, int column, const std::string& message) const {
     throw ParseError({std::string(file_name_), line, column}, message);
+  }
+
+  // " (reason)" for errors about the caller's limits, or nothing.
+  std::string limit_reason() const {
+    return options_.limit_reason.empty() ? std::string() : " (" + options_.limit_reason + ")";
+  }
+
+  // Names reach clients, JSON output and error texts: they must be text, within the caller's
+  // limit.
+  void check_name(std::string_view name, const TokenCursor& cursor, const TextLine& line,
+                  std::string_view what) const {
+    const std::size_t bad = detail::first_invalid_utf8(name);
+    if (bad != std::string_view::npos) {
+      fail(line.number, cursor.column_of(name) + static_cast<int>(bad),
+           std::string(what) + " " + quote_token(name) + " is not valid UTF-8 (byte " +
+               std::to_string(bad + 1) + " of the name)");
+    }
+    if (name.size() > options_.max_name_bytes) {
+      fail(line.number, cursor.column_of(name),
+           std::string(what) + " " + quote_token(name) + " is " + std::to_string(name.size()) +
+               " bytes long; at most " + std::to_string(options_.max_name_bytes) + " are allowed" +
+               limit_reason());
+    }
   }
 
   // ---- sections -------------------------------------------------------------------------
@@ -91,7 +124,9 @@ class AsfParser {
       skeleton_.version = std::string(cursor.rest());
     } else if (keyword == "name") {
       mark_section(seen_name_, line, token);
-      skeleton_.name = std::string(cursor.rest());
+      const std::string_view name = cursor.rest();
+      check_name(name, cursor, line, "skeleton name");
+      skeleton_.name = std::string(name);
     } else if (keyword == "units") {
       mark_section(seen_units_, line, token);
       section_ = Section::units;
@@ -115,6 +150,7 @@ class AsfParser {
       section_ = Section::hierarchy;
       placed_.assign(skeleton_.bones.size(), 0);
       placed_[0] = 1;
+      depth_.assign(skeleton_.bones.size(), 0);
     } else {
       section_ = Section::unknown;  // e.g. :namespace; its lines are skipped
       return;
@@ -184,6 +220,39 @@ class AsfParser {
     v.y = read_number(cursor, line, std::string(what) + " y");
     v.z = read_number(cursor, line, std::string(what) + " z");
     return v;
+  }
+
+  // A number that places a point (a length, a direction or position component): within
+  // +-kMaxMagnitude, so that nothing derived from it overflows.
+  double read_bounded_number(TokenCursor& cursor, const TextLine& line,
+                             std::string_view what) const {
+    const double value = read_number(cursor, line, what);
+    if (std::abs(value) > kMaxMagnitude) {
+      // read_number consumed the token: it is the last one before the cursor.
+      const std::string_view token = last_token(cursor);
+      fail(line.number, cursor.column_of(token),
+           std::string(what) + " " + quote_token(token) + " is beyond +-" +
+               number_text(kMaxMagnitude) + ", the largest magnitude accepted");
+    }
+    return value;
+  }
+
+  glm::dvec3 read_bounded_vector(TokenCursor& cursor, const TextLine& line,
+                                 std::string_view what) const {
+    glm::dvec3 v;
+    v.x = read_bounded_number(cursor, line, std::string(what) + " x");
+    v.y = read_bounded_number(cursor, line, std::string(what) + " y");
+    v.z = read_bounded_number(cursor, line, std::string(what) + " z");
+    return v;
+  }
+
+  // The token that ends just before the cursor's position.
+  static std::string_view last_token(const TokenCursor& cursor) {
+    const std::string_view text = cursor.line();
+    std::size_t end = cursor.position();
+    std::size_t begin = end;
+    while (begin > 0 && !detail::is_blank(text[begin - 1])) --begin;
+    return text.substr(begin, end - begin);
   }
 
   void expect_line_end(TokenCursor& cursor, const TextLine& line, std::string_view after) const {
@@ -284,7 +353,8 @@ class AsfParser {
       root.axis_order = read_axis_order(order, cursor, line);
     } else if (key == "position") {
       mark_key(root_keys_, kPosition, cursor, key, line);
-      skeleton_.root.position = read_vector(cursor, line, "root position");
+      position_source_ = {line.number, cursor.column_of(key)};
+      skeleton_.root.position = read_bounded_vector(cursor, line, "root position");
     } else if (key == "orientation") {
       mark_key(root_keys_, kOrientation, cursor, key, line);
       skeleton_.root.orientation = read_vector(cursor, line, "root orientation");
@@ -314,6 +384,12 @@ class AsfParser {
         fail(line.number, cursor.column_of(key),
              "'begin' inside the bone block opened at line " + std::to_string(bone_begin_line_) +
                  " (missing 'end')");
+      }
+      if (skeleton_.bones.size() >= options_.max_bones) {
+        fail(line.number, cursor.column_of(key),
+             "too many bones: this block would make bone " +
+                 std::to_string(skeleton_.bones.size() + 1) + " (the root included); at most " +
+                 std::to_string(options_.max_bones) + " are allowed" + limit_reason());
       }
       in_bone_ = true;
       bone_ = AsfBone{};
@@ -347,6 +423,7 @@ class AsfParser {
         fail(line.number, cursor.column_of(name),
              "bad bone name " + quote_token(name) + ": it cannot start with ':' or be begin/end");
       }
+      check_name(name, cursor, line, "bone name");
       const int index = static_cast<int>(skeleton_.bones.size());
       const int existing = names_.insert(name, index);
       if (existing != index) {
@@ -358,10 +435,15 @@ class AsfParser {
       bone_source_ = {line.number, cursor.column_of(name)};
     } else if (key == "direction") {
       mark_key(bone_keys_, kDirection, cursor, key, line);
-      bone_.direction = read_vector(cursor, line, "direction");
+      bone_.direction = read_bounded_vector(cursor, line, "direction");
     } else if (key == "length") {
       mark_key(bone_keys_, kLength, cursor, key, line);
-      bone_.length = read_number(cursor, line, "bone length");
+      bone_.length = read_bounded_number(cursor, line, "bone length");
+      length_source_ = {line.number, cursor.column_of(last_token(cursor))};
+      if (bone_.length < 0.0) {
+        fail(length_source_.line, length_source_.column,
+             "bone length must be >= 0, got " + number_text(bone_.length));
+      }
     } else if (key == "axis") {
       mark_key(bone_keys_, kAxis, cursor, key, line);
       bone_.axis = read_vector(cursor, line, "axis angle");
@@ -432,6 +514,7 @@ class AsfParser {
         fail(line.number, column(),
              "expected '(' starting a limit pair, found " + quote_token(text.substr(pos, 1)));
       }
+      const int pair_column = column();
       ++pos;
       DofLimit limit;
       limit.min = read_bound("lower");
@@ -441,6 +524,12 @@ class AsfParser {
         fail(line.number, column(), "expected ')' closing the limit pair");
       }
       ++pos;
+      if (limit.min > limit.max) {
+        fail(line.number, pair_column,
+             "limit pair of dof " + std::string(dof_name(bone_.dofs[bone_.limits.size()])) +
+                 ": the lower limit " + number_text(limit.min) + " is above the upper limit " +
+                 number_text(limit.max));
+      }
       bone_.limits.push_back(limit);
       --pending_limits_;
     }
@@ -468,6 +557,13 @@ class AsfParser {
              "bone block from line " + std::to_string(bone_begin_line_) + " has no '" +
                  required.key + "' line");
       }
+    }
+    const double offset = glm::length(bone_.direction * bone_.length);
+    if (!(offset <= kMaxMagnitude)) {
+      fail(length_source_.line, length_source_.column,
+           "bone " + quote_token(bone_.name) + ": its offset (direction x length) is " +
+               number_text(offset) + " long, beyond " + number_text(kMaxMagnitude) +
+               ", the largest magnitude accepted");
     }
     in_bone_ = false;
     skeleton_.bones.push_back(std::move(bone_));
@@ -504,7 +600,10 @@ class AsfParser {
     }
     for (std::string_view name = cursor.next(); !name.empty(); name = cursor.next()) {
       const int child = lookup_bone(name, cursor, line);
-      if (is_ancestor_or_self(child, parent)) {
+      // Only a placed bone (the root, or one with a parent) can be an ancestor of `parent`; the
+      // walk up is left for those, which fail either way, so a long chain stays linear.
+      if (child == 0 ||
+          (placed_[static_cast<std::size_t>(child)] && is_ancestor_or_self(child, parent))) {
         fail(line.number, cursor.column_of(name),
              "cycle in hierarchy: " + quote_token(name) + " is already an ancestor of " +
                  quote_token(first));
@@ -515,8 +614,18 @@ class AsfParser {
              "bone " + quote_token(name) + " already has parent " +
                  quote_token(skeleton_.bones[static_cast<std::size_t>(child_bone.parent)].name));
       }
+      const std::size_t depth = depth_[static_cast<std::size_t>(parent)] + 1;
+      if (depth > options_.max_depth) {
+        fail(line.number, cursor.column_of(name),
+             "bone " + quote_token(name) + " would be " + std::to_string(depth) +
+                 " bones below the root; at most " + std::to_string(options_.max_depth) +
+                 " are allowed (what mocapd loads: fitting and looping time grows with the depth "
+                 "of every chain)");
+      }
+      depth_[static_cast<std::size_t>(child)] = depth;
       child_bone.parent = parent;
       placed_[static_cast<std::size_t>(child)] = 1;
+      placement_order_.push_back(child);
     }
   }
 
@@ -538,6 +647,32 @@ class AsfParser {
   }
 
   // ---- end of file ----------------------------------------------------------------------
+
+  // At the rest pose every bone frame has the root's orientation, so a tip lies within the root
+  // position's distance plus the offsets along its chain of the origin: that sum must stay
+  // within kMaxMagnitude (it bounds every world coordinate of the rest pose).
+  void check_rest_pose_reach() const {
+    std::vector<double> reach(skeleton_.bones.size(), 0.0);
+    reach[0] = glm::length(skeleton_.root.position);
+    const auto too_far = [&](std::size_t bone) {
+      return "its rest-pose tip may lie " + number_text(reach[bone]) +
+             " from the origin (root position plus the offsets along its chain), beyond " +
+             number_text(kMaxMagnitude) + ", the largest magnitude accepted";
+    };
+    if (!(reach[0] <= kMaxMagnitude)) {
+      fail(position_source_.line, position_source_.column, "root position: " + too_far(0));
+    }
+    for (const int child : placement_order_) {  // parents before children
+      const auto b = static_cast<std::size_t>(child);
+      const AsfBone& bone = skeleton_.bones[b];
+      reach[b] =
+          reach[static_cast<std::size_t>(bone.parent)] + glm::length(bone.direction * bone.length);
+      if (!(reach[b] <= kMaxMagnitude)) {
+        fail(sources_[b].line, sources_[b].column,
+             "bone " + quote_token(bone.name) + ": " + too_far(b));
+      }
+    }
+  }
 
   void finish(int last_line) {
     TextLine end_line{{}, last_line};
@@ -578,6 +713,7 @@ class AsfParser {
 
   std::string_view text_;
   std::string_view file_name_;
+  const AsfReadOptions& options_;
   AsfSkeleton skeleton_;
   BoneNameIndex names_;  // keys are views into text_ (and the literal "root")
   std::vector<BoneSource> sources_;
@@ -591,29 +727,34 @@ class AsfParser {
   int seen_bonedata_ = 0;
   int hierarchy_line_ = 0;
   unsigned root_keys_ = 0;
+  BoneSource position_source_;  // the root's `position` line
 
   bool in_bone_ = false;
   AsfBone bone_;
   unsigned bone_keys_ = 0;
   int bone_begin_line_ = 0;
   BoneSource bone_source_;
+  BoneSource length_source_;        // bone_'s length value
   std::size_t pending_limits_ = 0;  // limit pairs still expected for bone_
   int pending_limits_line_ = 0;
 
-  std::vector<char> placed_;  // per bone: referred to in :hierarchy so far
+  std::vector<char> placed_;          // per bone: referred to in :hierarchy so far
+  std::vector<std::size_t> depth_;    // per placed bone: bones from the root
+  std::vector<int> placement_order_;  // children in the order :hierarchy placed them
   bool hierarchy_open_ = false;
   bool hierarchy_closed_ = false;
 };
 
 }  // namespace
 
-AsfSkeleton parse_asf(std::string_view text, std::string_view file_name) {
-  return AsfParser(text, file_name).run();
+AsfSkeleton parse_asf(std::string_view text, std::string_view file_name,
+                      const AsfReadOptions& options) {
+  return AsfParser(text, file_name, options).run();
 }
 
-AsfSkeleton read_asf_file(const std::filesystem::path& path) {
-  const std::string text = detail::read_whole_file(path);
-  return parse_asf(text, path.string());
+AsfSkeleton read_asf_file(const std::filesystem::path& path, const AsfReadOptions& options) {
+  const std::string text = read_whole_file(path);
+  return parse_asf(text, path.string(), options);
 }
 
 }  // namespace mocap::motion

@@ -77,8 +77,21 @@ FittedClip::FittedClip(Skeleton skeleton, AngleUnit angle_unit, double fps, std:
 }
 
 bool FittedSampleJob::Validate() const {
-  return clip != nullptr && std::isfinite(time) && output.size() == clip->bone_count();
+  return clip != nullptr && std::isfinite(time) && output.size() == clip->bone_count() &&
+         (rates.empty() || rates.size() == output.size());
 }
+
+namespace {
+
+// (cos, sin * e_axis) * q and its derivative, for a half angle changing at `half_rate`.
+void apply_with_rate(int axis, detail::SinCos sc, double half_rate, glm::dquat& rotation,
+                     glm::dquat& rate) noexcept {
+  const detail::SinCos derivative{.sin = sc.cos * half_rate, .cos = -sc.sin * half_rate};
+  rate = rotate_about_axis(axis, sc, rate) + rotate_about_axis(axis, derivative, rotation);
+  rotation = rotate_about_axis(axis, sc, rotation);
+}
+
+}  // namespace
 
 // Same equations as DofsToLocalJob (docs/conventions.md): the Euler factors as quaternions from
 // half angles, and axis * R * axis^-1 as R's vector part turned by the axis matrix.
@@ -91,25 +104,41 @@ bool FittedSampleJob::Run() const {
   const auto value = [&](std::size_t c) {
     return affine[c].offset + affine[c].scale * channels.blend(c, t);
   };
+  const auto rate_of = [&](std::size_t c) { return affine[c].scale * channels.blend_rate(c, t); };
+  const bool with_rates = !rates.empty();
+  // axis * q * axis^-1: q's vector part turned by the axis matrix.
+  const auto turned = [](const glm::dmat3& axis, const glm::dquat& q) {
+    const glm::dvec3 vector = axis * glm::dvec3(q.x, q.y, q.z);
+    return glm::dquat(q.w, vector.x, vector.y, vector.z);
+  };
   for (const FittedClip::BonePlan& plan : clip->plan_) {
     LocalPose& local = output[plan.bone];
-    glm::dvec3 translation(0.0);
-    glm::dvec3 root_half_angles(0.0);
+    glm::dvec3 translation(0.0), translation_rate(0.0);
+    glm::dvec3 root_half_angles(0.0), root_half_rates(0.0);
     glm::dquat rotation(1.0, 0.0, 0.0, 0.0);
-    double added_length = 0.0;
+    glm::dquat rotation_rate(0.0, 0.0, 0.0, 0.0);
+    double added_length = 0.0, added_length_rate = 0.0;
     for (std::size_t k = 0; k < plan.channel_count; ++k) {
       const std::size_t c = plan.channel_offset + k;
       const Dof dof = dofs[c];
+      const double rate = with_rates ? rate_of(c) : 0.0;
       if (is_rotation(dof)) {
         const double half_angle = value(c);
-        if (plan.root)
+        if (plan.root) {
           root_half_angles[dof_axis(dof)] += half_angle;
-        else  // first listed dof is applied first, i.e. is the rightmost factor
+          root_half_rates[dof_axis(dof)] += rate;
+        } else if (with_rates) {
+          apply_with_rate(dof_axis(dof), detail::fast_sincos(half_angle), rate, rotation,
+                          rotation_rate);
+        } else {  // first listed dof is applied first, i.e. is the rightmost factor
           rotation = rotate_about_axis(dof_axis(dof), detail::fast_sincos(half_angle), rotation);
+        }
       } else if (dof == Dof::l) {
         added_length += value(c);
+        added_length_rate += rate;
       } else {
         translation[dof_axis(dof)] += value(c);
+        translation_rate[dof_axis(dof)] += rate;
       }
     }
     local.added_length = added_length;
@@ -117,23 +146,34 @@ bool FittedSampleJob::Run() const {
       const RootConstants& root = clip->skeleton_.root();
       for (const char letter : root.axis_order) {
         const int axis = axis_index(letter);
-        rotation = rotate_about_axis(axis, detail::fast_sincos(root_half_angles[axis]), rotation);
+        if (with_rates)
+          apply_with_rate(axis, detail::fast_sincos(root_half_angles[axis]), root_half_rates[axis],
+                          rotation, rotation_rate);
+        else
+          rotation = rotate_about_axis(axis, detail::fast_sincos(root_half_angles[axis]), rotation);
       }
       local.rotation = root.orientation * rotation;
       local.translation = root.position + translation;
+      if (with_rates)
+        rates[plan.bone] = {root.orientation * rotation_rate, translation_rate, added_length_rate};
     } else {
-      const glm::dvec3 vector = plan.axis * glm::dvec3(rotation.x, rotation.y, rotation.z);
-      local.rotation = glm::dquat(rotation.w, vector.x, vector.y, vector.z);
+      local.rotation = turned(plan.axis, rotation);
       local.translation =
           plan.translation_base + plan.parent_direction * output[plan.parent].added_length;
       if (plan.has_translation) local.translation += plan.axis * translation;
+      if (with_rates)
+        rates[plan.bone] = {
+            turned(plan.axis, rotation_rate),
+            plan.parent_direction * rates[plan.parent].added_length + plan.axis * translation_rate,
+            added_length_rate};
     }
   }
   return true;
 }
 
 bool FittedDofSampleJob::Validate() const {
-  return clip != nullptr && std::isfinite(time) && output.size() == clip->channel_count();
+  return clip != nullptr && std::isfinite(time) && output.size() == clip->channel_count() &&
+         (rates.empty() || rates.size() == output.size());
 }
 
 bool FittedDofSampleJob::Run() const {
@@ -141,6 +181,8 @@ bool FittedDofSampleJob::Run() const {
   const QuantizedChannels& channels = clip->channels();
   const double t = std::clamp(time, 0.0, clip->duration());
   for (std::size_t c = 0; c < channels.channel_count(); ++c) output[c] = channels.value(c, t);
+  if (!rates.empty())
+    for (std::size_t c = 0; c < channels.channel_count(); ++c) rates[c] = channels.rate(c, t);
   return true;
 }
 

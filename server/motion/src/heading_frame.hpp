@@ -41,4 +41,31 @@ inline glm::dquat join_heading(double heading, double swing_x, double swing_z) n
   return yaw * swing;
 }
 
+// d/dt of join_heading(heading, swing_x, swing_z), given each argument's rate.
+inline glm::dquat join_heading_rate(double heading, double heading_rate, double swing_x,
+                                    double swing_x_rate, double swing_z,
+                                    double swing_z_rate) noexcept {
+  const double sq = swing_x * swing_x + swing_z * swing_z;
+  const double sq_rate_half = swing_x * swing_x_rate + swing_z * swing_z_rate;
+  glm::dquat swing(1.0, 0.0, 0.0, 0.0);
+  glm::dquat swing_rate(0.0, 0.0, 0.0, 0.0);
+  if (sq < 1.0) {
+    const double w = std::sqrt(1.0 - sq);
+    swing = glm::dquat(w, swing_x, 0.0, swing_z);
+    swing_rate = glm::dquat(-sq_rate_half / w, swing_x_rate, 0.0, swing_z_rate);
+  } else {
+    // d(v / |v|) = (v' - v (v . v') / |v|^2) / |v|
+    const double inv = 1.0 / std::sqrt(sq);
+    const double radial = sq_rate_half * inv * inv;
+    swing = glm::dquat(0.0, swing_x * inv, 0.0, swing_z * inv);
+    swing_rate = glm::dquat(0.0, (swing_x_rate - swing_x * radial) * inv, 0.0,
+                            (swing_z_rate - swing_z * radial) * inv);
+  }
+  const double c = std::cos(0.5 * heading);
+  const double s = std::sin(0.5 * heading);
+  const glm::dquat yaw(c, 0.0, s, 0.0);
+  const glm::dquat yaw_rate(-0.5 * heading_rate * s, 0.0, 0.5 * heading_rate * c, 0.0);
+  return yaw_rate * swing + yaw * swing_rate;
+}
+
 }  // namespace mocap::motion::detail

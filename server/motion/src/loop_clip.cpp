@@ -85,6 +85,149 @@ LoopRootMotion LoopClip::root_motion(double time) const noexcept {
   return motion;
 }
 
+LoopRootMotion LoopClip::root_rate(double time) const noexcept {
+  const double cycles = time / period_;
+  const SplineSample height = curves_[0].evaluate(time);
+  const SplineSample residual = curves_[1].evaluate(time);
+  const SplineSample swing_x = curves_[2].evaluate(time);
+  const SplineSample swing_z = curves_[3].evaluate(time);
+  const SplineSample u_re = curves_[4].evaluate(time);
+  const SplineSample u_im = curves_[5].evaluate(time);
+  LoopRootMotion rate;
+  const double heading = start_heading_ + yaw_per_cycle_ * cycles + residual.value;
+  rate.heading = yaw_per_cycle_ / period_ + residual.first;
+  rate.rotation = detail::join_heading_rate(heading, rate.heading, swing_x.value, swing_x.first,
+                                            swing_z.value, swing_z.first);
+  const Complex u(u_re.value, u_im.value);
+  const Complex u_rate(u_re.first, u_im.first);
+  const Complex in_start_heading_rate =
+      turning_ ? std::polar(1.0, yaw_per_cycle_ * cycles) *
+                     (Complex(0.0, yaw_per_cycle_ / period_) * u + u_rate)
+               : Complex(stride_re_, stride_im_) / period_ + u_rate;
+  const Complex w_rate = std::polar(1.0, start_heading_) * in_start_heading_rate;
+  rate.position = glm::dvec3(w_rate.imag(), height.first, w_rate.real());
+  return rate;
+}
+
+namespace {
+
+// The root over the window and its blend margins, sample i at frame `first + i`: the heading
+// (unwrapped), the swing quaternion's x and z, the height and the horizontal position.
+struct RootSamples {
+  std::vector<double> heading, swing_x, swing_z, height;
+  std::vector<Complex> position;
+};
+
+RootSamples sample_root(const RawClip& clip, std::size_t first, std::size_t samples) {
+  RootSamples root{std::vector<double>(samples), std::vector<double>(samples),
+                   std::vector<double>(samples), std::vector<double>(samples),
+                   std::vector<Complex>(samples)};
+  for (std::size_t i = 0; i < samples; ++i) {
+    const LocalPose& pose = clip.frame_pose(first + i)[0];
+    const detail::HeadingSplit split = detail::split_heading(pose.rotation);
+    root.heading[i] = split.heading;
+    root.swing_x[i] = split.swing_x;
+    root.swing_z[i] = split.swing_z;
+    root.height[i] = pose.translation.y;
+    root.position[i] = horizontal(pose.translation);
+  }
+  unwrap_angles_in_place(root.heading, 2.0 * std::numbers::pi);
+  return root;
+}
+
+// World joints of every frame of the clip, and the root's unwrapped world heading per frame.
+struct ClipJoints {
+  std::vector<std::vector<glm::dvec3>> joints;
+  std::vector<double> heading;
+};
+
+ClipJoints clip_joints(const Skeleton& skeleton, const RawClip& clip) {
+  const std::size_t frames = clip.frame_count();
+  ClipJoints out{std::vector<std::vector<glm::dvec3>>(frames), std::vector<double>(frames)};
+  std::vector<WorldPose> world(skeleton.bone_count());
+  for (std::size_t f = 0; f < frames; ++f) {
+    world_joints(skeleton, clip.frame_pose(f), world, out.joints[f]);
+    out.heading[f] = detail::split_heading(world[0].rotation).heading;
+  }
+  unwrap_angles_in_place(out.heading, 2.0 * std::numbers::pi);
+  return out;
+}
+
+// Closes one channel's cycle (cross-fade around the seam, or spread the mismatch where too
+// little recorded motion surrounds it) and fits it periodically.
+struct CycleFitter {
+  bool crossfade;
+  std::size_t n;  // frames per cycle
+  SeamBlendSpan blend;
+  double dt;
+  double period;
+
+  PeriodicCubicBSpline operator()(std::span<const double> values, double tolerance) const {
+    const std::vector<double> closed =
+        crossfade ? crossfade_seam(values, n, blend) : spread_seam_mismatch(values);
+    return fit_periodic_to_tolerance(UniformSamples{0.0, dt, closed}, period, tolerance, false)
+        .spline;
+  }
+};
+
+// Where the window's cycle starts and how it repeats: heading, yaw and stride per cycle.
+struct CycleGeometry {
+  std::size_t a, b, ia, ib, n;
+  double psi0;
+  double yaw;
+  bool turning;
+  Complex unturn, stride, centre;
+};
+
+// Seam jumps: the loop's at a seam, the raw clip's typical frame-to-frame change, and the naive
+// cut's (..., B-1, B, then A+1, A+2 placed where B's root is).
+void measure_seam_jumps(const Skeleton& skeleton, const LoopClip& loop, const ClipJoints& clip,
+                        const RootSamples& root, const CycleGeometry& cycle, double dt,
+                        LoopReport& report) {
+  std::vector<LocalPose> local(skeleton.bone_count());
+  std::vector<WorldPose> world(skeleton.bone_count());
+  std::vector<glm::dvec3> p[5];
+  const double seam = static_cast<double>(kSeamCycle) * loop.period();
+  for (int j = -2; j <= 2; ++j) {
+    LoopSampleJob{&loop, seam + j * dt, local}.Run();
+    world_joints(skeleton, local, world, p[j + 2]);
+  }
+  const Jumps at_loop_seam = seam_jumps(p, dt);
+
+  const std::vector<std::vector<glm::dvec3>>& raw = clip.joints;
+  std::vector<double> positions, velocities, accelerations;
+  for (std::size_t f = 2; f + 2 < raw.size(); ++f) {
+    const std::vector<glm::dvec3> window_around[5] = {raw[f - 2], raw[f - 1], raw[f], raw[f + 1],
+                                                      raw[f + 2]};
+    const Jumps jumps = seam_jumps(window_around, dt);
+    positions.push_back(jumps.position);
+    velocities.push_back(jumps.velocity);
+    accelerations.push_back(jumps.acceleration);
+  }
+
+  const Complex turn_a_to_b = std::polar(1.0, cycle.yaw);
+  auto moved = [&](const std::vector<glm::dvec3>& joints) {
+    std::vector<glm::dvec3> out(joints.size());
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      const Complex w =
+          root.position[cycle.ib] + turn_a_to_b * (horizontal(joints[j]) - root.position[cycle.ia]);
+      out[j] = glm::dvec3(w.imag(), joints[j].y, w.real());
+    }
+    return out;
+  };
+  const std::size_t a = cycle.a, b = cycle.b;
+  const std::vector<glm::dvec3> naive[5] = {raw[b - 2], raw[b - 1], raw[b], moved(raw[a + 1]),
+                                            moved(raw[a + 2])};
+  const Jumps at_naive_cut = seam_jumps(naive, dt);
+
+  report.position = {at_loop_seam.position, median(positions), at_naive_cut.position};
+  report.velocity = {at_loop_seam.velocity, median(velocities), at_naive_cut.velocity};
+  report.acceleration = {at_loop_seam.acceleration, median(accelerations),
+                         at_naive_cut.acceleration};
+}
+
+}  // namespace
+
 LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const LoopWindow& window,
                          const LoopSettings& settings) {
   check_settings(settings);
@@ -111,92 +254,72 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
   const SeamBlendSpan used = crossfade ? blend : SeamBlendSpan{};
   const std::size_t first = a - used.before;
   const std::size_t samples = n + 1 + used.width();
-  const std::size_t ia = used.before;
-  const std::size_t ib = used.before + n;
-  std::vector<double> heading(samples), swing_x(samples), swing_z(samples), height(samples);
-  std::vector<Complex> position(samples);
-  for (std::size_t i = 0; i < samples; ++i) {
-    const LocalPose& root = clip.frame_pose(first + i)[0];
-    const detail::HeadingSplit split = detail::split_heading(root.rotation);
-    heading[i] = split.heading;
-    swing_x[i] = split.swing_x;
-    swing_z[i] = split.swing_z;
-    height[i] = root.translation.y;
-    position[i] = horizontal(root.translation);
-  }
-  unwrap_angles_in_place(heading, 2.0 * std::numbers::pi);
-  const double psi0 = heading[ia];
+  const RootSamples root = sample_root(clip, first, samples);
 
   // World joints of every frame: the yaw estimate, the clip's median changes and the naive cut.
-  const std::size_t frames = clip.frame_count();
-  std::vector<WorldPose> world(skeleton.bone_count());
-  std::vector<std::vector<glm::dvec3>> raw(frames);
-  std::vector<glm::dvec3> roots(frames);
-  std::vector<double> clip_heading(frames);
-  for (std::size_t f = 0; f < frames; ++f) {
-    world_joints(skeleton, clip.frame_pose(f), world, raw[f]);
-    roots[f] = raw[f][0];
-    clip_heading[f] = detail::split_heading(world[0].rotation).heading;
-  }
-  unwrap_angles_in_place(clip_heading, 2.0 * std::numbers::pi);
+  const ClipJoints joints = clip_joints(skeleton, clip);
+  std::vector<glm::dvec3> roots(joints.joints.size());
+  for (std::size_t f = 0; f < roots.size(); ++f) roots[f] = joints.joints[f][0];
   const detail::CycleYaw cycle_yaw =
-      detail::estimate_cycle_yaw(roots, clip_heading, detail::body_size(raw), a, b);
-  const double yaw = cycle_yaw.yaw;
-  const Complex unturn = std::polar(1.0, -psi0);
-  const Complex stride = unturn * (position[ib] - position[ia]);
-  const bool turning = std::abs(yaw) >= kStraightBelowRadians;
-  const Complex centre = turning ? stride / (1.0 - std::polar(1.0, yaw)) : Complex(0.0, 0.0);
+      detail::estimate_cycle_yaw(roots, joints.heading, detail::body_size(joints.joints), a, b);
+  CycleGeometry cycle{a,
+                      b,
+                      used.before,
+                      used.before + n,
+                      n,
+                      root.heading[used.before],
+                      cycle_yaw.yaw,
+                      std::abs(cycle_yaw.yaw) >= kStraightBelowRadians,
+                      {},
+                      {},
+                      {}};
+  cycle.unturn = std::polar(1.0, -cycle.psi0);
+  cycle.stride = cycle.unturn * (root.position[cycle.ib] - root.position[cycle.ia]);
+  cycle.centre = cycle.turning ? cycle.stride / (1.0 - std::polar(1.0, cycle.yaw)) : Complex();
   loop.start_position_ = clip.frame_pose(a)[0].translation;
-  loop.start_heading_ = psi0;
-  loop.yaw_per_cycle_ = yaw;
-  loop.turning_ = turning;
-  loop.stride_re_ = stride.real();
-  loop.stride_im_ = stride.imag();
-  loop.centre_re_ = centre.real();
-  loop.centre_im_ = centre.imag();
+  loop.start_heading_ = cycle.psi0;
+  loop.yaw_per_cycle_ = cycle.yaw;
+  loop.turning_ = cycle.turning;
+  loop.stride_re_ = cycle.stride.real();
+  loop.stride_im_ = cycle.stride.imag();
+  loop.centre_re_ = cycle.centre.real();
+  loop.centre_im_ = cycle.centre.imag();
 
   // The periodic parts, defined at every sample time t (negative before A, past T after B):
   // for a cyclic motion q(t + T) = q(t), which is what the seam blend compares.
   std::vector<double> heading_residual(samples), u_re(samples), u_im(samples);
   for (std::size_t i = 0; i < samples; ++i) {
     const double cycles =
-        (static_cast<double>(i) - static_cast<double>(ia)) / static_cast<double>(n);
-    heading_residual[i] = heading[i] - psi0 - yaw * cycles;
-    const Complex d = unturn * (position[i] - position[ia]);
-    const Complex u = turning ? std::polar(1.0, -yaw * cycles) * (d - centre) : d - stride * cycles;
+        (static_cast<double>(i) - static_cast<double>(cycle.ia)) / static_cast<double>(n);
+    heading_residual[i] = root.heading[i] - cycle.psi0 - cycle.yaw * cycles;
+    const Complex d = cycle.unturn * (root.position[i] - root.position[cycle.ia]);
+    const Complex u = cycle.turning ? std::polar(1.0, -cycle.yaw * cycles) * (d - cycle.centre)
+                                    : d - cycle.stride * cycles;
     u_re[i] = u.real();
     u_im[i] = u.imag();
   }
 
-  // Close the cycle (cross-fade around the seam, or spread the mismatch), then fit periodically.
-  auto fit_cycle = [&](std::span<const double> values, double tolerance) {
-    const std::vector<double> closed =
-        crossfade ? crossfade_seam(values, n, used) : spread_seam_mismatch(values);
-    return fit_periodic_to_tolerance(UniformSamples{0.0, dt, closed}, period, tolerance, false)
-        .spline;
-  };
+  const CycleFitter fit_cycle{crossfade, n, used, dt, period};
   const double angle_tolerance_rad = settings.angle_tolerance * std::numbers::pi / 180.0;
   // A quaternion component moves by half the angle.
   const double swing_tolerance = 0.5 * angle_tolerance_rad;
-  loop.curves_.push_back(fit_cycle(height, settings.length_tolerance));
+  loop.curves_.push_back(fit_cycle(root.height, settings.length_tolerance));
   loop.curves_.push_back(fit_cycle(heading_residual, angle_tolerance_rad));
-  loop.curves_.push_back(fit_cycle(swing_x, swing_tolerance));
-  loop.curves_.push_back(fit_cycle(swing_z, swing_tolerance));
+  loop.curves_.push_back(fit_cycle(root.swing_x, swing_tolerance));
+  loop.curves_.push_back(fit_cycle(root.swing_z, swing_tolerance));
   loop.curves_.push_back(fit_cycle(u_re, settings.length_tolerance));
   loop.curves_.push_back(fit_cycle(u_im, settings.length_tolerance));
 
-  {
-    // Root rotation channels at A, for LoopDofSampleJob's choice of angle branches.
-    const BoneConstants& root = skeleton.bone(0);
-    for (std::size_t k = 0; k < root.channel_count; ++k) {
-      const Dof dof = skeleton.channel_dofs()[root.channel_offset + k];
-      if (is_angle(dof))
-        loop.root_angles_at_start_[static_cast<int>(dof) - static_cast<int>(Dof::rx)] +=
-            to_radians(clip.frame_channels(a)[root.channel_offset + k], unit);
-    }
-  }
-  loop.channel_curve_.assign(skeleton.channel_count(), -1);
+  // Root rotation channels at A, for LoopDofSampleJob's choice of angle branches.
   const BoneConstants& root_bone = skeleton.bone(0);
+  for (std::size_t k = 0; k < root_bone.channel_count; ++k) {
+    const Dof dof = skeleton.channel_dofs()[root_bone.channel_offset + k];
+    if (is_angle(dof))
+      loop.root_angles_at_start_[static_cast<int>(dof) - static_cast<int>(Dof::rx)] +=
+          to_radians(clip.frame_channels(a)[root_bone.channel_offset + k], unit);
+  }
+  // Every other channel: its own periodic curve.
+  loop.channel_curve_.assign(skeleton.channel_count(), -1);
   const double channel_angle_tolerance = from_radians(angle_tolerance_rad, unit);
   std::vector<double> channel(samples);
   for (std::size_t c = 0; c < skeleton.channel_count(); ++c) {
@@ -214,11 +337,11 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
   report.start_frame = a;
   report.end_frame = b;
   report.period_s = period;
-  report.yaw_per_cycle_deg = yaw * 180.0 / std::numbers::pi;
-  report.seam_heading_yaw_deg = (heading[ib] - psi0) * 180.0 / std::numbers::pi;
+  report.yaw_per_cycle_deg = cycle.yaw * 180.0 / std::numbers::pi;
+  report.seam_heading_yaw_deg = (root.heading[cycle.ib] - cycle.psi0) * 180.0 / std::numbers::pi;
   report.path_yaw_weight = cycle_yaw.path_weight;
   report.score = scored.score;
-  report.turning = turning;
+  report.turning = cycle.turning;
   report.seam_blend_before_s = static_cast<double>(used.before) * dt;
   report.seam_blend_after_s = static_cast<double>(used.after) * dt;
   report.seam_crossfade = crossfade;
@@ -226,45 +349,7 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
   for (const PeriodicCubicBSpline& curve : loop.curves_)
     report.control_points += curve.control_point_count();
   report.stride = loop.root_motion(period).position - loop.root_motion(0.0).position;
-
-  // Seam jumps: the loop, the raw clip's typical frame-to-frame change, and the naive cut.
-  std::vector<LocalPose> local(skeleton.bone_count());
-  std::vector<glm::dvec3> p[5];
-  const double seam = static_cast<double>(kSeamCycle) * period;
-  for (int j = -2; j <= 2; ++j) {
-    LoopSampleJob{&loop, seam + j * dt, local}.Run();
-    world_joints(skeleton, local, world, p[j + 2]);
-  }
-  const Jumps at_loop_seam = seam_jumps(p, dt);
-
-  std::vector<double> positions, velocities, accelerations;
-  for (std::size_t f = 2; f + 2 < frames; ++f) {
-    const std::vector<glm::dvec3> window_around[5] = {raw[f - 2], raw[f - 1], raw[f], raw[f + 1],
-                                                      raw[f + 2]};
-    const Jumps jumps = seam_jumps(window_around, dt);
-    positions.push_back(jumps.position);
-    velocities.push_back(jumps.velocity);
-    accelerations.push_back(jumps.acceleration);
-  }
-
-  // Naive cut: ..., B-1, B, then A+1, A+2 placed where B's root is.
-  const Complex turn_a_to_b = std::polar(1.0, yaw);
-  auto moved = [&](const std::vector<glm::dvec3>& joints) {
-    std::vector<glm::dvec3> out(joints.size());
-    for (std::size_t j = 0; j < joints.size(); ++j) {
-      const Complex w = position[ib] + turn_a_to_b * (horizontal(joints[j]) - position[ia]);
-      out[j] = glm::dvec3(w.imag(), joints[j].y, w.real());
-    }
-    return out;
-  };
-  const std::vector<glm::dvec3> naive[5] = {raw[b - 2], raw[b - 1], raw[b], moved(raw[a + 1]),
-                                            moved(raw[a + 2])};
-  const Jumps at_naive_cut = seam_jumps(naive, dt);
-
-  report.position = {at_loop_seam.position, median(positions), at_naive_cut.position};
-  report.velocity = {at_loop_seam.velocity, median(velocities), at_naive_cut.velocity};
-  report.acceleration = {at_loop_seam.acceleration, median(accelerations),
-                         at_naive_cut.acceleration};
+  measure_seam_jumps(skeleton, loop, joints, root, cycle, dt, report);
   return loop;
 }
 
@@ -280,7 +365,8 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip,
 }
 
 bool LoopSampleJob::Validate() const {
-  return clip != nullptr && std::isfinite(time) && output.size() == clip->bone_count();
+  return clip != nullptr && std::isfinite(time) && output.size() == clip->bone_count() &&
+         (rates.empty() || rates.size() == output.size());
 }
 
 bool LoopSampleJob::Run() const {
@@ -291,10 +377,18 @@ bool LoopSampleJob::Run() const {
         const PeriodicCubicBSpline* curve = clip->channel_curve(channel);
         return curve != nullptr ? curve->value(time) : 0.0;
       },
-      output, /*skip_root=*/true);
+      [&](std::size_t channel) {
+        const PeriodicCubicBSpline* curve = clip->channel_curve(channel);
+        return curve != nullptr ? curve->evaluate(time).first : 0.0;
+      },
+      output, rates, /*skip_root=*/true);
   const LoopRootMotion root = clip->root_motion(time);
   output[0].rotation = root.rotation;
   output[0].translation = root.position;
+  if (!rates.empty()) {
+    const LoopRootMotion rate = clip->root_rate(time);
+    rates[0] = {rate.rotation, rate.position, 0.0};
+  }
   return true;
 }
 

@@ -51,7 +51,9 @@ SplineSample PeriodicCubicBSpline::evaluate(double t) const noexcept {
   // Phase in segments, wrapped into [0, n). floor keeps negative times correct.
   double phase = (t - t0_) * segments_per_time_;
   phase -= std::floor(phase / static_cast<double>(n)) * static_cast<double>(n);
-  if (!(phase >= 0.0)) phase = 0.0;  // times so far out that the wrap lost all precision
+  // Times so far out that the wrap lost all precision (the remainder can be NaN, negative or
+  // still huge): any phase in range is as good, and converting an out-of-range one is UB.
+  if (!(phase >= 0.0 && phase < static_cast<double>(n))) phase = 0.0;
   auto segment = static_cast<std::size_t>(phase);
   if (segment >= n) segment = n - 1;  // phase rounded up to exactly n
   const double x = phase - static_cast<double>(segment);

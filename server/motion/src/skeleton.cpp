@@ -3,8 +3,11 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <unordered_map>
 
 #include <glm/ext/quaternion_common.hpp>
+#include <glm/geometric.hpp>
 
 #include "mocap/motion/angles.hpp"
 #include "mocap/motion/rotation.hpp"
@@ -26,17 +29,56 @@ bool is_finite(const glm::dvec3& v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
+bool is_bounded(const glm::dvec3& v) {
+  return std::abs(v.x) <= kMaxMagnitude && std::abs(v.y) <= kMaxMagnitude &&
+         std::abs(v.z) <= kMaxMagnitude;
+}
+
+const std::string kBeyondMagnitude = " beyond +-" +
+                                     std::to_string(static_cast<long long>(kMaxMagnitude)) +
+                                     ", the largest magnitude accepted";
+
 void check_bone_numbers(const AsfSkeleton& asf, std::size_t index) {
   const AsfBone& bone = asf.bones[index];
   if (!is_finite(bone.direction)) fail(asf, describe_bone(asf, index) + ": non-finite direction");
+  if (!is_bounded(bone.direction))
+    fail(asf, describe_bone(asf, index) + ": a direction component is" + kBeyondMagnitude);
   if (!std::isfinite(bone.length) || bone.length < 0.0)
     fail(asf, describe_bone(asf, index) + ": length must be finite and >= 0, got " +
                   std::to_string(bone.length));
+  if (bone.length > kMaxMagnitude)
+    fail(asf, describe_bone(asf, index) + ": length is" + kBeyondMagnitude);
+  if (index != 0 && !(glm::length(bone.direction * bone.length) <= kMaxMagnitude))
+    fail(asf,
+         describe_bone(asf, index) + ": the offset (direction x length) is" + kBeyondMagnitude);
   if (!is_finite(bone.axis)) fail(asf, describe_bone(asf, index) + ": non-finite axis angles");
   if (!is_valid_axis_order(bone.axis_order))
     fail(asf, describe_bone(asf, index) + ": axis order \"" +
                   std::string(bone.axis_order.begin(), bone.axis_order.end()) +
                   "\" is not a permutation of XYZ");
+  if (!bone.limits.empty() && bone.limits.size() != bone.dofs.size())
+    fail(asf, describe_bone(asf, index) + ": " + std::to_string(bone.limits.size()) +
+                  " limit pairs for " + std::to_string(bone.dofs.size()) + " dofs");
+  for (std::size_t k = 0; k < bone.limits.size(); ++k)
+    if (!(bone.limits[k].min <= bone.limits[k].max))  // also false for NaN
+      fail(asf, describe_bone(asf, index) + ": limit pair " + std::to_string(k) +
+                    " has min > max or NaN");
+}
+
+// At the rest pose every bone frame has the root's orientation, so a tip lies within the root
+// position's distance plus the offsets along its chain of the origin.
+void check_rest_pose_reach(const AsfSkeleton& asf, std::span<const int> order) {
+  std::vector<double> reach(asf.bones.size(), 0.0);
+  for (const int index : order) {
+    const auto b = static_cast<std::size_t>(index);
+    const AsfBone& bone = asf.bones[b];
+    reach[b] = b == 0 ? glm::length(asf.root.position)
+                      : reach[static_cast<std::size_t>(bone.parent)] +
+                            glm::length(bone.direction * bone.length);
+    if (!(reach[b] <= kMaxMagnitude))
+      fail(asf, describe_bone(asf, b) + ": the rest-pose tip may lie" + kBeyondMagnitude +
+                    " from the origin");
+  }
 }
 
 void check_links(const AsfSkeleton& asf) {
@@ -53,11 +95,14 @@ void check_links(const AsfSkeleton& asf) {
       fail(asf, describe_bone(asf, static_cast<std::size_t>(index)) + ": invalid parent index " +
                     std::to_string(parent));
   }
-  for (std::size_t a = 0; a < asf.bones.size(); ++a)
-    for (std::size_t b = a + 1; b < asf.bones.size(); ++b)
-      if (asf.bones[a].name == asf.bones[b].name)
-        fail(asf, "bone name '" + asf.bones[a].name + "' is used by indices " + std::to_string(a) +
-                      " and " + std::to_string(b));
+  std::unordered_map<std::string_view, std::size_t> first_use;
+  first_use.reserve(asf.bones.size());
+  for (std::size_t b = 0; b < asf.bones.size(); ++b) {
+    const auto [at, inserted] = first_use.emplace(asf.bones[b].name, b);
+    if (!inserted)
+      fail(asf, "bone name '" + asf.bones[b].name + "' is used by indices " +
+                    std::to_string(at->second) + " and " + std::to_string(b));
+  }
 }
 
 // Breadth-first from the root, children in index order. Bones caught in a parent cycle are
@@ -92,7 +137,9 @@ Skeleton::Skeleton(const AsfSkeleton& asf) {
   for (std::size_t index = 0; index < asf.bones.size(); ++index) check_bone_numbers(asf, index);
   if (!is_finite(asf.root.position) || !is_finite(asf.root.orientation))
     fail(asf, "non-finite root position or orientation");
+  if (!is_bounded(asf.root.position)) fail(asf, "a root position component is" + kBeyondMagnitude);
   evaluation_order_ = topological_order(asf);
+  check_rest_pose_reach(asf, evaluation_order_);
 
   const AngleUnit unit = asf.units.angle;
   root_.position = asf.root.position;

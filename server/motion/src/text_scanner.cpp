@@ -4,6 +4,8 @@
 #include <cmath>
 #include <system_error>
 
+#include "utf8.hpp"
+
 namespace mocap::motion::detail {
 
 std::string_view trim(std::string_view text) noexcept {
@@ -80,20 +82,26 @@ std::string describe_bad_number(NumberStatus status, std::string_view token,
 
 std::string quote_token(std::string_view token) {
   constexpr std::size_t kMaxShown = 40;
+  constexpr char kHex[] = "0123456789abcdef";
   std::string out = "'";
-  const std::size_t shown = token.size() < kMaxShown ? token.size() : kMaxShown;
-  for (std::size_t i = 0; i < shown; ++i) {
+  std::size_t i = 0;
+  // Whole UTF-8 characters only, and bytes that are not UTF-8 escaped, so that the message is
+  // always valid UTF-8 (it may end up in an ERROR text on the wire).
+  while (i < token.size()) {
     const auto byte = static_cast<unsigned char>(token[i]);
-    if (byte < 0x20 || byte == 0x7f) {
-      constexpr char kHex[] = "0123456789abcdef";
+    const std::size_t length = utf8_sequence_length(token, i);
+    if (i + (length == 0 ? 1 : length) > kMaxShown) break;
+    if (length == 0 || byte < 0x20 || byte == 0x7f) {
       out += "\\x";
       out += kHex[byte >> 4];
       out += kHex[byte & 0xf];
+      ++i;
     } else {
-      out += static_cast<char>(byte);
+      out.append(token.substr(i, length));
+      i += length;
     }
   }
-  if (shown < token.size()) out += "...";
+  if (i < token.size()) out += "...";
   out += '\'';
   return out;
 }

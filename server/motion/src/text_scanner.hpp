@@ -103,7 +103,8 @@ bool parse_int(std::string_view token, int& value) noexcept;
 std::string describe_bad_number(NumberStatus status, std::string_view token,
                                 std::string_view expected);
 
-// A token quoted for an error message: 'abc', cut after 40 bytes, control bytes escaped.
+// A token quoted for an error message: 'abc', cut after 40 bytes (whole characters), control
+// bytes and bytes that are not UTF-8 escaped as \xNN, so the text is always valid UTF-8.
 std::string quote_token(std::string_view token);
 
 // Shortest text that parses back to the identical double (std::to_chars).

@@ -32,6 +32,9 @@ TEST(Allocation, JobsRunWithoutAllocating) {
   std::vector<LocalPose> local(skeleton.bone_count());
   std::vector<WorldPose> world(skeleton.bone_count());
   std::vector<double> channels(skeleton.channel_count());
+  std::vector<double> channel_rates(skeleton.channel_count());
+  std::vector<LocalPoseRate> local_rates(skeleton.bone_count());
+  std::vector<WorldPoseRate> world_rates(skeleton.bone_count());
 
   const std::size_t before = mocap::test::allocation_count();
   bool all_ran = true;
@@ -44,6 +47,9 @@ TEST(Allocation, JobsRunWithoutAllocating) {
     all_ran &= RawSampleJob{&clip, time, local}.Run();
     all_ran &= LocalToWorldJob{&skeleton, local, world}.Run();
     all_ran &= RawDofSampleJob{&clip, time, channels}.Run();
+    all_ran &= RawSampleJob{&clip, time, local, local_rates}.Run();
+    all_ran &= LocalToWorldJob{&skeleton, local, world, true, local_rates, world_rates}.Run();
+    all_ran &= RawDofSampleJob{&clip, time, channels, channel_rates}.Run();
     all_ran &= !RawSampleJob{&clip, std::nan(""), local}.Run();  // failing Run too
   }
   const std::size_t allocations = mocap::test::allocation_count() - before;

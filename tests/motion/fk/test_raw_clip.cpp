@@ -1,4 +1,5 @@
-// RawClip playback: exact frames, slerp between frames, angle wrap-around, clamping, errors.
+// RawClip playback: exact frames, the interpolated channels' pose between frames, angle
+// wrap-around, clamping, errors.
 
 #include <algorithm>
 #include <cmath>
@@ -130,7 +131,7 @@ TEST(RawClip, LocatesFrameTimesExactly) {
   EXPECT_NEAR(between.blend, 0.25, 1e-12);
 }
 
-TEST(RawClip, MidpointIsSlerp) {
+TEST(RawClip, MidpointOfASingleAxisTurnIsHalfTheTurn) {
   const AsfSkeleton asf = single_bone();
   const Skeleton skeleton(asf);
   const RawClip clip(skeleton, make_motion(asf, {{0, 0, 0, 0, 0, 0, 0}, {2, 4, 6, 0, 0, 0, 90}}));
@@ -152,10 +153,10 @@ TEST(RawClip, WideArcBetweenFrames) {
                        axis_rotation(2, 51.0 * std::numbers::pi / 180.0), 1e-14);
 }
 
-// RawSampleJob works on four bones at a time: every bone of a full group and of the remainder
-// must equal the one-bone slerp, whichever of its three weight forms (series, std::sin for a
-// wide arc, linear for an unchanged rotation) its neighbours in the group take.
-TEST(RawClip, EveryBoneInAGroupOfFourMatchesTheOneBoneSlerp) {
+// RawSampleJob composes four bones at a time: every bone of every group (each of the three
+// forms of its change: the short series, the long one, std::sin for a wide change) must equal
+// DofsToLocalJob of the interpolated channels.
+TEST(RawClip, EveryBoneInAGroupOfFourIsTheInterpolatedDofPose) {
   AsfSkeleton asf = make_skeleton();
   for (int bone = 1; bone <= 10; ++bone) {
     std::vector<Dof> dofs = {Dof::rx, Dof::ry, Dof::rz};
@@ -170,27 +171,26 @@ TEST(RawClip, EveryBoneInAGroupOfFourMatchesTheOneBoneSlerp) {
   std::vector<std::vector<double>> frames(2, std::vector<double>(skeleton.channel_count()));
   for (std::size_t c = 0; c < skeleton.channel_count(); ++c) {
     frames[0][c] = angle(random);
-    frames[1][c] = frames[0][c] + angle(random) / 20.0;  // small arcs: the series
+    frames[1][c] = frames[0][c] + angle(random) / (c % 2 == 0 ? 20.0 : 2.0);
   }
   for (const std::size_t wide : {std::size_t{5}, std::size_t{12}})  // lane 1 and the remainder
     frames[1][skeleton.channel_offsets()[wide]] += 150.0;
-  const RawClip clip(skeleton, make_motion(asf, frames));
+  const AmcMotion motion = make_motion(asf, frames);
+  const RawClip clip(skeleton, motion);
   for (const double u : {0.37, 0.5, 0.91}) {
     const std::vector<LocalPose> pose = sample(clip, u / 120.0);
+    std::vector<LocalPose> expected(skeleton.bone_count());
+    ASSERT_TRUE(
+        (DofsToLocalJob{&skeleton, sample_dofs(clip, u / 120.0), AngleUnit::degrees, expected}
+             .Run()));
     for (std::size_t b = 0; b < skeleton.bone_count(); ++b) {
-      const LocalPose& a = clip.frame_pose(0)[b];
-      const LocalPose& c = clip.frame_pose(1)[b];
-      const glm::dquat expected = slerp_on_arc(a.rotation, c.rotation, clip.arc(0, b), u);
-      EXPECT_NEAR(glm::length(pose[b].rotation - expected), 0.0, 1e-15) << "bone " << b;
-      expect_near(pose[b].translation, a.translation + (c.translation - a.translation) * u, 1e-15,
-                  "translation");
-      EXPECT_NEAR(pose[b].added_length, a.added_length + (c.added_length - a.added_length) * u,
-                  1e-15);
+      EXPECT_NEAR(std::abs(glm::dot(pose[b].rotation, expected[b].rotation)), 1.0, 1e-15)
+          << "bone " << b;
+      // The l channels here are ~25 units: a few ulps.
+      expect_near(pose[b].translation, expected[b].translation, 1e-13, "translation");
+      EXPECT_NEAR(pose[b].added_length, expected[b].added_length, 1e-13);
     }
   }
-  EXPECT_EQ(clip.arc(0, 11).inv_sin_theta, 0.0) << "the fixed bone should take the linear form";
-  EXPECT_GT(clip.arc(0, 5).theta, detail::kSinSmallLimit);
-  EXPECT_GT(clip.arc(0, 12).theta, detail::kSinSmallLimit);
 }
 
 // 170 -> -170 degrees: the short way is through 180, not back through 0.
@@ -254,6 +254,8 @@ TEST(RawClip, SingleFrameClipIsStatic) {
   EXPECT_EQ(sample_dofs(clip, 0.5)[6], 45.0);
 }
 
+// A bone turning 50 degrees a frame: its rotations continue the previous segment, which here
+// keeps neighbouring frames in one hemisphere.
 TEST(RawClip, NeighbouringFramesAreInOneHemisphere) {
   const AsfSkeleton asf = single_bone();
   const Skeleton skeleton(asf);

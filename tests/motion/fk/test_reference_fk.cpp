@@ -139,7 +139,8 @@ TEST(RawClipSharedData, FrameTimesReproduceFkOfEveryFrame) {
 }
 
 // Between frames the sampled pose stays between its neighbours: no tip moves further than it
-// does between the two frames plus the slerp bulge (a loose but failing-capable bound).
+// does between the two frames plus the bulge of the interpolated angles (a loose but
+// failing-capable bound).
 TEST(RawClipSharedData, InBetweenPosesAreCloseToNeighbours) {
   MOCAP_REQUIRE_SHARED_DATA();
   const AsfSkeleton asf = read_asf_file(::mocap::test::shared_mocap("cmu_09/09-run.asf"));

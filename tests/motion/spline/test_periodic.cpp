@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -69,6 +70,21 @@ TEST(PeriodicBSpline, EvaluationWrapsAndDerivativesMatchFiniteDifferences) {
   EXPECT_TRUE(std::isfinite(spline.value(-1e300)));
   EXPECT_TRUE(std::isnan(spline.value(NAN)));
   EXPECT_TRUE(std::isnan(spline.value(INFINITY)));
+}
+
+TEST(PeriodicBSpline, TimesBeyondAnyPrecisionStayWithinTheControlPoints) {
+  // A loop QUERY at t = 1e300 once converted a phase of ~1e285 to size_t (undefined behaviour,
+  // found by the session fuzzer). Such times evaluate somewhere on the curve, never outside it.
+  const std::vector<double> control = random_control_points(9, 4);
+  const PeriodicCubicBSpline spline(0.25, 1.5, control);
+  const double lowest = *std::min_element(control.begin(), control.end());
+  const double highest = *std::max_element(control.begin(), control.end());
+  for (const double t : {1e300, -1e300, 1.7e308, -1.7e308, 3.0e19, -7.5e22}) {
+    const double value = spline.evaluate(t).value;
+    EXPECT_TRUE(std::isfinite(value)) << t;
+    EXPECT_GE(value, lowest) << t;
+    EXPECT_LE(value, highest) << t;
+  }
 }
 
 TEST(PeriodicFit, ReproducesAPeriodicSpline) {

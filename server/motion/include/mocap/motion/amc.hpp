@@ -20,9 +20,11 @@ struct AmcReadOptions {
   std::vector<std::string>* warnings = nullptr;  // receives "file:line: ..." texts if set
 };
 
-// Parses AMC text against its skeleton. Throws ParseError naming file:line:column.
+// Parses AMC text against its skeleton. Throws ParseError naming file:line:column, also for a
+// value beyond kMaxMagnitude (skeleton.hpp). One frame is a valid motion.
 AmcMotion parse_amc(std::string_view text, const AsfSkeleton& skeleton,
                     const AmcReadOptions& options = {}, std::string_view file_name = "<memory>");
+// Reads the file with read_whole_file (regular files only, never blocks on a FIFO).
 AmcMotion read_amc_file(const std::filesystem::path& path, const AsfSkeleton& skeleton,
                         const AmcReadOptions& options = {});
 

@@ -144,6 +144,9 @@ struct FittedSampleJob {
   const FittedClip* clip = nullptr;
   double time = 0.0;            // finite; clamped to [0, duration]
   std::span<LocalPose> output;  // clip->bone_count()
+  // Optional: the time derivative of `output` (the splines' derivatives through the same
+  // equations; one-sided at 0 and duration, where the splines end).
+  std::span<LocalPoseRate> rates{};  // empty or clip->bone_count()
 
   bool Validate() const;
   bool Run() const;
@@ -168,8 +171,9 @@ struct FittedWorldJob {
 // Channel values at `time` seconds, AMC layout and units (angles unwrapped). Allocation-free.
 struct FittedDofSampleJob {
   const FittedClip* clip = nullptr;
-  double time = 0.0;         // finite; clamped to [0, duration]
-  std::span<double> output;  // clip->channel_count()
+  double time = 0.0;          // finite; clamped to [0, duration]
+  std::span<double> output;   // clip->channel_count()
+  std::span<double> rates{};  // optional: d output / dt (units per second), empty or as output
 
   bool Validate() const;
   bool Run() const;

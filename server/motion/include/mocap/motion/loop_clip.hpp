@@ -77,7 +77,8 @@ struct LoopReport {
   double seam_blend_after_s = 0.0;
 };
 
-// Root placement of the loop at one time.
+// Root placement of the loop at one time (or, as returned by root_rate, the time derivative
+// of each field, per second).
 struct LoopRootMotion {
   glm::dvec3 position{0.0};  // world root origin
   double heading = 0.0;      // radians about +Y, accumulated over cycles
@@ -100,6 +101,8 @@ class LoopClip {
   const PeriodicCubicBSpline* channel_curve(std::size_t channel) const noexcept;
 
   LoopRootMotion root_motion(double time) const noexcept;
+  // d/dt of root_motion(time), field by field, from the curves' derivatives.
+  LoopRootMotion root_rate(double time) const noexcept;
   SeamBlendSpan seam_blend() const noexcept { return blend_; }  // in frames
 
  private:
@@ -142,7 +145,8 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip,
 struct LoopSampleJob {
   const LoopClip* clip = nullptr;
   double time = 0.0;
-  std::span<LocalPose> output;  // clip->bone_count()
+  std::span<LocalPose> output;       // clip->bone_count()
+  std::span<LocalPoseRate> rates{};  // optional: d output / dt, empty or clip->bone_count()
 
   bool Validate() const;
   bool Run() const;
@@ -153,11 +157,14 @@ struct LoopSampleJob {
 // accumulated root path and its rotation channels from the accumulated root rotation,
 // decomposed in the root's axis order with the angle about Y kept continuous with the
 // accumulated heading (so ry keeps growing on a turning loop). DofsToLocalJob of the values
-// gives LoopSampleJob's pose. Allocation-free.
+// gives LoopSampleJob's pose. Allocation-free. The rates of the root's rotation channels are
+// the Euler angle rates of its angular velocity (not finite where the middle angle is +-90
+// degrees, the decomposition's singularity).
 struct LoopDofSampleJob {
   const LoopClip* clip = nullptr;
   double time = 0.0;
-  std::span<double> output;  // clip->skeleton().channel_count()
+  std::span<double> output;   // clip->skeleton().channel_count()
+  std::span<double> rates{};  // optional: d output / dt (units per second), empty or as output
 
   bool Validate() const;
   bool Run() const;

@@ -61,6 +61,15 @@ class QuantizedChannels {
   // sum_k b_k q_{j+k} (value = minimum + step * blend), for callers that fold their own
   // scale into minimum and step.
   double blend(std::size_t c, double t) const noexcept { return code_blend(decoders_[c], t); }
+  // Time derivatives (per second) of value() and blend() at t clamped to [0, duration]: the
+  // spline's own derivative, one-sided at the two ends.
+  double rate(std::size_t c, double t) const noexcept {
+    const Decoder& d = decoders_[c];
+    return d.step * code_blend_rate(d, t);
+  }
+  double blend_rate(std::size_t c, double t) const noexcept {
+    return code_blend_rate(decoders_[c], t);
+  }
 
  private:
   struct Decoder {
@@ -76,6 +85,7 @@ class QuantizedChannels {
 
   void check_and_index();
   double code_blend(const Decoder& d, double t) const noexcept;
+  double code_blend_rate(const Decoder& d, double t) const noexcept;
   std::uint32_t read(std::uint64_t bit, std::uint64_t mask) const noexcept;
 
   double duration_ = 1.0;
@@ -112,6 +122,26 @@ inline double QuantizedChannels::code_blend(const Decoder& d, double t) const no
   return (w * w * w * q0 + (3.0 * x3 - 6.0 * x2 + 4.0) * q1 +
           (-3.0 * x3 + 3.0 * x2 + 3.0 * x + 1.0) * q2 + x3 * q3) *
          (1.0 / 6.0);
+}
+
+// d/dt of code_blend: the same span, the basis' derivatives times du/dt.
+inline double QuantizedChannels::code_blend_rate(const Decoder& d, double t) const noexcept {
+  double u = t * d.spans_per_second;
+  u = u > 0.0 ? u : 0.0;
+  u = u < d.end ? u : d.end;
+  std::int64_t j = static_cast<std::int64_t>(u);
+  j = j < d.last_span ? j : d.last_span;
+  const double x = u - static_cast<double>(j);
+  const std::uint64_t bit = d.bit_offset + static_cast<std::uint64_t>(j) * d.bits;
+  const double q0 = read(bit, d.mask);
+  const double q1 = read(bit + d.bits, d.mask);
+  const double q2 = read(bit + 2 * d.bits, d.mask);
+  const double q3 = read(bit + 3 * d.bits, d.mask);
+  const double w = 1.0 - x;
+  // Derivatives of the basis above: -(1-x)^2/2, 3x^2/2-2x, -3x^2/2+x+1/2, x^2/2.
+  return (-0.5 * w * w * q0 + (1.5 * x - 2.0) * x * q1 + ((-1.5 * x + 1.0) * x + 0.5) * q2 +
+          0.5 * x * x * q3) *
+         d.spans_per_second;
 }
 
 }  // namespace mocap::motion

@@ -18,6 +18,14 @@
 
 namespace mocap::motion {
 
+// Largest magnitude accepted for the numbers that place points: direction components, bone
+// lengths, the root position, AMC channel values, a bone's offset (|direction x length|) and
+// the distance of a rest-pose bone tip from the origin. Far beyond any capture (CMU values stay
+// below 1e3), and small enough that nothing computed from such values can overflow: sums along
+// a chain of 65535 bones with `l` dofs, squares in the spline fits, finite differences and the
+// float copies of the fast fitted form all stay finite.
+inline constexpr double kMaxMagnitude = 1e9;
+
 // Precomputed constants of one bone. For bone b with parent p:
 //   M(p -> b) = T(parent_offset) * axis * T(translation dofs) * R(rotation dofs) * axis_inverse
 // and the bone's tip is its world frame applied to `offset`.
@@ -44,7 +52,8 @@ class Skeleton {
  public:
   // Throws std::invalid_argument naming the bone and the problem when the skeleton is not
   // usable: no root, bad parent links or cycles, bones unreachable from the root, axis orders
-  // that are not a permutation of XYZ, non-finite numbers, negative lengths.
+  // that are not a permutation of XYZ, non-finite numbers, negative lengths, limits with NaN
+  // or min > max, numbers, offsets or rest-pose tips beyond kMaxMagnitude.
   explicit Skeleton(const AsfSkeleton& asf);
   static Skeleton build(const AsfSkeleton& asf) { return Skeleton(asf); }
 
