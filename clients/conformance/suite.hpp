@@ -37,6 +37,7 @@ struct Options {
   client::Endpoint endpoint;
   Millis timeout{5000};
   std::optional<std::string> token;  // the server's auth token, for the RELOAD case
+  bool allow_motion = false;         // cases may arm and play the server's rig (rig_deadman)
 };
 
 // What every case may ask about the server; answers are fetched once and shared.
@@ -80,6 +81,9 @@ std::vector<Case> request_error_cases();
 std::vector<Case> query_cases();
 std::vector<Case> stream_cases();
 std::vector<Case> rig_cases();
+std::vector<Case> hardening_cases();
+std::vector<Case> loop_time_cases();
+std::vector<Case> pose_consistency_cases();
 std::vector<Case> all_cases();
 
 // ---------------------------------------------------------------- helpers shared by cases

@@ -13,11 +13,14 @@ add_library(mocapd_core STATIC
             listener.cpp
             pose_service.cpp
             rig_backend.cpp
+            rig_command_log.cpp
             rig_driver.cpp
             rig_playback.cpp
             rig_stats.cpp
             server.cpp
             server_stats.cpp
+            service_log.cpp
+            service_notifier.cpp
             session.cpp
             stream_engine.cpp
             stream_output.cpp
@@ -27,9 +30,26 @@ target_include_directories(mocapd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # Standalone Asio (libasio-dev) is header-only and ships no CMake package.
 target_compile_definitions(mocapd_core PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
 target_link_libraries(mocapd_core
-                      PUBLIC mocap::motion mocap::protocol spdlog::spdlog fmt::fmt
+                      PUBLIC mocap::motion mocap::protocol mocap::net spdlog::spdlog fmt::fmt
                              tomlplusplus::tomlplusplus Threads::Threads
                       PRIVATE mocap::build_flags mocap::rig)
 
+# sd_notify for Type=notify units (service_notifier.hpp): on by default when libsystemd-dev is
+# installed; without it mocapd still runs under systemd as Type=simple.
+find_package(PkgConfig)
+if(PkgConfig_FOUND)
+  pkg_check_modules(LIBSYSTEMD IMPORTED_TARGET libsystemd)
+endif()
+option(MOCAP_SYSTEMD "Notify systemd (sd_notify: ready, status, reload, watchdog)"
+       ${LIBSYSTEMD_FOUND})
+if(MOCAP_SYSTEMD)
+  if(NOT LIBSYSTEMD_FOUND)
+    message(FATAL_ERROR "MOCAP_SYSTEMD needs libsystemd (Debian: libsystemd-dev, see "
+                        "scripts/install-deps.sh), or configure with -DMOCAP_SYSTEMD=OFF")
+  endif()
+  target_link_libraries(mocapd_core PRIVATE PkgConfig::LIBSYSTEMD)
+  target_compile_definitions(mocapd_core PRIVATE MOCAP_HAVE_SYSTEMD=1)
+endif()
+
 mocap_add_executable(mocapd main.cpp)
-target_link_libraries(mocapd PRIVATE mocapd_core CLI11::CLI11)
+target_link_libraries(mocapd PRIVATE mocapd_core mocap::version CLI11::CLI11)

@@ -37,9 +37,12 @@ protocol::Clips clip_list(const ClipSet& clips) {
 }
 
 protocol::Skeleton skeleton_message(const LoadedClip& clip) {
-  const motion::AsfSkeleton& asf = clip.asf;
+  return skeleton_message(clip.name, clip.asf);
+}
+
+protocol::Skeleton skeleton_message(std::string_view clip_name, const motion::AsfSkeleton& asf) {
   protocol::Skeleton out;
-  out.clip = clip.name;
+  out.clip = std::string(clip_name);
   out.name = asf.name;
   out.length_unit = asf.units.length;
   out.angle_unit = asf.units.angle == motion::AngleUnit::degrees ? protocol::AngleUnit::degrees
@@ -59,6 +62,15 @@ protocol::Skeleton skeleton_message(const LoadedClip& clip) {
     out.bones.push_back(std::move(wire));
   }
   return out;
+}
+
+void append_clip_stats(const LoadedClip& clip, std::vector<protocol::StatEntry>& entries) {
+  const std::string prefix = "clip." + clip.name;
+  entries.push_back({prefix + ".frames", static_cast<std::uint64_t>(clip.raw.frame_count())});
+  entries.push_back({prefix + ".bones", static_cast<std::uint64_t>(clip.skeleton.bone_count())});
+  entries.push_back(
+      {prefix + ".duration_ms", static_cast<std::uint64_t>(clip.raw.duration() * 1000.0 + 0.5)});
+  entries.push_back({prefix + ".modes", std::string(clip.loop ? "raw,fit,loop" : "raw,fit")});
 }
 
 }  // namespace mocap::daemon

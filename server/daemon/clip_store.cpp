@@ -9,14 +9,74 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "clip_messages.hpp"
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
 #include "mocap/motion/clip_fitter.hpp"
 #include "mocap/motion/retarget.hpp"
 #include "mocap/motion/synth.hpp"
+#include "mocap/protocol/encode.hpp"
+#include "mocap/protocol/wire.hpp"
 
 namespace mocap::daemon {
 namespace {
+
+// What a SKELETON can carry (SPEC.md 5.7): bone_count and the QUERY/SUBSCRIBE bone indices are
+// u16, names are strs. A skeleton over these is refused while its file is read.
+motion::AsfReadOptions served_skeleton_limits() {
+  return {.max_bones = kMaxServedBones,
+          .max_name_bytes = 0xFFFF,
+          .limit_reason =
+              "what mocapd can serve: SKELETON's bone_count is a u16 and its names "
+              "are at most 65535 bytes, protocol/SPEC.md 5.7",
+          .max_depth = kMaxServedDepth};
+}
+
+// Encodes `body` as a frame and returns its payload size; EncodeError when it cannot go out.
+std::size_t encoded_payload_size(protocol::Body body) {
+  std::vector<std::byte> frame;
+  protocol::encode(protocol::Message{1, std::move(body)}, frame);
+  return frame.size() - protocol::kHeaderSize;
+}
+
+// Accepted means servable: the SKELETON answer for this clip must encode. The parser already
+// bounded bone count and names; this also catches a skeleton too large for one payload.
+void check_skeleton_servable(const ClipSpec& spec, const motion::AsfSkeleton& asf) {
+  try {
+    encoded_payload_size(skeleton_message(spec.name, asf));
+  } catch (const protocol::EncodeError& e) {
+    const std::filesystem::path& file = spec.retarget.empty() ? spec.skeleton : spec.retarget;
+    throw std::runtime_error(
+        fmt::format("{}: the skeleton cannot be served: {}", file.string(), e.what()));
+  }
+}
+
+// The whole set's CLIPS answer and clip STATS entries must fit one payload each; STATS keeps
+// kStatsReserveBytes for the server's own keys and the rig's.
+void check_set_servable(const ClipSet& set) {
+  std::size_t clips_size = 0;
+  try {
+    clips_size = encoded_payload_size(clip_list(set));
+  } catch (const protocol::EncodeError& e) {
+    throw std::runtime_error(fmt::format("the clip list cannot be served: {}", e.what()));
+  }
+  protocol::StatsReply stats;
+  for (const auto& clip : set.clips()) append_clip_stats(*clip, stats.entries);
+  std::size_t stats_size = 0;
+  try {
+    stats_size = encoded_payload_size(std::move(stats));
+  } catch (const protocol::EncodeError& e) {
+    throw std::runtime_error(
+        fmt::format("the clips' STATS entries cannot be served: {}", e.what()));
+  }
+  if (stats_size > protocol::kMaxPayloadSize - kStatsReserveBytes)
+    throw std::runtime_error(fmt::format(
+        "the clips' STATS entries take {} bytes, above the {} a STATS_REPLY leaves for them ({} "
+        "byte payload limit less {} for the other keys): serve fewer clips or shorter names",
+        stats_size, protocol::kMaxPayloadSize - kStatsReserveBytes, protocol::kMaxPayloadSize,
+        kStatsReserveBytes));
+  spdlog::debug("clip list {} bytes, clip STATS entries {} bytes", clips_size, stats_size);
+}
 
 bool is_angle(motion::Dof dof) noexcept {
   return dof == motion::Dof::rx || dof == motion::Dof::ry || dof == motion::Dof::rz;
@@ -86,7 +146,7 @@ void retarget_clip(const ClipSpec& spec, motion::AsfSkeleton& asf, motion::AmcMo
   motion::AsfSkeleton target;
   motion::RetargetResult result;
   try {
-    target = motion::read_asf_file(spec.retarget);
+    target = motion::read_asf_file(spec.retarget, served_skeleton_limits());
     motion::RetargetOptions options;
     options.fps = spec.fps;
     result = motion::retarget(asf, amc, target, options);
@@ -110,6 +170,19 @@ void retarget_clip(const ClipSpec& spec, motion::AsfSkeleton& asf, motion::AmcMo
   amc = std::move(result.motion);
 }
 
+// A one-frame clip has nothing to fit between frames: fit mode serves its pose from the fit of
+// that frame held for one frame period (a constant spline). Fit-mode times are clamped to the
+// raw clip's duration, 0 here, so only that pose is ever sampled.
+motion::FittedClip fit_served_clip(const motion::Skeleton& skeleton, const motion::RawClip& raw,
+                                   const motion::AmcMotion& motion, double tolerance) {
+  const motion::FitSettings settings{.tolerance = tolerance};
+  if (raw.frame_count() > 1) return motion::fit_clip(skeleton, raw, settings);
+  motion::AmcMotion held = motion;
+  held.values.insert(held.values.end(), motion.values.begin(), motion.values.end());
+  held.frame_count = 2;
+  return motion::fit_clip(skeleton, motion::RawClip(skeleton, held, raw.fps()), settings);
+}
+
 }  // namespace
 
 LoadedClip::LoadedClip(std::string clip_name, motion::AsfSkeleton asf_skeleton,
@@ -118,8 +191,7 @@ LoadedClip::LoadedClip(std::string clip_name, motion::AsfSkeleton asf_skeleton,
       asf(std::move(asf_skeleton)),
       skeleton(asf),
       raw(skeleton, motion, fps),
-      fitted(motion::fit_clip(skeleton, raw,
-                              motion::FitSettings{.tolerance = options.fit_tolerance})) {
+      fitted(fit_served_clip(skeleton, raw, motion, options.fit_tolerance)) {
   const motion::FitReport& fit = fitted.report();
   const FitErrors errors = measure_fit_errors(skeleton, raw, fitted);
   fit_rms_error = errors.rms;
@@ -134,7 +206,10 @@ LoadedClip::LoadedClip(std::string clip_name, motion::AsfSkeleton asf_skeleton,
       fit_max_error, fit_rms_error);
   // A clip that does not loop (a single step, a turn on the spot...) still serves raw and fit.
   try {
-    loop = build_loop(skeleton, raw, options.loop, loop_unavailable);
+    if (raw.frame_count() == 1 && options.loop.kind != LoopChoice::Kind::off)
+      loop_unavailable = "a one-frame clip has no cycle to loop";
+    else
+      loop = build_loop(skeleton, raw, options.loop, loop_unavailable);
   } catch (const std::exception& e) {
     loop_unavailable = e.what();
   }
@@ -176,11 +251,18 @@ std::shared_ptr<const ClipSet> build_clip_set(const std::vector<ClipSpec>& specs
   const auto started = std::chrono::steady_clock::now();
   std::vector<std::shared_ptr<const LoadedClip>> clips;
   if (specs.empty()) clips.push_back(make_demo_clip());
+  // Names first: they are cheap to check and end up in every LIST_CLIPS and STATS answer.
+  for (const ClipSpec& spec : specs)
+    if (const auto problem = clip_name_problem(spec.name))
+      throw std::runtime_error(fmt::format("clip \"{}\" (declared at {}): name {}",
+                                           printable_text(spec.name.substr(0, 64)), spec.origin,
+                                           *problem));
   for (const ClipSpec& spec : specs) {
     try {
-      motion::AsfSkeleton asf = motion::read_asf_file(spec.skeleton);
+      motion::AsfSkeleton asf = motion::read_asf_file(spec.skeleton, served_skeleton_limits());
       motion::AmcMotion amc = motion::read_amc_file(spec.motion, asf);
       if (!spec.retarget.empty()) retarget_clip(spec, asf, amc);
+      check_skeleton_servable(spec, asf);
       clips.push_back(std::make_shared<const LoadedClip>(
           spec.name, std::move(asf), amc, spec.fps,
           ClipBuildOptions{.fit_tolerance = spec.fit_tolerance, .loop = spec.loop}));
@@ -189,9 +271,11 @@ std::shared_ptr<const ClipSet> build_clip_set(const std::vector<ClipSpec>& specs
           fmt::format("clip \"{}\" (declared at {}): {}", spec.name, spec.origin, e.what()));
     }
   }
-  spdlog::info("loaded {} clip(s) (parse, fit, loop) in {:.3f} s", clips.size(),
+  auto set = std::make_shared<const ClipSet>(std::move(clips));
+  check_set_servable(*set);
+  spdlog::info("loaded {} clip(s) (parse, fit, loop) in {:.3f} s", set->clips().size(),
                std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
-  return std::make_shared<const ClipSet>(std::move(clips));
+  return set;
 }
 
 }  // namespace mocap::daemon

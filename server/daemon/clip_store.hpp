@@ -59,11 +59,23 @@ class ClipSet {
 
 inline constexpr std::string_view kDemoClipName = "demo";
 
+// The most bones a served skeleton may have: SKELETON's bone_count and every bone index on the
+// wire are u16 (protocol/SPEC.md 5.7, 5.8).
+inline constexpr std::size_t kMaxServedBones = 0xFFFF;
+// Deepest chain mocapd loads (bones below the root): fitting time grows with chain depth, and a
+// load must finish quickly enough never to hold up a reload or shutdown (docs/server.md).
+inline constexpr std::size_t kMaxServedDepth = 256;
+// Bytes of the 16 MiB STATS_REPLY payload kept for the server's own keys and the rig's; the
+// clip entries (clip.NAME.*) must fit in the rest.
+inline constexpr std::size_t kStatsReserveBytes = 1024 * 1024;
+
 // The embedded demo: the synthetic skeleton running for four strides at 120 fps.
 std::shared_ptr<const LoadedClip> make_demo_clip();
 
 // Loads every clip (the demo when `specs` is empty). Throws std::runtime_error naming the clip
-// and, for a bad file, file:line:column (motion::ParseError's message).
+// and, for a bad file, file:line:column (motion::ParseError's message). Accepted means
+// servable: names, skeletons and the set's CLIPS and STATS answers are checked against the
+// wire's limits here, so no request can fail later because of what was loaded.
 std::shared_ptr<const ClipSet> build_clip_set(const std::vector<ClipSpec>& specs);
 
 // Holder of the current clip set. load() gives a snapshot; replace() swaps it in atomically.

@@ -2,16 +2,49 @@
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <initializer_list>
 #include <limits>
-#include <sstream>
 
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include "mocap/motion/parse_error.hpp"
+#include "mocap/motion/read_whole_file.hpp"
+
 namespace mocap::daemon {
 namespace {
+
+// Byte length of the well-formed UTF-8 sequence at text[at] (SPEC.md 3: no overlong forms, no
+// surrogates, at most U+10FFFF), or 0 when the bytes there are not one.
+std::size_t utf8_sequence_length(std::string_view text, std::size_t at) noexcept {
+  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(text[i]); };
+  const unsigned char lead = byte(at);
+  if (lead < 0x80) return 1;
+  std::size_t length = 0;
+  unsigned char second_low = 0x80;
+  unsigned char second_high = 0xBF;
+  if (lead >= 0xC2 && lead <= 0xDF) {
+    length = 2;
+  } else if (lead >= 0xE0 && lead <= 0xEF) {
+    length = 3;
+    if (lead == 0xE0) second_low = 0xA0;
+    if (lead == 0xED) second_high = 0x9F;
+  } else if (lead >= 0xF0 && lead <= 0xF4) {
+    length = 4;
+    if (lead == 0xF0) second_low = 0x90;
+    if (lead == 0xF4) second_high = 0x8F;
+  } else {
+    return 0;
+  }
+  if (text.size() - at < length) return 0;
+  if (byte(at + 1) < second_low || byte(at + 1) > second_high) return 0;
+  for (std::size_t i = 2; i < length; ++i)
+    if ((byte(at + i) & 0xC0) != 0x80) return 0;
+  return length;
+}
+
+// A --clip flag as quoted in errors and origins: printable, and cut after this many bytes.
+constexpr std::size_t kShownFlagBytes = 1024;
 
 std::string where(const std::string& file, const toml::source_region& region) {
   return fmt::format("{}:{}:{}", file, region.begin.line, region.begin.column);
@@ -82,6 +115,13 @@ void parse_server_table(const std::string& file, const toml::table& table, Serve
       out.auth_token = require_string(file, node, name);
     } else if (key == "max_connections") {
       out.max_connections = require_uint(file, node, name, 1, 100000);
+    } else if (key == "max_connections_per_peer") {
+      out.max_connections_per_peer = require_uint(file, node, name, 0, 100000);
+    } else if (key == "max_reply_bytes_per_session") {
+      out.max_reply_bytes_per_session = require_uint(file, node, name, 1 << 20, 0xFFFFFFFF);
+    } else if (key == "max_reply_bytes_total") {
+      // At least two of the largest POSES frames, so one always fits beside another.
+      out.max_reply_bytes_total = require_uint(file, node, name, 32 << 20, 0xFFFFFFFF);
     } else if (key == "max_frame_size") {
       out.max_frame_size = require_uint(file, node, name, 1024, 16 * 1024 * 1024);
     } else if (key == "worker_threads") {
@@ -164,6 +204,10 @@ void parse_rig_table(const std::string& file, const std::filesystem::path& base,
       rig.realtime_priority = static_cast<int>(require_uint(file, node, name, 0, 99));
     } else if (key == "command_log") {
       rig.command_log = resolve(base, require_string(file, node, name));
+    } else if (key == "command_log_flush_ms") {
+      rig.command_log_flush_ms = static_cast<int>(require_uint(file, node, name, 1, 10000));
+    } else if (key == "on_client_lost") {
+      rig.on_client_lost = require_choice(file, node, name, {"stop", "hold", "continue"});
     } else {
       fail_at(file, node, name, "unknown key");
     }
@@ -198,8 +242,7 @@ ClipSpec parse_clip_table(const std::string& file, const std::filesystem::path& 
     const std::string name = prefix + std::string(key.str());
     if (key == "name") {
       clip.name = require_string(file, node, name);
-      if (clip.name.empty() || clip.name.size() > 65535)
-        fail_at(file, node, name, "must be non-empty and at most 65535 bytes");
+      if (const auto problem = clip_name_problem(clip.name)) fail_at(file, node, name, *problem);
     } else if (key == "skeleton") {
       clip.skeleton = resolve(base, require_string(file, node, name));
     } else if (key == "motion") {
@@ -245,6 +288,39 @@ ClipSpec parse_clip_table(const std::string& file, const std::filesystem::path& 
 
 }  // namespace
 
+std::optional<std::string> clip_name_problem(std::string_view name) {
+  if (name.empty()) return "must not be empty";
+  for (std::size_t at = 0; at < name.size();) {
+    const std::size_t length = utf8_sequence_length(name, at);
+    if (length == 0)
+      return fmt::format("is not valid UTF-8 (byte {} of the name, 0x{:02x})", at + 1,
+                         static_cast<unsigned char>(name[at]));
+    at += length;
+  }
+  if (name.size() > kMaxClipNameBytes)
+    return fmt::format(
+        "is {} bytes long; at most {} are allowed, so that the STATS key "
+        "\"clip.NAME.duration_ms\" fits the protocol's 65535-byte strings",
+        name.size(), kMaxClipNameBytes);
+  return std::nullopt;
+}
+
+std::string printable_text(std::string_view text) {
+  std::string out;
+  for (std::size_t at = 0; at < text.size();) {
+    const auto byte = static_cast<unsigned char>(text[at]);
+    const std::size_t length = utf8_sequence_length(text, at);
+    if (length == 0 || byte < 0x20 || byte == 0x7f) {
+      out += fmt::format("\\x{:02x}", byte);
+      ++at;
+    } else {
+      out.append(text.substr(at, length));
+      at += length;
+    }
+  }
+  return out;
+}
+
 LoopChoice parse_loop_choice(std::string_view text) {
   if (text == "auto") return {};
   if (text == "off") return {.kind = LoopChoice::Kind::off};
@@ -266,6 +342,12 @@ LoopChoice parse_loop_choice(std::string_view text) {
   choice.end_frame = frame(text.substr(colon + 1));
   if (choice.end_frame <= choice.start_frame) bad("the end frame must come after the start frame");
   return choice;
+}
+
+std::uint32_t connections_per_peer_limit(const ServerConfig& config) noexcept {
+  if (config.max_connections_per_peer != 0) return config.max_connections_per_peer;
+  const std::uint32_t reserved = config.max_connections >= 16 ? config.max_connections / 8 : 1;
+  return config.max_connections > reserved ? config.max_connections - reserved : 1;
 }
 
 bool is_valid_log_level(std::string_view level) noexcept {
@@ -318,24 +400,30 @@ ServerConfig parse_config(std::string_view text, const std::string& file_name,
 }
 
 ServerConfig load_config_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(fmt::format("{}: cannot open config file", path.string()));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw ConfigError(fmt::format("{}: read error", path.string()));
-  return parse_config(text.str(), path.string(), path.parent_path());
+  std::string text;
+  try {
+    // Regular files only, opened without blocking: a FIFO must not stall a reload.
+    text = motion::read_whole_file(path);
+  } catch (const motion::ParseError& e) {
+    throw ConfigError(fmt::format("{}: config file: {}", path.string(), e.message()));
+  }
+  return parse_config(text, path.string(), path.parent_path());
 }
 
 ClipSpec parse_clip_flag(std::string_view flag) {
+  // Quoted printable and cut short: a flag may hold any bytes, errors must stay UTF-8.
+  std::string shown = printable_text(flag.substr(0, kShownFlagBytes));
+  if (flag.size() > kShownFlagBytes) shown += "...";
   const auto bad = [&](std::string_view problem) {
     throw ConfigError(fmt::format(
-        "--clip \"{}\": {} (expected NAME=SKEL.asf:MOTION.amc[@fps][>DST.asf])", flag, problem));
+        "--clip \"{}\": {} (expected NAME=SKEL.asf:MOTION.amc[@fps][>DST.asf])", shown, problem));
   };
   ClipSpec clip;
-  clip.origin = fmt::format("--clip {}", flag);
+  clip.origin = fmt::format("--clip {}", shown);
   const std::size_t eq = flag.find('=');
   if (eq == std::string_view::npos || eq == 0) bad("missing NAME=");
   clip.name = std::string(flag.substr(0, eq));
+  if (const auto problem = clip_name_problem(clip.name)) bad("NAME " + *problem);
   std::string_view files = flag.substr(eq + 1);
   // ">DST.asf": serve the motion retargeted onto DST, like the `retarget` key.
   if (const std::size_t gt = files.rfind('>'); gt != std::string_view::npos) {
@@ -378,37 +466,11 @@ void merge_clips(std::vector<ClipSpec>& clips, const std::vector<ClipSpec>& over
 }
 
 EndpointSpec parse_endpoint(std::string_view text) {
-  EndpointSpec spec;
-  if (text.starts_with("unix:")) {
-    spec.kind = EndpointSpec::Kind::unix_socket;
-    spec.path = std::string(text.substr(5));
-    if (spec.path.empty()) throw ConfigError(fmt::format("\"{}\": empty unix socket path", text));
-    if (spec.path.size() >= 108)
-      throw ConfigError(fmt::format("\"{}\": unix socket path longer than 107 bytes", text));
-    return spec;
+  try {
+    return net::parse_endpoint(text, net::Role::listen);
+  } catch (const net::EndpointError& error) {
+    throw ConfigError(fmt::format("\"{}\": {}", text, error.what()));
   }
-  std::string_view port_text;
-  if (text.starts_with('[')) {
-    const std::size_t close = text.find(']');
-    if (close == std::string_view::npos || close + 1 >= text.size() || text[close + 1] != ':')
-      throw ConfigError(fmt::format("\"{}\": expected [IPV6]:PORT", text));
-    spec.host = std::string(text.substr(1, close - 1));
-    port_text = text.substr(close + 2);
-  } else {
-    const std::size_t colon = text.rfind(':');
-    if (colon == std::string_view::npos || colon == 0)
-      throw ConfigError(fmt::format("\"{}\": expected HOST:PORT, [IPV6]:PORT or unix:/path", text));
-    spec.host = std::string(text.substr(0, colon));
-    port_text = text.substr(colon + 1);
-  }
-  unsigned port = 0;
-  const auto [end, ec] =
-      std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
-  if (ec != std::errc{} || end != port_text.data() + port_text.size() || port > 65535 ||
-      port_text.empty())
-    throw ConfigError(fmt::format("\"{}\": port must be a number 0..65535", text));
-  spec.port = static_cast<std::uint16_t>(port);
-  return spec;
 }
 
 }  // namespace mocap::daemon

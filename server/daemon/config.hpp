@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "mocap/net/endpoint.hpp"
 #include "rig_settings.hpp"
 
 namespace mocap::daemon {
@@ -31,6 +32,20 @@ struct LoopChoice {
 // "auto", "off" or "A:B" (frames, A < B). Throws std::invalid_argument naming the problem.
 LoopChoice parse_loop_choice(std::string_view text);
 
+// Longest clip name, in bytes: every STATS key built from a name ("clip.NAME.duration_ms" is the
+// longest) must fit the protocol's strings (SPEC.md 3: u16 byte length, at most 65535).
+inline constexpr std::size_t kMaxClipNameBytes =
+    0xFFFF - std::string_view("clip.").size() - std::string_view(".duration_ms").size();
+static_assert(kMaxClipNameBytes == 65518);
+
+// Why `name` cannot name a served clip (empty, not valid UTF-8, longer than kMaxClipNameBytes),
+// or nullopt when it can.
+std::optional<std::string> clip_name_problem(std::string_view name);
+
+// `text` with control bytes and bytes that are not UTF-8 escaped as \xNN: input quoted into an
+// error message keeps the message valid UTF-8.
+std::string printable_text(std::string_view text);
+
 // One clip to serve. Relative paths in a config file are resolved against the file's folder.
 struct ClipSpec {
   std::string name;
@@ -50,6 +65,13 @@ struct ServerConfig {
   std::vector<std::string> listen{"127.0.0.1:47800"};  // endpoint strings (see parse_endpoint)
   std::string auth_token;                              // empty: RELOAD needs no token
   std::uint32_t max_connections = 64;
+  // Connections one peer may hold (TCP: remote address; Unix socket: the peer's uid). 0: the
+  // default, connections_per_peer_limit().
+  std::uint32_t max_connections_per_peer = 0;
+  // Reply bytes (QUERY answers being evaluated, queued or being written) one session, and all
+  // sessions together, may hold before reading pauses (docs/server.md "Memory bounds").
+  std::uint32_t max_reply_bytes_per_session = 32u * 1024u * 1024u;
+  std::uint32_t max_reply_bytes_total = 256u * 1024u * 1024u;
   std::uint32_t max_frame_size = 16u * 1024u * 1024u;  // largest accepted payload, 1 KiB..16 MiB
   std::uint32_t worker_threads = 2;                    // QUERY evaluation pool
   std::uint32_t handshake_timeout_ms = 5000;           // HELLO must arrive within this
@@ -78,13 +100,13 @@ void merge_clips(std::vector<ClipSpec>& clips, const std::vector<ClipSpec>& over
 
 bool is_valid_log_level(std::string_view level) noexcept;
 
-// A listen address: "HOST:PORT" (IPv4 or host name), "[V6]:PORT", or "unix:/path".
-struct EndpointSpec {
-  enum class Kind { tcp, unix_socket } kind = Kind::tcp;
-  std::string host;  // tcp only
-  std::uint16_t port = 0;
-  std::string path;  // unix only
-};
-EndpointSpec parse_endpoint(std::string_view text);  // throws ConfigError
+// The per-peer connection limit in effect: max_connections_per_peer, or when that is 0, seven
+// eighths of max_connections (at least 1), so one peer can never take every slot.
+std::uint32_t connections_per_peer_limit(const ServerConfig& config) noexcept;
+
+// A listen address: "HOST:PORT" (IPv4 or host name), "[V6]:PORT", or "unix:/path"; port 0 picks a
+// free port. The syntax is mocap::net's, shared with the clients' server addresses.
+using EndpointSpec = net::Endpoint;
+EndpointSpec parse_endpoint(std::string_view text);  // throws ConfigError ("\"TEXT\": problem")
 
 }  // namespace mocap::daemon

@@ -1,6 +1,10 @@
 #include "listener.hpp"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
 
 #include <algorithm>
 #include <cstring>
@@ -41,6 +45,37 @@ void remove_stale_unix_socket(const std::string& path) {
 }
 
 }  // namespace
+
+std::string peer_of(StreamSocket& socket) {
+  const int fd = socket.native_handle();
+  sockaddr_storage address{};
+  socklen_t size = sizeof address;
+  if (::getpeername(fd, reinterpret_cast<sockaddr*>(&address), &size) != 0) return "?";
+  char text[INET6_ADDRSTRLEN] = {};
+  const auto spell = [&](int family, const void* bytes) -> std::string {
+    return ::inet_ntop(family, bytes, text, sizeof text) != nullptr ? text : "?";
+  };
+  if (address.ss_family == AF_INET) {
+    sockaddr_in v4{};
+    std::memcpy(&v4, &address, sizeof v4);
+    return spell(AF_INET, &v4.sin_addr);
+  }
+  if (address.ss_family == AF_INET6) {
+    sockaddr_in6 v6{};
+    std::memcpy(&v6, &address, sizeof v6);
+    // A v4 client reaching a dual-stack listener is the same peer as over a v4 listener.
+    if (IN6_IS_ADDR_V4MAPPED(&v6.sin6_addr)) return spell(AF_INET, &v6.sin6_addr.s6_addr[12]);
+    return spell(AF_INET6, &v6.sin6_addr);
+  }
+  if (address.ss_family == AF_UNIX) {
+    // A Unix socket carries no address worth counting; the kernel vouches for the user.
+    ucred credentials{};
+    socklen_t length = sizeof credentials;
+    if (::getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &credentials, &length) != 0) return "?";
+    return fmt::format("uid {}", credentials.uid);
+  }
+  return "?";
+}
 
 Listener::Listener(asio::io_context& io, const EndpointSpec& spec, AcceptHandler on_accept)
     : io_(io), spec_(spec), acceptor_(io), retry_timer_(io), on_accept_(std::move(on_accept)) {
@@ -108,7 +143,12 @@ void Listener::accept_next() {
       });
       return;
     } else {
-      on_accept_(std::move(socket), spec_.kind == EndpointSpec::Kind::tcp);
+      try {
+        on_accept_(std::move(socket), spec_.kind == EndpointSpec::Kind::tcp);
+      } catch (const std::exception& e) {
+        // One failed connection must not stop this listener from accepting the next.
+        spdlog::error("accept on {}: {}", bound_, e.what());
+      }
     }
     accept_next();
   });

@@ -17,6 +17,11 @@ namespace mocap::daemon {
 
 using StreamSocket = asio::generic::stream_protocol::socket;
 
+// Who is on the other end, as the per-peer connection limit counts peers: a TCP peer by its IP
+// address ("192.0.2.7", "2001:db8::1"; an IPv4-mapped IPv6 address as the IPv4 one), a Unix
+// socket peer by the user it connects as ("uid 1000"). "?" when the system cannot tell.
+std::string peer_of(StreamSocket& socket);
+
 class Listener {
  public:
   using AcceptHandler = std::function<void(StreamSocket, bool is_tcp)>;

@@ -1,10 +1,13 @@
 #include "pose_service.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "mocap/protocol/encode.hpp"
 #include "mocap/protocol/wire.hpp"
@@ -14,10 +17,6 @@ namespace {
 
 constexpr std::size_t kPrefixedTimeCount = 8;           // QUERYs answered with a cached prefix
 constexpr std::size_t kKeptWorkerValues = 1024 * 1024;  // doubles a worker keeps (8 MiB)
-
-std::size_t plain_values_per_bone(protocol::PoseKind kind, std::size_t dof_count) {
-  return protocol::values_per_bone(kind, dof_count, false);
-}
 
 void put_quat(const glm::dquat& q, double*& out) {
   *out++ = q.x;
@@ -84,50 +83,54 @@ PoseSampler::PoseSampler(std::shared_ptr<const LoadedClip> clip, protocol::PoseL
   if (mode_ == protocol::QueryMode::loop && !clip_->loop)
     throw std::logic_error("PoseSampler: loop mode on a clip without a loop");
   values_per_pose_ = layout_.values_per_pose();
-  std::size_t plain_total = 0;
-  for (const std::uint16_t bone : layout_.bones) {
-    plain_sizes_.push_back(
-        plain_values_per_bone(layout_.kind, clip_->skeleton.bone(bone).channel_count));
-    plain_total += plain_sizes_.back();
-  }
   channels_.resize(clip_->raw.channel_count());
   local_.resize(clip_->skeleton.bone_count());
   world_.resize(clip_->skeleton.bone_count());
+  if (layout_.velocities) {
+    channel_rates_.resize(channels_.size());
+    local_rates_.resize(local_.size());
+    world_rates_.resize(world_.size());
+  }
   fast_world_ = uses_fast_world(*clip_, mode_, layout_.kind, layout_.velocities);
-  plain_.resize(plain_total);
-  before_.resize(plain_total);
-  after_.resize(plain_total);
 }
 
+// Each job also writes its exact time derivatives when the layout has velocities (the rate
+// spans are empty otherwise).
 void PoseSampler::sample_channels(double time) {
   if (mode_ == protocol::QueryMode::fit) {
-    const motion::FittedDofSampleJob job{.clip = &clip_->fitted, .time = time, .output = channels_};
+    const motion::FittedDofSampleJob job{
+        .clip = &clip_->fitted, .time = time, .output = channels_, .rates = channel_rates_};
     if (!job.Run()) throw std::logic_error("FittedDofSampleJob rejected its inputs");
     return;
   }
   if (mode_ == protocol::QueryMode::loop) {
-    const motion::LoopDofSampleJob job{.clip = &*clip_->loop, .time = time, .output = channels_};
+    const motion::LoopDofSampleJob job{
+        .clip = &*clip_->loop, .time = time, .output = channels_, .rates = channel_rates_};
     if (!job.Run()) throw std::logic_error("LoopDofSampleJob rejected its inputs");
     return;
   }
-  const motion::RawDofSampleJob job{.clip = &clip_->raw, .time = time, .output = channels_};
+  const motion::RawDofSampleJob job{
+      .clip = &clip_->raw, .time = time, .output = channels_, .rates = channel_rates_};
   if (!job.Run()) throw std::logic_error("RawDofSampleJob rejected its inputs");
 }
 
 void PoseSampler::sample_local(double time) {
   switch (mode_) {
     case protocol::QueryMode::fit: {
-      const motion::FittedSampleJob job{.clip = &clip_->fitted, .time = time, .output = local_};
+      const motion::FittedSampleJob job{
+          .clip = &clip_->fitted, .time = time, .output = local_, .rates = local_rates_};
       if (!job.Run()) throw std::logic_error("FittedSampleJob rejected its inputs");
       return;
     }
     case protocol::QueryMode::loop: {
-      const motion::LoopSampleJob job{.clip = &*clip_->loop, .time = time, .output = local_};
+      const motion::LoopSampleJob job{
+          .clip = &*clip_->loop, .time = time, .output = local_, .rates = local_rates_};
       if (!job.Run()) throw std::logic_error("LoopSampleJob rejected its inputs");
       return;
     }
     default: {
-      const motion::RawSampleJob job{.clip = &clip_->raw, .time = time, .output = local_};
+      const motion::RawSampleJob job{
+          .clip = &clip_->raw, .time = time, .output = local_, .rates = local_rates_};
       if (!job.Run()) throw std::logic_error("RawSampleJob rejected its inputs");
       return;
     }
@@ -144,11 +147,14 @@ void PoseSampler::sample_world(double time) {
   const motion::LocalToWorldJob fk{.skeleton = &clip_->skeleton,
                                    .input = local_,
                                    .output = world_,
-                                   .tips = layout_.kind != protocol::PoseKind::world_transforms};
+                                   .tips = layout_.kind != protocol::PoseKind::world_transforms,
+                                   .input_rates = local_rates_,
+                                   .output_rates = world_rates_};
   if (!fk.Run()) throw std::logic_error("LocalToWorldJob rejected its inputs");
 }
 
-void PoseSampler::sample_plain(double time, std::span<double> out) {
+void PoseSampler::sample_pose(double time, std::span<double> out) {
+  const bool rates = layout_.velocities;
   double* cursor = out.data();
   if (layout_.kind == protocol::PoseKind::dof_values) {
     sample_channels(time);
@@ -156,12 +162,18 @@ void PoseSampler::sample_plain(double time, std::span<double> out) {
       const motion::BoneConstants& constants = clip_->skeleton.bone(bone);
       for (std::size_t k = 0; k < constants.channel_count; ++k)
         *cursor++ = channels_[constants.channel_offset + k];
+      if (rates)
+        for (std::size_t k = 0; k < constants.channel_count; ++k)
+          *cursor++ = channel_rates_[constants.channel_offset + k];
     }
     return;
   }
   if (layout_.kind == protocol::PoseKind::local_quaternions) {
     sample_local(time);
-    for (const std::uint16_t bone : layout_.bones) put_quat(local_[bone].rotation, cursor);
+    for (const std::uint16_t bone : layout_.bones) {
+      put_quat(local_[bone].rotation, cursor);
+      if (rates) put_quat(local_rates_[bone].rotation, cursor);
+    }
     return;
   }
   sample_world(time);
@@ -169,8 +181,13 @@ void PoseSampler::sample_plain(double time, std::span<double> out) {
     if (layout_.kind == protocol::PoseKind::world_transforms) {
       put_quat(world_[bone].rotation, cursor);
       put_vec(world_[bone].origin, cursor);
+      if (rates) {
+        put_quat(world_rates_[bone].rotation, cursor);
+        put_vec(world_rates_[bone].origin, cursor);
+      }
     } else {
       put_vec(world_[bone].tip, cursor);
+      if (rates) put_vec(world_rates_[bone].tip, cursor);
     }
   }
 }
@@ -184,9 +201,47 @@ bool uses_fast_world(const LoadedClip& clip, protocol::QueryMode mode, protocol:
   return motion::FittedWorldJob{.clip = &clip.fitted, .time = 0.0, .output = probe}.Validate();
 }
 
-protocol::ValueCheck value_check(protocol::QueryMode mode) noexcept {
-  return mode == protocol::QueryMode::loop ? protocol::ValueCheck::finite
-                                           : protocol::ValueCheck::trusted;
+std::size_t first_non_finite(std::span<const double> values) noexcept {
+  // x - x is +0 for every finite x and NaN for an infinity or NaN, and NaN survives additions,
+  // so a block is summed four lanes at a time (GCC vector extension; no fast-math here, so the
+  // subtraction is not folded away) and only a block whose sum is NaN is looked at value by value.
+  using Lanes = double __attribute__((vector_size(32)));
+  std::size_t i = 0;
+  for (; i + 16 <= values.size(); i += 16) {
+    Lanes a, b, c, d;
+    std::memcpy(&a, values.data() + i, sizeof a);
+    std::memcpy(&b, values.data() + i + 4, sizeof b);
+    std::memcpy(&c, values.data() + i + 8, sizeof c);
+    std::memcpy(&d, values.data() + i + 12, sizeof d);
+    const Lanes sum = ((a - a) + (b - b)) + ((c - c) + (d - d));
+    if (std::isnan(sum[0] + sum[1] + sum[2] + sum[3])) break;
+  }
+  for (; i < values.size(); ++i)
+    if (!std::isfinite(values[i])) return i;
+  return values.size();
+}
+
+std::string describe_non_finite_pose(const PoseSampler& sampler, double clip_time,
+                                     std::size_t value_index, double value) {
+  const protocol::PoseLayout& layout = sampler.layout();
+  std::size_t bone_slot = 0;
+  std::size_t first_value = 0;
+  while (bone_slot + 1 < layout.bones.size() &&
+         value_index >= first_value + layout.values_per_bone[bone_slot])
+    first_value += layout.values_per_bone[bone_slot++];
+  const std::uint16_t bone = layout.bones.empty() ? 0 : layout.bones[bone_slot];
+  return fmt::format(
+      "clip \"{}\" ({} mode, {}): the pose at clip time {} is not finite (bone {} \"{}\", "
+      "value {} of its {}: {})",
+      sampler.clip().name, protocol::query_mode_name(sampler.mode()),
+      protocol::pose_kind_name(layout.kind), clip_time, bone,
+      sampler.clip().skeleton.bone_name(bone), value_index - first_value,
+      layout.bones.empty() ? 0 : layout.values_per_bone[bone_slot], value);
+}
+
+double PoseSampler::begin_time() const noexcept {
+  if (mode_ == protocol::QueryMode::loop) return -std::numeric_limits<double>::infinity();
+  return 0.0;
 }
 
 double PoseSampler::end_time() const noexcept {
@@ -195,31 +250,10 @@ double PoseSampler::end_time() const noexcept {
 }
 
 double PoseSampler::sample(double time, std::span<double> out) {
+  const double begin = begin_time();
   const double duration = end_time();
-  const double clamped = std::clamp(time, 0.0, duration);
-  if (!layout_.velocities) {
-    sample_plain(clamped, out.first(values_per_pose_));
-    return clamped;
-  }
-  sample_plain(clamped, plain_);
-  const double lo = std::max(0.0, clamped - kVelocityStep);
-  const double hi = std::min(duration, clamped + kVelocityStep);
-  const bool can_differentiate = hi > lo;
-  if (can_differentiate) {
-    sample_plain(lo, before_);
-    sample_plain(hi, after_);
-  }
-  // Interleave per bone: [values..., d/dt values...].
-  double* cursor = out.data();
-  std::size_t plain_offset = 0;
-  for (const std::size_t size : plain_sizes_) {
-    for (std::size_t k = 0; k < size; ++k) *cursor++ = plain_[plain_offset + k];
-    for (std::size_t k = 0; k < size; ++k)
-      *cursor++ = can_differentiate
-                      ? (after_[plain_offset + k] - before_[plain_offset + k]) / (hi - lo)
-                      : 0.0;
-    plain_offset += size;
-  }
+  const double clamped = std::clamp(time, begin, duration);
+  sample_pose(clamped, out.first(values_per_pose_));
   return clamped;
 }
 
@@ -274,14 +308,23 @@ std::optional<RequestError> answer_query(const std::shared_ptr<const LoadedClip>
   for (std::size_t i = 0; i < query.times.size(); ++i)
     scratch.clip_times[i] =
         sampler.sample(query.times[i], std::span(scratch.values).subspan(i * per_pose, per_pose));
-  // Big batches (the worker pool's) encode in one pass; a prefix would cost a second encode.
-  if (value_check(query.mode) != protocol::ValueCheck::trusted ||
-      query.times.size() > kPrefixedTimeCount) {
+  if (const std::size_t bad = first_non_finite(scratch.values); bad != scratch.values.size()) {
+    const std::size_t pose = bad / per_pose;
+    std::string text = fmt::format("QUERY.times[{}]: {}; nothing sent", pose,
+                                   describe_non_finite_pose(sampler, scratch.clip_times[pose],
+                                                            bad % per_pose, scratch.values[bad]));
+    spdlog::error("{}", text);
+    return RequestError{protocol::ErrorCode::internal, std::move(text)};
+  }
+  // Checked values (above; clip times are finite requests or clamped into the clip) are encoded
+  // as trusted. Big batches (the worker pool's) encode in one pass; a prefix would cost a
+  // second encode.
+  if (query.times.size() > kPrefixedTimeCount) {
     protocol::encode_poses(request_id, protocol::view_of(sampler.layout()), scratch.clip_times,
-                           scratch.values, frame, value_check(query.mode));
+                           scratch.values, frame, protocol::ValueCheck::trusted);
     return std::nullopt;
   }
-  // Trusted values: the layout is encoded and checked once per shape, then only copied.
+  // The layout is encoded and checked once per shape, then only copied.
   if (!same_request || scratch.prefix.time_count != query.times.size() ||
       scratch.prefix.bytes.empty())
     scratch.prefix = protocol::encode_poses_prefix(protocol::view_of(sampler.layout()),

@@ -1,9 +1,10 @@
 #pragma once
 // Evaluation of clip poses into protocol value buffers (QUERY batches and POSE frames).
 //
-// Velocities are central finite differences of the sampled values over +-kVelocityStep clip
-// seconds (one-sided at the clip ends), i.e. the slope of the raw clip's piecewise-linear
-// (slerp) interpolation; see docs/server.md.
+// Velocities are the exact time derivatives the motion jobs write alongside the values (raw:
+// the slope of the segment between two frames, the segment starting at a frame time; fit and
+// loop: the splines' derivatives), through forward kinematics by the chain rule; SPEC 4.2 and
+// docs/server.md.
 
 #include <cstdint>
 #include <memory>
@@ -18,8 +19,6 @@
 #include "mocap/protocol/messages.hpp"
 
 namespace mocap::daemon {
-
-inline constexpr double kVelocityStep = 1e-4;  // clip seconds, well inside one 120 fps frame
 
 // A request that cannot be served: the ERROR code and a text naming the field.
 struct RequestError {
@@ -38,16 +37,11 @@ std::optional<RequestError> make_layout(const LoadedClip& clip, protocol::PoseKi
 std::optional<RequestError> check_mode(const LoadedClip& clip, protocol::QueryMode mode,
                                        protocol::PoseKind kind, const char* message);
 
-// How a sampled pose is encoded: raw and fit values come from finite, validated clip data at
-// times clamped into the clip, so they skip the per-value finiteness check; loop times have no
-// upper bound (the root's travel could overflow), so loop values stay checked.
-protocol::ValueCheck value_check(protocol::QueryMode mode) noexcept;
-
 // Which evaluator serves fit mode (docs/server.md): world_transforms and world_tips without
 // velocities come from FittedWorldJob (float lanes, within 1e-4 of the double reference, the
-// same numbers `mocap sample --mode fit` prints); with velocities, and for dof_values and
-// local_quaternions, the double FittedSampleJob path (float noise divided by the 2e-4 s
-// difference step would swamp the velocities). Also false for a skeleton FittedWorldJob refuses.
+// same numbers `mocap sample --mode fit` prints); with velocities (FittedWorldJob has no
+// derivatives), and for dof_values and local_quaternions, the double FittedSampleJob path. Also
+// false for a skeleton FittedWorldJob refuses.
 bool uses_fast_world(const LoadedClip& clip, protocol::QueryMode mode, protocol::PoseKind kind,
                      bool velocities);
 
@@ -63,33 +57,50 @@ class PoseSampler {
   std::size_t values_per_pose() const noexcept { return values_per_pose_; }
   const LoadedClip& clip() const noexcept { return *clip_; }
 
-  // Clamps `time` to [0, duration] (loop mode: to >= 0, any number of cycles on), writes
-  // values_per_pose() values, returns the time sampled.
+  // Clamps `time` to [0, duration] (loop mode: any finite time, any number of cycles either
+  // way), writes values_per_pose() values, returns the time sampled.
   double sample(double time, std::span<double> out);
 
  private:
-  // Values without velocities, bone blocks back to back.
-  void sample_plain(double time, std::span<double> out);
+  // One pose in the layout: each bone's values, then (with velocities) their time derivatives.
+  void sample_pose(double time, std::span<double> out);
   void sample_local(double time);
   void sample_world(double time);  // world_ from FittedWorldJob or local_ + LocalToWorldJob
   void sample_channels(double time);
-  double end_time() const noexcept;  // latest time served; +inf in loop mode
+  double begin_time() const noexcept;  // earliest time served; -inf in loop mode
+  double end_time() const noexcept;    // latest time served; +inf in loop mode
 
   std::shared_ptr<const LoadedClip> clip_;
   protocol::PoseLayout layout_;
   protocol::QueryMode mode_;
   std::size_t values_per_pose_ = 0;
-  bool fast_world_ = false;               // uses_fast_world()
-  std::vector<std::size_t> plain_sizes_;  // values per bone without velocities
+  bool fast_world_ = false;  // uses_fast_world()
   std::vector<double> channels_;
   std::vector<motion::LocalPose> local_;
   std::vector<motion::WorldPose> world_;
-  std::vector<double> plain_, before_, after_;
+  // Time derivatives, sized only with velocities (empty spans ask the jobs for none).
+  std::vector<double> channel_rates_;
+  std::vector<motion::LocalPoseRate> local_rates_;
+  std::vector<motion::WorldPoseRate> world_rates_;
 };
 
+// Every pose the server sends is checked finite as it is sampled, so it is encoded with
+// ValueCheck::trusted. Finite, bounded clip data is not enough: the loop cannot be evaluated at
+// every finite time (its pose is NaN near 1e308 s), and fit-mode world kinds are computed in
+// single precision. Returns the index of the first value that is not finite, or values.size()
+// when every one is; whole blocks are tested without a branch, so the check costs little next
+// to sampling.
+std::size_t first_non_finite(std::span<const double> values) noexcept;
+
+// Names what a non-finite pose is: clip, mode, kind, clip time, and the bone and value within
+// the pose (`value_index` into the sampler's values_per_pose()).
+std::string describe_non_finite_pose(const PoseSampler& sampler, double clip_time,
+                                     std::size_t value_index, double value);
+
 // Answers a QUERY (already checked by make_layout/check_mode) with an encoded POSES frame, or
-// an error when the answer would exceed `max_payload`. Reuses per-thread value buffers (up to
-// 8 MiB kept per thread), never a clip.
+// an error when the answer would exceed `max_payload`, or `internal` (logged) when a sampled
+// value is not finite. Reuses per-thread value buffers (up to 8 MiB kept per thread), never a
+// clip.
 std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
                                          const protocol::Query& query, std::uint32_t request_id,
                                          std::vector<std::byte>& frame);

@@ -1,7 +1,13 @@
 #include "server.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <csignal>
+#include <cstring>
 #include <fstream>
+#include <iterator>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -16,6 +22,12 @@ std::vector<ClipSpec> ClipSource::resolve() const {
   std::vector<ClipSpec> specs;
   if (config_file) specs = load_config_file(*config_file).clips;
   merge_clips(specs, flag_clips);
+  // Only a start without clips serves the demo: a reload that finds none (an emptied or
+  // half-written config) must not replace every served clip with it.
+  if (specs.empty())
+    throw ConfigError(fmt::format(
+        "{}: declares no [[clip]] and no --clip flag was given; a reload needs at least one clip",
+        config_file ? config_file->string() : std::string("the command line")));
   return specs;
 }
 
@@ -33,6 +45,7 @@ Server::Server(asio::io_context& io, ServerOptions options)
                    .spin = std::chrono::microseconds(options_.config.stream_spin_us)}),
       workers_(options_.config.worker_threads),
       signals_(io, SIGINT, SIGTERM, SIGHUP),
+      notifier_(io, options_.notify_service_manager),
       started_at_(std::chrono::steady_clock::now()) {
   if (options_.config.rig) {
     rig_ = std::make_unique<RigDriver>(*options_.config.rig, clips_);
@@ -64,19 +77,56 @@ std::vector<std::string> Server::start() {
     spdlog::info("clip \"{}\": {} bones, {} frames at {} fps ({:.3f} s)", clip->name,
                  clip->skeleton.bone_count(), clip->raw.frame_count(), clip->raw.fps(),
                  clip->raw.duration());
+  // Clips loaded (constructor), every listener accepting: now clients can be served.
+  notifier_.ready([this] {
+    return ServiceStatus{clips_.load()->clips().size(), stats_.connections_active.load(),
+                         stats_.subscriptions_active.load()};
+  });
   return endpoints;
 }
 
 void Server::write_port_file(const std::vector<std::string>& endpoints) const {
-  // Written aside and renamed so a test polling for the file never reads half of it.
+  // Written aside, synced and renamed, so a reader polling for the file never sees half of it;
+  // every step is checked and the result read back, so a full disk (or a file size limit)
+  // stops the start with the reason instead of leaving an empty file behind.
   const std::filesystem::path path = *options_.port_file;
   const std::filesystem::path temporary = path.string() + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::trunc);
-    for (const std::string& endpoint : endpoints) out << endpoint << '\n';
-    if (!out) throw std::runtime_error(fmt::format("--port-file {}: cannot write", path.string()));
+  std::string text;
+  for (const std::string& endpoint : endpoints) text += endpoint + '\n';
+  const auto fail = [&](const std::string& what, int error) {
+    ::unlink(temporary.c_str());
+    throw std::runtime_error(
+        fmt::format("--port-file {}: {}: {}", path.string(), what, std::strerror(error)));
+  };
+  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail(fmt::format("cannot create {}", temporary.string()), errno);
+  for (std::size_t done = 0; done < text.size();) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int error = n < 0 ? errno : ENOSPC;
+      ::close(fd);
+      fail(fmt::format("cannot write {}", temporary.string()), error);
+    }
+    done += static_cast<std::size_t>(n);
   }
-  std::filesystem::rename(temporary, path);
+  if (::fsync(fd) != 0 && errno != EINVAL) {
+    const int error = errno;
+    ::close(fd);
+    fail(fmt::format("cannot sync {}", temporary.string()), error);
+  }
+  if (::close(fd) != 0) fail(fmt::format("cannot close {}", temporary.string()), errno);
+  if (::rename(temporary.c_str(), path.c_str()) != 0)
+    fail(fmt::format("cannot rename {} to it", temporary.string()), errno);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail("cannot open it to read it back", errno);
+  const std::string read_back{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  if (read_back != text) {
+    ::unlink(path.c_str());  // no reader may take a wrong file for the endpoints
+    throw std::runtime_error(
+        fmt::format("--port-file {}: reads back {} bytes that differ from the {} written",
+                    path.string(), read_back.size(), text.size()));
+  }
 }
 
 void Server::wait_for_signal() {
@@ -102,14 +152,15 @@ void Server::wait_for_signal() {
 void Server::shutdown() {
   if (stopping_) return;
   stopping_ = true;
+  notifier_.stopping();
   for (auto& listener : listeners_) listener->stop();
   asio::error_code ignored;
   signals_.cancel(ignored);
   if (rig_) rig_->stop();
   // Copied first: a session may unregister itself while being closed.
   std::vector<std::shared_ptr<Session>> open;
-  for (auto& [id, weak] : sessions_)
-    if (auto session = weak.lock()) open.push_back(std::move(session));
+  for (auto& [id, slot] : sessions_)
+    if (auto session = slot.session.lock()) open.push_back(std::move(session));
   for (auto& session : open) session->close();
 }
 
@@ -119,6 +170,12 @@ void Server::join_workers() {
 }
 
 void Server::reload(ReloadDone done) {
+  // The service manager sees every reload, SIGHUP or RELOAD, and when it ends either way.
+  notifier_.reloading();
+  done = [this, finish = std::move(done)](std::optional<std::string> error, std::size_t clips) {
+    notifier_.reloaded(error);
+    finish(std::move(error), clips);
+  };
   asio::post(workers_, [this, done = std::move(done)] {
     try {
       auto next = build_clip_set(options_.clip_source.resolve());
@@ -132,6 +189,11 @@ void Server::reload(ReloadDone done) {
       const std::size_t kept = clips_.load()->clips().size();
       spdlog::error("reload failed, still serving the previous {} clip(s): {}", kept, e.what());
       done(std::string(e.what()), kept);
+    } catch (...) {
+      // Nothing may escape into the pool's thread: it would end the process.
+      ++stats_.reload_failures;
+      spdlog::error("reload failed with an exception that is not a std::exception");
+      done(std::string("unexpected failure"), clips_.load()->clips().size());
     }
   });
 }
@@ -139,24 +201,43 @@ void Server::reload(ReloadDone done) {
 void Server::on_accept(StreamSocket socket, bool is_tcp) {
   if (stopping_) return;
   const std::uint64_t id = next_session_id_++;
-  auto session = std::make_shared<Session>(*this, std::move(socket), id, is_tcp);
+  std::string peer = peer_of(socket);
+  auto session = std::make_shared<Session>(*this, std::move(socket), id, is_tcp, peer);
   ++stats_.connections_total;
-  if (stats_.connections_active >= options_.config.max_connections) {
+  if (std::string reason = refusal_reason(peer); !reason.empty()) {
     ++stats_.connections_rejected;
-    spdlog::warn("connection {} refused: max_connections {} reached", id,
-                 options_.config.max_connections);
-    session->reject(
-        fmt::format("server is at max_connections ({})", options_.config.max_connections));
+    spdlog::warn("connection {} from {} refused: {}", id, peer, reason);
+    session->reject(std::move(reason));
     return;
   }
   ++stats_.connections_active;
-  sessions_[id] = session;
+  ++connections_per_peer_[peer];
+  sessions_[id] = SessionSlot{session, std::move(peer)};
   session->start();
+}
+
+std::string Server::refusal_reason(const std::string& peer) const {
+  const ServerConfig& config = options_.config;
+  if (stats_.connections_active >= config.max_connections)
+    return fmt::format("server is at max_connections ({})", config.max_connections);
+  const std::uint32_t per_peer = connections_per_peer_limit(config);
+  const auto held = connections_per_peer_.find(peer);
+  if (held != connections_per_peer_.end() && held->second >= per_peer)
+    return fmt::format("peer {} holds max_connections_per_peer ({}) connections already", peer,
+                       per_peer);
+  return {};
 }
 
 void Server::session_closed(std::uint64_t id) {
   // Called on the session's strand, which runs on the single I/O thread like this object.
-  if (sessions_.erase(id) > 0) --stats_.connections_active;
+  if (const auto slot = sessions_.find(id); slot != sessions_.end()) {
+    if (const auto peer = connections_per_peer_.find(slot->second.peer);
+        peer != connections_per_peer_.end() && --peer->second == 0)
+      connections_per_peer_.erase(peer);
+    sessions_.erase(slot);
+    --stats_.connections_active;
+  }
+  if (rig_) rig_->session_ended(id);  // the client deadman (docs/rig-safety.md)
 }
 
 }  // namespace mocap::daemon

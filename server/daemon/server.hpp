@@ -6,7 +6,9 @@
 // subscription's POSE frames; QUERY batches and reloads run on the asio::thread_pool and post
 // their results back. Clips are immutable and shared, so workers read them without locks.
 
+#include <atomic>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -25,6 +27,7 @@
 #include "listener.hpp"
 #include "rig_driver.hpp"
 #include "server_stats.hpp"
+#include "service_notifier.hpp"
 #include "stream_engine.hpp"
 
 namespace mocap::daemon {
@@ -39,13 +42,16 @@ struct ClipSource {
   std::optional<std::filesystem::path> config_file;
   std::vector<ClipSpec> flag_clips;
 
-  std::vector<ClipSpec> resolve() const;  // throws ConfigError
+  std::vector<ClipSpec> resolve() const;  // throws ConfigError, also when it finds no clip
 };
 
 struct ServerOptions {
   ServerConfig config;
   ClipSource clip_source;
   std::optional<std::filesystem::path> port_file;
+  // Tell a service manager (systemd Type=notify) about readiness, reloads, stopping and the
+  // watchdog when NOTIFY_SOCKET asks for it (service_notifier.hpp). The daemon sets it.
+  bool notify_service_manager = false;
 };
 
 class Server {
@@ -80,8 +86,19 @@ class Server {
 
   void session_closed(std::uint64_t id);
 
+  // Reply bytes all sessions hold (docs/server.md "Memory bounds"); each session reports the
+  // change of its own share.
+  void add_reply_bytes(std::ptrdiff_t delta) noexcept {
+    reply_bytes_held_.fetch_add(static_cast<std::size_t>(delta), std::memory_order_relaxed);
+  }
+  std::size_t reply_bytes_held() const noexcept {
+    return reply_bytes_held_.load(std::memory_order_relaxed);
+  }
+
  private:
   void on_accept(StreamSocket socket, bool is_tcp);
+  // Whether a new connection from `peer` must be refused, and why (empty: accept it).
+  std::string refusal_reason(const std::string& peer) const;
   void wait_for_signal();
   void write_port_file(const std::vector<std::string>& endpoints) const;
 
@@ -92,10 +109,17 @@ class Server {
   StreamEngine streams_;
   asio::thread_pool workers_;
   asio::signal_set signals_;
+  ServiceNotifier notifier_;
   std::unique_ptr<RigDriver> rig_;
   int estop_signal_ = 0;  // SIGUSR1/SIGUSR2 when it e-stops the rig
   std::vector<std::unique_ptr<Listener>> listeners_;
-  std::map<std::uint64_t, std::weak_ptr<Session>> sessions_;  // io thread only
+  struct SessionSlot {
+    std::weak_ptr<Session> session;
+    std::string peer;  // peer_of()
+  };
+  std::map<std::uint64_t, SessionSlot> sessions_;              // io thread only
+  std::map<std::string, std::uint32_t> connections_per_peer_;  // io thread only
+  std::atomic<std::size_t> reply_bytes_held_{0};
   std::uint64_t next_session_id_ = 1;
   bool stopping_ = false;
   std::chrono::steady_clock::time_point started_at_;

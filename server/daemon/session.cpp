@@ -17,6 +17,7 @@
 
 #include "clip_messages.hpp"
 #include "mocap/protocol/encode.hpp"
+#include "mocap/protocol/text.hpp"
 #include "pose_service.hpp"
 #include "rig_stats.hpp"
 #include "server.hpp"
@@ -50,29 +51,100 @@ bool sent_by_clients(MessageType type) {
 
 std::string_view wire_name(MessageType type) { return protocol::message_type_name(type); }
 
+// A client's name as quoted in an ERROR: whole when short, else its start and its size.
+std::string quoted_name(const std::string& name) {
+  constexpr std::size_t kQuotedBytes = 200;
+  if (name.size() <= kQuotedBytes) return fmt::format("\"{}\"", name);
+  return fmt::format("\"{}\" ({} bytes)", protocol::wire_safe_text(name, kQuotedBytes),
+                     name.size());
+}
+
+// Encoded size of the POSES frame answering `times` poses of `layout` (SPEC.md 5.9: layout,
+// time count, then per time its clip time and values), capped at the largest frame: a larger
+// answer is refused with a short ERROR instead.
+std::size_t poses_frame_bytes(const protocol::PoseLayout& layout, std::size_t times) {
+  const std::size_t payload =
+      4 + 3 * layout.bones.size() + 4 + times * 8 * (1 + layout.values_per_pose());
+  return protocol::kHeaderSize + std::min<std::size_t>(payload, protocol::kMaxPayloadSize);
+}
+
 }  // namespace
 
-Session::Session(Server& server, StreamSocket socket, std::uint64_t id, bool is_tcp)
+// ------------------------------------------------------------------------------ containment
+
+template <typename Body>
+void Session::contained(const char* entry, Body&& body, RequestContext context) noexcept {
+  current_request_ = context;
+  try {
+    body();
+  } catch (const std::exception& e) {
+    end_after_exception(entry, e.what());
+  } catch (...) {
+    end_after_exception(entry, "an exception that is not a std::exception");
+  }
+  current_request_ = {};
+}
+
+void Session::end_after_exception(const char* entry, std::string_view what) noexcept {
+  try {
+    spdlog::error("session {} ({}): internal error in {}: {}; closing the session", id_, peer_,
+                  entry, what);
+    deferring_flush_ = false;
+    if (closed_) return;
+    if (!failing_)
+      fail(current_request_.id, ErrorCode::internal, current_request_.type,
+           fmt::format("internal server error in {}: {}; closing the connection", entry, what));
+    // fail() closes once the ERROR is written; a session whose output is stuck is closed anyway.
+    if (!closed_) {
+      deadline_.expires_after(kCloseAfterInternalError);
+      deadline_.async_wait([self = shared_from_this()](const asio::error_code& ec) {
+        if (!ec) self->contained("close", [&] { self->do_close(); });
+      });
+    }
+  } catch (...) {
+    try {
+      do_close();
+    } catch (...) {
+      // Nothing more can be done for this session; the server goes on.
+    }
+  }
+}
+
+template <typename Body>
+void Session::post_contained(const char* entry, Body body, RequestContext context) {
+  try {
+    asio::post(strand_, [self = shared_from_this(), entry, body = std::move(body),
+                         context]() mutable { self->contained(entry, body, context); });
+  } catch (const std::exception& e) {
+    // Called from worker, stream and rig threads too: nothing may escape into them.
+    spdlog::error("session {}: cannot post {}: {}", id_, entry, e.what());
+  }
+}
+
+Session::Session(Server& server, StreamSocket socket, std::uint64_t id, bool is_tcp,
+                 std::string peer)
     : server_(server),
       socket_(std::move(socket)),
       strand_(asio::make_strand(socket_.get_executor())),
       deadline_(strand_),
       linger_(strand_),
+      admission_retry_(strand_),
       id_(id),
       is_tcp_(is_tcp),
-      parser_(server.config().max_frame_size),
+      peer_(std::move(peer)),
+      parser_(protocol::kMaxPayloadSize),
       connected_at_(std::chrono::steady_clock::now()),
       last_activity_(connected_at_),
       output_(std::make_shared<SessionOutput>(socket_.native_handle())) {
-  asio::error_code ec;
-  const auto remote = socket_.remote_endpoint(ec);
-  peer_ = ec ? "?" : (is_tcp_ ? "tcp" : "unix");
+  // Until WELCOME any frame up to the protocol's 16 MiB is accepted (SPEC.md 2), whatever
+  // max_frame_size says, but only one the size of a HELLO is decoded: a larger one is skipped
+  // unread, so a peer that has not said HELLO pins at most that much memory.
+  parser_.set_limits(protocol::kMaxPayloadSize, kLargestHelloPayload);
   if (is_tcp_) {
     // POSE streams are small latency-sensitive frames (SPEC.md section 1).
     const int on = 1;
     ::setsockopt(socket_.native_handle(), IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);
   }
-  (void)remote;
 }
 
 Session::~Session() {
@@ -83,44 +155,49 @@ Session::~Session() {
 
 void Session::start() {
   asio::dispatch(strand_, [self = shared_from_this()] {
-    spdlog::debug("session {}: connected over {}", self->id_, self->peer_);
-    self->arm_deadline();
-    self->read_more();
+    self->contained("start", [&] {
+      spdlog::debug("session {}: connected from {}", self->id_, self->peer_);
+      self->arm_deadline();
+      self->read_more();
+    });
   });
 }
 
 void Session::reject(std::string reason) {
   asio::dispatch(strand_, [self = shared_from_this(), reason = std::move(reason)]() mutable {
-    self->fail(0, ErrorCode::resource_exhausted, 0, std::move(reason));
+    self->contained("refusal", [&] {
+      // Sent before any HELLO, with request id 0 (SPEC.md 2.2).
+      self->fail(0, ErrorCode::resource_exhausted, 0, std::move(reason));
+    });
   });
 }
 
 void Session::close() {
-  asio::post(strand_, [self = shared_from_this()] { self->do_close(); });
+  post_contained("close", [this] { do_close(); });
 }
 
 void Session::stream_output_waiting() {
-  asio::post(strand_, [self = shared_from_this()] { self->write_handoff(); });
+  post_contained("stream output", [this] { write_handoff(); });
 }
 
 void Session::stream_ended(std::uint32_t subscription_id, std::string error) {
-  asio::post(strand_, [self = shared_from_this(), subscription_id, error = std::move(error)] {
-    if (self->closed_ || self->failing_) return;
-    const auto it = self->subscriptions_.find(subscription_id);
-    if (it == self->subscriptions_.end()) return;  // UNSUBSCRIBE got there first
+  post_contained("stream end", [this, subscription_id, error = std::move(error)] {
+    if (closed_ || failing_) return;
+    const auto it = subscriptions_.find(subscription_id);
+    if (it == subscriptions_.end()) return;  // UNSUBSCRIBE got there first
     const std::uint32_t request_id = it->second->stream->request_id();
-    self->end_subscription(it, request_id);
+    current_request_ = {request_id, code_of(MessageType::subscribe)};
+    end_subscription(it, request_id);
     if (!error.empty())
-      self->send_error(
-          request_id, ErrorCode::internal, code_of(MessageType::subscribe),
-          fmt::format("SUBSCRIBE: subscription {} stopped: {}", subscription_id, error));
+      send_error(request_id, ErrorCode::internal, code_of(MessageType::subscribe),
+                 fmt::format("SUBSCRIBE: subscription {} stopped: {}", subscription_id, error));
   });
 }
 
 void Session::stream_connection_lost() {
-  asio::post(strand_, [self = shared_from_this()] {
-    spdlog::debug("session {}: write failed while streaming", self->id_);
-    self->do_close();
+  post_contained("stream write", [this] {
+    spdlog::debug("session {}: write failed while streaming", id_);
+    do_close();
   });
 }
 
@@ -132,7 +209,7 @@ void Session::read_more() {
       asio::buffer(read_buffer_),
       asio::bind_executor(
           strand_, [self = shared_from_this()](const asio::error_code& ec, std::size_t size) {
-            self->on_read(ec, size);
+            self->contained("read", [&] { self->on_read(ec, size); });
           }));
 }
 
@@ -151,7 +228,9 @@ void Session::on_read(const asio::error_code& ec, std::size_t size) {
 }
 
 bool Session::must_pause_input() const noexcept {
-  return pending_.size() > kMaxPendingResponseBytes || queries_in_flight_ >= kMaxQueriesInFlight;
+  return pending_.size() > kMaxPendingResponseBytes || queries_in_flight_ >= kMaxQueriesInFlight ||
+         waiting_query_.has_value() ||
+         reply_bytes_held() >= server_.config().max_reply_bytes_per_session;
 }
 
 void Session::process_input(std::span<const std::byte> input) {
@@ -175,7 +254,9 @@ void Session::process_frames(std::span<const std::byte> input) {
     input = input.subspan(result.consumed);
     ++server_.stats().requests;
     if (result.status == protocol::ParseStatus::complete) {
+      current_request_ = {message_.request_id, code_of(protocol::message_type(message_.body))};
       handle(message_);
+      current_request_ = {};
       continue;
     }
     const std::uint32_t request_id =
@@ -186,7 +267,10 @@ void Session::process_frames(std::span<const std::byte> input) {
       fail(request_id, result.error, failed_type, result.reason);
       return;
     }
-    send_error(request_id, result.error, failed_type, result.reason);
+    if (result.oversized)
+      refuse_oversized_before_welcome(request_id, result);
+    else
+      send_error(request_id, result.error, failed_type, result.reason);
   }
   if (closed_ || failing_) return;
   if (must_pause_input())
@@ -195,8 +279,26 @@ void Session::process_frames(std::span<const std::byte> input) {
     read_more();
 }
 
+void Session::refuse_oversized_before_welcome(std::uint32_t request_id,
+                                              const protocol::ParseResult& result) {
+  // Only before WELCOME is the decode limit below the size limit (see the constructor).
+  const std::uint16_t type_code = result.header.type_code;
+  const auto type = protocol::message_type_from_code(type_code);
+  if (type == MessageType::hello)
+    send_error(request_id, ErrorCode::malformed_payload, type_code,
+               fmt::format("HELLO: payload of {} bytes is larger than any valid HELLO (at most {} "
+                           "bytes); it was skipped unread",
+                           result.header.payload_size, kLargestHelloPayload));
+  else
+    send_error(request_id, ErrorCode::handshake_required, type_code,
+               fmt::format("{} before HELLO: send HELLO first (its {}-byte payload was skipped "
+                           "unread)",
+                           type ? wire_name(*type) : "frame", result.header.payload_size));
+}
+
 void Session::resume_reading_if_drained() {
-  if (!read_paused_ || must_pause_input() || closed_ || failing_) return;
+  if (!read_paused_ || closed_ || failing_) return;
+  if (!start_waiting_query() || must_pause_input()) return;
   read_paused_ = false;
   std::vector<std::byte> pending = std::move(unparsed_);
   unparsed_.clear();
@@ -235,7 +337,7 @@ void Session::handle(const protocol::Message& message) {
     auto clip = server_.clips().load()->find(name);
     if (!clip)
       send_error(id, ErrorCode::unknown_clip, code_of(type),
-                 fmt::format("{}.{}: no clip named \"{}\"", wire_name(type), field, name));
+                 fmt::format("{}.{}: no clip named {}", wire_name(type), field, quoted_name(name)));
     return clip;
   };
   switch (type) {
@@ -294,6 +396,8 @@ void Session::handle_hello(std::uint32_t request_id, const protocol::Hello& hell
     return;
   }
   handshaken_ = true;
+  // From the next frame on, the limit WELCOME announces (SPEC.md 2).
+  parser_.set_limits(server_.config().max_frame_size, server_.config().max_frame_size);
   spdlog::debug("session {}: HELLO from \"{}\"", id_, hello.client_name);
   protocol::Welcome welcome;
   welcome.version = protocol::kProtocolVersion;
@@ -320,7 +424,7 @@ void Session::handle_query(std::uint32_t request_id, const protocol::Query& quer
   const std::shared_ptr<const LoadedClip>* clip = clip_set().lookup(query.clip);
   if (!clip) {
     send_error(request_id, ErrorCode::unknown_clip, code_of(MessageType::query),
-               fmt::format("QUERY.clip: no clip named \"{}\"", query.clip));
+               fmt::format("QUERY.clip: no clip named {}", quoted_name(query.clip)));
     return;
   }
   if (auto error = check_mode(**clip, query.mode, query.kind, "QUERY")) {
@@ -344,31 +448,111 @@ void Session::handle_query(std::uint32_t request_id, const protocol::Query& quer
       flush();
     return;
   }
+  // Large batches run on the worker pool. Their answer's size is known before it is
+  // evaluated, and it is counted against the reply bounds from now until it is written.
+  protocol::PoseLayout layout;
+  if (auto error =
+          make_layout(**clip, query.kind, query.velocities, query.bones, "QUERY", layout)) {
+    send_error(request_id, error->code, code_of(MessageType::query), std::move(error->text));
+    return;
+  }
+  WaitingQuery job{request_id, query, *clip, poses_frame_bytes(layout, query.times.size())};
+  if (reply_fits(job.reply_bytes)) {
+    start_worker_query(std::move(job));
+    return;
+  }
+  // Reading pauses (must_pause_input) until it fits.
+  waiting_query_ = std::move(job);
+  start_waiting_query();
+}
+
+std::size_t Session::reply_bytes_held() const noexcept {
+  return query_reply_bytes_ + pending_.size() + writing_bytes_;
+}
+
+void Session::report_reply_bytes() noexcept {
+  const std::size_t held = closed_ ? 0 : reply_bytes_held();
+  server_.add_reply_bytes(static_cast<std::ptrdiff_t>(held) -
+                          static_cast<std::ptrdiff_t>(reported_reply_bytes_));
+  reported_reply_bytes_ = held;
+}
+
+bool Session::reply_fits(std::size_t bytes) const noexcept {
+  const ServerConfig& config = server_.config();
+  const std::size_t held = reply_bytes_held();
+  // A session holding nothing may always take one answer, however large (at most one frame).
+  const bool session_fits = held == 0 || held + bytes <= config.max_reply_bytes_per_session;
+  return session_fits && server_.reply_bytes_held() + bytes <= config.max_reply_bytes_total;
+}
+
+bool Session::start_waiting_query() {
+  if (!waiting_query_) return true;
+  if (!reply_fits(waiting_query_->reply_bytes)) {
+    // This session's own answers make room as they are written (on_written resumes); room in
+    // the server's total comes from other sessions, so look again shortly.
+    const std::size_t held = reply_bytes_held();
+    if (held == 0 ||
+        held + waiting_query_->reply_bytes <= server_.config().max_reply_bytes_per_session) {
+      admission_retry_.expires_after(kAdmissionRetry);
+      admission_retry_.async_wait([self = shared_from_this()](const asio::error_code& ec) {
+        if (!ec) self->contained("QUERY admission", [&] { self->resume_reading_if_drained(); });
+      });
+    }
+    return false;
+  }
+  WaitingQuery job = std::move(*waiting_query_);
+  waiting_query_.reset();
+  start_worker_query(std::move(job));
+  return true;
+}
+
+void Session::start_worker_query(WaitingQuery job) {
   ++queries_in_flight_;
-  // Large batches run on the worker pool; the answer comes back through the strand.
-  asio::post(server_.workers(),
-             [self = shared_from_this(), clip = *clip, query, request_id]() mutable {
-               std::vector<std::byte> frame;
-               std::optional<RequestError> error;
-               try {
-                 error = answer_query(std::move(clip), query, request_id, frame);
-               } catch (const std::exception& e) {
-                 error = RequestError{ErrorCode::internal, fmt::format("QUERY: {}", e.what())};
-               }
-               asio::post(self->strand_, [self, frame = std::move(frame), error = std::move(error),
-                                          request_id]() mutable {
-                 --self->queries_in_flight_;
-                 if (self->closed_ || self->failing_) return;
-                 if (error)
-                   self->send_error(request_id, error->code, code_of(MessageType::query),
-                                    std::move(error->text));
-                 else if (self->pending_.empty())
-                   self->send_frame_owned(std::move(frame));  // a big batch: no copy
-                 else
-                   self->send_frame(frame);
-                 self->resume_reading_if_drained();
-               });
-             });
+  query_reply_bytes_ += job.reply_bytes;
+  report_reply_bytes();
+  asio::post(server_.workers(), [self = shared_from_this(), job = std::move(job)]() mutable {
+    // Nothing may escape into the pool's thread: it would end the process.
+    try {
+      std::vector<std::byte> frame;
+      std::optional<RequestError> error;
+      try {
+        error = answer_query(std::move(job.clip), job.query, job.request_id, frame);
+      } catch (const std::exception& e) {
+        error = RequestError{ErrorCode::internal, std::string("QUERY: ") + e.what()};
+      } catch (...) {
+        error = RequestError{ErrorCode::internal, "QUERY: evaluation failed"};
+      }
+      if (error) frame = {};
+      self->post_contained(
+          "QUERY answer",
+          [session = self.get(), request_id = job.request_id, bytes = job.reply_bytes,
+           frame = std::move(frame), error = std::move(error)]() mutable {
+            session->finish_worker_query(request_id, bytes, std::move(frame), std::move(error));
+          },
+          {job.request_id, code_of(MessageType::query)});
+    } catch (...) {
+      spdlog::error("session {}: QUERY {} lost in the worker pool", self->id_, job.request_id);
+    }
+  });
+}
+
+void Session::finish_worker_query(std::uint32_t request_id, std::size_t reply_bytes,
+                                  std::vector<std::byte>&& frame,
+                                  std::optional<RequestError> error) {
+  --queries_in_flight_;
+  query_reply_bytes_ -= reply_bytes;
+  if (closed_ || failing_) {
+    report_reply_bytes();
+    return;
+  }
+  if (error)
+    send_error(request_id, error->code, code_of(MessageType::query), std::move(error->text));
+  else if (pending_.empty())
+    send_frame_owned(std::move(frame));  // a big batch: no copy
+  else
+    send_frame(frame);
+  report_reply_bytes();
+  resume_reading_if_drained();
 }
 
 void Session::handle_subscribe(std::uint32_t request_id, const protocol::Subscribe& request) {
@@ -376,7 +560,7 @@ void Session::handle_subscribe(std::uint32_t request_id, const protocol::Subscri
   auto clip = server_.clips().load()->find(request.clip);
   if (!clip) {
     send_error(request_id, ErrorCode::unknown_clip, type,
-               fmt::format("SUBSCRIBE.clip: no clip named \"{}\"", request.clip));
+               fmt::format("SUBSCRIBE.clip: no clip named {}", quoted_name(request.clip)));
     return;
   }
   if (auto error = check_mode(*clip, request.mode, request.kind, "SUBSCRIBE")) {
@@ -446,17 +630,12 @@ void Session::handle_stats(std::uint32_t request_id) {
   add("reloads", stats.reloads);
   add("reload_failures", stats.reload_failures);
   add("rss_bytes", resident_set_bytes());
+  add("reply_bytes_held", server_.reply_bytes_held());
   add("session_subscriptions", subscriptions_.size());
   const auto clips = server_.clips().load();
   add("clip_count", clips->clips().size());
-  for (const auto& clip : clips->clips()) {
-    add("clip." + clip->name + ".frames", clip->raw.frame_count());
-    add("clip." + clip->name + ".bones", clip->skeleton.bone_count());
-    add("clip." + clip->name + ".duration_ms",
-        static_cast<std::uint64_t>(clip->raw.duration() * 1000.0 + 0.5));
-    reply.entries.push_back(
-        {"clip." + clip->name + ".modes", std::string(clip->loop ? "raw,fit,loop" : "raw,fit")});
-  }
+  // The same entries build_clip_set checked against the payload limit when the clips loaded.
+  for (const auto& clip : clips->clips()) append_clip_stats(*clip, reply.entries);
   if (const RigDriver* rig = server_.rig()) append_rig_stats(rig->status(), reply.entries);
   send(request_id, std::move(reply));
 }
@@ -471,15 +650,21 @@ void Session::handle_reload(std::uint32_t request_id, const protocol::Reload& re
   }
   server_.reload([self = shared_from_this(), request_id](std::optional<std::string> error,
                                                          std::size_t clip_count) {
-    asio::post(self->strand_, [self, request_id, error = std::move(error), clip_count] {
-      if (self->closed_ || self->failing_) return;
-      if (error)
-        self->send_error(request_id, ErrorCode::invalid_argument, code_of(MessageType::reload),
-                         fmt::format("RELOAD: failed, still serving the previous {} clip(s): {}",
-                                     clip_count, *error));
-      else
-        self->send(request_id, protocol::Reloaded{static_cast<std::uint32_t>(clip_count)});
-    });
+    self->post_contained(
+        "RELOAD answer",
+        [session = self.get(), request_id, error = std::move(error), clip_count] {
+          if (session->closed_ || session->failing_) return;
+          // The error quotes clip files, whose bytes may be anything: send_error makes it
+          // wire-safe.
+          if (error)
+            session->send_error(
+                request_id, ErrorCode::invalid_argument, code_of(MessageType::reload),
+                fmt::format("RELOAD: failed, still serving the previous {} clip(s): {}", clip_count,
+                            *error));
+          else
+            session->send(request_id, protocol::Reloaded{static_cast<std::uint32_t>(clip_count)});
+        },
+        {request_id, code_of(MessageType::reload)});
   });
 }
 
@@ -501,16 +686,20 @@ void Session::handle_rig_control(std::uint32_t request_id, const protocol::RigCo
     return;
   }
   const protocol::RigCommand command = request.command;
-  rig->command(command, request.seek_time,
+  rig->command(command, request.seek_time, id_,
                [self = shared_from_this(), request_id, command, type](RigCommandResult result) {
-                 asio::post(self->strand_, [self, request_id, command, type,
-                                            result = std::move(result)]() mutable {
-                   if (self->closed_ || self->failing_) return;
-                   if (result.error)
-                     self->send_error(request_id, *result.error, type, std::move(result.text));
-                   else
-                     self->send(request_id, protocol::RigStatus{command, result.state});
-                 });
+                 self->post_contained(
+                     "RIG_CONTROL answer",
+                     [session = self.get(), request_id, command, type,
+                      result = std::move(result)]() mutable {
+                       if (session->closed_ || session->failing_) return;
+                       if (result.error)
+                         session->send_error(request_id, *result.error, type,
+                                             std::move(result.text));
+                       else
+                         session->send(request_id, protocol::RigStatus{command, result.state});
+                     },
+                     {request_id, type});
                });
 }
 
@@ -531,14 +720,18 @@ void Session::handle_rig_playback(std::uint32_t request_id, const protocol::RigP
   }
   const RigPlaybackChoice choice{request.clip, std::string(protocol::query_mode_name(request.mode)),
                                  request.speed, request.loop};
-  rig->select(choice, [self = shared_from_this(), request_id, type](RigCommandResult result) {
-    asio::post(self->strand_, [self, request_id, type, result = std::move(result)]() mutable {
-      if (self->closed_ || self->failing_) return;
-      if (result.error)
-        self->send_error(request_id, *result.error, type, std::move(result.text));
-      else
-        self->send(request_id, protocol::RigStatus{protocol::RigCommand::select, result.state});
-    });
+  rig->select(choice, id_, [self = shared_from_this(), request_id, type](RigCommandResult result) {
+    self->post_contained(
+        "RIG_PLAYBACK answer",
+        [session = self.get(), request_id, type, result = std::move(result)]() mutable {
+          if (session->closed_ || session->failing_) return;
+          if (result.error)
+            session->send_error(request_id, *result.error, type, std::move(result.text));
+          else
+            session->send(request_id,
+                          protocol::RigStatus{protocol::RigCommand::select, result.state});
+        },
+        {request_id, type});
   });
 }
 
@@ -573,8 +766,9 @@ void Session::send_frame_owned(std::vector<std::byte>&& frame) {
 void Session::send_error(std::uint32_t request_id, ErrorCode code, std::uint16_t failed_type,
                          std::string text) {
   ++server_.stats().errors;
-  if (text.size() > 60000) text.resize(60000);  // str fields carry at most 65535 bytes
-  protocol::Error error{code, failed_type, std::move(text)};
+  // Error texts quote outside input (a client's clip name, a clip file's bytes): made valid
+  // UTF-8 within the str limit, so the ERROR always encodes.
+  protocol::Error error{code, failed_type, protocol::wire_safe_text(text)};
   std::vector<std::byte> frame;
   protocol::encode(protocol::Message{request_id, std::move(error)}, frame);
   send_frame(frame);
@@ -591,9 +785,11 @@ void Session::fail(std::uint32_t request_id, ErrorCode code, std::uint16_t faile
 
 void Session::flush() {
   if (closed_) return;
-  std::unique_lock lock(output_->mutex);
-  if (output_->busy) return;  // on_written flushes again
-  flush_locked(lock);
+  {
+    std::unique_lock lock(output_->mutex);
+    if (!output_->busy) flush_locked(lock);  // else on_written flushes again
+  }
+  report_reply_bytes();
 }
 
 void Session::flush_locked(std::unique_lock<std::mutex>& lock) {
@@ -624,8 +820,7 @@ void Session::flush_locked(std::unique_lock<std::mutex>& lock) {
       write_buffer_.clear();
     if (failing_) linger_then_close();
     // Reading may have paused on this output; resume outside the caller's parsing loop.
-    if (read_paused_)
-      asio::post(strand_, [self = shared_from_this()] { self->resume_reading_if_drained(); });
+    if (read_paused_) post_contained("resume reading", [this] { resume_reading_if_drained(); });
     return;
   }
   output_->busy = true;
@@ -634,11 +829,12 @@ void Session::flush_locked(std::unique_lock<std::mutex>& lock) {
 }
 
 void Session::start_async_write(std::size_t offset) {
+  writing_bytes_ = write_buffer_.size() - offset;
   asio::async_write(
       socket_, asio::buffer(write_buffer_.data() + offset, write_buffer_.size() - offset),
       asio::bind_executor(strand_,
                           [self = shared_from_this()](const asio::error_code& ec, std::size_t) {
-                            self->on_written(ec);
+                            self->contained("write", [&] { self->on_written(ec); });
                           }));
 }
 
@@ -653,11 +849,13 @@ void Session::write_handoff() {
     write_buffer_.swap(output_->handoff);
   }
   start_async_write(0);
+  report_reply_bytes();
 }
 
 void Session::on_written(const asio::error_code& ec) {
   std::unique_lock lock(output_->mutex);
   output_->busy = false;
+  writing_bytes_ = 0;
   if (closed_) return;
   if (ec) {
     lock.unlock();
@@ -671,6 +869,7 @@ void Session::on_written(const asio::error_code& ec) {
   // Still under the lock: answers queued meanwhile (a SUBSCRIBED among them) leave before the
   // stream thread can send a POSE on the now idle output.
   flush_locked(lock);
+  report_reply_bytes();
   resume_reading_if_drained();
 }
 
@@ -720,7 +919,7 @@ void Session::arm_deadline() {
       handshaken_ ? last_activity_ + std::chrono::milliseconds(config.idle_timeout_ms)
                   : connected_at_ + std::chrono::milliseconds(config.handshake_timeout_ms));
   deadline_.async_wait([self = shared_from_this()](const asio::error_code& ec) {
-    if (!ec) self->on_deadline();
+    if (!ec) self->contained("timeout", [&] { self->on_deadline(); });
   });
 }
 
@@ -737,6 +936,7 @@ void Session::on_deadline() {
     }
   } else if (subscriptions_.empty() && queries_in_flight_ == 0 &&
              now - last_activity_ >= std::chrono::milliseconds(config.idle_timeout_ms)) {
+    // Idle counts from the last byte received, a partial frame's included (SPEC.md 2.2).
     spdlog::debug("session {}: idle for {} ms; closing", id_, config.idle_timeout_ms);
     do_close();
     return;
@@ -751,7 +951,9 @@ void Session::linger_then_close() {
   asio::error_code ignored;
   socket_.shutdown(asio::socket_base::shutdown_send, ignored);
   linger_.expires_after(kLingerAfterFatal);
-  linger_.async_wait([self = shared_from_this()](const asio::error_code&) { self->do_close(); });
+  linger_.async_wait([self = shared_from_this()](const asio::error_code&) {
+    self->contained("close", [&] { self->do_close(); });
+  });
 }
 
 void Session::do_close() {
@@ -765,6 +967,9 @@ void Session::do_close() {
   asio::error_code ignored;
   deadline_.cancel();
   linger_.cancel();
+  admission_retry_.cancel();
+  waiting_query_.reset();
+  report_reply_bytes();  // gives back everything this session held
   drop_subscriptions();
   socket_.close(ignored);
   server_.session_closed(id_);

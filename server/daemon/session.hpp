@@ -5,8 +5,11 @@
 // `output_` is shared with the stream thread under its mutex (stream_output.hpp), and the
 // Subscriptions in `subscriptions_` belong to the stream thread while they are registered with
 // the StreamEngine (stream_engine.hpp). Output is bounded: responses are queued until written
-// and reading pauses while more than kMaxPendingResponseBytes wait; subscription frames live in
-// each Subscription's small drop-oldest queue.
+// and reading pauses while more than kMaxPendingResponseBytes wait, or while the session holds
+// more reply bytes (QUERY answers being evaluated, queued or written) than its share
+// (docs/server.md "Memory bounds"); subscription frames live in each Subscription's small
+// drop-oldest queue. Every entry point (completion handler, posted task, timer) runs its body
+// through contained(): an exception ends this session, never the server.
 
 #include <array>
 #include <chrono>
@@ -16,8 +19,10 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <asio/steady_timer.hpp>
@@ -26,6 +31,7 @@
 #include "listener.hpp"
 #include "mocap/protocol/frame_parser.hpp"
 #include "mocap/protocol/messages.hpp"
+#include "pose_service.hpp"
 #include "stream_engine.hpp"
 #include "stream_output.hpp"
 #include "subscription.hpp"
@@ -43,10 +49,26 @@ inline constexpr std::size_t kKeptWriteBufferBytes = 64u * 1024u;
 inline constexpr std::size_t kInlineQueryBoneSamples = 8 * 31;
 inline constexpr std::size_t kMaxSubscriptionsPerSession = 32;
 inline constexpr std::chrono::milliseconds kLingerAfterFatal{200};
+// A session ended by an internal error is closed after this even if its ERROR cannot leave.
+inline constexpr std::chrono::milliseconds kCloseAfterInternalError{1000};
+// How often a QUERY waiting for the server-wide reply bound checks again.
+inline constexpr std::chrono::milliseconds kAdmissionRetry{10};
+// Largest valid HELLO payload (SPEC.md 5.1: 64 versions and a 65535-byte client name). Before
+// WELCOME a session accepts frames up to the protocol's 16 MiB but decodes only up to this.
+inline constexpr std::uint32_t kLargestHelloPayload = 2 + 64 * 2 + 2 + 65535;
+
+// The request a session entry point is serving, for the ERROR an escaped exception becomes.
+// (At namespace scope: a nested struct with default member initialisers cannot be a default
+// argument inside its enclosing class, which clang enforces.)
+struct RequestContext {
+  std::uint32_t id = 0;
+  std::uint16_t type = 0;
+};
 
 class Session : public std::enable_shared_from_this<Session>, public StreamOwner {
  public:
-  Session(Server& server, StreamSocket socket, std::uint64_t id, bool is_tcp);
+  // `peer` names the remote side in logs (peer_of()).
+  Session(Server& server, StreamSocket socket, std::uint64_t id, bool is_tcp, std::string peer);
   ~Session() override;
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
@@ -64,16 +86,48 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
 
  private:
   using SubscriptionMap = std::map<std::uint32_t, std::shared_ptr<StreamEntry>>;
+  // The request being served, named in the ERROR internal an exception turns into.
+  // A QUERY for the worker pool that did not fit the reply bounds yet; reading is paused.
+  struct WaitingQuery {
+    std::uint32_t request_id = 0;
+    protocol::Query query;
+    std::shared_ptr<const LoadedClip> clip;
+    std::size_t reply_bytes = 0;
+  };
+
+  // Runs one entry point's body; an exception is logged with the session id and ends this
+  // session (ERROR internal for `context` when it can still send, then close).
+  template <typename Body>
+  void contained(const char* entry, Body&& body, RequestContext context = {}) noexcept;
+  void end_after_exception(const char* entry, std::string_view what) noexcept;
+  // Posts `body` to the strand, contained.
+  template <typename Body>
+  void post_contained(const char* entry, Body body, RequestContext context = {});
 
   void read_more();
   void on_read(const asio::error_code& ec, std::size_t size);
   void process_input(std::span<const std::byte> input);
   void process_frames(std::span<const std::byte> input);
   bool must_pause_input() const noexcept;
+  // A frame over the decode limit (only before WELCOME): skipped, answered with an ERROR.
+  void refuse_oversized_before_welcome(std::uint32_t request_id,
+                                       const protocol::ParseResult& result);
   void handle(const protocol::Message& message);
   void handle_hello(std::uint32_t request_id, const protocol::Hello& hello);
   const ClipSet& clip_set();  // the current clip set (clip_set_ refreshed when a reload swapped it)
   void handle_query(std::uint32_t request_id, const protocol::Query& query);
+  // Hands a QUERY to the worker pool with `reply_bytes` reserved until its answer is written.
+  void start_worker_query(WaitingQuery job);
+  void finish_worker_query(std::uint32_t request_id, std::size_t reply_bytes,
+                           std::vector<std::byte>&& frame, std::optional<RequestError> error);
+  // Whether a reply of `bytes` more fits the session's and the server's bounds now.
+  bool reply_fits(std::size_t bytes) const noexcept;
+  // Starts the waiting QUERY when it fits; false while it still waits (a retry is armed).
+  bool start_waiting_query();
+  // QUERY answers being evaluated plus answers queued and being written.
+  std::size_t reply_bytes_held() const noexcept;
+  // Tells the server how many reply bytes this session holds now (0 once closed).
+  void report_reply_bytes() noexcept;
   void handle_subscribe(std::uint32_t request_id, const protocol::Subscribe& request);
   void handle_unsubscribe(std::uint32_t request_id, const protocol::Unsubscribe& request);
   void handle_stats(std::uint32_t request_id);
@@ -115,9 +169,11 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   asio::strand<asio::any_io_executor> strand_;
   asio::steady_timer deadline_;
   asio::steady_timer linger_;
+  asio::steady_timer admission_retry_;
   std::uint64_t id_;
   bool is_tcp_;
   std::string peer_;
+  RequestContext current_request_;
 
   protocol::FrameParser parser_;
   protocol::Message message_;
@@ -141,6 +197,10 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   SubscriptionMap subscriptions_;
   std::uint32_t next_subscription_id_ = 1;
   std::size_t queries_in_flight_ = 0;
+  std::size_t query_reply_bytes_ = 0;     // reserved for the worker QUERYs in flight
+  std::size_t writing_bytes_ = 0;         // in the Asio write in flight
+  std::size_t reported_reply_bytes_ = 0;  // this session's part of the server's total
+  std::optional<WaitingQuery> waiting_query_;
   QueryScratch query_scratch_;  // inline QUERYs
   // The clip set of the last QUERY, kept while the store's generation says it is current, so a
   // QUERY takes neither the store's lock nor a reference count. Held until the next QUERY.

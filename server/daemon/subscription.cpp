@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "mocap/protocol/encode.hpp"
 
@@ -24,7 +28,11 @@ Subscription::Subscription(std::uint32_t id, std::uint32_t request_id,
     : id_(id),
       request_id_(request_id),
       rate_hz_(delivered_rate(request.rate_hz)),
-      start_time_(request.start_time),
+      // Raw and fit without repeat clamp the start into the clip, as QUERY clamps its times
+      // (SPEC 5.10); with repeat it wraps like every later time, and a loop takes any time.
+      start_time_(request.mode == protocol::QueryMode::loop || request.repeat
+                      ? request.start_time
+                      : std::clamp(request.start_time, 0.0, clip->raw.duration())),
       speed_(request.speed),
       repeat_(request.repeat),
       catch_up_(request.catch_up),
@@ -46,11 +54,9 @@ double Subscription::clip_time_at(double elapsed, bool& past_end) const noexcept
   const double duration = sampler_.clip().raw.duration();
   const double t = start_time_ + speed_ * elapsed;
   past_end = false;
-  // A loop has no end: its clip time keeps increasing and is never wrapped (repeat is moot).
-  if (sampler_.mode() == protocol::QueryMode::loop) {
-    if (t < 0.0) past_end = true;
-    return std::max(t, 0.0);
-  }
+  // A loop has no end in either direction: its clip time is never wrapped or clamped, and a
+  // negative speed runs it backwards for ever (repeat is moot).
+  if (sampler_.mode() == protocol::QueryMode::loop) return t;
   if (repeat_) {
     if (duration <= 0.0) return 0.0;
     const double wrapped = std::fmod(t, duration);
@@ -112,7 +118,15 @@ void Subscription::take_frame(std::vector<std::byte>& out) {
   if (queued_ == 0) return;
   const QueuedFrame& frame = queue_[queue_head_];
   values_.resize(sampler_.values_per_pose());
+  if (!std::isfinite(frame.clip_time))
+    fail(
+        fmt::format("clip \"{}\" ({} mode): the clip time start_time + speed x elapsed "
+                    "overflowed to {} after {} frames",
+                    sampler_.clip().name, protocol::query_mode_name(sampler_.mode()),
+                    frame.clip_time, frames_sent_));
   const double clip_time = sampler_.sample(frame.clip_time, values_);
+  if (const std::size_t bad = first_non_finite(values_); bad != values_.size())
+    fail(describe_non_finite_pose(sampler_, clip_time, bad, values_[bad]));
   // Sequence numbers count every produced frame, so the gap since the last delivered one is
   // exactly the number dropped in between (missed slots and frames pushed out of the queue).
   const std::uint64_t gap = frame.sequence - next_delivered_sequence_;
@@ -124,12 +138,21 @@ void Subscription::take_frame(std::vector<std::byte>& out) {
                                   .clip_time = clip_time,
                                   .dropped_frames = dropped};
   protocol::encode_pose(request_id_, stamp, protocol::view_of(sampler_.layout()), values_, out,
-                        value_check(sampler_.mode()));
+                        protocol::ValueCheck::trusted);  // checked above
   next_delivered_sequence_ = frame.sequence + 1;
   ++frames_sent_;
   if (frame.late) ++frames_caught_up_;
   queue_head_ = (queue_head_ + 1) % queue_.size();
   --queued_;
+}
+
+void Subscription::fail(std::string reason) {
+  // Nothing of the stream goes out after a pose it cannot send: the queue is dropped, and the
+  // session ends the stream with UNSUBSCRIBED, then ERROR internal with this text.
+  queued_ = 0;
+  finished_ = true;
+  spdlog::error("subscription {}: {}; stream stopped", id_, reason);
+  throw std::runtime_error(std::move(reason));
 }
 
 }  // namespace mocap::daemon

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "mocap/protocol/messages.hpp"
@@ -50,6 +51,8 @@ class Subscription {
   // Samples the oldest queued frame at its clip time and appends it as POSE with the drops
   // since the previous delivered one. Sampling waits until here because a pose is a function
   // of its clip time alone: frames dropped from the queue (a slow consumer) are never sampled.
+  // A clip time or pose value that is not finite is never sent: the reason is logged, the
+  // queue emptied, finished() set, and std::runtime_error thrown naming clip, time and bone.
   void take_frame(std::vector<std::byte>& out);
 
   // Clip seconds at `elapsed` wall seconds after the start (speed, wrap or clamp applied);
@@ -72,6 +75,7 @@ class Subscription {
   SteadyClock::time_point slot_time(std::uint64_t slot) const noexcept;
   // Queues a frame for `at`; sets finished_ when a non-repeating stream is past its end.
   void queue_frame(SteadyClock::time_point at, bool late) noexcept;
+  [[noreturn]] void fail(std::string reason);
 
   std::uint32_t id_;
   std::uint32_t request_id_;

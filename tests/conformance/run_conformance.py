@@ -4,12 +4,14 @@
 mocapd listens on 127.0.0.1:0 and a Unix socket, with an auth token so the control_auth case
 runs; the whole suite runs over TCP, a few cases again over the Unix socket. With the shared
 CMU data present, a second mocapd serves a real CMU clip with its loop off, for the pose cases on
-a real skeleton (non-zero ASF axes) and the loop_unsupported case. Fails if any case fails, if
-mocapd dies during a run, or if it does not exit 0 on SIGTERM afterwards.
+a real skeleton (non-zero ASF axes) and the loop_unsupported case. A third mocapd announces
+max_payload_size 1024, for the cases about frames larger than it before WELCOME. Fails if any
+case fails, if mocapd dies during a run, or if it does not exit 0 on SIGTERM afterwards.
 
 With --rig RIG.toml (the `conformance_rig` test, a simulated rig) every mocapd also drives that
-rig, and only the cases that involve it run: the RIG_PLAYBACK cases must then PASS, not skip, on
-the demo clip and (with the shared data) on the CMU clip without a loop.
+rig, and only the cases that involve it run (with --allow-motion: the rig is simulated): the
+RIG_PLAYBACK cases and rig_deadman must then PASS, not skip, on the demo clip and (with the shared
+data) on the CMU clip without a loop.
 """
 
 import argparse
@@ -25,8 +27,9 @@ CMU_CASES = ("loop_unsupported,bad_bone,query_fk,query_kinds,query_subset,query_
              "query_velocities,stream_end")
 CMU_SKELETON = "mocap/cmu_09/09-run.asf"
 CMU_MOTION = "mocap/cmu_09/09_06-run.amc"
-RIG_CASES = ["rig_playback", "rig_playback_fields"]
+RIG_CASES = ["rig_playback", "rig_playback_fields", "rig_deadman"]
 RIG_RUN_CASES = ",".join(RIG_CASES + ["reserved_messages", "control_auth"])
+SMALL_LIMIT_CASES = "hello_above_max_payload,non_utf8_clip_names"
 
 
 def start_mocapd(mocapd, directory, extra=()):
@@ -104,7 +107,8 @@ def main():
     def demo_runs(tcp, unix):
         failures = []
         if args.rig:
-            if run_suite(args.suite, tcp, ["--token", TOKEN, "--case", RIG_RUN_CASES],
+            if run_suite(args.suite, tcp,
+                         ["--token", TOKEN, "--allow-motion", "--case", RIG_RUN_CASES],
                          RIG_CASES) != 0:
                 failures.append(f"rig cases over TCP ({tcp})")
             return failures
@@ -116,6 +120,19 @@ def main():
 
     failures = with_mocapd(args.mocapd, rig, demo_runs)
 
+    if not args.rig:
+        # A server announcing a max_payload_size below the largest valid HELLO, so the case
+        # checking that frames up to 16 MiB are accepted before WELCOME runs instead of skipping.
+        with tempfile.TemporaryDirectory(prefix="mocap-conformance-cfg-") as name:
+            config = pathlib.Path(name) / "mocapd.toml"
+            config.write_text("[server]\nmax_frame_size = 1024\n")
+            failures += with_mocapd(
+                args.mocapd, ["--config", str(config)],
+                lambda tcp, unix: [] if run_suite(
+                    args.suite, tcp, ["--case", SMALL_LIMIT_CASES],
+                    SMALL_LIMIT_CASES.split(",")) == 0
+                else [f"suite with max_frame_size 1024 ({tcp})"])
+
     data = pathlib.Path(args.shared_data) if args.shared_data else None
     if data and (data / CMU_SKELETON).is_file() and (data / CMU_MOTION).is_file():
         with tempfile.TemporaryDirectory(prefix="mocap-conformance-cfg-") as name:
@@ -126,7 +143,7 @@ def main():
                 f'skeleton = "{data / CMU_SKELETON}"\n'
                 f'motion = "{data / CMU_MOTION}"\n'
                 'loop = "off"\n')
-            cases = ["--token", TOKEN, "--case", RIG_RUN_CASES] if args.rig else [
+            cases = ["--token", TOKEN, "--allow-motion", "--case", RIG_RUN_CASES] if args.rig else [
                 "--case", CMU_CASES]
             must_pass = RIG_CASES if args.rig else ()
             failures += with_mocapd(

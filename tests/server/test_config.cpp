@@ -2,8 +2,16 @@
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <iterator>
 #include <sstream>
 #include <string>
@@ -180,6 +188,77 @@ TEST(Config, LoadsFilesAndResolvesRelativePaths) {
   EXPECT_EQ(config.clips[0].motion, dir / "sub/m.amc");
   EXPECT_THROW(load_config_file(dir / "absent.toml"), ConfigError);
   std::filesystem::remove_all(dir);
+}
+
+TEST(Config, ClipNamesMustFitEveryStatsKey) {
+  // clip.NAME.duration_ms must fit a 65535-byte str: names up to 65518 bytes.
+  const auto config_with_name = [](std::size_t bytes) {
+    return "[[clip]]\nname = \"" + std::string(bytes, 'n') +
+           "\"\nskeleton = \"s.asf\"\nmotion = \"m.amc\"\n";
+  };
+  EXPECT_EQ(parse_config(config_with_name(kMaxClipNameBytes), "test.toml").clips.at(0).name.size(),
+            65518u);
+  const std::string error = error_of(config_with_name(65530));
+  EXPECT_EQ(error.rfind("test.toml:2:8: clip[0].name: is 65530 bytes long; at most 65518", 0), 0u)
+      << error.substr(0, 200);
+}
+
+TEST(Config, ConfigFileMustBeARegularFile) {
+  const auto dir = std::filesystem::temp_directory_path() / "mocapd-config-fifo-test";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path fifo = dir / "mocapd.toml";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0) << std::strerror(errno);
+  // Opening a FIFO for reading waits for a writer unless it is opened non-blocking; if it
+  // blocks, the write end is opened after 10 s to release it, and the test fails.
+  auto loading = std::async(std::launch::async, [&] {
+    try {
+      load_config_file(fifo);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(loaded)");
+  });
+  if (loading.wait_for(std::chrono::seconds(10)) != std::future_status::ready) {
+    ADD_FAILURE() << "load_config_file blocked on a FIFO";
+    const int writer = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+    if (writer >= 0) ::close(writer);
+  }
+  EXPECT_EQ(loading.get(), fifo.string() +
+                               ": config file: cannot read file: it is a FIFO; clips and configs "
+                               "must be regular files");
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ClipFlag, NamesMustBeUtf8AndFitEveryStatsKey) {
+  try {
+    parse_clip_flag("bad\xff\x01=a.asf:b.amc");
+    ADD_FAILURE() << "accepted a name that is not UTF-8";
+  } catch (const ConfigError& e) {
+    // The flag is quoted with its bytes escaped, so the message itself is valid UTF-8.
+    EXPECT_EQ(std::string(e.what()),
+              "--clip \"bad\\xff\\x01=a.asf:b.amc\": NAME is not valid UTF-8 (byte 4 of the "
+              "name, 0xff) (expected NAME=SKEL.asf:MOTION.amc[@fps][>DST.asf])");
+  }
+  try {
+    parse_clip_flag(std::string(70000, 'n') + "=a.asf:b.amc");
+    ADD_FAILURE() << "accepted a 70000-byte name";
+  } catch (const ConfigError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("NAME is 70000 bytes long; at most 65518"), std::string::npos);
+    EXPECT_LT(message.size(), 1500u) << "the flag is quoted in full";
+  }
+  EXPECT_EQ(parse_clip_flag(std::string(kMaxClipNameBytes, 'n') + "=a.asf:b.amc").name.size(),
+            kMaxClipNameBytes);
+  EXPECT_EQ(parse_clip_flag("l\xc3\xa4uft=a.asf:b.amc").name, "l\xc3\xa4uft");
+}
+
+TEST(ClipNames, ProblemsAndPrintableText) {
+  EXPECT_EQ(clip_name_problem("walk"), std::nullopt);
+  EXPECT_EQ(clip_name_problem(""), "must not be empty");
+  for (const char* bad : {"\xc0\xaf", "\xed\xa0\x80", "\xf4\x90\x80\x80", "ab\xe2\x82"})
+    EXPECT_NE(clip_name_problem(bad), std::nullopt) << bad;
+  EXPECT_EQ(printable_text("a\tb\xff\xc3\xa4"), "a\\x09b\\xff\xc3\xa4");
 }
 
 TEST(ClipFlag, ParsesNameFilesAndRate) {

@@ -137,23 +137,32 @@ TEST_F(DaemonFitLoop, FitWorldTransformsEqualInProcessAndStayWithinToleranceOfRa
   EXPECT_LE(worst_vs_raw, kFitTolerance + 1e-4);
   EXPECT_GT(worst_vs_raw, 0.0);  // a fit, not the raw clip served again
 
-  // With velocities the double reference serves (finite differences of float values would be
-  // noise): values equal it exactly, velocities are its central differences.
+  // With velocities the double reference serves (FittedWorldJob has no derivatives): values
+  // equal it exactly, velocities are its analytic rates (test_daemon_velocities.cpp has more).
   query.velocities = true;
   query.times = {0.5};
   client.send(4, query);
   const protocol::Poses with_velocities = expect_poses(client.expect_reply(4));
   ASSERT_EQ(with_velocities.values.size(), bones * 14);
   const auto at = demo.fitted_world(0.5);
-  const double lo_time = 0.5 - 1e-4, hi_time = 0.5 + 1e-4;  // pose_service.hpp kVelocityStep
-  const auto before = demo.fitted_world(lo_time);
-  const auto after = demo.fitted_world(hi_time);
+  std::vector<motion::LocalPose> local(bones);
+  std::vector<motion::LocalPoseRate> local_rates(bones);
+  std::vector<motion::WorldPose> world(bones);
+  std::vector<motion::WorldPoseRate> world_rates(bones);
+  ASSERT_TRUE((motion::FittedSampleJob{&demo.fitted, 0.5, local, local_rates}.Run()));
+  ASSERT_TRUE(
+      (motion::LocalToWorldJob{&demo.skeleton, local, world, false, local_rates, world_rates}
+           .Run()));
   for (std::size_t b = 0; b < bones; ++b) {
     const double* v = &with_velocities.values[b * 14];
-    const auto value = seven(at[b]), lo = seven(before[b]), hi = seven(after[b]);
+    const auto value = seven(at[b]);
+    const motion::WorldPoseRate& rate = world_rates[b];
+    const std::array<double, 7> expected_rate{rate.rotation.x, rate.rotation.y, rate.rotation.z,
+                                              rate.rotation.w, rate.origin.x,   rate.origin.y,
+                                              rate.origin.z};
     for (std::size_t k = 0; k < 7; ++k) {
       EXPECT_NEAR(v[k], value[k], 1e-12) << "bone " << b << " value " << k;
-      EXPECT_NEAR(v[7 + k], (hi[k] - lo[k]) / (hi_time - lo_time), 1e-9)
+      EXPECT_NEAR(v[7 + k], expected_rate[k], 1e-9 * (1.0 + std::abs(expected_rate[k])))
           << "bone " << b << " velocity " << k;
     }
   }
