@@ -22,6 +22,8 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(MocapWarnings)
+include(GNUInstallDirs)
+include(MocapInstall)
 
 # Real CMU data lives beside the repository; tests skip when it is absent.
 set(MOCAP_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
@@ -30,12 +32,16 @@ set(MOCAP_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
 find_package(glm REQUIRED)
 
 add_subdirectory(common/jsontext)
+add_subdirectory(common/net)
+add_subdirectory(common/version)
 add_subdirectory(server/motion)
 add_subdirectory(protocol)
 add_subdirectory(server/rig)
 add_subdirectory(server/mocap)
 add_subdirectory(server/daemon)
 add_subdirectory(clients)
+# Last: installs, exports and packages the targets defined above (docs/packaging.md).
+add_subdirectory(packaging)
 
 if(MOCAP_BUILD_TESTS)
   enable_testing()

@@ -12,6 +12,8 @@ packages=(
   gnuplot-nox redis-server redis-tools
   libglfw3-dev libepoxy-dev libimgui-dev libpng-dev xvfb xauth libgl1-mesa-dri mesa-utils
   qemu-system-x86 busybox-static can-utils iproute2 kmod cpio
+  help2man dpkg-dev lintian file
+  systemd libsystemd-dev
 )
 
 missing=()

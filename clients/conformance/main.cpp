@@ -1,16 +1,21 @@
 // mocap-conformance: checks a server against protocol/SPEC.md (docs/clients.md).
-//   mocap-conformance [--case NAME...] [--list] [--timeout S] [--token T] HOST:PORT|unix:PATH
+//   mocap-conformance [--case NAME...] [--list] [--timeout S] [--token T] [--allow-motion]
+//                     [--junit FILE] HOST:PORT|unix:PATH
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <set>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "junit_report.hpp"
 #include "mocap/client/endpoint.hpp"
+#include "mocap/version/version.hpp"
 #include "suite.hpp"
 
 namespace {
@@ -22,7 +27,8 @@ constexpr int kExitFailed = 1;
 constexpr int kExitUsage = 2;
 
 constexpr std::string_view kUsage =
-    R"(usage: mocap-conformance [--help] [--list] [--case NAME...] [--timeout S] [--token T]
+    R"(usage: mocap-conformance [--help] [--version] [--list] [--case NAME...] [--timeout S]
+                         [--token T] [--allow-motion] [--junit FILE]
                          HOST:PORT | [IPV6]:PORT | unix:PATH
 
 Runs the protocol conformance cases of protocol/SPEC.md against a running server and prints
@@ -31,7 +37,8 @@ Exit status: 0 when every case that ran passed, 1 when any failed, 2 for usage e
 A case for an optional capability (rig-playback, ...) the server's WELCOME does not advertise
 prints "SKIP name: the server does not offer capability X" and counts as neither.
 The rig_playback cases change what the server's rig plays (never arming or starting it) and put
-back the selection STATS reported; they skip while the rig is playing.
+back the selection STATS reported; they skip while the rig is playing. The rig_deadman case
+arms and plays the rig, so it runs only with --allow-motion.
 
   --list        print the case names with a summary and exit
   --case NAME   run only this case (repeatable; also --case A,B)
@@ -39,11 +46,63 @@ back the selection STATS reported; they skip while the rig is playing.
   --token T     the server's auth token: checks that RELOAD with a wrong token is refused
                 with unauthorized and the right one is accepted (skipped without it); the
                 rig_playback cases need it when the server has one
+  --allow-motion  let rig_deadman arm the server's rig, play it and disarm it again: only
+                for a rig that may move (a simulated one, or a real one cleared to move)
+  --junit FILE  also write a JUnit XML report there: a testcase per case that ran, with its
+                time and a failure or skipped element giving the reason
+  --version     print the version, protocol version and git description, and exit
 )";
 
 int usage_error(const std::string& message) {
   std::cerr << "mocap-conformance: " << message << "\n\n" << kUsage;
   return kExitUsage;
+}
+
+// Runs the chosen cases (all when `wanted` is empty) in order, printing each one's line as it
+// ends: PASS name, SKIP name: why, FAIL name: reason.
+RunReport run_cases(const std::vector<Case>& cases, const std::set<std::string>& wanted,
+                    Context& context, const std::string& server) {
+  RunReport report{.server = server, .timestamp = utc_timestamp_now(), .seconds = 0.0, .cases = {}};
+  const auto seconds_since = [](std::chrono::steady_clock::time_point start) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  const auto run_start = std::chrono::steady_clock::now();
+  for (const Case& c : cases) {
+    if (!wanted.empty() && !wanted.contains(c.name)) continue;
+    CaseResult result{.name = c.name, .outcome = Outcome::passed, .message = {}, .seconds = 0.0};
+    const auto case_start = std::chrono::steady_clock::now();
+    try {
+      c.run(context);
+      std::cout << "PASS " << c.name << std::endl;
+    } catch (const CaseSkipped& skip) {
+      result.outcome = Outcome::skipped;
+      result.message = skip.what();
+      std::cout << "SKIP " << c.name << ": " << skip.what() << std::endl;
+    } catch (const std::exception& failure) {
+      result.outcome = Outcome::failed;
+      result.message = failure.what();
+      std::cout << "FAIL " << c.name << ": " << failure.what() << std::endl;
+    }
+    result.seconds = seconds_since(case_start);
+    report.cases.push_back(std::move(result));
+  }
+  report.seconds = seconds_since(run_start);
+  return report;
+}
+
+// "N passed, M failed (K skipped)"; returns M.
+std::size_t print_summary(const RunReport& report) {
+  const auto count = [&](Outcome outcome) {
+    return static_cast<std::size_t>(
+        std::count_if(report.cases.begin(), report.cases.end(),
+                      [&](const CaseResult& result) { return result.outcome == outcome; }));
+  };
+  const std::size_t failed = count(Outcome::failed);
+  const std::size_t skipped = count(Outcome::skipped);
+  std::cout << count(Outcome::passed) << " passed, " << failed << " failed";
+  if (skipped > 0) std::cout << " (" << skipped << " skipped)";
+  std::cout << std::endl;
+  return failed;
 }
 
 int run(int argc, char** argv) {
@@ -52,6 +111,7 @@ int run(int argc, char** argv) {
   bool list = false;
   Options options;
   std::optional<std::string> server;
+  std::string junit_path;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& arg = args[i];
     const auto value = [&]() -> std::string {
@@ -61,6 +121,11 @@ int run(int argc, char** argv) {
     if (arg == "--help" || arg == "-h") {
       std::cout << kUsage;
       return 0;
+    } else if (arg == "--version") {
+      std::cout << version::version_text("mocap-conformance") << '\n';
+      return 0;
+    } else if (arg == "--junit") {
+      junit_path = value();
     } else if (arg == "--list") {
       list = true;
     } else if (arg == "--case") {
@@ -80,6 +145,8 @@ int run(int argc, char** argv) {
       options.timeout = Millis(static_cast<std::int64_t>(std::ceil(seconds * 1000.0)));
     } else if (arg == "--token") {
       options.token = value();
+    } else if (arg == "--allow-motion") {
+      options.allow_motion = true;
     } else if (arg.starts_with("-")) {
       throw std::invalid_argument("unknown option '" + arg + "'");
     } else if (server) {
@@ -100,28 +167,25 @@ int run(int argc, char** argv) {
   }
   if (!server) throw std::invalid_argument("missing the server address");
   options.endpoint = client::parse_endpoint(*server);
+  // Opened before the run, so a report that cannot be written is a usage error, not a surprise
+  // after minutes of cases.
+  std::ofstream junit_file;
+  if (!junit_path.empty()) {
+    junit_file.open(junit_path, std::ios::binary | std::ios::trunc);
+    if (!junit_file) throw std::invalid_argument("--junit: cannot write '" + junit_path + "'");
+  }
 
   Context context(options);
-  int passed = 0;
-  int failed = 0;
-  int skipped = 0;
-  for (const Case& c : cases) {
-    if (!wanted.empty() && !wanted.contains(c.name)) continue;
-    try {
-      c.run(context);
-      std::cout << "PASS " << c.name << std::endl;
-      ++passed;
-    } catch (const CaseSkipped& skip) {
-      std::cout << "SKIP " << c.name << ": " << skip.what() << std::endl;
-      ++skipped;
-    } catch (const std::exception& failure) {
-      std::cout << "FAIL " << c.name << ": " << failure.what() << std::endl;
-      ++failed;
+  const RunReport report = run_cases(cases, wanted, context, *server);
+  const std::size_t failed = print_summary(report);
+  if (junit_file.is_open()) {
+    junit_file << junit_xml(report);
+    junit_file.close();
+    if (!junit_file) {
+      std::cerr << "mocap-conformance: --junit: writing '" << junit_path << "' failed\n";
+      return kExitFailed;
     }
   }
-  std::cout << passed << " passed, " << failed << " failed";
-  if (skipped > 0) std::cout << " (" << skipped << " skipped)";
-  std::cout << std::endl;
   return failed == 0 ? 0 : kExitFailed;
 }
 

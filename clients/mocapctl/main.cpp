@@ -10,6 +10,7 @@
 
 #include "command.hpp"
 #include "mocap/client/errors.hpp"
+#include "mocap/version/version.hpp"
 
 namespace mocap::ctl {
 
@@ -25,6 +26,8 @@ namespace {
 int run(int argc, char** argv) {
   CLI::App app{"mocapctl: talk to a running mocapd pose server"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", version::version_text("mocapctl"),
+                       "Print the version, protocol version and git description, then exit");
   GlobalOptions global;
   app.add_option("--server", global.server, "Server address: HOST:PORT, [IPV6]:PORT or unix:/PATH")
       ->capture_default_str();
@@ -45,6 +48,8 @@ int run(int argc, char** argv) {
     return app.exit(help);
   } catch (const CLI::CallForAllHelp& help) {
     return app.exit(help);
+  } catch (const CLI::CallForVersion& asked) {
+    return app.exit(asked);
   } catch (const CLI::ParseError& error) {
     app.exit(error);
     return kExitBadInput;

@@ -1,7 +1,9 @@
-// `mocapctl query CLIP --mode raw|fit|loop --times t1,t2 [--kind K] [--bones ...] [--json]`
+// `mocapctl query CLIP --mode raw|fit|loop --times t1,t2 [--kind K] [--bones ...]
+//                [--format text|json|csv | --json]`
 
 #include <iostream>
 #include <memory>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -9,6 +11,7 @@
 #include "arguments.hpp"
 #include "command.hpp"
 #include "json_text.hpp"
+#include "pose_formats.hpp"
 #include "pose_text.hpp"
 
 namespace mocap::ctl {
@@ -23,6 +26,7 @@ struct QueryOptions {
   std::string bones;
   bool velocities = false;
   bool json = false;
+  std::string format = "text";
 };
 
 protocol::Poses take_poses(client::Client& client, std::uint32_t id) {
@@ -80,13 +84,33 @@ int run_query(const GlobalOptions& global, const QueryOptions& options) {
   if (!options.bones.empty()) query.bones = parse_bones(options.bones, skeleton);
 
   const protocol::Poses poses = client.query(query);
+  if (poses.clip_times.size() != times.size())
+    throw client::ProtocolError("server answered " + std::to_string(times.size()) + " times with " +
+                                std::to_string(poses.clip_times.size()) + " poses");
   const std::size_t per_pose = poses.layout.values_per_pose();
+  const auto pose_values = [&](std::size_t t) {
+    return std::span<const double>(poses.values).subspan(t * per_pose, per_pose);
+  };
+  const OutputFormat format = parse_format(options.format);
   std::string out;
-  for (std::size_t t = 0; t < poses.clip_times.size(); ++t) {
-    out += "time " + format_double(times.at(t)) + " (sampled " +
-           format_double(poses.clip_times[t]) + ")\n";
-    out += format_pose_lines(skeleton, poses.layout,
-                             std::span<const double>(poses.values).subspan(t * per_pose, per_pose));
+  if (format == OutputFormat::text) {
+    for (std::size_t t = 0; t < poses.clip_times.size(); ++t) {
+      out += "time " + format_double(times[t]) + " (sampled " + format_double(poses.clip_times[t]) +
+             ")\n";
+      out += format_pose_lines(skeleton, poses.layout, pose_values(t));
+    }
+  } else {
+    const PoseFields fields(skeleton, poses.layout);
+    if (format == OutputFormat::csv) out += "clip,time,clip_time," + fields.csv_header() + "\n";
+    for (std::size_t t = 0; t < poses.clip_times.size(); ++t) {
+      if (format == OutputFormat::csv)
+        out += csv_cell(options.clip) + "," + format_double(times[t]) + "," +
+               format_double(poses.clip_times[t]) + "," + fields.csv_cells(pose_values(t)) + "\n";
+      else
+        out += "{\"clip\": " + json_quote(options.clip) + ", \"time\": " + format_double(times[t]) +
+               ", \"clip_time\": " + format_double(poses.clip_times[t]) +
+               ", \"bones\": " + fields.json_bones(pose_values(t)) + "}\n";
+    }
   }
   std::cout << out;
   return kExitOk;
@@ -108,8 +132,15 @@ Command add_query_command(CLI::App& parent, const GlobalOptions& global) {
       ->capture_default_str();
   app->add_option("--bones", options->bones, "Comma-separated bone names or indices (default all)");
   app->add_flag("--velocities", options->velocities, "Also return time derivatives");
-  app->add_flag("--json", options->json,
-                "Print the `mocap sample --json` shape (root and bone tips, Python json spelling)");
+  CLI::Option* json = app->add_flag(
+      "--json", options->json,
+      "Print the `mocap sample --json` shape (root and bone tips, Python json spelling)");
+  app->add_option("--format", options->format,
+                  "text (one line per bone), json (one JSON object per pose per line) or csv "
+                  "(a header row, then one row per pose); docs/clients.md names the fields")
+      ->check(CLI::IsMember(kFormatNames))
+      ->capture_default_str()
+      ->excludes(json);
   return {app, [&global, options] { return run_query(global, *options); }};
 }
 

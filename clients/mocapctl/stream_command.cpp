@@ -1,14 +1,17 @@
-// `mocapctl stream CLIP --rate HZ --seconds S`: subscribe and print one line per POSE frame.
+// `mocapctl stream CLIP --rate HZ --seconds S [--format text|json|csv]`: subscribe and print one
+// line per POSE frame (text), one JSON object per frame (json) or a CSV row per frame (csv).
 
 #include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "arguments.hpp"
 #include "command.hpp"
 #include "json_text.hpp"
+#include "pose_formats.hpp"
 #include "pose_text.hpp"
 
 namespace mocap::ctl {
@@ -28,11 +31,35 @@ struct StreamOptions {
   bool catch_up = false;
   bool velocities = false;
   bool values = false;
+  std::string format = "text";
 };
+
+// One frame in the json or csv form (docs/clients.md, "Output formats"); `age_us` is left out
+// (json) or empty (csv) without a clock sync.
+std::string machine_frame(OutputFormat format, const std::string& clip, const PoseFields& fields,
+                          const protocol::Pose& pose, std::optional<double> age_us) {
+  if (pose.layout != fields.layout())
+    throw client::ProtocolError("server changed the pose layout of subscription " +
+                                std::to_string(pose.subscription_id) + " at frame " +
+                                std::to_string(pose.sequence));
+  const std::string sequence = std::to_string(pose.sequence);
+  const std::string server_time = std::to_string(pose.server_time_ns);
+  const std::string dropped = std::to_string(pose.dropped_frames);
+  if (format == OutputFormat::csv)
+    return csv_cell(clip) + "," + sequence + "," + server_time + "," +
+           format_double(pose.clip_time) + "," + dropped + "," +
+           (age_us ? format_double(*age_us) : "") + "," + fields.csv_cells(pose.values) + "\n";
+  return "{\"clip\": " + json_quote(clip) + ", \"seq\": " + sequence +
+         ", \"server_time_ns\": " + server_time +
+         ", \"clip_time\": " + format_double(pose.clip_time) + ", \"dropped\": " + dropped +
+         (age_us ? ", \"age_us\": " + format_double(*age_us) : "") +
+         ", \"bones\": " + fields.json_bones(pose.values) + "}\n";
+}
 
 int run_stream(const GlobalOptions& global, const StreamOptions& options) {
   if (!(options.seconds > 0.0) || options.seconds > 86400.0)
     throw UsageError("--seconds must be in (0, 86400], got " + format_double(options.seconds));
+  const OutputFormat format = parse_format(options.format);
   client::Client client = connect(global);
   const protocol::Skeleton skeleton = client.get_skeleton(options.clip);
   protocol::Subscribe request{.clip = options.clip,
@@ -46,6 +73,17 @@ int run_stream(const GlobalOptions& global, const StreamOptions& options) {
                               .bones = {},
                               .catch_up = options.catch_up};
   if (!options.bones.empty()) request.bones = parse_bones(options.bones, skeleton);
+  // Machine formats keep stdout to the frames (the header first, so it is there even when no
+  // frame comes); what the text form says around them goes to stderr.
+  std::optional<PoseFields> fields;
+  if (format != OutputFormat::text) {
+    fields.emplace(skeleton,
+                   requested_layout(skeleton, request.kind, request.velocities, request.bones));
+    if (format == OutputFormat::csv)
+      std::cout << "clip,seq,server_time_ns,clip_time,dropped,age_us," << fields->csv_header()
+                << std::endl;
+  }
+  std::ostream& notes = format == OutputFormat::text ? std::cout : std::cerr;
   // Age of each frame needs the server clock mapped onto ours.
   const bool synced = client.has_capability("time");
   if (synced) client.sync_clock(8);
@@ -60,6 +98,13 @@ int run_stream(const GlobalOptions& global, const StreamOptions& options) {
                                                     client.server_to_local(pose.server_time_ns)) /
                                     1e3
                               : 0.0;
+    if (fields) {
+      // Flushed per frame so a pipe (`| jq`) sees each one as it arrives.
+      std::cout << machine_frame(format, options.clip, *fields, pose,
+                                 synced ? std::optional<double>(age_us) : std::nullopt)
+                << std::flush;
+      return;
+    }
     std::snprintf(line, sizeof line, "seq %llu  server %.9f s  clip %.6f s  dropped %u",
                   static_cast<unsigned long long>(pose.sequence),
                   static_cast<double>(pose.server_time_ns) / 1e9, pose.clip_time,
@@ -81,8 +126,8 @@ int run_stream(const GlobalOptions& global, const StreamOptions& options) {
     server_dropped = done.frames_dropped;
   };
   const protocol::Subscribed subscribed = client.subscribe(request, on_pose, on_end);
-  std::cout << "subscribed " << subscribed.subscription_id << " at "
-            << format_double(subscribed.rate_hz) << " Hz\n";
+  notes << "subscribed " << subscribed.subscription_id << " at "
+        << format_double(subscribed.rate_hz) << " Hz\n";
 
   const auto stop =
       std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -95,9 +140,8 @@ int run_stream(const GlobalOptions& global, const StreamOptions& options) {
   }
   const bool server_ended = ended;
   if (!ended) client.unsubscribe(subscribed.subscription_id);
-  std::cout << (server_ended ? "stream ended by the server" : "unsubscribed") << ": received "
-            << frames << ", server sent " << server_sent << ", server dropped " << server_dropped
-            << '\n';
+  notes << (server_ended ? "stream ended by the server" : "unsubscribed") << ": received " << frames
+        << ", server sent " << server_sent << ", server dropped " << server_dropped << '\n';
   return kExitOk;
 }
 
@@ -127,7 +171,14 @@ Command add_stream_command(CLI::App& parent, const GlobalOptions& global) {
   app->add_flag("--catch-up", options->catch_up,
                 "Send slots the server missed late instead of dropping them (capability catch-up)");
   app->add_flag("--velocities", options->velocities, "Also stream time derivatives");
-  app->add_flag("--values", options->values, "Print every frame's values, one bone per line");
+  app->add_flag("--values", options->values,
+                "text: also print every frame's values, one bone per line (json and csv always "
+                "carry them)");
+  app->add_option("--format", options->format,
+                  "text (one line per frame), json (one JSON object per frame per line) or csv "
+                  "(a header row, then one row per frame); docs/clients.md names the fields")
+      ->check(CLI::IsMember(kFormatNames))
+      ->capture_default_str();
   return {app, [&global, options] { return run_stream(global, *options); }};
 }
 

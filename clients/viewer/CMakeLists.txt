@@ -40,6 +40,7 @@ mocap_add_executable(mocap-view
                      src/screenshot_mode.cpp
                      src/shader_program.cpp)
 target_include_directories(mocap-view SYSTEM PRIVATE ${IMGUI_INCLUDEDIR}/backends)
-target_link_libraries(mocap-view PRIVATE mocap_viewer_core mocap::client glfw PkgConfig::EPOXY
-                                         PkgConfig::IMGUI PNG::PNG CLI11::CLI11 ${CMAKE_DL_LIBS})
+target_link_libraries(mocap-view PRIVATE mocap_viewer_core mocap::client mocap::version glfw
+                                         PkgConfig::EPOXY PkgConfig::IMGUI PNG::PNG CLI11::CLI11
+                                         ${CMAKE_DL_LIBS})
 

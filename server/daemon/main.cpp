@@ -10,13 +10,14 @@
 #include <string>
 #include <vector>
 
-#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 #include <asio/io_context.hpp>
 
 #include "config.hpp"
+#include "mocap/version/version.hpp"
 #include "server.hpp"
+#include "service_log.hpp"
 
 namespace {
 
@@ -55,6 +56,23 @@ mocap::daemon::ServerOptions build_options(const CommandLine& line) {
   return options;
 }
 
+// Sessions contain their own exceptions (session.hpp); whatever still escapes a handler is
+// logged and the loop goes on serving everyone else. run() returns normally once the server
+// has shut down and the loop has no work left.
+void run_until_stopped(asio::io_context& io) {
+  for (;;) {
+    try {
+      io.run();
+      return;
+    } catch (const std::exception& e) {
+      spdlog::error("I/O loop: uncaught exception (serving continues): {}", e.what());
+    } catch (...) {
+      spdlog::error(
+          "I/O loop: uncaught exception that is not a std::exception (serving continues)");
+    }
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -65,6 +83,8 @@ int main(int argc, char** argv) {
       "mocapd: serves motion capture poses over the mocapd protocol (protocol/SPEC.md).\n"
       "With no arguments it serves the embedded demo clip \"demo\" on 127.0.0.1:47800.\n"
       "SIGHUP reloads the clips; SIGINT/SIGTERM shut down cleanly; SIGUSR1 e-stops the rig."};
+  app.set_version_flag("--version", mocap::version::version_text("mocapd"),
+                       "Print the version, protocol version and git description, then exit");
   CommandLine line;
   app.add_option("--listen", line.listen,
                  "endpoint to listen on (repeatable): HOST:PORT, [V6]:PORT or unix:/path; "
@@ -90,7 +110,7 @@ int main(int argc, char** argv) {
       ->type_name("FILE");
   CLI11_PARSE(app, argc, argv);
 
-  auto logger = spdlog::stderr_color_mt("mocapd");
+  auto logger = mocap::daemon::make_daemon_logger("mocapd");  // journal-aware (service_log.hpp)
   spdlog::set_default_logger(logger);
 
   mocap::daemon::ServerOptions options;
@@ -100,13 +120,14 @@ int main(int argc, char** argv) {
     spdlog::critical("configuration error: {}", e.what());
     return 2;
   }
+  options.notify_service_manager = true;
   spdlog::set_level(spdlog::level::from_str(options.config.log_level));
 
   try {
     asio::io_context io(1);
     mocap::daemon::Server server(io, std::move(options));
     server.start();
-    io.run();
+    run_until_stopped(io);
     server.join_workers();
     spdlog::info("stopped");
   } catch (const std::exception& e) {

@@ -10,6 +10,7 @@
 #include "command.hpp"
 #include "json_writer.hpp"
 #include "mocap/motion/clip_fitter.hpp"
+#include "mocap/motion/loop_search.hpp"
 
 namespace mocap::cli {
 
@@ -53,10 +54,12 @@ LoopRequest parse_loop_request(std::string_view text) {
       std::string(text) + "'");
 }
 
-motion::FittedClip fit_loaded_clip(const LoadedClip& clip, double tolerance) {
+motion::FittedClip fit_loaded_clip(const LoadedClip& clip, double tolerance,
+                                   const motion::ProgressCallback& progress) {
   try {
     return motion::fit_clip(*clip.skeleton.skeleton, *clip.raw,
-                            motion::FitSettings{.tolerance = tolerance, .fps = clip.raw->fps()});
+                            motion::FitSettings{.tolerance = tolerance, .fps = clip.raw->fps()},
+                            progress);
   } catch (const std::invalid_argument& e) {
     throw UsageError(clip.motion_source + ": cannot fit: " + e.what());
   }
@@ -76,12 +79,16 @@ motion::LoopSettings loop_settings(const motion::Skeleton& skeleton,
 }
 
 motion::LoopClip build_loaded_loop(const LoadedClip& clip, const LoopRequest& request,
-                                   const motion::LoopSettings& settings) {
+                                   const motion::LoopSettings& settings,
+                                   const motion::ProgressCallback& progress) {
   const motion::Skeleton& skeleton = *clip.skeleton.skeleton;
   try {
-    if (request.automatic) return motion::build_loop_clip(skeleton, *clip.raw, settings);
-    return motion::build_loop_clip(skeleton, *clip.raw, request.start_frame, request.end_frame,
-                                   settings);
+    // The automatic build_loop_clip overload is exactly this search, then the build.
+    const motion::LoopWindow window =
+        request.automatic ? motion::find_loop_window(skeleton, *clip.raw, settings.search, progress)
+                          : motion::LoopWindow{request.start_frame, request.end_frame, 0.0, false};
+    if (progress) progress({"loop: building the loop", 0, 0, 0});
+    return motion::build_loop_clip(skeleton, *clip.raw, window, settings);
   } catch (const std::invalid_argument& e) {
     throw UsageError(clip.motion_source + ": cannot loop: " + e.what());
   } catch (const std::runtime_error& e) {

@@ -15,6 +15,7 @@
 #include "command.hpp"
 #include "json_writer.hpp"
 #include "multilevel_cli.hpp"
+#include "progress_line.hpp"
 
 namespace mocap::cli {
 
@@ -27,6 +28,7 @@ struct FitOptions {
   double fps = 120.0;
   bool json = false;
   bool multilevel = false;
+  bool quiet = false;
 };
 
 void print_json(const motion::FitReport& report, const std::vector<ChannelName>& names,
@@ -90,10 +92,16 @@ void print_text(const FitOptions& options, const motion::FitReport& report,
 
 int run_fit(const FitOptions& options) {
   const LoadedClip clip = load_clip(options.asf_path, options.amc_path, options.fps);
-  const motion::FittedClip fitted = fit_loaded_clip(clip, options.tolerance);
+  ProgressLine progress(options.quiet);
+  const motion::ProgressCallback report = progress.callback();
+  const motion::FittedClip fitted = fit_loaded_clip(clip, options.tolerance, report);
   const std::vector<ChannelName> names = channel_names(fitted.skeleton());
   std::optional<motion::MultilevelClip> multilevel;
-  if (options.multilevel) multilevel.emplace(fit_loaded_multilevel(clip, options.tolerance));
+  if (options.multilevel) {
+    if (report) report({"fit: multilevel B-splines", 0, 0, 0});
+    multilevel.emplace(fit_loaded_multilevel(clip, options.tolerance));
+  }
+  progress.finish();
   const motion::MultilevelClip* levels = multilevel ? &*multilevel : nullptr;
   if (options.json) {
     print_json(fitted.report(), names, levels);
@@ -121,6 +129,8 @@ Command add_fit_command(CLI::App& parent) {
   app->add_flag("--multilevel", options->multilevel,
                 "Also fit multilevel B-splines to the same world bound and report the levels "
                 "each channel and joint needed");
+  app->add_flag("-q,--quiet", options->quiet,
+                "No progress line on stderr (it is drawn only when stderr is a terminal)");
   return {app, [options] { return run_fit(*options); }};
 }
 

@@ -11,6 +11,7 @@
 #include "clip_loading.hpp"
 #include "command.hpp"
 #include "json_writer.hpp"
+#include "progress_line.hpp"
 
 namespace mocap::cli {
 
@@ -23,6 +24,7 @@ struct LoopOptions {
   std::optional<double> tolerance;
   double fps = 120.0;
   bool json = false;
+  bool quiet = false;
 };
 
 // One of the three SeamJump columns (loop, raw median, naive cut) as {"position", ...}.
@@ -91,8 +93,11 @@ void print_text(const LoopOptions& options, const motion::LoopReport& report) {
 int run_loop(const LoopOptions& options) {
   const LoopRequest request = parse_loop_request(options.loop);
   const LoadedClip clip = load_clip(options.asf_path, options.amc_path, options.fps);
+  ProgressLine progress(options.quiet);
   const motion::LoopClip loop =
-      build_loaded_loop(clip, request, loop_settings(*clip.skeleton.skeleton, options.tolerance));
+      build_loaded_loop(clip, request, loop_settings(*clip.skeleton.skeleton, options.tolerance),
+                        progress.callback());
+  progress.finish();
   if (options.json) {
     print_json(loop.report());
   } else {
@@ -119,6 +124,8 @@ Command add_loop_command(CLI::App& parent) {
   app->add_option("--fps", options->fps, "Frame rate of the AMC (frame i is at i / fps)")
       ->capture_default_str();
   app->add_flag("--json", options->json, "Print JSON instead of text");
+  app->add_flag("-q,--quiet", options->quiet,
+                "No progress line on stderr (it is drawn only when stderr is a terminal)");
   return {app, [options] { return run_loop(*options); }};
 }
 

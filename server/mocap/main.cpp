@@ -9,6 +9,7 @@
 
 #include "command.hpp"
 #include "mocap/motion/parse_error.hpp"
+#include "mocap/version/version.hpp"
 
 namespace {
 
@@ -17,6 +18,8 @@ int run(int argc, char** argv) {
   CLI::App app{"mocap: inspect, evaluate and play Acclaim ASF/AMC motion capture"};
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "Print help for every subcommand");
+  app.set_version_flag("--version", mocap::version::version_text("mocap"),
+                       "Print the version, protocol version and git description, then exit");
 
   const std::vector<Command> commands{
       add_inspect_command(app), add_fk_command(app),   add_sample_command(app),
@@ -27,6 +30,8 @@ int run(int argc, char** argv) {
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::cerr << "mocap: " << e.what() << "\nRun with --help for usage.\n";

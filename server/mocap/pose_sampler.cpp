@@ -149,7 +149,10 @@ std::span<const double> PoseSampler::channels(double /*time*/) {
 
 const std::vector<SampleMode>& sample_modes() {
   static const std::vector<SampleMode> modes{
-      {"raw", "AMC frames, interpolated between neighbouring frames", make_raw},
+      {"raw",
+       "AMC frames; between frames each channel moves linearly (angles the short way) and the "
+       "pose is their forward kinematics, as mocapd serves raw mode",
+       make_raw},
       {"fit", "B-spline fit of the joint channels within --tolerance U (world distance)",
        make_fitted},
       {"loop",

@@ -10,14 +10,15 @@
 namespace mocap::cli {
 
 RetargetedClip retarget_loaded_clip(const LoadedClip& source, LoadedSkeleton target, double fps,
-                                    bool correct, bool relax_limits) {
+                                    bool correct, bool relax_limits,
+                                    const motion::ProgressCallback& progress) {
   motion::RetargetOptions options;
   options.fps = fps;
   options.correct = correct;
   options.ik.relax_limits = relax_limits;
   motion::RetargetResult result;
   try {
-    result = motion::retarget(source.skeleton.asf, source.amc, target.asf, options);
+    result = motion::retarget(source.skeleton.asf, source.amc, target.asf, options, progress);
   } catch (const std::invalid_argument& e) {
     throw UsageError("cannot retarget " + source.motion_source + " from " + source.skeleton.source +
                      " to " + target.source + ": " + e.what());

@@ -17,7 +17,8 @@ struct RetargetedClip {
 // Throws UsageError naming both files when the skeletons do not match or the legs are
 // degenerate.
 RetargetedClip retarget_loaded_clip(const LoadedClip& source, LoadedSkeleton target, double fps,
-                                    bool correct = true, bool relax_limits = false);
+                                    bool correct = true, bool relax_limits = false,
+                                    const motion::ProgressCallback& progress = {});
 
 // The source skeleton with both femurs and tibias scaled by `factor`, named "<source> legs xF".
 LoadedSkeleton leg_scaled_skeleton(const LoadedSkeleton& source, double factor);

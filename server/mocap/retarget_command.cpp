@@ -13,6 +13,7 @@
 #include "json_writer.hpp"
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
+#include "progress_line.hpp"
 #include "retarget_clip.hpp"
 
 namespace mocap::cli {
@@ -31,6 +32,7 @@ struct RetargetOptions {
   bool naive = false;
   bool relax_limits = false;
   bool json = false;
+  bool quiet = false;
 };
 
 void write_file(const std::string& path, const std::string& text, const char* option) {
@@ -215,8 +217,11 @@ int run_retarget(const RetargetOptions& options) {
   if (!options.out_asf_path.empty())
     write_file(options.out_asf_path, motion::write_asf(target.asf), "--out-asf");
   const double mm_per_unit = 25.4 / target.asf.units.length;
-  RetargetedClip retargeted = retarget_loaded_clip(source, std::move(target), options.fps,
-                                                   !options.naive, options.relax_limits);
+  ProgressLine progress(options.quiet);
+  RetargetedClip retargeted =
+      retarget_loaded_clip(source, std::move(target), options.fps, !options.naive,
+                           options.relax_limits, progress.callback());
+  progress.finish();
   if (!options.out_path.empty())
     write_file(options.out_path,
                motion::write_amc(retargeted.clip.amc, retargeted.clip.skeleton.asf), "--out");
@@ -261,6 +266,8 @@ Command add_retarget_command(CLI::App& parent) {
                 "(JSON limits_relaxed: frames and degrees past the limits)");
   app->add_flag("--json", options->json,
                 "Print JSON: per-contact slide before/after (units and mm), angle changes");
+  app->add_flag("-q,--quiet", options->quiet,
+                "No progress line on stderr (it is drawn only when stderr is a terminal)");
   return {app, [options] { return run_retarget(*options); }};
 }
 

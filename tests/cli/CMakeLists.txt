@@ -19,3 +19,6 @@ mocap_cli_test(mocap_fit_cli test_mocap_fit_cli.py 600)
 mocap_cli_test(mocap_multilevel_cli test_mocap_multilevel_cli.py 600)
 # retarget and sample --retarget.
 mocap_cli_test(mocap_retarget_cli test_retarget_cli.py 600)
+# The progress line of retarget, fit and loop on a terminal (a pseudo-terminal), and its absence
+# when piped or with --quiet.
+mocap_cli_test(mocap_progress_cli test_progress_cli.py 600)

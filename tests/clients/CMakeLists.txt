@@ -27,3 +27,13 @@ if(TARGET mocapd)
   list(APPEND _python_client_env "MOCAPD=$<TARGET_FILE:mocapd>")
 endif()
 set_tests_properties(python_client PROPERTIES TIMEOUT 300 ENVIRONMENT "${_python_client_env}")
+
+# mocapctl query/stream --format json|csv read back with Python's json and csv modules and
+# compared with the Python client's own answers.
+if(TARGET mocapd AND TARGET mocap)
+  add_test(NAME mocapctl_formats
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_mocapctl_formats.py
+                   --mocapd $<TARGET_FILE:mocapd> --mocapctl $<TARGET_FILE:mocapctl>
+                   --mocap $<TARGET_FILE:mocap> --python-client ${PROJECT_SOURCE_DIR}/clients/python)
+  set_tests_properties(mocapctl_formats PROPERTIES TIMEOUT 300)
+endif()

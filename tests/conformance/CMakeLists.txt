@@ -5,6 +5,11 @@ mocap_add_gtest(mocap_conformance_tests ${CMAKE_CURRENT_SOURCE_DIR} mocap::proto
 target_compile_definitions(mocap_conformance_tests PRIVATE
                            MOCAP_CONFORMANCE_PATH="$<TARGET_FILE:mocap-conformance>")
 add_dependencies(mocap_conformance_tests mocap-conformance)
+# The suite's JUnit writer, tested on its own (test_junit_report.cpp).
+target_sources(mocap_conformance_tests
+               PRIVATE ${PROJECT_SOURCE_DIR}/clients/conformance/junit_report.cpp)
+target_include_directories(mocap_conformance_tests
+                           PRIVATE ${PROJECT_SOURCE_DIR}/clients/conformance)
 
 if(TARGET mocapd)
   find_package(Python3 REQUIRED COMPONENTS Interpreter)
@@ -20,4 +25,9 @@ if(TARGET mocapd)
                    --shared-data ${MOCAP_SHARED_DATA_DIR}
                    --rig ${PROJECT_SOURCE_DIR}/tests/fixtures/sim_rig.toml)
   set_tests_properties(conformance_rig PROPERTIES LABELS conformance TIMEOUT 300)
+  # --junit FILE: the report read back with xml.etree against what the run printed.
+  add_test(NAME conformance_junit
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_junit_report.py
+                   --mocapd $<TARGET_FILE:mocapd> --suite $<TARGET_FILE:mocap-conformance>)
+  set_tests_properties(conformance_junit PROPERTIES LABELS conformance TIMEOUT 600)
 endif()

@@ -9,6 +9,7 @@
 
 #include "client_pose_source.hpp"
 #include "interactive_app.hpp"
+#include "mocap/version/version.hpp"
 #include "screenshot_mode.hpp"
 #include "viewer_options.hpp"
 
@@ -20,6 +21,8 @@ int main(int argc, char** argv) {
   std::string size_text;
 
   CLI::App app{"mocap-view: draws the poses a mocapd serves"};
+  app.set_version_flag("--version", mocap::version::version_text("mocap-view"),
+                       "Print the version, protocol version and git description, then exit");
   app.add_option("--server", options.server, "HOST:PORT, [IPv6]:PORT or unix:PATH")
       ->capture_default_str();
   app.add_option("--clip", options.clip, "clip to show (default: the first one listed)");

@@ -65,8 +65,8 @@ std::size_t origin_joint(const Skeleton& skeleton, std::size_t bone) {
 
 }  // namespace
 
-FittedClip fit_clip(const Skeleton& skeleton, const AmcMotion& motion,
-                    const FitSettings& settings) {
+FittedClip fit_clip(const Skeleton& skeleton, const AmcMotion& motion, const FitSettings& settings,
+                    const ProgressCallback& progress) {
   check_tolerance(settings.tolerance);
   if (!std::isfinite(settings.fps) || settings.fps <= 0.0)
     throw std::invalid_argument("fit_clip: fps must be finite and > 0, got " +
@@ -74,10 +74,11 @@ FittedClip fit_clip(const Skeleton& skeleton, const AmcMotion& motion,
   if (motion.frame_count < 2)
     throw std::invalid_argument("fit_clip: the motion has " + std::to_string(motion.frame_count) +
                                 " frame(s); fitting needs at least 2");
-  return fit_clip(skeleton, RawClip(skeleton, motion, settings.fps), settings);
+  return fit_clip(skeleton, RawClip(skeleton, motion, settings.fps), settings, progress);
 }
 
-FittedClip fit_clip(const Skeleton& skeleton, const RawClip& clip, const FitSettings& settings) {
+FittedClip fit_clip(const Skeleton& skeleton, const RawClip& clip, const FitSettings& settings,
+                    const ProgressCallback& progress) {
   check_tolerance(settings.tolerance);
   const std::size_t frames = clip.frame_count();
   const std::size_t channel_count = skeleton.channel_count();
@@ -123,16 +124,27 @@ FittedClip fit_clip(const Skeleton& skeleton, const RawClip& clip, const FitSett
     return glm::distance(joints[joint], joints[origin_joint(skeleton, bone)]) * per_unit;
   };
   std::vector<double> tolerances(channel_count, 0.0);
+  // The joints a bone's rotation moves are its own tip and its descendants' tips: walking each
+  // subtree costs the sum of the bones' depths, where testing every joint's path would cost
+  // bones x joints x depth (minutes for a wide, deep skeleton).
+  std::vector<std::vector<std::size_t>> children(bones);
+  for (std::size_t b = 0; b < bones; ++b)
+    if (const int parent = skeleton.bone(b).parent; parent >= 0)
+      children[static_cast<std::size_t>(parent)].push_back(b);
+  std::vector<std::size_t> subtree;
   for (std::size_t b = 0; b < bones; ++b) {
     const BoneConstants& bone = skeleton.bone(b);
+    const std::size_t origin = origin_joint(skeleton, b);
     double reach = 0.0;  // farthest joint the bone's rotation moves, over the clip
-    for (std::size_t j = 1; j < joint_count; ++j) {
-      const std::vector<std::size_t>& path = influence.bones[j];
-      if (std::find(path.begin(), path.end(), b) == path.end()) continue;
+    subtree.assign(1, b);
+    while (!subtree.empty()) {
+      const std::size_t moved = subtree.back();
+      subtree.pop_back();
       for (std::size_t f = 0; f < frames; ++f) {
         const glm::dvec3* joints = raw_joints.data() + f * joint_count;
-        reach = std::max(reach, glm::distance(joints[j], joints[origin_joint(skeleton, b)]));
+        reach = std::max(reach, glm::distance(joints[moved + 1], joints[origin]));
       }
+      subtree.insert(subtree.end(), children[moved].begin(), children[moved].end());
     }
     for (std::size_t k = 0; k < bone.channel_count; ++k) {
       const std::size_t c = bone.channel_offset + k;
@@ -154,10 +166,12 @@ FittedClip fit_clip(const Skeleton& skeleton, const RawClip& clip, const FitSett
   std::vector<double> demand(channel_count);
   std::size_t rounds = 0;
   for (;;) {
-    for (std::size_t c = 0; c < channel_count; ++c)
+    for (std::size_t c = 0; c < channel_count; ++c) {
       if (dirty[c])
         encodings[c] = detail::encode_channel(samples[c], tolerances[c],
                                               encodings[c].descriptor.control_points);
+      if (progress) progress({"fit: encoding channels", rounds + 1, c + 1, channel_count});
+    }
     std::vector<QuantizedChannel> descriptors;
     std::vector<std::vector<std::uint32_t>> codes;
     for (const detail::ChannelEncoding& encoding : encodings) {
@@ -182,6 +196,7 @@ FittedClip fit_clip(const Skeleton& skeleton, const RawClip& clip, const FitSett
         sum_of_squares += squared;
         worst = std::max(worst, std::sqrt(squared));
       }
+      if (progress) progress({"fit: checking frames", rounds, f + 1, frames});
     }
 
     if (worst <= settings.tolerance || rounds >= kMaxRounds) {

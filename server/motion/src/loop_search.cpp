@@ -225,7 +225,7 @@ LoopWindow score_loop_window(const Skeleton& skeleton, const RawClip& clip, std:
 }
 
 LoopWindow find_loop_window(const Skeleton& skeleton, const RawClip& clip,
-                            const LoopSearchOptions& options) {
+                            const LoopSearchOptions& options, const ProgressCallback& progress) {
   check_options(options);
   check_clip(skeleton, clip);
   const std::size_t frames = clip.frame_count();
@@ -265,13 +265,16 @@ LoopWindow find_loop_window(const Skeleton& skeleton, const RawClip& clip,
         std::push_heap(candidates.begin(), candidates.end(), worse);
       }
     }
+    if (progress) progress({"loop search: scoring windows", 0, a + 1, frames - minimum});
   }
   if (!candidates.empty()) {
     std::sort_heap(candidates.begin(), candidates.end(), worse);
     SeamPredictor predictor(skeleton, clip, options);
     std::vector<double> ratios;
-    for (const LoopWindow& candidate : candidates)
+    for (const LoopWindow& candidate : candidates) {
       ratios.push_back(predictor.ratio(candidate.start_frame, candidate.end_frame));
+      if (progress) progress({"loop search: checking seams", 0, ratios.size(), candidates.size()});
+    }
     // The fit adds a little to the predicted seam: prefer the best score with a wide margin,
     // then accept narrower ones up to calm_seam_fraction.
     for (const double tier : kCalmTiers) {

@@ -6,6 +6,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include <glm/geometric.hpp>
 
@@ -229,11 +230,12 @@ struct LegCorrection {
 class Retargeter {
  public:
   Retargeter(const AsfSkeleton& src, const AmcMotion& motion, const AsfSkeleton& dst,
-             const RetargetOptions& options)
+             const RetargetOptions& options, const ProgressCallback& progress)
       : src_(src),
         motion_(motion),
         dst_(dst),
         options_(options),
+        progress_(progress),
         src_skeleton_(src),
         dst_skeleton_(dst),
         src_legs_(find_leg_bones(src_skeleton_, options.legs)),
@@ -277,6 +279,9 @@ class Retargeter {
   void smooth_corrections(std::size_t side, LegIk& ik, LegCorrection& correction);
   void apply_corrections(std::size_t side, const LegCorrection& correction);
   void note_limit(int bone, std::size_t frame);
+  void report_progress(std::string_view stage, std::size_t done, std::size_t total) const {
+    if (progress_) progress_({stage, static_cast<std::size_t>(result_.rounds) + 1, done, total});
+  }
   // ---- reports
   void collect_limit_reports();
   void measure_result();
@@ -285,6 +290,7 @@ class Retargeter {
   const AmcMotion& motion_;
   const AsfSkeleton& dst_;
   const RetargetOptions& options_;
+  const ProgressCallback& progress_;
   const Skeleton src_skeleton_;
   const Skeleton dst_skeleton_;
   const std::array<LegBones, 2> src_legs_;
@@ -549,6 +555,7 @@ bool Retargeter::solve_planted_frames(std::size_t side, LegIk& ik, LegCorrection
   // branch through a plant (a leg and foot stretched back at a 10 % toe-off have several).
   std::vector<double> previous(leg_channels.size(), 0.0);
   for (std::size_t f = 0; f < frames_; ++f) {
+    report_progress("retarget: solving planted frames", side * frames_ + f + 1, 2 * frames_);
     const int contact = planted_[side][f];
     if (contact < 0) continue;
     correction.constrained[f] = 1;
@@ -600,7 +607,10 @@ void Retargeter::smooth_corrections(std::size_t side, LegIk& ik, LegCorrection& 
   const std::vector<std::size_t>& leg_channels = leg_channels_[side];
   std::vector<std::vector<double>>& displacement = correction.displacement;
   std::vector<double> row(channels_);
+  const auto sweeps = static_cast<std::size_t>(std::max(options_.ik_smoothing_sweeps, 0));
   for (int sweep = 0; sweep < options_.ik_smoothing_sweeps; ++sweep) {
+    report_progress("retarget: smoothing corrections",
+                    side * sweeps + static_cast<std::size_t>(sweep) + 1, 2 * sweeps);
     double moved = 0.0;
     for (std::size_t f = 0; f < frames_; ++f) {
       const int contact = planted_[side][f];
@@ -702,10 +712,10 @@ void Retargeter::measure_result() {
 }  // namespace
 
 RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const AsfSkeleton& dst,
-                        const RetargetOptions& options) {
+                        const RetargetOptions& options, const ProgressCallback& progress) {
   check_retarget_compatible(src, dst);
   check_retarget_options(options);
-  return Retargeter(src, motion, dst, options).run();
+  return Retargeter(src, motion, dst, options, progress).run();
 }
 
 }  // namespace mocap::motion

@@ -9,6 +9,7 @@
 
 #include "mocap/motion/acclaim.hpp"
 #include "mocap/motion/fitted_clip.hpp"
+#include "mocap/motion/progress.hpp"
 #include "mocap/motion/raw_clip.hpp"
 #include "mocap/motion/skeleton.hpp"
 
@@ -21,10 +22,13 @@ struct FitSettings {
 
 // Throws std::invalid_argument with a clear message for: tolerance <= 0 or non-finite, fps
 // <= 0 or non-finite, a clip with fewer than 2 frames, a motion or clip that does not match
-// the skeleton's channel layout, non-finite values.
-FittedClip fit_clip(const Skeleton& skeleton, const AmcMotion& motion, const FitSettings& settings);
+// the skeleton's channel layout, non-finite values. `progress` hears of every round (pass):
+// "fit: encoding channels" (one unit per channel) and "fit: checking frames" (one per frame).
+FittedClip fit_clip(const Skeleton& skeleton, const AmcMotion& motion, const FitSettings& settings,
+                    const ProgressCallback& progress = {});
 
 // The clip's own fps is used (settings.fps is ignored).
-FittedClip fit_clip(const Skeleton& skeleton, const RawClip& clip, const FitSettings& settings);
+FittedClip fit_clip(const Skeleton& skeleton, const RawClip& clip, const FitSettings& settings,
+                    const ProgressCallback& progress = {});
 
 }  // namespace mocap::motion

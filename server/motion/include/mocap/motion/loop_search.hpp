@@ -11,6 +11,7 @@
 
 #include <cstddef>
 
+#include "mocap/motion/progress.hpp"
 #include "mocap/motion/raw_clip.hpp"
 #include "mocap/motion/skeleton.hpp"
 
@@ -53,7 +54,10 @@ LoopWindow score_loop_window(const Skeleton& skeleton, const RawClip& clip, std:
 // Best window over all A < B with min <= (B - A) / fps <= max (and calm seams, see above). Throws
 // std::invalid_argument for bad options or a clip shorter than the minimum cycle, and
 // std::runtime_error naming the best window and score when even the best score exceeds max_score.
+// `progress` hears "loop search: scoring windows" (one unit per start frame A) and then "loop
+// search: checking seams" (one per candidate window).
 LoopWindow find_loop_window(const Skeleton& skeleton, const RawClip& clip,
-                            const LoopSearchOptions& options = {});
+                            const LoopSearchOptions& options = {},
+                            const ProgressCallback& progress = {});
 
 }  // namespace mocap::motion

@@ -29,6 +29,7 @@
 #include "mocap/motion/acclaim.hpp"
 #include "mocap/motion/displacement_map.hpp"
 #include "mocap/motion/foot_contacts.hpp"
+#include "mocap/motion/progress.hpp"
 #include "mocap/motion/two_bone_ik.hpp"
 
 namespace mocap::motion {
@@ -159,8 +160,10 @@ struct RetargetResult {
 
 // Throws std::invalid_argument for incompatible skeletons (check_retarget_compatible), missing
 // leg bones, degenerate legs (zero femur/tibia length or zero hip height), or a motion that does
-// not fit `src`.
+// not fit `src`. `progress` hears of every correction round (pass): "retarget: solving planted
+// frames" (one unit per frame and leg) and "retarget: smoothing corrections" (one per sweep and
+// leg).
 RetargetResult retarget(const AsfSkeleton& src, const AmcMotion& motion, const AsfSkeleton& dst,
-                        const RetargetOptions& options = {});
+                        const RetargetOptions& options = {}, const ProgressCallback& progress = {});
 
 }  // namespace mocap::motion
