@@ -60,6 +60,9 @@ daemon_config() {  # daemon_config NAME RIG [LINE]...: /tmp/NAME.toml, [rig] fro
     echo 'auth_token = "vm-token"'
     echo '[rig]'
     echo "file = \"$rig_file\""
+    # Each `ctl rig ...` is its own mocapctl process and session, so the arming session ends
+    # at once; the client deadman (tested on the host by DaemonRigDeadman) would stop the rig.
+    echo 'on_client_lost = "continue"'
     for line in "$@"; do echo "$line"; done
   } > "$config"
 }
