@@ -189,6 +189,11 @@ void set_address_space_limit(pid_t pid, rlim_t bytes) {
 // client sends a 16 MiB frame the parser must buffer) ends that session with ERROR internal,
 // while the server goes on serving everyone else; uncontained, it would leave io.run().
 TEST(DaemonHardening, AnExceptionInOneSessionEndsOnlyThatSession) {
+#if defined(__SANITIZE_ADDRESS__)
+  // ASan's allocator aborts the process when the address space runs out instead of throwing
+  // std::bad_alloc, so the exception this test needs cannot happen under it.
+  GTEST_SKIP() << "needs std::bad_alloc on exhaustion, which AddressSanitizer never throws";
+#endif
   DaemonProcess daemon({"--listen", "127.0.0.1:0"});
   const std::string& endpoint = daemon.endpoints().at(0);
   Client bystander(endpoint);
