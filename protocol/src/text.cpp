@@ -47,6 +47,10 @@ bool is_continuation(char byte) noexcept {
 
 }  // namespace
 
+std::size_t utf8_sequence_length(std::string_view text, std::size_t at) noexcept {
+  return valid_sequence_length(text, at);
+}
+
 bool is_valid_utf8(std::string_view text) noexcept {
   for (std::size_t i = 0; i < text.size();) {
     const std::size_t length = valid_sequence_length(text, i);

@@ -10,38 +10,12 @@
 
 #include "mocap/motion/parse_error.hpp"
 #include "mocap/motion/read_whole_file.hpp"
+#include "mocap/protocol/text.hpp"
 
 namespace mocap::daemon {
 namespace {
 
-// Byte length of the well-formed UTF-8 sequence at text[at] (SPEC.md 3: no overlong forms, no
-// surrogates, at most U+10FFFF), or 0 when the bytes there are not one.
-std::size_t utf8_sequence_length(std::string_view text, std::size_t at) noexcept {
-  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(text[i]); };
-  const unsigned char lead = byte(at);
-  if (lead < 0x80) return 1;
-  std::size_t length = 0;
-  unsigned char second_low = 0x80;
-  unsigned char second_high = 0xBF;
-  if (lead >= 0xC2 && lead <= 0xDF) {
-    length = 2;
-  } else if (lead >= 0xE0 && lead <= 0xEF) {
-    length = 3;
-    if (lead == 0xE0) second_low = 0xA0;
-    if (lead == 0xED) second_high = 0x9F;
-  } else if (lead >= 0xF0 && lead <= 0xF4) {
-    length = 4;
-    if (lead == 0xF0) second_low = 0x90;
-    if (lead == 0xF4) second_high = 0x8F;
-  } else {
-    return 0;
-  }
-  if (text.size() - at < length) return 0;
-  if (byte(at + 1) < second_low || byte(at + 1) > second_high) return 0;
-  for (std::size_t i = 2; i < length; ++i)
-    if ((byte(at + i) & 0xC0) != 0x80) return 0;
-  return length;
-}
+using protocol::utf8_sequence_length;
 
 // A --clip flag as quoted in errors and origins: printable, and cut after this many bytes.
 constexpr std::size_t kShownFlagBytes = 1024;

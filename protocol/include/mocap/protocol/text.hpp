@@ -16,6 +16,10 @@ inline constexpr std::size_t kMaxStrBytes = 0xFFFF;
 // surrogates, nothing above U+10FFFF.
 bool is_valid_utf8(std::string_view text) noexcept;
 
+// Byte length of the valid UTF-8 sequence at text[at] (at < text.size()), or 0 when the bytes
+// there do not begin one.
+std::size_t utf8_sequence_length(std::string_view text, std::size_t at) noexcept;
+
 // `text` as valid UTF-8 of at most `max_bytes` bytes. Every byte that does not begin a valid
 // sequence becomes U+FFFD. Text that does not fit is cut at a code point boundary and ends with
 // U+2026 "…" (counted within `max_bytes`; omitted when max_bytes < 3). Valid text that fits comes
