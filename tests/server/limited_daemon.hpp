@@ -111,6 +111,9 @@ class LimitedDaemon {
     if (::waitpid(pid_, &status, WNOHANG) != pid_) return true;
     exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     pid_ = -1;
+    // The child is gone, so its stderr reaches EOF: take everything it wrote before the caller
+    // reads stderr_text(), or a slow reader thread would lose the last words.
+    if (reader_.joinable()) reader_.join();
     return false;
   }
 
