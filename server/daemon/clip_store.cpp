@@ -78,10 +78,6 @@ void check_set_servable(const ClipSet& set) {
   spdlog::debug("clip list {} bytes, clip STATS entries {} bytes", clips_size, stats_size);
 }
 
-bool is_angle(motion::Dof dof) noexcept {
-  return dof == motion::Dof::rx || dof == motion::Dof::ry || dof == motion::Dof::rz;
-}
-
 // Fitted angles are unwrapped, so a difference of a whole turn means no error.
 double channel_difference(double fitted, double raw, bool angle, double turn) {
   double difference = fitted - raw;
@@ -114,7 +110,7 @@ FitErrors measure_fit_errors(const motion::Skeleton& skeleton, const motion::Raw
       throw std::logic_error("dof sampling rejected a clip it was built from");
     for (std::size_t c = 0; c < raw_values.size(); ++c) {
       const double difference =
-          channel_difference(fitted_values[c], raw_values[c], is_angle(dofs[c]), turn);
+          channel_difference(fitted_values[c], raw_values[c], motion::is_angle(dofs[c]), turn);
       errors.max = std::max(errors.max, difference);
       sum_of_squares += difference * difference;
       ++count;

@@ -25,6 +25,17 @@ struct Command {
   std::function<int()> run;  // returns the exit status; throws UsageError on bad input
 };
 
+// The options several subcommands share, registered with one wording everywhere.
+// Positional "skeleton" and "motion" (both required).
+void add_clip_files(CLI::App& app, std::string& asf_path, std::string& amc_path);
+// --fps with its default shown: frame i of the AMC is at i / fps.
+void add_fps_option(CLI::App& app, double& fps);
+// --json with `what` as its help text.
+void add_json_flag(CLI::App& app, bool& json,
+                   const std::string& what = "Print JSON instead of text");
+// -q,--quiet: no progress line on stderr.
+void add_quiet_flag(CLI::App& app, bool& quiet);
+
 Command add_inspect_command(CLI::App& parent);
 Command add_fk_command(CLI::App& parent);
 Command add_sample_command(CLI::App& parent);

@@ -117,20 +117,17 @@ Command add_fit_command(CLI::App& parent) {
   auto options = std::make_shared<FitOptions>();
   CLI::App* app = parent.add_subcommand(
       "fit", "Fit B-splines to every channel within a world-space tolerance; report the cost");
-  app->add_option("skeleton", options->asf_path, "ASF skeleton file")->required();
-  app->add_option("motion", options->amc_path, "AMC motion file")->required();
+  add_clip_files(*app, options->asf_path, options->amc_path);
   app->add_option("--tolerance", options->tolerance,
                   "Largest world distance (ASF length units) of any bone tip or the root from "
                   "the raw pose, at every frame")
       ->required();
-  app->add_option("--fps", options->fps, "Frame rate of the AMC (frame i is at i / fps)")
-      ->capture_default_str();
-  app->add_flag("--json", options->json, "Print JSON instead of a table");
+  add_fps_option(*app, options->fps);
+  add_json_flag(*app, options->json, "Print JSON instead of a table");
   app->add_flag("--multilevel", options->multilevel,
                 "Also fit multilevel B-splines to the same world bound and report the levels "
                 "each channel and joint needed");
-  app->add_flag("-q,--quiet", options->quiet,
-                "No progress line on stderr (it is drawn only when stderr is a terminal)");
+  add_quiet_flag(*app, options->quiet);
   return {app, [options] { return run_fit(*options); }};
 }
 

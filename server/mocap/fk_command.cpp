@@ -80,12 +80,10 @@ Command add_fk_command(CLI::App& parent) {
   auto options = std::make_shared<FkOptions>();
   CLI::App* app = parent.add_subcommand(
       "fk", "Forward kinematics: root and bone-tip world positions at AMC frames");
-  app->add_option("skeleton", options->asf_path, "ASF skeleton file")->required();
-  app->add_option("motion", options->amc_path, "AMC motion file")->required();
+  add_clip_files(*app, options->asf_path, options->amc_path);
   app->add_option("--frames", options->frames,
                   "Comma-separated 0-based frame indices (default: every frame)");
-  app->add_flag("--json", options->json,
-                "Print JSON in the layout of the reference *.fk.json files");
+  add_json_flag(*app, options->json, "Print JSON in the layout of the reference *.fk.json files");
   return {app, [options] { return run_fk(*options); }};
 }
 

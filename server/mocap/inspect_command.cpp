@@ -155,7 +155,7 @@ Command add_inspect_command(CLI::App& parent) {
   app->add_option("motion", options->amc_path, "AMC motion file (optional)");
   app->add_option("--fps", options->fps, "Frame rate for the duration (time of the last frame)")
       ->capture_default_str();
-  app->add_flag("--json", options->json, "Print JSON instead of text");
+  add_json_flag(*app, options->json);
   return {app, [options] { return run_inspect(*options); }};
 }
 

@@ -112,8 +112,7 @@ Command add_loop_command(CLI::App& parent) {
   auto options = std::make_shared<LoopOptions>();
   CLI::App* app = parent.add_subcommand(
       "loop", "Build a seamless travelling loop from one cycle of a clip; report its seam");
-  app->add_option("skeleton", options->asf_path, "ASF skeleton file")->required();
-  app->add_option("motion", options->amc_path, "AMC motion file")->required();
+  add_clip_files(*app, options->asf_path, options->amc_path);
   app->add_option("--loop", options->loop,
                   "Cycle window A:B (0-based frames, B the pose that should equal A) or 'auto' "
                   "for the best-scoring window")
@@ -121,11 +120,9 @@ Command add_loop_command(CLI::App& parent) {
   app->add_option("--tolerance", options->tolerance,
                   "Curve fit tolerance: translations in units, angles U / (longest root-to-tip "
                   "chain) radians (default: 0.002 units, 0.05 deg)");
-  app->add_option("--fps", options->fps, "Frame rate of the AMC (frame i is at i / fps)")
-      ->capture_default_str();
-  app->add_flag("--json", options->json, "Print JSON instead of text");
-  app->add_flag("-q,--quiet", options->quiet,
-                "No progress line on stderr (it is drawn only when stderr is a terminal)");
+  add_fps_option(*app, options->fps);
+  add_json_flag(*app, options->json);
+  add_quiet_flag(*app, options->quiet);
   return {app, [options] { return run_loop(*options); }};
 }
 

@@ -38,14 +38,11 @@ std::string quote(const std::string& text) {
   return out + "'";
 }
 
-bool is_angle(motion::Dof dof) {
-  return dof == motion::Dof::rx || dof == motion::Dof::ry || dof == motion::Dof::rz;
-}
-
 std::vector<double> unwrapped_channel(const motion::RawClip& raw, std::size_t c, motion::Dof dof) {
   std::vector<double> values(raw.frame_count());
   for (std::size_t f = 0; f < values.size(); ++f) values[f] = raw.frame_channels(f)[c];
-  if (is_angle(dof)) motion::unwrap_angles_in_place(values, motion::full_turn(raw.angle_unit()));
+  if (motion::is_angle(dof))
+    motion::unwrap_angles_in_place(values, motion::full_turn(raw.angle_unit()));
   return values;
 }
 

@@ -49,12 +49,8 @@ constexpr int kMaxCycles = 1000;
 constexpr int kSeamCycle = 3;  // the close-up shows the seam between cycles 3 and 4
 constexpr double kSeamHalfWidthSeconds = 0.25;
 
-bool is_angle(motion::Dof dof) {
-  return dof == motion::Dof::rx || dof == motion::Dof::ry || dof == motion::Dof::rz;
-}
-
 std::string channel_unit(motion::Dof dof, motion::AngleUnit unit) {
-  if (!is_angle(dof)) return "units";
+  if (!motion::is_angle(dof)) return "units";
   return unit == motion::AngleUnit::degrees ? "deg" : "rad";
 }
 
@@ -67,7 +63,7 @@ std::vector<std::size_t> most_moving_channels(const LoadedClip& clip) {
     if (c < skeleton.bone(0).channel_count) continue;  // root channels come first
     std::vector<double> values(raw.frame_count());
     for (std::size_t f = 0; f < raw.frame_count(); ++f) values[f] = raw.frame_channels(f)[c];
-    if (is_angle(skeleton.channel_dofs()[c]))
+    if (motion::is_angle(skeleton.channel_dofs()[c]))
       motion::unwrap_angles_in_place(values, motion::full_turn(raw.angle_unit()));
     const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
     ranges.emplace_back(*hi - *lo, c);
@@ -263,8 +259,7 @@ Command add_plot_command(CLI::App& parent) {
   auto options = std::make_shared<PlotOptions>();
   CLI::App* app = parent.add_subcommand(
       "plot", "Write CSVs of the fitted and looped clip and render them with gnuplot");
-  app->add_option("skeleton", options->asf_path, "ASF skeleton file")->required();
-  app->add_option("motion", options->amc_path, "AMC motion file")->required();
+  add_clip_files(*app, options->asf_path, options->amc_path);
   app->add_option("--out", options->out_dir, "Directory for the CSVs, plots.gnuplot and PNGs")
       ->required();
   app->add_option("--tolerance", options->tolerance, "Fit tolerance (world distance, units)")
@@ -279,8 +274,7 @@ Command add_plot_command(CLI::App& parent) {
                 "Also plot the multilevel fit: per-level decomposition of the channels, levels "
                 "per joint, a low-band edit, and the multilevel loop's seam next to the "
                 "single-level loop's");
-  app->add_option("--fps", options->fps, "Frame rate of the AMC (frame i is at i / fps)")
-      ->capture_default_str();
+  add_fps_option(*app, options->fps);
   return {app, [options] { return run_plot(*options); }};
 }
 

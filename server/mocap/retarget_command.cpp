@@ -257,17 +257,15 @@ Command add_retarget_command(CLI::App& parent) {
   app->add_option("--out-asf", options->out_asf_path, "Write the target skeleton as ASF");
   app->add_option("--tracks", options->tracks_path,
                   "Write per-frame foot (ball) positions before/after and planted flags as CSV");
-  app->add_option("--fps", options->fps, "Frame rate of the AMC (frame i is at i / fps)")
-      ->capture_default_str();
+  add_fps_option(*app, options->fps);
   app->add_flag("--naive", options->naive,
                 "Only scale the root translation (no foot correction), for comparison");
   app->add_flag("--relax-limits", options->relax_limits,
                 "Where the femur/foot ASF limits keep a plant out of reach, solve without them "
                 "(JSON limits_relaxed: frames and degrees past the limits)");
-  app->add_flag("--json", options->json,
+  add_json_flag(*app, options->json,
                 "Print JSON: per-contact slide before/after (units and mm), angle changes");
-  app->add_flag("-q,--quiet", options->quiet,
-                "No progress line on stderr (it is drawn only when stderr is a terminal)");
+  add_quiet_flag(*app, options->quiet);
   return {app, [options] { return run_retarget(*options); }};
 }
 

@@ -142,8 +142,7 @@ Command add_sample_command(CLI::App& parent) {
   auto options = std::make_shared<SampleOptions>();
   CLI::App* app =
       parent.add_subcommand("sample", "Root and bone-tip world positions at arbitrary times");
-  app->add_option("skeleton", options->asf_path, "ASF skeleton file")->required();
-  app->add_option("motion", options->amc_path, "AMC motion file")->required();
+  add_clip_files(*app, options->asf_path, options->amc_path);
   std::string mode_help = "Sampling mode:";
   for (const SampleMode& mode : sample_modes())
     mode_help += " " + mode.name + " = " + mode.description + ";";
@@ -155,8 +154,7 @@ Command add_sample_command(CLI::App& parent) {
                   "curve fit tolerance (see `mocap loop --help`)");
   app->add_option("--loop", options->settings.loop,
                   "loop: cycle window A:B (0-based frames) or 'auto'");
-  app->add_option("--fps", options->fps, "Frame rate of the AMC (frame i is at i / fps)")
-      ->capture_default_str();
+  add_fps_option(*app, options->fps);
   app->add_option("--times", options->times, "Comma-separated times in seconds")->required();
   app->add_option("--kind", options->kind,
                   "What to print: tips = root and bone-tip world positions; dof_values = the "
@@ -167,7 +165,7 @@ Command add_sample_command(CLI::App& parent) {
   app->add_option("--retarget", options->retarget,
                   "Play the motion on this ASF skeleton (same bones, other lengths) without foot "
                   "skate, as `mocap retarget` does");
-  app->add_flag("--json", options->json, "Print JSON (same number format as `mocap fk`)");
+  add_json_flag(*app, options->json, "Print JSON (same number format as `mocap fk`)");
   app->add_option("--levels", options->levels,
                   "Band-limited motion: fit multilevel B-splines (to --tolerance, default 0.01) "
                   "and sum only these levels, e.g. 0-2 or 0,3-4 (level 0 is the coarsest)");

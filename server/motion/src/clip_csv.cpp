@@ -24,8 +24,6 @@ std::string channel_label(const Skeleton& skeleton, std::size_t channel) {
   return "channel" + std::to_string(channel);
 }
 
-bool is_angle(Dof dof) noexcept { return dof == Dof::rx || dof == Dof::ry || dof == Dof::rz; }
-
 double max_joint_distance(std::span<const WorldPose> a, std::span<const WorldPose> b) {
   double worst = glm::distance(a[0].origin, b[0].origin);
   for (std::size_t i = 0; i < a.size(); ++i)

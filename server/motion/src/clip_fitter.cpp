@@ -18,8 +18,6 @@
 namespace mocap::motion {
 namespace {
 
-bool is_angle(Dof dof) noexcept { return dof == Dof::rx || dof == Dof::ry || dof == Dof::rz; }
-
 void check_tolerance(double tolerance) {
   if (!std::isfinite(tolerance) || tolerance <= 0.0)
     throw std::invalid_argument(

@@ -33,8 +33,6 @@ constexpr std::size_t kSeamCycle = 3;  // loop seam jumps are measured between c
 // multiplication by e^{i theta}.
 Complex horizontal(const glm::dvec3& p) noexcept { return {p.z, p.x}; }
 
-bool is_angle(Dof dof) noexcept { return dof == Dof::rx || dof == Dof::ry || dof == Dof::rz; }
-
 void check_settings(const LoopSettings& settings) {
   if (!std::isfinite(settings.angle_tolerance) || settings.angle_tolerance <= 0.0)
     throw std::invalid_argument("loop clip: angle_tolerance must be finite and > 0 degrees, got " +

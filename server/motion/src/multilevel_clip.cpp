@@ -103,8 +103,7 @@ MultilevelClip fit_multilevel_clip(const Skeleton& skeleton, const RawClip& clip
     for (std::size_t c = 0; c < channel_count; ++c) samples[c][f] = values[c];
   }
   for (std::size_t c = 0; c < channel_count; ++c)
-    if (detail::is_angle_dof(skeleton.channel_dofs()[c]))
-      unwrap_angles_in_place(samples[c], full_turn(unit));
+    if (is_angle(skeleton.channel_dofs()[c])) unwrap_angles_in_place(samples[c], full_turn(unit));
   const double dt = 1.0 / clip.fps();
   auto channel_samples = [&](std::size_t c) { return UniformSamples{0.0, dt, samples[c]}; };
 

@@ -207,7 +207,7 @@ MultilevelLoop build_multilevel_loop(const Skeleton& skeleton, const RawClip& cl
     std::vector<double> y(b - a + 1);
     for (std::size_t f = a; f <= b; ++f) y[f - a] = clip.frame_channels(f)[c];
     const Dof dof = skeleton.channel_dofs()[c];
-    const bool angle = detail::is_angle_dof(dof);
+    const bool angle = is_angle(dof);
     if (angle) unwrap_angles_in_place(y, full_turn(unit));
     const bool travels = c >= root.channel_offset && c < root.channel_offset + root.channel_count &&
                          (dof == Dof::tx || dof == Dof::tz);

@@ -80,8 +80,6 @@ bool is_finite(const LocalPose& pose) {
          std::isfinite(pose.translation.z) && std::isfinite(pose.added_length);
 }
 
-bool is_angle(Dof dof) noexcept { return dof == Dof::rx || dof == Dof::ry || dof == Dof::rz; }
-
 // sin x and cos x of four lanes by their Taylor series, Horner in x^2 from the highest kept
 // term: sin x = x + x^3 P(x^2), cos x = 1 + x^2 Q(x^2). How many terms a slot needs follows
 // from the largest |x| it ever sees (kSeriesTiers); each tier truncates below 3e-18.

@@ -19,8 +19,6 @@ namespace mocap::motion {
 
 namespace {
 
-bool is_angle(Dof dof) { return dof == Dof::rx || dof == Dof::ry || dof == Dof::rz; }
-
 std::string dof_list(const std::vector<Dof>& dofs) {
   std::string out;
   for (const Dof dof : dofs) out += (out.empty() ? "" : " ") + std::string(dof_name(dof));

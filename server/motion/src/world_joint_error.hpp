@@ -17,10 +17,6 @@
 
 namespace mocap::motion::detail {
 
-inline bool is_angle_dof(Dof dof) noexcept {
-  return dof == Dof::rx || dof == Dof::ry || dof == Dof::rz;
-}
-
 // World length per channel unit: for angles the longest bone chain below the channel's bone
 // (how far a tip moves per radian) times radians per unit; translations 1.
 inline std::vector<double> channel_lever_arms(const Skeleton& skeleton, AngleUnit unit) {
@@ -40,7 +36,7 @@ inline std::vector<double> channel_lever_arms(const Skeleton& skeleton, AngleUni
     const BoneConstants& bone = skeleton.bone(b);
     for (std::size_t k = 0; k < bone.channel_count; ++k) {
       const std::size_t channel = bone.channel_offset + k;
-      if (is_angle_dof(skeleton.channel_dofs()[channel]))
+      if (is_angle(skeleton.channel_dofs()[channel]))
         weights[channel] = std::max(reach[b], 1e-9) * to_radians(1.0, unit);
     }
   }

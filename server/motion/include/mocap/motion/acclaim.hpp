@@ -22,6 +22,11 @@ enum class AngleUnit : std::uint8_t { degrees, radians };
 // One animated channel of a bone. `l` scales the bone's length (added to `length`).
 enum class Dof : std::uint8_t { rx, ry, rz, tx, ty, tz, l };
 
+// rx, ry, rz: values in the skeleton's angle unit, which wrap at a full turn.
+constexpr bool is_angle(Dof dof) noexcept {
+  return dof == Dof::rx || dof == Dof::ry || dof == Dof::rz;
+}
+
 // "rx", "tx", ... as written in ASF files (lower case).
 const char* dof_name(Dof dof) noexcept;
 std::optional<Dof> dof_from_name(std::string_view name) noexcept;  // case-insensitive
