@@ -1,6 +1,7 @@
 #include "mocap/protocol/encode.hpp"
 
 #include <cstring>
+#include <limits>
 #include <string>
 
 #include "message_codec.hpp"
@@ -36,6 +37,16 @@ void encode_frame(MessageType type, std::uint32_t request_id, std::vector<std::b
 }
 
 }  // namespace
+
+std::size_t poses_payload_size(const PoseLayoutView& layout, std::size_t time_count) noexcept {
+  std::size_t values_per_pose = 0;
+  for (const std::uint8_t count : layout.values_per_bone) values_per_pose += count;
+  const std::size_t layout_bytes = 4 + 3 * layout.bones.size() + 4;  // kind..bones, time_count
+  const std::size_t pose_bytes = 8 * (1 + values_per_pose);          // clip time, values
+  constexpr std::size_t kMax = std::numeric_limits<std::size_t>::max();
+  if (time_count > (kMax - layout_bytes) / pose_bytes) return kMax;
+  return layout_bytes + time_count * pose_bytes;
+}
 
 PoseLayoutView view_of(const PoseLayout& layout) noexcept {
   return {layout.kind, layout.velocities, layout.bones, layout.values_per_bone};
@@ -77,7 +88,7 @@ PosesPrefix encode_poses_prefix(const PoseLayoutView& layout, std::uint32_t time
   const std::vector<double> clip_times(time_count, 0.0);
   const std::vector<double> values(clip_times.size() * prefix.values_per_pose, 0.0);
   encode_poses(0, layout, clip_times, values, prefix.bytes, ValueCheck::trusted);
-  prefix.bytes.resize(kHeaderSize + 4 + 3 * layout.bones.size() + 4);
+  prefix.bytes.resize(kHeaderSize + poses_payload_size(layout, 0));
   return prefix;
 }
 

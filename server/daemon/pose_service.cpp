@@ -296,7 +296,7 @@ std::optional<RequestError> answer_query(const std::shared_ptr<const LoadedClip>
   PoseSampler& sampler = *scratch.sampler;
   const std::size_t per_pose = sampler.values_per_pose();
   const std::size_t payload =
-      4 + 3 * sampler.layout().bones.size() + 4 + query.times.size() * 8 * (1 + per_pose);
+      protocol::poses_payload_size(protocol::view_of(sampler.layout()), query.times.size());
   if (payload > protocol::kMaxPayloadSize)
     return RequestError{
         protocol::ErrorCode::invalid_argument,

@@ -63,8 +63,7 @@ std::string quoted_name(const std::string& name) {
 // time count, then per time its clip time and values), capped at the largest frame: a larger
 // answer is refused with a short ERROR instead.
 std::size_t poses_frame_bytes(const protocol::PoseLayout& layout, std::size_t times) {
-  const std::size_t payload =
-      4 + 3 * layout.bones.size() + 4 + times * 8 * (1 + layout.values_per_pose());
+  const std::size_t payload = protocol::poses_payload_size(protocol::view_of(layout), times);
   return protocol::kHeaderSize + std::min<std::size_t>(payload, protocol::kMaxPayloadSize);
 }
 

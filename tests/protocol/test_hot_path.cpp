@@ -124,6 +124,29 @@ TEST(ProtocolHotPath, PrefixedPosesEqualAFreshEncode) {
   EXPECT_THROW(encode_poses_prefix(view_of(bad), 1), EncodeError);
 }
 
+// What a server checks against kMaxPayloadSize before sampling is the size the encoder writes.
+TEST(ProtocolHotPath, PosesPayloadSizeIsTheEncodedPayload) {
+  const std::vector<PoseLayout> layouts{
+      PoseLayout{PoseKind::world_transforms, false, {0, 3, 1}, {7, 7, 7}},
+      PoseLayout{PoseKind::world_tips, true, {2}, {6}},
+      PoseLayout{PoseKind::dof_values, false, {4}, {3}},
+  };
+  for (const PoseLayout& layout : layouts) {
+    for (const std::size_t times : {1u, 5u, 100u}) {
+      Poses poses;
+      poses.layout = layout;
+      poses.clip_times.assign(times, 0.25);
+      poses.values.assign(times * layout.values_per_pose(), 1.0);
+      EXPECT_EQ(poses_payload_size(view_of(layout), times),
+                test::encoded(Message{1, poses}).size() - kHeaderSize)
+          << layout.bones.size() << " bones, " << times << " times";
+    }
+  }
+  // A count no frame could carry saturates instead of wrapping to a small size.
+  EXPECT_EQ(poses_payload_size(view_of(layouts[0]), std::numeric_limits<std::size_t>::max() / 8),
+            std::numeric_limits<std::size_t>::max());
+}
+
 TEST(ProtocolHotPath, RestampedPoseEqualsAFreshEncode) {
   const Pose pose = make_pose(3, 1.0);
   std::vector<std::byte> frame;

@@ -56,6 +56,11 @@ void encode_poses(std::uint32_t request_id, const PoseLayoutView& layout,
                   std::span<const double> clip_times, std::span<const double> values,
                   std::vector<std::byte>& out, ValueCheck check = ValueCheck::finite);
 
+// Payload bytes of the POSES frame carrying `time_count` poses of `layout` (SPEC.md 5.9: the
+// layout, time_count, then per pose its clip time and values), so a server can refuse an
+// answer above kMaxPayloadSize before sampling it. Saturates at SIZE_MAX instead of wrapping.
+std::size_t poses_payload_size(const PoseLayoutView& layout, std::size_t time_count) noexcept;
+
 // The bytes of a POSES frame before its first pose (header with the payload size, layout,
 // time_count) for `time_count` poses of `layout`, checked as encode_poses checks them, so a
 // server answering many QUERYs of one shape encodes and checks the layout once. EncodeError as
