@@ -7,7 +7,6 @@ docs/packaging.md names and explains."""
 import pathlib
 import re
 import shutil
-import subprocess
 import sys
 import tempfile
 import unittest
@@ -115,15 +114,8 @@ class Files(unittest.TestCase):
 
 class UnpackedPrograms(unittest.TestCase):
     def test_version(self):
-        mocapd = ROOT / "usr/bin/mocapd"
-        result = subprocess.run([mocapd, "--version"], capture_output=True, text=True)
-        if result.returncode != 0 and "--version" in result.stdout + result.stderr:
-            # mocapd has no --version option yet (issue 19): --help still proves it runs.
-            print("note: mocapd has no --version yet; ran --help instead", file=sys.stderr)
-            self.assertIn("Usage:", run([mocapd, "--help"]))
-            return
-        self.assertEqual(result.returncode, 0, result.stderr)
-        self.assertIn(ARGS.version, result.stdout)
+        output = run([ROOT / "usr/bin/mocapd", "--version"])
+        self.assertEqual(output.splitlines()[0], f"mocapd {ARGS.version}", output)
 
     def test_unpacked_mocapd_answers_unpacked_mocapctl(self):
         server = Mocapd(ROOT / "usr/bin/mocapd")

@@ -5,32 +5,36 @@ increasing ids; replies are matched by id, so send() + wait() pipeline freely. P
 arrive while a call waits are queued on their Subscription, which is an iterator.
 """
 
+from __future__ import annotations
+
 import collections
 import socket
 import time
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any, cast
 
 from . import codec, wire
 from .clock import ClockSync, TimeSample, clock_sync_from
 from .endpoint import DEFAULT_SERVER, parse_endpoint
 from .errors import CapabilityError, ConnectionFailed, ProtocolError, ServerError
-from .framing import parse_frame
+from .framing import Message, parse_frame
 
 
 class Subscription:
     """Iterating yields POSE field dicts until the stream ends (server UNSUBSCRIBED or
     unsubscribe()); each next() waits at most the client timeout (then TimeoutError)."""
 
-    def __init__(self, client, subscription_id, rate_hz):
+    def __init__(self, client: Client, subscription_id: int, rate_hz: float) -> None:
         self.client = client
         self.subscription_id = subscription_id
         self.rate_hz = rate_hz  # what the server will actually deliver
-        self.ended = None  # UNSUBSCRIBED fields once the stream is over
-        self._poses = collections.deque()
+        self.ended: dict[str, Any] | None = None  # UNSUBSCRIBED fields once the stream is over
+        self._poses: collections.deque[dict[str, Any]] = collections.deque()
 
-    def __iter__(self):
+    def __iter__(self) -> Subscription:
         return self
 
-    def __next__(self):
+    def __next__(self) -> dict[str, Any]:
         deadline = time.monotonic() + self.client.timeout
         while not self._poses:
             if self.ended is not None:
@@ -42,24 +46,24 @@ class Subscription:
                 )
         return self._poses.popleft()
 
-    def unsubscribe(self):
+    def unsubscribe(self) -> dict[str, Any]:
         """Stops the stream; frames still queued are discarded. Returns UNSUBSCRIBED fields."""
         return self.client.unsubscribe(self.subscription_id)
 
 
 class Client:
-    def __init__(self, address=DEFAULT_SERVER, client_name="mocap-py/0.1",
-                 versions=(wire.PROTOCOL_VERSION,), timeout=5.0):
+    def __init__(self, address: str = DEFAULT_SERVER, client_name: str = "mocap-py/0.1",
+                 versions: Sequence[int] = (wire.PROTOCOL_VERSION,), timeout: float = 5.0) -> None:
         self.endpoint = parse_endpoint(address)
         self.timeout = timeout
         self.clock = ClockSync()
         self._last_id = 0
-        self._pending = set()
-        self._replies = {}
-        self._time_received = {}
-        self._subscriptions = {}
+        self._pending: set[int] = set()
+        self._replies: dict[int, Message] = {}
+        self._time_received: dict[int, int] = {}  # TIME request id -> client receive ns
+        self._subscriptions: dict[int, Subscription] = {}
         self._buffer = bytearray()
-        self._socket = self._connect()
+        self._socket: socket.socket | None = self._connect()
         try:
             self.welcome = self._call(
                 "HELLO", {"versions": list(versions), "client_name": client_name}, "WELCOME")
@@ -72,7 +76,7 @@ class Client:
 
     # ------------------------------------------------------------ connection
 
-    def _connect(self):
+    def _connect(self) -> socket.socket:
         where = f"cannot connect to {self.endpoint}: "
         try:
             if self.endpoint.kind == "unix":
@@ -91,44 +95,44 @@ class Client:
             raise ConnectionFailed(where + str(error)) from None
         return sock
 
-    def close(self):
+    def close(self) -> None:
         if self._socket is not None:
             self._socket.close()
             self._socket = None
 
-    def __enter__(self):
+    def __enter__(self) -> Client:
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     @property
-    def version(self):
-        return self.welcome["version"]
+    def version(self) -> int:
+        return cast(int, self.welcome["version"])
 
     @property
-    def capabilities(self):
+    def capabilities(self) -> list[str]:
         return list(self.welcome["capabilities"])
 
-    def has_capability(self, name):
+    def has_capability(self, name: str) -> bool:
         return name in self.welcome["capabilities"]
 
-    def _require(self, name):
+    def _require(self, name: str) -> None:
         if not self.has_capability(name):
             raise CapabilityError(f"server {self.endpoint} does not offer the '{name}' capability")
 
     # ------------------------------------------------------------ requests and replies
 
-    def send(self, type_name, fields=None):
+    def send(self, type_name: str, fields: Mapping[str, Any] | None = None) -> int:
         """Sends one request without waiting; returns its request id."""
         if self._socket is None:
             raise ConnectionFailed(f"not connected to {self.endpoint}")
         self._last_id = (self._last_id + 1) & 0xFFFFFFFF or 1
         request_id = self._last_id
-        fields = dict(fields or {})
+        body = dict(fields or {})
         if type_name == "TIME":
-            fields["client_send_ns"] = time.monotonic_ns()
-        frame = codec.encode_frame(type_name, request_id, fields)
+            body["client_send_ns"] = time.monotonic_ns()
+        frame = codec.encode_frame(type_name, request_id, body)
         try:
             self._socket.sendall(frame)
         except OSError as error:
@@ -137,7 +141,7 @@ class Client:
         self._pending.add(request_id)
         return request_id
 
-    def wait(self, request_id):
+    def wait(self, request_id: int) -> Message:
         """The reply (framing.Message) to `request_id`; ERROR raises ServerError."""
         if request_id not in self._pending and request_id not in self._replies:
             raise ValueError(f"wait: request {request_id} was not sent or was already collected")
@@ -152,18 +156,20 @@ class Client:
             raise ServerError(f["code"], reply.request_id, f["failed_type"], f["text"])
         return reply
 
-    def _call(self, type_name, fields, reply_type):
+    def _call(self, type_name: str, fields: Mapping[str, Any] | None,
+              reply_type: str) -> dict[str, Any]:
         reply = self.wait(self.send(type_name, fields))
         if reply.type != reply_type:
             raise ProtocolError(f"server answered {type_name} request {reply.request_id} "
                                 f"with {reply.type}")
         return reply.fields
 
-    def _read_one(self, deadline):
+    def _read_one(self, deadline: float) -> bool:
         """Reads until one frame is filed; False when `deadline` (monotonic s) passed first."""
         while True:
             result = parse_frame(self._buffer)
             if result.status == "complete":
+                assert result.message is not None  # parse_frame sets it on every complete frame
                 del self._buffer[: result.consumed]
                 self._file(result.message)
                 return True
@@ -192,7 +198,7 @@ class Client:
                 )
             self._buffer += chunk
 
-    def _file(self, message):
+    def _file(self, message: Message) -> None:
         fields = message.fields
         if message.type == "POSE":
             subscription = self._subscriptions.get(fields["subscription_id"])
@@ -224,21 +230,25 @@ class Client:
 
     # ------------------------------------------------------------ the protocol's calls
 
-    def list_clips(self):
-        return self._call("LIST_CLIPS", {}, "CLIPS")["clips"]
+    def list_clips(self) -> list[dict[str, Any]]:
+        return cast("list[dict[str, Any]]", self._call("LIST_CLIPS", {}, "CLIPS")["clips"])
 
-    def get_skeleton(self, clip):
+    def get_skeleton(self, clip: str) -> dict[str, Any]:
         return self._call("GET_SKELETON", {"clip": clip}, "SKELETON")
 
-    def query(self, clip, times, mode="fit", kind="world_tips", velocities=False, bones=()):
+    def query(self, clip: str, times: Iterable[float], mode: str = "fit",
+              kind: str = "world_tips", velocities: bool = False,
+              bones: Iterable[int] = ()) -> dict[str, Any]:
         """POSES fields: layout, clip_times and flat time-major values."""
         self._require("query")
         return self._call("QUERY", {"clip": clip, "mode": mode, "kind": kind,
                                     "velocities": velocities, "bones": list(bones),
                                     "times": list(times)}, "POSES")
 
-    def subscribe(self, clip, rate_hz=60.0, mode="loop", kind="world_tips", velocities=False,
-                  repeat=False, start_time=0.0, speed=1.0, bones=(), catch_up=False):
+    def subscribe(self, clip: str, rate_hz: float = 60.0, mode: str = "loop",
+                  kind: str = "world_tips", velocities: bool = False, repeat: bool = False,
+                  start_time: float = 0.0, speed: float = 1.0, bones: Iterable[int] = (),
+                  catch_up: bool = False) -> Subscription:
         """catch_up (capability catch-up): slots the server missed arrive late, not dropped."""
         self._require("subscribe")
         if catch_up:
@@ -252,7 +262,7 @@ class Client:
             fields["subscription_id"],
             Subscription(self, fields["subscription_id"], fields["rate_hz"]))
 
-    def unsubscribe(self, subscription_id):
+    def unsubscribe(self, subscription_id: int) -> dict[str, Any]:
         ended = self._call("UNSUBSCRIBE", {"subscription_id": subscription_id}, "UNSUBSCRIBED")
         subscription = self._subscriptions.pop(subscription_id, None)
         if subscription is not None:
@@ -260,7 +270,7 @@ class Client:
             subscription.ended = ended
         return ended
 
-    def time_sample(self):
+    def time_sample(self) -> TimeSample:
         self._require("time")
         request_id = self.send("TIME")
         reply = self.wait(request_id)
@@ -270,31 +280,33 @@ class Client:
         return TimeSample(f["client_send_ns"], f["server_receive_ns"], f["server_send_ns"],
                           self._time_received.pop(request_id))
 
-    def sync_clock(self, samples=8):
+    def sync_clock(self, samples: int = 8) -> ClockSync:
         """Offset from `samples` TIME exchanges (minimum delay); also kept as self.clock."""
         if samples < 1:
             raise ValueError("sync_clock: samples must be >= 1")
         self.clock = clock_sync_from(self.time_sample() for _ in range(samples))
         return self.clock
 
-    def server_to_local(self, server_ns):
+    def server_to_local(self, server_ns: int) -> int:
         return self.clock.server_to_local(server_ns)
 
-    def rig_control(self, command, token="", seek_time=0.0):
+    def rig_control(self, command: str, token: str = "", seek_time: float = 0.0) -> str:
         """RIG_CONTROL (capability rig-control): the rig state after `command` (arm, disarm,
         estop, start, stop, seek). An e-stop needs no token."""
         self._require("rig-control")
-        return self._call("RIG_CONTROL", {"token": token, "command": command,
-                                          "seek_time": seek_time}, "RIG_STATUS")["state"]
+        return cast(str, self._call("RIG_CONTROL", {"token": token, "command": command,
+                                                    "seek_time": seek_time}, "RIG_STATUS")["state"])
 
-    def rig_playback(self, clip, mode="raw", speed=1.0, loop=True, token=""):
+    def rig_playback(self, clip: str, mode: str = "raw", speed: float = 1.0, loop: bool = True,
+                     token: str = "") -> str:
         """RIG_PLAYBACK (capability rig-playback): what the rig plays, from time 0; refused
         while it is playing. Returns the rig state."""
         self._require("rig-playback")
-        return self._call("RIG_PLAYBACK", {"token": token, "clip": clip, "mode": mode,
-                                           "speed": speed, "loop": loop}, "RIG_STATUS")["state"]
+        return cast(str, self._call("RIG_PLAYBACK", {"token": token, "clip": clip, "mode": mode,
+                                                     "speed": speed, "loop": loop},
+                                    "RIG_STATUS")["state"])
 
-    def stats(self):
+    def stats(self) -> dict[str, int | str]:
         """STATS_REPLY as {key: value} (int or str)."""
         self._require("stats")
         entries = self._call("STATS", {}, "STATS_REPLY")["entries"]

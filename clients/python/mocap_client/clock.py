@@ -1,5 +1,8 @@
 """NTP-style clock offset from TIME exchanges (protocol/SPEC.md 5.16)."""
 
+from __future__ import annotations
+
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 
@@ -13,12 +16,12 @@ class TimeSample:
     t3: int
 
     @property
-    def offset_ns(self):
+    def offset_ns(self) -> int:
         """Server clock minus client clock: ((t1 - t0) + (t2 - t3)) / 2."""
         return ((self.t1 - self.t0) + (self.t2 - self.t3)) // 2
 
     @property
-    def delay_ns(self):
+    def delay_ns(self) -> int:
         """Round trip without the server's processing: (t3 - t0) - (t2 - t1)."""
         return (self.t3 - self.t0) - (self.t2 - self.t1)
 
@@ -29,18 +32,18 @@ class ClockSync:
     delay_ns: int = 0
     sample_count: int = 0
 
-    def server_to_local(self, server_ns):
+    def server_to_local(self, server_ns: int) -> int:
         """Client-clock (time.monotonic_ns) nanoseconds of a server timestamp."""
         return server_ns - self.offset_ns
 
-    def local_to_server(self, local_ns):
+    def local_to_server(self, local_ns: int) -> int:
         return local_ns + self.offset_ns
 
 
-def clock_sync_from(samples):
+def clock_sync_from(samples: Iterable[TimeSample]) -> ClockSync:
     """The minimum-delay sample (least queueing, most symmetric paths) of `samples`."""
-    samples = list(samples)
-    if not samples:
+    collected = list(samples)
+    if not collected:
         raise ValueError("clock sync: no TIME samples")
-    best = min(samples, key=lambda sample: sample.delay_ns)
-    return ClockSync(best.offset_ns, best.delay_ns, len(samples))
+    best = min(collected, key=lambda sample: sample.delay_ns)
+    return ClockSync(best.offset_ns, best.delay_ns, len(collected))

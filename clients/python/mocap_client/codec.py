@@ -14,25 +14,29 @@ with the field path ("CLIPS.clips[2].fps: must be finite and > 0, got -120.0"). 
 validates by decoding what it produced, so whatever encodes also decodes.
 """
 
+from __future__ import annotations
+
 import math
 import struct
+from collections.abc import Callable, Sequence
+from typing import Any, Final, NoReturn, Protocol
 
 from . import wire
 from .errors import EncodeError, MalformedPayload
 
-FLAG_VELOCITIES = 0x01
-FLAG_REPEAT = 0x02
-FLAG_CATCH_UP = 0x04
+FLAG_VELOCITIES: Final[int] = 0x01
+FLAG_REPEAT: Final[int] = 0x02
+FLAG_CATCH_UP: Final[int] = 0x04
 
-_F64 = struct.Struct("<d")
-_REQUIRED = object()  # default of a field the encoder must be given
+_F64: Final[struct.Struct] = struct.Struct("<d")
+_REQUIRED: Final[object] = object()  # default of a field the encoder must be given
 
 
-def _join(prefix, name):
+def _join(prefix: str, name: str) -> str:
     return f"{prefix}.{name}" if prefix else name
 
 
-def _sibling(path, name):
+def _sibling(path: str, name: str) -> str:
     """Path of field `name` in the same struct as `path` ("bones[1].dofs" -> "bones[1].dof_count")."""
     head, dot, _ = path.rpartition(".")
     return head + dot + name
@@ -41,41 +45,42 @@ def _sibling(path, name):
 class _Reader:
     """Cursor over one payload; every error names the message and the field path."""
 
-    def __init__(self, message, payload):
+    def __init__(self, message: str, payload: bytes | bytearray | memoryview) -> None:
         self.message = message
         self.data = bytes(payload)
         self.pos = 0
 
-    def fail(self, path, why):
+    def fail(self, path: str, why: str) -> NoReturn:
         raise MalformedPayload(f"{self.message}.{path}: {why}")
 
-    def remaining(self):
+    def remaining(self) -> int:
         return len(self.data) - self.pos
 
-    def take(self, size, path):
+    def take(self, size: int, path: str) -> bytes:
         if size > self.remaining():
             self.fail(path, f"truncated: needs {size} bytes, only {self.remaining()} left")
         chunk = self.data[self.pos : self.pos + size]
         self.pos += size
         return chunk
 
-    def unpack(self, form, path):
+    def unpack(self, form: struct.Struct, path: str) -> Any:
+        """The one value of `form` (an int or a float, by its format)."""
         return form.unpack(self.take(form.size, path))[0]
 
-    def end(self):
+    def end(self) -> None:
         if self.remaining():
             raise MalformedPayload(f"{self.message}: {self.remaining()} trailing bytes")
 
 
 class _Writer:
-    def __init__(self, message):
+    def __init__(self, message: str) -> None:
         self.message = message
         self.out = bytearray()
 
-    def fail(self, path, why):
+    def fail(self, path: str, why: str) -> NoReturn:
         raise EncodeError(f"{self.message}.{path}: {why}")
 
-    def pack(self, path, form, value):
+    def pack(self, path: str, form: struct.Struct, value: object) -> None:
         try:
             self.out += form.pack(value)
         except (struct.error, TypeError) as error:
@@ -86,8 +91,11 @@ class _Within:
     """Where a value sits: the fields of its struct (read so far, or being written) and, for an
     array element, its index and the array's length."""
 
-    def __init__(self, fields=None, index=None, count=None):
-        self.fields = fields
+    def __init__(self, fields: dict[str, Any] | None = None, index: int | None = None,
+                 count: int | None = None) -> None:
+        # Only the top level (the message itself) has no enclosing struct; nothing reads its
+        # fields, so an empty dict stands in for "none".
+        self.fields: dict[str, Any] = {} if fields is None else fields
         self.index = index
         self.count = count
 
@@ -97,28 +105,37 @@ class _Within:
 # returning the value, and write(writer, path, value, within).
 
 
+class _WireType(Protocol):
+    min_size: int
+
+    def read(self, r: _Reader, path: str, within: _Within) -> Any: ...
+
+    def write(self, w: _Writer, path: str, value: Any, within: _Within) -> None: ...
+
+
 class _Int:
     """u8 … u64 and i32; optionally "≠ 0" or bounded."""
 
-    def __init__(self, code, nonzero=False, bounds=None):
+    def __init__(self, code: str, nonzero: bool = False,
+                 bounds: tuple[int, int] | None = None) -> None:
         self.form = struct.Struct("<" + code)
         self.code = code
         self.min_size = self.form.size
         self.nonzero = nonzero
         self.bounds = bounds
 
-    def check(self, r, path, value):
+    def check(self, r: _Reader, path: str, value: int) -> None:
         if self.nonzero and value == 0:
             r.fail(path, "must not be 0")
         if self.bounds and not self.bounds[0] <= value <= self.bounds[1]:
             r.fail(path, f"must be {self.bounds[0]}..{self.bounds[1]}, got {value}")
 
-    def read(self, r, path, within):
-        value = r.unpack(self.form, path)
+    def read(self, r: _Reader, path: str, within: _Within) -> int:
+        value: int = r.unpack(self.form, path)
         self.check(r, path, value)
         return value
 
-    def read_many(self, r, path, count):
+    def read_many(self, r: _Reader, path: str, count: int) -> list[int]:
         """`count` of them in one block (the elements of an array whose count was checked)."""
         values = list(struct.unpack(f"<{count}{self.code}", r.take(self.min_size * count, path)))
         if self.nonzero or self.bounds:
@@ -126,7 +143,7 @@ class _Int:
                 self.check(r, f"{path}[{i}]", value)
         return values
 
-    def write(self, w, path, value, within):
+    def write(self, w: _Writer, path: str, value: int, within: _Within) -> None:
         w.pack(path, self.form, value)
 
 
@@ -136,11 +153,11 @@ class _Real:
 
     min_size = 8
 
-    def __init__(self, rule="finite"):
+    def __init__(self, rule: str | Callable[[dict[str, Any]], str] = "finite") -> None:
         self.rule = rule
 
-    def read(self, r, path, within):
-        value = r.unpack(_F64, path)
+    def read(self, r: _Reader, path: str, within: _Within) -> float:
+        value: float = r.unpack(_F64, path)
         rule = self.rule(within.fields) if callable(self.rule) else self.rule
         if math.isnan(value):
             r.fail(path, "must not be NaN")
@@ -152,38 +169,38 @@ class _Real:
             r.fail(path, f"must be finite and >= 0, got {value}")
         return value
 
-    def write(self, w, path, value, within):
+    def write(self, w: _Writer, path: str, value: float, within: _Within) -> None:
         w.pack(path, _F64, float(value))
 
 
 class _Reals:
     """Finite f64×n: a fixed n (`f64×3`), or f64[n] after its count."""
 
-    def __init__(self, size=None, count=None):
+    def __init__(self, size: int = 0, count: _Count | None = None) -> None:
         self.size = size
         self.count = count
         self.min_size = 8 * size if count is None else count.min_size
 
-    def read(self, r, path, within):
+    def read(self, r: _Reader, path: str, within: _Within) -> list[float]:
         if self.count is None:
             return self.read_block(r, path, self.size)
         return self.read_block(r, path, self.count.read(r, _sibling(path, self.count.name), 8))
 
     @staticmethod
-    def read_block(r, path, size):
+    def read_block(r: _Reader, path: str, size: int) -> list[float]:
         values = list(struct.unpack(f"<{size}d", r.take(8 * size, path)))
         for i, value in enumerate(values):
             if not math.isfinite(value):
                 r.fail(f"{path}[{i}]", f"must be finite, got {value}")
         return values
 
-    def write(self, w, path, values, within):
+    def write(self, w: _Writer, path: str, values: Sequence[float], within: _Within) -> None:
         if self.count is not None:
             self.count.write(w, _sibling(path, self.count.name), len(values))
         self.write_block(w, path, values)
 
     @staticmethod
-    def write_block(w, path, values):
+    def write_block(w: _Writer, path: str, values: Sequence[float]) -> None:
         for i, value in enumerate(values):
             w.pack(f"{path}[{i}]", _F64, float(value))
 
@@ -191,13 +208,13 @@ class _Reals:
 class _Bool:
     min_size = 1
 
-    def read(self, r, path, within):
-        value = r.unpack(_U8.form, path)
+    def read(self, r: _Reader, path: str, within: _Within) -> bool:
+        value: int = r.unpack(_U8.form, path)
         if value > 1:
             r.fail(path, f"must be 0 or 1, got {value}")
         return value == 1
 
-    def write(self, w, path, value, within):
+    def write(self, w: _Writer, path: str, value: object, within: _Within) -> None:
         w.pack(path, _U8.form, 1 if value else 0)
 
 
@@ -206,16 +223,16 @@ class _Enum:
 
     min_size = 1
 
-    def __init__(self, names):
+    def __init__(self, names: tuple[str, ...]) -> None:
         self.names = names
 
-    def read(self, r, path, within):
-        value = r.unpack(_U8.form, path)
+    def read(self, r: _Reader, path: str, within: _Within) -> str:
+        value: int = r.unpack(_U8.form, path)
         if value >= len(self.names):
             r.fail(path, f"must be 0..{len(self.names) - 1}, got {value}")
         return self.names[value]
 
-    def write(self, w, path, value, within):
+    def write(self, w: _Writer, path: str, value: str, within: _Within) -> None:
         if value not in self.names:
             w.fail(path, f"must be one of {', '.join(self.names)}, got {value!r}")
         w.pack(path, _U8.form, self.names.index(value))
@@ -226,10 +243,10 @@ class _Text:
 
     min_size = 2
 
-    def __init__(self, non_empty=False):
+    def __init__(self, non_empty: bool = False) -> None:
         self.non_empty = non_empty
 
-    def read(self, r, path, within):
+    def read(self, r: _Reader, path: str, within: _Within) -> str:
         raw = r.take(r.unpack(_U16.form, path), path)
         try:
             value = raw.decode("utf-8")  # strict: rejects overlongs, surrogates, > U+10FFFF
@@ -239,7 +256,7 @@ class _Text:
             r.fail(path, "must not be empty")
         return value
 
-    def write(self, w, path, value, within):
+    def write(self, w: _Writer, path: str, value: object, within: _Within) -> None:
         if not isinstance(value, str):
             w.fail(path, f"must be a string, got {value!r}")
         raw = value.encode("utf-8")
@@ -254,13 +271,13 @@ class _AxisOrder:
 
     min_size = 3
 
-    def read(self, r, path, within):
+    def read(self, r: _Reader, path: str, within: _Within) -> str:
         order = r.take(3, path)
         if sorted(order) != sorted(b"XYZ"):
             r.fail(path, f"must be a permutation of XYZ, got {order!r}")
         return order.decode("ascii")
 
-    def write(self, w, path, order, within):
+    def write(self, w: _Writer, path: str, order: object, within: _Within) -> None:
         if not isinstance(order, str) or len(order.encode("ascii", "replace")) != 3:
             w.fail(path, f"must be 3 letters, got {order!r}")
         w.out += order.encode("ascii", "replace")
@@ -270,7 +287,8 @@ class _Count:
     """The count n in front of a T[n] array (named `name`, next to the array), with its bounds.
     `fits`: n elements must fit in the bytes left (where the element size is known up front)."""
 
-    def __init__(self, name, code, minimum=0, maximum=None, fits=True):
+    def __init__(self, name: str, code: str, minimum: int = 0, maximum: int | None = None,
+                 fits: bool = True) -> None:
         self.name = name
         self.form = struct.Struct("<" + code)
         self.min_size = self.form.size
@@ -278,8 +296,8 @@ class _Count:
         self.maximum = maximum
         self.fits = fits
 
-    def read(self, r, path, element_size):
-        value = r.unpack(self.form, path)
+    def read(self, r: _Reader, path: str, element_size: int) -> int:
+        value: int = r.unpack(self.form, path)
         if value < self.minimum or (self.maximum is not None and value > self.maximum):
             bound = f">= {self.minimum}" if self.maximum is None else f"{self.minimum}..{self.maximum}"
             r.fail(path, f"must be {bound}, got {value}")
@@ -287,24 +305,24 @@ class _Count:
             r.fail(path, f"{value} elements cannot fit in the {r.remaining()} bytes left")
         return value
 
-    def write(self, w, path, value):
+    def write(self, w: _Writer, path: str, value: int) -> None:
         w.pack(path, self.form, value)
 
 
 class _Array:
     """T[n] after its count; `distinct`: the error for an element equal to an earlier one."""
 
-    def __init__(self, count, item, distinct=None):
+    def __init__(self, count: _Count, item: _WireType, distinct: str | None = None) -> None:
         self.count = count
         self.item = item
         self.distinct = distinct
         self.min_size = count.min_size
 
-    def read(self, r, path, within):
+    def read(self, r: _Reader, path: str, within: _Within) -> list[Any]:
         size = self.count.read(r, _sibling(path, self.count.name), self.item.min_size)
-        if hasattr(self.item, "read_many") and not self.distinct:
+        if isinstance(self.item, _Int) and not self.distinct:  # the one type with read_many
             return self.item.read_many(r, path, size)
-        items = []
+        items: list[Any] = []
         for i in range(size):
             item = self.item.read(r, f"{path}[{i}]", _Within(within.fields, i, size))
             if self.distinct and item in items:
@@ -312,7 +330,7 @@ class _Array:
             items.append(item)
         return items
 
-    def write(self, w, path, items, within):
+    def write(self, w: _Writer, path: str, items: Sequence[Any], within: _Within) -> None:
         self.count.write(w, _sibling(path, self.count.name), len(items))
         for i, item in enumerate(items):
             self.item.write(w, f"{path}[{i}]", item, _Within(within.fields, i, len(items)))
@@ -321,18 +339,18 @@ class _Array:
 class _Struct:
     """Rows in wire order (see _Field and the rows after it); the value is a dict."""
 
-    def __init__(self, *rows):
+    def __init__(self, *rows: _Row) -> None:
         self.rows = rows
         self.min_size = sum(row.min_size for row in rows)
 
-    def read(self, r, path, within):
-        fields = {}
+    def read(self, r: _Reader, path: str, within: _Within) -> dict[str, Any]:
+        fields: dict[str, Any] = {}
         inner = _Within(fields, within.index, within.count)
         for row in self.rows:
             row.read(r, path, inner)
         return fields
 
-    def write(self, w, path, fields, within):
+    def write(self, w: _Writer, path: str, fields: dict[str, Any], within: _Within) -> None:
         inner = _Within(fields, within.index, within.count)
         for row in self.rows:
             row.write(w, path, inner)
@@ -344,10 +362,10 @@ class _Limits:
 
     min_size = 1
 
-    def read(self, r, path, within):
+    def read(self, r: _Reader, path: str, within: _Within) -> list[list[float]]:
         if not _BOOL.read(r, _sibling(path, "has_limits"), within):
             return []
-        limits = []
+        limits: list[list[float]] = []
         for k in range(len(within.fields["dofs"])):
             low = _LIMIT.read(r, f"{path}[{k}].min", within)
             high = _LIMIT.read(r, f"{path}[{k}].max", within)
@@ -356,7 +374,8 @@ class _Limits:
             limits.append([low, high])
         return limits
 
-    def write(self, w, path, limits, within):
+    def write(self, w: _Writer, path: str, limits: Sequence[Sequence[float]],
+              within: _Within) -> None:
         if limits and len(limits) != len(within.fields["dofs"]):
             w.fail(path, "must be empty or one per dof")
         _BOOL.write(w, _sibling(path, "has_limits"), limits, within)
@@ -365,8 +384,9 @@ class _Limits:
             _LIMIT.write(w, f"{path}[{k}].max", high, within)
 
 
-def _values_per_pose(layout):
-    return sum(layout["values_per_bone"])
+def _values_per_pose(layout: dict[str, Any]) -> int:
+    values: int = sum(layout["values_per_bone"])
+    return values
 
 
 class _PoseValues:
@@ -374,15 +394,15 @@ class _PoseValues:
 
     min_size = 4
 
-    def read(self, r, path, within):
+    def read(self, r: _Reader, path: str, within: _Within) -> list[float]:
         count_path = _sibling(path, "value_count")
         needed = _values_per_pose(within.fields["layout"])
-        value_count = r.unpack(_U32.form, count_path)
+        value_count: int = r.unpack(_U32.form, count_path)
         if value_count != needed:
             r.fail(count_path, f"is {value_count} but the layout needs {needed}")
         return _Reals.read_block(r, path, needed)
 
-    def write(self, w, path, values, within):
+    def write(self, w: _Writer, path: str, values: Sequence[float], within: _Within) -> None:
         needed = _values_per_pose(within.fields["layout"])
         w.pack(_sibling(path, "value_count"), _U32.form, needed)
         if len(values) != needed:
@@ -395,12 +415,22 @@ class _PoseValues:
 # Most rows are one field; a few map one wire item to several keys or the other way round.
 
 
+class _Row(Protocol):
+    min_size: int
+
+    def read(self, r: _Reader, prefix: str, within: _Within) -> None: ...
+
+    def write(self, w: _Writer, prefix: str, within: _Within) -> None: ...
+
+
 class _Field:
     """One field `name` of wire type `kind`. `default`: what the encoder writes when the dict
     lacks it. `check(value, within)`: a rule against other fields, returning the complaint.
     `flat`: its own fields are named without its name (the POSE/POSES layout: "POSE.kind")."""
 
-    def __init__(self, name, kind, default=_REQUIRED, check=None, flat=False):
+    def __init__(self, name: str, kind: _WireType, default: object = _REQUIRED,
+                 check: Callable[[Any, _Within], str | None] | None = None,
+                 flat: bool = False) -> None:
         self.name = name
         self.kind = kind
         self.default = default
@@ -408,10 +438,10 @@ class _Field:
         self.flat = flat
         self.min_size = kind.min_size
 
-    def path(self, prefix):
+    def path(self, prefix: str) -> str:
         return prefix if self.flat else _join(prefix, self.name)
 
-    def read(self, r, prefix, within):
+    def read(self, r: _Reader, prefix: str, within: _Within) -> None:
         path = self.path(prefix)
         value = self.kind.read(r, path, within)
         if self.check:
@@ -420,7 +450,8 @@ class _Field:
                 r.fail(path, complaint)
         within.fields[self.name] = value
 
-    def write(self, w, prefix, within):
+    def write(self, w: _Writer, prefix: str, within: _Within) -> None:
+        value: object
         if self.default is _REQUIRED:
             value = within.fields[self.name]
         else:
@@ -433,23 +464,24 @@ class _Flags:
 
     min_size = 1
 
-    def __init__(self, name, bits, default=False):
+    def __init__(self, name: str, bits: dict[str, int], default: object = False) -> None:
         self.name = name
         self.bits = bits  # field name -> bit
         self.defined = sum(bits.values())
         self.default = default
 
-    def read(self, r, prefix, within):
+    def read(self, r: _Reader, prefix: str, within: _Within) -> None:
         path = _join(prefix, self.name)
-        value = r.unpack(_U8.form, path)
+        value: int = r.unpack(_U8.form, path)
         if value & ~self.defined:
             r.fail(path, f"undefined bits set in 0x{value:02x}")
         for field, bit in self.bits.items():
             within.fields[field] = bool(value & bit)
 
-    def write(self, w, prefix, within):
+    def write(self, w: _Writer, prefix: str, within: _Within) -> None:
         value = 0
         for field, bit in self.bits.items():
+            is_set: object
             if self.default is _REQUIRED:
                 is_set = within.fields[field]
             else:
@@ -461,19 +493,19 @@ class _Flags:
 class _Columns:
     """Arrays that share one count, one after the other (the layout's bones, values_per_bone)."""
 
-    def __init__(self, count, *columns, mismatch):
+    def __init__(self, count: _Count, *columns: tuple[str, _Int], mismatch: str) -> None:
         self.count = count
         self.columns = columns  # (name, wire type)
         self.mismatch = mismatch  # the encoder's complaint when the lengths differ
         self.min_size = count.min_size
 
-    def read(self, r, prefix, within):
+    def read(self, r: _Reader, prefix: str, within: _Within) -> None:
         row_size = sum(kind.min_size for _, kind in self.columns)
         size = self.count.read(r, _join(prefix, self.count.name), row_size)
         for name, kind in self.columns:
             within.fields[name] = kind.read_many(r, _join(prefix, name), size)
 
-    def write(self, w, prefix, within):
+    def write(self, w: _Writer, prefix: str, within: _Within) -> None:
         columns = [within.fields[name] for name, _ in self.columns]
         for (name, _), column in zip(self.columns[1:], columns[1:]):
             if len(columns[0]) != len(column):
@@ -488,16 +520,17 @@ class _Tagged:
     """A u8 tag choosing the wire type of the value after it. The dict holds the choice's name
     under `name_key` and the value under `value_key` (STATS_REPLY entries)."""
 
-    def __init__(self, tag, name_key, value_key, choices):
+    def __init__(self, tag: str, name_key: str, value_key: str,
+                 choices: dict[int, tuple[str, _WireType]]) -> None:
         self.tag = tag
         self.name_key = name_key
         self.value_key = value_key
         self.choices = choices  # tag -> (name, wire type)
         self.min_size = 1 + min(kind.min_size for _, kind in choices.values())
 
-    def read(self, r, prefix, within):
+    def read(self, r: _Reader, prefix: str, within: _Within) -> None:
         path = _join(prefix, self.tag)
-        tag = r.unpack(_U8.form, path)
+        tag: int = r.unpack(_U8.form, path)
         if tag not in self.choices:
             allowed = " or ".join(f"{code} ({name})" for code, (name, _) in self.choices.items())
             r.fail(path, f"must be {allowed}, got {tag}")
@@ -505,7 +538,7 @@ class _Tagged:
         within.fields[self.name_key] = name
         within.fields[self.value_key] = kind.read(r, _join(prefix, self.value_key), within)
 
-    def write(self, w, prefix, within):
+    def write(self, w: _Writer, prefix: str, within: _Within) -> None:
         chosen = within.fields[self.name_key]
         for tag, (name, kind) in self.choices.items():
             if chosen == name:
@@ -522,17 +555,18 @@ class _PoseSeries:
 
     min_size = 4
 
-    def read(self, r, prefix, within):
+    def read(self, r: _Reader, prefix: str, within: _Within) -> None:
         per_pose = _values_per_pose(within.fields["layout"])
         size = _TIME_COUNT.read(r, _join(prefix, _TIME_COUNT.name), 8 * (1 + per_pose))
-        clip_times, values = [], []
+        clip_times: list[float] = []
+        values: list[float] = []
         for t in range(size):
             clip_times.append(_REAL.read(r, _join(prefix, f"poses[{t}].clip_time"), within))
             values.extend(_Reals.read_block(r, _join(prefix, f"poses[{t}].values"), per_pose))
         within.fields["clip_times"] = clip_times
         within.fields["values"] = values
 
-    def write(self, w, prefix, within):
+    def write(self, w: _Writer, prefix: str, within: _Within) -> None:
         per_pose = _values_per_pose(within.fields["layout"])
         clip_times, values = within.fields["clip_times"], within.fields["values"]
         if len(values) != len(clip_times) * per_pose:
@@ -551,25 +585,26 @@ class _Check:
 
     min_size = 0
 
-    def __init__(self, rule):
+    def __init__(self, rule: Callable[[dict[str, Any]], tuple[str, str] | None]) -> None:
         self.rule = rule
 
-    def read(self, r, prefix, within):
+    def read(self, r: _Reader, prefix: str, within: _Within) -> None:
         complaint = self.rule(within.fields)
         if complaint:
             r.fail(_join(prefix, complaint[0]), complaint[1])
 
-    def write(self, w, prefix, within):
+    def write(self, w: _Writer, prefix: str, within: _Within) -> None:
         pass  # the encoder checks by decoding its output
 
 
 # ---------------------------------------------------------------- rules across fields
 
 
-def _no_repeats(field, complaint, key=lambda item: item):
+def _no_repeats(field: str, complaint: str, key: Callable[[Any], Any] = lambda item: item
+                ) -> Callable[[dict[str, Any]], tuple[str, str] | None]:
     """The first element of `field` that occurs twice, as `complaint` formatted with it."""
 
-    def rule(fields):
+    def rule(fields: dict[str, Any]) -> tuple[str, str] | None:
         keys = [key(item) for item in fields[field]]
         if len(set(keys)) == len(keys):
             return None
@@ -579,7 +614,7 @@ def _no_repeats(field, complaint, key=lambda item: item):
     return rule
 
 
-def _loop_fields_zero_without_loop(clip):
+def _loop_fields_zero_without_loop(clip: dict[str, Any]) -> tuple[str, str] | None:
     if not clip["has_loop"] and (
         clip["loop_period_s"] or any(clip["loop_stride"]) or clip["loop_yaw_per_cycle_rad"]
     ):
@@ -587,7 +622,9 @@ def _loop_fields_zero_without_loop(clip):
     return None
 
 
-def _parent_of_bone(parent, bone):
+def _parent_of_bone(parent: int, bone: _Within) -> str | None:
+    # A bone is always an element of SKELETON.bones, so it has an index and a count.
+    assert bone.index is not None and bone.count is not None
     if bone.index == 0 and parent != -1:
         return "the root (bone 0) must have parent -1"
     if parent < -1 or parent >= bone.count or parent == bone.index:
@@ -595,7 +632,7 @@ def _parent_of_bone(parent, bone):
     return None
 
 
-def _values_per_bone_fit_kind(layout):
+def _values_per_bone_fit_kind(layout: dict[str, Any]) -> tuple[str, str] | None:
     """SPEC.md 4.2: a fixed count per kind, doubled with velocities; dof_values 0..7 (even, ≤ 14
     with velocities)."""
     kind = layout["kind"]
@@ -610,7 +647,7 @@ def _values_per_bone_fit_kind(layout):
     return None
 
 
-def _sent_after_received(server_send_ns, reply):
+def _sent_after_received(server_send_ns: int, reply: _Within) -> str | None:
     if server_send_ns < reply.fields["server_receive_ns"]:
         return "is earlier than server_receive_ns"
     return None
@@ -618,26 +655,30 @@ def _sent_after_received(server_send_ns, reply):
 
 # ---------------------------------------------------------------- the layouts (SPEC.md 4.3, 5)
 
-_U8, _U16, _U32, _U64, _I32 = (_Int(code) for code in "BHIQi")
-_ID = _Int("I", nonzero=True)
-_REAL = _Real()
-_LIMIT = _Real("not_nan")
-_BOOL = _Bool()
-_TEXT = _Text()
-_NAME = _Text(non_empty=True)
-_MODE = _Enum(wire.MODES)
-_KIND = _Enum(wire.KINDS)
-_COMMAND = _Enum(wire.RIG_COMMANDS)
-_TIME_COUNT = _Count("time_count", "I", minimum=1)
+_U8: Final[_Int] = _Int("B")
+_U16: Final[_Int] = _Int("H")
+_U32: Final[_Int] = _Int("I")
+_U64: Final[_Int] = _Int("Q")
+_I32: Final[_Int] = _Int("i")
+_ID: Final[_Int] = _Int("I", nonzero=True)
+_REAL: Final[_Real] = _Real()
+_LIMIT: Final[_Real] = _Real("not_nan")
+_BOOL: Final[_Bool] = _Bool()
+_TEXT: Final[_Text] = _Text()
+_NAME: Final[_Text] = _Text(non_empty=True)
+_MODE: Final[_Enum] = _Enum(wire.MODES)
+_KIND: Final[_Enum] = _Enum(wire.KINDS)
+_COMMAND: Final[_Enum] = _Enum(wire.RIG_COMMANDS)
+_TIME_COUNT: Final[_Count] = _Count("time_count", "I", minimum=1)
 
-_VELOCITIES = {"velocities": FLAG_VELOCITIES}
+_VELOCITIES: Final[dict[str, int]] = {"velocities": FLAG_VELOCITIES}
 
-_BONE_SUBSET = (
+_BONE_SUBSET: Final[tuple[_Field, _Check]] = (
     _Field("bones", _Array(_Count("bone_count", "H"), _U16), default=[]),
     _Check(_no_repeats("bones", "bone {} listed twice")),
 )
 
-_LAYOUT = _Struct(
+_LAYOUT: Final[_Struct] = _Struct(
     _Field("kind", _KIND),
     _Flags("flags", _VELOCITIES, default=_REQUIRED),
     _Columns(_Count("bone_count", "H"), ("bones", _U16), ("values_per_bone", _U8),
@@ -645,7 +686,7 @@ _LAYOUT = _Struct(
     _Check(_values_per_bone_fit_kind),
 )
 
-_CLIP = _Struct(
+_CLIP: Final[_Struct] = _Struct(
     _Field("name", _NAME),
     _Field("duration_s", _Real("non_negative")),
     _Field("fps", _Real("positive")),
@@ -659,7 +700,7 @@ _CLIP = _Struct(
     _Field("fit_max_error", _Real("non_negative")),
 )
 
-_BONE = _Struct(
+_BONE: Final[_Struct] = _Struct(
     _Field("name", _NAME),
     _Field("parent", _I32, check=_parent_of_bone),
     _Field("direction", _Reals(3)),
@@ -671,12 +712,12 @@ _BONE = _Struct(
     _Field("limits", _Limits(), default=[]),  # with has_limits
 )
 
-_STATS_ENTRY = _Struct(
+_STATS_ENTRY: Final[_Struct] = _Struct(
     _Field("key", _NAME),
     _Tagged("value_type", "type", "value", {0: ("u64", _U64), 1: ("string", _TEXT)}),
 )
 
-_MESSAGES = {
+_MESSAGES: Final[dict[str, _Struct]] = {
     "HELLO": _Struct(
         _Field("versions", _Array(_Count("version_count", "H", minimum=1, maximum=64),
                                   _Int("H", nonzero=True))),
@@ -782,7 +823,7 @@ _MESSAGES = {
 # ---------------------------------------------------------------- public entry points
 
 
-def decode_payload(type_name, payload):
+def decode_payload(type_name: str, payload: bytes | bytearray | memoryview) -> dict[str, Any]:
     """Fields of a payload of message `type_name`; MalformedPayload names the bad field."""
     layout = _MESSAGES[type_name]
     reader = _Reader(type_name, payload)
@@ -791,7 +832,7 @@ def decode_payload(type_name, payload):
     return fields
 
 
-def encode_payload(type_name, fields):
+def encode_payload(type_name: str, fields: dict[str, Any]) -> bytes:
     """Payload bytes of one message; EncodeError names the field that cannot be sent."""
     try:
         layout = _MESSAGES[type_name]
@@ -812,7 +853,7 @@ def encode_payload(type_name, fields):
     return payload
 
 
-def encode_frame(type_name, request_id, fields):
+def encode_frame(type_name: str, request_id: int, fields: dict[str, Any]) -> bytes:
     """A whole frame: header + payload."""
     payload = encode_payload(type_name, fields)
     header = wire.HEADER.pack(wire.MAGIC, len(payload), wire.MESSAGE_TYPES[type_name], 0, request_id)

@@ -1,8 +1,11 @@
 """Server addresses: "host:port", "[ipv6]:port" or "unix:/path" (same rules as the C++ client)."""
 
-from dataclasses import dataclass
+from __future__ import annotations
 
-DEFAULT_SERVER = "127.0.0.1:47800"
+from dataclasses import dataclass
+from typing import Final, NoReturn
+
+DEFAULT_SERVER: Final[str] = "127.0.0.1:47800"
 
 
 @dataclass(frozen=True)
@@ -12,17 +15,17 @@ class Endpoint:
     port: int = 0
     path: str = ""
 
-    def __str__(self):
+    def __str__(self) -> str:
         if self.kind == "unix":
             return "unix:" + self.path
         host = f"[{self.host}]" if ":" in self.host else self.host
         return f"{host}:{self.port}"
 
 
-def parse_endpoint(text):
+def parse_endpoint(text: str) -> Endpoint:
     """Endpoint of `text`; ValueError naming the problem otherwise."""
 
-    def reject(why):
+    def reject(why: str) -> NoReturn:
         raise ValueError(
             f"server address '{text}': {why} (expected HOST:PORT, [IPV6]:PORT or unix:/PATH)"
         )

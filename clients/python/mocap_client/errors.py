@@ -1,5 +1,7 @@
 """Exceptions of the Python client, mirroring the C++ client (clients/cpp)."""
 
+from __future__ import annotations
+
 from . import wire
 
 
@@ -30,7 +32,7 @@ class CapabilityError(MocapError):
 class ServerError(MocapError):
     """The server answered a request with ERROR."""
 
-    def __init__(self, code, request_id, failed_type, text):
+    def __init__(self, code: int, request_id: int, failed_type: int, text: str) -> None:
         self.code = code
         self.code_name = wire.error_name(code)
         self.request_id = request_id

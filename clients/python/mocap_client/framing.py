@@ -1,6 +1,9 @@
 """Frame splitting (protocol/SPEC.md section 2): header checks, then payload decoding."""
 
+from __future__ import annotations
+
 from dataclasses import dataclass, field
+from typing import Any
 
 from . import codec, wire
 from .errors import MalformedPayload
@@ -12,25 +15,26 @@ class Message:
 
     type: str
     request_id: int
-    fields: dict = field(default_factory=dict)
+    fields: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
 class ParseResult:
     status: str  # "complete", "need_more" or "bad"
     consumed: int  # bytes of the input that belonged to this frame (need_more: all of it)
-    message: Message = None
+    message: Message | None = None  # set when complete
     error: str = "none"  # error code name for "bad"
     recoverable: bool = False  # "bad" only: the next byte starts a new frame
     reason: str = ""
     request_id: int = 0  # from the header once it was read
 
     @property
-    def code(self):
+    def code(self) -> int:
         return wire.ERROR_CODES.get(self.error, 0)
 
 
-def parse_frame(data, max_payload_size=wire.MAX_PAYLOAD_SIZE):
+def parse_frame(data: bytes | bytearray | memoryview,
+                max_payload_size: int = wire.MAX_PAYLOAD_SIZE) -> ParseResult:
     """Looks for one frame at the start of `data` (bytes-like)."""
     data = memoryview(data)
     for i in range(min(len(data), len(wire.MAGIC))):

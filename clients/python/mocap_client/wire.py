@@ -1,15 +1,18 @@
 """Wire constants of the mocapd pose protocol (protocol/SPEC.md sections 2, 4 and 6)."""
 
+from __future__ import annotations
+
 import struct
+from typing import Final
 
-PROTOCOL_VERSION = 1
-MAGIC = b"MCAP"
-HEADER_SIZE = 16
-MAX_PAYLOAD_SIZE = 16 * 1024 * 1024
+PROTOCOL_VERSION: Final[int] = 1
+MAGIC: Final[bytes] = b"MCAP"
+HEADER_SIZE: Final[int] = 16
+MAX_PAYLOAD_SIZE: Final[int] = 16 * 1024 * 1024
 # magic[4] | payload_size u32 | type u16 | flags u16 | request_id u32, little-endian.
-HEADER = struct.Struct("<4sIHHI")
+HEADER: Final[struct.Struct] = struct.Struct("<4sIHHI")
 
-MESSAGE_TYPES = {
+MESSAGE_TYPES: Final[dict[str, int]] = {
     "HELLO": 0x0001,
     "WELCOME": 0x0002,
     "ERROR": 0x0003,
@@ -34,9 +37,9 @@ MESSAGE_TYPES = {
     "RIG_STATUS": 0x0053,
     "RIG_PLAYBACK": 0x0054,
 }
-MESSAGE_NAMES = {code: name for name, code in MESSAGE_TYPES.items()}
+MESSAGE_NAMES: Final[dict[int, str]] = {code: name for name, code in MESSAGE_TYPES.items()}
 
-ERROR_CODES = {
+ERROR_CODES: Final[dict[str, int]] = {
     "bad_magic": 1,
     "frame_too_large": 2,
     "unknown_type": 3,
@@ -54,21 +57,21 @@ ERROR_CODES = {
     "resource_exhausted": 64,
     "internal": 65,
 }
-ERROR_NAMES = {code: name for name, code in ERROR_CODES.items()}
-FATAL_FRAMING_ERRORS = {ERROR_CODES["bad_magic"], ERROR_CODES["frame_too_large"]}
+ERROR_NAMES: Final[dict[int, str]] = {code: name for name, code in ERROR_CODES.items()}
+FATAL_FRAMING_ERRORS: Final[set[int]] = {ERROR_CODES["bad_magic"], ERROR_CODES["frame_too_large"]}
 
 # Enums (section 4.1), indexed by their wire value.
-MODES = ("raw", "fit", "loop")
-KINDS = ("dof_values", "local_quaternions", "world_transforms", "world_tips")
-DOFS = ("rx", "ry", "rz", "tx", "ty", "tz", "l")
-ANGLE_UNITS = ("degrees", "radians")
-RIG_COMMANDS = ("arm", "disarm", "estop", "start", "stop", "seek", "select")
-RIG_STATES = ("disarmed", "armed", "running", "estopped", "fault")
+MODES: Final[tuple[str, ...]] = ("raw", "fit", "loop")
+KINDS: Final[tuple[str, ...]] = ("dof_values", "local_quaternions", "world_transforms", "world_tips")
+DOFS: Final[tuple[str, ...]] = ("rx", "ry", "rz", "tx", "ty", "tz", "l")
+ANGLE_UNITS: Final[tuple[str, ...]] = ("degrees", "radians")
+RIG_COMMANDS: Final[tuple[str, ...]] = ("arm", "disarm", "estop", "start", "stop", "seek", "select")
+RIG_STATES: Final[tuple[str, ...]] = ("disarmed", "armed", "running", "estopped", "fault")
 
 # Values per bone without velocities (section 4.2); dof_values: the bone's dof count.
-VALUES_PER_BONE = {"local_quaternions": 4, "world_transforms": 7, "world_tips": 3}
+VALUES_PER_BONE: Final[dict[str, int]] = {"local_quaternions": 4, "world_transforms": 7, "world_tips": 3}
 
 
-def error_name(code):
+def error_name(code: int) -> str:
     """Lower-case name of an error code; "unknown" for codes this version does not define."""
     return ERROR_NAMES.get(code, "unknown")
