@@ -478,136 +478,148 @@ void LegIk::refine(std::span<double> channels, ContactPoint point, const glm::dv
   }
 }
 
+glm::dvec3 LegIk::ankle_target_within_reach(const glm::dvec3& hip, const glm::dvec3& target,
+                                            const FootHold& hold, glm::dquat& foot_goal,
+                                            glm::dquat& foot_used) const {
+  const glm::dvec3 ankle_target =
+      target - foot_used * hold.point_in_foot - hold.ankle_from_tibia_tip;
+  const double reach = soft_reach() - 1e-3 * leg_length_;
+  const double lever = glm::length(hold.point_in_foot);
+  if (glm::distance(ankle_target, hip) <= reach || lever <= 1e-12) return ankle_target;
+  const glm::dvec3 d = hip - target;
+  const double dl = glm::length(d);
+  const glm::dvec3 wanted = glm::normalize(ankle_target + hold.ankle_from_tibia_tip - target);
+  glm::dvec3 v = dl > 1e-12 ? d / dl : wanted;
+  const double cos_beta =
+      dl > 1e-12 ? (dl * dl + lever * lever - reach * reach) / (2.0 * lever * dl) : 1.0;
+  if (cos_beta < 1.0 && cos_beta > -1.0) {
+    // Rotate from the hip direction towards `wanted` by beta, in their common plane.
+    glm::dvec3 side = wanted - glm::dot(wanted, v) * v;
+    if (glm::length(side) > 1e-12) {
+      side = glm::normalize(side);
+      const double beta = std::acos(cos_beta);
+      v = std::cos(beta) * v + std::sin(beta) * side;
+    }
+  }
+  if (!(cos_beta > -1.0)) return ankle_target;  // also NaN: no turn
+  const glm::dquat turn = rotation_between(wanted, glm::normalize(v));
+  foot_goal = glm::normalize(turn * foot_goal);
+  foot_used = glm::normalize(turn * foot_used);
+  return target - foot_used * hold.point_in_foot - hold.ankle_from_tibia_tip;
+}
+
+void LegIk::place_leg(std::span<double> channels, std::span<const WorldPose> w,
+                      const glm::dvec3& ankle_target, const glm::dvec3& hinge_before,
+                      const Ranges& ranges, LegIkResult& result) const {
+  const auto femur = static_cast<std::size_t>(leg_.femur);
+  const glm::dvec3 hip = w[femur].origin;
+  const glm::dquat parent = w[static_cast<std::size_t>(skeleton_->bone(femur).parent)].rotation;
+  const glm::dquat femur_world = w[femur].rotation;
+
+  std::vector<double> tibia_radians = read_radians(tibia_, channels);
+  KneeHinge h = hinge(tibia_radians);
+  h.range = ranges.tibia[0];
+  const glm::dvec3 to_target = ankle_target - hip;
+  const double distance = glm::length(to_target);
+  const KneeSolution knee = solve_knee(h, distance, tibia_radians[0], softness_);
+  result.softened = knee.softened;
+  result.knee_limited = knee.limited;
+  tibia_radians[0] = knee.angle;
+
+  const glm::dvec3 leg_local = h.femur + angle_axis(knee.angle, h.hinge_axis) * h.tibia;
+  const glm::dvec3 current = femur_world * leg_local;
+  glm::dquat femur_new = femur_world;
+  if (distance > 1e-12 && glm::length(current) > 1e-12) {
+    const glm::dvec3 u = to_target / distance;
+    femur_new = rotation_between(glm::normalize(current), u) * femur_world;
+    // Twist about the hip-ankle line so the knee hinge axis points as it did before the
+    // solve: unlike the knee's offset from that line it stays defined for a straight leg.
+    const glm::dvec3 axis_now = femur_new * h.hinge_axis;
+    const glm::dvec3 a = axis_now - glm::dot(axis_now, u) * u;
+    const glm::dvec3 b = hinge_before - glm::dot(hinge_before, u) * u;
+    if (glm::length(a) > 1e-6 && glm::length(b) > 1e-6) {
+      const double twist = std::atan2(glm::dot(u, glm::cross(a, b)), glm::dot(a, b));
+      femur_new = angle_axis(twist, u) * femur_new;
+    }
+  }
+  std::vector<double> femur_radians = read_radians(femur_, channels);
+  const DofFitResult femur_fit = fit_dof_angles(skeleton_->bone(femur).axis, femur_.axes,
+                                                glm::normalize(glm::conjugate(parent) * femur_new),
+                                                femur_radians, ranges.femur);
+  result.femur_limited = femur_fit.limited;
+  write_radians(femur_, femur_radians, channels);
+  write_radians(tibia_, tibia_radians, channels);
+}
+
+void LegIk::fit_foot(std::span<double> channels, const glm::dquat& foot_goal,
+                     const glm::dvec3& point_in_foot, const Ranges& ranges, LegIkResult& result) {
+  const auto tibia = static_cast<std::size_t>(leg_.tibia);
+  const auto foot = static_cast<std::size_t>(leg_.foot);
+  std::span<const WorldPose> w = world(channels);
+  std::vector<double> foot_radians = read_radians(foot_, channels);
+  const DofFitResult foot_fit = fit_dof_angles(
+      skeleton_->bone(foot).axis, foot_.axes,
+      glm::normalize(glm::conjugate(w[tibia].rotation) * foot_goal), foot_radians, ranges.foot);
+  result.foot_limited = foot_fit.limited;
+  result.foot_rotation_residual = foot_fit.residual;
+  write_radians(foot_, foot_radians, channels);
+  w = world(channels);
+  // Fewer than three foot dofs cannot always follow the goal, and what places the ankle is
+  // where the pinned point's lever points: refit towards the achieved rotation swung so the
+  // lever matches the goal's (twist about the lever is free).
+  const double lever_length = glm::length(point_in_foot);
+  for (int swing = 0; swing < 4 && lever_length > 1e-12; ++swing) {
+    const glm::dvec3 achieved = glm::normalize(w[foot].rotation * point_in_foot);
+    const glm::dvec3 wanted = glm::normalize(foot_goal * point_in_foot);
+    if (glm::dot(achieved, wanted) > 1.0 - 1e-12) break;
+    const glm::dquat swung = rotation_between(achieved, wanted) * w[foot].rotation;
+    const DofFitResult refit = fit_dof_angles(
+        skeleton_->bone(foot).axis, foot_.axes,
+        glm::normalize(glm::conjugate(w[tibia].rotation) * swung), foot_radians, ranges.foot);
+    result.foot_limited = refit.limited;
+    write_radians(foot_, foot_radians, channels);
+    w = world(channels);
+  }
+}
+
 LegIkResult LegIk::solve_within(std::span<double> channels, ContactPoint point,
                                 const glm::dvec3& target, const glm::dquat& foot_rotation,
                                 const Ranges& ranges) {
-  const std::vector<AngleRange>& femur_ranges = ranges.femur;
-  const std::vector<AngleRange>& tibia_ranges = ranges.tibia;
-  const std::vector<AngleRange>& foot_ranges = ranges.foot;
   const auto femur = static_cast<std::size_t>(leg_.femur);
   const auto tibia = static_cast<std::size_t>(leg_.tibia);
   const auto foot = static_cast<std::size_t>(leg_.foot);
   const auto toes = static_cast<std::size_t>(leg_.toes);
+  const auto pinned = [&](std::span<const WorldPose> pose) {
+    return point == ContactPoint::ball ? pose[foot].tip : pose[toes].tip;
+  };
 
   LegIkResult result;
   const std::vector<double> start(channels.begin(), channels.end());
   std::span<const WorldPose> w = world(channels);
-  const glm::dvec3 point_world = point == ContactPoint::ball ? w[foot].tip : w[toes].tip;
+  const glm::dvec3 point_world = pinned(w);
   const double start_error = glm::distance(point_world, target);
-  // The pinned point in the foot's frame, relative to the ankle (toes stay as they are).
-  const glm::dvec3 point_in_foot =
-      glm::conjugate(w[foot].rotation) * (point_world - w[foot].origin);
-  const glm::dvec3 ankle_from_tibia_tip = w[foot].origin - w[tibia].tip;
+  const FootHold hold{glm::conjugate(w[foot].rotation) * (point_world - w[foot].origin),
+                      w[foot].origin - w[tibia].tip};
   const glm::dvec3 hinge_before =
       w[femur].rotation * hinge(read_radians(tibia_, channels)).hinge_axis;
   glm::dquat foot_used = foot_rotation;
-
   glm::dquat foot_goal = foot_rotation;
   for (int pass = 0; pass < foot_iterations_; ++pass) {
-    const glm::dvec3 hip = w[femur].origin;
-    glm::dvec3 ankle_target = target - foot_used * point_in_foot - ankle_from_tibia_tip;
-    // Out of the leg's reach with the foot held as wanted: the pin comes first, so the foot
-    // turns about the pinned point (least rotation) until the ankle is within reach.
-    const double reach = soft_reach() - 1e-3 * leg_length_;
-    const double lever = glm::length(point_in_foot);
-    if (glm::distance(ankle_target, hip) > reach && lever > 1e-12) {
-      const glm::dvec3 d = hip - target;
-      const double dl = glm::length(d);
-      const glm::dvec3 wanted = glm::normalize(ankle_target + ankle_from_tibia_tip - target);
-      glm::dvec3 v = dl > 1e-12 ? d / dl : wanted;
-      const double cos_beta =
-          dl > 1e-12 ? (dl * dl + lever * lever - reach * reach) / (2.0 * lever * dl) : 1.0;
-      if (cos_beta < 1.0 && cos_beta > -1.0) {
-        // Rotate from the hip direction towards `wanted` by beta, in their common plane.
-        glm::dvec3 side = wanted - glm::dot(wanted, v) * v;
-        if (glm::length(side) > 1e-12) {
-          side = glm::normalize(side);
-          const double beta = std::acos(cos_beta);
-          v = std::cos(beta) * v + std::sin(beta) * side;
-        }
-      }
-      if (cos_beta > -1.0) {
-        const glm::dquat turn = rotation_between(wanted, glm::normalize(v));
-        foot_goal = glm::normalize(turn * foot_goal);
-        foot_used = glm::normalize(turn * foot_used);
-        ankle_target = target - foot_used * point_in_foot - ankle_from_tibia_tip;
-      }
-    }
-    const glm::dquat parent = w[static_cast<std::size_t>(skeleton_->bone(femur).parent)].rotation;
-    const glm::dquat femur_world = w[femur].rotation;
-
-    std::vector<double> tibia_radians = read_radians(tibia_, channels);
-    KneeHinge h = hinge(tibia_radians);
-    h.range = tibia_ranges[0];
-    const glm::dvec3 to_target = ankle_target - hip;
-    const double distance = glm::length(to_target);
-    const KneeSolution knee = solve_knee(h, distance, tibia_radians[0], softness_);
-    result.softened = knee.softened;
-    result.knee_limited = knee.limited;
-    tibia_radians[0] = knee.angle;
-
-    const glm::dvec3 leg_local = h.femur + angle_axis(knee.angle, h.hinge_axis) * h.tibia;
-    const glm::dvec3 current = femur_world * leg_local;
-    glm::dquat femur_new = femur_world;
-    if (distance > 1e-12 && glm::length(current) > 1e-12) {
-      const glm::dvec3 u = to_target / distance;
-      femur_new = rotation_between(glm::normalize(current), u) * femur_world;
-      // Twist about the hip-ankle line so the knee hinge axis points as it did before the
-      // solve: unlike the knee's offset from that line it stays defined for a straight leg.
-      const glm::dvec3 axis_now = femur_new * h.hinge_axis;
-      const glm::dvec3 a = axis_now - glm::dot(axis_now, u) * u;
-      const glm::dvec3 b = hinge_before - glm::dot(hinge_before, u) * u;
-      if (glm::length(a) > 1e-6 && glm::length(b) > 1e-6) {
-        const double twist = std::atan2(glm::dot(u, glm::cross(a, b)), glm::dot(a, b));
-        femur_new = angle_axis(twist, u) * femur_new;
-      }
-    }
-    std::vector<double> femur_radians = read_radians(femur_, channels);
-    const DofFitResult femur_fit = fit_dof_angles(
-        skeleton_->bone(femur).axis, femur_.axes,
-        glm::normalize(glm::conjugate(parent) * femur_new), femur_radians, femur_ranges);
-    result.femur_limited = femur_fit.limited;
-    write_radians(femur_, femur_radians, channels);
-    write_radians(tibia_, tibia_radians, channels);
-
+    const glm::dvec3 ankle_target =
+        ankle_target_within_reach(w[femur].origin, target, hold, foot_goal, foot_used);
+    place_leg(channels, w, ankle_target, hinge_before, ranges, result);
+    if (!foot_.axes.empty()) fit_foot(channels, foot_goal, hold.point_in_foot, ranges, result);
     w = world(channels);
-    if (!foot_.axes.empty()) {
-      std::vector<double> foot_radians = read_radians(foot_, channels);
-      const DofFitResult foot_fit = fit_dof_angles(
-          skeleton_->bone(foot).axis, foot_.axes,
-          glm::normalize(glm::conjugate(w[tibia].rotation) * foot_goal), foot_radians, foot_ranges);
-      result.foot_limited = foot_fit.limited;
-      result.foot_rotation_residual = foot_fit.residual;
-      write_radians(foot_, foot_radians, channels);
-      w = world(channels);
-      // Fewer than three foot dofs cannot always follow the goal, and what places the ankle is
-      // where the pinned point's lever points: refit towards the achieved rotation swung so the
-      // lever matches the goal's (twist about the lever is free).
-      const double lever_length = glm::length(point_in_foot);
-      for (int swing = 0; swing < 4 && lever_length > 1e-12; ++swing) {
-        const glm::dvec3 achieved = glm::normalize(w[foot].rotation * point_in_foot);
-        const glm::dvec3 wanted = glm::normalize(foot_goal * point_in_foot);
-        if (glm::dot(achieved, wanted) > 1.0 - 1e-12) break;
-        const glm::dquat swung = rotation_between(achieved, wanted) * w[foot].rotation;
-        const DofFitResult refit = fit_dof_angles(
-            skeleton_->bone(foot).axis, foot_.axes,
-            glm::normalize(glm::conjugate(w[tibia].rotation) * swung), foot_radians, foot_ranges);
-        result.foot_limited = refit.limited;
-        write_radians(foot_, foot_radians, channels);
-        w = world(channels);
-      }
-    }
     foot_used = w[foot].rotation;  // what the foot's dofs achieved, for the next pass
-    const glm::dvec3 now = point == ContactPoint::ball ? w[foot].tip : w[toes].tip;
-    if (glm::distance(now, target) < 1e-10 * leg_length_) break;
+    if (glm::distance(pinned(w), target) < 1e-10 * leg_length_) break;
   }
-  glm::dvec3 achieved = point == ContactPoint::ball ? w[foot].tip : w[toes].tip;
+  glm::dvec3 achieved = pinned(w);
   if (glm::distance(achieved, target) > 1e-10 * leg_length_) {
     // The leg/foot alternation did not converge (a foot with fewer than three dofs, or
     // limits): damped least squares on all leg dofs from here, the least change that helps.
     refine(channels, point, target, ranges);
     w = world(channels);
-    achieved = point == ContactPoint::ball ? w[foot].tip : w[toes].tip;
+    achieved = pinned(w);
   }
   result.error = glm::distance(achieved, target);
   if (result.error > start_error) {

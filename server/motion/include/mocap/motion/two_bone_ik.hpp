@@ -152,6 +152,25 @@ class LegIk {
   };
   LegIkResult solve_within(std::span<double> channels, ContactPoint point, const glm::dvec3& target,
                            const glm::dquat& foot_rotation, const Ranges& ranges);
+  // The steps of one pass of solve_within. The pinned point is held in the foot's frame
+  // (`point_in_foot`, from the ankle); the ankle sits `ankle_from_tibia_tip` past the tibia.
+  struct FootHold {
+    glm::dvec3 point_in_foot{0.0};
+    glm::dvec3 ankle_from_tibia_tip{0.0};
+  };
+  // Out of reach with the foot held as wanted: turns `foot_goal` and `foot_used` about the
+  // pinned point (least rotation) until the ankle is within reach; returns the ankle target.
+  glm::dvec3 ankle_target_within_reach(const glm::dvec3& hip, const glm::dvec3& target,
+                                       const FootHold& hold, glm::dquat& foot_goal,
+                                       glm::dquat& foot_used) const;
+  // Knee angle for the hip-ankle distance, femur aimed at the ankle with the knee hinge axis
+  // as `hinge_before`, both written to `channels` within the ranges.
+  void place_leg(std::span<double> channels, std::span<const WorldPose> w,
+                 const glm::dvec3& ankle_target, const glm::dvec3& hinge_before,
+                 const Ranges& ranges, LegIkResult& result) const;
+  // The foot's dofs towards `foot_goal`, then swung so the lever to the pinned point matches.
+  void fit_foot(std::span<double> channels, const glm::dquat& foot_goal,
+                const glm::dvec3& point_in_foot, const Ranges& ranges, LegIkResult& result);
   // Damped least squares on every femur, tibia and foot dof towards the pin.
   void refine(std::span<double> channels, ContactPoint point, const glm::dvec3& target,
               const Ranges& ranges);
