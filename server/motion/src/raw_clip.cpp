@@ -266,24 +266,33 @@ RawClip::RawClip(const Skeleton& skeleton, const AmcMotion& motion, double fps)
   make_rotations_continuous();
 }
 
-void RawClip::build_plan(const Skeleton& skeleton) {
-  const std::span<const BoneConstants> bones = skeleton.bones();
-  const auto lanes = [](double(&to)[4], const glm::dvec3& v) {
-    to[0] = v.x;
-    to[1] = v.y;
-    to[2] = v.z;
-    to[3] = 0.0;
-  };
-  struct Member {
-    std::size_t bone = 0;
-    std::vector<std::size_t> channels;  // rotation channels, dof order
-    std::vector<std::uint8_t> axes;
-  };
-  std::vector<Member> members;
-  sign_lane_.assign(bone_count_, -1);
+namespace {
 
-  // The root: one group, slot s = axis_order[s], every rotation channel adding to its axis.
-  const BoneConstants& root_bone = bones[0];
+void to_lanes(double (&to)[4], const glm::dvec3& v) noexcept {
+  to[0] = v.x;
+  to[1] = v.y;
+  to[2] = v.z;
+  to[3] = 0.0;
+}
+
+}  // namespace
+
+struct RawClip::RotatedBone {
+  std::size_t bone = 0;
+  std::vector<std::size_t> channels;  // rotation channels, dof order
+  std::vector<std::uint8_t> axes;
+};
+
+void RawClip::build_plan(const Skeleton& skeleton) {
+  sign_lane_.assign(bone_count_, -1);
+  plan_root_rotation(skeleton);
+  std::vector<RotatedBone> rotated = plan_bones(skeleton);
+  group_rotations(skeleton, rotated);
+}
+
+// The root: one group, slot s = axis_order[s], every rotation channel adding to its axis.
+void RawClip::plan_root_rotation(const Skeleton& skeleton) {
+  const BoneConstants& root_bone = skeleton.bones()[0];
   RotationGroup root_group;
   root_group.root = true;
   root_group.slots = 3;
@@ -305,7 +314,13 @@ void RawClip::build_plan(const Skeleton& skeleton) {
   root_orientation_[1] = orientation.y;
   root_orientation_[2] = orientation.z;
   root_orientation_[3] = orientation.w;
+}
 
+// Per bone in evaluation order: its translation (moving or fixed) and linear channels; the
+// non-root bones with rotation dofs are returned for grouping.
+std::vector<RawClip::RotatedBone> RawClip::plan_bones(const Skeleton& skeleton) {
+  const std::span<const BoneConstants> bones = skeleton.bones();
+  std::vector<RotatedBone> rotated;
   std::vector<bool> has_length(bone_count_, false);
   for (const int bone_index : skeleton.evaluation_order()) {
     const auto index = static_cast<std::size_t>(bone_index);
@@ -314,16 +329,16 @@ void RawClip::build_plan(const Skeleton& skeleton) {
     plan.bone = static_cast<std::uint32_t>(index);
     plan.root = bone.parent < 0;
     plan.first_linear = static_cast<std::uint32_t>(linear_.size());
-    Member member{index, {}, {}};
+    RotatedBone member{index, {}, {}};
     if (plan.root) {
-      lanes(plan.base, skeleton.root().position);
+      to_lanes(plan.base, skeleton.root().position);
     } else {
       plan.parent = static_cast<std::uint32_t>(bone.parent);
       const BoneConstants& parent = bones[plan.parent];
       const glm::dmat3 axis = glm::mat3_cast(bone.axis);
-      for (int column = 0; column < 3; ++column) lanes(plan.axis_columns[column], axis[column]);
-      lanes(plan.base, parent.direction * parent.length);
-      lanes(plan.parent_direction, parent.direction);
+      for (int column = 0; column < 3; ++column) to_lanes(plan.axis_columns[column], axis[column]);
+      to_lanes(plan.base, parent.direction * parent.length);
+      to_lanes(plan.parent_direction, parent.direction);
     }
     for (std::size_t k = 0; k < bone.channel_count; ++k) {
       const std::size_t channel = bone.channel_offset + k;
@@ -351,17 +366,22 @@ void RawClip::build_plan(const Skeleton& skeleton) {
     if (member.axes.empty())
       unrotated_bones_.push_back(plan.bone);
     else
-      members.push_back(std::move(member));
+      rotated.push_back(std::move(member));
   }
+  return rotated;
+}
 
-  // Bones with more axes first, so that shorter sequences fill the free lanes of their groups
-  // (a bone's axes must be a subsequence of the group's).
-  std::stable_sort(members.begin(), members.end(),
-                   [](const Member& a, const Member& b) { return a.axes.size() > b.axes.size(); });
+// Bones with more axes first, so that shorter sequences fill the free lanes of their groups
+// (a bone's axes must be a subsequence of the group's); then every group's lanes, matrices and
+// lane sources.
+void RawClip::group_rotations(const Skeleton& skeleton, std::vector<RotatedBone>& members) {
+  std::stable_sort(members.begin(), members.end(), [](const RotatedBone& a, const RotatedBone& b) {
+    return a.axes.size() > b.axes.size();
+  });
   std::vector<std::vector<std::uint32_t>> slot_of(members.size());
   std::vector<std::size_t> group_of(members.size());
   for (std::size_t m = 0; m < members.size(); ++m) {
-    const Member& member = members[m];
+    const RotatedBone& member = members[m];
     std::size_t chosen = groups_.size();
     for (std::size_t g = 1; g < groups_.size() && chosen == groups_.size(); ++g) {
       const RotationGroup& group = groups_[g];
@@ -401,6 +421,7 @@ void RawClip::build_plan(const Skeleton& skeleton) {
     for (std::uint32_t i = group.size; i < 4; ++i) group.bone[i] = group.bone[0];
   }
   for (LaneSource& source : lane_sources_) source.lane += groups_[0].first_lane;
+  const std::span<const BoneConstants> bones = skeleton.bones();
   for (std::size_t m = 0; m < members.size(); ++m) {
     RotationGroup& group = groups_[group_of[m]];
     std::uint32_t i = 0;

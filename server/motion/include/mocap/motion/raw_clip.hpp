@@ -69,7 +69,13 @@ class RawClip {
   template <bool kRates>
   void sample_segment_lanes(std::size_t segment, double u, std::span<LocalPose> output,
                             std::span<LocalPoseRate> rates) const noexcept;
+  // build_plan's steps: the root's group; every bone's translation plan, returning the bones
+  // with rotation dofs; those bones packed into groups of up to four, and their lanes.
+  struct RotatedBone;
   void build_plan(const Skeleton& skeleton);
+  void plan_root_rotation(const Skeleton& skeleton);
+  std::vector<RotatedBone> plan_bones(const Skeleton& skeleton);
+  void group_rotations(const Skeleton& skeleton, std::vector<RotatedBone>& rotated);
   void build_lanes(std::size_t frame);
   void choose_series_tiers();
   void make_rotations_continuous();
