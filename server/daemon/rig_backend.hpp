@@ -1,7 +1,7 @@
 #pragma once
-// The backend a rig file calls for (sim, socketcan, hid or usb), built behind one small
-// wrapper so the rig thread services every kind the same way: simulated devices advance,
-// SocketCAN waits for frames, HID/USB re-open unplugged devices and read input reports.
+// The backend a rig file calls for (sim, socketcan, hid or usb), built by rig::make_backend,
+// with its kind, for the rig thread: it services every kind the same way (simulated devices
+// advance, SocketCAN waits for frames, HID/USB re-open unplugged devices and read input reports).
 
 #include <cstdint>
 #include <memory>
@@ -11,10 +11,6 @@
 #include "mocap/rig/rig_config.hpp"
 #include "rig_settings.hpp"
 
-namespace mocap::rig {
-class ServicedBackend;
-}
-
 namespace mocap::daemon {
 
 // "sim", "socketcan", "hid" or "usb": the kind every transport of the rig file names ("sim"
@@ -23,7 +19,8 @@ std::string choose_rig_backend(const RigSettings& settings, const rig::RigConfig
 
 class RigBackend {
  public:
-  // Throws std::runtime_error when `kind` is not built into this mocapd.
+  // Throws what rig::make_backend throws (std::invalid_argument), e.g. when `kind` is not
+  // built into this mocapd.
   RigBackend(const std::string& kind, const rig::RigConfig& config);
   ~RigBackend();
   RigBackend(const RigBackend&) = delete;
@@ -43,7 +40,6 @@ class RigBackend {
  private:
   std::string kind_;
   std::unique_ptr<rig::ActuatorBackend> backend_;
-  rig::ServicedBackend* serviced_ = nullptr;  // the backend, when it has I/O to service
 };
 
 }  // namespace mocap::daemon

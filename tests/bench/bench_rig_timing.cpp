@@ -2,10 +2,11 @@
 // against what this machine allows? In one run, in interleaved rounds, it times (a) a bare
 // absolute-deadline timer loop that does nothing and (b) the rig's tick path: the calls
 // mocapd's rig thread makes each period (pose -> SafetyEnvelope -> codec -> backend send,
-// feedback, faults, backend service), on the sim, SocketCAN or HID backend. Both loops run on
-// the same CyclicTimer as mocapd, so their missed periods and jitter compare directly; a miss
-// of (b) after a tick whose own CPU time exceeded the period is ours, any other is the host
-// not running the thread. Exit status 3 when the tick path overran a period on its own.
+// feedback, faults, backend service), on any backend built in (sim, SocketCAN, HID, USB).
+// Both loops run on the same CyclicTimer as mocapd, so their missed periods and jitter compare
+// directly; a miss of (b) after a tick whose own CPU time exceeded the period is ours, any
+// other is the host not running the thread. Exit status 3 when the tick path overran a period
+// on its own.
 //
 //   build/bin/mocap-bench-rig-timing                          # sim backend, 10 s each
 //   mocap-bench-rig-timing --backend socketcan --interface vcan0   # (in the VM, sim answering)
@@ -20,26 +21,17 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <functional>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "mocap/rig/actuator_backend.hpp"
+#include "mocap/rig/backends.hpp"
 #include "mocap/rig/cyclic_timer.hpp"
 #include "mocap/rig/rig_file.hpp"
 #include "mocap/rig/safety_envelope.hpp"
 #include "sine_trajectory.hpp"
-#if MOCAP_RIG_HAS_SIM
-#include "mocap/rig/sim/sim_backend.hpp"
-#endif
-#if MOCAP_RIG_HAS_SOCKETCAN
-#include "mocap/rig/socketcan/socketcan_backend.hpp"
-#endif
-#if MOCAP_RIG_HAS_HID
-#include "mocap/rig/hid/hid_backend.hpp"
-#endif
 
 namespace {
 
@@ -61,7 +53,7 @@ const char* kUsage =
     "run\n"
     "  --rig FILE          rig file (default tests/vm/rigs/daemon-odrive-12.toml: 12 ODrive axes, "
     "1 kHz)\n"
-    "  --backend KIND      sim (default), socketcan or hid\n"
+    "  --backend KIND      sim (default), socketcan, hid or usb (those built in)\n"
     "  --interface NAME    socketcan: drive this CAN interface (e.g. vcan0)\n"
     "  --hid-path PATH     hid: open this hidraw node\n"
     "  --seconds S         seconds of each loop (default 10)\n"
@@ -117,72 +109,18 @@ Options parse(int& argc, char** argv) {
   return options;
 }
 
-// The backend plus its per-tick service call (what mocapd's rig thread calls for each kind).
-struct Link {
-  std::unique_ptr<ActuatorBackend> backend;
-  std::function<void(double dt)> service;
-  std::function<std::string()> statistics = [] { return std::string(); };
-};
-
-Link make_link(const Options& options, const RigConfig& config) {
-  Link link;
-#if MOCAP_RIG_HAS_SIM
-  if (options.backend == "sim") {
-    auto backend = std::make_unique<sim::SimBackend>(config);
-    sim::SimBackend* raw = backend.get();
-    link.service = [raw](double dt) { raw->advance(dt); };
-    link.backend = std::move(backend);
-    return link;
-  }
-#endif
-#if MOCAP_RIG_HAS_SOCKETCAN
-  if (options.backend == "socketcan") {
-    auto backend = std::make_unique<socketcan::SocketCanBackend>(config);
-    socketcan::SocketCanBackend* raw = backend.get();
-    link.service = [raw](double) { raw->service(std::chrono::milliseconds(0)); };
-    link.statistics = [raw] {
-      const socketcan::BackendStatistics s = raw->statistics();
-      return "frames sent " + std::to_string(s.frames_sent) + ", received " +
-             std::to_string(s.frames_received) + ", tx-queue-full " +
-             std::to_string(s.tx_queue_full) + ", superseded " +
-             std::to_string(s.setpoints_superseded);
-    };
-    link.backend = std::move(backend);
-    return link;
-  }
-#endif
-#if MOCAP_RIG_HAS_HID
-  if (options.backend == "hid") {
-    hid::HidOptions hid_options;
-    hid_options.path_override = options.hid_path;
-    auto backend = std::make_unique<hid::HidBackend>(config, hid_options);
-    hid::HidBackend* raw = backend.get();
-    link.service = [raw](double) { raw->service(std::chrono::milliseconds(0)); };
-    link.statistics = [raw] {
-      const hid::HidStatistics s = raw->statistics();
-      return "reports sent " + std::to_string(s.reports_sent) + ", received " +
-             std::to_string(s.reports_received) + ", io failures " + std::to_string(s.io_failures);
-    };
-    link.backend = std::move(backend);
-    return link;
-  }
-#endif
-  throw std::invalid_argument("--backend " + options.backend +
-                              ": not one of sim, socketcan, hid built into this program");
-}
-
 // What mocapd's rig thread does each period, minus motion evaluation (a sine instead).
 class TickPath {
  public:
-  TickPath(const RigConfig& config, Link link)
+  TickPath(const RigConfig& config, std::unique_ptr<ActuatorBackend> backend)
       : config_(config),
-        link_(std::move(link)),
+        backend_(std::move(backend)),
         envelope_(config),
         sine_(config, 0.5, 0.5),
         sources_(config.actuators.size()) {}
 
   void open_and_arm() {
-    ActuatorBackend& backend = *link_.backend;
+    ActuatorBackend& backend = *backend_;
     backend.open();
     backend.arm();
     std::vector<ActuatorFeedback> feedback;
@@ -192,7 +130,7 @@ class TickPath {
       if (std::all_of(feedback.begin(), feedback.end(),
                       [](const ActuatorFeedback& f) { return f.position.has_value(); }))
         break;
-      link_.service(0.002);
+      backend.between_ticks(0.002, std::chrono::milliseconds(0));
       ::usleep(2000);
     } while (monotonic_ns() < deadline);
     if (!envelope_.arm(reported_positions(feedback, config_.actuators.size())))
@@ -203,28 +141,28 @@ class TickPath {
     sine_.source_values(t_, sources_);
     envelope_.submit_pose(sources_);
     const EnvelopeOutput out = envelope_.tick(dt);
-    apply(out, *link_.backend);
+    apply(out, *backend_);
     motion_ticks_ += out.command == CommandKind::motion ? 1 : 0;
-    link_.backend->read_feedback();
-    faults_ += link_.backend->poll_faults().size();
-    link_.service(dt);
+    backend_->read_feedback();
+    faults_ += backend_->poll_faults().size();
+    backend_->between_ticks(dt, std::chrono::milliseconds(0));
     t_ += dt;
   }
 
   void close() {
     envelope_.disarm();
-    apply(envelope_.tick(1.0 / config_.update_rate_hz), *link_.backend);
-    link_.backend->close();
+    apply(envelope_.tick(1.0 / config_.update_rate_hz), *backend_);
+    backend_->close();
   }
 
   EnvelopeState state() const { return envelope_.state(); }
   std::uint64_t faults() const { return faults_; }
   std::uint64_t motion_ticks() const { return motion_ticks_; }
-  std::string statistics() const { return link_.statistics(); }
+  std::string statistics() const { return backend_->statistics_text(); }
 
  private:
   const RigConfig& config_;
-  Link link_;
+  std::unique_ptr<ActuatorBackend> backend_;
   SafetyEnvelope envelope_;
   tools::SineTrajectory sine_;
   std::vector<double> sources_;
@@ -262,7 +200,9 @@ Result measure(const Options& options) {
   const auto ticks_per_round =
       static_cast<std::int64_t>(std::llround(options.seconds / options.rounds / period_s));
 
-  TickPath path(config, make_link(options, config));
+  BackendOptions backend_options;
+  backend_options.hid_path = options.hid_path;
+  TickPath path(config, make_backend(options.backend, config, backend_options));
   path.open_and_arm();
   {  // Soft start and warm-up, not measured.
     CyclicTimer warm(period_ns, 16);

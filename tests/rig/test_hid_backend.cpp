@@ -60,7 +60,7 @@ TEST(HidBackend, MissingBoardIsAnErrorNamingIt) {
   try {
     backend.open();
     FAIL() << "opened a board that is not there";
-  } catch (const hid::HidError& error) {
+  } catch (const BackendError& error) {
     EXPECT_EQ(std::string(error.what()),
               "HID device 16c0:05df serial 'no-such-board-serial' (transport 'board'): not found");
   }
@@ -74,7 +74,7 @@ TEST(HidBackend, PathThatIsNoHidrawNodeIsAnErrorNamingIt) {
   try {
     backend.open();
     FAIL() << "opened " << options.path_override;
-  } catch (const hid::HidError& error) {
+  } catch (const BackendError& error) {
     EXPECT_NE(std::string(error.what()).find("cannot open /nonexistent/hidraw7"), std::string::npos)
         << error.what();
     EXPECT_NE(std::string(error.what()).find("transport 'board'"), std::string::npos);

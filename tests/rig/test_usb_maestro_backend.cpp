@@ -68,7 +68,7 @@ TEST(MaestroBackend, MissingControllerIsAnErrorNamingIt) {
   try {
     backend.open();
     FAIL() << "opened a Maestro that is not there";
-  } catch (const usb::UsbError& error) {
+  } catch (const BackendError& error) {
     const std::string what = error.what();
     EXPECT_EQ(what.rfind("Maestro 1ffb:008a serial 'no-such-maestro' (transport 'maestro'): ", 0),
               0u)

@@ -36,7 +36,7 @@ std::string hex4(std::uint16_t value) {
 // any other backend instance, so it is never called.
 void ensure_hidapi() {
   static const int status = hid_init();
-  if (status != 0) throw HidError("hidapi initialisation failed: " + error_text(nullptr));
+  if (status != 0) throw BackendError("hidapi initialisation failed: " + error_text(nullptr));
 }
 
 }  // namespace
@@ -105,8 +105,7 @@ bool HidBackend::try_open(Device& device, std::string& why) {
 void HidBackend::open() {
   if (devices_->is_open()) return;
   ensure_hidapi();
-  devices_->open<HidError>(
-      [this](Device& device, std::string& why) { return try_open(device, why); });
+  devices_->open([this](Device& device, std::string& why) { return try_open(device, why); });
 }
 
 void HidBackend::close() {
@@ -116,7 +115,7 @@ void HidBackend::close() {
 
 void HidBackend::lose(Device& device, const std::string& what) {
   ++statistics_.io_failures;
-  devices_->lose(device, what);
+  report_fault(devices_->lose(device, what));
 }
 
 void HidBackend::arm() {
@@ -190,8 +189,6 @@ std::vector<ActuatorFeedback> HidBackend::read_feedback() {
   return devices_->feedback();
 }
 
-std::vector<BackendFault> HidBackend::poll_faults() { return devices_->take_faults(); }
-
 void HidBackend::service(std::chrono::milliseconds timeout) {
   devices_->require_open("service");
   statistics_.reconnects += devices_->retry_lost(
@@ -207,6 +204,13 @@ void HidBackend::service(std::chrono::milliseconds timeout) {
 }
 
 bool HidBackend::connected() const { return devices_->connected(); }
+
+std::string HidBackend::statistics_text() const {
+  return "reports sent " + std::to_string(statistics_.reports_sent) + ", received " +
+         std::to_string(statistics_.reports_received) + ", io failures " +
+         std::to_string(statistics_.io_failures) + ", reconnects " +
+         std::to_string(statistics_.reconnects);
+}
 
 std::vector<std::string> HidBackend::device_paths() const {
   std::vector<std::string> paths;

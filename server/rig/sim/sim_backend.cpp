@@ -1,7 +1,6 @@
 #include "mocap/rig/sim/sim_backend.hpp"
 
 #include <cmath>
-#include <cstdio>
 #include <map>
 #include <stdexcept>
 #include <utility>
@@ -94,8 +93,6 @@ void SimBackend::record_wire(bool on) {
   if (!on) wire_log_.clear();
 }
 
-std::vector<BackendFault> SimBackend::poll_faults() { return std::exchange(faults_, {}); }
-
 // ----- host side -------------------------------------------------------------------------
 
 // While enabling/stopping a CiA 402 drive the host commands its actual position, clamped into
@@ -120,8 +117,7 @@ void SimBackend::host_send_hid(const std::string& transport,
     try {
       slots = codec::hid::decode_report(bus->transport->hid_layout, report);
     } catch (const std::invalid_argument& error) {
-      faults_.push_back(
-          {BackendFault::kWholeRig, "sim HID board '" + transport + "': " + error.what()});
+      report_fault({BackendFault::kWholeRig, "sim HID board '" + transport + "': " + error.what()});
       return;
     }
     for (Device* device : bus->devices) {
@@ -381,7 +377,7 @@ std::vector<ActuatorFeedback> SimBackend::read_feedback() {
           feedback.push_back(item);
         }
       } catch (const std::invalid_argument& error) {
-        faults_.push_back({BackendFault::kWholeRig, "Maestro '" + name + "': " + error.what()});
+        report_fault({BackendFault::kWholeRig, "Maestro '" + name + "': " + error.what()});
       }
     }
     for (Device* device : bus->devices) {
@@ -395,14 +391,7 @@ std::vector<ActuatorFeedback> SimBackend::read_feedback() {
       }
     }
   }
-  for (const ActuatorFeedback& item : feedback)
-    if (item.device_error != 0)
-      faults_.push_back({item.actuator, "actuator '" + config_.actuators[item.actuator].name +
-                                            "' reports device error 0x" + [](std::uint32_t v) {
-                                              char text[16];
-                                              std::snprintf(text, sizeof text, "%X", v);
-                                              return std::string(text);
-                                            }(item.device_error)});
+  report_device_errors(config_, feedback);
   return feedback;
 }
 

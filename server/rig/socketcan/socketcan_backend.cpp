@@ -4,7 +4,6 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <cstdio>
 #include <cstring>
 #include <map>
 #include <stdexcept>
@@ -85,6 +84,7 @@ void SocketCanBackend::open() {
       Bus& bus = *buses_[b];
       bus.socket.emplace(bus.transport->interface);
       bus.faulted = false;
+      bus.cycle_sent = false;
       epoll_event event{};
       event.events = EPOLLIN;
       event.data.u64 = b;
@@ -110,11 +110,7 @@ void SocketCanBackend::close() {
     if (!bus->socket) continue;
     try {
       bus->queue.drop_latest();
-      for (std::size_t index : bus->actuators)
-        for (const codec::CanFrame& frame : disarm_frames_of(index)) bus->queue.push_control(frame);
-      bus->cia402.set_goal(Cia402Master::Goal::disabled);
-      send_control(*bus, bus->cia402.cycle({}));
-      flush(*bus);
+      send_power(*bus, can_driver::disarm_frames, Cia402Master::Goal::disabled);
     } catch (const CanSocketError&) {
     }
     bus->socket.reset();
@@ -148,10 +144,17 @@ void SocketCanBackend::send_control(Bus& bus, const std::vector<codec::CanFrame>
   for (const codec::CanFrame& frame : frames) bus.queue.push_control(frame);
 }
 
-std::vector<codec::CanFrame> SocketCanBackend::disarm_frames_of(std::size_t index) const {
-  const ActuatorConfig& actuator = config_.actuators[index];
-  return can_driver::speaks(actuator.protocol) ? can_driver::disarm_frames(actuator)
-                                               : std::vector<codec::CanFrame>{};
+void SocketCanBackend::send_power(Bus& bus, PowerFrames frames,
+                                  codec::cia402::PowerStateMachine::Goal goal) {
+  for (std::size_t index : bus.actuators)
+    if (can_driver::speaks(config_.actuators[index].protocol))
+      send_control(bus, frames(config_.actuators[index]));
+  // CiA 402 drives get one cycle toward the goal now (as control frames, so nothing can drop
+  // it) and walk on over the following cycles, holding position.
+  bus.cia402.set_goal(goal);
+  send_control(bus, bus.cia402.cycle({}));
+  bus.cycle_sent = !bus.cia402.empty();
+  flush(bus);
 }
 
 void SocketCanBackend::put_cycle(Bus& bus, const std::vector<codec::CanFrame>& frames) {
@@ -171,18 +174,12 @@ void SocketCanBackend::arm() {
   require_open("arm");
   for (auto& bus : buses_) {
     if (bus->faulted) {
-      faults_.push_back({BackendFault::kWholeRig, "CAN interface '" + bus->transport->interface +
-                                                      "': not arming a faulted bus (reopen it)"});
+      report_fault({BackendFault::kWholeRig, "CAN interface '" + bus->transport->interface +
+                                                 "': not arming a faulted bus (reopen it)"});
       continue;
     }
-    for (std::size_t index : bus->actuators)
-      if (can_driver::speaks(config_.actuators[index].protocol))
-        send_control(*bus, can_driver::arm_frames(config_.actuators[index]));
-    // CiA 402 drives walk 0x06 -> 0x07 -> 0x0F over the following cycles, holding position.
-    bus->cia402.set_goal(Cia402Master::Goal::operation_enabled);
-    send_control(*bus, bus->cia402.cycle({}));
-    bus->cycle_sent = !bus->cia402.empty();
-    flush(*bus);
+    // CiA 402 drives walk 0x06 -> 0x07 -> 0x0F.
+    send_power(*bus, can_driver::arm_frames, Cia402Master::Goal::operation_enabled);
   }
 }
 
@@ -190,11 +187,7 @@ void SocketCanBackend::disarm() {
   require_open("disarm");
   for (auto& bus : buses_) {
     bus->queue.drop_latest();
-    for (std::size_t index : bus->actuators) send_control(*bus, disarm_frames_of(index));
-    bus->cia402.set_goal(Cia402Master::Goal::disabled);
-    send_control(*bus, bus->cia402.cycle({}));
-    bus->cycle_sent = !bus->cia402.empty();
-    flush(*bus);
+    send_power(*bus, can_driver::disarm_frames, Cia402Master::Goal::disabled);
   }
 }
 
@@ -203,14 +196,8 @@ void SocketCanBackend::estop() {
   for (auto& bus : buses_) {
     // Stale motion must never follow a stop, and the stop goes ahead of anything queued.
     bus->queue.drop_latest();
-    for (std::size_t index : bus->actuators)
-      if (can_driver::speaks(config_.actuators[index].protocol))
-        send_control(*bus, can_driver::estop_frames(config_.actuators[index]));
-    // CiA 402: controlword 0x02 (quick stop), as control frames so nothing can drop it.
-    bus->cia402.set_goal(Cia402Master::Goal::quick_stop);
-    send_control(*bus, bus->cia402.cycle({}));
-    bus->cycle_sent = !bus->cia402.empty();
-    flush(*bus);
+    // CiA 402: controlword 0x02 (quick stop).
+    send_power(*bus, can_driver::estop_frames, Cia402Master::Goal::quick_stop);
   }
 }
 
@@ -242,9 +229,9 @@ void SocketCanBackend::drain(Bus& bus) {
     if (received->kind == ReceivedFrame::Kind::error) {
       ++statistics_.error_frames;
       const CanErrorReport report = decode_error_frame(received->raw_id, received->error_data);
-      faults_.push_back({BackendFault::kWholeRig, "CAN interface '" + bus.transport->interface +
-                                                      "': " + report.description +
-                                                      (report.fatal ? " (motion stopped)" : "")});
+      report_fault({BackendFault::kWholeRig, "CAN interface '" + bus.transport->interface +
+                                                 "': " + report.description +
+                                                 (report.fatal ? " (motion stopped)" : "")});
       if (report.fatal) {
         bus.faulted = true;
         bus.queue.drop_latest();
@@ -297,19 +284,19 @@ std::vector<ActuatorFeedback> SocketCanBackend::read_feedback() {
     bus->cycle_sent = false;
     flush(*bus);
   }
-  for (const ActuatorFeedback& item : feedback_)
-    if (item.device_error != 0) {
-      char code[16];
-      std::snprintf(code, sizeof code, "%X", item.device_error);
-      faults_.push_back({item.actuator, "actuator '" + config_.actuators[item.actuator].name +
-                                            "' reports device error 0x" + code});
-    }
+  report_device_errors(config_, feedback_);
   return feedback_;
 }
 
-std::vector<BackendFault> SocketCanBackend::poll_faults() { return std::exchange(faults_, {}); }
-
 BackendStatistics SocketCanBackend::statistics() const { return statistics_; }
+
+std::string SocketCanBackend::statistics_text() const {
+  return "frames sent " + std::to_string(statistics_.frames_sent) + ", received " +
+         std::to_string(statistics_.frames_received) + ", error frames " +
+         std::to_string(statistics_.error_frames) + ", tx-queue-full " +
+         std::to_string(statistics_.tx_queue_full) + ", superseded " +
+         std::to_string(statistics_.setpoints_superseded);
+}
 
 std::chrono::nanoseconds SocketCanBackend::last_feedback_time(std::size_t actuator) const {
   return feedback_time_.at(actuator);

@@ -60,15 +60,15 @@ class DeviceSet {
   }
 
   // Opens every device with `try_open(Device&, std::string& why) -> bool`; on the first that
-  // fails closes them all and throws Error naming it.
-  template <typename Error, typename TryOpen>
+  // fails closes them all and throws BackendError naming it.
+  template <typename TryOpen>
   void open(TryOpen try_open) {
     if (open_) return;
     for (auto& device : devices_) {
       std::string why;
       if (!try_open(*device, why)) {
         close();
-        throw Error(device->describe() + ": " + why);
+        throw BackendError(device->describe() + ": " + why);
       }
       opened(*device);
     }
@@ -93,16 +93,19 @@ class DeviceSet {
                                   std::to_string(feedback_.size()) + " actuators");
   }
 
-  // The device went away: fault, close it, retry after the reopen interval.
-  void lose(Device& device, const std::string& what) {
-    faults_.push_back({BackendFault::kWholeRig, device.describe() + " lost: " + what});
+  // The device went away: close it, retry after the reopen interval. Returns the fault for
+  // the backend to report.
+  [[nodiscard]] BackendFault lose(Device& device, const std::string& what) {
+    BackendFault fault{BackendFault::kWholeRig, device.describe() + " lost: " + what};
     device.release();
     device.lost = true;
     device.next_retry = Clock::now() + reopen_interval_;
     clear_feedback(device);
+    return fault;
   }
-  void fault(const Device& device, const std::string& what) {
-    faults_.push_back({BackendFault::kWholeRig, device.describe() + ": " + what});
+  // A failure on a device that stays open, as a fault naming it.
+  [[nodiscard]] BackendFault fault(const Device& device, const std::string& what) const {
+    return {BackendFault::kWholeRig, device.describe() + ": " + what};
   }
 
   // Re-opens lost devices whose retry is due; returns how many came back.
@@ -133,7 +136,6 @@ class DeviceSet {
       for (std::size_t actuator : device->actuators)
         feedback_[actuator].enabled = enabled && !device->lost;
   }
-  std::vector<BackendFault> take_faults() { return std::exchange(faults_, {}); }
 
   std::vector<std::unique_ptr<Device>>& devices() { return devices_; }
   const std::vector<std::unique_ptr<Device>>& devices() const { return devices_; }
@@ -157,7 +159,6 @@ class DeviceSet {
   std::vector<std::unique_ptr<Device>> devices_;
   std::vector<std::size_t> device_of_;  // per actuator: index into devices_
   std::vector<ActuatorFeedback> feedback_;
-  std::vector<BackendFault> faults_;
   bool open_ = false;
 };
 

@@ -118,8 +118,7 @@ bool MaestroBackend::try_open(Device& device, std::string& why) {
 }
 
 void MaestroBackend::open() {
-  devices_->open<UsbError>(
-      [this](Device& device, std::string& why) { return try_open(device, why); });
+  devices_->open([this](Device& device, std::string& why) { return try_open(device, why); });
 }
 
 void MaestroBackend::close() {
@@ -140,10 +139,8 @@ bool MaestroBackend::transfer(Device& device, const maestro::ControlTransfer& re
     std::snprintf(what, sizeof what,
                   "request 0x%02x (value %u, index %u) failed: ", request.request, request.value,
                   request.index);
-    if (means_lost(status))
-      devices_->lose(device, what + usb_error(status));
-    else
-      devices_->fault(device, what + usb_error(status));
+    report_fault(means_lost(status) ? devices_->lose(device, what + usb_error(status))
+                                    : devices_->fault(device, what + usb_error(status)));
     return false;
   }
   ++statistics_.transfers;
@@ -211,7 +208,7 @@ std::vector<ActuatorFeedback> MaestroBackend::read_feedback() {
     try {
       servos = maestro::decode_state(device->state_read, reply);
     } catch (const std::invalid_argument& error) {
-      devices_->fault(*device, error.what());
+      report_fault(devices_->fault(*device, error.what()));
       continue;
     }
     for (std::size_t actuator : device->actuators) {
@@ -227,8 +224,6 @@ std::vector<ActuatorFeedback> MaestroBackend::read_feedback() {
   return feedback;
 }
 
-std::vector<BackendFault> MaestroBackend::poll_faults() { return devices_->take_faults(); }
-
 void MaestroBackend::service(std::chrono::milliseconds timeout) {
   devices_->require_open("service");
   statistics_.reconnects += devices_->retry_lost(
@@ -237,5 +232,11 @@ void MaestroBackend::service(std::chrono::milliseconds timeout) {
 }
 
 bool MaestroBackend::connected() const { return devices_->connected(); }
+
+std::string MaestroBackend::statistics_text() const {
+  return "control transfers " + std::to_string(statistics_.transfers) + ", failed " +
+         std::to_string(statistics_.failures) + ", reconnects " +
+         std::to_string(statistics_.reconnects);
+}
 
 }  // namespace mocap::rig::usb

@@ -4,34 +4,21 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <functional>
 #include <memory>
 #include <optional>
 #include <set>
 #include <stdexcept>
 
 #include "mocap/rig/actuator_backend.hpp"
+#include "mocap/rig/backends.hpp"
 #include "mocap/rig/cyclic_timer.hpp"
 #include "mocap/rig/safety_envelope.hpp"
-#include "mocap/rig/serviced_backend.hpp"
 #include "rig_tool_common.hpp"
 #include "sine_trajectory.hpp"
-#ifdef MOCAP_RIG_HAS_HID
-#include "mocap/rig/hid/hid_backend.hpp"
-#endif
-#ifdef MOCAP_RIG_HAS_USB
-#include "mocap/rig/usb/maestro_backend.hpp"
-#endif
 
 namespace mocap::rig::tools {
 
 namespace {
-
-// The backend plus its statistics as text (their types differ per backend).
-struct DeviceLink {
-  std::unique_ptr<ServicedBackend> backend;
-  std::function<std::string()> statistics;
-};
 
 TransportKind rig_transport_kind(const RigConfig& config) {
   std::set<TransportKind> kinds;
@@ -39,52 +26,6 @@ TransportKind rig_transport_kind(const RigConfig& config) {
     kinds.insert(config.transport_of(actuator).kind);
   if (kinds.size() != 1) return TransportKind::sim;
   return *kinds.begin();
-}
-
-DeviceLink make_link(const RigConfig& config, const DriveOptions& options) {
-  DeviceLink link;
-  const TransportKind kind = rig_transport_kind(config);
-#ifdef MOCAP_RIG_HAS_HID
-  if (kind == TransportKind::hid) {
-    hid::HidOptions hid_options;
-    hid_options.path_override = options.hid_path;
-    auto backend = std::make_unique<hid::HidBackend>(config, hid_options);
-    hid::HidBackend* raw = backend.get();
-    link.statistics = [raw] {
-      const hid::HidStatistics stats = raw->statistics();
-      char text[160];
-      std::snprintf(text, sizeof text,
-                    "reports sent %llu, received %llu, io failures %llu, reconnects %llu",
-                    static_cast<unsigned long long>(stats.reports_sent),
-                    static_cast<unsigned long long>(stats.reports_received),
-                    static_cast<unsigned long long>(stats.io_failures),
-                    static_cast<unsigned long long>(stats.reconnects));
-      return std::string(text);
-    };
-    link.backend = std::move(backend);
-    return link;
-  }
-#endif
-#ifdef MOCAP_RIG_HAS_USB
-  if (kind == TransportKind::usb) {
-    auto backend = std::make_unique<usb::MaestroBackend>(config);
-    usb::MaestroBackend* raw = backend.get();
-    link.statistics = [raw] {
-      const usb::MaestroStatistics stats = raw->statistics();
-      char text[128];
-      std::snprintf(text, sizeof text, "control transfers %llu, failed %llu, reconnects %llu",
-                    static_cast<unsigned long long>(stats.transfers),
-                    static_cast<unsigned long long>(stats.failures),
-                    static_cast<unsigned long long>(stats.reconnects));
-      return std::string(text);
-    };
-    link.backend = std::move(backend);
-    return link;
-  }
-#endif
-  (void)options;
-  throw std::invalid_argument("rig '" + config.name + "': the " + to_string(kind) +
-                              " backend is not built into this program");
 }
 
 }  // namespace
@@ -118,8 +59,12 @@ int run_device_drive(const DriveOptions& options) {
     log_line("sine %zu %.17g %.17g %.17g\n", i, sine.axes()[i].center, sine.axes()[i].amplitude,
              options.frequency_hz);
 
-  DeviceLink link = make_link(config, options);
-  ServicedBackend& backend = *link.backend;
+  BackendOptions backend_options;
+  backend_options.hid_path = options.hid_path;
+  // The backend kinds are named as the transport kinds they drive.
+  const std::unique_ptr<ActuatorBackend> device =
+      make_backend(to_string(rig_transport_kind(config)), config, backend_options);
+  ActuatorBackend& backend = *device;
   backend.open();
   auto report_faults = [&](double t) {
     for (const BackendFault& fault : backend.poll_faults()) {
@@ -141,7 +86,7 @@ int run_device_drive(const DriveOptions& options) {
                       [](const ActuatorFeedback& item) { return item.position.has_value(); }) ||
           monotonic_ns() >= settle_end || !backend.connected())
         break;
-      backend.service(std::chrono::milliseconds(10));
+      backend.between_ticks(0.010, std::chrono::milliseconds(10));
     }
     const std::vector<std::optional<double>> reported = reported_positions(feedback, count);
     if (!envelope.arm(reported)) return false;
@@ -189,7 +134,7 @@ int run_device_drive(const DriveOptions& options) {
     step.run(t, backend, log_line, log_event);
     backend.read_feedback();
     report_faults(t);
-    backend.service(std::chrono::milliseconds(0));
+    backend.between_ticks(period_s, std::chrono::milliseconds(0));
     timer.wait();
   }
   if (!estop_sent && envelope.state() != EnvelopeState::watchdog_disabled) {
@@ -198,7 +143,7 @@ int run_device_drive(const DriveOptions& options) {
     log_event("disarmed\n");
   }
   report_faults(options.duration_s);
-  const std::string statistics = link.statistics();
+  const std::string statistics = backend.statistics_text();
   backend.close();
   if (log != nullptr) std::fclose(log);
   std::printf(

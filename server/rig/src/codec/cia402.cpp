@@ -1,6 +1,7 @@
 #include "mocap/rig/codec/cia402.hpp"
 
 #include <stdexcept>
+#include <vector>
 
 namespace mocap::rig::codec::cia402 {
 
@@ -31,6 +32,70 @@ std::int32_t sign_extend(std::uint32_t value, int bits) {
   if (bits >= 32) return static_cast<std::int32_t>(value);
   const std::uint32_t sign = 1u << (bits - 1);
   return static_cast<std::int32_t>((value ^ sign) - sign);
+}
+
+// Both PDOs of this profile carry a 16-bit word (RPDO: controlword, TPDO: statusword) and a
+// position (target, actual), at the places the rig file's mapping gives them.
+struct PdoLayout {
+  std::uint16_t cob_id_base;  // + node id
+  const std::vector<PdoEntry>& mapping;
+  std::uint16_t word_index;
+  std::uint16_t position_index;
+};
+
+struct PdoValues {
+  int node_id = 0;
+  std::uint16_t word = 0;
+  std::int32_t position = 0;
+};
+
+PdoLayout rpdo_layout(const Cia402Settings& settings) {
+  return {settings.rpdo_cob_id_base, settings.rpdo_mapping, kControlword, kTargetPosition};
+}
+
+PdoLayout tpdo_layout(const Cia402Settings& settings) {
+  return {settings.tpdo_cob_id_base, settings.tpdo_mapping, kStatusword, kPositionActual};
+}
+
+CanFrame encode_pdo(const PdoLayout& layout, const PdoValues& values) {
+  CanFrame out;
+  out.id = layout.cob_id_base + static_cast<std::uint32_t>(values.node_id);
+  out.length = static_cast<std::uint8_t>(mapped_bytes(layout.mapping));
+  int offset = 0;
+  for (const PdoEntry& entry : layout.mapping) {
+    std::uint32_t value = 0;
+    if (entry.index == layout.word_index) value = values.word;
+    if (entry.index == layout.position_index) value = static_cast<std::uint32_t>(values.position);
+    put_field(out, offset, entry.bits, value);
+    offset += entry.bits / 8;
+  }
+  return out;
+}
+
+// nullopt for a frame that is not this kind of PDO (id outside base + 1..127, or a length
+// other than the mapping's).
+std::optional<PdoValues> decode_pdo(const PdoLayout& layout, const CanFrame& frame) {
+  if (frame.remote || frame.id <= layout.cob_id_base || frame.id > layout.cob_id_base + 127u ||
+      frame.length != mapped_bytes(layout.mapping))
+    return std::nullopt;
+  PdoValues out;
+  out.node_id = static_cast<int>(frame.id - layout.cob_id_base);
+  int offset = 0;
+  for (const PdoEntry& entry : layout.mapping) {
+    std::uint32_t value = get_field(frame, offset, entry.bits);
+    if (entry.index == layout.word_index) out.word = static_cast<std::uint16_t>(value);
+    if (entry.index == layout.position_index) out.position = sign_extend(value, entry.bits);
+    offset += entry.bits / 8;
+  }
+  return out;
+}
+
+// Rpdo and Tpdo both list node id, word, position, in that order.
+template <typename Pdo>
+std::optional<Pdo> decode_pdo_as(const PdoLayout& layout, const CanFrame& frame) {
+  const std::optional<PdoValues> values = decode_pdo(layout, frame);
+  if (!values) return std::nullopt;
+  return Pdo{values->node_id, values->word, values->position};
 }
 
 }  // namespace
@@ -137,67 +202,19 @@ CanFrame sdo_download(int node_id, std::uint16_t index, std::uint8_t subindex, s
 }
 
 CanFrame encode_rpdo(const Cia402Settings& settings, const Rpdo& rpdo) {
-  CanFrame out;
-  out.id = settings.rpdo_cob_id_base + static_cast<std::uint32_t>(rpdo.node_id);
-  out.length = static_cast<std::uint8_t>(mapped_bytes(settings.rpdo_mapping));
-  int offset = 0;
-  for (const PdoEntry& entry : settings.rpdo_mapping) {
-    std::uint32_t value = 0;
-    if (entry.index == kControlword) value = rpdo.controlword;
-    if (entry.index == kTargetPosition) value = static_cast<std::uint32_t>(rpdo.target_position);
-    put_field(out, offset, entry.bits, value);
-    offset += entry.bits / 8;
-  }
-  return out;
+  return encode_pdo(rpdo_layout(settings), {rpdo.node_id, rpdo.controlword, rpdo.target_position});
 }
 
 std::optional<Rpdo> decode_rpdo(const Cia402Settings& settings, const CanFrame& frame) {
-  if (frame.remote || frame.id <= settings.rpdo_cob_id_base ||
-      frame.id > settings.rpdo_cob_id_base + 127u ||
-      frame.length != mapped_bytes(settings.rpdo_mapping))
-    return std::nullopt;
-  Rpdo out;
-  out.node_id = static_cast<int>(frame.id - settings.rpdo_cob_id_base);
-  int offset = 0;
-  for (const PdoEntry& entry : settings.rpdo_mapping) {
-    std::uint32_t value = get_field(frame, offset, entry.bits);
-    if (entry.index == kControlword) out.controlword = static_cast<std::uint16_t>(value);
-    if (entry.index == kTargetPosition) out.target_position = sign_extend(value, entry.bits);
-    offset += entry.bits / 8;
-  }
-  return out;
+  return decode_pdo_as<Rpdo>(rpdo_layout(settings), frame);
 }
 
 CanFrame encode_tpdo(const Cia402Settings& settings, const Tpdo& tpdo) {
-  CanFrame out;
-  out.id = settings.tpdo_cob_id_base + static_cast<std::uint32_t>(tpdo.node_id);
-  out.length = static_cast<std::uint8_t>(mapped_bytes(settings.tpdo_mapping));
-  int offset = 0;
-  for (const PdoEntry& entry : settings.tpdo_mapping) {
-    std::uint32_t value = 0;
-    if (entry.index == kStatusword) value = tpdo.statusword;
-    if (entry.index == kPositionActual) value = static_cast<std::uint32_t>(tpdo.position_actual);
-    put_field(out, offset, entry.bits, value);
-    offset += entry.bits / 8;
-  }
-  return out;
+  return encode_pdo(tpdo_layout(settings), {tpdo.node_id, tpdo.statusword, tpdo.position_actual});
 }
 
 std::optional<Tpdo> decode_tpdo(const Cia402Settings& settings, const CanFrame& frame) {
-  if (frame.remote || frame.id <= settings.tpdo_cob_id_base ||
-      frame.id > settings.tpdo_cob_id_base + 127u ||
-      frame.length != mapped_bytes(settings.tpdo_mapping))
-    return std::nullopt;
-  Tpdo out;
-  out.node_id = static_cast<int>(frame.id - settings.tpdo_cob_id_base);
-  int offset = 0;
-  for (const PdoEntry& entry : settings.tpdo_mapping) {
-    std::uint32_t value = get_field(frame, offset, entry.bits);
-    if (entry.index == kStatusword) out.statusword = static_cast<std::uint16_t>(value);
-    if (entry.index == kPositionActual) out.position_actual = sign_extend(value, entry.bits);
-    offset += entry.bits / 8;
-  }
-  return out;
+  return decode_pdo_as<Tpdo>(tpdo_layout(settings), frame);
 }
 
 std::uint16_t PowerStateMachine::next_controlword(std::uint16_t statusword) {

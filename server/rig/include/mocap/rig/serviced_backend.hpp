@@ -3,7 +3,6 @@
 // controllers), so a driver loop can pump any of them through one interface.
 
 #include <chrono>
-#include <cstdint>
 
 #include "mocap/rig/actuator_backend.hpp"
 
@@ -14,10 +13,8 @@ class ServicedBackend : public ActuatorBackend {
   // Waits up to `timeout` for I/O, then does what is due: receives pending input, retries
   // queued output, re-opens lost devices. Call between ticks.
   virtual void service(std::chrono::milliseconds timeout) = 0;
-  // Every device is open (false while one is lost). A bus has no device to lose: true.
-  virtual bool connected() const { return true; }
-  // Successful re-opens of a lost device since open(); a bus never re-opens: 0.
-  virtual std::uint64_t reconnects() const { return 0; }
+  // Rig time means nothing to real devices: only the wait counts.
+  void between_ticks(double /*dt*/, std::chrono::milliseconds wait) final { service(wait); }
 };
 
 }  // namespace mocap::rig

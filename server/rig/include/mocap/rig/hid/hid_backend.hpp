@@ -7,22 +7,14 @@
 
 #include <chrono>
 #include <cstdint>
-#include <map>
 #include <memory>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "mocap/rig/actuator_backend.hpp"
 #include "mocap/rig/rig_config.hpp"
 #include "mocap/rig/serviced_backend.hpp"
 
 namespace mocap::rig::hid {
-
-class HidError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 struct HidStatistics {
   std::uint64_t reports_sent = 0;
@@ -43,28 +35,24 @@ class HidBackend final : public ServicedBackend {
   // Throws std::invalid_argument when an actuator is not `hid` on an hid transport.
   explicit HidBackend(RigConfig config, HidOptions options = {});
   ~HidBackend() override;
-  HidBackend(const HidBackend&) = delete;
-  HidBackend& operator=(const HidBackend&) = delete;
 
-  // Opens every device; throws HidError naming the device when one cannot be found or opened.
+  // The boards have no enable command: arming lets reports through, disarm/e-stop stop them
+  // (the board's own timeout then acts; see docs/adapters/hid.md). read_feedback() drains
+  // pending input reports: an actuator's position is nullopt until its device sent one since
+  // it was last opened.
   void open() override;
   void close() override;
-  // The boards have no enable command: arming lets reports through, disarm/e-stop stop them
-  // (the board's own timeout then acts; see docs/adapters/hid.md).
   void arm() override;
   void disarm() override;
   void send_setpoints(std::span<const ActuatorSetpoint> setpoints) override;
   void estop() override;
-  // Drains pending input reports and returns the latest position of every actuator (nullopt
-  // until its device sent an input report since it was last opened).
   std::vector<ActuatorFeedback> read_feedback() override;
-  std::vector<BackendFault> poll_faults() override;
 
   // Waits up to `timeout` for input reports and re-opens lost devices when their retry is due.
   void service(std::chrono::milliseconds timeout) override;
-  // Every device is open (false while one is lost).
   bool connected() const override;
   std::uint64_t reconnects() const override { return statistics_.reconnects; }
+  std::string statistics_text() const override;
   HidStatistics statistics() const { return statistics_; }
   // The hidraw path each transport's device was last opened on, in transport order.
   std::vector<std::string> device_paths() const;

@@ -5,6 +5,7 @@
 // servo and answers (ODrive heartbeats/encoder estimates, MIT replies, CiA 402 TPDOs, Maestro
 // state reads), which the host side decodes into feedback.
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -43,10 +44,11 @@ class SimBackend final : public ActuatorBackend {
   void send_setpoints(std::span<const ActuatorSetpoint> setpoints) override;
   void estop() override;
   std::vector<ActuatorFeedback> read_feedback() override;
-  std::vector<BackendFault> poll_faults() override;
 
   // Moves simulated time forward: servos move, devices emit their periodic messages.
   void advance(double dt);
+  // advance(dt): there is nothing to wait for.
+  void between_ticks(double dt, std::chrono::milliseconds /*wait*/) override { advance(dt); }
 
   const ServoModel& servo(std::size_t actuator) const;
   bool device_enabled(std::size_t actuator) const;
@@ -79,7 +81,6 @@ class SimBackend final : public ActuatorBackend {
   std::vector<std::unique_ptr<Bus>> buses_;
   std::vector<WireRecord> wire_log_;
   bool record_wire_ = false;
-  std::vector<BackendFault> faults_;
   bool open_ = false;
 };
 

@@ -6,17 +6,18 @@
 #include <chrono>
 #include <cstdint>
 #include <optional>
-#include <stdexcept>
 #include <string>
 
+#include "mocap/rig/actuator_backend.hpp"
 #include "mocap/rig/codec/can_frame.hpp"
 #include "mocap/rig/socketcan/tx_queue.hpp"
 
 namespace mocap::rig::socketcan {
 
-class CanSocketError : public std::runtime_error {
+// A BackendError of one CAN interface (opening, sending or receiving on it).
+class CanSocketError : public BackendError {
  public:
-  using std::runtime_error::runtime_error;
+  using BackendError::BackendError;
 };
 
 struct ReceivedFrame {

@@ -9,10 +9,11 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
-#include "mocap/rig/actuator_backend.hpp"
 #include "mocap/rig/codec/can_frame.hpp"
+#include "mocap/rig/codec/cia402.hpp"
 #include "mocap/rig/rig_config.hpp"
 #include "mocap/rig/serviced_backend.hpp"
 
@@ -33,21 +34,20 @@ class SocketCanBackend final : public ServicedBackend {
   explicit SocketCanBackend(RigConfig config);
   ~SocketCanBackend() override;
 
-  // Opens every transport's interface; throws socketcan::CanSocketError naming the interface.
+  // open() throws CanSocketError naming the interface. read_feedback() sends the feedback
+  // requests, drains what arrived and returns the latest known state of every actuator.
   void open() override;
   void close() override;
   void arm() override;
   void disarm() override;
   void send_setpoints(std::span<const ActuatorSetpoint> setpoints) override;
   void estop() override;
-  // Sends the feedback requests, drains what arrived and returns the latest known state of
-  // every actuator.
   std::vector<ActuatorFeedback> read_feedback() override;
-  std::vector<BackendFault> poll_faults() override;
 
   // Waits up to `timeout` for the sockets (epoll), then receives what is pending and retries
   // queued frames. Call between ticks.
   void service(std::chrono::milliseconds timeout) override;
+  std::string statistics_text() const override;
 
   BackendStatistics statistics() const;
   // Kernel receive time of the newest frame from the actuator (0 when none yet).
@@ -56,10 +56,13 @@ class SocketCanBackend final : public ServicedBackend {
  private:
   struct Bus;
 
+  // The frames one power command (arm, disarm, e-stop) sends to an ODrive or MIT actuator.
+  using PowerFrames = std::vector<codec::CanFrame> (*)(const ActuatorConfig&);
+
   void require_open(const char* operation) const;
   void send_control(Bus& bus, const std::vector<codec::CanFrame>& frames);
+  void send_power(Bus& bus, PowerFrames frames, codec::cia402::PowerStateMachine::Goal goal);
   void put_cycle(Bus& bus, const std::vector<codec::CanFrame>& frames);
-  std::vector<codec::CanFrame> disarm_frames_of(std::size_t index) const;
   void flush(Bus& bus);
   void drain(Bus& bus);
 
@@ -67,7 +70,6 @@ class SocketCanBackend final : public ServicedBackend {
   std::vector<std::unique_ptr<Bus>> buses_;
   std::vector<ActuatorFeedback> feedback_;
   std::vector<std::chrono::nanoseconds> feedback_time_;
-  std::vector<BackendFault> faults_;
   BackendStatistics statistics_;
   int epoll_fd_ = -1;
 };

@@ -9,21 +9,14 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "mocap/rig/actuator_backend.hpp"
 #include "mocap/rig/codec/maestro_usb.hpp"
 #include "mocap/rig/rig_config.hpp"
 #include "mocap/rig/serviced_backend.hpp"
 
 namespace mocap::rig::usb {
-
-class UsbError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 struct MaestroStatistics {
   std::uint64_t transfers = 0;  // control transfers that completed
@@ -47,24 +40,21 @@ class MaestroBackend final : public ServicedBackend {
   // Throws std::invalid_argument when an actuator is not `maestro` on a usb transport.
   explicit MaestroBackend(RigConfig config, MaestroOptions options = {});
   ~MaestroBackend() override;
-  MaestroBackend(const MaestroBackend&) = delete;
-  MaestroBackend& operator=(const MaestroBackend&) = delete;
 
-  // Opens every controller; throws UsbError naming it when one cannot be found or opened.
+  // read_feedback() reads every controller's servo status (one IN transfer each).
   void open() override;
   void close() override;
   void arm() override;
   void disarm() override;
   void send_setpoints(std::span<const ActuatorSetpoint> setpoints) override;
   void estop() override;
-  // Reads every controller's servo status (one IN transfer each).
   std::vector<ActuatorFeedback> read_feedback() override;
-  std::vector<BackendFault> poll_faults() override;
 
   // Looks for lost controllers when their retry is due, then sleeps out `timeout`.
   void service(std::chrono::milliseconds timeout) override;
   bool connected() const override;
   std::uint64_t reconnects() const override { return statistics_.reconnects; }
+  std::string statistics_text() const override;
   MaestroStatistics statistics() const { return statistics_; }
 
  private:
