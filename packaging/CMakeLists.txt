@@ -21,9 +21,9 @@ set_target_properties(mocap_client_shared PROPERTIES EXPORT_NAME client)
 set_target_properties(mocap_client PROPERTIES EXPORT_NAME client_static)
 set_target_properties(mocap_motion PROPERTIES EXPORT_NAME motion)
 
-# The static libraries those link (common/*, e.g. mocap::net, linked PRIVATE by the client): a
-# static archive's PRIVATE dependencies are still needed by whoever links it, so they are
-# installed and exported too, as archives without headers (mocap::<name>).
+# The static libraries those link (common/*, e.g. mocap::net): a static archive's dependencies,
+# PRIVATE ones too, are needed by whoever links it, so they are installed and exported too, as
+# archives (mocap::<name>).
 mocap_static_link_closure(_linked_archives ${MOCAP_PUBLIC_LIBRARIES})
 list(REMOVE_ITEM _linked_archives ${MOCAP_PUBLIC_LIBRARIES})
 foreach(_archive IN LISTS _linked_archives)
@@ -44,6 +44,9 @@ foreach(_library IN LISTS MOCAP_PUBLIC_LIBRARIES)
   get_target_property(_library_dir ${_library} SOURCE_DIR)
   install(DIRECTORY ${_library_dir}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endforeach()
+# Of mocap::net only the header mocap/client/endpoint.hpp includes (its Endpoint is the client's).
+install(FILES ${PROJECT_SOURCE_DIR}/common/net/include/mocap/net/endpoint.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mocap/net)
 
 # --- CMake package ---------------------------------------------------------------------------
 # 0.x: a minor release may break the API and ABI, so 0.1 accepts 0.1.x only (SameMinorVersion);

@@ -12,8 +12,6 @@ namespace {
 
 using protocol::ErrorCode;
 using protocol::MessageType;
-using protocol::PoseKind;
-using protocol::QueryMode;
 
 // Largest valid HELLO payload: 64 versions and a 65535-byte client name (SPEC 5.1).
 constexpr std::size_t kLargestHello = 2 + 64 * 2 + 2 + 65535;
@@ -23,19 +21,6 @@ std::string repeat(const std::string& piece, std::size_t times) {
   out.reserve(piece.size() * times);
   for (std::size_t i = 0; i < times; ++i) out += piece;
   return out;
-}
-
-// GET_SKELETON, and QUERY / SUBSCRIBE when offered, naming `clip`; the clip name comes first
-// in each payload.
-std::vector<protocol::Body> requests_naming(Context& context, const std::string& clip) {
-  std::vector<protocol::Body> requests{protocol::GetSkeleton{clip}};
-  if (context.has_capability("query"))
-    requests.push_back(
-        protocol::Query{clip, QueryMode::raw, PoseKind::world_tips, false, {}, {0.0}});
-  if (context.has_capability("subscribe"))
-    requests.push_back(protocol::Subscribe{
-        clip, QueryMode::raw, PoseKind::world_tips, false, false, 10.0, 0.0, 1.0, {}});
-  return requests;
 }
 
 std::string name_of(const protocol::Body& body) {

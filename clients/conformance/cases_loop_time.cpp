@@ -24,11 +24,6 @@ using Clock = std::chrono::steady_clock;
 constexpr double kPositionTolerance = 1e-6;  // relative to max(1, |p|), as SPEC 4.2
 constexpr double kRotationTolerance = 1e-9;
 
-void require_capability(Context& context, std::string_view name) {
-  if (!context.has_capability(name))
-    throw CaseSkipped("the server does not offer capability " + std::string(name));
-}
-
 protocol::ClipInfo require_loop_clip(Context& context) {
   const auto clip = context.loop_clip();
   if (!clip) throw CaseSkipped("the server lists no clip with a loop");

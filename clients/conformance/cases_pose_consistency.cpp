@@ -76,13 +76,8 @@ std::vector<double> off_grid_times(const protocol::ClipInfo& clip) {
   return times;
 }
 
-void require_query(Context& context) {
-  if (!context.has_capability("query"))
-    throw CaseSkipped("the server does not offer capability query");
-}
-
 void raw_kinds_one_pose_case(Context& context) {
-  require_query(context);
+  require_capability(context, "query");
   const auto& clip = context.any_clip();
   if (clip.frame_count < 2) throw CaseSkipped("clip " + clip.name + " has one frame");
   const auto& skeleton = context.skeleton(clip.name);
@@ -124,7 +119,7 @@ double wrapped(double delta, double turn) { return delta - turn * std::round(del
 // there; the last frame, the one that ends there), and tip velocities are the derivative of FK
 // along that motion of the dofs.
 void raw_velocities_case(Context& context) {
-  require_query(context);
+  require_capability(context, "query");
   const auto& clip = context.any_clip();
   if (clip.frame_count < 3) throw CaseSkipped("clip " + clip.name + " has under 3 frames");
   const auto& skeleton = context.skeleton(clip.name);

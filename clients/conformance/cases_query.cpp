@@ -21,11 +21,6 @@ constexpr double kRotationTolerance = 1e-9;
 // Fit mode is itself an approximation; SPEC 4.2 lets its kinds agree only to 1e-4.
 constexpr double kFitTolerance = 1e-4;
 
-void require_capability(Context& context, std::string_view name) {
-  if (!context.has_capability(name))
-    throw CaseSkipped("the server does not offer capability " + std::string(name));
-}
-
 protocol::Poses query(Connection& connection, const std::string& clip, QueryMode mode,
                       PoseKind kind, std::vector<double> times, bool velocities = false,
                       std::vector<std::uint16_t> bones = {}) {

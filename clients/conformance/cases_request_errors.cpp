@@ -22,11 +22,6 @@ using protocol::QueryMode;
 
 constexpr std::size_t kHeader = protocol::kHeaderSize;
 
-void require_capability(Context& context, std::string_view name) {
-  if (!context.has_capability(name))
-    throw CaseSkipped("the server does not offer capability " + std::string(name));
-}
-
 void put_f64(std::vector<std::byte>& frame, std::size_t offset, double value) {
   std::uint64_t bits = 0;
   std::memcpy(&bits, &value, sizeof bits);
@@ -54,14 +49,7 @@ protocol::Subscribe base_subscribe(const protocol::ClipInfo& clip) {
 void unknown_clip_case(Context& context) {
   Connection connection = context.session();
   const std::string missing = context.missing_clip_name();
-  std::vector<protocol::Body> requests{protocol::GetSkeleton{missing}};
-  if (context.has_capability("query"))
-    requests.push_back(
-        protocol::Query{missing, QueryMode::raw, PoseKind::world_tips, false, {}, {0.0}});
-  if (context.has_capability("subscribe"))
-    requests.push_back(protocol::Subscribe{
-        missing, QueryMode::raw, PoseKind::world_tips, false, false, 10.0, 0.0, 1.0, {}});
-  for (protocol::Body& body : requests) {
+  for (protocol::Body& body : requests_naming(context, missing)) {
     const MessageType type = protocol::message_type(body);
     const std::string name(protocol::message_type_name(type));
     const std::uint32_t id = connection.send(std::move(body));

@@ -34,11 +34,6 @@ constexpr std::size_t kMaxProbedClips = 16;
 // Far above any speed a server can mean to allow (SPEC: above the server's limit).
 constexpr double kAbsurdSpeed = 1e9;
 
-void require_rig_playback(Context& context) {
-  if (!context.has_capability("rig-playback"))
-    throw CaseSkipped("the server does not offer capability rig-playback");
-}
-
 std::string token_of(const Context& context) { return context.options().token.value_or(""); }
 
 std::string describe_choice(const std::string& clip, QueryMode mode, double speed, bool loop) {
@@ -140,7 +135,7 @@ void require_selected(const protocol::Message& answer, std::optional<protocol::R
 }
 
 RigSession open_rig_session(Context& context) {
-  require_rig_playback(context);
+  require_capability(context, "rig-playback");
   RigSession rig{context.session(), token_of(context), {}, {}, {}};
   rig.original = reported_selection(rig.connection);
   std::optional<protocol::RigState> state;
@@ -292,8 +287,7 @@ protocol::RigState rig_control(Connection& connection, const Context& context,
 // SPEC 5.21, the client deadman: the rig must not go on `running` once the session whose arm
 // or start was accepted last has ended.
 void rig_deadman_case(Context& context) {
-  if (!context.has_capability("rig-control"))
-    throw CaseSkipped("the server does not offer capability rig-control");
+  require_capability(context, "rig-control");
   if (!context.options().allow_motion)
     throw CaseSkipped("arms and plays the rig: pass --allow-motion where the rig may move");
   Connection watcher = context.session();

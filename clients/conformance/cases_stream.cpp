@@ -14,11 +14,6 @@ using protocol::PoseKind;
 using protocol::QueryMode;
 using Clock = std::chrono::steady_clock;
 
-void require_capability(Context& context, std::string_view name) {
-  if (!context.has_capability(name))
-    throw CaseSkipped("the server does not offer capability " + std::string(name));
-}
-
 // A stream that never ends on its own: loop mode if the clip has a loop, else raw + repeat.
 protocol::Subscribe endless(const protocol::ClipInfo& clip, double rate_hz, PoseKind kind) {
   const QueryMode mode = clip.loop.has_loop ? QueryMode::loop : QueryMode::raw;
@@ -152,6 +147,24 @@ void check_frames_sent(const protocol::Unsubscribed& done, std::size_t arrived) 
               std::to_string(arrived) + " POSE frames arrived (SPEC 5.14)");
 }
 
+// Reads `stream` for `duration`, unsubscribes, and checks what holds for every stream: at least
+// two frames (`what`: "1 s at 100 Hz"), counters, slots at the SUBSCRIBED rate, the clip clock
+// and UNSUBSCRIBED.frames_sent.
+void read_and_check_stream(Connection& connection, Stream& stream,
+                           const protocol::Subscribe& request, const protocol::ClipInfo& clip,
+                           Millis duration, const std::string& what) {
+  read_for(connection, stream, duration);
+  const auto done = unsubscribe(connection, stream);
+  const auto& frames = stream.frames;
+  require(frames.size() >= 2, "fewer than 2 POSE frames in " + what);
+  check_counters(frames);
+  // Slots, not deliveries: a server that runs late skips slots and counts them as dropped
+  // (SPEC 5.12), which a loaded host makes happen even for a client that keeps reading.
+  check_slots(frames, stream.subscribed.rate_hz, std::chrono::duration<double>(duration).count());
+  check_clip_clock(frames, request, clip.duration_s);
+  check_frames_sent(done, frames.size());
+}
+
 void subscribe_rate_case(Context& context) {
   require_capability(context, "subscribe");
   const auto& clip = context.any_clip();
@@ -163,15 +176,8 @@ void subscribe_rate_case(Context& context) {
   const double rate = stream.subscribed.rate_hz;
   require(std::abs(rate - 100.0) <= 1.0,
           "SUBSCRIBED.rate_hz " + std::to_string(rate) + " for a 100 Hz request");
-  read_for(connection, stream, Millis(1000));
-  const auto done = unsubscribe(connection, stream);
-  const auto& frames = stream.frames;
-  require(frames.size() >= 2, "fewer than 2 POSE frames in 1 s at 100 Hz");
-  check_counters(frames);
-  // Slots, not deliveries: a server that runs late skips slots and counts them as dropped
-  // (SPEC 5.12), which a loaded host makes happen even for a client that keeps reading.
-  check_slots(frames, rate, 1.0);
-  for (const auto& pose : frames) {
+  read_and_check_stream(connection, stream, request, clip, Millis(1000), "1 s at 100 Hz");
+  for (const auto& pose : stream.frames) {
     require(pose.layout.kind == PoseKind::world_tips &&
                 pose.layout.bones.size() == skeleton.bones.size(),
             "POSE layout does not match the SUBSCRIBE (kind, all bones)");
@@ -179,8 +185,6 @@ void subscribe_rate_case(Context& context) {
       require(pose.layout.bones[b] == b && pose.layout.values_per_bone[b] == 3,
               "POSE layout bone " + std::to_string(b) + " does not match SUBSCRIBE (SPEC 4.3)");
   }
-  check_clip_clock(frames, request, clip.duration_s);
-  check_frames_sent(done, frames.size());
 }
 
 // A catch_up stream: the same rate, counters and clip clock as any stream. Slots sent late carry
@@ -193,15 +197,8 @@ void catch_up_case(Context& context) {
   protocol::Subscribe request = endless(clip, 500.0, PoseKind::world_tips);
   request.catch_up = true;
   Stream stream = subscribe(connection, request);
-  const double rate = stream.subscribed.rate_hz;
-  read_for(connection, stream, Millis(500));
-  const auto done = unsubscribe(connection, stream);
-  const auto& frames = stream.frames;
-  require(frames.size() >= 2, "fewer than 2 POSE frames in 0.5 s at 500 Hz with catch_up");
-  check_counters(frames);
-  check_slots(frames, rate, 0.5);
-  check_clip_clock(frames, request, clip.duration_s);
-  check_frames_sent(done, frames.size());
+  read_and_check_stream(connection, stream, request, clip, Millis(500),
+                        "0.5 s at 500 Hz with catch_up");
 }
 
 void unsubscribe_case(Context& context) {

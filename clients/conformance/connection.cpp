@@ -2,7 +2,6 @@
 
 #include <poll.h>
 #include <sys/socket.h>
-#include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
@@ -26,25 +25,11 @@ int remaining_ms(Clock::time_point deadline) {
 Connection::Connection(const client::Endpoint& endpoint, Millis timeout, int receive_buffer)
     : timeout_(timeout) {
   try {
-    fd_ = net::connect_stream(net::from_mirror(endpoint),
-                              {.timeout = timeout, .receive_buffer_bytes = receive_buffer});
+    fd_.reset(net::connect_stream(endpoint,
+                                  {.timeout = timeout, .receive_buffer_bytes = receive_buffer}));
   } catch (const net::ConnectError& error) {
     throw CaseFailure(error.what());
   }
-}
-
-Connection::~Connection() {
-  if (fd_ >= 0) ::close(fd_);
-}
-
-Connection::Connection(Connection&& other) noexcept
-    : fd_(other.fd_),
-      timeout_(other.timeout_),
-      last_id_(other.last_id_),
-      parser_(std::move(other.parser_)),
-      pending_(std::move(other.pending_)),
-      eof_(other.eof_) {
-  other.fd_ = -1;
 }
 
 void Connection::send_bytes(std::span<const std::byte> bytes) {
@@ -52,13 +37,13 @@ void Connection::send_bytes(std::span<const std::byte> bytes) {
   const auto deadline = Clock::now() + timeout_;
   while (sent < bytes.size()) {
     const ssize_t n =
-        ::send(fd_, bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
+        ::send(fd_.get(), bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
     if (n > 0) {
       sent += static_cast<std::size_t>(n);
       continue;
     }
     if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
-      pollfd pfd{fd_, POLLOUT, 0};
+      pollfd pfd{fd_.get(), POLLOUT, 0};
       if (::poll(&pfd, 1, remaining_ms(deadline)) <= 0)
         throw CaseFailure("server did not read " + std::to_string(bytes.size() - sent) +
                           " bytes within the timeout");
@@ -101,11 +86,11 @@ std::optional<protocol::Message> Connection::receive(Millis timeout) {
         throw CaseFailure("server sent an invalid frame (SPEC 2.2/3): " + result.reason);
     }
     if (eof_) return std::nullopt;
-    pollfd pfd{fd_, POLLIN, 0};
+    pollfd pfd{fd_.get(), POLLIN, 0};
     const int ready = ::poll(&pfd, 1, remaining_ms(deadline));
     if (ready <= 0) return std::nullopt;
     std::byte buffer[65536];
-    const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+    const ssize_t n = ::recv(fd_.get(), buffer, sizeof buffer, 0);
     if (n <= 0) {
       // A reset after the server's ERROR + close counts as the end of the stream too.
       eof_ = true;
@@ -153,7 +138,7 @@ protocol::Welcome Connection::handshake() {
   return require_body<protocol::Welcome>(reply, "HELLO must be answered with WELCOME (SPEC 5.1)");
 }
 
-void Connection::shutdown_write() { ::shutdown(fd_, SHUT_WR); }
+void Connection::shutdown_write() { ::shutdown(fd_.get(), SHUT_WR); }
 
 std::vector<std::byte> raw_frame(std::uint16_t type, std::uint16_t flags, std::uint32_t request_id,
                                  std::span<const std::byte> payload,

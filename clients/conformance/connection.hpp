@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "mocap/client/endpoint.hpp"
+#include "mocap/net/owned_fd.hpp"
 #include "mocap/protocol/frame_parser.hpp"
 #include "mocap/protocol/messages.hpp"
 
@@ -24,11 +25,6 @@ class Connection {
   // SO_RCVBUF before connecting, which keeps the TCP window small for slow-consumer cases.
   // Throws CaseFailure.
   Connection(const client::Endpoint& endpoint, Millis timeout, int receive_buffer = 0);
-  ~Connection();
-  Connection(Connection&& other) noexcept;
-  Connection& operator=(Connection&&) = delete;
-  Connection(const Connection&) = delete;
-  Connection& operator=(const Connection&) = delete;
 
   Millis timeout() const noexcept { return timeout_; }
   std::uint32_t next_id() noexcept { return ++last_id_; }
@@ -61,7 +57,7 @@ class Connection {
   static std::vector<std::byte> encode(std::uint32_t request_id, protocol::Body body);
 
  private:
-  int fd_ = -1;
+  net::OwnedFd fd_;
   Millis timeout_;
   std::uint32_t last_id_ = 1000;
   protocol::FrameParser parser_;

@@ -86,6 +86,11 @@ std::vector<Case> all_cases() {
   return cases;
 }
 
+void require_capability(Context& context, std::string_view name) {
+  if (!context.has_capability(name))
+    throw CaseSkipped("the server does not offer capability " + std::string(name));
+}
+
 std::uint16_t code_of(protocol::MessageType type) { return static_cast<std::uint16_t>(type); }
 
 std::string describe(const protocol::Message& message) {
@@ -119,6 +124,19 @@ protocol::Error require_error(const protocol::Message& message, std::uint32_t re
             what + ": ERROR.text \"" + error->text + "\" does not name \"" +
                 std::string(text_contains) + "\"");
   return *error;
+}
+
+std::vector<protocol::Body> requests_naming(Context& context, const std::string& clip) {
+  using protocol::PoseKind;
+  using protocol::QueryMode;
+  std::vector<protocol::Body> requests{protocol::GetSkeleton{clip}};
+  if (context.has_capability("query"))
+    requests.push_back(
+        protocol::Query{clip, QueryMode::raw, PoseKind::world_tips, false, {}, {0.0}});
+  if (context.has_capability("subscribe"))
+    requests.push_back(protocol::Subscribe{
+        clip, QueryMode::raw, PoseKind::world_tips, false, false, 10.0, 0.0, 1.0, {}});
+  return requests;
 }
 
 void require_alive(Connection& connection, const std::string& after) {

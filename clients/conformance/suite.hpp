@@ -88,6 +88,9 @@ std::vector<Case> all_cases();
 
 // ---------------------------------------------------------------- helpers shared by cases
 
+// CaseSkipped unless WELCOME lists capability `name`.
+void require_capability(Context& context, std::string_view name);
+
 std::string describe(const protocol::Message& message);
 // `message` must be an ERROR for `request_id` with `code` and, when given, `failed_type`;
 // its text must contain `text_contains`. Returns the ERROR.
@@ -99,6 +102,9 @@ const T& require_body(const protocol::Message& message, const std::string& what)
   if (const T* body = std::get_if<T>(&message.body)) return *body;
   throw CaseFailure(what + ": got " + describe(message));
 }
+// GET_SKELETON, and QUERY / SUBSCRIBE when offered, naming `clip` (raw world_tips, all bones);
+// the clip name comes first in each payload.
+std::vector<protocol::Body> requests_naming(Context& context, const std::string& clip);
 // A TIME round trip on `connection` answers: the session survived whatever came before.
 void require_alive(Connection& connection, const std::string& after);
 std::uint16_t code_of(protocol::MessageType type);

@@ -11,5 +11,6 @@ add_library(mocap::client ALIAS mocap_client)
 # The same again as the installed shared library (packaging/), once this file has set it up.
 cmake_language(DEFER CALL mocap_add_shared_twin mocap_client mocap_client_shared)
 target_include_directories(mocap_client PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(mocap_client PUBLIC mocap::protocol Threads::Threads
-                                   PRIVATE $<BUILD_INTERFACE:mocap::build_flags> mocap::net)
+# mocap::net is public: mocap/client/endpoint.hpp names its Endpoint.
+target_link_libraries(mocap_client PUBLIC mocap::protocol mocap::net Threads::Threads
+                                   PRIVATE $<BUILD_INTERFACE:mocap::build_flags>)

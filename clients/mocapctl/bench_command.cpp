@@ -316,13 +316,8 @@ Command add_bench_command(CLI::App& parent, const GlobalOptions& global) {
       ->capture_default_str();
   app->add_option("--seconds", options->seconds, "Duration")->capture_default_str();
   app->add_option("--clip", options->clip, "Clip to query (default: the first listed)");
-  app->add_option("--mode", options->mode, "raw, fit or loop")
-      ->check(CLI::IsMember(kModeNames))
-      ->capture_default_str();
-  app->add_option("--kind", options->kind,
-                  "dof_values, local_quaternions, world_transforms or world_tips")
-      ->check(CLI::IsMember(kKindNames))
-      ->capture_default_str();
+  add_mode_option(*app, options->mode);
+  add_kind_option(*app, options->kind);
   app->add_option("--times-per-query", options->times_per_query, "Time points per QUERY")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();

@@ -3,14 +3,12 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/socket.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <bit>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
-#include <utility>
 
 #include "mocap/client/errors.hpp"
 #include "mocap/net/connect.hpp"
@@ -42,8 +40,7 @@ std::string errno_text() { return std::strerror(errno); }
 
 int connect_endpoint(const client::Endpoint& endpoint, int timeout_ms) {
   try {
-    return net::connect_stream(net::from_mirror(endpoint),
-                               {.timeout = std::chrono::milliseconds(timeout_ms)});
+    return net::connect_stream(endpoint, {.timeout = std::chrono::milliseconds(timeout_ms)});
   } catch (const net::ConnectError& error) {
     throw client::ConnectionError(error.what());
   }
@@ -79,7 +76,7 @@ BenchConnection::BenchConnection(const client::Endpoint& endpoint, int timeout_m
       protocol::Message{1, protocol::Hello{{protocol::kProtocolVersion}, "mocapctl-bench"}}, hello);
   std::span<const std::byte> rest(hello);
   while (!rest.empty()) {
-    const ssize_t n = ::send(fd_, rest.data(), rest.size(), MSG_NOSIGNAL);
+    const ssize_t n = ::send(fd_.get(), rest.data(), rest.size(), MSG_NOSIGNAL);
     if (n < 0 && errno == EINTR) continue;
     if (n < 0) throw client::ConnectionError("send: " + errno_text());
     rest = rest.subspan(static_cast<std::size_t>(n));
@@ -96,29 +93,16 @@ BenchConnection::BenchConnection(const client::Endpoint& endpoint, int timeout_m
                               refused->text);
   if (begin_ != end_) throw client::ProtocolError("unrequested frame after WELCOME");
   begin_ = end_ = 0;
-  const int flags = ::fcntl(fd_, F_GETFL);
-  if (flags < 0 || ::fcntl(fd_, F_SETFL, flags | O_NONBLOCK) != 0)
+  const int flags = ::fcntl(fd_.get(), F_GETFL);
+  if (flags < 0 || ::fcntl(fd_.get(), F_SETFL, flags | O_NONBLOCK) != 0)
     throw client::ConnectionError("fcntl O_NONBLOCK: " + errno_text());
 }
-
-BenchConnection::~BenchConnection() {
-  if (fd_ >= 0) ::close(fd_);
-}
-
-BenchConnection::BenchConnection(BenchConnection&& other) noexcept
-    : fd_(std::exchange(other.fd_, -1)),
-      timeout_ms_(other.timeout_ms_),
-      full_decode_(other.full_decode_),
-      in_(std::move(other.in_)),
-      begin_(other.begin_),
-      end_(other.end_),
-      body_(std::move(other.body_)) {}
 
 std::size_t BenchConnection::send_some(std::span<const std::byte> bytes) {
   std::size_t written = 0;
   while (written < bytes.size()) {
-    const ssize_t n =
-        ::send(fd_, bytes.data() + written, bytes.size() - written, MSG_NOSIGNAL | MSG_DONTWAIT);
+    const ssize_t n = ::send(fd_.get(), bytes.data() + written, bytes.size() - written,
+                             MSG_NOSIGNAL | MSG_DONTWAIT);
     if (n < 0) {
       if (errno == EINTR) continue;
       if (errno == EAGAIN || errno == EWOULDBLOCK) break;
@@ -147,7 +131,11 @@ bool BenchConnection::take_frame(Frame& frame) {
   return true;
 }
 
-void BenchConnection::make_room(std::size_t need) {
+void BenchConnection::make_room() {
+  std::size_t need = kMinFree;
+  if (end_ - begin_ >= protocol::kHeaderSize)  // a partial frame: room for all of it
+    need = std::max(need, protocol::kHeaderSize + load<std::uint32_t>(in_.data() + begin_ + 4) -
+                              (end_ - begin_));
   if (begin_ == end_) begin_ = end_ = 0;
   if (in_.size() - end_ >= need) return;
   // Only the partial frame at the end moves (a few bytes to one frame).
@@ -159,15 +147,24 @@ void BenchConnection::make_room(std::size_t need) {
   if (in_.size() - end_ < need) in_.resize(end_ + std::max(need, kReceiveBuffer));
 }
 
+bool BenchConnection::read_available() {
+  make_room();
+  ssize_t n;
+  do n = ::recv(fd_.get(), in_.data() + end_, in_.size() - end_, MSG_DONTWAIT);
+  while (n < 0 && errno == EINTR);
+  if (n == 0) throw client::ConnectionError("the server closed the connection");
+  if (n < 0) {
+    if (errno == EAGAIN || errno == EWOULDBLOCK) return false;
+    throw client::ConnectionError("recv: " + errno_text());
+  }
+  end_ += static_cast<std::size_t>(n);
+  return true;
+}
+
 BenchConnection::Frame BenchConnection::wait_frame() {
   Frame frame;
   while (!take_frame(frame)) {
-    std::size_t need = kMinFree;
-    if (end_ - begin_ >= protocol::kHeaderSize)
-      need = std::max(need, protocol::kHeaderSize + load<std::uint32_t>(in_.data() + begin_ + 4) -
-                                (end_ - begin_));
-    make_room(need);
-    pollfd ready{fd_, POLLIN, 0};
+    pollfd ready{fd_.get(), POLLIN, 0};
     const int rc = ::poll(&ready, 1, timeout_ms_);
     if (rc == 0)
       throw client::ConnectionError("no reply within " + std::to_string(timeout_ms_) + " ms");
@@ -175,32 +172,13 @@ BenchConnection::Frame BenchConnection::wait_frame() {
       if (errno == EINTR) continue;
       throw client::ConnectionError("poll: " + errno_text());
     }
-    const ssize_t n = ::recv(fd_, in_.data() + end_, in_.size() - end_, 0);
-    if (n == 0) throw client::ConnectionError("the server closed the connection");
-    if (n < 0) {
-      if (errno == EINTR || errno == EAGAIN) continue;
-      throw client::ConnectionError("recv: " + errno_text());
-    }
-    end_ += static_cast<std::size_t>(n);
+    read_available();
   }
   return frame;
 }
 
 void BenchConnection::receive(std::vector<Reply>& replies) {
-  std::size_t need = kMinFree;
-  if (end_ - begin_ >= protocol::kHeaderSize)  // a partial frame: room for all of it
-    need = std::max(need, protocol::kHeaderSize + load<std::uint32_t>(in_.data() + begin_ + 4) -
-                              (end_ - begin_));
-  make_room(need);
-  ssize_t n;
-  do n = ::recv(fd_, in_.data() + end_, in_.size() - end_, MSG_DONTWAIT);
-  while (n < 0 && errno == EINTR);
-  if (n == 0) throw client::ConnectionError("the server closed the connection");
-  if (n < 0) {
-    if (errno == EAGAIN || errno == EWOULDBLOCK) return;
-    throw client::ConnectionError("recv: " + errno_text());
-  }
-  end_ += static_cast<std::size_t>(n);
+  if (!read_available()) return;
   Frame frame;
   while (take_frame(frame)) replies.push_back(check_reply(frame));
 }

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "mocap/client/endpoint.hpp"
+#include "mocap/net/owned_fd.hpp"
 #include "mocap/protocol/messages.hpp"
 #include "mocap/protocol/wire.hpp"
 
@@ -27,13 +28,8 @@ class BenchConnection {
   // Connects and performs HELLO/WELCOME; throws client::ConnectionError / ServerError /
   // ProtocolError like the client library.
   BenchConnection(const client::Endpoint& endpoint, int timeout_ms, bool full_decode);
-  ~BenchConnection();
-  BenchConnection(BenchConnection&& other) noexcept;
-  BenchConnection& operator=(BenchConnection&&) = delete;
-  BenchConnection(const BenchConnection&) = delete;
-  BenchConnection& operator=(const BenchConnection&) = delete;
 
-  int fd() const noexcept { return fd_; }
+  int fd() const noexcept { return fd_.get(); }
 
   // Writes as much of `bytes` as the socket takes without blocking; returns the count written.
   std::size_t send_some(std::span<const std::byte> bytes);
@@ -53,13 +49,17 @@ class BenchConnection {
   };
   // The next complete frame in the buffer, if any (checks magic and size limit).
   bool take_frame(Frame& frame);
-  // Makes room for at least `need` more bytes after end_ (moves a partial frame to the front).
-  void make_room(std::size_t need);
+  // Makes room after end_ for the rest of a partial frame at begin_, and for at least kMinFree
+  // bytes (moves the partial frame to the front).
+  void make_room();
   Reply check_reply(const Frame& frame);
+  // One non-blocking recv into the buffer (room made first); false when nothing had arrived.
+  // Throws ConnectionError when the server closed the connection or recv failed.
+  bool read_available();
   // Blocking read of one frame, for the handshake.
   Frame wait_frame();
 
-  int fd_ = -1;
+  net::OwnedFd fd_;
   int timeout_ms_ = 5000;
   bool full_decode_ = false;
   std::vector<std::byte> in_;

@@ -35,6 +35,19 @@ struct Command {
   std::function<int()> run;
 };
 
+// The arguments several subcommands take, spelled and checked the same way in each.
+CLI::Option* add_clip_argument(CLI::App& app, std::string& clip);  // required positional
+CLI::Option* add_mode_option(CLI::App& app, std::string& mode);    // --mode raw|fit|loop
+CLI::Option* add_kind_option(CLI::App& app, std::string& kind);    // --kind, the pose kinds
+CLI::Option* add_bones_option(CLI::App& app, std::string& bones);  // --bones a,b,... (parse_bones)
+
+// What a subcommand prints of the server's answer: JSON when `json`, else text.
+using RenderAnswer = std::function<std::string(client::Client& client, bool json)>;
+// A subcommand whose only option is --json: it connects, prints what `render` returns, exits 0.
+Command add_text_or_json_command(CLI::App& parent, const GlobalOptions& global,
+                                 const std::string& name, const std::string& description,
+                                 const std::string& json_help, RenderAnswer render);
+
 Command add_list_command(CLI::App& parent, const GlobalOptions& global);
 Command add_skeleton_command(CLI::App& parent, const GlobalOptions& global);
 Command add_query_command(CLI::App& parent, const GlobalOptions& global);

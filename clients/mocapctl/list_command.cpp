@@ -1,7 +1,5 @@
 // `mocapctl list [--json]`: the clips the server offers (LIST_CLIPS).
 
-#include <iostream>
-#include <memory>
 #include <string>
 
 #include "command.hpp"
@@ -41,8 +39,7 @@ std::string clip_line(const protocol::ClipInfo& clip) {
   return line;
 }
 
-int run_list(const GlobalOptions& global, bool json) {
-  client::Client client = connect(global);
+std::string render_clips(client::Client& client, bool json) {
   const auto clips = client.list_clips();
   std::string out;
   if (json) {
@@ -52,17 +49,14 @@ int run_list(const GlobalOptions& global, bool json) {
   } else {
     for (const auto& clip : clips) out += clip_line(clip) + '\n';
   }
-  std::cout << out;
-  return kExitOk;
+  return out;
 }
 
 }  // namespace
 
 Command add_list_command(CLI::App& parent, const GlobalOptions& global) {
-  auto json = std::make_shared<bool>(false);
-  CLI::App* app = parent.add_subcommand("list", "List the server's clips (LIST_CLIPS)");
-  app->add_flag("--json", *json, "Print a JSON array of clips");
-  return {app, [&global, json] { return run_list(global, *json); }};
+  return add_text_or_json_command(parent, global, "list", "List the server's clips (LIST_CLIPS)",
+                                  "Print a JSON array of clips", render_clips);
 }
 
 }  // namespace mocap::ctl

@@ -1,7 +1,6 @@
 // mocapctl: command-line client of mocapd (docs/clients.md).
 //   mocapctl --server HOST:PORT list|skeleton|query|stream|time|stats|bench|rig ...
 
-#include <chrono>
 #include <iostream>
 #include <stdexcept>
 #include <vector>
@@ -13,13 +12,6 @@
 #include "mocap/version/version.hpp"
 
 namespace mocap::ctl {
-
-client::Client connect(const GlobalOptions& options, const std::string& client_name) {
-  client::ClientOptions client_options;
-  client_options.client_name = client_name;
-  client_options.timeout = std::chrono::milliseconds(options.timeout_ms);
-  return client::Client(client::parse_endpoint(options.server), client_options);
-}
 
 namespace {
 

@@ -121,16 +121,11 @@ int run_query(const GlobalOptions& global, const QueryOptions& options) {
 Command add_query_command(CLI::App& parent, const GlobalOptions& global) {
   auto options = std::make_shared<QueryOptions>();
   CLI::App* app = parent.add_subcommand("query", "Sample a clip at given times (QUERY)");
-  app->add_option("clip", options->clip, "Clip name (see `list`)")->required();
-  app->add_option("--mode", options->mode, "raw, fit or loop")
-      ->check(CLI::IsMember(kModeNames))
-      ->capture_default_str();
+  add_clip_argument(*app, options->clip);
+  add_mode_option(*app, options->mode);
   app->add_option("--times", options->times, "Comma-separated clip times in seconds")->required();
-  app->add_option("--kind", options->kind,
-                  "dof_values, local_quaternions, world_transforms or world_tips")
-      ->check(CLI::IsMember(kKindNames))
-      ->capture_default_str();
-  app->add_option("--bones", options->bones, "Comma-separated bone names or indices (default all)");
+  add_kind_option(*app, options->kind);
+  add_bones_option(*app, options->bones);
   app->add_flag("--velocities", options->velocities, "Also return time derivatives");
   CLI::Option* json = app->add_flag(
       "--json", options->json,

@@ -50,7 +50,7 @@ int run_skeleton(const GlobalOptions& global, const std::string& clip_name) {
 Command add_skeleton_command(CLI::App& parent, const GlobalOptions& global) {
   auto clip = std::make_shared<std::string>();
   CLI::App* app = parent.add_subcommand("skeleton", "Show a clip's skeleton (GET_SKELETON)");
-  app->add_option("clip", *clip, "Clip name (see `list`)")->required();
+  add_clip_argument(*app, *clip);
   return {app, [&global, clip] { return run_skeleton(global, *clip); }};
 }
 

@@ -1,7 +1,5 @@
 // `mocapctl stats [--json]`: the server's counters (STATS).
 
-#include <iostream>
-#include <memory>
 #include <string>
 #include <variant>
 
@@ -12,8 +10,7 @@ namespace mocap::ctl {
 
 namespace {
 
-int run_stats(const GlobalOptions& global, bool json) {
-  client::Client client = connect(global);
+std::string render_stats(client::Client& client, bool json) {
   const auto entries = client.stats();
   std::string out = json ? "{" : "";
   for (std::size_t i = 0; i < entries.size(); ++i) {
@@ -28,17 +25,14 @@ int run_stats(const GlobalOptions& global, bool json) {
     }
   }
   if (json) out += "}\n";
-  std::cout << out;
-  return kExitOk;
+  return out;
 }
 
 }  // namespace
 
 Command add_stats_command(CLI::App& parent, const GlobalOptions& global) {
-  auto json = std::make_shared<bool>(false);
-  CLI::App* app = parent.add_subcommand("stats", "Show server counters (STATS)");
-  app->add_flag("--json", *json, "Print a JSON object");
-  return {app, [&global, json] { return run_stats(global, *json); }};
+  return add_text_or_json_command(parent, global, "stats", "Show server counters (STATS)",
+                                  "Print a JSON object", render_stats);
 }
 
 }  // namespace mocap::ctl

@@ -150,19 +150,14 @@ int run_stream(const GlobalOptions& global, const StreamOptions& options) {
 Command add_stream_command(CLI::App& parent, const GlobalOptions& global) {
   auto options = std::make_shared<StreamOptions>();
   CLI::App* app = parent.add_subcommand("stream", "Subscribe to a clip and print frames");
-  app->add_option("clip", options->clip, "Clip name (see `list`)")->required();
+  add_clip_argument(*app, options->clip);
   app->add_option("--rate", options->rate_hz, "Frames per second")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app->add_option("--seconds", options->seconds, "How long to stream")->capture_default_str();
-  app->add_option("--mode", options->mode, "raw, fit or loop")
-      ->check(CLI::IsMember(kModeNames))
-      ->capture_default_str();
-  app->add_option("--kind", options->kind,
-                  "dof_values, local_quaternions, world_transforms or world_tips")
-      ->check(CLI::IsMember(kKindNames))
-      ->capture_default_str();
-  app->add_option("--bones", options->bones, "Comma-separated bone names or indices (default all)");
+  add_mode_option(*app, options->mode);
+  add_kind_option(*app, options->kind);
+  add_bones_option(*app, options->bones);
   app->add_option("--start", options->start_time, "Clip time of the first frame (s)")
       ->capture_default_str();
   app->add_option("--speed", options->speed, "Clip seconds per wall-clock second")

@@ -1,5 +1,10 @@
+// client::parse_endpoint: net::parse_endpoint for a server to connect to (tests/common/net
+// covers every form and rejection). What the client adds is checked here: the connect role
+// (no port 0) and the quoted address in front of each problem.
+
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include <gtest/gtest.h>
 
@@ -8,52 +13,37 @@
 namespace mocap::client {
 namespace {
 
-TEST(Endpoint, ParsesHostAndPort) {
-  const Endpoint endpoint = parse_endpoint("127.0.0.1:47800");
-  EXPECT_EQ(endpoint.kind, Endpoint::Kind::tcp);
-  EXPECT_EQ(endpoint.host, "127.0.0.1");
-  EXPECT_EQ(endpoint.port, 47800);
-  EXPECT_EQ(endpoint.to_string(), "127.0.0.1:47800");
-  EXPECT_EQ(parse_endpoint("localhost:1").host, "localhost");
+// One type: what a client parses is what mocap::net connects to.
+static_assert(std::is_same_v<Endpoint, net::Endpoint>);
+
+TEST(Endpoint, ParsesAServerAddressInEachForm) {
+  EXPECT_EQ(parse_endpoint(kDefaultServer),
+            (Endpoint{Endpoint::Kind::tcp, "127.0.0.1", 47800, {}}));
+  const Endpoint v6 = parse_endpoint("[::1]:9000");
+  EXPECT_EQ(v6.host, "::1");
+  EXPECT_EQ(v6.to_string(), "[::1]:9000");
+  const Endpoint local = parse_endpoint("unix:/run/mocapd.sock");
+  EXPECT_EQ(local.kind, Endpoint::Kind::unix_socket);
+  EXPECT_EQ(local.path, "/run/mocapd.sock");
 }
 
-TEST(Endpoint, ParsesBracketedIpv6) {
-  const Endpoint endpoint = parse_endpoint("[::1]:9000");
-  EXPECT_EQ(endpoint.kind, Endpoint::Kind::tcp);
-  EXPECT_EQ(endpoint.host, "::1");
-  EXPECT_EQ(endpoint.port, 9000);
-  EXPECT_EQ(endpoint.to_string(), "[::1]:9000");
-}
-
-TEST(Endpoint, ParsesUnixPath) {
-  const Endpoint endpoint = parse_endpoint("unix:/run/mocapd.sock");
-  EXPECT_EQ(endpoint.kind, Endpoint::Kind::unix_socket);
-  EXPECT_EQ(endpoint.path, "/run/mocapd.sock");
-  EXPECT_EQ(endpoint.to_string(), "unix:/run/mocapd.sock");
-}
-
-void expect_rejected(const std::string& text, const std::string& fragment) {
+std::string rejection(const std::string& text) {
   try {
-    parse_endpoint(text);
-    FAIL() << "accepted '" << text << "'";
+    return "accepted as " + parse_endpoint(text).to_string();
   } catch (const std::invalid_argument& error) {
-    EXPECT_NE(std::string(error.what()).find(fragment), std::string::npos)
-        << "for '" << text << "': " << error.what();
-    EXPECT_NE(std::string(error.what()).find("'" + text + "'"), std::string::npos);
+    return error.what();
   }
 }
 
-TEST(Endpoint, RejectsBadAddressesNamingTheProblem) {
-  expect_rejected("localhost", "missing ':port'");
-  expect_rejected("host:", "port ''");
-  expect_rejected("host:0", "1..65535");
-  expect_rejected("host:65536", "1..65535");
-  expect_rejected("host:80x", "port '80x'");
-  expect_rejected(":80", "empty host");
-  expect_rejected("::1:80", "brackets");
-  expect_rejected("[::1", "']'");
-  expect_rejected("[::1]80", "':port'");
-  expect_rejected("unix:", "empty socket path");
+TEST(Endpoint, RejectsBadAddressesQuotingThem) {
+  const std::string hint = " (expected HOST:PORT, [IPV6]:PORT or unix:/PATH)";
+  EXPECT_EQ(rejection("localhost"), "server address 'localhost': missing ':port'" + hint);
+  // A listener may ask for port 0; a client cannot connect to it.
+  EXPECT_EQ(rejection("host:0"),
+            "server address 'host:0': port '0' is not a number in 1..65535" + hint);
+  EXPECT_EQ(rejection("::1:80"), "server address '::1:80': an IPv6 address needs brackets" + hint);
+  EXPECT_EQ(rejection("[::1]80"), "server address '[::1]80': missing ':port' after ']'" + hint);
+  EXPECT_EQ(rejection("unix:"), "server address 'unix:': empty socket path" + hint);
 }
 
 }  // namespace

@@ -87,7 +87,7 @@ class Layout(unittest.TestCase):
     def test_headers_are_the_public_ones_only(self):
         include = PREFIX / ARGS.includedir / "mocap"
         self.assertEqual(sorted(p.name for p in include.iterdir()),
-                         ["client", "motion", "protocol"])
+                         ["client", "motion", "net", "protocol"])
         self.assertTrue((include / "client" / "client.hpp").is_file())
 
     def test_installed_headers_include_only_installed_headers(self):

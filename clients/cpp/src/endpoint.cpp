@@ -1,19 +1,15 @@
 #include "mocap/client/endpoint.hpp"
 
 #include <stdexcept>
-
-#include "mocap/net/endpoint.hpp"
+#include <string>
 
 namespace mocap::client {
 
 // The rules and their error texts live in mocap::net, shared with mocapd and the other clients;
-// this header's type mirrors net::Endpoint because an installed header cannot include it.
-
-std::string Endpoint::to_string() const { return net::from_mirror(*this).to_string(); }
-
+// a client adds the role (no port 0) and the quoted text in front of the problem.
 Endpoint parse_endpoint(std::string_view text) {
   try {
-    return net::to_mirror<Endpoint>(net::parse_endpoint(text, net::Role::connect));
+    return net::parse_endpoint(text, net::Role::connect);
   } catch (const net::EndpointError& error) {
     throw std::invalid_argument("server address '" + std::string(text) + "': " + error.what());
   }

@@ -2,12 +2,10 @@
 
 #include <poll.h>
 #include <sys/socket.h>
-#include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
 #include <string>
-#include <utility>
 
 #include "mocap/client/errors.hpp"
 #include "mocap/net/connect.hpp"
@@ -28,31 +26,14 @@ int milliseconds_until(Clock::time_point deadline) {
 
 Socket Socket::connect(const Endpoint& endpoint, std::chrono::milliseconds timeout) {
   try {
-    return Socket(net::connect_stream(net::from_mirror(endpoint), {.timeout = timeout}));
+    return Socket(net::connect_stream(endpoint, {.timeout = timeout}));
   } catch (const net::ConnectError& error) {
     throw ConnectionError(error.what());
   }
 }
 
-Socket::Socket(Socket&& other) noexcept : fd_(std::exchange(other.fd_, -1)) {}
-
-Socket& Socket::operator=(Socket&& other) noexcept {
-  if (this != &other) {
-    close();
-    fd_ = std::exchange(other.fd_, -1);
-  }
-  return *this;
-}
-
-Socket::~Socket() { close(); }
-
-void Socket::close() noexcept {
-  if (fd_ >= 0) ::close(fd_);
-  fd_ = -1;
-}
-
 bool Socket::wait_for(short events, Clock::time_point deadline) {
-  pollfd entry{.fd = fd_, .events = events, .revents = 0};
+  pollfd entry{.fd = fd_.get(), .events = events, .revents = 0};
   while (true) {
     const int ready = ::poll(&entry, 1, milliseconds_until(deadline));
     if (ready > 0) return true;
@@ -67,7 +48,7 @@ void Socket::send_all(std::span<const std::byte> bytes, Clock::time_point deadli
     if (!wait_for(POLLOUT, deadline))
       throw ConnectionError("send timed out with " + std::to_string(bytes.size()) +
                             " bytes unsent");
-    const ssize_t sent = ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    const ssize_t sent = ::send(fd_.get(), bytes.data(), bytes.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
     if (sent < 0) {
       if (errno == EINTR || errno == EAGAIN || errno == EWOULDBLOCK) continue;
       throw ConnectionError("send failed: " + errno_text(errno));
@@ -81,7 +62,7 @@ std::optional<std::size_t> Socket::receive_some(std::span<std::byte> buffer,
   if (!is_open()) throw ConnectionError("receive on a closed connection");
   while (true) {
     if (!wait_for(POLLIN, deadline)) return std::nullopt;
-    const ssize_t got = ::recv(fd_, buffer.data(), buffer.size(), MSG_DONTWAIT);
+    const ssize_t got = ::recv(fd_.get(), buffer.data(), buffer.size(), MSG_DONTWAIT);
     if (got >= 0) return static_cast<std::size_t>(got);
     if (errno == EINTR || errno == EAGAIN || errno == EWOULDBLOCK) continue;
     throw ConnectionError("receive failed: " + errno_text(errno));

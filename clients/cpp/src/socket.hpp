@@ -7,6 +7,7 @@
 #include <span>
 
 #include "mocap/client/endpoint.hpp"
+#include "mocap/net/owned_fd.hpp"
 
 namespace mocap::client::detail {
 
@@ -18,14 +19,9 @@ class Socket {
   static Socket connect(const Endpoint& endpoint, std::chrono::milliseconds timeout);
 
   Socket() = default;
-  Socket(Socket&& other) noexcept;
-  Socket& operator=(Socket&& other) noexcept;
-  Socket(const Socket&) = delete;
-  Socket& operator=(const Socket&) = delete;
-  ~Socket();
 
-  bool is_open() const noexcept { return fd_ >= 0; }
-  void close() noexcept;
+  bool is_open() const noexcept { return fd_.is_open(); }
+  void close() noexcept { fd_.reset(); }
 
   // Sends every byte before `deadline` or throws ConnectionError.
   void send_all(std::span<const std::byte> bytes, Clock::time_point deadline);
@@ -37,7 +33,7 @@ class Socket {
   // true when the fd is ready for `events` before the deadline.
   bool wait_for(short events, Clock::time_point deadline);
 
-  int fd_ = -1;
+  net::OwnedFd fd_;
 };
 
 }  // namespace mocap::client::detail

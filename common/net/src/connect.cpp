@@ -13,7 +13,8 @@
 #include <cstring>
 #include <memory>
 #include <string>
-#include <utility>
+
+#include "mocap/net/owned_fd.hpp"
 
 namespace mocap::net {
 
@@ -26,22 +27,6 @@ int milliseconds_until(Clock::time_point deadline) {
   if (left.count() <= 0) return 0;
   return left.count() > 1'000'000 ? 1'000'000 : static_cast<int>(left.count());
 }
-
-// A descriptor closed on every path that does not hand it to the caller.
-class OwnedFd {
- public:
-  explicit OwnedFd(int fd) noexcept : fd_(fd) {}
-  OwnedFd(OwnedFd&& other) noexcept : fd_(other.release()) {}
-  OwnedFd& operator=(OwnedFd&&) = delete;
-  ~OwnedFd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  int get() const noexcept { return fd_; }
-  int release() noexcept { return std::exchange(fd_, -1); }
-
- private:
-  int fd_;
-};
 
 void set_blocking(int fd, bool blocking) {
   const int flags = ::fcntl(fd, F_GETFL, 0);

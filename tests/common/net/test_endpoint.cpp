@@ -125,26 +125,5 @@ TEST(EndpointText, RoundTripsThroughTheParser) {
   EXPECT_EQ(unix_socket("/tmp/m.sock").to_string(), "unix:/tmp/m.sock");
 }
 
-// The shape of mocap::client::Endpoint, which mirrors net::Endpoint in an installed header.
-struct Mirror {
-  enum class Kind : std::uint8_t { tcp, unix_socket };
-  Kind kind = Kind::tcp;
-  std::string host;
-  std::uint16_t port = 0;
-  std::string path;
-};
-
-TEST(EndpointMirror, ConvertsEveryMemberBothWays) {
-  const Mirror v6 = to_mirror<Mirror>(tcp("::1", 9000));
-  EXPECT_EQ(v6.kind, Mirror::Kind::tcp);
-  EXPECT_EQ(v6.host, "::1");
-  EXPECT_EQ(v6.port, 9000);
-  const Mirror local = to_mirror<Mirror>(unix_socket("/run/m.sock"));
-  EXPECT_EQ(local.kind, Mirror::Kind::unix_socket);
-  EXPECT_EQ(local.path, "/run/m.sock");
-  EXPECT_EQ(from_mirror(v6), tcp("::1", 9000));
-  EXPECT_EQ(from_mirror(local), unix_socket("/run/m.sock"));
-}
-
 }  // namespace
 }  // namespace mocap::net

@@ -1,24 +1,15 @@
 #pragma once
-// Where a mocapd listens: "host:port", "[ipv6]:port" or "unix:/path/to/socket", in the syntax of
-// mocapd's listen addresses (one parser serves both; only a listener may name port 0).
+// Where a mocapd listens: "host:port", "[ipv6]:port" or "unix:/path/to/socket". The type is
+// mocap::net::Endpoint, the one spelling shared with mocapd's listen addresses; only a listener
+// may name port 0.
 
-#include <cstdint>
-#include <string>
 #include <string_view>
+
+#include "mocap/net/endpoint.hpp"
 
 namespace mocap::client {
 
-struct Endpoint {
-  enum class Kind : std::uint8_t { tcp, unix_socket };
-  Kind kind = Kind::tcp;
-  std::string host;  // tcp: name or address literal, without IPv6 brackets
-  std::uint16_t port = 0;
-  std::string path;  // unix_socket
-
-  // The text parse_endpoint accepts ("[::1]:47800", "unix:/run/mocapd.sock").
-  std::string to_string() const;
-  bool operator==(const Endpoint&) const = default;
-};
+using net::Endpoint;
 
 inline constexpr std::string_view kDefaultServer = "127.0.0.1:47800";
 

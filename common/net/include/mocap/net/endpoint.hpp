@@ -42,24 +42,4 @@ class EndpointError : public std::invalid_argument {
 // needs brackets; a unix path is at most kMaxUnixPathBytes bytes.
 Endpoint parse_endpoint(std::string_view text, Role role);
 
-// The same address in a type with the same members and Kind enumerators: mocap::client::Endpoint,
-// which the client library's installed header defines itself because it cannot include this one.
-template <class Mirror>
-Endpoint from_mirror(const Mirror& mirror) {
-  return Endpoint{
-      mirror.kind == Mirror::Kind::unix_socket ? Endpoint::Kind::unix_socket : Endpoint::Kind::tcp,
-      mirror.host, mirror.port, mirror.path};
-}
-
-template <class Mirror>
-Mirror to_mirror(const Endpoint& endpoint) {
-  Mirror mirror;
-  mirror.kind =
-      endpoint.kind == Endpoint::Kind::unix_socket ? Mirror::Kind::unix_socket : Mirror::Kind::tcp;
-  mirror.host = endpoint.host;
-  mirror.port = endpoint.port;
-  mirror.path = endpoint.path;
-  return mirror;
-}
-
 }  // namespace mocap::net
