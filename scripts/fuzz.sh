@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (ASF, AMC, protocol frames, and mocapd sessions against an
 # in-process server) with the `fuzz` preset (clang, ASan+UBSan) and runs each for SECONDS on a
-# seed corpus made from the shared clips (when present) plus small embedded seeds.
+# seed corpus made from the shared clips (when present) plus small checked-in and embedded seeds.
 # Usage: scripts/fuzz.sh [SECONDS]  (default 60). Exits non-zero if a fuzzer fails; crashing
 # inputs are kept in build-fuzz/fuzz-artifacts/.
 set -euo pipefail
@@ -85,48 +85,12 @@ for name, data in seeds.items():
     (out / f"{name}.bin").write_bytes(data)
 PY
 
-# Embedded seeds, so fuzzing works without the shared data.
-cat >"$work/asf/embedded.asf" <<'ASF'
-# seed
-:version 1.10
-:name seed
-:units
-  mass 1.0
-  length 0.45
-  angle deg
-:documentation
-   seed skeleton
-:namespace SEED
-:root
-   order TX TY TZ RX RY RZ
-   axis XYZ
-   position 0 0 0
-   orientation 0 0 0
-:bonedata
-  begin
-     id 1
-     name lhipjoint
-     direction 0.692024 -0.648617 0.316857
-     length 2.68184
-     axis 0 0 0  XYZ
-  end
-  begin
-     id 2
-     name lfemur
-     direction 0.34202 -0.939693 1.9e-015
-     length 7.1
-     axis 0 0 20 XYZ
-    dof rx ry rz l
-    limits (-160.0 20.0)
-           (-70.0 70.0) (-60.0 70.0)
-           (-inf inf)
-  end
-:hierarchy
-  begin
-    root lhipjoint
-    lhipjoint lfemur
-  end
-ASF
+# Checked-in and embedded seeds, so fuzzing works without the shared data. The skeleton is the
+# one the AMC fuzzer parses against (the AMC seeds below are written for it); its variant gives
+# lfemur a length dof as well.
+cp tests/fuzz/seeds/skeleton.asf "$work/asf/skeleton.asf"
+sed -e 's/^\(    dof rx ry rz\)$/\1 l/' -e 's/^\(           (-60.0 70.0)\)$/\1\n           (-inf inf)/' \
+  tests/fuzz/seeds/skeleton.asf >"$work/asf/skeleton_length_dof.asf"
 printf '#seed\r\n:FULLY-SPECIFIED\r\n:DEGREES\r\n1\r\nroot 1 2 3 4 5 6\r\nlfemur 1 2 3\r\nlfoot 4 5\r\nltoes 1.9e-015\r\n2\r\nltoes 0\r\nlfoot 0 0\r\nlfemur 0 0 0\r\nroot 0 0 0 0 0 0' \
   >"$work/amc/embedded_crlf.amc"
 printf ':FULLY-SPECIFIED\n:FORCE-ALL-JOINTS-BE-3DOF\n:RADIANS\n17\nroot 1 2 3 4 5 6\nlfemur 1 2 3\nlfoot 4 5 0\nltoes 1 0 0\n18\nroot -0 0 0 0 0 0\nlfemur 0 0 0\nlfoot 0 0 0\nltoes 0 0 0\n' \

@@ -23,6 +23,9 @@ foreach(format asf amc)
   target_compile_options(mocap_fuzz_${format} PRIVATE ${MOCAP_FUZZ_FLAGS})
   target_link_options(mocap_fuzz_${format} PRIVATE ${MOCAP_FUZZ_FLAGS})
 endforeach()
+# The AMC fuzzer parses against the skeleton that scripts/fuzz.sh also seeds the ASF fuzzer with.
+target_compile_definitions(mocap_fuzz_amc
+                           PRIVATE MOCAP_FUZZ_SKELETON_ASF="${CMAKE_CURRENT_SOURCE_DIR}/seeds/skeleton.asf")
 
 # ---- mocap::protocol (owned by the protocol library; keep this block separate) ----
 if(TARGET mocap::protocol)

@@ -14,67 +14,17 @@
 
 namespace {
 
-// Root with 6 dofs, a bone without dofs, and bones with 3, 2 (unusual order) and 1 dofs.
-constexpr std::string_view kSkeletonText = R"(:version 1.10
-:name fuzz
-:units
-  mass 1.0
-  length 0.45
-  angle deg
-:root
-   order TX TY TZ RX RY RZ
-   axis XYZ
-   position 0 0 0
-   orientation 0 0 0
-:bonedata
-  begin
-     id 1
-     name lhipjoint
-     direction 0.6 -0.7 0.3
-     length 2.5
-     axis 0 0 0 XYZ
-  end
-  begin
-     id 2
-     name lfemur
-     direction 0.34 -0.94 0
-     length 7.1
-     axis 0 0 20 XYZ
-    dof rx ry rz
-    limits (-160.0 20.0)
-           (-70.0 70.0)
-           (-60.0 70.0)
-  end
-  begin
-     id 3
-     name lfoot
-     direction 0.17 -0.48 0.86
-     length 2.9
-     axis -90 0 20 XYZ
-    dof rz rx
-    limits (-70.0 20.0)
-           (-45.0 90.0)
-  end
-  begin
-     id 4
-     name ltoes
-     direction 0 0 1
-     length 1.4
-     axis -90 0 20 XYZ
-    dof rx
-    limits (-inf inf)
-  end
-:hierarchy
-  begin
-    root lhipjoint
-    lhipjoint lfemur
-    lfemur lfoot
-    lfoot ltoes
-  end
-)";
-
+// tests/fuzz/seeds/skeleton.asf, which scripts/fuzz.sh also gives the ASF fuzzer as a seed:
+// root with 6 dofs, a bone without dofs, and bones with 3, 2 (unusual order) and 1 dofs.
 const mocap::motion::AsfSkeleton& skeleton() {
-  static const mocap::motion::AsfSkeleton parsed = mocap::motion::parse_asf(kSkeletonText);
+  static const mocap::motion::AsfSkeleton parsed = [] {
+    try {
+      return mocap::motion::read_asf_file(MOCAP_FUZZ_SKELETON_ASF);
+    } catch (const mocap::motion::ParseError& error) {
+      std::fprintf(stderr, "the AMC fuzzer's skeleton does not load: %s\n", error.what());
+      std::abort();
+    }
+  }();
   return parsed;
 }
 

@@ -12,35 +12,64 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
-#include <iterator>
+#include <map>
 #include <sstream>
 #include <string>
 
 #include "config.hpp"
+#include "config_test_support.hpp"
 
 namespace mocap::daemon {
 namespace {
 
-std::string error_of(const std::string& text) {
-  try {
-    parse_config(text, "test.toml");
-  } catch (const ConfigError& e) {
-    return e.what();
+// Every [server] and [log] setting by key, as text, so that configs compare key by key.
+std::map<std::string, std::string> server_settings(const ServerConfig& config) {
+  std::string listen;
+  for (const std::string& endpoint : config.listen)
+    listen += (listen.empty() ? "" : " ") + endpoint;
+  const auto number = [](std::uint32_t value) { return std::to_string(value); };
+  return {
+      {"listen", listen},
+      {"auth_token", config.auth_token},
+      {"max_connections", number(config.max_connections)},
+      {"max_connections_per_peer", number(config.max_connections_per_peer)},
+      {"max_reply_bytes_per_session", number(config.max_reply_bytes_per_session)},
+      {"max_reply_bytes_total", number(config.max_reply_bytes_total)},
+      {"max_frame_size", number(config.max_frame_size)},
+      {"worker_threads", number(config.worker_threads)},
+      {"handshake_timeout_ms", number(config.handshake_timeout_ms)},
+      {"idle_timeout_ms", number(config.idle_timeout_ms)},
+      {"stream_threads", number(config.stream_threads)},
+      {"stream_realtime_priority", number(config.stream_realtime_priority)},
+      {"stream_bulk_realtime_priority", number(config.stream_bulk_realtime_priority)},
+      {"stream_standby_us", number(config.stream_standby_us)},
+      {"stream_spin_us", number(config.stream_spin_us)},
+      {"log_level", config.log_level},
+  };
+}
+
+// Expects `config` to hold each of `expected` (key -> value as server_settings writes it).
+void expect_settings(const ServerConfig& config,
+                     const std::map<std::string, std::string>& expected) {
+  const std::map<std::string, std::string> actual = server_settings(config);
+  for (const auto& [key, value] : expected) {
+    const auto found = actual.find(key);
+    ASSERT_NE(found, actual.end()) << "no setting " << key;
+    EXPECT_EQ(found->second, value) << key;
   }
-  return "(no error)";
 }
 
 TEST(Config, DefaultsWhenEmpty) {
   const ServerConfig config = parse_config("", "test.toml");
-  EXPECT_EQ(config.listen, std::vector<std::string>{"127.0.0.1:47800"});
-  EXPECT_EQ(config.max_frame_size, 16u * 1024u * 1024u);
-  EXPECT_EQ(config.worker_threads, 2u);
-  EXPECT_EQ(config.stream_threads, 1u);
-  EXPECT_EQ(config.stream_realtime_priority, 0u);
-  EXPECT_EQ(config.stream_bulk_realtime_priority, 0u);
-  EXPECT_EQ(config.stream_standby_us, 0u);
-  EXPECT_EQ(config.stream_spin_us, 0u);
-  EXPECT_EQ(config.log_level, "info");
+  expect_settings(config, {{"listen", "127.0.0.1:47800"},
+                           {"max_frame_size", std::to_string(16u * 1024u * 1024u)},
+                           {"worker_threads", "2"},
+                           {"stream_threads", "1"},
+                           {"stream_realtime_priority", "0"},
+                           {"stream_bulk_realtime_priority", "0"},
+                           {"stream_standby_us", "0"},
+                           {"stream_spin_us", "0"},
+                           {"log_level", "info"}});
   EXPECT_TRUE(config.clips.empty());
 }
 
@@ -72,19 +101,19 @@ fps = 60
 
 TEST(Config, ReadsEveryKey) {
   const ServerConfig config = parse_config(kEveryKey, "test.toml", "/base");
-  EXPECT_EQ(config.listen.size(), 3u);
-  EXPECT_EQ(config.auth_token, "t0k");
-  EXPECT_EQ(config.max_connections, 8u);
-  EXPECT_EQ(config.max_frame_size, 65536u);
-  EXPECT_EQ(config.worker_threads, 3u);
-  EXPECT_EQ(config.handshake_timeout_ms, 100u);
-  EXPECT_EQ(config.idle_timeout_ms, 2000u);
-  EXPECT_EQ(config.stream_threads, 3u);
-  EXPECT_EQ(config.stream_realtime_priority, 40u);
-  EXPECT_EQ(config.stream_bulk_realtime_priority, 30u);
-  EXPECT_EQ(config.stream_standby_us, 250u);
-  EXPECT_EQ(config.stream_spin_us, 100u);
-  EXPECT_EQ(config.log_level, "debug");
+  expect_settings(config, {{"listen", "127.0.0.1:0 [::1]:4000 unix:/tmp/m.sock"},
+                           {"auth_token", "t0k"},
+                           {"max_connections", "8"},
+                           {"max_frame_size", "65536"},
+                           {"worker_threads", "3"},
+                           {"handshake_timeout_ms", "100"},
+                           {"idle_timeout_ms", "2000"},
+                           {"stream_threads", "3"},
+                           {"stream_realtime_priority", "40"},
+                           {"stream_bulk_realtime_priority", "30"},
+                           {"stream_standby_us", "250"},
+                           {"stream_spin_us", "100"},
+                           {"log_level", "debug"}});
   ASSERT_EQ(config.clips.size(), 1u);
   EXPECT_EQ(config.clips[0].skeleton, std::filesystem::path("/base/09.asf"));
   EXPECT_EQ(config.clips[0].motion, std::filesystem::path("/abs/09_06.amc"));
@@ -93,9 +122,8 @@ TEST(Config, ReadsEveryKey) {
 
 TEST(Config, ReferenceFileHasEveryKeyAtItsDefault) {
   const std::filesystem::path path = MOCAP_REFERENCE_CONFIG_PATH;
-  std::ifstream in(path);
-  ASSERT_TRUE(in) << path;
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string text = reference_config_text();
+  ASSERT_FALSE(text.empty());
   // Every [server] and [log] key is there, uncommented.
   std::istringstream keys(kEveryKey);
   std::string section;
@@ -109,19 +137,7 @@ TEST(Config, ReferenceFileHasEveryKeyAtItsDefault) {
   // And each one states the default.
   const ServerConfig reference = parse_config(text, path.string());
   const ServerConfig defaults = parse_config("", "empty.toml");
-  EXPECT_EQ(reference.listen, defaults.listen);
-  EXPECT_EQ(reference.auth_token, defaults.auth_token);
-  EXPECT_EQ(reference.max_connections, defaults.max_connections);
-  EXPECT_EQ(reference.max_frame_size, defaults.max_frame_size);
-  EXPECT_EQ(reference.worker_threads, defaults.worker_threads);
-  EXPECT_EQ(reference.handshake_timeout_ms, defaults.handshake_timeout_ms);
-  EXPECT_EQ(reference.idle_timeout_ms, defaults.idle_timeout_ms);
-  EXPECT_EQ(reference.stream_threads, defaults.stream_threads);
-  EXPECT_EQ(reference.stream_realtime_priority, defaults.stream_realtime_priority);
-  EXPECT_EQ(reference.stream_bulk_realtime_priority, defaults.stream_bulk_realtime_priority);
-  EXPECT_EQ(reference.stream_standby_us, defaults.stream_standby_us);
-  EXPECT_EQ(reference.stream_spin_us, defaults.stream_spin_us);
-  EXPECT_EQ(reference.log_level, defaults.log_level);
+  expect_settings(reference, server_settings(defaults));
   EXPECT_TRUE(reference.clips.empty());
   EXPECT_FALSE(reference.rig.has_value());
 }

@@ -57,6 +57,26 @@ StreamEnd read_stream(Client& client, std::chrono::milliseconds duration) {
   return end;
 }
 
+// SUBSCRIBEs (as request `id`) to the demo clip's root tip at 100 Hz in `mode` from
+// `start_time` at `speed`, then reads the stream as read_stream does.
+StreamEnd stream_demo_root_tip(Client& client, std::uint32_t id, QueryMode mode, double start_time,
+                               double speed, std::chrono::milliseconds duration) {
+  protocol::Subscribe request;
+  request.clip = "demo";
+  request.mode = mode;
+  request.kind = PoseKind::world_tips;
+  request.bones = {0};
+  request.rate_hz = 100.0;
+  request.start_time = start_time;
+  request.speed = speed;
+  client.send(id, request);
+  if (!std::holds_alternative<protocol::Subscribed>(client.expect_reply(id).body)) {
+    ADD_FAILURE() << "SUBSCRIBE from " << start_time << " at speed " << speed << " refused";
+    return {};
+  }
+  return read_stream(client, duration);
+}
+
 class DaemonClipTime : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -112,17 +132,8 @@ TEST_F(DaemonClipTime, LoopQueryAtNegativeTimesRepeatsTheLoopBackwards) {
 TEST_F(DaemonClipTime, LoopStreamAtNegativeSpeedNeverEnds) {
   Client client(tcp());
   client.handshake();
-  protocol::Subscribe request;
-  request.clip = "demo";
-  request.mode = QueryMode::loop;
-  request.kind = PoseKind::world_tips;
-  request.bones = {0};
-  request.rate_hz = 100.0;
-  request.start_time = 0.05;
-  request.speed = -2.0;
-  client.send(4, request);
-  ASSERT_TRUE(std::holds_alternative<protocol::Subscribed>(client.expect_reply(4).body));
-  const StreamEnd end = read_stream(client, std::chrono::milliseconds(500));
+  const StreamEnd end =
+      stream_demo_root_tip(client, 4, QueryMode::loop, 0.05, -2.0, std::chrono::milliseconds(500));
   ASSERT_FALSE(end.unsubscribed) << "the loop stream ended after " << end.poses.size() << " frames";
   ASSERT_GE(end.poses.size(), 10u);
   EXPECT_LT(end.poses.back().clip_time, -0.5);
@@ -135,20 +146,12 @@ TEST_F(DaemonClipTime, RawStreamStartedOutsideTheClipPlaysFromTheNearerEnd) {
   client.handshake();
   const double duration = demo(client).duration_s;
   for (const double direction : {1.0, -1.0}) {
-    protocol::Subscribe request;
-    request.clip = "demo";
-    request.mode = QueryMode::raw;
-    request.kind = PoseKind::world_tips;
-    request.bones = {0};
-    request.rate_hz = 100.0;
-    request.start_time = direction > 0 ? -3.0 : duration + 3.0;
-    request.speed = direction * duration / 0.3;
-    client.send(5, request);
-    ASSERT_TRUE(std::holds_alternative<protocol::Subscribed>(client.expect_reply(5).body));
-    const StreamEnd end = read_stream(client, std::chrono::seconds(3));
+    const double start_time = direction > 0 ? -3.0 : duration + 3.0;
+    const StreamEnd end = stream_demo_root_tip(client, 5, QueryMode::raw, start_time,
+                                               direction * duration / 0.3, std::chrono::seconds(3));
     ASSERT_TRUE(end.unsubscribed) << "the stream did not end";
     EXPECT_EQ(end.unsubscribed->request_id, 5u) << "the SUBSCRIBE's request id (SPEC 5.10)";
-    ASSERT_GE(end.poses.size(), 10u) << "start_time " << request.start_time;
+    ASSERT_GE(end.poses.size(), 10u) << "start_time " << start_time;
     EXPECT_EQ(end.poses.front().clip_time, direction > 0 ? 0.0 : duration);
     EXPECT_EQ(end.poses.back().clip_time, direction > 0 ? duration : 0.0);
   }
@@ -261,17 +264,9 @@ TEST(DaemonForwardKinematics, AxisAnglesAreComponentsAndRootDofsActBeforeOrienta
 TEST_F(DaemonClipTime, ALoopStreamBeyondWhatTheLoopCanEvaluateEndsWithInternal) {
   Client client(tcp());
   client.handshake();
-  protocol::Subscribe request;
-  request.clip = "demo";
-  request.mode = QueryMode::loop;
-  request.kind = PoseKind::world_tips;
-  request.bones = {0};
-  request.rate_hz = 100.0;
-  request.start_time = 1e308;
-  request.speed = 1e308;  // +inf 0.8 s after the first frame
-  client.send(6, request);
-  ASSERT_TRUE(std::holds_alternative<protocol::Subscribed>(client.expect_reply(6).body));
-  const StreamEnd end = read_stream(client, std::chrono::seconds(3));
+  // Speed 1e308: the stream time is +inf 0.8 s after the first frame.
+  const StreamEnd end =
+      stream_demo_root_tip(client, 6, QueryMode::loop, 1e308, 1e308, std::chrono::seconds(3));
   ASSERT_TRUE(end.unsubscribed) << "no UNSUBSCRIBED";
   EXPECT_EQ(end.unsubscribed->request_id, 6u);
   const auto done = body_of<protocol::Unsubscribed>(*end.unsubscribed);

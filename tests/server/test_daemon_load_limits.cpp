@@ -20,6 +20,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "acclaim_fixtures.hpp"
 #include "clip_messages.hpp"
 #include "clip_store.hpp"
 #include "config.hpp"
@@ -30,57 +31,6 @@ namespace mocap::test {
 namespace {
 
 using protocol::ErrorCode;
-
-// Root with translation and rotation channels, two bones with dofs and limits.
-constexpr const char* kTinyAsf = R"(:version 1.10
-:name tiny
-:units
-  length 1
-  angle deg
-:root
-  order TX TY TZ RX RY RZ
-  axis XYZ
-  position 0 0 0
-  orientation 0 0 0
-:bonedata
-  begin
-    name thigh
-    direction 0 -1 0
-    length 4
-    axis 0 0 10 XYZ
-    dof rx ry rz
-    limits (-160 20)
-           (-70 70)
-           (-60 70)
-  end
-  begin
-    name shin
-    direction 0 -1 0
-    length 4
-    axis 0 0 0 XYZ
-    dof rx
-    limits (0 170)
-  end
-:hierarchy
-  begin
-    root thigh
-    thigh shin
-  end
-)";
-
-constexpr const char* kOneFrameAmc =
-    ":FULLY-SPECIFIED\n:DEGREES\n1\nroot 1 2 3 10 20 30\n"
-    "thigh 15 -5 25\nshin 40\n";
-constexpr const char* kTwoFrameAmc =
-    ":FULLY-SPECIFIED\n:DEGREES\n1\nroot 1 2 3 10 20 30\nthigh 15 -5 25\nshin 40\n"
-    "2\nroot 1.5 2 3 11 20 30\nthigh 16 -5 25\nshin 42\n";
-
-std::string replaced(std::string text, std::string_view from, std::string_view to) {
-  const std::size_t at = text.find(from);
-  EXPECT_NE(at, std::string::npos) << from;
-  if (at != std::string::npos) text.replace(at, from.size(), to);
-  return text;
-}
 
 // "line:column" (1-based) of the first `needle` in `text`.
 std::string line_column_of(std::string_view text, std::string_view needle) {
@@ -93,21 +43,6 @@ std::string line_column_of(std::string_view text, std::string_view needle) {
   return std::to_string(line + 1) + ":" + std::to_string(column);
 }
 
-// A chain of `bones` bones below the root, no dofs but the root's translation.
-std::string chain_asf(int bones) {
-  std::string text =
-      ":version 1.10\n:name chain\n:units\n  length 1\n  angle deg\n:root\n  order TX TY TZ\n"
-      "  axis XYZ\n  position 0 0 0\n  orientation 0 0 0\n:bonedata\n";
-  for (int b = 1; b <= bones; ++b)
-    text += "  begin\n    name b" + std::to_string(b) +
-            "\n    direction 0 1 0\n    length 0.001\n    axis 0 0 0 XYZ\n  end\n";
-  text += ":hierarchy\n  begin\n    root b1\n";
-  for (int b = 1; b < bones; ++b)
-    text += "    b" + std::to_string(b) + " b" + std::to_string(b + 1) + "\n";
-  text += "  end\n";
-  return text;
-}
-
 class LoadLimits : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -116,7 +51,7 @@ class LoadLimits : public ::testing::Test {
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
 
-  std::filesystem::path write(const std::string& name, const std::string& text) const {
+  std::filesystem::path write(const std::string& name, std::string_view text) const {
     std::ofstream(dir_ / name, std::ios::binary) << text;
     return dir_ / name;
   }
@@ -144,15 +79,14 @@ class LoadLimits : public ::testing::Test {
 
 TEST_F(LoadLimits, ExtremeBoneDirectionIsRefusedWithItsLocation) {
   // Before: accepted, the offset overflowed and POSES carried NaN.
-  const std::string text = replaced(kTinyAsf, "direction 0 -1 0\n    length 4\n    axis 0 0 0",
-                                    "direction 1e308 1e308 1e308\n    length 4\n    axis 0 0 0");
+  const std::string text = replace_once(kMiniAsf, "direction 0 0 1", "direction 1e308 1e308 1e308");
   const auto asf = write("bad.asf", text);
-  const std::string error = load_error({spec("bad", asf, write("m.amc", kTwoFrameAmc))});
+  const std::string error = load_error({spec("bad", asf, write("m.amc", kMiniAmc))});
   EXPECT_NE(error.find(asf.string() + ":" + line_column_of(text, "1e308")), std::string::npos)
       << error;
   EXPECT_NE(error.find("beyond"), std::string::npos) << error;
 
-  const std::string length = replaced(kTinyAsf, "length 4", "length 1e300");
+  const std::string length = replace_once(kMiniAsf, "length 7.5", "length 1e300");
   const auto long_asf = write("long.asf", length);
   const std::string long_error = load_error({spec("long", long_asf, dir_ / "m.amc")});
   EXPECT_NE(long_error.find(long_asf.string() + ":" + line_column_of(length, "1e300")),
@@ -161,21 +95,22 @@ TEST_F(LoadLimits, ExtremeBoneDirectionIsRefusedWithItsLocation) {
 }
 
 TEST_F(LoadLimits, FrameValuesBeyondTheBoundAreRefusedWithTheirLocation) {
-  const std::string motion = replaced(kTwoFrameAmc, "root 1.5", "root 1e306");
+  const std::string motion = replace_once(kMiniAmc, "root 1.5", "root 1e306");
   const auto amc = write("far.amc", motion);
-  const std::string error = load_error({spec("far", write("tiny.asf", kTinyAsf), amc)});
+  const std::string error = load_error({spec("far", write("mini.asf", kMiniAsf), amc)});
   EXPECT_NE(error.find(amc.string() + ":" + line_column_of(motion, "1e306")), std::string::npos)
       << error;
 }
 
 TEST_F(LoadLimits, LimitsWithMinAboveMaxAreRefusedWithTheirLocation) {
   // Before: accepted, then every GET_SKELETON of the clip was answered `internal`.
-  const std::string text = replaced(kTinyAsf, "(0 170)", "(170 0)");
+  const std::string text = replace_once(kMiniAsf, "(-45.0 90.0)", "(90.0 -45.0)");
   const auto asf = write("limits.asf", text);
-  const std::string error = load_error({spec("limits", asf, write("m.amc", kTwoFrameAmc))});
-  EXPECT_NE(error.find(asf.string() + ":" + line_column_of(text, "(170 0)")), std::string::npos)
+  const std::string error = load_error({spec("limits", asf, write("m.amc", kMiniAmc))});
+  EXPECT_NE(error.find(asf.string() + ":" + line_column_of(text, "(90.0 -45.0)")),
+            std::string::npos)
       << error;
-  EXPECT_NE(error.find("lower limit 170 is above the upper limit 0"), std::string::npos) << error;
+  EXPECT_NE(error.find("lower limit 90 is above the upper limit -45"), std::string::npos) << error;
 }
 
 TEST_F(LoadLimits, SkeletonsOverTheWireBoneLimitAreRefusedWhileParsing) {
@@ -231,8 +166,8 @@ TEST(LoadLimitsWire, TheBoneLimitIsWhatSkeletonCanCarry) {
 }
 
 TEST_F(LoadLimits, ClipNamesThatCannotBeServedAreRefused) {
-  const auto asf = write("tiny.asf", kTinyAsf);
-  const auto amc = write("m.amc", kTwoFrameAmc);
+  const auto asf = write("mini.asf", kMiniAsf);
+  const auto amc = write("m.amc", kMiniAmc);
   // Before: accepted, then LIST_CLIPS and STATS failed for every client.
   EXPECT_NE(load_error({spec("bad\xff", asf, amc)}).find("not valid UTF-8"), std::string::npos);
   // 65530 bytes fits a str but not the STATS key clip.NAME.duration_ms.
@@ -244,8 +179,8 @@ TEST_F(LoadLimits, ClipNamesThatCannotBeServedAreRefused) {
 TEST_F(LoadLimits, ClipSetWhoseStatsWouldNotFitIsRefused) {
   // 64 names at the length limit: each is fine, but their STATS entries (4 keys per clip)
   // exceed one STATS_REPLY payload. Before: accepted, then STATS failed for every client.
-  const auto asf = write("tiny.asf", kTinyAsf);
-  const auto amc = write("m.amc", kTwoFrameAmc);
+  const auto asf = write("mini.asf", kMiniAsf);
+  const auto amc = write("m.amc", kMiniAmc);
   std::vector<daemon::ClipSpec> specs;
   for (int i = 0; i < 64; ++i) {
     std::string name(daemon::kMaxClipNameBytes, 'n');
@@ -291,11 +226,11 @@ class DaemonLoad : public LoadLimits {
 };
 
 TEST_F(DaemonLoad, OneFrameClipIsServedInEveryModeAndKind) {
-  write("tiny.asf", kTinyAsf);
-  write("one.amc", kOneFrameAmc);
+  write("mini.asf", kMiniAsf);
+  write("one.amc", mini_amc_first_frame());
   // Before: the fit refused one frame, so mocapd did not start.
   DaemonProcess daemon({"--listen", "127.0.0.1:0", "--clip",
-                        "one=" + (dir_ / "tiny.asf").string() + ":" + (dir_ / "one.amc").string()});
+                        "one=" + (dir_ / "mini.asf").string() + ":" + (dir_ / "one.amc").string()});
   Client client(daemon.endpoints().at(0));
   client.handshake();
   client.send(2, protocol::ListClips{});
@@ -308,7 +243,7 @@ TEST_F(DaemonLoad, OneFrameClipIsServedInEveryModeAndKind) {
   EXPECT_TRUE(std::holds_alternative<protocol::Skeleton>(client.expect_reply(3).body));
 
   std::uint32_t id = 10;
-  const std::vector<double> kAmcValues{1, 2, 3, 10, 20, 30, 15, -5, 25, 40};
+  const std::vector<double> kAmcValues{1, 2, 3, 4, 5, 6, 10, 20, 30, 40, 50};
   for (const auto kind : {protocol::PoseKind::dof_values, protocol::PoseKind::local_quaternions,
                           protocol::PoseKind::world_transforms, protocol::PoseKind::world_tips}) {
     std::vector<double> raw_pose;
@@ -412,25 +347,25 @@ TEST_F(DaemonLoad, OneFrameClipIsServedInEveryModeAndKind) {
         clip_stats[entry.key] = *value;
   EXPECT_EQ(clip_stats,
             (std::map<std::string, std::uint64_t>{
-                {"clip.one.bones", 3}, {"clip.one.duration_ms", 0}, {"clip.one.frames", 1}}));
+                {"clip.one.bones", 4}, {"clip.one.duration_ms", 0}, {"clip.one.frames", 1}}));
 }
 
 TEST_F(DaemonLoad, FifoClipFileFailsStartupWithoutBlocking) {
-  write("tiny.asf", kTinyAsf);
+  write("mini.asf", kMiniAsf);
   ASSERT_EQ(::mkfifo((dir_ / "fifo.amc").c_str(), 0600), 0) << std::strerror(errno);
   // Before: open() waited for a writer forever.
   DaemonProcess daemon({"--listen", "127.0.0.1:0", "--clip",
-                        "f=" + (dir_ / "tiny.asf").string() + ":" + (dir_ / "fifo.amc").string()},
+                        "f=" + (dir_ / "mini.asf").string() + ":" + (dir_ / "fifo.amc").string()},
                        false);
   EXPECT_EQ(daemon.wait_exit(std::chrono::seconds(20)), 1);
 }
 
 TEST_F(DaemonLoad, FifosOnReloadAreRefusedAndShutdownStillExits) {
-  write("tiny.asf", kTinyAsf);
-  write("two.amc", kTwoFrameAmc);
+  write("mini.asf", kMiniAsf);
+  write("two.amc", kMiniAmc);
   ASSERT_EQ(::mkfifo((dir_ / "fifo").c_str(), 0600), 0) << std::strerror(errno);
   const std::string good =
-      "[[clip]]\nname = \"two\"\nskeleton = \"tiny.asf\"\nmotion = \"two.amc\"\n";
+      "[[clip]]\nname = \"two\"\nskeleton = \"mini.asf\"\nmotion = \"two.amc\"\n";
   write_config(good);
   DaemonProcess daemon({"--listen", "127.0.0.1:0", "--config", config_path()});
   Client client(daemon.endpoints().at(0));
@@ -438,7 +373,7 @@ TEST_F(DaemonLoad, FifosOnReloadAreRefusedAndShutdownStillExits) {
   // The motion, the skeleton, the retarget target, and the config file itself as a FIFO. Before:
   // the reload's worker blocked in open(), RELOAD was never answered and SIGTERM hung.
   const std::vector<std::string> configs{
-      "[[clip]]\nname = \"two\"\nskeleton = \"tiny.asf\"\nmotion = \"fifo\"\n",
+      "[[clip]]\nname = \"two\"\nskeleton = \"mini.asf\"\nmotion = \"fifo\"\n",
       "[[clip]]\nname = \"two\"\nskeleton = \"fifo\"\nmotion = \"two.amc\"\n",
       good + "retarget = \"fifo\"\n"};
   std::uint32_t id = 2;
@@ -464,9 +399,9 @@ TEST_F(DaemonLoad, FifosOnReloadAreRefusedAndShutdownStillExits) {
 }
 
 TEST_F(DaemonLoad, ReloadWithoutClipsKeepsTheServedClips) {
-  write("tiny.asf", kTinyAsf);
-  write("two.amc", kTwoFrameAmc);
-  write_config("[[clip]]\nname = \"two\"\nskeleton = \"tiny.asf\"\nmotion = \"two.amc\"\n");
+  write("mini.asf", kMiniAsf);
+  write("two.amc", kMiniAmc);
+  write_config("[[clip]]\nname = \"two\"\nskeleton = \"mini.asf\"\nmotion = \"two.amc\"\n");
   DaemonProcess daemon({"--listen", "127.0.0.1:0", "--config", config_path()});
   Client client(daemon.endpoints().at(0));
   client.handshake();
@@ -488,9 +423,9 @@ TEST_F(DaemonLoad, ReloadWithoutClipsKeepsTheServedClips) {
 }
 
 TEST_F(DaemonLoad, ClipFlagNamesThatCannotBeServedAreUsageErrors) {
-  write("tiny.asf", kTinyAsf);
-  write("two.amc", kTwoFrameAmc);
-  const std::string files = "=" + (dir_ / "tiny.asf").string() + ":" + (dir_ / "two.amc").string();
+  write("mini.asf", kMiniAsf);
+  write("two.amc", kMiniAmc);
+  const std::string files = "=" + (dir_ / "mini.asf").string() + ":" + (dir_ / "two.amc").string();
   // Before: both started, and then LIST_CLIPS and STATS failed for every client.
   for (const std::string& name : {std::string("bad\xc3("), std::string(70000, 'n')}) {
     DaemonProcess daemon({"--listen", "127.0.0.1:0", "--clip", name + files}, false);

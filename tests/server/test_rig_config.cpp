@@ -3,24 +3,14 @@
 
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <iterator>
 #include <sstream>
 #include <string>
 
 #include "config.hpp"
+#include "config_test_support.hpp"
 
 namespace mocap::daemon {
 namespace {
-
-std::string error_of(const std::string& text) {
-  try {
-    parse_config(text, "test.toml");
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 RigSettings rig_of(const std::string& keys) {
   const ServerConfig config = parse_config("[rig]\nfile = \"r.toml\"\n" + keys, "test.toml");
@@ -49,8 +39,7 @@ TEST(RigConfig, DeadmanAndCommandLogKeys) {
 // The reference config documents [rig] as a commented-out block ("# key = value  # why"):
 // uncommented, it must parse and give every default (only `file` has none).
 TEST(RigConfig, ReferenceListsEveryRigKeyAtItsDefault) {
-  std::ifstream in(MOCAP_REFERENCE_CONFIG_PATH);
-  ASSERT_TRUE(in) << MOCAP_REFERENCE_CONFIG_PATH;
+  std::istringstream in(reference_config_text());
   std::string block;
   bool inside = false;
   for (std::string line; std::getline(in, line);) {

@@ -54,43 +54,37 @@ struct GaitParams {
 };
 
 GaitParams gait_params(SynthKind kind) {
-  switch (kind) {
-    case SynthKind::walk:
-      return {.stride_seconds = 1.10,
-              .stance_fraction = 0.62,
-              .hip_mean = 8,
-              .hip_amp = 20,
-              .hip_shift = 0.04,
-              .knee_fourier = {22.957, -6.099, -20.425, -10.848, 9.911, -1.048, 3.389},
-              .push_off = 18,
-              .swing_dorsi = 6,
-              .trunk_lean = 2,
-              .pelvis_twist = 5,
-              .pelvis_list = 3,
-              .lateral_sway = 0.5,
-              .arm_down = 70,
-              .arm_swing = 18,
-              .elbow_mean = 18,
-              .elbow_amp = 6};
-    case SynthKind::run:
-      break;
-  }
-  return {.stride_seconds = 0.72,
-          .stance_fraction = 0.38,
-          .hip_mean = 8,
-          .hip_amp = 27,
-          .hip_shift = 0.02,
-          .knee_fourier = {52.329, -17.578, -28.925, -8.467, 19.255, -3.845, -4.704},
-          .push_off = 25,
-          .swing_dorsi = 10,
-          .trunk_lean = 7,
-          .pelvis_twist = 8,
-          .pelvis_list = 4,
-          .lateral_sway = 0.35,
-          .arm_down = 72,
-          .arm_swing = 30,
-          .elbow_mean = 85,
-          .elbow_amp = 10};
+  // The gaits side by side, one row per parameter.
+  struct Row {
+    double GaitParams::*field;
+    double walk, run;
+  };
+  static constexpr Row kRows[] = {
+      {&GaitParams::stride_seconds, 1.10, 0.72},
+      {&GaitParams::stance_fraction, 0.62, 0.38},
+      {&GaitParams::hip_mean, 8, 8},
+      {&GaitParams::hip_amp, 20, 27},
+      {&GaitParams::hip_shift, 0.04, 0.02},
+      {&GaitParams::push_off, 18, 25},
+      {&GaitParams::swing_dorsi, 6, 10},
+      {&GaitParams::trunk_lean, 2, 7},
+      {&GaitParams::pelvis_twist, 5, 8},
+      {&GaitParams::pelvis_list, 3, 4},
+      {&GaitParams::lateral_sway, 0.5, 0.35},
+      {&GaitParams::arm_down, 70, 72},
+      {&GaitParams::arm_swing, 18, 30},
+      {&GaitParams::elbow_mean, 18, 85},
+      {&GaitParams::elbow_amp, 6, 10},
+  };
+  static constexpr std::array<double, 7> kWalkKnee{22.957, -6.099, -20.425, -10.848,
+                                                   9.911,  -1.048, 3.389};
+  static constexpr std::array<double, 7> kRunKnee{52.329, -17.578, -28.925, -8.467,
+                                                  19.255, -3.845,  -4.704};
+  const bool walk = kind == SynthKind::walk;
+  GaitParams gait{};
+  for (const Row& row : kRows) gait.*row.field = walk ? row.walk : row.run;
+  gait.knee_fourier = walk ? kWalkKnee : kRunKnee;
+  return gait;
 }
 
 double wrap01(double x) { return x - std::floor(x); }
@@ -318,6 +312,17 @@ Support support_at(const GaitParams& gait, const LegGeometry& g, double time) {
   return support;
 }
 
+// The value a `dof` channel takes from a bone's rotation (rx ry rz) and translation (tx ty tz);
+// a length channel (l) stays 0.
+double channel_value(Dof dof, const glm::dvec3& rotation, const glm::dvec3& translation) {
+  static_assert(static_cast<int>(Dof::rx) == 0 && static_cast<int>(Dof::tx) == 3 &&
+                static_cast<int>(Dof::l) == 6);
+  const int index = static_cast<int>(dof);
+  if (index < 3) return rotation[index];
+  if (index < 6) return translation[index - 3];
+  return 0.0;
+}
+
 }  // namespace
 
 const char* synth_kind_name(SynthKind kind) noexcept {
@@ -418,33 +423,8 @@ AmcMotion make_synthetic_motion(const AsfSkeleton& skeleton, SynthKind kind, dou
     const auto assign = [&](std::size_t bone, const glm::dvec3& rotation,
                             const glm::dvec3& translation) {
       const AsfBone& b = skeleton.bones[bone];
-      for (std::size_t k = 0; k < b.dofs.size(); ++k) {
-        double value = 0.0;
-        switch (b.dofs[k]) {
-          case Dof::rx:
-            value = rotation.x;
-            break;
-          case Dof::ry:
-            value = rotation.y;
-            break;
-          case Dof::rz:
-            value = rotation.z;
-            break;
-          case Dof::tx:
-            value = translation.x;
-            break;
-          case Dof::ty:
-            value = translation.y;
-            break;
-          case Dof::tz:
-            value = translation.z;
-            break;
-          case Dof::l:
-            value = 0.0;
-            break;
-        }
-        frame[motion.channel_offset[bone] + k] = value;
-      }
+      for (std::size_t k = 0; k < b.dofs.size(); ++k)
+        frame[motion.channel_offset[bone] + k] = channel_value(b.dofs[k], rotation, translation);
     };
     assign(0, pose.root_rotation, pose.root_translation);
     for (const auto& [name, rotation] : pose.rotations) {

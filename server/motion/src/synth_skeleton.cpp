@@ -17,104 +17,52 @@ namespace {
 
 glm::dvec3 unit(double x, double y, double z) { return glm::normalize(glm::dvec3{x, y, z}); }
 
+// One animated channel and its limits.
+struct DofSpec {
+  Dof dof;
+  DofLimit limit;
+};
+
 struct BoneSpec {
   const char* name;
   const char* parent;
   glm::dvec3 direction;
   double length;
   glm::dvec3 axis;
-  std::vector<Dof> dofs;
-  std::vector<DofLimit> limits;
+  std::vector<DofSpec> dofs;
 };
 
 // Left-side (and central) bones; the right side is their mirror image in X.
 std::vector<BoneSpec> left_and_spine_specs() {
   using enum Dof;
+  // Joints shared by several bones, or too long for their row.
+  const std::vector<DofSpec> hip{{rx, {-160, 20}}, {ry, {-70, 70}}, {rz, {-60, 70}}};
+  const std::vector<DofSpec> ankle{{rx, {-45, 90}}, {rz, {-30, 30}}};
+  const std::vector<DofSpec> spine{{rx, {-20, 45}}, {ry, {-30, 30}}, {rz, {-30, 30}}};
+  const std::vector<DofSpec> neck{{rx, {-40, 40}}, {ry, {-50, 50}}, {rz, {-30, 30}}};
+  const std::vector<DofSpec> clavicle{{ry, {-20, 10}}, {rz, {-20, 20}}};
+  const std::vector<DofSpec> shoulder{{rx, {-90, 90}}, {ry, {-120, 100}}, {rz, {-100, 60}}};
+  const std::vector<DofSpec> hand{{ry, {-45, 45}}, {rz, {-60, 60}}};
+  const std::vector<DofSpec> thumb{{rx, {-45, 45}}, {rz, {-45, 45}}};
   return {
-      {"lhipjoint", "root", unit(0.60, -0.76, 0.25), 2.40, {0, 0, 0}, {}, {}},
-      {"lfemur",
-       "lhipjoint",
-       unit(0.0872, -0.9962, 0),
-       7.40,
-       {0, 0, 5},
-       {rx, ry, rz},
-       {{-160, 20}, {-70, 70}, {-60, 70}}},
-      {"ltibia", "lfemur", unit(0.0872, -0.9962, 0), 7.20, {0, 0, 5}, {rx}, {{-10, 170}}},
-      {"lfoot",
-       "ltibia",
-       unit(0.05, -0.45, 0.89),
-       2.10,
-       {0, 0, 0},
-       {rx, rz},
-       {{-45, 90}, {-30, 30}}},
-      {"ltoes", "lfoot", unit(0, 0, 1), 1.05, {0, 0, 0}, {rx}, {{-80, 30}}},
-      {"lowerback",
-       "root",
-       unit(0, 1, -0.05),
-       2.00,
-       {0, 0, 0},
-       {rx, ry, rz},
-       {{-20, 45}, {-30, 30}, {-30, 30}}},
-      {"upperback",
-       "lowerback",
-       unit(0, 1, -0.02),
-       2.05,
-       {0, 0, 0},
-       {rx, ry, rz},
-       {{-20, 45}, {-30, 30}, {-30, 30}}},
-      {"thorax",
-       "upperback",
-       unit(0, 1, 0.01),
-       2.05,
-       {0, 0, 0},
-       {rx, ry, rz},
-       {{-20, 45}, {-30, 30}, {-30, 30}}},
-      {"lowerneck",
-       "thorax",
-       unit(0, 0.99, 0.1),
-       1.60,
-       {0, 0, 0},
-       {rx, ry, rz},
-       {{-40, 40}, {-50, 50}, {-30, 30}}},
-      {"upperneck",
-       "lowerneck",
-       unit(0, 1, -0.05),
-       1.55,
-       {0, 0, 0},
-       {rx, ry, rz},
-       {{-40, 40}, {-50, 50}, {-30, 30}}},
-      {"head",
-       "upperneck",
-       unit(0, 1, 0),
-       1.65,
-       {0, 0, 0},
-       {rx, ry, rz},
-       {{-40, 40}, {-50, 50}, {-30, 30}}},
-      {"lclavicle",
-       "thorax",
-       unit(0.96, 0.26, -0.05),
-       3.60,
-       {0, 0, 0},
-       {ry, rz},
-       {{-20, 10}, {-20, 20}}},
-      {"lhumerus",
-       "lclavicle",
-       unit(1, 0, 0),
-       5.00,
-       {0, 0, 0},
-       {rx, ry, rz},
-       {{-90, 90}, {-120, 100}, {-100, 60}}},
-      {"lradius", "lhumerus", unit(1, 0, 0), 3.40, {0, 0, 0}, {ry}, {{-170, 10}}},
-      {"lwrist", "lradius", unit(1, 0, 0), 1.70, {0, 0, 0}, {rx}, {{-90, 90}}},
-      {"lhand", "lwrist", unit(1, 0, 0), 0.70, {0, 0, 0}, {ry, rz}, {{-45, 45}, {-60, 60}}},
-      {"lfingers", "lhand", unit(1, 0, 0), 0.55, {0, 0, 0}, {ry}, {{-90, 10}}},
-      {"lthumb",
-       "lwrist",
-       unit(0.7071, 0, 0.7071),
-       0.80,
-       {0, 0, 0},
-       {rx, rz},
-       {{-45, 45}, {-45, 45}}},
+      {"lhipjoint", "root", unit(0.60, -0.76, 0.25), 2.40, {0, 0, 0}, {}},
+      {"lfemur", "lhipjoint", unit(0.0872, -0.9962, 0), 7.40, {0, 0, 5}, hip},
+      {"ltibia", "lfemur", unit(0.0872, -0.9962, 0), 7.20, {0, 0, 5}, {{rx, {-10, 170}}}},
+      {"lfoot", "ltibia", unit(0.05, -0.45, 0.89), 2.10, {0, 0, 0}, ankle},
+      {"ltoes", "lfoot", unit(0, 0, 1), 1.05, {0, 0, 0}, {{rx, {-80, 30}}}},
+      {"lowerback", "root", unit(0, 1, -0.05), 2.00, {0, 0, 0}, spine},
+      {"upperback", "lowerback", unit(0, 1, -0.02), 2.05, {0, 0, 0}, spine},
+      {"thorax", "upperback", unit(0, 1, 0.01), 2.05, {0, 0, 0}, spine},
+      {"lowerneck", "thorax", unit(0, 0.99, 0.1), 1.60, {0, 0, 0}, neck},
+      {"upperneck", "lowerneck", unit(0, 1, -0.05), 1.55, {0, 0, 0}, neck},
+      {"head", "upperneck", unit(0, 1, 0), 1.65, {0, 0, 0}, neck},
+      {"lclavicle", "thorax", unit(0.96, 0.26, -0.05), 3.60, {0, 0, 0}, clavicle},
+      {"lhumerus", "lclavicle", unit(1, 0, 0), 5.00, {0, 0, 0}, shoulder},
+      {"lradius", "lhumerus", unit(1, 0, 0), 3.40, {0, 0, 0}, {{ry, {-170, 10}}}},
+      {"lwrist", "lradius", unit(1, 0, 0), 1.70, {0, 0, 0}, {{rx, {-90, 90}}}},
+      {"lhand", "lwrist", unit(1, 0, 0), 0.70, {0, 0, 0}, hand},
+      {"lfingers", "lhand", unit(1, 0, 0), 0.55, {0, 0, 0}, {{ry, {-90, 10}}}},
+      {"lthumb", "lwrist", unit(0.7071, 0, 0.7071), 0.80, {0, 0, 0}, thumb},
   };
 }
 
@@ -130,9 +78,8 @@ BoneSpec mirrored(const BoneSpec& left, const char* name, const char* parent) {
   right.direction.x = -right.direction.x;
   right.axis.y = -right.axis.y;
   right.axis.z = -right.axis.z;
-  for (std::size_t k = 0; k < right.dofs.size() && k < right.limits.size(); ++k) {
-    if (right.dofs[k] == Dof::ry || right.dofs[k] == Dof::rz)
-      right.limits[k] = {-left.limits[k].max, -left.limits[k].min};
+  for (DofSpec& spec : right.dofs) {
+    if (spec.dof == Dof::ry || spec.dof == Dof::rz) spec.limit = {-spec.limit.max, -spec.limit.min};
   }
   return right;
 }
@@ -190,8 +137,10 @@ AsfSkeleton make_synthetic_skeleton() {
     bone.direction = all[s].direction;
     bone.length = all[s].length;
     bone.axis = all[s].axis;
-    bone.dofs = all[s].dofs;
-    bone.limits = all[s].limits;
+    for (const DofSpec& spec : all[s].dofs) {
+      bone.dofs.push_back(spec.dof);
+      bone.limits.push_back(spec.limit);
+    }
     bone.parent = skeleton.find_bone(names[s].second);
     skeleton.bones.push_back(std::move(bone));
   }

@@ -33,6 +33,7 @@
 #include <asio/write.hpp>
 
 #include "net_common.hpp"
+#include "tool_cli.hpp"
 
 namespace mocap::bench {
 namespace {
@@ -90,9 +91,7 @@ void set_nodelay(int fd) {
 struct EpollConnection {
   int fd = -1;
   FrameSplitter in;
-  std::vector<std::byte> out;
-  std::size_t out_sent = 0;
-  bool want_write = false;
+  Outbox out;
 };
 
 void run_epoll(int listener, const std::vector<std::byte>& canned) {
@@ -109,28 +108,10 @@ void run_epoll(int listener, const std::vector<std::byte>& canned) {
     ::close(c.fd);
     connections.erase(c.fd);
   };
-  // Writes what it can; asks for EPOLLOUT only while bytes remain.
-  const auto pump = [&](EpollConnection& c) -> bool {
-    while (c.out_sent < c.out.size()) {
-      const ssize_t n =
-          ::send(c.fd, c.out.data() + c.out_sent, c.out.size() - c.out_sent, MSG_NOSIGNAL);
-      if (n < 0) {
-        if (errno == EAGAIN) break;
-        if (errno == EINTR) continue;
-        return false;
-      }
-      c.out_sent += static_cast<std::size_t>(n);
-    }
-    if (c.out_sent == c.out.size()) c.out.clear(), c.out_sent = 0;
-    const bool want = !c.out.empty();
-    if (want != c.want_write) {
-      epoll_event mod{};
-      mod.events = EPOLLIN | (want ? EPOLLOUT : 0u);
-      mod.data.fd = c.fd;
-      ::epoll_ctl(ep, EPOLL_CTL_MOD, c.fd, &mod);
-      c.want_write = want;
-    }
-    return true;
+  const auto pump = [&](EpollConnection& c) {
+    epoll_data_t data{};
+    data.fd = c.fd;
+    return flush_outbox(ep, c.fd, data, c.out);
   };
   for (;;) {
     const int ready = ::epoll_wait(ep, events.data(), static_cast<int>(events.size()), -1);
@@ -165,7 +146,8 @@ void run_epoll(int listener, const std::vector<std::byte>& canned) {
         if (n > 0) {
           c.in.commit(static_cast<std::size_t>(n));
           try {
-            while (auto frame = c.in.next()) append_reply(canned, frame->header.request_id, c.out);
+            while (auto frame = c.in.next())
+              append_reply(canned, frame->header.request_id, c.out.bytes);
           } catch (const ToolError&) {
             drop(c);
             continue;
@@ -287,7 +269,7 @@ int run(int argc, char** argv) {
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   ::signal(SIGPIPE, SIG_IGN);
-  try {
+  return report_failure("mocap-bench-baseline", [&] {
     std::uint16_t port = 0;
     const int listener = listen_tcp(options.listen, port);
     const std::string bound =
@@ -303,11 +285,8 @@ int run(int argc, char** argv) {
     if (options.loop == "epoll") run_epoll(listener, canned);
     if (options.loop == "asio") run_asio(listener, canned);
     run_blocking(listener, canned);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "mocap-bench-baseline: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }
 
 }  // namespace

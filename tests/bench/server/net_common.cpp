@@ -58,6 +58,29 @@ void write_all(int fd, std::span<const std::byte> bytes) {
   }
 }
 
+bool flush_outbox(int ep, int fd, epoll_data_t data, Outbox& out) {
+  while (out.sent < out.bytes.size()) {
+    const ssize_t n =
+        ::send(fd, out.bytes.data() + out.sent, out.bytes.size() - out.sent, MSG_NOSIGNAL);
+    if (n < 0) {
+      if (errno == EAGAIN) break;
+      if (errno == EINTR) continue;
+      return false;
+    }
+    out.sent += static_cast<std::size_t>(n);
+  }
+  if (out.sent == out.bytes.size()) out.bytes.clear(), out.sent = 0;
+  const bool want = !out.bytes.empty();
+  if (want != out.want_write) {
+    epoll_event mod{};
+    mod.events = EPOLLIN | (want ? EPOLLOUT : 0u);
+    mod.data = data;
+    ::epoll_ctl(ep, EPOLL_CTL_MOD, fd, &mod);
+    out.want_write = want;
+  }
+  return true;
+}
+
 std::span<std::byte> FrameSplitter::space(std::size_t want) {
   if (begin_ == end_) begin_ = end_ = 0;
   if (buffer_.size() - end_ < want) {

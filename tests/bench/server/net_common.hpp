@@ -1,10 +1,11 @@
 #pragma once
 // Plumbing shared by the pose-server load tools: blocking connect + handshake, non-blocking
-// frame splitting for epoll loops, request encoding, percentiles, /proc readings.
+// frame splitting and sending for epoll loops, request encoding, percentiles, /proc readings.
 //
 // The tools speak protocol/SPEC.md through mocap::protocol only (no client library), so what
 // they measure is the server and the kernel, not a client's decoding.
 
+#include <sys/epoll.h>
 #include <sys/types.h>
 
 #include <chrono>
@@ -58,6 +59,17 @@ class FrameSplitter {
   std::size_t begin_ = 0;
   std::size_t end_ = 0;
 };
+
+// Bytes waiting to go out on a non-blocking socket in an epoll loop.
+struct Outbox {
+  std::vector<std::byte> bytes;
+  std::size_t sent = 0;
+  bool want_write = false;  // EPOLLOUT is asked for only while bytes remain
+};
+
+// Sends what `fd` takes now, then sets its interest in epoll `ep` to EPOLLIN, plus EPOLLOUT
+// while bytes remain (`data` as it was registered). False on a send error (errno says which).
+bool flush_outbox(int ep, int fd, epoll_data_t data, Outbox& out);
 
 // Blocking HELLO/WELCOME on `fd`; throws ToolError with the server's ERROR text.
 void handshake(int fd, const std::string& client_name);

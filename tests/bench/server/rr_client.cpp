@@ -19,20 +19,19 @@
 #include "mocap/protocol/decode.hpp"
 #include "mocap/protocol/encode.hpp"
 #include "net_common.hpp"
+#include "tool_cli.hpp"
 
 namespace mocap::bench {
 namespace {
 
 struct Options {
-  std::string server = "127.0.0.1:47800";
+  std::string server = kDefaultServer;
   std::string target = "mocapd";
   int connections = 1;
   int pipeline = 1;
   double seconds = 5.0;
   double warmup = 1.0;
-  std::string clip = "demo";
-  std::string mode = "raw";
-  std::string kind = "world_transforms";
+  PoseChoice poses{.mode = "raw"};
   int times_per_query = 1;
   bool print_sizes = false;
 };
@@ -40,9 +39,7 @@ struct Options {
 struct Connection {
   int fd = -1;
   FrameSplitter in;
-  std::vector<std::byte> out;
-  std::size_t out_sent = 0;
-  bool want_write = false;
+  Outbox out;
   std::vector<std::pair<std::uint32_t, std::int64_t>> in_flight;  // request id, send time
   std::uint32_t next_id = 2;                                      // 1 was HELLO
 };
@@ -51,9 +48,9 @@ struct Connection {
 std::vector<std::vector<std::byte>> make_queries(const Options& options) {
   std::vector<std::vector<std::byte>> frames;
   for (int i = 0; i < 64; ++i) {
-    protocol::Query query{.clip = options.clip,
-                          .mode = mode_from_name(options.mode),
-                          .kind = kind_from_name(options.kind),
+    protocol::Query query{.clip = options.poses.clip,
+                          .mode = mode_from_name(options.poses.mode),
+                          .kind = kind_from_name(options.poses.kind),
                           .velocities = false,
                           .bones = {},
                           .times = {}};
@@ -66,9 +63,10 @@ std::vector<std::vector<std::byte>> make_queries(const Options& options) {
 
 void queue_request(Connection& c, const std::vector<std::byte>& frame) {
   const std::uint32_t id = c.next_id++;
-  const std::size_t at = c.out.size();
-  c.out.insert(c.out.end(), frame.begin(), frame.end());
-  std::memcpy(c.out.data() + at + 12, &id, 4);  // request_id, little-endian
+  std::vector<std::byte>& out = c.out.bytes;
+  const std::size_t at = out.size();
+  out.insert(out.end(), frame.begin(), frame.end());
+  std::memcpy(out.data() + at + 12, &id, 4);  // request_id, little-endian
   c.in_flight.emplace_back(id, now_ns());
 }
 
@@ -114,25 +112,10 @@ int run_load(const Options& options) {
   std::string first_error;
 
   const auto pump = [&](Connection& c) {
-    while (c.out_sent < c.out.size()) {
-      const ssize_t n =
-          ::send(c.fd, c.out.data() + c.out_sent, c.out.size() - c.out_sent, MSG_NOSIGNAL);
-      if (n < 0) {
-        if (errno == EAGAIN) break;
-        if (errno == EINTR) continue;
-        throw ToolError("send: " + std::string(std::strerror(errno)));
-      }
-      c.out_sent += static_cast<std::size_t>(n);
-    }
-    if (c.out_sent == c.out.size()) c.out.clear(), c.out_sent = 0;
-    const bool want = !c.out.empty();
-    if (want != c.want_write) {
-      epoll_event mod{};
-      mod.events = EPOLLIN | (want ? EPOLLOUT : 0u);
-      mod.data.u64 = static_cast<std::uint64_t>(&c - connections.data());
-      ::epoll_ctl(ep, EPOLL_CTL_MOD, c.fd, &mod);
-      c.want_write = want;
-    }
+    epoll_data_t data{};
+    data.u64 = static_cast<std::uint64_t>(&c - connections.data());
+    if (!flush_outbox(ep, c.fd, data, c.out))
+      throw ToolError("send: " + std::string(std::strerror(errno)));
   };
 
   for (Connection& c : connections) {
@@ -206,7 +189,7 @@ int run(int argc, char** argv) {
       "mocap-bench-rr: closed-loop QUERY load (or the same bytes against "
       "mocap-bench-baseline) from one epoll thread; throughput and latency"};
   Options o;
-  app.add_option("--server", o.server, "HOST:PORT or unix:/PATH")->capture_default_str();
+  add_server_option(app, o.server);
   app.add_option("--target", o.target, "mocapd (HELLO, then QUERY) or baseline (same bytes)")
       ->check(CLI::IsMember({"mocapd", "baseline"}))
       ->capture_default_str();
@@ -214,28 +197,16 @@ int run(int argc, char** argv) {
   app.add_option("--pipeline", o.pipeline, "Requests in flight per connection")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
-  app.add_option("--seconds", o.seconds, "Measured window")
-      ->check(CLI::Range(0.1, 3600.0))
-      ->capture_default_str();
-  app.add_option("--warmup", o.warmup, "Seconds of load before the window")
-      ->check(CLI::Range(0.0, 600.0))
-      ->capture_default_str();
-  app.add_option("--clip", o.clip)->capture_default_str();
-  app.add_option("--mode", o.mode, "raw, fit or loop")->capture_default_str();
-  app.add_option("--kind", o.kind, "dof_values, local_quaternions, world_transforms, world_tips")
-      ->capture_default_str();
+  add_window_options(app, o.seconds, o.warmup, "Seconds of load before the window");
+  add_pose_options(app, o.poses, "raw, fit or loop");
   app.add_option("--times-per-query", o.times_per_query)
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
   app.add_flag("--print-sizes", o.print_sizes,
                "Ask mocapd once and print the QUERY and POSES frame sizes, then exit");
   CLI11_PARSE(app, argc, argv);
-  try {
-    return o.print_sizes ? print_sizes(o) : run_load(o);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "mocap-bench-rr: %s\n", e.what());
-    return 1;
-  }
+  return report_failure("mocap-bench-rr",
+                        [&] { return o.print_sizes ? print_sizes(o) : run_load(o); });
 }
 
 }  // namespace

@@ -22,6 +22,7 @@
 #include "mocap/protocol/decode.hpp"
 #include "mocap/protocol/encode.hpp"
 #include "net_common.hpp"
+#include "tool_cli.hpp"
 
 namespace mocap::bench {
 namespace {
@@ -29,7 +30,7 @@ namespace {
 using protocol::MessageType;
 
 struct Options {
-  std::string server = "127.0.0.1:47800";
+  std::string server = kDefaultServer;
   int pid = 0;
   int clients = 200;
   double seconds = 60.0;
@@ -398,7 +399,7 @@ int run(int argc, char** argv) {
       "mocap-bench-soak: clients sending random valid and invalid requests while "
       "mocapd's RSS is sampled; checks it still answers at the end"};
   Options o;
-  app.add_option("--server", o.server, "HOST:PORT or unix:/PATH")->capture_default_str();
+  add_server_option(app, o.server);
   app.add_option("--pid", o.pid, "mocapd's process id (for /proc/PID/status VmRSS)")
       ->required()
       ->check(CLI::PositiveNumber);
@@ -413,13 +414,10 @@ int run(int argc, char** argv) {
   app.add_option("--clip", o.clip, "A clip with 31 bones and a loop")->capture_default_str();
   app.add_option("--seed", o.seed)->capture_default_str();
   CLI11_PARSE(app, argc, argv);
-  try {
+  return report_failure("mocap-bench-soak", [&] {
     Soak soak(o);
     return soak.run();
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "mocap-bench-soak: %s\n", e.what());
-    return 1;
-  }
+  });
 }
 
 }  // namespace

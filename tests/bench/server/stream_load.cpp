@@ -24,21 +24,20 @@
 #include "mocap/protocol/decode.hpp"
 #include "net_common.hpp"
 #include "stream_baseline.hpp"
+#include "tool_cli.hpp"
 
 namespace mocap::bench {
 namespace {
 
 struct Options {
-  std::string server = "127.0.0.1:47800";
+  std::string server = kDefaultServer;
   int subscribers = 1000;
   double rate = 120.0;
   int fast_subscribers = 1;
   double fast_rate = 1000.0;
   double seconds = 10.0;
   double warmup = 2.0;
-  std::string clip = "demo";
-  std::string mode = "loop";
-  std::string kind = "world_transforms";
+  PoseChoice poses{.mode = "loop"};
   bool list_gaps = false;
   bool fast_catch_up = false;
 };
@@ -75,9 +74,9 @@ struct Stream {
 void subscribe(Stream& s, const Options& o, double rate, const std::string& server,
                bool catch_up = false) {
   s.fd = connect_to(server);
-  protocol::Subscribe request{.clip = o.clip,
-                              .mode = mode_from_name(o.mode),
-                              .kind = kind_from_name(o.kind),
+  protocol::Subscribe request{.clip = o.poses.clip,
+                              .mode = mode_from_name(o.poses.mode),
+                              .kind = kind_from_name(o.poses.kind),
                               .velocities = false,
                               .repeat = true,
                               .rate_hz = rate,
@@ -291,7 +290,7 @@ int run(int argc, char** argv) {
       "mocap-bench-stream: N subscribers at one rate plus M at another, all read by "
       "one epoll thread; inter-frame jitter and drops"};
   Options o;
-  app.add_option("--server", o.server, "HOST:PORT or unix:/PATH")->capture_default_str();
+  add_server_option(app, o.server);
   app.add_option("--subscribers", o.subscribers, "Streams at --rate")
       ->check(CLI::Range(0, 20000))
       ->capture_default_str();
@@ -302,16 +301,8 @@ int run(int argc, char** argv) {
   app.add_option("--fast-rate", o.fast_rate, "Hz")
       ->check(CLI::Range(1.0, 2000.0))
       ->capture_default_str();
-  app.add_option("--seconds", o.seconds, "Measured window")
-      ->check(CLI::Range(0.1, 3600.0))
-      ->capture_default_str();
-  app.add_option("--warmup", o.warmup, "Seconds after the last SUBSCRIBE before measuring")
-      ->check(CLI::Range(0.0, 600.0))
-      ->capture_default_str();
-  app.add_option("--clip", o.clip)->capture_default_str();
-  app.add_option("--mode", o.mode, "raw, fit or loop (raw/fit repeat)")->capture_default_str();
-  app.add_option("--kind", o.kind, "dof_values, local_quaternions, world_transforms, world_tips")
-      ->capture_default_str();
+  add_window_options(app, o.seconds, o.warmup, "Seconds after the last SUBSCRIBE before measuring");
+  add_pose_options(app, o.poses, "raw, fit or loop (raw/fit repeat)");
   app.add_flag("--list-gaps", o.list_gaps,
                "Print each run of dropped frames with the server stamps around it (steady "
                "clock: compare with a trace taken with trace_clock mono)");
@@ -330,7 +321,7 @@ int run(int argc, char** argv) {
       ->check(CLI::Range(0, 99))
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
-  try {
+  return report_failure("mocap-bench-stream", [&] {
     if (baseline) {
       CannedStreamServer canned(sample_pose_frame(o));
       canned.start(static_cast<std::size_t>(o.subscribers + o.fast_subscribers), sender_priority);
@@ -342,10 +333,7 @@ int run(int argc, char** argv) {
       return rc;
     }
     return run_load(o, o.server);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "mocap-bench-stream: %s\n", e.what());
-    return 1;
-  }
+  });
 }
 
 }  // namespace

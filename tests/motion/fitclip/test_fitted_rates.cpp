@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../rate_test_support.hpp"
 #include "fitclip_test_support.hpp"
 #include "mocap/motion/clip_fitter.hpp"
 #include "mocap/motion/fitted_clip.hpp"
@@ -16,16 +17,6 @@
 
 namespace mocap::motion::test {
 namespace {
-
-template <typename F>
-auto central_difference(const F& f, double t, double h) {
-  const auto a = f(t - 3 * h), b = f(t - 2 * h), c = f(t - h), d = f(t + h), e = f(t + 2 * h),
-             g = f(t + 3 * h);
-  auto out = a;
-  for (std::size_t i = 0; i < out.size(); ++i)
-    out[i] = (-a[i] + 9 * b[i] - 45 * c[i] + 45 * d[i] - 9 * e[i] + g[i]) / (60 * h);
-  return out;
-}
 
 struct FittedRun {
   LoadedClip loaded = synthetic_clip(SynthKind::run, 1.5);
@@ -71,33 +62,11 @@ TEST(FittedRates, ChannelRatesAreTheSplineDerivative) {
 
 TEST(FittedRates, LocalRatesFollowTheChainRule) {
   const FittedRun run;
-  const std::size_t bones = run.fitted.bone_count();
-  std::vector<LocalPose> values(bones), plain(bones);
-  std::vector<LocalPoseRate> rates(bones);
-  for (const double t : run.times()) {
-    ASSERT_TRUE((FittedSampleJob{&run.fitted, t, values, rates}.Run()));
-    ASSERT_TRUE((FittedSampleJob{&run.fitted, t, plain}.Run()));
-    for (std::size_t b = 0; b < bones; ++b) {
-      EXPECT_EQ(values[b].rotation, plain[b].rotation) << b;
-      EXPECT_EQ(values[b].translation, plain[b].translation) << b;
-      const auto pose = [&](double at) {
-        std::vector<LocalPose> local(bones);
-        EXPECT_TRUE((FittedSampleJob{&run.fitted, at, local}.Run()));
-        const LocalPose& p = local[b];
-        return std::array<double, 8>{p.rotation.x,    p.rotation.y,    p.rotation.z,
-                                     p.rotation.w,    p.translation.x, p.translation.y,
-                                     p.translation.z, p.added_length};
-      };
-      const auto expected = central_difference(pose, t, 1e-5);
-      const LocalPoseRate& r = rates[b];
-      const std::array<double, 8> got{r.rotation.x,    r.rotation.y,    r.rotation.z,
-                                      r.rotation.w,    r.translation.x, r.translation.y,
-                                      r.translation.z, r.added_length};
-      for (std::size_t k = 0; k < 8; ++k)
-        EXPECT_NEAR(got[k], expected[k], 1e-6 * (1.0 + std::abs(expected[k])))
-            << "t " << t << " bone " << run.skeleton.bone_name(b) << " component " << k;
-    }
-  }
+  expect_local_rates_follow_the_chain_rule(
+      run.skeleton, run.times(), 1e-5,
+      [&](double t, std::span<LocalPose> local, std::span<LocalPoseRate> rates) {
+        return FittedSampleJob{&run.fitted, t, local, rates}.Run();
+      });
 }
 
 // At the clip ends the rate is the spline's one-sided derivative, not 0.

@@ -1,7 +1,10 @@
 // Every invalid job input makes Validate() false, and Run() then fails without writing.
 
 #include <cmath>
+#include <functional>
+#include <initializer_list>
 #include <limits>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -47,6 +50,21 @@ class JobValidation : public ::testing::Test {
     EXPECT_EQ(channels_, channels_before);
   }
 
+  // One case a line: its name (traced on failure) and the change that breaks a valid job.
+  template <typename Job>
+  using BrokenBy = std::pair<const char*, std::function<void(Job&)>>;
+
+  // Every case applied to a copy of `valid` must be rejected as expect_rejected checks.
+  template <typename Job>
+  void expect_each_rejected(const Job& valid, std::initializer_list<BrokenBy<Job>> cases) {
+    for (const auto& [name, breaks] : cases) {
+      SCOPED_TRACE(name);
+      Job job = valid;
+      breaks(job);
+      expect_rejected(job);
+    }
+  }
+
   AsfSkeleton asf_;
   Skeleton skeleton_;
   RawClip clip_;
@@ -62,29 +80,23 @@ TEST_F(JobValidation, ValidJobsValidate) {
   EXPECT_TRUE(valid_dof_sample_job().Validate());
 }
 
-TEST_F(JobValidation, DofsToLocalNullSkeleton) {
-  auto job = valid_dofs_job();
-  job.skeleton = nullptr;
-  expect_rejected(job);
-}
-
-TEST_F(JobValidation, DofsToLocalTooFewChannels) {
-  auto job = valid_dofs_job();
-  job.channels = job.channels.first(job.channels.size() - 1);
-  expect_rejected(job);
-}
-
-TEST_F(JobValidation, DofsToLocalTooManyChannels) {
+TEST_F(JobValidation, DofsToLocalRejectsEachBadInput) {
   const std::vector<double> longer(skeleton_.channel_count() + 1, 0.0);
-  auto job = valid_dofs_job();
-  job.channels = longer;
-  expect_rejected(job);
-}
-
-TEST_F(JobValidation, DofsToLocalOutputTooSmall) {
-  auto job = valid_dofs_job();
-  job.output = job.output.first(1);
-  expect_rejected(job);
+  std::vector<double> nan_channel(skeleton_.channel_count(), 0.0);
+  nan_channel[6] = std::nan("");
+  std::vector<double> infinite_channel(skeleton_.channel_count(), 0.0);
+  infinite_channel[0] = std::numeric_limits<double>::infinity();
+  expect_each_rejected<DofsToLocalJob>(
+      valid_dofs_job(),
+      {{"null skeleton", [](DofsToLocalJob& job) { job.skeleton = nullptr; }},
+       {"too few channels",
+        [](DofsToLocalJob& job) { job.channels = job.channels.first(job.channels.size() - 1); }},
+       {"too many channels", [&](DofsToLocalJob& job) { job.channels = longer; }},
+       {"output too small", [](DofsToLocalJob& job) { job.output = job.output.first(1); }},
+       {"NaN channel", [&](DofsToLocalJob& job) { job.channels = nan_channel; }},
+       {"infinite channel", [&](DofsToLocalJob& job) { job.channels = infinite_channel; }},
+       {"unknown angle unit",
+        [](DofsToLocalJob& job) { job.angle_unit = static_cast<AngleUnit>(7); }}});
 }
 
 TEST_F(JobValidation, DofsToLocalOutputTooLarge) {
@@ -93,28 +105,6 @@ TEST_F(JobValidation, DofsToLocalOutputTooLarge) {
   job.output = larger;
   EXPECT_FALSE(job.Validate());
   EXPECT_FALSE(job.Run());
-}
-
-TEST_F(JobValidation, DofsToLocalNanChannel) {
-  std::vector<double> channels(skeleton_.channel_count(), 0.0);
-  channels[6] = std::nan("");
-  auto job = valid_dofs_job();
-  job.channels = channels;
-  expect_rejected(job);
-}
-
-TEST_F(JobValidation, DofsToLocalInfiniteChannel) {
-  std::vector<double> channels(skeleton_.channel_count(), 0.0);
-  channels[0] = std::numeric_limits<double>::infinity();
-  auto job = valid_dofs_job();
-  job.channels = channels;
-  expect_rejected(job);
-}
-
-TEST_F(JobValidation, DofsToLocalUnknownAngleUnit) {
-  auto job = valid_dofs_job();
-  job.angle_unit = static_cast<AngleUnit>(7);
-  expect_rejected(job);
 }
 
 TEST_F(JobValidation, LocalToWorldNullSkeleton) {
@@ -141,46 +131,22 @@ TEST_F(JobValidation, LocalToWorldOutputWrongSize) {
   EXPECT_EQ(larger[0].origin, glm::dvec3(5, 6, 7));
 }
 
-TEST_F(JobValidation, RawSampleNullClip) {
-  auto job = valid_sample_job();
-  job.clip = nullptr;
-  expect_rejected(job);
+TEST_F(JobValidation, RawSampleRejectsEachBadInput) {
+  expect_each_rejected<RawSampleJob>(
+      valid_sample_job(),
+      {{"null clip", [](RawSampleJob& job) { job.clip = nullptr; }},
+       {"NaN time", [](RawSampleJob& job) { job.time = std::nan(""); }},
+       {"infinite time",
+        [](RawSampleJob& job) { job.time = -std::numeric_limits<double>::infinity(); }},
+       {"output wrong size", [](RawSampleJob& job) { job.output = job.output.first(1); }}});
 }
 
-TEST_F(JobValidation, RawSampleNanTime) {
-  auto job = valid_sample_job();
-  job.time = std::nan("");
-  expect_rejected(job);
-}
-
-TEST_F(JobValidation, RawSampleInfiniteTime) {
-  auto job = valid_sample_job();
-  job.time = -std::numeric_limits<double>::infinity();
-  expect_rejected(job);
-}
-
-TEST_F(JobValidation, RawSampleOutputWrongSize) {
-  auto job = valid_sample_job();
-  job.output = job.output.first(1);
-  expect_rejected(job);
-}
-
-TEST_F(JobValidation, RawDofSampleNullClip) {
-  auto job = valid_dof_sample_job();
-  job.clip = nullptr;
-  expect_rejected(job);
-}
-
-TEST_F(JobValidation, RawDofSampleNanTime) {
-  auto job = valid_dof_sample_job();
-  job.time = std::nan("");
-  expect_rejected(job);
-}
-
-TEST_F(JobValidation, RawDofSampleOutputWrongSize) {
-  auto job = valid_dof_sample_job();
-  job.output = job.output.first(3);
-  expect_rejected(job);
+TEST_F(JobValidation, RawDofSampleRejectsEachBadInput) {
+  expect_each_rejected<RawDofSampleJob>(
+      valid_dof_sample_job(),
+      {{"null clip", [](RawDofSampleJob& job) { job.clip = nullptr; }},
+       {"NaN time", [](RawDofSampleJob& job) { job.time = std::nan(""); }},
+       {"output wrong size", [](RawDofSampleJob& job) { job.output = job.output.first(3); }}});
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../rate_test_support.hpp"
 #include "fk_test_helpers.hpp"
 #include "mocap/motion/raw_clip.hpp"
 
@@ -79,27 +80,6 @@ struct RawFixture {
     return out;
   }
 };
-
-// The 8 numbers of a local pose, and of its rate.
-std::array<double, 8> flat(const LocalPose& p) {
-  return {p.rotation.x,    p.rotation.y,    p.rotation.z,    p.rotation.w,
-          p.translation.x, p.translation.y, p.translation.z, p.added_length};
-}
-std::array<double, 8> flat(const LocalPoseRate& p) {
-  return {p.rotation.x,    p.rotation.y,    p.rotation.z,    p.rotation.w,
-          p.translation.x, p.translation.y, p.translation.z, p.added_length};
-}
-
-// Sixth-order central difference of f at t with step h.
-template <typename F>
-auto central_difference(const F& f, double t, double h) {
-  const auto a = f(t - 3 * h), b = f(t - 2 * h), c = f(t - h), d = f(t + h), e = f(t + 2 * h),
-             g = f(t + 3 * h);
-  auto out = a;
-  for (std::size_t i = 0; i < out.size(); ++i)
-    out[i] = (-a[i] + 9 * b[i] - 45 * c[i] + 45 * d[i] - 9 * e[i] + g[i]) / (60 * h);
-  return out;
-}
 
 // Fourth-order one-sided (forward, or with h < 0 backward) difference.
 template <typename F>

@@ -40,6 +40,28 @@ inline void add_constant_turn(AmcMotion& motion, double degrees_per_second, doub
   }
 }
 
+inline constexpr double kRunFps = 125.0;  // the synthetic run's stride is 90 frames at 125 fps
+
+// The synthetic run, turning at `degrees_per_second` about the vertical (0: straight), looped.
+struct LoopedRun {
+  LoadedClip loaded;
+  Skeleton skeleton;
+  RawClip raw;
+  LoopClip loop;
+  explicit LoopedRun(double degrees_per_second)
+      : loaded(make(degrees_per_second)),
+        skeleton(loaded.asf),
+        raw(skeleton, loaded.motion, kRunFps),
+        loop(build_loop_clip(skeleton, raw, 10, 100)) {}
+  static LoadedClip make(double degrees_per_second) {
+    LoadedClip out;
+    out.asf = make_synthetic_skeleton();
+    out.motion = make_synthetic_motion(out.asf, SynthKind::run, 3.0, kRunFps);
+    if (degrees_per_second != 0.0) add_constant_turn(out.motion, degrees_per_second, kRunFps);
+    return out;
+  }
+};
+
 // The root origin then every bone tip.
 inline std::vector<glm::dvec3> joints_of(std::span<const WorldPose> world) {
   std::vector<glm::dvec3> joints{world[0].origin};

@@ -12,30 +12,8 @@
 namespace mocap::motion::test {
 namespace {
 
-constexpr double kFps = 125.0;  // the synthetic run's stride is 90 frames at 125 fps
-
-// The synthetic run turning at `degrees_per_second` about the vertical.
-struct TurningRun {
-  LoadedClip loaded;
-  Skeleton skeleton;
-  RawClip raw;
-  LoopClip loop;
-  explicit TurningRun(double degrees_per_second)
-      : loaded(make(degrees_per_second)),
-        skeleton(loaded.asf),
-        raw(skeleton, loaded.motion, kFps),
-        loop(build_loop_clip(skeleton, raw, 10, 100)) {}
-  static LoadedClip make(double degrees_per_second) {
-    LoadedClip out;
-    out.asf = make_synthetic_skeleton();
-    out.motion = make_synthetic_motion(out.asf, SynthKind::run, 3.0, kFps);
-    add_constant_turn(out.motion, degrees_per_second, kFps);
-    return out;
-  }
-};
-
 TEST(LoopDofSampleJob, ChannelsRebuildTheLoopPose) {
-  const TurningRun run(20.0);
+  const LoopedRun run(20.0);
   std::vector<double> channels(run.skeleton.channel_count());
   std::vector<LocalPose> from_dofs(run.skeleton.bone_count());
   std::vector<LocalPose> direct(run.skeleton.bone_count());
@@ -52,7 +30,7 @@ TEST(LoopDofSampleJob, ChannelsRebuildTheLoopPose) {
 }
 
 TEST(LoopDofSampleJob, YawChannelAccumulatesOverCycles) {
-  const TurningRun run(20.0);
+  const LoopedRun run(20.0);
   const double period = run.loop.period();
   const double yaw = run.loop.report().yaw_per_cycle_deg;
   ASSERT_GT(yaw, 10.0);
@@ -69,7 +47,7 @@ TEST(LoopDofSampleJob, YawChannelAccumulatesOverCycles) {
   // Continuous: no branch jumps between samples 1/125 s apart over 40 cycles.
   std::vector<double> previous = at_start;
   double largest_step = 0.0;
-  for (double t = 1.0 / kFps; t < 40.0 * period; t += 1.0 / kFps) {
+  for (double t = 1.0 / kRunFps; t < 40.0 * period; t += 1.0 / kRunFps) {
     ASSERT_TRUE((LoopDofSampleJob{&run.loop, t, later}.Run()));
     // ry only: rx and rz of the order XYZ swap through the gimbal at +-90 degrees of yaw.
     largest_step = std::max(largest_step, std::abs(later[4] - previous[4]));
@@ -82,7 +60,7 @@ TEST(LoopDofSampleJob, YawChannelAccumulatesOverCycles) {
 }
 
 TEST(LoopDofSampleJob, RejectsBadJobsAndDoesNotAllocate) {
-  const TurningRun run(0.0);
+  const LoopedRun run(0.0);
   std::vector<double> channels(run.skeleton.channel_count());
   std::vector<double> short_output(run.skeleton.channel_count() - 1);
   EXPECT_FALSE((LoopDofSampleJob{nullptr, 0.0, channels}.Run()));

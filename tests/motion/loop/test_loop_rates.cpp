@@ -8,41 +8,11 @@
 
 #include <gtest/gtest.h>
 
+#include "../rate_test_support.hpp"
 #include "loop_test_support.hpp"
 
 namespace mocap::motion::test {
 namespace {
-
-constexpr double kFps = 125.0;  // the synthetic run's stride is 90 frames at 125 fps
-
-struct LoopedRun {
-  LoadedClip loaded;
-  Skeleton skeleton;
-  RawClip raw;
-  LoopClip loop;
-  explicit LoopedRun(double degrees_per_second)
-      : loaded(make(degrees_per_second)),
-        skeleton(loaded.asf),
-        raw(skeleton, loaded.motion, kFps),
-        loop(build_loop_clip(skeleton, raw, 10, 100)) {}
-  static LoadedClip make(double degrees_per_second) {
-    LoadedClip out;
-    out.asf = make_synthetic_skeleton();
-    out.motion = make_synthetic_motion(out.asf, SynthKind::run, 3.0, kFps);
-    if (degrees_per_second != 0.0) add_constant_turn(out.motion, degrees_per_second, kFps);
-    return out;
-  }
-};
-
-template <typename F>
-auto central_difference(const F& f, double t, double h) {
-  const auto a = f(t - 3 * h), b = f(t - 2 * h), c = f(t - h), d = f(t + h), e = f(t + 2 * h),
-             g = f(t + 3 * h);
-  auto out = a;
-  for (std::size_t i = 0; i < out.size(); ++i)
-    out[i] = (-a[i] + 9 * b[i] - 45 * c[i] + 45 * d[i] - 9 * e[i] + g[i]) / (60 * h);
-  return out;
-}
 
 constexpr double kTimes[] = {-2.37, -0.01, 0.0, 0.313, 0.72, 5.0, 123.4};
 
@@ -69,32 +39,11 @@ TEST(LoopRates, RootRateIsTheDerivativeOfTheRootMotion) {
 
 TEST(LoopRates, LocalRatesFollowTheChainRule) {
   const LoopedRun run(20.0);
-  const std::size_t bones = run.loop.bone_count();
-  std::vector<LocalPose> values(bones), plain(bones);
-  std::vector<LocalPoseRate> rates(bones);
-  for (const double t : kTimes) {
-    ASSERT_TRUE((LoopSampleJob{&run.loop, t, values, rates}.Run()));
-    ASSERT_TRUE((LoopSampleJob{&run.loop, t, plain}.Run()));
-    for (std::size_t b = 0; b < bones; ++b) {
-      EXPECT_EQ(values[b].rotation, plain[b].rotation) << b;
-      EXPECT_EQ(values[b].translation, plain[b].translation) << b;
-      const auto pose = [&](double at) {
-        std::vector<LocalPose> local(bones);
-        EXPECT_TRUE((LoopSampleJob{&run.loop, at, local}.Run()));
-        const LocalPose& p = local[b];
-        return std::array<double, 7>{p.rotation.x,    p.rotation.y,    p.rotation.z,   p.rotation.w,
-                                     p.translation.x, p.translation.y, p.translation.z};
-      };
-      const auto expected = central_difference(pose, t, 1e-4);
-      const LocalPoseRate& r = rates[b];
-      const std::array<double, 7> got{r.rotation.x,   r.rotation.y,    r.rotation.z,
-                                      r.rotation.w,   r.translation.x, r.translation.y,
-                                      r.translation.z};
-      for (std::size_t k = 0; k < 7; ++k)
-        EXPECT_NEAR(got[k], expected[k], 1e-6 * (1.0 + std::abs(expected[k])))
-            << "t " << t << " bone " << run.skeleton.bone_name(b) << " component " << k;
-    }
-  }
+  expect_local_rates_follow_the_chain_rule(
+      run.skeleton, kTimes, 1e-4,
+      [&](double t, std::span<LocalPose> local, std::span<LocalPoseRate> rates) {
+        return LoopSampleJob{&run.loop, t, local, rates}.Run();
+      });
 }
 
 // The root's Euler angle rates too (its channels come from decomposing the accumulated root

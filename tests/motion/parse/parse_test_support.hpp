@@ -1,6 +1,7 @@
 #pragma once
-// Helpers for the ASF/AMC parser tests: a small skeleton text, error capture with location
-// checks, and bit-exact comparison of parsed data.
+// Helpers for the ASF/AMC parser tests: the shared skeleton and motion texts
+// (acclaim_fixtures.hpp), error capture with location checks, and bit-exact comparison of
+// parsed data.
 
 #include <bit>
 #include <cstdint>
@@ -11,86 +12,13 @@
 
 #include <gtest/gtest.h>
 
+#include "acclaim_fixtures.hpp"
 #include "mocap/motion/acclaim.hpp"
+#include "mocap/motion/amc.hpp"
+#include "mocap/motion/asf.hpp"
 #include "mocap/motion/parse_error.hpp"
 
 namespace mocap::test {
-
-// Three bones after the root: hip (no dofs), femur (rx ry rz), foot (rz rx, unusual order).
-inline constexpr std::string_view kMiniAsf = R"(# test skeleton
-:version 1.10
-:name mini
-:units
-  mass 1.0
-  length 0.45
-  angle deg
-:documentation
-   first doc line
-   second doc line
-:root
-   order TX TY TZ RX RY RZ
-   axis XYZ
-   position 0 0 0
-   orientation 0 0 0
-:bonedata
-  begin
-     id 1
-     name hip
-     direction 0 -1 0
-     length 2
-     axis 0 0 0 XYZ
-  end
-  begin
-     id 2
-     name femur
-     direction 0 -1 0
-     length 7.5
-     axis 0 0 20 XYZ
-    dof rx ry rz
-    limits (-160.0 20.0)
-           (-70.0 70.0)
-           (-60.0 70.0)
-  end
-  begin
-     id 3
-     name foot
-     direction 0 0 1
-     length 1.5
-     axis -90 0 0 XYZ
-    dof rz rx
-    limits (-45.0 90.0)
-           (-70.0 20.0)
-  end
-:hierarchy
-  begin
-    root hip
-    hip femur
-    femur foot
-  end
-)";
-
-// Two frames for kMiniAsf; frame 2 lists its bones in another order.
-inline constexpr std::string_view kMiniAmc = R"(#!OML:ASF mini.asf
-:FULLY-SPECIFIED
-:DEGREES
-1
-root 1 2 3 4 5 6
-femur 10 20 30
-foot 40 50
-2
-foot 41 51
-root 1.5 2.5 3.5 4.5 5.5 6.5
-femur 11 21 31
-)";
-
-// Replaces the first occurrence of `from` (which must exist) in `text`.
-inline std::string replace_once(std::string_view text, std::string_view from, std::string_view to) {
-  std::string result(text);
-  const std::size_t at = result.find(from);
-  EXPECT_NE(at, std::string::npos) << "test text lacks '" << from << "'";
-  if (at != std::string::npos) result.replace(at, from.size(), to);
-  return result;
-}
 
 struct TextPosition {
   int line = 0;
@@ -135,6 +63,25 @@ inline void expect_parse_error(const std::function<void()>& parse, int line, int
     EXPECT_EQ(std::string_view(error.what()).substr(0, error.where().file.size()),
               error.where().file);
   }
+}
+
+// Expects parse_asf(text) to fail where `needle` starts (its `occurrence`-th appearance).
+inline void expect_asf_error_at(const std::string& text, std::string_view needle,
+                                std::initializer_list<std::string_view> fragments,
+                                int occurrence = 0, const motion::AsfReadOptions& options = {}) {
+  const TextPosition at = position_of(text, needle, occurrence);
+  expect_parse_error([&] { motion::parse_asf(text, "<memory>", options); }, at.line, at.column,
+                     fragments);
+}
+
+// Expects parse_amc(text, skeleton) to fail where `needle` starts (its `occurrence`-th
+// appearance).
+inline void expect_amc_error_at(const std::string& text, const motion::AsfSkeleton& skeleton,
+                                std::string_view needle,
+                                std::initializer_list<std::string_view> fragments,
+                                int occurrence = 0) {
+  const TextPosition at = position_of(text, needle, occurrence);
+  expect_parse_error([&] { motion::parse_amc(text, skeleton); }, at.line, at.column, fragments);
 }
 
 inline bool same_bits(double a, double b) {

@@ -21,8 +21,7 @@ class AmcErrors : public ::testing::Test {
  protected:
   void expect_error_at(const std::string& text, std::string_view needle,
                        std::initializer_list<std::string_view> fragments, int occurrence = 0) {
-    const test::TextPosition at = position_of(text, needle, occurrence);
-    expect_parse_error([&] { parse_amc(text, skeleton_); }, at.line, at.column, fragments);
+    test::expect_amc_error_at(text, skeleton_, needle, fragments, occurrence);
   }
   void expect_error(const std::string& text, int line, int column,
                     std::initializer_list<std::string_view> fragments) {

@@ -31,18 +31,13 @@
 namespace mocap::motion {
 namespace {
 
+using test::chain_asf;
+using test::expect_asf_error_at;
 using test::expect_parse_error;
 using test::kMiniAmc;
 using test::kMiniAsf;
 using test::position_of;
 using test::replace_once;
-
-void expect_asf_error_at(const std::string& text, std::string_view needle,
-                         std::initializer_list<std::string_view> fragments, int occurrence = 0,
-                         const AsfReadOptions& options = {}) {
-  const test::TextPosition at = position_of(text, needle, occurrence);
-  expect_parse_error([&] { parse_asf(text, "<memory>", options); }, at.line, at.column, fragments);
-}
 
 // ---- numbers whose derived values overflow ---------------------------------------------
 
@@ -93,14 +88,10 @@ TEST(AsfLoadLimits, LimitPairWithMinAboveMaxIsRefusedAtThePair) {
 
 TEST(AmcLoadLimits, ValueBeyondTheBoundIsRefusedWhereItIsWritten) {
   const AsfSkeleton skeleton = parse_asf(kMiniAsf);
-  const std::string text = replace_once(kMiniAmc, "root 1 2 3", "root 1e300 2 3");
-  const test::TextPosition at = position_of(text, "1e300");
-  expect_parse_error([&] { parse_amc(text, skeleton); }, at.line, at.column,
-                     {"value 1 of bone 'root' (tx)", "'1e300'", "beyond"});
-  const std::string angle = replace_once(kMiniAmc, "femur 11 21 31", "femur 11 -3e9 31");
-  const test::TextPosition angle_at = position_of(angle, "-3e9");
-  expect_parse_error([&] { parse_amc(angle, skeleton); }, angle_at.line, angle_at.column,
-                     {"value 2 of bone 'femur' (ry)"});
+  test::expect_amc_error_at(replace_once(kMiniAmc, "root 1 2 3", "root 1e300 2 3"), skeleton,
+                            "1e300", {"value 1 of bone 'root' (tx)", "'1e300'", "beyond"});
+  test::expect_amc_error_at(replace_once(kMiniAmc, "femur 11 21 31", "femur 11 -3e9 31"), skeleton,
+                            "-3e9", {"value 2 of bone 'femur' (ry)"});
 }
 
 // ---- names --------------------------------------------------------------------------------
@@ -162,21 +153,6 @@ TEST(AsfLoadLimits, CallerLimitsOnBonesAndNamesAreLocated) {
                       names);
   expect_asf_error_at(replace_once(kMiniAsf, ":name mini", ":name minis"), "minis",
                       {"skeleton name", "at most 4"}, 0, names);
-}
-
-// Root plus `bones` bones in one chain, each defined and then placed.
-std::string chain_asf(int bones) {
-  std::string text =
-      ":version 1.10\n:name chain\n:units\n  length 1\n  angle deg\n:root\n  order TX TY TZ\n"
-      "  axis XYZ\n  position 0 0 0\n  orientation 0 0 0\n:bonedata\n";
-  for (int b = 1; b <= bones; ++b)
-    text += "  begin\n    name b" + std::to_string(b) +
-            "\n    direction 0 1 0\n    length 0.001\n    axis 0 0 0 XYZ\n  end\n";
-  text += ":hierarchy\n  begin\n    root b1\n";
-  for (int b = 1; b < bones; ++b)
-    text += "    b" + std::to_string(b) + " b" + std::to_string(b + 1) + "\n";
-  text += "  end\n";
-  return text;
 }
 
 TEST(AsfLoadLimits, SeventyThousandBonesStopAtTheLimitWhileParsing) {
@@ -249,7 +225,7 @@ TEST(RawClipLimits, RefusesValuesBeyondTheBoundAndServesOneFrame) {
   }
 
   // One frame: duration 0, and every time gives that frame.
-  const AmcMotion one = parse_amc(kMiniAmc.substr(0, kMiniAmc.find("2\nfoot")), asf);
+  const AmcMotion one = parse_amc(test::mini_amc_first_frame(), asf);
   ASSERT_EQ(one.frame_count, 1u);
   const RawClip clip(skeleton, one);
   EXPECT_EQ(clip.duration(), 0.0);
