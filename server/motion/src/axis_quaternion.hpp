@@ -35,8 +35,4 @@ inline int dof_axis(Dof dof) noexcept {
   }
 }
 
-inline bool is_rotation(Dof dof) noexcept {
-  return dof == Dof::rx || dof == Dof::ry || dof == Dof::rz;
-}
-
 }  // namespace mocap::motion::detail

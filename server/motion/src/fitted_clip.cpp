@@ -16,7 +16,6 @@
 namespace mocap::motion {
 
 using detail::dof_axis;
-using detail::is_rotation;
 using detail::rotate_about_axis;
 
 FittedClip::FittedClip(Skeleton skeleton, AngleUnit angle_unit, double fps, std::size_t frame_count,
@@ -69,7 +68,7 @@ FittedClip::FittedClip(Skeleton skeleton, AngleUnit angle_unit, double fps, std:
   const double half = angle_unit_ == AngleUnit::degrees ? std::numbers::pi / 360.0 : 0.5;
   for (std::size_t c = 0; c < channels_.channel_count(); ++c) {
     const QuantizedChannel& channel = channels_.channel(c);
-    const double scale = is_rotation(dofs[c]) ? half : 1.0;
+    const double scale = is_angle(dofs[c]) ? half : 1.0;
     const double step = channel.bits == 0 ? 0.0 : static_cast<double>(channel.step);
     affine_.push_back({scale * static_cast<double>(channel.minimum), scale * step});
   }
@@ -122,7 +121,7 @@ bool FittedSampleJob::Run() const {
       const std::size_t c = plan.channel_offset + k;
       const Dof dof = dofs[c];
       const double rate = with_rates ? rate_of(c) : 0.0;
-      if (is_rotation(dof)) {
+      if (is_angle(dof)) {
         const double half_angle = value(c);
         if (plan.root) {
           root_half_angles[dof_axis(dof)] += half_angle;

@@ -13,41 +13,60 @@
 
 namespace mocap::motion {
 
+struct FittedClip::FastMember {
+  std::size_t plan = 0;
+  std::vector<std::size_t> rotation_channels;
+  std::vector<std::uint8_t> axes;
+  std::size_t group = 0;
+  std::size_t slot_of[3] = {};  // group slot of each rotation channel
+};
+
 void FittedClip::build_fast_form() {
   fast_ = FastForm{};
-  const std::span<const Dof> dofs = skeleton_.channel_dofs();
   if (skeleton_.bone_count() > kFastMaxBones) return;
+  std::vector<FastMember> members;
+  if (!collect_rotated_bones(members)) return;
+  group_rotated_bones(members);
+  std::vector<std::int32_t> lane_channel = assign_lanes(members);
+  if (lane_channel.size() > kFastMaxLanes) return;
+  // Breadth first: bones of one depth do not depend on each other, so their chains overlap.
+  std::vector<std::size_t> depth(skeleton_.bone_count(), 0);
+  for (const FastBone& bone : fast_.bones) depth[bone.bone] = depth[bone.parent] + 1;
+  std::stable_sort(
+      fast_.bones.begin(), fast_.bones.end(),
+      [&](const FastBone& a, const FastBone& b) { return depth[a.bone] < depth[b.bone]; });
+  decode_lanes(lane_channel);
+  fast_.usable = true;
+}
 
-  struct Member {
-    std::size_t plan = 0;
-    std::vector<std::size_t> rotation_channels;
-    std::vector<std::uint8_t> axes;
-    std::size_t group = 0;
-    std::size_t slot_of[3] = {};  // group slot of each rotation channel
-  };
-  std::vector<Member> members;
+bool FittedClip::collect_rotated_bones(std::vector<FastMember>& members) {
+  const std::span<const Dof> dofs = skeleton_.channel_dofs();
   for (std::size_t p = 0; p < plan_.size(); ++p) {
     if (plan_[p].root) {
       fast_.root_plan = p;
       continue;
     }
-    Member m;
+    FastMember m;
     m.plan = p;
     for (std::size_t k = 0; k < plan_[p].channel_count; ++k) {
       const std::size_t c = plan_[p].channel_offset + k;
-      if (!detail::is_rotation(dofs[c])) continue;
+      if (!is_angle(dofs[c])) continue;
       m.rotation_channels.push_back(c);
       m.axes.push_back(static_cast<std::uint8_t>(detail::dof_axis(dofs[c])));
     }
-    if (m.axes.size() > 3) return;
+    if (m.axes.size() > 3) return false;
     if (!m.axes.empty()) members.push_back(std::move(m));
   }
+  return true;
+}
 
-  // Bones with more axes first, so shorter sequences can fill their groups' free bone slots.
-  std::stable_sort(members.begin(), members.end(),
-                   [](const Member& a, const Member& b) { return a.axes.size() > b.axes.size(); });
+// Bones with more axes first, so shorter sequences can fill their groups' free bone slots.
+void FittedClip::group_rotated_bones(std::vector<FastMember>& members) {
+  std::stable_sort(members.begin(), members.end(), [](const FastMember& a, const FastMember& b) {
+    return a.axes.size() > b.axes.size();
+  });
   std::vector<std::size_t> group_size;
-  for (Member& m : members) {
+  for (FastMember& m : members) {
     bool placed = false;
     for (std::size_t g = 0; g < fast_.groups.size() && !placed; ++g) {
       const FastGroup& group = fast_.groups[g];
@@ -74,16 +93,20 @@ void FittedClip::build_fast_form() {
     fast_.groups.push_back(group);
     group_size.push_back(1);
   }
+}
 
-  // Lanes: the groups' slots, then one lane per translation or length channel.
+// Lanes: the groups' slots, then one lane per translation or length channel; the channel of
+// every lane (-1: an identity slot). Fills the groups' bones and matrices and fast_.bones.
+std::vector<std::int32_t> FittedClip::assign_lanes(const std::vector<FastMember>& members) {
+  const std::span<const Dof> dofs = skeleton_.channel_dofs();
   std::size_t lanes = 0;
   for (FastGroup& group : fast_.groups) {
     group.first_lane = static_cast<std::uint32_t>(lanes);
     lanes += 4 * group.slots;
   }
   std::vector<std::int32_t> lane_channel(lanes, -1);
-  std::fill(group_size.begin(), group_size.end(), 0);
-  for (const Member& m : members) {
+  std::vector<std::size_t> group_size(fast_.groups.size(), 0);
+  for (const FastMember& m : members) {
     FastGroup& group = fast_.groups[m.group];
     const std::size_t i = group_size[m.group]++;
     const BonePlan& plan = plan_[m.plan];
@@ -109,7 +132,7 @@ void FittedClip::build_fast_form() {
     for (std::size_t k = 0; k < plan.channel_count; ++k) {
       const std::size_t c = plan.channel_offset + k;
       const Dof dof = dofs[c];
-      if (detail::is_rotation(dof)) {
+      if (is_angle(dof)) {
         bone.has_rotation = true;
         continue;
       }
@@ -124,14 +147,12 @@ void FittedClip::build_fast_form() {
     }
     fast_.bones.push_back(bone);
   }
-  if (lane_channel.size() > kFastMaxLanes) return;
-  // Breadth first: bones of one depth do not depend on each other, so their chains overlap.
-  std::vector<std::size_t> depth(skeleton_.bone_count(), 0);
-  for (const FastBone& bone : fast_.bones) depth[bone.bone] = depth[bone.parent] + 1;
-  std::stable_sort(
-      fast_.bones.begin(), fast_.bones.end(),
-      [&](const FastBone& a, const FastBone& b) { return depth[a.bone] < depth[b.bone]; });
+  return lane_channel;
+}
 
+// Per lane (padded to a multiple of 4) its span rate and ends, and its control points decoded
+// to float; padding lanes read the 4 zeros at points[0..3].
+void FittedClip::decode_lanes(std::vector<std::int32_t>& lane_channel) {
   const std::size_t padded = (lane_channel.size() + 3) & ~std::size_t{3};
   lane_channel.resize(padded, -1);
   fast_.spans_per_second.assign(padded, 0.0);
@@ -155,7 +176,6 @@ void FittedClip::build_fast_form() {
       fast_.points.push_back(static_cast<float>(
           affine_[c].offset + affine_[c].scale * static_cast<double>(channels_.code(c, i))));
   }
-  fast_.usable = true;
 }
 
 std::size_t FittedClip::decoded_bytes() const noexcept {

@@ -104,7 +104,7 @@ LocalPose root_local(const Skeleton& skeleton, const QuantizedChannels& channels
     const std::size_t c = plan.channel_offset + k;
     const double value = affine[c].offset + affine[c].scale * channels.blend(c, t);
     const Dof dof = dofs[c];
-    if (detail::is_rotation(dof))
+    if (is_angle(dof))
       half_angles[detail::dof_axis(dof)] += value;
     else if (dof == Dof::l)
       local.added_length += value;
@@ -142,21 +142,14 @@ inline void store_position(__m128 relative, __m128d base_xy, __m128d base_z, glm
   _mm_store_sd(&out.z, _mm_add_pd(_mm_cvtps_pd(_mm_movehl_ps(relative, relative)), base_z));
 }
 
-}  // namespace
-
-bool FittedWorldJob::Run() const {
-  if (!Validate()) return false;
-  const FittedClip::FastForm& fast = clip->fast_;
-  const double t = std::clamp(time, 0.0, clip->duration());
-
-  // 1. Every lane's spline value and the sin and cos of it, four lanes per step. Three passes
-  // rather than one: each step is a long dependent chain, and short loop bodies let the
-  // out-of-order core overlap many of them.
-  alignas(16) std::int32_t first[kFastMaxLanes];
-  alignas(16) float xs[kFastMaxLanes];
-  alignas(16) float values[kFastMaxLanes];
-  alignas(16) float sines[kFastMaxLanes];
-  alignas(16) float cosines[kFastMaxLanes];
+// 1. Every lane's spline value and the sin and cos of it, four lanes per step. Three passes
+// rather than one: each step is a long dependent chain, and short loop bodies let the
+// out-of-order core overlap many of them. (A template over the clip's private FastForm; kept
+// inline so the arrays stay where the job put them.)
+template <typename FastForm>
+[[gnu::always_inline]] inline void lane_values(const FastForm& fast, double t, std::int32_t* first,
+                                               float* xs, float* values, float* sines,
+                                               float* cosines) {
   const std::size_t lanes = fast.first_point.size();
   const __m128d td = _mm_set1_pd(t);
   // Span and position in double: a float u (up to ~1e3) would be off by ~3e-5 of a span, too
@@ -201,11 +194,14 @@ bool FittedWorldJob::Run() const {
     _mm_store_ps(sines + g, s);
     _mm_store_ps(cosines + g, c);
   }
+}
 
-  // 2. Local rotations, four bones at a time: (c + s e_axis) * q per slot, then the vector
-  // part turned by each bone's axis matrix (axis * R * axis^-1).
-  alignas(16) __m128 locals[kFastMaxBones + 1];
-  for (const FittedClip::FastGroup& group : fast.groups) {
+// 2. Local rotations, four bones at a time: (c + s e_axis) * q per slot, then the vector
+// part turned by each bone's axis matrix (axis * R * axis^-1).
+template <typename FastForm>
+[[gnu::always_inline]] inline void local_rotations(const FastForm& fast, const float* sines,
+                                                   const float* cosines, __m128* locals) {
+  for (const auto& group : fast.groups) {
     __m128 qw = _mm_set1_ps(1.0f);
     __m128 qx = _mm_setzero_ps();
     __m128 qy = _mm_setzero_ps();
@@ -255,6 +251,23 @@ bool FittedWorldJob::Run() const {
     locals[group.bone[2]] = lz;
     locals[group.bone[3]] = qw;
   }
+}
+
+}  // namespace
+
+bool FittedWorldJob::Run() const {
+  if (!Validate()) return false;
+  const FittedClip::FastForm& fast = clip->fast_;
+  const double t = std::clamp(time, 0.0, clip->duration());
+
+  alignas(16) std::int32_t first[kFastMaxLanes];
+  alignas(16) float xs[kFastMaxLanes];
+  alignas(16) float values[kFastMaxLanes];
+  alignas(16) float sines[kFastMaxLanes];
+  alignas(16) float cosines[kFastMaxLanes];
+  lane_values(fast, t, first, xs, values, sines, cosines);
+  alignas(16) __m128 locals[kFastMaxBones + 1];
+  local_rotations(fast, sines, cosines, locals);
 
   // 3. The root in double; the other bones in float relative to the root origin, parents first.
   const FittedClip::BonePlan& root_plan = clip->plan_[fast.root_plan];

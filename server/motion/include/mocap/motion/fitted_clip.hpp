@@ -131,7 +131,14 @@ class FittedClip {
     std::vector<FastGroup> groups;
     std::vector<FastBone> bones;  // evaluation order, root excluded
   };
+  // build_fast_form's steps: the rotated bones (false: a bone with more than 3 rotation dofs),
+  // packed into groups; the lanes of groups and linear channels; their float control points.
+  struct FastMember;
   void build_fast_form();
+  bool collect_rotated_bones(std::vector<FastMember>& members);
+  void group_rotated_bones(std::vector<FastMember>& members);
+  std::vector<std::int32_t> assign_lanes(const std::vector<FastMember>& members);
+  void decode_lanes(std::vector<std::int32_t>& lane_channel);
   FastForm fast_;
 
   friend struct FittedSampleJob;
