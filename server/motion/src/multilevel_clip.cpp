@@ -79,9 +79,9 @@ MultilevelClip MultilevelClip::with_channel(std::size_t c, MultilevelBSpline cha
   return copy;
 }
 
-MultilevelClip fit_multilevel_clip(const Skeleton& skeleton, const RawClip& clip,
-                                   const MultilevelClipSettings& settings) {
-  check_settings(settings);
+namespace {
+
+void check_fit_inputs(const Skeleton& skeleton, const RawClip& clip) {
   const std::size_t frames = clip.frame_count();
   const std::size_t channel_count = skeleton.channel_count();
   const std::size_t bones = skeleton.bone_count();
@@ -95,128 +95,186 @@ MultilevelClip fit_multilevel_clip(const Skeleton& skeleton, const RawClip& clip
         std::to_string(channel_count) + " channels and " + std::to_string(bones) + " bones");
   if (channel_count == 0)
     throw std::invalid_argument("fit_multilevel_clip: the skeleton has no channels");
+}
 
-  const AngleUnit unit = clip.angle_unit();
-  std::vector<std::vector<double>> samples(channel_count, std::vector<double>(frames));
-  for (std::size_t f = 0; f < frames; ++f) {
-    const std::span<const double> values = clip.frame_channels(f);
-    for (std::size_t c = 0; c < channel_count; ++c) samples[c][f] = values[c];
+// One run of the multilevel fit: each channel starts with a coarse level, then every round adds
+// a finer level to the channels blamed for the frames whose world error exceeds the tolerance,
+// until every frame is within it or every blamed channel interpolates its samples exactly.
+class MultilevelFit {
+ public:
+  MultilevelFit(const Skeleton& skeleton, const RawClip& clip,
+                const MultilevelClipSettings& settings)
+      : skeleton_(skeleton),
+        clip_(clip),
+        settings_(settings),
+        frames_(clip.frame_count()),
+        channel_count_(skeleton.channel_count()),
+        joint_count_(skeleton.bone_count() + 1),
+        samples_(channel_count_, std::vector<double>(frames_)),
+        raw_joints_(detail::raw_clip_joints(skeleton, clip)),
+        lever_(detail::channel_lever_arms(skeleton, clip.angle_unit())),
+        fits_(channel_count_),
+        current_(channel_count_, std::vector<double>(frames_, 0.0)),
+        exact_(channel_count_, false),
+        local_(skeleton.bone_count()),
+        world_(skeleton.bone_count()),
+        joints_(joint_count_),
+        frame_errors_(frames_) {
+    // Channel-major samples, angles unwrapped so no level swings through a +-180 jump.
+    for (std::size_t f = 0; f < frames_; ++f) {
+      const std::span<const double> values = clip.frame_channels(f);
+      for (std::size_t c = 0; c < channel_count_; ++c) samples_[c][f] = values[c];
+    }
+    for (std::size_t c = 0; c < channel_count_; ++c)
+      if (is_angle(skeleton.channel_dofs()[c]))
+        unwrap_angles_in_place(samples_[c], full_turn(clip.angle_unit()));
+    const auto coarse_spans = static_cast<std::size_t>(
+        std::max(1.0, std::round(clip.duration() / settings.coarse_span_seconds)));
+    coarse_ = std::max<std::size_t>(4, std::min(coarse_spans + 3, frames_));
   }
-  for (std::size_t c = 0; c < channel_count; ++c)
-    if (is_angle(skeleton.channel_dofs()[c])) unwrap_angles_in_place(samples[c], full_turn(unit));
-  const double dt = 1.0 / clip.fps();
-  auto channel_samples = [&](std::size_t c) { return UniformSamples{0.0, dt, samples[c]}; };
 
-  const double duration = clip.duration();
-  const auto coarse_spans =
-      static_cast<std::size_t>(std::max(1.0, std::round(duration / settings.coarse_span_seconds)));
-  const std::size_t coarse = std::max<std::size_t>(4, std::min(coarse_spans + 3, frames));
+  MultilevelClip run() {
+    for (std::size_t c = 0; c < channel_count_; ++c) add_level(c);
+    std::size_t rounds = 0;
+    std::vector<double> demand(channel_count_);
+    for (;;) {
+      ++rounds;
+      measure(nullptr);
+      if (!blame_failing_frames(demand)) break;
+      bool changed = false;
+      for (std::size_t c = 0; c < channel_count_; ++c)
+        if (demand[c] > 1.0 && add_level(c)) changed = true;
+      if (!changed) break;  // every blamed channel is already exact
+    }
+    return finished(rounds);
+  }
 
-  const std::size_t joint_count = bones + 1;
-  const std::vector<glm::dvec3> raw_joints = detail::raw_clip_joints(skeleton, clip);
-  const std::vector<double> lever = detail::channel_lever_arms(skeleton, unit);
+ private:
+  UniformSamples channel_samples(std::size_t c) const {
+    return UniformSamples{0.0, 1.0 / clip_.fps(), samples_[c]};
+  }
 
-  std::vector<MultilevelBSpline> fits(channel_count);
-  std::vector<std::vector<double>> current(channel_count, std::vector<double>(frames, 0.0));
-  std::vector<bool> exact(channel_count, false);
-  auto refresh = [&](std::size_t c) {
-    const CubicBSpline& newest = fits[c].level(fits[c].level_count() - 1);
-    for (std::size_t f = 0; f < frames; ++f) current[c][f] += newest.value(clip.frame_time(f));
-  };
-  auto add_level = [&](std::size_t c) {
-    const std::size_t k = fits[c].level_count();
-    if (!exact[c] && k < settings.max_levels && k < 48 &&
-        fits[c].add_residual_level(channel_samples(c), multilevel_control_points(coarse, k),
-                                   settings.fit)) {
+  // A finer residual level for channel c, or (past the level limits, or when the residual fit
+  // fails) the interpolating one; false once the channel is exact.
+  bool add_level(std::size_t c) {
+    const std::size_t k = fits_[c].level_count();
+    if (!exact_[c] && k < settings_.max_levels && k < 48 &&
+        fits_[c].add_residual_level(channel_samples(c), multilevel_control_points(coarse_, k),
+                                    settings_.fit)) {
       refresh(c);
       return true;
     }
-    if (exact[c]) return false;
-    fits[c].add_interpolating_level(channel_samples(c));
-    exact[c] = true;
+    if (exact_[c]) return false;
+    fits_[c].add_interpolating_level(channel_samples(c));
+    exact_[c] = true;
     refresh(c);
     return true;
-  };
-  for (std::size_t c = 0; c < channel_count; ++c) add_level(c);
+  }
 
-  std::vector<LocalPose> local(bones);
-  std::vector<WorldPose> world(bones);
-  std::vector<glm::dvec3> joints(joint_count);
-  std::vector<double> frame_errors(frames);
-  auto measure = [&](double* sum_of_squares) {
-    for (std::size_t f = 0; f < frames; ++f) {
+  void refresh(std::size_t c) {
+    const CubicBSpline& newest = fits_[c].level(fits_[c].level_count() - 1);
+    for (std::size_t f = 0; f < frames_; ++f) current_[c][f] += newest.value(clip_.frame_time(f));
+  }
+
+  // World error of every frame (worst joint) into frame_errors_; the sum of squared joint
+  // errors into *sum_of_squares when given.
+  void measure(double* sum_of_squares) {
+    for (std::size_t f = 0; f < frames_; ++f) {
       detail::local_poses_from_channels(
-          skeleton, unit, [&](std::size_t c) { return current[c][f]; }, local, false);
-      LocalToWorldJob{&skeleton, local, world}.Run();
-      detail::world_joints(world, joints);
+          skeleton_, clip_.angle_unit(), [&](std::size_t c) { return current_[c][f]; }, local_,
+          false);
+      LocalToWorldJob{&skeleton_, local_, world_}.Run();
+      detail::world_joints(world_, joints_);
       double worst = 0.0;
-      for (std::size_t j = 0; j < joint_count; ++j) {
-        const glm::dvec3 d = joints[j] - raw_joints[f * joint_count + j];
+      for (std::size_t j = 0; j < joint_count_; ++j) {
+        const glm::dvec3 d = joints_[j] - raw_joints_[f * joint_count_ + j];
         const double squared = glm::dot(d, d);
         if (sum_of_squares != nullptr) *sum_of_squares += squared;
         worst = std::max(worst, std::sqrt(squared));
       }
-      frame_errors[f] = worst;
+      frame_errors_[f] = worst;
     }
-  };
+  }
 
-  std::size_t rounds = 0;
-  std::vector<double> demand(channel_count);
-  for (;;) {
-    ++rounds;
-    measure(nullptr);
+  // demand[c]: at each failing frame, error / tolerance times channel c's share of the largest
+  // lever-weighted residual. False when no frame fails.
+  bool blame_failing_frames(std::vector<double>& demand) const {
     std::fill(demand.begin(), demand.end(), 0.0);
     bool failing = false;
-    for (std::size_t f = 0; f < frames; ++f) {
-      if (frame_errors[f] <= settings.tolerance) continue;
+    for (std::size_t f = 0; f < frames_; ++f) {
+      if (frame_errors_[f] <= settings_.tolerance) continue;
       failing = true;
-      const double ratio = frame_errors[f] / settings.tolerance;
+      const double ratio = frame_errors_[f] / settings_.tolerance;
       double largest = 0.0;
-      for (std::size_t c = 0; c < channel_count; ++c)
-        largest = std::max(largest, lever[c] * std::abs(current[c][f] - samples[c][f]));
-      for (std::size_t c = 0; c < channel_count; ++c) {
+      for (std::size_t c = 0; c < channel_count_; ++c)
+        largest = std::max(largest, lever_[c] * std::abs(current_[c][f] - samples_[c][f]));
+      for (std::size_t c = 0; c < channel_count_; ++c) {
         const double share =
-            largest > 0.0 ? lever[c] * std::abs(current[c][f] - samples[c][f]) / largest : 1.0;
+            largest > 0.0 ? lever_[c] * std::abs(current_[c][f] - samples_[c][f]) / largest : 1.0;
         demand[c] = std::max(demand[c], ratio * share);
       }
     }
-    if (!failing) break;
-    bool changed = false;
-    for (std::size_t c = 0; c < channel_count; ++c)
-      if (demand[c] > 1.0 && add_level(c)) changed = true;
-    if (!changed) break;  // every blamed channel is already exact
+    return failing;
   }
 
-  double sum_of_squares = 0.0;
-  measure(&sum_of_squares);
-  MultilevelFitReport report;
-  report.tolerance = settings.tolerance;
-  report.frame_count = frames;
-  report.coarse_control_points = coarse;
-  report.rounds = rounds;
-  report.max_tip_error = *std::max_element(frame_errors.begin(), frame_errors.end());
-  report.rms_tip_error = std::sqrt(sum_of_squares / static_cast<double>(frames * joint_count));
-  if (report.max_tip_error > settings.tolerance)
-    throw std::runtime_error("fit_multilevel_clip: refinement ended with a world error of " +
-                             std::to_string(report.max_tip_error) + " > tolerance " +
-                             std::to_string(settings.tolerance));
-  for (std::size_t c = 0; c < channel_count; ++c) {
-    MultilevelChannelReport ch;
-    ch.levels = fits[c].level_count();
-    ch.control_points = fits[c].control_point_count();
-    ch.max_error = max_abs_error(fits[c], channel_samples(c));
-    ch.interpolated = exact[c];
-    report.control_points += ch.control_points;
-    report.channels.push_back(ch);
+  MultilevelClip finished(std::size_t rounds) {
+    double sum_of_squares = 0.0;
+    measure(&sum_of_squares);
+    MultilevelFitReport report;
+    report.tolerance = settings_.tolerance;
+    report.frame_count = frames_;
+    report.coarse_control_points = coarse_;
+    report.rounds = rounds;
+    report.max_tip_error = *std::max_element(frame_errors_.begin(), frame_errors_.end());
+    report.rms_tip_error = std::sqrt(sum_of_squares / static_cast<double>(frames_ * joint_count_));
+    if (report.max_tip_error > settings_.tolerance)
+      throw std::runtime_error("fit_multilevel_clip: refinement ended with a world error of " +
+                               std::to_string(report.max_tip_error) + " > tolerance " +
+                               std::to_string(settings_.tolerance));
+    for (std::size_t c = 0; c < channel_count_; ++c) {
+      MultilevelChannelReport ch;
+      ch.levels = fits_[c].level_count();
+      ch.control_points = fits_[c].control_point_count();
+      ch.max_error = max_abs_error(fits_[c], channel_samples(c));
+      ch.interpolated = exact_[c];
+      report.control_points += ch.control_points;
+      report.channels.push_back(ch);
+    }
+    report.bone_levels.assign(skeleton_.bone_count(), 0);
+    for (std::size_t b = 0; b < skeleton_.bone_count(); ++b) {
+      const BoneConstants& bone = skeleton_.bone(b);
+      for (std::size_t k = 0; k < bone.channel_count; ++k)
+        report.bone_levels[b] =
+            std::max(report.bone_levels[b], report.channels[bone.channel_offset + k].levels);
+    }
+    return MultilevelClip(skeleton_, clip_.angle_unit(), clip_.fps(), frames_, std::move(fits_),
+                          std::move(report));
   }
-  report.bone_levels.assign(bones, 0);
-  for (std::size_t b = 0; b < bones; ++b) {
-    const BoneConstants& bone = skeleton.bone(b);
-    for (std::size_t k = 0; k < bone.channel_count; ++k)
-      report.bone_levels[b] =
-          std::max(report.bone_levels[b], report.channels[bone.channel_offset + k].levels);
-  }
-  return MultilevelClip(skeleton, unit, clip.fps(), frames, std::move(fits), std::move(report));
+
+  const Skeleton& skeleton_;
+  const RawClip& clip_;
+  const MultilevelClipSettings& settings_;
+  std::size_t frames_, channel_count_, joint_count_;
+  std::size_t coarse_ = 4;                    // control points of level 0
+  std::vector<std::vector<double>> samples_;  // [channel][frame], angles unwrapped
+  std::vector<glm::dvec3> raw_joints_;        // [frame * joint_count + joint]
+  std::vector<double> lever_;                 // world length per channel unit
+  std::vector<MultilevelBSpline> fits_;
+  std::vector<std::vector<double>> current_;  // the fits' values at the frames
+  std::vector<bool> exact_;                   // the channel's last level interpolates
+  std::vector<LocalPose> local_;
+  std::vector<WorldPose> world_;
+  std::vector<glm::dvec3> joints_;
+  std::vector<double> frame_errors_;
+};
+
+}  // namespace
+
+MultilevelClip fit_multilevel_clip(const Skeleton& skeleton, const RawClip& clip,
+                                   const MultilevelClipSettings& settings) {
+  check_settings(settings);
+  check_fit_inputs(skeleton, clip);
+  return MultilevelFit(skeleton, clip, settings).run();
 }
 
 std::size_t find_channel(const Skeleton& skeleton, const std::string& bone_name, Dof dof) {
