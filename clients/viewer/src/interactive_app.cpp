@@ -29,6 +29,8 @@ constexpr double kRetrySeconds = 1.0;
 
 struct MouseState {
   double scroll = 0.0;  // accumulated wheel steps since the last frame
+  double last_cursor_x = 0.0;
+  double last_cursor_y = 0.0;
 };
 
 void on_scroll(GLFWwindow* window, double, double y_offset) {
@@ -53,6 +55,119 @@ class ImGuiSession {
   ImGuiSession& operator=(const ImGuiSession&) = delete;
 };
 
+// What the frame loop carries from one frame to the next.
+struct ViewerState {
+  Playback playback;
+  PanelState panel;
+  std::optional<ClipChoice> choice;
+  std::optional<SceneScale> scale;
+  std::optional<PoseFrame> pose;
+  std::optional<PoseFrame> ghost;
+  std::optional<OrbitCamera> orbit;
+  TrackingCamera tracking;
+  std::string error;
+  bool announced = false;
+  double retry_at = 0.0;
+};
+
+// Picks the clip and mode on (re)connecting and sets playback to it.
+void choose_and_start_clip(PoseSource& source, const ViewerOptions& options, ViewerState& state) {
+  state.choice = choose_clip(source.clips(), options.clip, options.mode);
+  source.skeleton(state.choice->clip.name);
+  first_pose_with_fallback(source, *state.choice, options.mode.has_value(), options.time);
+  // After a reconnect to the same clip, carry on at the same time (the mode is chosen
+  // afresh: the restarted server may not offer the previous one).
+  const bool same_clip = state.playback.clip().name == state.choice->clip.name;
+  const double resume_time = same_clip ? state.playback.time() : options.time;
+  state.playback.set_clip(state.choice->clip, state.choice->mode);
+  state.playback.seek(resume_time);
+  if (!same_clip) state.scale.reset();
+}
+
+// Advances playback by dt and fetches the pose (and the raw ghost) at the new time.
+void sample_current_pose(PoseSource& source, ViewerState& state, double dt) {
+  state.playback.advance(dt);
+  const std::array<double, 1> times{state.playback.time()};
+  state.pose = source.poses(state.choice->clip.name, state.playback.mode(), times).at(0);
+  if (!state.scale) {
+    state.scale = scale_for(*state.pose);
+    state.tracking = TrackingCamera(tracking_settings_for(*state.scale, *state.pose));
+    state.orbit = orbit_camera_for(*state.scale, *state.pose);
+  }
+  state.ghost.reset();
+  if (state.panel.ghost && state.playback.mode() != SampleMode::raw)
+    state.ghost = source.poses(state.choice->clip.name, SampleMode::raw, times).at(0);
+}
+
+// Server work: connect (or reconnect) and sample. Failures are shown and retried.
+void update_from_server(PoseSource& source, const ViewerOptions& options, ViewerState& state,
+                        double now, double dt) {
+  if (now < state.retry_at) return;
+  try {
+    if (!state.choice) choose_and_start_clip(source, options, state);
+    sample_current_pose(source, state, dt);
+    // The window shows the state; stderr gets only the transitions (for logs and tests).
+    if (!state.error.empty() || !state.announced)
+      std::fprintf(stderr, "mocap-view: %s, clip \"%s\" (%s)\n", source.describe().c_str(),
+                   state.choice->clip.name.c_str(), sample_mode_name(state.playback.mode()));
+    state.announced = true;
+    state.error.clear();
+  } catch (const std::exception& failure) {
+    if (state.error != failure.what()) std::fprintf(stderr, "mocap-view: %s\n", failure.what());
+    state.error = failure.what();
+    state.retry_at = now + kRetrySeconds;
+    state.choice.reset();  // the server may have restarted with other clips
+  }
+}
+
+// Orbit controls, unless the panel has the mouse.
+void apply_orbit_controls(GLFWwindow* handle, MouseState& mouse, ViewerState& state, int fb_height,
+                          const Lens& lens) {
+  double cursor_x = 0.0;
+  double cursor_y = 0.0;
+  glfwGetCursorPos(handle, &cursor_x, &cursor_y);
+  const double dx = cursor_x - mouse.last_cursor_x;
+  const double dy = cursor_y - mouse.last_cursor_y;
+  mouse.last_cursor_x = cursor_x;
+  mouse.last_cursor_y = cursor_y;
+  if (state.orbit && state.panel.camera == CameraKind::orbit && !ImGui::GetIO().WantCaptureMouse) {
+    if (glfwGetMouseButton(handle, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS)
+      state.orbit->rotate(dx, dy);
+    if (glfwGetMouseButton(handle, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS ||
+        glfwGetMouseButton(handle, GLFW_MOUSE_BUTTON_MIDDLE) == GLFW_PRESS)
+      state.orbit->pan(dx, dy, fb_height, lens);
+    if (mouse.scroll != 0.0) state.orbit->dolly(std::pow(0.9, mouse.scroll));
+  }
+  mouse.scroll = 0.0;
+}
+
+// Draws the pose from the chosen camera, or just the background before there is one.
+void draw_scene(SceneRenderer& renderer, ViewerState& state, const Lens& lens, int fb_width,
+                int fb_height, double dt) {
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  glViewport(0, 0, fb_width, fb_height);
+  if (!(state.pose && state.scale && fb_width > 0 && fb_height > 0)) {
+    glClearColor(kBackgroundColour.r, kBackgroundColour.g, kBackgroundColour.b, 1.0f);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    return;
+  }
+  const PoseFrame& pose = *state.pose;
+  if (state.panel.reset_camera) {
+    state.orbit = orbit_camera_for(*state.scale, pose);
+    state.tracking = TrackingCamera(state.tracking.settings());
+    state.panel.reset_camera = false;
+  }
+  double heading = state.tracking.initialised() ? state.tracking.smoothed_heading() : 0.0;
+  heading = heading_of(pose.rotations.at(0), heading);
+  state.tracking.update(pose.origins.at(0), heading, dt);
+  const CameraPose camera_pose =
+      state.panel.camera == CameraKind::track ? state.tracking.pose() : state.orbit->pose();
+  renderer.render(glm::mat4(view_matrix(camera_pose)),
+                  glm::mat4(projection_matrix(lens, static_cast<double>(fb_width) / fb_height)),
+                  glm::vec3(camera_pose.eye), *state.scale, glm::vec3(camera_pose.target), pose,
+                  state.ghost ? &*state.ghost : nullptr);
+}
+
 }  // namespace
 
 int run_interactive(PoseSource& source, const ViewerOptions& options) {
@@ -65,23 +180,11 @@ int run_interactive(PoseSource& source, const ViewerOptions& options) {
   ImGuiSession imgui(handle);
   SceneRenderer renderer;
 
-  Playback playback;
-  PanelState panel;
-  panel.camera = options.camera;
-  panel.ghost = options.ghost;
-  std::optional<ClipChoice> choice;
-  std::optional<SceneScale> scale;
-  std::optional<PoseFrame> pose;
-  std::optional<PoseFrame> ghost;
-  std::optional<OrbitCamera> orbit;
-  TrackingCamera tracking;
-  std::string error;
-  bool announced = false;
-  double retry_at = 0.0;
+  ViewerState state;
+  state.panel.camera = options.camera;
+  state.panel.ghost = options.ghost;
   double last_time = glfwGetTime();
-  double last_cursor_x = 0.0;
-  double last_cursor_y = 0.0;
-  glfwGetCursorPos(handle, &last_cursor_x, &last_cursor_y);
+  glfwGetCursorPos(handle, &mouse.last_cursor_x, &mouse.last_cursor_y);
   const Lens lens;
 
   while (!glfwWindowShouldClose(handle)) {
@@ -89,46 +192,7 @@ int run_interactive(PoseSource& source, const ViewerOptions& options) {
     const double now = glfwGetTime();
     const double dt = now - last_time;
     last_time = now;
-
-    // Server work: connect (or reconnect) and sample. Failures are shown and retried.
-    if (now >= retry_at) {
-      try {
-        if (!choice) {
-          choice = choose_clip(source.clips(), options.clip, options.mode);
-          source.skeleton(choice->clip.name);
-          first_pose_with_fallback(source, *choice, options.mode.has_value(), options.time);
-          // After a reconnect to the same clip, carry on at the same time (the mode is chosen
-          // afresh: the restarted server may not offer the previous one).
-          const bool same_clip = playback.clip().name == choice->clip.name;
-          const double resume_time = same_clip ? playback.time() : options.time;
-          playback.set_clip(choice->clip, choice->mode);
-          playback.seek(resume_time);
-          if (!same_clip) scale.reset();
-        }
-        playback.advance(dt);
-        const std::array<double, 1> times{playback.time()};
-        pose = source.poses(choice->clip.name, playback.mode(), times).at(0);
-        if (!scale) {
-          scale = scale_for(*pose);
-          tracking = TrackingCamera(tracking_settings_for(*scale, *pose));
-          orbit = orbit_camera_for(*scale, *pose);
-        }
-        ghost.reset();
-        if (panel.ghost && playback.mode() != SampleMode::raw)
-          ghost = source.poses(choice->clip.name, SampleMode::raw, times).at(0);
-        // The window shows the state; stderr gets only the transitions (for logs and tests).
-        if (!error.empty() || !announced)
-          std::fprintf(stderr, "mocap-view: %s, clip \"%s\" (%s)\n", source.describe().c_str(),
-                       choice->clip.name.c_str(), sample_mode_name(playback.mode()));
-        announced = true;
-        error.clear();
-      } catch (const std::exception& failure) {
-        if (error != failure.what()) std::fprintf(stderr, "mocap-view: %s\n", failure.what());
-        error = failure.what();
-        retry_at = now + kRetrySeconds;
-        choice.reset();  // the server may have restarted with other clips
-      }
-    }
+    update_from_server(source, options, state, now, dt);
 
     int fb_width = 0;
     int fb_height = 0;
@@ -136,49 +200,12 @@ int run_interactive(PoseSource& source, const ViewerOptions& options) {
     ImGui_ImplOpenGL3_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
-
-    // Orbit controls, unless the panel has the mouse.
-    double cursor_x = 0.0;
-    double cursor_y = 0.0;
-    glfwGetCursorPos(handle, &cursor_x, &cursor_y);
-    const double dx = cursor_x - last_cursor_x;
-    const double dy = cursor_y - last_cursor_y;
-    last_cursor_x = cursor_x;
-    last_cursor_y = cursor_y;
-    if (orbit && panel.camera == CameraKind::orbit && !ImGui::GetIO().WantCaptureMouse) {
-      if (glfwGetMouseButton(handle, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) orbit->rotate(dx, dy);
-      if (glfwGetMouseButton(handle, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS ||
-          glfwGetMouseButton(handle, GLFW_MOUSE_BUTTON_MIDDLE) == GLFW_PRESS)
-        orbit->pan(dx, dy, fb_height, lens);
-      if (mouse.scroll != 0.0) orbit->dolly(std::pow(0.9, mouse.scroll));
-    }
-    mouse.scroll = 0.0;
-
-    glBindFramebuffer(GL_FRAMEBUFFER, 0);
-    glViewport(0, 0, fb_width, fb_height);
-    if (pose && scale && fb_width > 0 && fb_height > 0) {
-      if (panel.reset_camera) {
-        orbit = orbit_camera_for(*scale, *pose);
-        tracking = TrackingCamera(tracking.settings());
-        panel.reset_camera = false;
-      }
-      double heading = tracking.initialised() ? tracking.smoothed_heading() : 0.0;
-      heading = heading_of(pose->rotations.at(0), heading);
-      tracking.update(pose->origins.at(0), heading, dt);
-      const CameraPose camera_pose =
-          panel.camera == CameraKind::track ? tracking.pose() : orbit->pose();
-      renderer.render(glm::mat4(view_matrix(camera_pose)),
-                      glm::mat4(projection_matrix(lens, static_cast<double>(fb_width) / fb_height)),
-                      glm::vec3(camera_pose.eye), *scale, glm::vec3(camera_pose.target), *pose,
-                      ghost ? &*ghost : nullptr);
-    } else {
-      glClearColor(kBackgroundColour.r, kBackgroundColour.g, kBackgroundColour.b, 1.0f);
-      glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    }
+    apply_orbit_controls(handle, mouse, state, fb_height, lens);
+    draw_scene(renderer, state, lens, fb_width, fb_height, dt);
 
     std::string status = source.describe();
-    if (!error.empty()) status += " (retrying)";
-    draw_playback_panel(playback, panel, status, error);
+    if (!state.error.empty()) status += " (retrying)";
+    draw_playback_panel(state.playback, state.panel, status, state.error);
     ImGui::Render();
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
     glfwSwapBuffers(handle);

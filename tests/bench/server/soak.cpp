@@ -13,6 +13,7 @@
 #include <cstring>
 #include <map>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -70,6 +71,15 @@ std::vector<std::byte> raw_frame(std::uint16_t type, std::uint16_t flags, std::u
   return frame;
 }
 
+// One request to send: what it tests (tallied by name) and its bytes.
+struct Request {
+  std::string action;
+  std::vector<std::byte> frame;
+};
+
+// RSS samples over the run: seconds since the start, KiB.
+using RssSamples = std::vector<std::pair<double, std::uint64_t>>;
+
 class Soak {
  public:
   explicit Soak(const Options& o) : o_(o), random_(o.seed) {}
@@ -80,7 +90,17 @@ class Soak {
   void connect(Client& c);
   void disconnect(Client& c);
   void next_request(Client& c);
+  std::optional<Request> valid_request(Client& c, std::uint32_t id, double roll);
+  std::optional<Request> recoverable_bad_request(std::uint32_t id, double roll);
+  std::optional<Request> fatal_request(Client& c, std::uint32_t id, double roll);
+  void close_abruptly_and_reconnect(Client& c, std::uint32_t id);
+  void send_request(Client& c, const std::vector<std::byte>& frame);
   void on_frame(Client& c, const FrameSplitter::Frame& frame);
+  void start_clients();
+  void sample_rss_and_reap_hung(std::int64_t now, std::int64_t start);
+  void on_readable(Client& c);
+  bool still_answers() const;
+  void print_report(bool answers) const;
   double uniform() { return std::uniform_real_distribution<double>(0.0, 1.0)(random_); }
   int pick(int n) { return std::uniform_int_distribution<int>(0, n - 1)(random_); }
   protocol::Query random_query();
@@ -91,6 +111,8 @@ class Soak {
   std::vector<std::unique_ptr<Client>> clients_;
   Tally tally_;
   protocol::Body scratch_;
+  RssSamples rss_;
+  std::uint64_t hung_ = 0;  // requests unanswered within --reply-timeout
 };
 
 void Soak::connect(Client& c) {
@@ -127,67 +149,87 @@ protocol::Query Soak::random_query() {
   return q;
 }
 
+// The request mix is one roll in [0, 1) walked through thresholds in order: valid requests,
+// then recoverable bad ones, then fatal ones, then an abrupt close. A step that does not take
+// the roll (nullopt) leaves it to the next, so a roll a condition refuses (unsubscribe with no
+// stream, subscribe with one) falls to the next threshold.
 void Soak::next_request(Client& c) {
   const std::uint32_t id = c.next_id++;
-  std::vector<std::byte> frame;
-  std::string action;
   c.expect = Expect::reply;
   const double roll = uniform();
+  std::optional<Request> request = valid_request(c, id, roll);
+  if (!request) request = recoverable_bad_request(id, roll);
+  if (!request) request = fatal_request(c, id, roll);
+  if (!request && roll < 0.98) {
+    close_abruptly_and_reconnect(c, id);
+    return;
+  }
+  if (!request)
+    request = Request{
+        "time", encode_frame(id, protocol::TimeRequest{static_cast<std::uint64_t>(now_ns())})};
+  ++tally_.by_action[request->action];
+  ++tally_.requests;
+  c.waiting_for = id;
+  c.sent_at = now_ns();
+  send_request(c, request->frame);
+}
+
+// Rolls below 0.66: requests a server answers normally.
+std::optional<Request> Soak::valid_request(Client& c, std::uint32_t id, double roll) {
   if (c.subscription != 0 && roll < 0.15) {
-    action = "unsubscribe";
-    frame = encode_frame(id, protocol::Unsubscribe{c.subscription});
     c.pending_unsubscribe = true;
-  } else if (roll < 0.45) {
-    action = "query";
-    frame = encode_frame(id, random_query());
-  } else if (roll < 0.50) {
-    action = "list_clips";
-    frame = encode_frame(id, protocol::ListClips{});
-  } else if (roll < 0.53) {
-    action = "get_skeleton";
-    frame = encode_frame(id, protocol::GetSkeleton{o_.clip});
-  } else if (roll < 0.58) {
-    action = "time";
-    frame = encode_frame(id, protocol::TimeRequest{static_cast<std::uint64_t>(now_ns())});
-  } else if (roll < 0.61) {
-    action = "stats";
-    frame = encode_frame(id, protocol::StatsRequest{});
-  } else if (roll < 0.66 && c.subscription == 0) {
-    action = "subscribe";
-    frame = encode_frame(id, protocol::Subscribe{.clip = o_.clip,
-                                                 .mode = static_cast<protocol::QueryMode>(pick(3)),
-                                                 .kind = protocol::PoseKind::world_tips,
-                                                 .velocities = false,
-                                                 .repeat = true,
-                                                 .rate_hz = 1.0 + pick(240),
-                                                 .start_time = 0.0,
-                                                 .speed = 1.0,
-                                                 .bones = {}});
-  } else if (roll < 0.70) {
-    action = "bad_unknown_clip";
+    return Request{"unsubscribe", encode_frame(id, protocol::Unsubscribe{c.subscription})};
+  }
+  if (roll < 0.45) return Request{"query", encode_frame(id, random_query())};
+  if (roll < 0.50) return Request{"list_clips", encode_frame(id, protocol::ListClips{})};
+  if (roll < 0.53) return Request{"get_skeleton", encode_frame(id, protocol::GetSkeleton{o_.clip})};
+  if (roll < 0.58)
+    return Request{"time",
+                   encode_frame(id, protocol::TimeRequest{static_cast<std::uint64_t>(now_ns())})};
+  if (roll < 0.61) return Request{"stats", encode_frame(id, protocol::StatsRequest{})};
+  if (roll < 0.66 && c.subscription == 0)
+    return Request{
+        "subscribe",
+        encode_frame(id, protocol::Subscribe{.clip = o_.clip,
+                                             .mode = static_cast<protocol::QueryMode>(pick(3)),
+                                             .kind = protocol::PoseKind::world_tips,
+                                             .velocities = false,
+                                             .repeat = true,
+                                             .rate_hz = 1.0 + pick(240),
+                                             .start_time = 0.0,
+                                             .speed = 1.0,
+                                             .bones = {}})};
+  return std::nullopt;
+}
+
+// Rolls below 0.94: requests the server must answer with ERROR and then carry on.
+std::optional<Request> Soak::recoverable_bad_request(std::uint32_t id, double roll) {
+  if (roll < 0.70) {
     auto q = random_query();
     q.clip = "no-such-clip-" + std::to_string(pick(1000));
-    frame = encode_frame(id, q);
-  } else if (roll < 0.74) {
-    action = "bad_bone_index";
+    return Request{"bad_unknown_clip", encode_frame(id, q)};
+  }
+  if (roll < 0.74) {
     auto q = random_query();
     q.bones = {static_cast<std::uint16_t>(31 + pick(500))};
-    frame = encode_frame(id, q);
-  } else if (roll < 0.77) {
-    action = "bad_unsubscribe";
-    frame = encode_frame(id, protocol::Unsubscribe{100000u + static_cast<std::uint32_t>(pick(9))});
-  } else if (roll < 0.81) {
-    action = "bad_unknown_type";
+    return Request{"bad_bone_index", encode_frame(id, q)};
+  }
+  if (roll < 0.77)
+    return Request{
+        "bad_unsubscribe",
+        encode_frame(id, protocol::Unsubscribe{100000u + static_cast<std::uint32_t>(pick(9))})};
+  if (roll < 0.81) {
     const std::vector<std::byte> junk(static_cast<std::size_t>(pick(300)), std::byte{0x5a});
-    frame = raw_frame(0x7700 + static_cast<std::uint16_t>(pick(200)), 0, id, junk,
-                      static_cast<std::uint32_t>(junk.size()));
-  } else if (roll < 0.84) {
-    action = "bad_flags";
+    return Request{"bad_unknown_type",
+                   raw_frame(0x7700 + static_cast<std::uint16_t>(pick(200)), 0, id, junk,
+                             static_cast<std::uint32_t>(junk.size()))};
+  }
+  if (roll < 0.84) {
     auto valid = encode_frame(id, protocol::ListClips{});
     valid[10] = std::byte{0x01};
-    frame = std::move(valid);
-  } else if (roll < 0.89) {
-    action = "bad_malformed";
+    return Request{"bad_flags", std::move(valid)};
+  }
+  if (roll < 0.89) {
     // A QUERY cut short: its header claims exactly the bytes that follow.
     auto valid = encode_frame(id, random_query());
     const std::size_t keep =
@@ -196,43 +238,44 @@ void Soak::next_request(Client& c) {
     valid.resize(keep);
     const auto payload = static_cast<std::uint32_t>(keep - protocol::kHeaderSize);
     std::memcpy(valid.data() + 4, &payload, 4);
-    frame = std::move(valid);
-  } else if (roll < 0.92) {
-    action = "bad_server_message";
-    frame = encode_frame(id, protocol::Welcome{});
-  } else if (roll < 0.94) {
-    action = "bad_second_hello";
-    frame = encode_frame(id, protocol::Hello{{protocol::kProtocolVersion}, "again"});
-  } else if (roll < 0.955) {
-    action = "fatal_bad_magic";
-    frame = encode_frame(id, protocol::ListClips{});
+    return Request{"bad_malformed", std::move(valid)};
+  }
+  if (roll < 0.92) return Request{"bad_server_message", encode_frame(id, protocol::Welcome{})};
+  if (roll < 0.94)
+    return Request{"bad_second_hello",
+                   encode_frame(id, protocol::Hello{{protocol::kProtocolVersion}, "again"})};
+  return std::nullopt;
+}
+
+// Rolls below 0.97: framing errors after which the server sends ERROR and closes.
+std::optional<Request> Soak::fatal_request(Client& c, std::uint32_t id, double roll) {
+  if (roll < 0.955) {
+    auto frame = encode_frame(id, protocol::ListClips{});
     frame[0] = std::byte{'X'};
     c.expect = Expect::fatal;
-  } else if (roll < 0.97) {
-    action = "fatal_too_large";
-    frame = raw_frame(static_cast<std::uint16_t>(MessageType::query), 0, id, {},
-                      protocol::kMaxPayloadSize + 1);
-    c.expect = Expect::fatal;
-  } else if (roll < 0.98) {
-    // Hang up mid-conversation (maybe with a stream running) and come back.
-    action = "abrupt_close";
-    auto q = encode_frame(id, random_query());
-    write_all(c.fd, q);
-    disconnect(c);
-    ++tally_.abrupt_closes;
-    ++tally_.by_action[action];
-    connect(c);
-    ++tally_.reconnects;
-    next_request(c);
-    return;
-  } else {
-    action = "time";
-    frame = encode_frame(id, protocol::TimeRequest{static_cast<std::uint64_t>(now_ns())});
+    return Request{"fatal_bad_magic", std::move(frame)};
   }
-  ++tally_.by_action[action];
-  ++tally_.requests;
-  c.waiting_for = id;
-  c.sent_at = now_ns();
+  if (roll < 0.97) {
+    c.expect = Expect::fatal;
+    return Request{"fatal_too_large", raw_frame(static_cast<std::uint16_t>(MessageType::query), 0,
+                                                id, {}, protocol::kMaxPayloadSize + 1)};
+  }
+  return std::nullopt;
+}
+
+// Hang up mid-conversation (maybe with a stream running) and come back.
+void Soak::close_abruptly_and_reconnect(Client& c, std::uint32_t id) {
+  auto q = encode_frame(id, random_query());
+  write_all(c.fd, q);
+  disconnect(c);
+  ++tally_.abrupt_closes;
+  ++tally_.by_action["abrupt_close"];
+  connect(c);
+  ++tally_.reconnects;
+  next_request(c);
+}
+
+void Soak::send_request(Client& c, const std::vector<std::byte>& frame) {
   // Requests are small and one is in flight per client: a blocking write cannot stall long.
   std::size_t sent = 0;
   while (sent < frame.size()) {
@@ -274,83 +317,76 @@ void Soak::on_frame(Client& c, const FrameSplitter::Frame& frame) {
   c.waiting_for = 0;
 }
 
-int Soak::run() {
+void Soak::start_clients() {
   ep_ = ::epoll_create1(EPOLL_CLOEXEC);
   for (int i = 0; i < o_.clients; ++i) {
     clients_.push_back(std::make_unique<Client>());
     connect(*clients_.back());
   }
   for (auto& c : clients_) next_request(*c);
-  const std::int64_t start = now_ns();
-  const std::int64_t end = start + static_cast<std::int64_t>(o_.seconds * 1e9);
-  std::int64_t next_sample = start;
-  std::vector<std::pair<double, std::uint64_t>> rss;  // seconds, KiB
-  std::vector<epoll_event> events(512);
-  std::uint64_t hung = 0;
-  while (now_ns() < end) {
-    const std::int64_t now = now_ns();
-    if (now >= next_sample) {
-      if (auto kib = resident_kib(o_.pid))
-        rss.emplace_back(static_cast<double>(now - start) / 1e9, *kib);
-      else
-        throw ToolError("mocapd (pid " + std::to_string(o_.pid) + ") is gone");
-      next_sample += static_cast<std::int64_t>(o_.sample_s * 1e9);
-      for (auto& c : clients_)
-        if (c->waiting_for != 0 &&
-            now - c->sent_at > static_cast<std::int64_t>(o_.reply_timeout_s * 1e9)) {
-          ++hung;
-          std::fprintf(stderr, "mocap-bench-soak: request %u unanswered for %.0f s; reconnecting\n",
-                       c->waiting_for, o_.reply_timeout_s);
-          disconnect(*c);
-          connect(*c);
-          next_request(*c);
-        }
-    }
-    const int ready = ::epoll_wait(ep_, events.data(), static_cast<int>(events.size()), 100);
-    if (ready < 0 && errno == EINTR) continue;
-    for (int i = 0; i < ready; ++i) {
-      Client& c = *static_cast<Client*>(events[static_cast<std::size_t>(i)].data.ptr);
-      if (c.fd < 0) continue;
-      const auto space = c.in.space();
-      const ssize_t n = ::recv(c.fd, space.data(), space.size(), 0);
-      if (n < 0 && (errno == EAGAIN || errno == EINTR)) continue;
-      if (n <= 0) {
-        if (c.expect != Expect::fatal)
-          throw ToolError("the server closed a connection that sent no fatal frame");
-        ++tally_.fatal_closes;
-        disconnect(c);
-        connect(c);
-        ++tally_.reconnects;
-        next_request(c);
-        continue;
-      }
-      c.in.commit(static_cast<std::size_t>(n));
-      while (auto frame = c.in.next()) on_frame(c, *frame);
-      if (c.waiting_for == 0) next_request(c);
-    }
-  }
-  for (auto& c : clients_) disconnect(*c);
+}
 
-  // Still answering? A fresh connection and one QUERY checked for shape.
+// Once per --sample-s: mocapd's RSS, and a reconnect for every client whose request has gone
+// unanswered for --reply-timeout.
+void Soak::sample_rss_and_reap_hung(std::int64_t now, std::int64_t start) {
+  if (auto kib = resident_kib(o_.pid))
+    rss_.emplace_back(static_cast<double>(now - start) / 1e9, *kib);
+  else
+    throw ToolError("mocapd (pid " + std::to_string(o_.pid) + ") is gone");
+  for (auto& c : clients_)
+    if (c->waiting_for != 0 &&
+        now - c->sent_at > static_cast<std::int64_t>(o_.reply_timeout_s * 1e9)) {
+      ++hung_;
+      std::fprintf(stderr, "mocap-bench-soak: request %u unanswered for %.0f s; reconnecting\n",
+                   c->waiting_for, o_.reply_timeout_s);
+      disconnect(*c);
+      connect(*c);
+      next_request(*c);
+    }
+}
+
+void Soak::on_readable(Client& c) {
+  const auto space = c.in.space();
+  const ssize_t n = ::recv(c.fd, space.data(), space.size(), 0);
+  if (n < 0 && (errno == EAGAIN || errno == EINTR)) return;
+  if (n <= 0) {
+    if (c.expect != Expect::fatal)
+      throw ToolError("the server closed a connection that sent no fatal frame");
+    ++tally_.fatal_closes;
+    disconnect(c);
+    connect(c);
+    ++tally_.reconnects;
+    next_request(c);
+    return;
+  }
+  c.in.commit(static_cast<std::size_t>(n));
+  while (auto frame = c.in.next()) on_frame(c, *frame);
+  if (c.waiting_for == 0) next_request(c);
+}
+
+// Still answering? A fresh connection and one QUERY checked for shape.
+bool Soak::still_answers() const {
   bool answers = false;
-  {
-    const int fd = connect_to(o_.server);
-    handshake(fd, "mocap-bench-soak-check");
-    protocol::Query q{.clip = o_.clip,
-                      .mode = protocol::QueryMode::raw,
-                      .kind = protocol::PoseKind::world_tips,
-                      .velocities = false,
-                      .bones = {},
-                      .times = {0.5}};
-    write_all(fd, encode_frame(7, q));
-    FrameSplitter in;
-    const protocol::Message reply = read_message(fd, in);
-    if (const auto* poses = std::get_if<protocol::Poses>(&reply.body))
-      answers = reply.request_id == 7 && poses->clip_times.size() == 1 &&
-                poses->values.size() == poses->layout.values_per_pose();
-    close_fd(fd);
-  }
+  const int fd = connect_to(o_.server);
+  handshake(fd, "mocap-bench-soak-check");
+  protocol::Query q{.clip = o_.clip,
+                    .mode = protocol::QueryMode::raw,
+                    .kind = protocol::PoseKind::world_tips,
+                    .velocities = false,
+                    .bones = {},
+                    .times = {0.5}};
+  write_all(fd, encode_frame(7, q));
+  FrameSplitter in;
+  const protocol::Message reply = read_message(fd, in);
+  if (const auto* poses = std::get_if<protocol::Poses>(&reply.body))
+    answers = reply.request_id == 7 && poses->clip_times.size() == 1 &&
+              poses->values.size() == poses->layout.values_per_pose();
+  close_fd(fd);
+  return answers;
+}
 
+void Soak::print_report(bool answers) const {
+  const RssSamples& rss = rss_;
   std::printf(
       "soak: %d clients for %.0f s: %llu requests, %llu answered, %llu ERROR replies, "
       "%llu poses in POSES, %llu POSE frames, %llu reconnects (%llu after fatal "
@@ -361,7 +397,8 @@ int Soak::run() {
       static_cast<unsigned long long>(tally_.pose_frames),
       static_cast<unsigned long long>(tally_.reconnects),
       static_cast<unsigned long long>(tally_.fatal_closes),
-      static_cast<unsigned long long>(tally_.abrupt_closes), static_cast<unsigned long long>(hung));
+      static_cast<unsigned long long>(tally_.abrupt_closes),
+      static_cast<unsigned long long>(hung_));
   std::printf("error codes:");
   for (const auto& [code, count] : tally_.error_codes)
     std::printf(" %s=%llu", code.c_str(), static_cast<unsigned long long>(count));
@@ -385,13 +422,37 @@ int Soak::run() {
             : 0.0,
       static_cast<unsigned long long>(peak), answers ? "yes" : "NO");
   print_figure("requests", static_cast<double>(tally_.requests));
-  print_figure("unanswered", static_cast<double>(hung));
+  print_figure("unanswered", static_cast<double>(hung_));
   print_figure("rss_settled_kib", static_cast<double>(early));
   print_figure("rss_end_kib", static_cast<double>(last));
   print_figure("rss_peak_kib", static_cast<double>(peak));
   print_figure("rss_growth_kib", static_cast<double>(last) - static_cast<double>(early));
   print_figure("answers_after", answers ? 1 : 0);
-  return answers && hung == 0 ? 0 : 1;
+}
+
+int Soak::run() {
+  start_clients();
+  const std::int64_t start = now_ns();
+  const std::int64_t end = start + static_cast<std::int64_t>(o_.seconds * 1e9);
+  std::int64_t next_sample = start;
+  std::vector<epoll_event> events(512);
+  while (now_ns() < end) {
+    const std::int64_t now = now_ns();
+    if (now >= next_sample) {
+      sample_rss_and_reap_hung(now, start);
+      next_sample += static_cast<std::int64_t>(o_.sample_s * 1e9);
+    }
+    const int ready = ::epoll_wait(ep_, events.data(), static_cast<int>(events.size()), 100);
+    if (ready < 0 && errno == EINTR) continue;
+    for (int i = 0; i < ready; ++i) {
+      Client& c = *static_cast<Client*>(events[static_cast<std::size_t>(i)].data.ptr);
+      if (c.fd >= 0) on_readable(c);
+    }
+  }
+  for (auto& c : clients_) disconnect(*c);
+  const bool answers = still_answers();
+  print_report(answers);
+  return answers && hung_ == 0 ? 0 : 1;
 }
 
 int run(int argc, char** argv) {

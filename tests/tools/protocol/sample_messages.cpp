@@ -3,9 +3,97 @@
 #include <limits>
 
 namespace mocap::protocol {
+namespace {
+
+// Two clips: one with a loop, one without.
+Clips sample_clips() {
+  Clips clips;
+  ClipInfo run;
+  run.name = "run";
+  run.duration_s = 0.75;
+  run.fps = 120.0;
+  run.frame_count = 91;
+  run.loop = LoopInfo{true, 0.7, {0.0, 0.0, 23.5}, 0.015625};
+  run.fit_rms_error = 0.125;
+  run.fit_max_error = 0.5;
+  ClipInfo kick;
+  kick.name = "kick";
+  kick.duration_s = 4.0;
+  kick.fps = 120.0;
+  kick.frame_count = 481;
+  kick.fit_rms_error = 0.0625;
+  kick.fit_max_error = 0.25;
+  clips.clips = {run, kick};
+  return clips;
+}
+
+// A root, a limited three-axis joint, and a bone with a length dof and unbounded limits.
+Skeleton sample_skeleton() {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  Skeleton skeleton;
+  skeleton.clip = "run";
+  skeleton.name = "VICON";
+  skeleton.length_unit = 0.45;
+  skeleton.angle_unit = AngleUnit::degrees;
+  skeleton.root_position = {0.0, 0.0, 0.0};
+  skeleton.root_orientation = {0.0, 0.0, 0.0};
+  Bone root;
+  root.name = "root";
+  root.parent = -1;
+  root.dofs = {Dof::tx, Dof::ty, Dof::tz, Dof::rx, Dof::ry, Dof::rz};
+  Bone femur;
+  femur.name = "lfemur";
+  femur.parent = 0;
+  femur.direction = {0.34, -0.94, 0.0};
+  femur.length = 7.5;
+  femur.axis = {0.0, 0.0, 20.0};
+  femur.axis_order = {'X', 'Y', 'Z'};
+  femur.dofs = {Dof::rx, Dof::ry, Dof::rz};
+  femur.limits = {{-160.0, 20.0}, {-70.0, 70.0}, {-60.0, 70.0}};
+  Bone hand;
+  hand.name = "lhand";
+  hand.parent = 1;
+  hand.direction = {1.0, 0.0, 0.0};
+  hand.length = 0.5;
+  hand.axis_order = {'Z', 'Y', 'X'};
+  hand.dofs = {Dof::rz, Dof::l};
+  hand.limits = {{-kInf, kInf}, {0.0, 1.0}};
+  skeleton.bones = {root, femur, hand};
+  return skeleton;
+}
+
+Poses sample_world_tip_poses() {
+  Poses poses;
+  poses.layout = PoseLayout{PoseKind::world_tips, false, {0, 1}, {3, 3}};
+  poses.clip_times = {0.0, 0.5};
+  poses.values = {0.0, 17.5,  0.0, 1.5, 10.0, 0.25,   // t = 0
+                  0.5, 17.25, 2.0, 2.0, 9.75, 2.25};  // t = 0.5
+  return poses;
+}
+
+Poses sample_dof_velocity_poses() {
+  Poses poses;
+  poses.layout = PoseLayout{PoseKind::dof_values, true, {2}, {4}};
+  poses.clip_times = {1.0};
+  poses.values = {-12.5, 1.0, 0.5, 0.0};  // rz, l, then d/dt rz, d/dt l
+  return poses;
+}
+
+Pose sample_streamed_pose() {
+  Pose pose;
+  pose.subscription_id = 1;
+  pose.sequence = 42;
+  pose.server_time_ns = 1'000'000'000'123;
+  pose.clip_time = 0.084;
+  pose.dropped_frames = 2;
+  pose.layout = PoseLayout{PoseKind::world_transforms, false, {1}, {7}};
+  pose.values = {0.0, 0.0, 0.0, 1.0, 1.5, 10.0, 0.25};
+  return pose;
+}
+
+}  // namespace
 
 std::vector<NamedMessage> sample_messages() {
-  constexpr double kInf = std::numeric_limits<double>::infinity();
   std::vector<NamedMessage> samples;
   auto add = [&](std::string name, std::uint32_t request_id, Body body) {
     samples.push_back({std::move(name), Message{request_id, std::move(body)}});
@@ -17,78 +105,15 @@ std::vector<NamedMessage> sample_messages() {
       Welcome{1, kMaxPayloadSize, "mocapd 0.1.0", {"query", "subscribe", "time", "stats"}});
   add("error", 7, Error{ErrorCode::unknown_clip, 0x0020, "no clip named \"jog\""});
   add("list_clips", 2, ListClips{});
-  {
-    Clips clips;
-    ClipInfo run;
-    run.name = "run";
-    run.duration_s = 0.75;
-    run.fps = 120.0;
-    run.frame_count = 91;
-    run.loop = LoopInfo{true, 0.7, {0.0, 0.0, 23.5}, 0.015625};
-    run.fit_rms_error = 0.125;
-    run.fit_max_error = 0.5;
-    ClipInfo kick;
-    kick.name = "kick";
-    kick.duration_s = 4.0;
-    kick.fps = 120.0;
-    kick.frame_count = 481;
-    kick.fit_rms_error = 0.0625;
-    kick.fit_max_error = 0.25;
-    clips.clips = {run, kick};
-    add("clips", 2, clips);
-  }
+  add("clips", 2, sample_clips());
   add("clips_empty", 2, Clips{});
   add("get_skeleton", 3, GetSkeleton{"run"});
-  {
-    Skeleton skeleton;
-    skeleton.clip = "run";
-    skeleton.name = "VICON";
-    skeleton.length_unit = 0.45;
-    skeleton.angle_unit = AngleUnit::degrees;
-    skeleton.root_position = {0.0, 0.0, 0.0};
-    skeleton.root_orientation = {0.0, 0.0, 0.0};
-    Bone root;
-    root.name = "root";
-    root.parent = -1;
-    root.dofs = {Dof::tx, Dof::ty, Dof::tz, Dof::rx, Dof::ry, Dof::rz};
-    Bone femur;
-    femur.name = "lfemur";
-    femur.parent = 0;
-    femur.direction = {0.34, -0.94, 0.0};
-    femur.length = 7.5;
-    femur.axis = {0.0, 0.0, 20.0};
-    femur.axis_order = {'X', 'Y', 'Z'};
-    femur.dofs = {Dof::rx, Dof::ry, Dof::rz};
-    femur.limits = {{-160.0, 20.0}, {-70.0, 70.0}, {-60.0, 70.0}};
-    Bone hand;
-    hand.name = "lhand";
-    hand.parent = 1;
-    hand.direction = {1.0, 0.0, 0.0};
-    hand.length = 0.5;
-    hand.axis_order = {'Z', 'Y', 'X'};
-    hand.dofs = {Dof::rz, Dof::l};
-    hand.limits = {{-kInf, kInf}, {0.0, 1.0}};
-    skeleton.bones = {root, femur, hand};
-    add("skeleton", 3, skeleton);
-  }
+  add("skeleton", 3, sample_skeleton());
   add("query", 4, Query{"run", QueryMode::fit, PoseKind::world_tips, false, {0, 1}, {0.0, 0.5}});
   add("query_all_bones_velocities", 4,
       Query{"run", QueryMode::loop, PoseKind::local_quaternions, true, {}, {10.25}});
-  {
-    Poses poses;
-    poses.layout = PoseLayout{PoseKind::world_tips, false, {0, 1}, {3, 3}};
-    poses.clip_times = {0.0, 0.5};
-    poses.values = {0.0, 17.5,  0.0, 1.5, 10.0, 0.25,   // t = 0
-                    0.5, 17.25, 2.0, 2.0, 9.75, 2.25};  // t = 0.5
-    add("poses", 4, poses);
-  }
-  {
-    Poses poses;
-    poses.layout = PoseLayout{PoseKind::dof_values, true, {2}, {4}};
-    poses.clip_times = {1.0};
-    poses.values = {-12.5, 1.0, 0.5, 0.0};  // rz, l, then d/dt rz, d/dt l
-    add("poses_dof_velocities", 4, poses);
-  }
+  add("poses", 4, sample_world_tip_poses());
+  add("poses_dof_velocities", 4, sample_dof_velocity_poses());
   add("subscribe", 5,
       Subscribe{
           "run", QueryMode::loop, PoseKind::world_transforms, false, false, 500.0, 0.0, 1.0, {1}});
@@ -103,17 +128,7 @@ std::vector<NamedMessage> sample_messages() {
                 .bones = {},
                 .catch_up = true});
   add("subscribed", 5, Subscribed{1, 500.0});
-  {
-    Pose pose;
-    pose.subscription_id = 1;
-    pose.sequence = 42;
-    pose.server_time_ns = 1'000'000'000'123;
-    pose.clip_time = 0.084;
-    pose.dropped_frames = 2;
-    pose.layout = PoseLayout{PoseKind::world_transforms, false, {1}, {7}};
-    pose.values = {0.0, 0.0, 0.0, 1.0, 1.5, 10.0, 0.25};
-    add("pose", 5, pose);
-  }
+  add("pose", 5, sample_streamed_pose());
   add("unsubscribe", 6, Unsubscribe{1});
   add("unsubscribed", 6, Unsubscribed{1, 500, 3});
   add("time", 8, TimeRequest{5'000'000'000});
