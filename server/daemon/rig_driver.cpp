@@ -1,15 +1,11 @@
 #include "rig_driver.hpp"
 
 #include <pthread.h>
-#include <sched.h>
-#include <time.h>
 
 #include <algorithm>
 #include <atomic>
-#include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -80,7 +76,9 @@ struct RigDriver::Impl {
   std::optional<rig::SafetyEnvelope> envelope;
   std::unique_ptr<RigPlayback> playback;
   double period_s = 0.0;
-  std::int64_t period_ns = 0;
+  // The tick clock; its counters and jitter window are guarded by status_mutex, so status()
+  // reads them while the rig thread ticks.
+  std::optional<rig::CyclicTimer> timer;
 
   std::thread thread;
   std::atomic<bool> stopping{false};
@@ -91,10 +89,7 @@ struct RigDriver::Impl {
   std::vector<Pending> pending;
 
   mutable std::mutex status_mutex;
-  RigStatusSnapshot snapshot;
-  std::vector<double> jitter_us;  // ring of kJitterWindow
-  std::size_t jitter_next = 0;
-  double jitter_max_us = 0.0;
+  RigStatusSnapshot snapshot;  // ticks, missed_periods and jitter come from `timer`
 
   // Rig-thread state.
   bool playing = false;
@@ -419,16 +414,6 @@ struct RigDriver::Impl {
     }
   }
 
-  void record_period(double jitter) {
-    std::lock_guard lock(status_mutex);
-    if (jitter_us.size() < kJitterWindow)
-      jitter_us.push_back(jitter);
-    else
-      jitter_us[jitter_next] = jitter;
-    jitter_next = (jitter_next + 1) % kJitterWindow;
-    jitter_max_us = std::max(jitter_max_us, jitter);
-  }
-
   void run() {
     pthread_setname_np(pthread_self(), "mocapd-rig");
     if (settings.realtime_priority > 0) {
@@ -437,8 +422,7 @@ struct RigDriver::Impl {
       const std::string refused = rig::prepare_realtime_thread(settings.realtime_priority);
       if (!refused.empty()) spdlog::warn("rig: {}", refused);
     }
-    std::int64_t next = rig::monotonic_ns() + period_ns;
-    std::int64_t last_wake = 0;
+    timer->start();
     double dt = period_s;
     while (!stopping) {
       try {
@@ -460,29 +444,9 @@ struct RigDriver::Impl {
       }
       if (log) log->flush_if_due(rig::monotonic_ns());
       publish();
-      {
-        std::lock_guard lock(status_mutex);
-        ++snapshot.ticks;
-      }
-      rig::sleep_until_ns(next);
-      const std::int64_t woke = rig::monotonic_ns();
-      if (last_wake != 0)
-        record_period(std::abs(static_cast<double>(woke - last_wake - period_ns)) / 1e3);
-      last_wake = woke;
-      next += period_ns;
-      dt = period_s;
-      // Woke a whole period late: resynchronise rather than burst catch-up ticks; the next
-      // tick integrates the time that really passed.
-      if (woke > next) {
-        const std::int64_t missed = (woke - next) / period_ns + 1;
-        {
-          std::lock_guard lock(status_mutex);
-          snapshot.missed_periods += static_cast<std::uint64_t>(missed);
-        }
-        dt = period_s * static_cast<double>(missed + 1);
-        next = woke + period_ns;
-        last_wake = 0;
-      }
+      // After missed periods the timer resynchronises (no burst of catch-up ticks) and the
+      // next tick integrates the time that really passed.
+      dt = period_s * static_cast<double>(timer->wait() + 1);
     }
     // Leave the drives switched off.
     try {
@@ -524,7 +488,8 @@ RigDriver::RigDriver(const RigSettings& settings, const ClipStore& clips)
   }
   d.envelope.emplace(d.config);
   d.period_s = 1.0 / d.config.update_rate_hz;
-  d.period_ns = static_cast<std::int64_t>(std::llround(d.period_s * 1e9));
+  d.timer.emplace(static_cast<std::int64_t>(std::llround(d.period_s * 1e9)), kJitterWindow,
+                  &d.status_mutex);
   d.sources.resize(d.config.actuators.size());
   d.feedback.resize(d.config.actuators.size());
   for (std::size_t i = 0; i < d.feedback.size(); ++i) d.feedback[i].actuator = i;
@@ -678,8 +643,11 @@ RigStatusSnapshot RigDriver::status() const {
     // The rig thread takes this lock every tick: copy under it, sort outside it.
     std::lock_guard lock(d.status_mutex);
     copy = d.snapshot;
-    jitter = d.jitter_us;
-    copy.jitter_max_us = d.jitter_max_us;
+    const rig::CycleStatistics timing = d.timer->counters();
+    copy.ticks = timing.ticks;
+    copy.missed_periods = timing.missed_periods;
+    copy.jitter_max_us = timing.jitter_max_us;
+    d.timer->copy_jitter_window(jitter);
   }
   copy.jitter_p50_us = rig::percentile(jitter, 0.5);
   copy.jitter_p99_us = rig::percentile(std::move(jitter), 0.99);

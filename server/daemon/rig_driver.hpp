@@ -1,8 +1,8 @@
 #pragma once
 // Drives a servo rig from a clip playback: a dedicated thread ticks at the rig's update rate
-// (absolute clock_nanosleep deadlines), evaluates the playback pose with the server's
-// PoseSampler, maps channels to actuators, passes them through the SafetyEnvelope and sends
-// them through the backend. RIG_CONTROL commands are queued to that thread; status is a
+// on rig::CyclicTimer (absolute clock_nanosleep deadlines), evaluates the playback pose with the
+// server's PoseSampler, maps channels to actuators, passes them through the SafetyEnvelope and
+// sends them through the backend. RIG_CONTROL commands are queued to that thread; status is a
 // snapshot any thread may read. See docs/server.md ("Driving a rig").
 
 #include <cstdint>

@@ -1,6 +1,11 @@
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cstdint>
+#include <mutex>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -89,6 +94,63 @@ TEST(CyclicTimer, HistoryIsARingOfTheLatestPeriods) {
   EXPECT_EQ(window.work_us.size(), 4u);
   EXPECT_LE(window.jitter_us.size(), 4u);
   EXPECT_EQ(timer.counters().ticks, 12u);
+}
+
+// mocapd's STATS reads the rig thread's timer: with a statistics lock, wait() updates the
+// counters only while it holds that lock, so a reader holding it holds back the tick.
+TEST(CyclicTimer, UpdatesItsStatisticsOnlyUnderTheGivenLock) {
+  std::mutex lock;
+  CyclicTimer timer(kPeriod, 64, &lock);
+  timer.start();
+  std::atomic<bool> returned{false};
+  std::unique_lock held(lock);
+  std::thread ticker([&] {
+    timer.wait();
+    returned = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));  // 30 periods
+  EXPECT_FALSE(returned) << "wait() went on while another thread held the statistics lock";
+  EXPECT_EQ(timer.counters().ticks, 0u);
+  held.unlock();
+  ticker.join();
+  EXPECT_TRUE(returned);
+  const std::lock_guard reading(lock);
+  EXPECT_EQ(timer.counters().ticks, 1u);
+}
+
+// A reader under the lock sees each tick's counters and windows together, never half of one.
+TEST(CyclicTimer, AReaderUnderTheLockSeesWholeTicks) {
+  constexpr std::size_t kHistory = 16;
+  constexpr std::uint64_t kTicks = 200;
+  std::mutex lock;
+  CyclicTimer timer(kPeriod / 5, kHistory, &lock);
+  std::atomic<bool> done{false};
+  std::thread ticker([&] {
+    timer.start();
+    for (std::uint64_t i = 0; i < kTicks; ++i) timer.wait();
+    done = true;
+  });
+  std::uint64_t last_ticks = 0;
+  CyclicTimer::Window window;
+  std::vector<double> jitter;
+  bool whole = true;  // stop reading at the first torn tick, but let the ticker finish
+  do {
+    std::this_thread::yield();  // let the ticker take the lock between reads
+    const std::lock_guard reading(lock);
+    const CycleStatistics counts = timer.counters();
+    timer.copy_window(window);
+    timer.copy_jitter_window(jitter);
+    whole &= counts.ticks >= last_ticks;
+    EXPECT_GE(counts.ticks, last_ticks);
+    last_ticks = counts.ticks;
+    whole &= window.work_us.size() == std::min<std::uint64_t>(counts.ticks, kHistory);
+    EXPECT_EQ(window.work_us.size(), std::min<std::uint64_t>(counts.ticks, kHistory));
+    whole &= window.jitter_us.size() <= window.work_us.size() && jitter == window.jitter_us;
+    EXPECT_LE(window.jitter_us.size(), window.work_us.size());
+    EXPECT_EQ(jitter, window.jitter_us);
+  } while (!done && whole);
+  ticker.join();
+  EXPECT_EQ(timer.counters().ticks, kTicks);
 }
 
 }  // namespace

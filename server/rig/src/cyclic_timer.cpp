@@ -85,8 +85,10 @@ std::string prepare_realtime_thread(int priority, std::size_t stack_bytes) {
   return refused;
 }
 
-CyclicTimer::CyclicTimer(std::int64_t period_ns, std::size_t history)
-    : period_ns_(period_ns), history_(std::max<std::size_t>(history, 1)) {
+CyclicTimer::CyclicTimer(std::int64_t period_ns, std::size_t history, std::mutex* statistics_lock)
+    : period_ns_(period_ns),
+      history_(std::max<std::size_t>(history, 1)),
+      statistics_lock_(statistics_lock) {
   jitter_us_.reserve(history_);
   work_us_.reserve(history_);
 }
@@ -106,21 +108,31 @@ void CyclicTimer::record(std::vector<double>& ring, std::size_t& next, double va
   next = (next + 1) % history_;
 }
 
+std::unique_lock<std::mutex> CyclicTimer::lock_statistics() const {
+  return statistics_lock_ ? std::unique_lock<std::mutex>(*statistics_lock_)
+                          : std::unique_lock<std::mutex>();
+}
+
 std::int64_t CyclicTimer::wait() {
   if (next_ == 0) start();
   const std::int64_t done = monotonic_ns();
   const std::int64_t work = done - wake_;
   const std::int64_t work_cpu = thread_cpu_ns() - wake_cpu_;
   const bool cpu_overrun = work_cpu > period_ns_;
-  record(work_us_, work_next_, static_cast<double>(work) / 1e3);
-  counts_.work_max_us = std::max(counts_.work_max_us, static_cast<double>(work) / 1e3);
-  counts_.work_cpu_max_us = std::max(counts_.work_cpu_max_us, static_cast<double>(work_cpu) / 1e3);
-  counts_.cpu_overruns += cpu_overrun ? 1 : 0;
-  counts_.wall_overruns += work > period_ns_ ? 1 : 0;
-  ++counts_.ticks;
+  {
+    const auto guard = lock_statistics();
+    record(work_us_, work_next_, static_cast<double>(work) / 1e3);
+    counts_.work_max_us = std::max(counts_.work_max_us, static_cast<double>(work) / 1e3);
+    counts_.work_cpu_max_us =
+        std::max(counts_.work_cpu_max_us, static_cast<double>(work_cpu) / 1e3);
+    counts_.cpu_overruns += cpu_overrun ? 1 : 0;
+    counts_.wall_overruns += work > period_ns_ ? 1 : 0;
+    ++counts_.ticks;
+  }
 
   sleep_until_ns(next_);
   const std::int64_t woke = monotonic_ns();
+  const auto guard = lock_statistics();
   counts_.late_max_us = std::max(counts_.late_max_us, static_cast<double>(woke - next_) / 1e3);
   if (last_wake_ != 0) {
     const double jitter = std::abs(static_cast<double>(woke - last_wake_ - period_ns_)) / 1e3;
@@ -149,6 +161,8 @@ void CyclicTimer::copy_window(Window& into) const {
   into.jitter_us = jitter_us_;
   into.work_us = work_us_;
 }
+
+void CyclicTimer::copy_jitter_window(std::vector<double>& into) const { into = jitter_us_; }
 
 CycleStatistics CyclicTimer::statistics() const {
   CycleStatistics s = counts_;

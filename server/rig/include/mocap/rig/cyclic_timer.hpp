@@ -2,10 +2,10 @@
 // The fixed-rate clock of a rig tick loop: absolute clock_nanosleep deadlines, resynchronising
 // (never bursting catch-up ticks) after a missed period, and the statistics that tell a late
 // wake-up caused by the host (the thread was not run) from one caused by the tick's own work.
-// Used by mocap-rig-drive and mocap-bench-rig-timing; mocapd's rig thread uses
-// prepare_realtime_thread().
+// mocapd's rig thread, mocap-rig-drive and mocap-bench-rig-timing all tick on it.
 
 #include <cstdint>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -44,7 +44,11 @@ struct CycleStatistics {
 class CyclicTimer {
  public:
   // `history`: how many recent periods the percentiles cover (preallocated).
-  explicit CyclicTimer(std::int64_t period_ns, std::size_t history = 16384);
+  // `statistics_lock`: when given, wait() holds it while it updates the counters and windows
+  // (never while it sleeps), so another thread holding it may call counters(), copy_window()
+  // and copy_jitter_window() while this one ticks. Without it the timer belongs to one thread.
+  explicit CyclicTimer(std::int64_t period_ns, std::size_t history = 16384,
+                       std::mutex* statistics_lock = nullptr);
 
   // The first deadline is one period from now.
   void start();
@@ -60,14 +64,18 @@ class CyclicTimer {
     std::vector<double> jitter_us, work_us;
   };
   void copy_window(Window& into) const;
+  // The period jitter window alone (half the copy, for a reader that reports only jitter).
+  void copy_jitter_window(std::vector<double>& into) const;
   // Counters and maxima only: cheap, no allocation.
   CycleStatistics counters() const;
 
  private:
   void record(std::vector<double>& ring, std::size_t& next, double value);
+  std::unique_lock<std::mutex> lock_statistics() const;
 
   std::int64_t period_ns_;
   std::size_t history_;
+  std::mutex* statistics_lock_;
   std::int64_t next_ = 0;       // the deadline being slept towards
   std::int64_t wake_ = 0;       // when this tick's work began
   std::int64_t wake_cpu_ = 0;   // the thread's CPU time then
