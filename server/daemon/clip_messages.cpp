@@ -12,14 +12,14 @@ protocol::Dof to_wire(motion::Dof dof) { return static_cast<protocol::Dof>(dof);
 
 }  // namespace
 
-protocol::ClipInfo clip_info(const LoadedClip& clip) {
+protocol::ClipInfo clip_info(const motion::Clip& clip) {
   protocol::ClipInfo info;
   info.name = clip.name;
   info.duration_s = clip.raw.duration();
   info.fps = clip.raw.fps();
   info.frame_count = static_cast<std::uint32_t>(clip.raw.frame_count());
-  info.fit_rms_error = clip.fit_rms_error;
-  info.fit_max_error = clip.fit_max_error;
+  info.fit_rms_error = clip.fit_errors.rms;
+  info.fit_max_error = clip.fit_errors.max;
   if (clip.loop) {
     const motion::LoopReport& report = clip.loop->report();
     info.loop.has_loop = true;
@@ -36,7 +36,7 @@ protocol::Clips clip_list(const ClipSet& clips) {
   return list;
 }
 
-protocol::Skeleton skeleton_message(const LoadedClip& clip) {
+protocol::Skeleton skeleton_message(const motion::Clip& clip) {
   return skeleton_message(clip.name, clip.asf);
 }
 
@@ -64,7 +64,7 @@ protocol::Skeleton skeleton_message(std::string_view clip_name, const motion::As
   return out;
 }
 
-void append_clip_stats(const LoadedClip& clip, std::vector<protocol::StatEntry>& entries) {
+void append_clip_stats(const motion::Clip& clip, std::vector<protocol::StatEntry>& entries) {
   const std::string prefix = "clip." + clip.name;
   entries.push_back({prefix + ".frames", static_cast<std::uint64_t>(clip.raw.frame_count())});
   entries.push_back({prefix + ".bones", static_cast<std::uint64_t>(clip.skeleton.bone_count())});

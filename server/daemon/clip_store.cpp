@@ -1,20 +1,14 @@
 #include "clip_store.hpp"
 
-#include <algorithm>
 #include <chrono>
-#include <cmath>
-#include <numbers>
 #include <stdexcept>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include "clip_messages.hpp"
-#include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
-#include "mocap/motion/clip_fitter.hpp"
-#include "mocap/motion/retarget.hpp"
-#include "mocap/motion/synth.hpp"
+#include "mocap/motion/clip_builder.hpp"
 #include "mocap/protocol/encode.hpp"
 #include "mocap/protocol/wire.hpp"
 
@@ -78,174 +72,120 @@ void check_set_servable(const ClipSet& set) {
   spdlog::debug("clip list {} bytes, clip STATS entries {} bytes", clips_size, stats_size);
 }
 
-// Fitted angles are unwrapped, so a difference of a whole turn means no error.
-double channel_difference(double fitted, double raw, bool angle, double turn) {
-  double difference = fitted - raw;
-  if (angle) difference = std::remainder(difference, turn);
-  return std::abs(difference);
-}
-
-struct FitErrors {
-  double rms = 0.0;
-  double max = 0.0;
-};
-
-// The LIST_CLIPS figures (SPEC.md: channel units, over all channels and frames).
-FitErrors measure_fit_errors(const motion::Skeleton& skeleton, const motion::RawClip& raw,
-                             const motion::FittedClip& fitted) {
-  const double turn =
-      raw.angle_unit() == motion::AngleUnit::degrees ? 360.0 : 2.0 * std::numbers::pi;
-  const std::span<const motion::Dof> dofs = skeleton.channel_dofs();
-  std::vector<double> raw_values(raw.channel_count());
-  std::vector<double> fitted_values(fitted.channel_count());
-  FitErrors errors;
-  double sum_of_squares = 0.0;
-  std::size_t count = 0;
-  for (std::size_t frame = 0; frame < raw.frame_count(); ++frame) {
-    const double time = raw.frame_time(frame);
-    const motion::RawDofSampleJob raw_job{.clip = &raw, .time = time, .output = raw_values};
-    const motion::FittedDofSampleJob fit_job{
-        .clip = &fitted, .time = time, .output = fitted_values};
-    if (!raw_job.Run() || !fit_job.Run())
-      throw std::logic_error("dof sampling rejected a clip it was built from");
-    for (std::size_t c = 0; c < raw_values.size(); ++c) {
-      const double difference =
-          channel_difference(fitted_values[c], raw_values[c], motion::is_angle(dofs[c]), turn);
-      errors.max = std::max(errors.max, difference);
-      sum_of_squares += difference * difference;
-      ++count;
-    }
-  }
-  errors.rms = count == 0 ? 0.0 : std::sqrt(sum_of_squares / static_cast<double>(count));
-  return errors;
-}
-
-std::optional<motion::LoopClip> build_loop(const motion::Skeleton& skeleton,
-                                           const motion::RawClip& raw, const LoopChoice& choice,
-                                           std::string& unavailable) {
+motion::LoopChoice motion_loop_choice(const LoopChoice& choice) {
+  motion::LoopChoice out;
+  out.start_frame = choice.start_frame;
+  out.end_frame = choice.end_frame;
   switch (choice.kind) {
     case LoopChoice::Kind::off:
-      unavailable = "loop = \"off\" in its configuration";
-      return std::nullopt;
+      out.kind = motion::LoopChoice::Kind::off;
+      break;
     case LoopChoice::Kind::automatic:
-      return motion::build_loop_clip(skeleton, raw, motion::LoopSettings{});
+      out.kind = motion::LoopChoice::Kind::automatic;
+      break;
     case LoopChoice::Kind::window:
-      return motion::build_loop_clip(skeleton, raw, choice.start_frame, choice.end_frame,
-                                     motion::LoopSettings{});
+      out.kind = motion::LoopChoice::Kind::window;
+      break;
   }
-  return std::nullopt;
+  return out;
 }
 
-// Key `retarget`: replaces the skeleton and motion by the retargeted ones. A target that does
-// not fit is reported at the key.
-void retarget_clip(const ClipSpec& spec, motion::AsfSkeleton& asf, motion::AmcMotion& amc) {
-  motion::AsfSkeleton target;
-  motion::RetargetResult result;
-  try {
-    target = motion::read_asf_file(spec.retarget, served_skeleton_limits());
-    motion::RetargetOptions options;
-    options.fps = spec.fps;
-    result = motion::retarget(asf, amc, target, options);
-  } catch (const std::exception& e) {
-    throw std::runtime_error(fmt::format("{}: cannot retarget onto {}: {}", spec.retarget_origin,
-                                         spec.retarget.string(), e.what()));
-  }
-  double slide_before = 0.0, slide_after = 0.0;
-  std::size_t unreachable = 0;
-  for (const motion::ContactReport& report : result.reports) {
-    slide_before = std::max(slide_before, report.slide_before);
-    slide_after = std::max(slide_after, report.slide_after);
-    unreachable += report.unreachable_frames.size();
-  }
+// What mocapd builds of every clip: the fit (a one-frame clip's frame held, so fit mode serves
+// it: fit-mode times are clamped to the raw duration, 0 there) and a loop when one is found (a
+// clip that does not loop still serves raw and fit).
+motion::ClipRecipe served_recipe(motion::ClipSource source, double fit_tolerance,
+                                 const LoopChoice& loop) {
+  motion::ClipRecipe recipe;
+  recipe.source = std::move(source);
+  recipe.fit = motion::FitChoice{.tolerance = fit_tolerance, .hold_single_frame = true};
+  recipe.loop.choice = motion_loop_choice(loop);
+  recipe.loop.required = false;
+  return recipe;
+}
+
+void log_built_clip(const motion::Clip& clip) {
+  if (const auto& retarget = clip.origin.retarget)
+    spdlog::info(
+        "clip \"{}\": retargeted onto {} (root scale {:.4f}): {} contacts, foot slide {:.4g} -> "
+        "{:.4g} units, {} unreachable frames",
+        clip.name, clip.origin.retarget_target, retarget->root_scale, retarget->contacts,
+        retarget->max_slide_before, retarget->max_slide_after, retarget->unreachable_frames);
+  const motion::FitReport& fit = clip.fitted->report();
   spdlog::info(
-      "clip \"{}\": retargeted onto {} (root scale {:.4f}): {} contacts, foot slide {:.4g} -> "
-      "{:.4g} units, {} unreachable frames",
-      spec.name, spec.retarget.string(), result.root_scale, result.reports.size(), slide_before,
-      slide_after, unreachable);
-  asf = std::move(target);
-  amc = std::move(result.motion);
+      "clip \"{}\": fit within {} units: max tip error {:.5f}, rms {:.5f}; {} control points for "
+      "{} raw values ({:.1f}%); channel error max {:.5f}, rms {:.5f}",
+      clip.name, fit.tolerance, fit.max_tip_error, fit.rms_tip_error, fit.control_points,
+      fit.raw_values,
+      fit.raw_values == 0
+          ? 0.0
+          : 100.0 * static_cast<double>(fit.control_points) / static_cast<double>(fit.raw_values),
+      clip.fit_errors.max, clip.fit_errors.rms);
+  if (clip.loop) {
+    const motion::LoopReport& report = clip.loop->report();
+    spdlog::info(
+        "clip \"{}\": loop frames {}..{}, period {:.4f} s, stride ({:.3f}, {:.3f}, {:.3f}), yaw "
+        "{:.2f} deg/cycle, score {:.4f}",
+        clip.name, report.start_frame, report.end_frame, report.period_s, report.stride.x,
+        report.stride.y, report.stride.z, report.yaw_per_cycle_deg, report.score);
+  } else if (clip.origin.loop.kind != motion::LoopChoice::Kind::off) {
+    spdlog::warn("clip \"{}\": no loop, loop requests will be refused: {}", clip.name,
+                 clip.loop_unavailable);
+  }
 }
 
-// A one-frame clip has nothing to fit between frames: fit mode serves its pose from the fit of
-// that frame held for one frame period (a constant spline). Fit-mode times are clamped to the
-// raw clip's duration, 0 here, so only that pose is ever sampled.
-motion::FittedClip fit_served_clip(const motion::Skeleton& skeleton, const motion::RawClip& raw,
-                                   const motion::AmcMotion& motion, double tolerance) {
-  const motion::FitSettings settings{.tolerance = tolerance};
-  if (raw.frame_count() > 1) return motion::fit_clip(skeleton, raw, settings);
-  motion::AmcMotion held = motion;
-  held.values.insert(held.values.end(), motion.values.begin(), motion.values.end());
-  held.frame_count = 2;
-  return motion::fit_clip(skeleton, motion::RawClip(skeleton, held, raw.fps()), settings);
+std::shared_ptr<const motion::Clip> build_served_clip(const ClipSpec& spec) {
+  motion::ClipSource source;
+  source.name = spec.name;
+  source.skeleton_file = spec.skeleton;
+  source.motion_file = spec.motion;
+  source.fps = spec.fps;
+  source.skeleton_limits = served_skeleton_limits();
+  source.retarget_target = spec.retarget;
+  motion::Clip clip = [&] {
+    try {
+      return motion::ClipBuilder(served_recipe(std::move(source), spec.fit_tolerance, spec.loop))
+          .build();
+    } catch (const motion::RetargetError& e) {
+      // Key `retarget`: a target that does not fit is reported at the key.
+      throw std::runtime_error(fmt::format("{}: cannot retarget onto {}: {}", spec.retarget_origin,
+                                           spec.retarget.string(), e.what()));
+    }
+  }();
+  check_skeleton_servable(spec, clip.asf);
+  log_built_clip(clip);
+  return std::make_shared<const motion::Clip>(std::move(clip));
 }
 
 }  // namespace
 
-LoadedClip::LoadedClip(std::string clip_name, motion::AsfSkeleton asf_skeleton,
-                       const motion::AmcMotion& motion, double fps, const ClipBuildOptions& options)
-    : name(std::move(clip_name)),
-      asf(std::move(asf_skeleton)),
-      skeleton(asf),
-      raw(skeleton, motion, fps),
-      fitted(fit_served_clip(skeleton, raw, motion, options.fit_tolerance)) {
-  const motion::FitReport& fit = fitted.report();
-  const FitErrors errors = measure_fit_errors(skeleton, raw, fitted);
-  fit_rms_error = errors.rms;
-  fit_max_error = errors.max;
-  spdlog::info(
-      "clip \"{}\": fit within {} units: max tip error {:.5f}, rms {:.5f}; {} control points for "
-      "{} raw values ({:.1f}%); channel error max {:.5f}, rms {:.5f}",
-      name, fit.tolerance, fit.max_tip_error, fit.rms_tip_error, fit.control_points, fit.raw_values,
-      fit.raw_values == 0
-          ? 0.0
-          : 100.0 * static_cast<double>(fit.control_points) / static_cast<double>(fit.raw_values),
-      fit_max_error, fit_rms_error);
-  // A clip that does not loop (a single step, a turn on the spot...) still serves raw and fit.
-  try {
-    if (raw.frame_count() == 1 && options.loop.kind != LoopChoice::Kind::off)
-      loop_unavailable = "a one-frame clip has no cycle to loop";
-    else
-      loop = build_loop(skeleton, raw, options.loop, loop_unavailable);
-  } catch (const std::exception& e) {
-    loop_unavailable = e.what();
-  }
-  if (loop) {
-    const motion::LoopReport& report = loop->report();
-    spdlog::info(
-        "clip \"{}\": loop frames {}..{}, period {:.4f} s, stride ({:.3f}, {:.3f}, {:.3f}), yaw "
-        "{:.2f} deg/cycle, score {:.4f}",
-        name, report.start_frame, report.end_frame, report.period_s, report.stride.x,
-        report.stride.y, report.stride.z, report.yaw_per_cycle_deg, report.score);
-  } else if (options.loop.kind != LoopChoice::Kind::off) {
-    spdlog::warn("clip \"{}\": no loop, loop requests will be refused: {}", name, loop_unavailable);
-  }
-}
+ClipSet::ClipSet(std::vector<std::shared_ptr<const motion::Clip>> clips)
+    : clips_(std::move(clips)) {}
 
-ClipSet::ClipSet(std::vector<std::shared_ptr<const LoadedClip>> clips) : clips_(std::move(clips)) {}
-
-std::shared_ptr<const LoadedClip> ClipSet::find(std::string_view name) const noexcept {
+std::shared_ptr<const motion::Clip> ClipSet::find(std::string_view name) const noexcept {
   const auto* clip = lookup(name);
   return clip ? *clip : nullptr;
 }
 
-const std::shared_ptr<const LoadedClip>* ClipSet::lookup(std::string_view name) const noexcept {
+const std::shared_ptr<const motion::Clip>* ClipSet::lookup(std::string_view name) const noexcept {
   for (const auto& clip : clips_)
     if (clip->name == name) return &clip;
   return nullptr;
 }
 
-std::shared_ptr<const LoadedClip> make_demo_clip() {
-  motion::AsfSkeleton skeleton = motion::make_synthetic_skeleton();
-  const double seconds = 4.0 * motion::synth_stride_seconds(motion::SynthKind::run);
-  const motion::AmcMotion motion =
-      motion::make_synthetic_motion(skeleton, motion::SynthKind::run, seconds, 120.0);
-  return std::make_shared<const LoadedClip>(std::string(kDemoClipName), std::move(skeleton), motion,
-                                            120.0, ClipBuildOptions{});
+std::shared_ptr<const motion::Clip> make_demo_clip() {
+  motion::ClipSource demo;  // no files: the embedded demo
+  demo.name = std::string(kDemoClipName);
+  demo.demo_strides = 4;
+  demo.fps = 120.0;
+  motion::Clip clip =
+      motion::ClipBuilder(served_recipe(std::move(demo), 0.01, LoopChoice{})).build();
+  log_built_clip(clip);
+  return std::make_shared<const motion::Clip>(std::move(clip));
 }
 
 std::shared_ptr<const ClipSet> build_clip_set(const std::vector<ClipSpec>& specs) {
   const auto started = std::chrono::steady_clock::now();
-  std::vector<std::shared_ptr<const LoadedClip>> clips;
+  std::vector<std::shared_ptr<const motion::Clip>> clips;
   if (specs.empty()) clips.push_back(make_demo_clip());
   // Names first: they are cheap to check and end up in every LIST_CLIPS and STATS answer.
   for (const ClipSpec& spec : specs)
@@ -255,13 +195,7 @@ std::shared_ptr<const ClipSet> build_clip_set(const std::vector<ClipSpec>& specs
                                            *problem));
   for (const ClipSpec& spec : specs) {
     try {
-      motion::AsfSkeleton asf = motion::read_asf_file(spec.skeleton, served_skeleton_limits());
-      motion::AmcMotion amc = motion::read_amc_file(spec.motion, asf);
-      if (!spec.retarget.empty()) retarget_clip(spec, asf, amc);
-      check_skeleton_servable(spec, asf);
-      clips.push_back(std::make_shared<const LoadedClip>(
-          spec.name, std::move(asf), amc, spec.fps,
-          ClipBuildOptions{.fit_tolerance = spec.fit_tolerance, .loop = spec.loop}));
+      clips.push_back(build_served_clip(spec));
     } catch (const std::exception& e) {
       throw std::runtime_error(
           fmt::format("clip \"{}\" (declared at {}): {}", spec.name, spec.origin, e.what()));

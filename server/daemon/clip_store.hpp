@@ -1,5 +1,7 @@
 #pragma once
-// The clip library: immutable clips, shared by every session and swapped atomically on reload.
+// The clip library: immutable motion::Clips (raw, fitted and, when one was found, looped),
+// shared by every session and swapped atomically on reload. A reload does not disturb sessions
+// still using an old clip: a shared_ptr keeps it alive.
 
 #include <atomic>
 #include <cstdint>
@@ -11,50 +13,20 @@
 #include <vector>
 
 #include "config.hpp"
-#include "mocap/motion/acclaim.hpp"
-#include "mocap/motion/fitted_clip.hpp"
-#include "mocap/motion/loop_clip.hpp"
-#include "mocap/motion/raw_clip.hpp"
-#include "mocap/motion/skeleton.hpp"
+#include "mocap/motion/clip.hpp"
 
 namespace mocap::daemon {
 
-// How the fitted and looped forms of a clip are built.
-struct ClipBuildOptions {
-  double fit_tolerance = 0.01;  // ASF length units
-  LoopChoice loop;
-};
-
-// One served clip in its three forms. Never modified after construction, so any thread may
-// read it while a shared_ptr keeps it alive (a reload does not disturb sessions still using
-// the old clip).
-struct LoadedClip {
-  // Throws when the fit fails; a loop that cannot be built only leaves `loop` empty.
-  LoadedClip(std::string clip_name, motion::AsfSkeleton asf_skeleton,
-             const motion::AmcMotion& motion, double fps, const ClipBuildOptions& options);
-
-  std::string name;
-  motion::AsfSkeleton asf;  // values exactly as in the file, for SKELETON
-  motion::Skeleton skeleton;
-  motion::RawClip raw;
-  motion::FittedClip fitted;
-  std::optional<motion::LoopClip> loop;
-  std::string loop_unavailable;  // why `loop` is empty: "loop = off" or the builder's reason
-  // RMS and max over frames and channels of fit minus raw, channel units (angles wrapped).
-  double fit_rms_error = 0.0;
-  double fit_max_error = 0.0;
-};
-
 class ClipSet {
  public:
-  explicit ClipSet(std::vector<std::shared_ptr<const LoadedClip>> clips);
-  const std::vector<std::shared_ptr<const LoadedClip>>& clips() const noexcept { return clips_; }
-  std::shared_ptr<const LoadedClip> find(std::string_view name) const noexcept;
+  explicit ClipSet(std::vector<std::shared_ptr<const motion::Clip>> clips);
+  const std::vector<std::shared_ptr<const motion::Clip>>& clips() const noexcept { return clips_; }
+  std::shared_ptr<const motion::Clip> find(std::string_view name) const noexcept;
   // The set's own pointer (no reference count touched), or nullptr.
-  const std::shared_ptr<const LoadedClip>* lookup(std::string_view name) const noexcept;
+  const std::shared_ptr<const motion::Clip>* lookup(std::string_view name) const noexcept;
 
  private:
-  std::vector<std::shared_ptr<const LoadedClip>> clips_;
+  std::vector<std::shared_ptr<const motion::Clip>> clips_;
 };
 
 inline constexpr std::string_view kDemoClipName = "demo";
@@ -69,8 +41,9 @@ inline constexpr std::size_t kMaxServedDepth = 256;
 // clip entries (clip.NAME.*) must fit in the rest.
 inline constexpr std::size_t kStatsReserveBytes = 1024 * 1024;
 
-// The embedded demo: the synthetic skeleton running for four strides at 120 fps.
-std::shared_ptr<const LoadedClip> make_demo_clip();
+// The embedded demo: the synthetic skeleton running for four strides at 120 fps, fitted within
+// 0.01 units, with an automatic loop.
+std::shared_ptr<const motion::Clip> make_demo_clip();
 
 // Loads every clip (the demo when `specs` is empty). Throws std::runtime_error naming the clip
 // and, for a bad file, file:line:column (motion::ParseError's message). Accepted means

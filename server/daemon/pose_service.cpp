@@ -33,7 +33,7 @@ void put_vec(const glm::dvec3& v, double*& out) {
 
 }  // namespace
 
-std::optional<RequestError> check_mode(const LoadedClip& clip, protocol::QueryMode mode,
+std::optional<RequestError> check_mode(const motion::Clip& clip, protocol::QueryMode mode,
                                        protocol::PoseKind kind, const char* message) {
   if (mode != protocol::QueryMode::loop) return std::nullopt;
   if (!clip.loop)
@@ -44,7 +44,7 @@ std::optional<RequestError> check_mode(const LoadedClip& clip, protocol::QueryMo
   return std::nullopt;
 }
 
-std::optional<RequestError> make_layout(const LoadedClip& clip, protocol::PoseKind kind,
+std::optional<RequestError> make_layout(const motion::Clip& clip, protocol::PoseKind kind,
                                         bool velocities, const std::vector<std::uint16_t>& bones,
                                         const char* message, protocol::PoseLayout& layout) {
   const std::size_t bone_count = clip.skeleton.bone_count();
@@ -77,87 +77,60 @@ std::optional<RequestError> make_layout(const LoadedClip& clip, protocol::PoseKi
   return std::nullopt;
 }
 
-PoseSampler::PoseSampler(std::shared_ptr<const LoadedClip> clip, protocol::PoseLayout layout,
+motion::SampleMode sample_mode(protocol::QueryMode mode) noexcept {
+  switch (mode) {
+    case protocol::QueryMode::fit:
+      return motion::SampleMode::fit;
+    case protocol::QueryMode::loop:
+      return motion::SampleMode::loop;
+    default:
+      return motion::SampleMode::raw;
+  }
+}
+
+motion::SampleKind sample_kind(protocol::PoseKind kind) noexcept {
+  switch (kind) {
+    case protocol::PoseKind::local_quaternions:
+      return motion::SampleKind::local_rotations;
+    case protocol::PoseKind::world_transforms:
+      return motion::SampleKind::world_transforms;
+    case protocol::PoseKind::world_tips:
+      return motion::SampleKind::world_tips;
+    default:
+      return motion::SampleKind::dof_values;
+  }
+}
+
+PoseSampler::PoseSampler(std::shared_ptr<const motion::Clip> clip, protocol::PoseLayout layout,
                          protocol::QueryMode mode)
-    : clip_(std::move(clip)), layout_(std::move(layout)), mode_(mode) {
-  if (mode_ == protocol::QueryMode::loop && !clip_->loop)
-    throw std::logic_error("PoseSampler: loop mode on a clip without a loop");
-  values_per_pose_ = layout_.values_per_pose();
-  channels_.resize(clip_->raw.channel_count());
-  local_.resize(clip_->skeleton.bone_count());
-  world_.resize(clip_->skeleton.bone_count());
-  if (layout_.velocities) {
-    channel_rates_.resize(channels_.size());
-    local_rates_.resize(local_.size());
-    world_rates_.resize(world_.size());
-  }
-  fast_world_ = uses_fast_world(*clip_, mode_, layout_.kind, layout_.velocities);
-}
-
-// Each job also writes its exact time derivatives when the layout has velocities (the rate
-// spans are empty otherwise).
-void PoseSampler::sample_channels(double time) {
-  if (mode_ == protocol::QueryMode::fit) {
-    const motion::FittedDofSampleJob job{
-        .clip = &clip_->fitted, .time = time, .output = channels_, .rates = channel_rates_};
-    if (!job.Run()) throw std::logic_error("FittedDofSampleJob rejected its inputs");
-    return;
-  }
-  if (mode_ == protocol::QueryMode::loop) {
-    const motion::LoopDofSampleJob job{
-        .clip = &*clip_->loop, .time = time, .output = channels_, .rates = channel_rates_};
-    if (!job.Run()) throw std::logic_error("LoopDofSampleJob rejected its inputs");
-    return;
-  }
-  const motion::RawDofSampleJob job{
-      .clip = &clip_->raw, .time = time, .output = channels_, .rates = channel_rates_};
-  if (!job.Run()) throw std::logic_error("RawDofSampleJob rejected its inputs");
-}
-
-void PoseSampler::sample_local(double time) {
-  switch (mode_) {
-    case protocol::QueryMode::fit: {
-      const motion::FittedSampleJob job{
-          .clip = &clip_->fitted, .time = time, .output = local_, .rates = local_rates_};
-      if (!job.Run()) throw std::logic_error("FittedSampleJob rejected its inputs");
-      return;
-    }
-    case protocol::QueryMode::loop: {
-      const motion::LoopSampleJob job{
-          .clip = &*clip_->loop, .time = time, .output = local_, .rates = local_rates_};
-      if (!job.Run()) throw std::logic_error("LoopSampleJob rejected its inputs");
-      return;
-    }
-    default: {
-      const motion::RawSampleJob job{
-          .clip = &clip_->raw, .time = time, .output = local_, .rates = local_rates_};
-      if (!job.Run()) throw std::logic_error("RawSampleJob rejected its inputs");
-      return;
-    }
+    : clip_(std::move(clip)),
+      layout_(std::move(layout)),
+      mode_(mode),
+      values_per_pose_(layout_.values_per_pose()),
+      sampler_(*clip_, sample_mode(mode_), sample_kind(layout_.kind), layout_.velocities) {
+  const std::size_t bones = clip_->skeleton.bone_count();
+  const std::size_t rate_bones = layout_.velocities ? bones : 0;
+  switch (sampler_.kind()) {
+    case motion::SampleKind::dof_values:
+      channels_.resize(clip_->skeleton.channel_count());
+      channel_rates_.resize(layout_.velocities ? channels_.size() : 0);
+      break;
+    case motion::SampleKind::local_rotations:
+      local_.resize(bones);
+      local_rates_.resize(rate_bones);
+      break;
+    case motion::SampleKind::world_transforms:
+    case motion::SampleKind::world_tips:
+      world_.resize(bones);
+      world_rates_.resize(rate_bones);
+      break;
   }
 }
 
-void PoseSampler::sample_world(double time) {
-  if (fast_world_) {
-    const motion::FittedWorldJob job{.clip = &clip_->fitted, .time = time, .output = world_};
-    if (!job.Run()) throw std::logic_error("FittedWorldJob rejected its inputs");
-    return;
-  }
-  sample_local(time);
-  const motion::LocalToWorldJob fk{.skeleton = &clip_->skeleton,
-                                   .input = local_,
-                                   .output = world_,
-                                   .tips = layout_.kind != protocol::PoseKind::world_transforms,
-                                   .input_rates = local_rates_,
-                                   .output_rates = world_rates_};
-  if (!fk.Run()) throw std::logic_error("LocalToWorldJob rejected its inputs");
-}
-
-void PoseSampler::sample_pose(double time, std::span<double> out) {
+void PoseSampler::pack_pose(std::span<double> out) const {
   const bool rates = layout_.velocities;
   double* cursor = out.data();
   if (layout_.kind == protocol::PoseKind::dof_values) {
-    sample_channels(time);
     for (const std::uint16_t bone : layout_.bones) {
       const motion::BoneConstants& constants = clip_->skeleton.bone(bone);
       for (std::size_t k = 0; k < constants.channel_count; ++k)
@@ -169,14 +142,12 @@ void PoseSampler::sample_pose(double time, std::span<double> out) {
     return;
   }
   if (layout_.kind == protocol::PoseKind::local_quaternions) {
-    sample_local(time);
     for (const std::uint16_t bone : layout_.bones) {
       put_quat(local_[bone].rotation, cursor);
       if (rates) put_quat(local_rates_[bone].rotation, cursor);
     }
     return;
   }
-  sample_world(time);
   for (const std::uint16_t bone : layout_.bones) {
     if (layout_.kind == protocol::PoseKind::world_transforms) {
       put_quat(world_[bone].rotation, cursor);
@@ -190,15 +161,6 @@ void PoseSampler::sample_pose(double time, std::span<double> out) {
       if (rates) put_vec(world_rates_[bone].tip, cursor);
     }
   }
-}
-
-bool uses_fast_world(const LoadedClip& clip, protocol::QueryMode mode, protocol::PoseKind kind,
-                     bool velocities) {
-  if (mode != protocol::QueryMode::fit || velocities) return false;
-  if (kind != protocol::PoseKind::world_transforms && kind != protocol::PoseKind::world_tips)
-    return false;
-  std::vector<motion::WorldPose> probe(clip.skeleton.bone_count());
-  return motion::FittedWorldJob{.clip = &clip.fitted, .time = 0.0, .output = probe}.Validate();
 }
 
 std::size_t first_non_finite(std::span<const double> values) noexcept {
@@ -239,25 +201,19 @@ std::string describe_non_finite_pose(const PoseSampler& sampler, double clip_tim
       layout.bones.empty() ? 0 : layout.values_per_bone[bone_slot], value);
 }
 
-double PoseSampler::begin_time() const noexcept {
-  if (mode_ == protocol::QueryMode::loop) return -std::numeric_limits<double>::infinity();
-  return 0.0;
-}
-
-double PoseSampler::end_time() const noexcept {
-  if (mode_ == protocol::QueryMode::loop) return std::numeric_limits<double>::infinity();
-  return clip_->raw.duration();
-}
-
 double PoseSampler::sample(double time, std::span<double> out) {
-  const double begin = begin_time();
-  const double duration = end_time();
-  const double clamped = std::clamp(time, begin, duration);
-  sample_pose(clamped, out.first(values_per_pose_));
+  // Spans made here, not kept: a moved sampler's buffers are elsewhere.
+  const double clamped = sampler_.sample(time, {.channels = channels_,
+                                                .channel_rates = channel_rates_,
+                                                .local = local_,
+                                                .local_rates = local_rates_,
+                                                .world = world_,
+                                                .world_rates = world_rates_});
+  pack_pose(out.first(values_per_pose_));
   return clamped;
 }
 
-std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
+std::optional<RequestError> answer_query(std::shared_ptr<const motion::Clip> clip,
                                          const protocol::Query& query, std::uint32_t request_id,
                                          std::vector<std::byte>& frame) {
   // Worker threads answer the big batches: their value buffers stay between batches (a fresh
@@ -276,7 +232,7 @@ std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
   return answer_query(clip, query, request_id, scratch, frame);
 }
 
-std::optional<RequestError> answer_query(const std::shared_ptr<const LoadedClip>& clip,
+std::optional<RequestError> answer_query(const std::shared_ptr<const motion::Clip>& clip,
                                          const protocol::Query& query, std::uint32_t request_id,
                                          QueryScratch& scratch, std::vector<std::byte>& frame) {
   // A repeat of the previous QUERY's clip, mode and layout request reuses its checked layout and

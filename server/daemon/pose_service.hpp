@@ -1,10 +1,9 @@
 #pragma once
 // Evaluation of clip poses into protocol value buffers (QUERY batches and POSE frames).
 //
-// Velocities are the exact time derivatives the motion jobs write alongside the values (raw:
-// the slope of the segment between two frames, the segment starting at a frame time; fit and
-// loop: the splines' derivatives), through forward kinematics by the chain rule; SPEC 4.2 and
-// docs/server.md.
+// The values and velocities are motion::ClipSampler's (mocap/motion/clip_sampler.hpp): exact
+// time derivatives of what the motion jobs write, SPEC 4.2 and docs/server.md. This file adds
+// the protocol's rules: which bones, in which order, how each bone's values are laid out.
 
 #include <cstdint>
 #include <memory>
@@ -14,6 +13,7 @@
 #include <vector>
 
 #include "clip_store.hpp"
+#include "mocap/motion/clip_sampler.hpp"
 #include "mocap/motion/pose.hpp"
 #include "mocap/protocol/encode.hpp"
 #include "mocap/protocol/messages.hpp"
@@ -28,34 +28,34 @@ struct RequestError {
 
 // Builds the output layout for `bones` (empty: all bones in ASF order). Checks that every index
 // exists and none repeats; `message` names the request in the error text ("QUERY").
-std::optional<RequestError> make_layout(const LoadedClip& clip, protocol::PoseKind kind,
+std::optional<RequestError> make_layout(const motion::Clip& clip, protocol::PoseKind kind,
                                         bool velocities, const std::vector<std::uint16_t>& bones,
                                         const char* message, protocol::PoseLayout& layout);
 
 // Raw and fit are served for every clip; loop only for a clip with a loop, and not as
 // dof_values (the loop library has no per-channel sampler). Errors name the field.
-std::optional<RequestError> check_mode(const LoadedClip& clip, protocol::QueryMode mode,
+std::optional<RequestError> check_mode(const motion::Clip& clip, protocol::QueryMode mode,
                                        protocol::PoseKind kind, const char* message);
 
-// Which evaluator serves fit mode (docs/server.md): world_transforms and world_tips without
-// velocities come from FittedWorldJob (float lanes, within 1e-4 of the double reference, the
-// same numbers `mocap sample --mode fit` prints); with velocities (FittedWorldJob has no
-// derivatives), and for dof_values and local_quaternions, the double FittedSampleJob path. Also
-// false for a skeleton FittedWorldJob refuses.
-bool uses_fast_world(const LoadedClip& clip, protocol::QueryMode mode, protocol::PoseKind kind,
-                     bool velocities);
+// The motion-level mode and kind of a protocol request (the same names; local_quaternions is
+// motion::SampleKind::local_rotations).
+motion::SampleMode sample_mode(protocol::QueryMode mode) noexcept;
+motion::SampleKind sample_kind(protocol::PoseKind kind) noexcept;
 
-// Samples one clip in one mode with one layout; reuses its buffers (one per thread, not
-// shared). The mode must have passed check_mode.
+// Samples one clip in one mode with one layout: one motion::ClipSampler (which picks the
+// evaluator, docs/server.md: fit-mode world kinds without velocities from FittedWorldJob, the
+// same numbers `mocap sample --mode fit` prints) and the packing of its whole-skeleton result
+// into the layout's bones and value order. Reuses its buffers (one per thread, not shared). The
+// mode must have passed check_mode.
 class PoseSampler {
  public:
-  PoseSampler(std::shared_ptr<const LoadedClip> clip, protocol::PoseLayout layout,
+  PoseSampler(std::shared_ptr<const motion::Clip> clip, protocol::PoseLayout layout,
               protocol::QueryMode mode);
 
   const protocol::PoseLayout& layout() const noexcept { return layout_; }
   protocol::QueryMode mode() const noexcept { return mode_; }
   std::size_t values_per_pose() const noexcept { return values_per_pose_; }
-  const LoadedClip& clip() const noexcept { return *clip_; }
+  const motion::Clip& clip() const noexcept { return *clip_; }
 
   // Clamps `time` to [0, duration] (loop mode: any finite time, any number of cycles either
   // way), writes values_per_pose() values, returns the time sampled.
@@ -63,24 +63,18 @@ class PoseSampler {
 
  private:
   // One pose in the layout: each bone's values, then (with velocities) their time derivatives.
-  void sample_pose(double time, std::span<double> out);
-  void sample_local(double time);
-  void sample_world(double time);  // world_ from FittedWorldJob or local_ + LocalToWorldJob
-  void sample_channels(double time);
-  double begin_time() const noexcept;  // earliest time served; -inf in loop mode
-  double end_time() const noexcept;    // latest time served; +inf in loop mode
+  void pack_pose(std::span<double> out) const;
 
-  std::shared_ptr<const LoadedClip> clip_;
+  std::shared_ptr<const motion::Clip> clip_;
   protocol::PoseLayout layout_;
   protocol::QueryMode mode_;
   std::size_t values_per_pose_ = 0;
-  bool fast_world_ = false;  // uses_fast_world()
-  std::vector<double> channels_;
+  motion::ClipSampler sampler_;
+  // The whole skeleton's result of the layout's kind; rates sized only with velocities.
+  std::vector<double> channels_, channel_rates_;
   std::vector<motion::LocalPose> local_;
-  std::vector<motion::WorldPose> world_;
-  // Time derivatives, sized only with velocities (empty spans ask the jobs for none).
-  std::vector<double> channel_rates_;
   std::vector<motion::LocalPoseRate> local_rates_;
+  std::vector<motion::WorldPose> world_;
   std::vector<motion::WorldPoseRate> world_rates_;
 };
 
@@ -101,7 +95,7 @@ std::string describe_non_finite_pose(const PoseSampler& sampler, double clip_tim
 // an error when the answer would exceed `max_payload`, or `internal` (logged) when a sampled
 // value is not finite. Reuses per-thread value buffers (up to 8 MiB kept per thread), never a
 // clip.
-std::optional<RequestError> answer_query(std::shared_ptr<const LoadedClip> clip,
+std::optional<RequestError> answer_query(std::shared_ptr<const motion::Clip> clip,
                                          const protocol::Query& query, std::uint32_t request_id,
                                          std::vector<std::byte>& frame);
 
@@ -116,7 +110,7 @@ struct QueryScratch {
   protocol::PosesPrefix prefix;  // the sampler's layout for prefix.time_count poses
 };
 
-std::optional<RequestError> answer_query(const std::shared_ptr<const LoadedClip>& clip,
+std::optional<RequestError> answer_query(const std::shared_ptr<const motion::Clip>& clip,
                                          const protocol::Query& query, std::uint32_t request_id,
                                          QueryScratch& scratch, std::vector<std::byte>& frame);
 

@@ -477,7 +477,7 @@ RigDriver::RigDriver(const RigSettings& settings, const ClipStore& clips)
   d.config = load_rig(settings);
   d.backend_kind = choose_rig_backend(settings, d.config);
   const auto set = clips.load();
-  std::shared_ptr<const LoadedClip> clip =
+  std::shared_ptr<const motion::Clip> clip =
       settings.clip.empty() ? (set->clips().empty() ? nullptr : set->clips().front())
                             : set->find(settings.clip);
   if (!clip) throw std::runtime_error(fmt::format("rig.clip: no clip named \"{}\"", settings.clip));
@@ -596,7 +596,7 @@ void RigDriver::select(const RigPlaybackChoice& choice, std::uint64_t session, D
   };
   if (!d.started || d.stopping)
     return fail(ErrorCode::rig_unavailable, "RIG_PLAYBACK: the rig is not running");
-  const std::shared_ptr<const LoadedClip> clip = d.clips->load()->find(choice.clip);
+  const std::shared_ptr<const motion::Clip> clip = d.clips->load()->find(choice.clip);
   if (!clip)
     return fail(ErrorCode::unknown_clip,
                 fmt::format("RIG_PLAYBACK.clip: no clip named \"{}\"", choice.clip));

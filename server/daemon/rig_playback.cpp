@@ -19,7 +19,8 @@ protocol::QueryMode mode_of(const std::string& name) {
   throw std::runtime_error(fmt::format("rig.mode: \"{}\" is not raw, fit or loop", name));
 }
 
-PoseSampler make_sampler(const std::shared_ptr<const LoadedClip>& clip, protocol::QueryMode mode) {
+PoseSampler make_sampler(const std::shared_ptr<const motion::Clip>& clip,
+                         protocol::QueryMode mode) {
   if (auto error = check_mode(*clip, mode, protocol::PoseKind::dof_values, "rig"))
     throw std::runtime_error(error->text);
   protocol::PoseLayout layout;
@@ -41,7 +42,7 @@ std::vector<std::string> channel_labels(const motion::Skeleton& skeleton) {
   return labels;
 }
 
-RigPlayback::RigPlayback(const RigSettings& settings, std::shared_ptr<const LoadedClip> clip,
+RigPlayback::RigPlayback(const RigSettings& settings, std::shared_ptr<const motion::Clip> clip,
                          const rig::RigConfig& config)
     : clip_(std::move(clip)),
       sampler_(make_sampler(clip_, mode_of(settings.mode))),

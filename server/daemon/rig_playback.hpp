@@ -23,7 +23,7 @@ class RigPlayback {
  public:
   // Throws std::runtime_error when the clip cannot be played in `settings.mode` or a mapped
   // channel does not exist in it (naming the actuator and the channel).
-  RigPlayback(const RigSettings& settings, std::shared_ptr<const LoadedClip> clip,
+  RigPlayback(const RigSettings& settings, std::shared_ptr<const motion::Clip> clip,
               const rig::RigConfig& config);
 
   const std::string& clip_name() const { return clip_->name; }
@@ -47,7 +47,7 @@ class RigPlayback {
   const std::vector<double>& used_values() const { return used_values_; }
 
  private:
-  std::shared_ptr<const LoadedClip> clip_;
+  std::shared_ptr<const motion::Clip> clip_;
   PoseSampler sampler_;
   rig::ChannelMapping mapping_;
   double speed_;

@@ -420,7 +420,7 @@ const ClipSet& Session::clip_set() {
 }
 
 void Session::handle_query(std::uint32_t request_id, const protocol::Query& query) {
-  const std::shared_ptr<const LoadedClip>* clip = clip_set().lookup(query.clip);
+  const std::shared_ptr<const motion::Clip>* clip = clip_set().lookup(query.clip);
   if (!clip) {
     send_error(request_id, ErrorCode::unknown_clip, code_of(MessageType::query),
                fmt::format("QUERY.clip: no clip named {}", quoted_name(query.clip)));

@@ -91,7 +91,7 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   struct WaitingQuery {
     std::uint32_t request_id = 0;
     protocol::Query query;
-    std::shared_ptr<const LoadedClip> clip;
+    std::shared_ptr<const motion::Clip> clip;
     std::size_t reply_bytes = 0;
   };
 

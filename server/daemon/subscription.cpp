@@ -23,7 +23,7 @@ std::uint64_t monotonic_ns(SteadyClock::time_point t) noexcept {
 
 Subscription::Subscription(std::uint32_t id, std::uint32_t request_id,
                            const protocol::Subscribe& request,
-                           std::shared_ptr<const LoadedClip> clip, protocol::PoseLayout layout,
+                           std::shared_ptr<const motion::Clip> clip, protocol::PoseLayout layout,
                            SteadyClock::time_point start)
     : id_(id),
       request_id_(request_id),

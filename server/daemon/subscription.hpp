@@ -30,7 +30,7 @@ std::uint64_t monotonic_ns(SteadyClock::time_point t) noexcept;
 class Subscription {
  public:
   Subscription(std::uint32_t id, std::uint32_t request_id, const protocol::Subscribe& request,
-               std::shared_ptr<const LoadedClip> clip, protocol::PoseLayout layout,
+               std::shared_ptr<const motion::Clip> clip, protocol::PoseLayout layout,
                SteadyClock::time_point start);
 
   std::uint32_t id() const noexcept { return id_; }

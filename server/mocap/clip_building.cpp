@@ -9,8 +9,7 @@
 
 #include "command.hpp"
 #include "json_writer.hpp"
-#include "mocap/motion/clip_fitter.hpp"
-#include "mocap/motion/loop_search.hpp"
+#include "mocap/motion/clip_builder.hpp"
 
 namespace mocap::cli {
 
@@ -54,15 +53,19 @@ LoopRequest parse_loop_request(std::string_view text) {
       std::string(text) + "'");
 }
 
-motion::FittedClip fit_loaded_clip(const LoadedClip& clip, double tolerance,
-                                   const motion::ProgressCallback& progress) {
+void add_fit(motion::Clip& clip, double tolerance, const motion::ProgressCallback& progress) {
   try {
-    return motion::fit_clip(*clip.skeleton.skeleton, *clip.raw,
-                            motion::FitSettings{.tolerance = tolerance, .fps = clip.raw->fps()},
-                            progress);
+    motion::ClipBuilder::add_fit(clip, motion::FitChoice{.tolerance = tolerance}, progress);
   } catch (const std::invalid_argument& e) {
-    throw UsageError(clip.motion_source + ": cannot fit: " + e.what());
+    throw UsageError(clip.origin.motion_file + ": cannot fit: " + e.what());
   }
+}
+
+motion::FittedClip fit_loaded_clip(const motion::Clip& clip, double tolerance,
+                                   const motion::ProgressCallback& progress) {
+  motion::Clip fitted = clip;
+  add_fit(fitted, tolerance, progress);
+  return std::move(*fitted.fitted);
 }
 
 motion::LoopSettings loop_settings(const motion::Skeleton& skeleton,
@@ -78,23 +81,31 @@ motion::LoopSettings loop_settings(const motion::Skeleton& skeleton,
   return settings;
 }
 
-motion::LoopClip build_loaded_loop(const LoadedClip& clip, const LoopRequest& request,
-                                   const motion::LoopSettings& settings,
-                                   const motion::ProgressCallback& progress) {
-  const motion::Skeleton& skeleton = *clip.skeleton.skeleton;
+void add_loop(motion::Clip& clip, const LoopRequest& request, const motion::LoopSettings& settings,
+              const motion::ProgressCallback& progress) {
+  motion::LoopBuild build;
+  build.settings = settings;
+  build.required = true;
+  build.choice.kind =
+      request.automatic ? motion::LoopChoice::Kind::automatic : motion::LoopChoice::Kind::window;
+  build.choice.start_frame = request.start_frame;
+  build.choice.end_frame = request.end_frame;
   try {
-    // The automatic build_loop_clip overload is exactly this search, then the build.
-    const motion::LoopWindow window =
-        request.automatic ? motion::find_loop_window(skeleton, *clip.raw, settings.search, progress)
-                          : motion::LoopWindow{request.start_frame, request.end_frame, 0.0, false};
-    if (progress) progress({"loop: building the loop", 0, 0, 0});
-    return motion::build_loop_clip(skeleton, *clip.raw, window, settings);
+    motion::ClipBuilder::add_loop(clip, build, progress);
   } catch (const std::invalid_argument& e) {
-    throw UsageError(clip.motion_source + ": cannot loop: " + e.what());
+    throw UsageError(clip.origin.motion_file + ": cannot loop: " + e.what());
   } catch (const std::runtime_error& e) {
     // find_loop_window: even the best window scores above max_score.
-    throw UsageError(clip.motion_source + ": cannot loop: " + e.what());
+    throw UsageError(clip.origin.motion_file + ": cannot loop: " + e.what());
   }
+}
+
+motion::LoopClip build_loaded_loop(const motion::Clip& clip, const LoopRequest& request,
+                                   const motion::LoopSettings& settings,
+                                   const motion::ProgressCallback& progress) {
+  motion::Clip looped = clip;
+  add_loop(looped, request, settings, progress);
+  return std::move(*looped.loop);
 }
 
 }  // namespace mocap::cli

@@ -1,6 +1,7 @@
 #pragma once
-// Building fitted and looped clips from a loaded clip on behalf of `mocap fit|loop|sample|plot`:
-// option parsing (--loop A:B|auto) and the library's rejections turned into UsageError.
+// Adding the fitted and looped forms to a loaded motion::Clip (motion::ClipBuilder) on behalf
+// of `mocap fit|loop|sample|plot`: option parsing (--loop A:B|auto) and the library's
+// rejections turned into UsageError.
 
 #include <cstddef>
 #include <optional>
@@ -8,6 +9,7 @@
 #include <string_view>
 
 #include "clip_loading.hpp"
+#include "mocap/motion/clip.hpp"
 #include "mocap/motion/fitted_clip.hpp"
 #include "mocap/motion/loop_clip.hpp"
 #include "mocap/motion/progress.hpp"
@@ -24,8 +26,19 @@ struct LoopRequest {
 // UsageError naming --loop for anything but "auto" or two non-negative integers "A:B".
 LoopRequest parse_loop_request(std::string_view text);
 
-// fit_clip on clip.raw; the library's message (bad tolerance, 1-frame clip) as UsageError.
-motion::FittedClip fit_loaded_clip(const LoadedClip& clip, double tolerance,
+// ClipBuilder::add_fit; the library's message (bad tolerance, 1-frame clip) as UsageError
+// naming the clip's motion file.
+void add_fit(motion::Clip& clip, double tolerance, const motion::ProgressCallback& progress = {});
+
+// ClipBuilder::add_loop (required); window outside the clip, too short, nothing loopable (with
+// the best score) or bad tolerances become UsageError with the library's message. `progress`
+// hears the window search (automatic requests) and then the uncounted stage "loop: building the
+// loop".
+void add_loop(motion::Clip& clip, const LoopRequest& request, const motion::LoopSettings& settings,
+              const motion::ProgressCallback& progress = {});
+
+// The fitted form alone (add_fit on a copy of the clip).
+motion::FittedClip fit_loaded_clip(const motion::Clip& clip, double tolerance,
                                    const motion::ProgressCallback& progress = {});
 
 // Per-curve tolerances of a loop from one world distance U: translations U units, angles
@@ -35,10 +48,8 @@ motion::FittedClip fit_loaded_clip(const LoadedClip& clip, double tolerance,
 motion::LoopSettings loop_settings(const motion::Skeleton& skeleton,
                                    std::optional<double> tolerance);
 
-// build_loop_clip on clip.raw; window outside the clip, too short, nothing loopable (with the
-// best score) or bad tolerances become UsageError with the library's message. `progress` hears
-// the window search (automatic requests) and then the uncounted stage "loop: building the loop".
-motion::LoopClip build_loaded_loop(const LoadedClip& clip, const LoopRequest& request,
+// The loop alone (add_loop on a copy of the clip).
+motion::LoopClip build_loaded_loop(const motion::Clip& clip, const LoopRequest& request,
                                    const motion::LoopSettings& settings,
                                    const motion::ProgressCallback& progress = {});
 

@@ -6,7 +6,7 @@
 #include "command.hpp"
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
-#include "mocap/motion/synth.hpp"
+#include "mocap/motion/clip_builder.hpp"
 
 namespace mocap::cli {
 
@@ -25,15 +25,13 @@ LoadedSkeleton make_loaded_skeleton(std::string source, motion::AsfSkeleton asf)
   return loaded;
 }
 
-LoadedClip make_loaded_clip(LoadedSkeleton skeleton, std::string motion_source,
-                            motion::AmcMotion amc, double fps) {
-  LoadedClip clip{std::move(skeleton), std::move(motion_source), std::move(amc), nullptr};
-  try {
-    clip.raw = std::make_unique<motion::RawClip>(*clip.skeleton.skeleton, clip.amc, fps);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(clip.motion_source + ": unusable motion: " + e.what());
-  }
-  return clip;
+motion::ClipOrigin file_origin(const std::filesystem::path& asf_path,
+                               const std::filesystem::path& amc_path, double fps) {
+  motion::ClipOrigin origin;
+  origin.skeleton_file = asf_path.string();
+  origin.motion_file = amc_path.string();
+  origin.fps = fps;
+  return origin;
 }
 
 }  // namespace
@@ -44,25 +42,46 @@ void check_fps(double fps) {
                      std::to_string(fps));
 }
 
+motion::Clip make_clip(const motion::AsfSkeleton& asf, const motion::AmcMotion& amc,
+                       motion::ClipOrigin origin) {
+  make_loaded_skeleton(origin.skeleton_file, asf);  // the skeleton's own error first
+  const std::string motion_source = origin.motion_file;
+  try {
+    return motion::ClipBuilder::from_motion(motion_source, asf, amc, std::move(origin));
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(motion_source + ": unusable motion: " + e.what());
+  }
+}
+
 LoadedSkeleton load_skeleton(const std::filesystem::path& asf_path) {
   return make_loaded_skeleton(asf_path.string(), motion::read_asf_file(asf_path));
 }
 
-LoadedClip load_clip(const std::filesystem::path& asf_path, const std::filesystem::path& amc_path,
-                     double fps) {
+LoadedMotion load_motion(const std::filesystem::path& asf_path,
+                         const std::filesystem::path& amc_path, double fps) {
   check_fps(fps);
-  LoadedSkeleton skeleton = load_skeleton(asf_path);
+  const LoadedSkeleton skeleton = load_skeleton(asf_path);
   motion::AmcMotion amc = motion::read_amc_file(amc_path, skeleton.asf);
-  return make_loaded_clip(std::move(skeleton), amc_path.string(), std::move(amc), fps);
+  motion::Clip clip = make_clip(skeleton.asf, amc, file_origin(asf_path, amc_path, fps));
+  return LoadedMotion{std::move(clip), std::move(amc)};
 }
 
-LoadedClip demo_clip(double fps) {
+motion::Clip load_clip(const std::filesystem::path& asf_path, const std::filesystem::path& amc_path,
+                       double fps) {
+  return std::move(load_motion(asf_path, amc_path, fps).clip);
+}
+
+motion::Clip demo_clip(double fps) {
   check_fps(fps);
-  LoadedSkeleton skeleton = make_loaded_skeleton("<demo>", motion::make_synthetic_skeleton());
-  const double seconds = kDemoStrides * motion::synth_stride_seconds(motion::SynthKind::run);
-  motion::AmcMotion amc =
-      motion::make_synthetic_motion(skeleton.asf, motion::SynthKind::run, seconds, fps);
-  return make_loaded_clip(std::move(skeleton), "<demo>", std::move(amc), fps);
+  motion::ClipRecipe recipe;
+  recipe.source.name = "demo";
+  recipe.source.demo_strides = kDemoStrides;
+  recipe.source.fps = fps;
+  try {
+    return motion::ClipBuilder(recipe).build();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("<demo>: unusable motion: ") + e.what());
+  }
 }
 
 }  // namespace mocap::cli

@@ -91,7 +91,7 @@ void print_text(const FitOptions& options, const motion::FitReport& report,
 }
 
 int run_fit(const FitOptions& options) {
-  const LoadedClip clip = load_clip(options.asf_path, options.amc_path, options.fps);
+  const motion::Clip clip = load_clip(options.asf_path, options.amc_path, options.fps);
   ProgressLine progress(options.quiet);
   const motion::ProgressCallback report = progress.callback();
   const motion::FittedClip fitted = fit_loaded_clip(clip, options.tolerance, report);

@@ -40,11 +40,11 @@ std::vector<std::size_t> selected_frames(const FkOptions& options, std::size_t f
 }
 
 int run_fk(const FkOptions& options) {
-  const LoadedClip clip = load_clip(options.asf_path, options.amc_path, 120.0);
-  const motion::AsfSkeleton& asf = clip.skeleton.asf;
-  const std::vector<std::size_t> frames = selected_frames(options, clip.amc.frame_count);
+  const motion::Clip clip = load_clip(options.asf_path, options.amc_path, 120.0);
+  const motion::AsfSkeleton& asf = clip.asf;
+  const std::vector<std::size_t> frames = selected_frames(options, clip.raw.frame_count());
   const std::vector<int> tips = breadth_first_bones(asf);
-  PoseEvaluator evaluator(*clip.skeleton.skeleton);
+  PoseEvaluator evaluator(clip.skeleton);
 
   if (options.json) {
     JsonWriter json;
@@ -54,8 +54,9 @@ int run_fk(const FkOptions& options) {
     for (const std::size_t f : frames) {
       json.begin_object();
       json.key("frame").value(static_cast<std::uint64_t>(f));
-      write_root_and_tips(json, asf, tips,
-                          evaluator.from_channels(clip.amc.frame(f), clip.amc.angle));
+      write_root_and_tips(
+          json, asf, tips,
+          evaluator.from_channels(clip.raw.frame_channels(f), clip.raw.angle_unit()));
       json.end_object();
     }
     json.end_array();
@@ -68,7 +69,8 @@ int run_fk(const FkOptions& options) {
   for (const std::size_t f : frames) {
     out +=
         "frame " + std::to_string(f) + "\n" +
-        root_and_tips_text(asf, tips, evaluator.from_channels(clip.amc.frame(f), clip.amc.angle));
+        root_and_tips_text(
+            asf, tips, evaluator.from_channels(clip.raw.frame_channels(f), clip.raw.angle_unit()));
   }
   std::cout << out;
   return kExitOk;

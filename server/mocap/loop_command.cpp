@@ -92,11 +92,10 @@ void print_text(const LoopOptions& options, const motion::LoopReport& report) {
 
 int run_loop(const LoopOptions& options) {
   const LoopRequest request = parse_loop_request(options.loop);
-  const LoadedClip clip = load_clip(options.asf_path, options.amc_path, options.fps);
+  const motion::Clip clip = load_clip(options.asf_path, options.amc_path, options.fps);
   ProgressLine progress(options.quiet);
-  const motion::LoopClip loop =
-      build_loaded_loop(clip, request, loop_settings(*clip.skeleton.skeleton, options.tolerance),
-                        progress.callback());
+  const motion::LoopClip loop = build_loaded_loop(
+      clip, request, loop_settings(clip.skeleton, options.tolerance), progress.callback());
   progress.finish();
   if (options.json) {
     print_json(loop.report());

@@ -56,12 +56,12 @@ class MultilevelPoseSampler final : public PoseSampler {
 
 }  // namespace
 
-motion::MultilevelClip fit_loaded_multilevel(const LoadedClip& clip, double tolerance) {
+motion::MultilevelClip fit_loaded_multilevel(const motion::Clip& clip, double tolerance) {
   try {
-    return motion::fit_multilevel_clip(*clip.skeleton.skeleton, *clip.raw,
+    return motion::fit_multilevel_clip(clip.skeleton, clip.raw,
                                        motion::MultilevelClipSettings{.tolerance = tolerance});
   } catch (const std::invalid_argument& e) {
-    throw UsageError(clip.motion_source + ": cannot fit multilevel splines: " + e.what());
+    throw UsageError(clip.origin.motion_file + ": cannot fit multilevel splines: " + e.what());
   }
 }
 

@@ -18,7 +18,7 @@
 namespace mocap::cli {
 
 // fit_multilevel_clip on clip.raw; the library's rejections as UsageError naming the motion.
-motion::MultilevelClip fit_loaded_multilevel(const LoadedClip& clip, double tolerance);
+motion::MultilevelClip fit_loaded_multilevel(const motion::Clip& clip, double tolerance);
 
 // Level weights from `--levels` ("0-2", "1", "0,2,4-5": listed levels weight 1, others 0) or
 // `--level-weights` ("1,1,0.5": weight of level k at position k). At most one may be given;

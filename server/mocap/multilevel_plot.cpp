@@ -128,10 +128,10 @@ std::vector<std::size_t> feet(const motion::Skeleton& skeleton) {
   return out;
 }
 
-SeamComparison write_seam_csv(std::ostream& out, const LoadedClip& clip,
+SeamComparison write_seam_csv(std::ostream& out, const motion::Clip& clip,
                               const LoopRequest& request) {
-  const motion::Skeleton& skeleton = *clip.skeleton.skeleton;
-  const motion::RawClip& raw = *clip.raw;
+  const motion::Skeleton& skeleton = clip.skeleton;
+  const motion::RawClip& raw = clip.raw;
   const motion::LoopSettings settings = loop_settings(skeleton, std::nullopt);
   SeamComparison result;
   try {
@@ -140,7 +140,7 @@ SeamComparison write_seam_csv(std::ostream& out, const LoadedClip& clip,
                         : motion::score_loop_window(skeleton, raw, request.start_frame,
                                                     request.end_frame, settings.search);
   } catch (const std::exception& e) {
-    throw UsageError(clip.motion_source + ": --loop: " + e.what());
+    throw UsageError(clip.origin.motion_file + ": --loop: " + e.what());
   }
   const motion::LoopClip single = motion::build_loop_clip(skeleton, raw, result.window, settings);
   const motion::MultilevelLoop multi = motion::build_multilevel_loop(skeleton, raw, result.window);
@@ -274,7 +274,7 @@ std::string make_script(const MultilevelPlotRequest& request, const motion::Mult
 
 }  // namespace
 
-void write_multilevel_plots(const LoadedClip& clip, const std::vector<ChannelName>& names,
+void write_multilevel_plots(const motion::Clip& clip, const std::vector<ChannelName>& names,
                             const MultilevelPlotRequest& request) {
   if (request.channels.empty()) throw UsageError("--multilevel: no channels to plot");
   const motion::MultilevelClip multilevel = fit_loaded_multilevel(clip, request.tolerance);
@@ -284,7 +284,7 @@ void write_multilevel_plots(const LoadedClip& clip, const std::vector<ChannelNam
     written.push_back(request.dir / name);
   };
   write(kMultilevelLevelsCsv, [&](std::ostream& out) {
-    write_levels_csv(out, multilevel, *clip.raw, names, request.channels);
+    write_levels_csv(out, multilevel, clip.raw, names, request.channels);
   });
   double max_levels = 0;
   write(kMultilevelJointsCsv, [&](std::ostream& out) {

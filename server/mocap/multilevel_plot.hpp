@@ -32,7 +32,7 @@ struct MultilevelPlotRequest {
 
 // Writes the CSVs and the script, runs gnuplot when available and prints what it wrote or
 // rendered. UsageError for files that cannot be written; std::runtime_error when gnuplot fails.
-void write_multilevel_plots(const LoadedClip& clip, const std::vector<ChannelName>& names,
+void write_multilevel_plots(const motion::Clip& clip, const std::vector<ChannelName>& names,
                             const MultilevelPlotRequest& request);
 
 }  // namespace mocap::cli

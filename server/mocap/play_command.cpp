@@ -18,7 +18,7 @@
 #include "command.hpp"
 #include "json_writer.hpp"
 #include "play_summary.hpp"
-#include "pose_evaluator.hpp"
+#include "pose_sampler.hpp"
 
 namespace mocap::cli {
 
@@ -71,17 +71,17 @@ void check_options(const PlayOptions& options) {
 
 int run_play(const PlayOptions& options) {
   check_options(options);
-  const LoadedClip clip = options.files.empty()
-                              ? demo_clip(options.fps)
-                              : load_clip(options.files[0], options.files[1], options.fps);
-  PoseEvaluator evaluator(*clip.skeleton.skeleton);
-  const PlaySummary summary(clip.skeleton.asf);
+  const motion::Clip clip = options.files.empty()
+                                ? demo_clip(options.fps)
+                                : load_clip(options.files[0], options.files[1], options.fps);
+  const std::unique_ptr<PoseSampler> sampler = make_pose_sampler("raw", clip);
+  const PlaySummary summary(clip.asf);
   const bool terminal = isatty(STDOUT_FILENO) != 0;
-  const double duration = clip.raw->duration();
+  const double duration = clip.raw.duration();
 
   std::fprintf(stderr, "playing %s + %s: %zu frames, %.3f s at %g fps, speed %g, %g Hz%s\n",
-               clip.skeleton.source.c_str(), clip.motion_source.c_str(), clip.raw->frame_count(),
-               duration, clip.raw->fps(), options.speed, options.rate,
+               clip.origin.skeleton_file.c_str(), clip.origin.motion_file.c_str(),
+               clip.raw.frame_count(), duration, clip.raw.fps(), options.speed, options.rate,
                options.seconds > 0.0 ? "" : " (Ctrl-C to stop)");
 
   const StopSignals signals;
@@ -100,9 +100,8 @@ int run_play(const PlayOptions& options) {
     if (options.seconds > 0.0 && wall > options.seconds) break;
 
     const double clip_time = duration > 0.0 ? std::fmod(wall * options.speed, duration) : 0.0;
-    const std::size_t frame = clip.raw->locate(clip_time).frame;
-    const std::string line =
-        summary.line(wall, clip_time, frame, evaluator.from_clip(*clip.raw, clip_time));
+    const std::size_t frame = clip.raw.locate(clip_time).frame;
+    const std::string line = summary.line(wall, clip_time, frame, sampler->sample(clip_time));
     if (terminal) {
       std::printf("\r\033[K%s", line.c_str());
     } else {

@@ -21,10 +21,10 @@
 #include "mocap/motion/angle_unwrap.hpp"
 #include "mocap/motion/angles.hpp"
 #include "mocap/motion/clip_csv.hpp"
+#include "mocap/motion/clip_sampler.hpp"
 #include "multilevel_plot.hpp"
 #include "output_file.hpp"
 #include "plot_script.hpp"
-#include "pose_evaluator.hpp"
 
 namespace mocap::cli {
 
@@ -55,9 +55,9 @@ std::string channel_unit(motion::Dof dof, motion::AngleUnit unit) {
 }
 
 // Non-root channels with the largest range over the clip (angles unwrapped), channel order.
-std::vector<std::size_t> most_moving_channels(const LoadedClip& clip) {
-  const motion::Skeleton& skeleton = *clip.skeleton.skeleton;
-  const motion::RawClip& raw = *clip.raw;
+std::vector<std::size_t> most_moving_channels(const motion::Clip& clip) {
+  const motion::Skeleton& skeleton = clip.skeleton;
+  const motion::RawClip& raw = clip.raw;
   std::vector<std::pair<double, std::size_t>> ranges;
   for (std::size_t c = 0; c < skeleton.channel_count(); ++c) {
     if (c < skeleton.bone(0).channel_count) continue;  // root channels come first
@@ -77,7 +77,7 @@ std::vector<std::size_t> most_moving_channels(const LoadedClip& clip) {
   return chosen;
 }
 
-std::vector<std::size_t> selected_channels(const PlotOptions& options, const LoadedClip& clip,
+std::vector<std::size_t> selected_channels(const PlotOptions& options, const motion::Clip& clip,
                                            const std::vector<ChannelName>& names) {
   if (options.channels.empty()) return most_moving_channels(clip);
   std::vector<std::size_t> chosen;
@@ -107,14 +107,15 @@ void write_fit_report_csv(std::ostream& out, const motion::FitReport& report,
 }
 
 // Bones whose tip heights show the gait: the feet, or else the bone lowest at the cycle start.
-std::vector<std::size_t> foot_bones(const LoadedClip& clip, std::size_t start_frame) {
-  const motion::Skeleton& skeleton = *clip.skeleton.skeleton;
+std::vector<std::size_t> foot_bones(const motion::Clip& clip, std::size_t start_frame) {
+  const motion::Skeleton& skeleton = clip.skeleton;
   std::vector<std::size_t> feet;
   for (std::size_t b = 1; b < skeleton.bone_count(); ++b)
     if (skeleton.bone_name(b).find("foot") != std::string::npos) feet.push_back(b);
   if (!feet.empty() || skeleton.bone_count() < 2) return feet;
-  PoseEvaluator evaluator(skeleton);
-  const auto world = evaluator.from_clip(*clip.raw, clip.raw->frame_time(start_frame));
+  motion::ClipSampler sampler(clip, motion::SampleMode::raw, motion::SampleKind::world_tips, false);
+  std::vector<motion::WorldPose> world(skeleton.bone_count());
+  sampler.sample(clip.raw.frame_time(start_frame), {.world = world});
   std::size_t lowest = 1;
   for (std::size_t b = 2; b < world.size(); ++b)
     if (world[b].tip.y < world[lowest].tip.y) lowest = b;
@@ -123,10 +124,10 @@ std::vector<std::size_t> foot_bones(const LoadedClip& clip, std::size_t start_fr
 
 // Heights around the seam at kSeamCycle * T: the loop, and the naive loop that plays frames
 // A..B and cuts back to A (the raw clip at A/fps + time within the cycle).
-void write_seam_csv(std::ostream& out, const LoadedClip& clip, const motion::LoopClip& loop,
+void write_seam_csv(std::ostream& out, const motion::Clip& clip, const motion::LoopClip& loop,
                     const std::vector<std::size_t>& joints) {
   const motion::Skeleton& skeleton = loop.skeleton();
-  const motion::RawClip& raw = *clip.raw;
+  const motion::RawClip& raw = clip.raw;
   const double period = loop.period();
   const double start = raw.frame_time(loop.report().start_frame);
   const double end = raw.frame_time(loop.report().end_frame);
@@ -145,14 +146,15 @@ void write_seam_csv(std::ostream& out, const LoadedClip& clip, const motion::Loo
   };
   std::vector<motion::LocalPose> local(skeleton.bone_count());
   std::vector<motion::WorldPose> world(skeleton.bone_count());
-  PoseEvaluator naive(*clip.skeleton.skeleton);
+  motion::ClipSampler naive(clip, motion::SampleMode::raw, motion::SampleKind::world_tips, false);
+  std::vector<motion::WorldPose> cut(clip.skeleton.bone_count());
   for (long i = -half_width_frames; i <= half_width_frames; ++i) {
     const double time = seam + static_cast<double>(i) / raw.fps();
     if (!motion::LoopSampleJob{&loop, time, local}.Run() ||
         !motion::LocalToWorldJob{&skeleton, local, world}.Run())
       throw std::runtime_error("loop sampling failed at t = " + format_double(time));
     const double in_cycle = time - std::floor(time / period) * period;
-    const auto cut = naive.from_clip(raw, std::clamp(start + in_cycle, start, end));
+    naive.sample(std::clamp(start + in_cycle, start, end), {.world = cut});
     out << format_double(time);
     for (const std::size_t j : joints)
       out << ',' << format_double(height(world, j)) << ',' << format_double(height(cut, j));
@@ -181,8 +183,8 @@ int run_plot(const PlotOptions& options) {
   check_options(options);
   const std::optional<LoopRequest> loop_request =
       options.loop == "none" ? std::nullopt : std::optional(parse_loop_request(options.loop));
-  const LoadedClip clip = load_clip(options.asf_path, options.amc_path, options.fps);
-  const motion::Skeleton& skeleton = *clip.skeleton.skeleton;
+  const motion::Clip clip = load_clip(options.asf_path, options.amc_path, options.fps);
+  const motion::Skeleton& skeleton = clip.skeleton;
   const std::vector<ChannelName> names = channel_names(skeleton);
   const std::vector<std::size_t> channels = selected_channels(options, clip, names);
   const fs::path dir = prepare_out_dir(options.out_dir);
@@ -191,15 +193,16 @@ int run_plot(const PlotOptions& options) {
 
   const motion::FittedClip fitted = fit_loaded_clip(clip, options.tolerance);
   write_file(dir / kFitCsv,
-             [&](std::ostream& out) { motion::write_fit_csv(out, fitted, *clip.raw); });
+             [&](std::ostream& out) { motion::write_fit_csv(out, fitted, clip.raw); });
   write_file(dir / kFitReportCsv, [&](std::ostream& out) {
-    write_fit_report_csv(out, fitted.report(), names, skeleton, clip.amc.angle);
+    write_fit_report_csv(out, fitted.report(), names, skeleton, clip.raw.angle_unit());
   });
   written.insert(written.end(), {dir / kFitCsv, dir / kFitReportCsv});
   FitPlot fit_plot{clip_name, options.tolerance, {}, {}, names.size()};
   for (const std::size_t c : channels) {
     fit_plot.channel_labels.push_back(names[c].label());
-    fit_plot.channel_units.push_back(channel_unit(skeleton.channel_dofs()[c], clip.amc.angle));
+    fit_plot.channel_units.push_back(
+        channel_unit(skeleton.channel_dofs()[c], clip.raw.angle_unit()));
   }
 
   std::optional<LoopPlot> loop_plot;
@@ -208,7 +211,7 @@ int run_plot(const PlotOptions& options) {
         build_loaded_loop(clip, *loop_request, loop_settings(skeleton, std::nullopt));
     const motion::LoopReport& report = loop.report();
     write_file(dir / kLoopCsv, [&](std::ostream& out) {
-      motion::write_loop_csv(out, loop, options.cycles * loop.period(), clip.raw->fps());
+      motion::write_loop_csv(out, loop, options.cycles * loop.period(), clip.raw.fps());
     });
     const std::vector<std::size_t> feet = foot_bones(clip, report.start_frame);
     std::vector<std::size_t> seam_joints{0};

@@ -12,19 +12,8 @@ std::span<const motion::WorldPose> PoseEvaluator::from_channels(std::span<const 
   const motion::DofsToLocalJob job{
       .skeleton = skeleton_, .channels = channels, .angle_unit = unit, .output = local_};
   if (!job.Run()) throw std::runtime_error("DofsToLocalJob rejected its inputs");
-  return to_world();
-}
-
-std::span<const motion::WorldPose> PoseEvaluator::from_clip(const motion::RawClip& clip,
-                                                            double time) {
-  const motion::RawSampleJob job{.clip = &clip, .time = time, .output = local_};
-  if (!job.Run()) throw std::runtime_error("RawSampleJob rejected its inputs");
-  return to_world();
-}
-
-std::span<const motion::WorldPose> PoseEvaluator::to_world() {
-  const motion::LocalToWorldJob job{.skeleton = skeleton_, .input = local_, .output = world_};
-  if (!job.Run()) throw std::runtime_error("LocalToWorldJob rejected its inputs");
+  const motion::LocalToWorldJob fk{.skeleton = skeleton_, .input = local_, .output = world_};
+  if (!fk.Run()) throw std::runtime_error("LocalToWorldJob rejected its inputs");
   return world_;
 }
 

@@ -1,6 +1,8 @@
 #pragma once
-// Sampling modes of `mocap sample --mode`: each turns a loaded clip into world poses at
-// arbitrary times. Adding a mode is one entry in sample_modes() (pose_sampler.cpp).
+// Sampling modes of `mocap sample --mode` (and `mocap play`): each turns a loaded clip into world
+// poses at arbitrary times. raw, fit and loop copy the clip, add the form they need and evaluate
+// it with motion::ClipSampler, as mocapd does. Adding a mode is one entry in
+// sample_modes() (pose_sampler.cpp).
 
 #include <functional>
 #include <memory>
@@ -37,15 +39,15 @@ struct SampleMode {
   std::string name;
   std::string description;
   // Throws UsageError for settings the mode cannot use or lacks.
-  std::function<std::unique_ptr<PoseSampler>(const LoadedClip&, const SampleSettings&)> make;
+  std::function<std::unique_ptr<PoseSampler>(const motion::Clip&, const SampleSettings&)> make;
 };
 
 const std::vector<SampleMode>& sample_modes();
 std::vector<std::string> sample_mode_names();
 
 // The sampler of `mode_name` for `clip`; UsageError for unknown modes.
-// `clip` must outlive the sampler.
-std::unique_ptr<PoseSampler> make_pose_sampler(const std::string& mode_name, const LoadedClip& clip,
+std::unique_ptr<PoseSampler> make_pose_sampler(const std::string& mode_name,
+                                               const motion::Clip& clip,
                                                const SampleSettings& settings = {});
 
 }  // namespace mocap::cli

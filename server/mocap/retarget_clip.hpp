@@ -10,17 +10,17 @@
 namespace mocap::cli {
 
 struct RetargetedClip {
-  LoadedClip clip;  // the target skeleton with the corrected motion
+  motion::Clip clip;  // the target skeleton with the corrected motion (result.motion), raw form
   motion::RetargetResult result;
 };
 
 // Throws UsageError naming both files when the skeletons do not match or the legs are
 // degenerate.
-RetargetedClip retarget_loaded_clip(const LoadedClip& source, LoadedSkeleton target, double fps,
-                                    bool correct = true, bool relax_limits = false,
+RetargetedClip retarget_loaded_clip(const LoadedMotion& source, const LoadedSkeleton& target,
+                                    double fps, bool correct = true, bool relax_limits = false,
                                     const motion::ProgressCallback& progress = {});
 
 // The source skeleton with both femurs and tibias scaled by `factor`, named "<source> legs xF".
-LoadedSkeleton leg_scaled_skeleton(const LoadedSkeleton& source, double factor);
+LoadedSkeleton leg_scaled_skeleton(const motion::Clip& source, double factor);
 
 }  // namespace mocap::cli

@@ -45,29 +45,31 @@ void write_file(const std::string& path, const std::string& text, const char* op
 const char* foot_name(int foot) { return foot == 0 ? "left" : "right"; }
 
 // Per-frame anchor positions (naive and corrected) and planted flags, for plots.
-std::string tracks_csv(const motion::RetargetResult& result, const LoadedClip& naive,
-                       const LoadedClip& corrected) {
+std::string tracks_csv(const motion::RetargetResult& result, const RetargetedClip& naive,
+                       const RetargetedClip& corrected) {
   const std::array<motion::LegBones, 2> legs =
-      motion::find_leg_bones(*corrected.skeleton.skeleton, motion::cmu_leg_bone_names());
-  const auto before = motion::track_feet(*naive.skeleton.skeleton, naive.amc, legs);
-  const auto after = motion::track_feet(*corrected.skeleton.skeleton, corrected.amc, legs);
-  std::array<std::vector<int>, 2> planted{std::vector<int>(corrected.amc.frame_count, 0),
-                                          std::vector<int>(corrected.amc.frame_count, 0)};
+      motion::find_leg_bones(corrected.clip.skeleton, motion::cmu_leg_bone_names());
+  const motion::AmcMotion& naive_frames = naive.result.motion;
+  const motion::AmcMotion& corrected_frames = corrected.result.motion;
+  const auto before = motion::track_feet(naive.clip.skeleton, naive_frames, legs);
+  const auto after = motion::track_feet(corrected.clip.skeleton, corrected_frames, legs);
+  std::array<std::vector<int>, 2> planted{std::vector<int>(corrected_frames.frame_count, 0),
+                                          std::vector<int>(corrected_frames.frame_count, 0)};
   for (const motion::ContactReport& report : result.reports)
     for (std::size_t f = report.contact.first_frame; f <= report.contact.last_frame; ++f)
       planted[static_cast<std::size_t>(report.contact.foot)][f] = 1;
-  std::size_t root_ty = corrected.amc.channels_per_frame;  // none
-  const auto root_dofs = corrected.skeleton.skeleton->bone_dofs(0);
+  std::size_t root_ty = corrected_frames.channels_per_frame;  // none
+  const auto root_dofs = corrected.clip.skeleton.bone_dofs(0);
   for (std::size_t k = 0; k < root_dofs.size(); ++k)
     if (root_dofs[k] == motion::Dof::ty) root_ty = k;
-  const auto root_height = [&](const LoadedClip& clip, std::size_t f) {
-    return root_ty < clip.amc.channels_per_frame ? clip.amc.frame(f)[root_ty] : 0.0;
+  const auto root_height = [&](const motion::AmcMotion& frames, std::size_t f) {
+    return root_ty < frames.channels_per_frame ? frames.frame(f)[root_ty] : 0.0;
   };
   std::ostringstream out;
   out << "frame,left_planted,left_before_x,left_before_y,left_before_z,left_after_x,left_after_y,"
          "left_after_z,right_planted,right_before_x,right_before_y,right_before_z,right_after_x,"
          "right_after_y,right_after_z,root_before_y,root_after_y\n";
-  for (std::size_t f = 0; f < corrected.amc.frame_count; ++f) {
+  for (std::size_t f = 0; f < corrected_frames.frame_count; ++f) {
     out << f;
     for (std::size_t side = 0; side < 2; ++side) {
       out << ',' << planted[side][f];
@@ -76,8 +78,8 @@ std::string tracks_csv(const motion::RetargetResult& result, const LoadedClip& n
         out << ',' << format_double(p.x) << ',' << format_double(p.y) << ',' << format_double(p.z);
       }
     }
-    out << ',' << format_double(root_height(naive, f)) << ','
-        << format_double(root_height(corrected, f)) << '\n';
+    out << ',' << format_double(root_height(naive_frames, f)) << ','
+        << format_double(root_height(corrected_frames, f)) << '\n';
   }
   return out.str();
 }
@@ -210,27 +212,23 @@ void print_text(const motion::RetargetResult& result, double mm_per_unit) {
 int run_retarget(const RetargetOptions& options) {
   if (options.target_path.empty() == (options.leg_scale == 0.0))
     throw UsageError("give exactly one of --to DST.asf and --leg-scale F");
-  const LoadedClip source = load_clip(options.asf_path, options.amc_path, options.fps);
-  LoadedSkeleton target = options.target_path.empty()
-                              ? leg_scaled_skeleton(source.skeleton, options.leg_scale)
-                              : load_skeleton(options.target_path);
+  const LoadedMotion source = load_motion(options.asf_path, options.amc_path, options.fps);
+  const LoadedSkeleton target = options.target_path.empty()
+                                    ? leg_scaled_skeleton(source.clip, options.leg_scale)
+                                    : load_skeleton(options.target_path);
   if (!options.out_asf_path.empty())
     write_file(options.out_asf_path, motion::write_asf(target.asf), "--out-asf");
   const double mm_per_unit = 25.4 / target.asf.units.length;
   ProgressLine progress(options.quiet);
-  RetargetedClip retargeted =
-      retarget_loaded_clip(source, std::move(target), options.fps, !options.naive,
-                           options.relax_limits, progress.callback());
+  const RetargetedClip retargeted = retarget_loaded_clip(
+      source, target, options.fps, !options.naive, options.relax_limits, progress.callback());
   progress.finish();
   if (!options.out_path.empty())
-    write_file(options.out_path,
-               motion::write_amc(retargeted.clip.amc, retargeted.clip.skeleton.asf), "--out");
+    write_file(options.out_path, motion::write_amc(retargeted.result.motion, retargeted.clip.asf),
+               "--out");
   if (!options.tracks_path.empty()) {
-    LoadedSkeleton again{retargeted.clip.skeleton.source, retargeted.clip.skeleton.asf,
-                         std::make_unique<motion::Skeleton>(retargeted.clip.skeleton.asf)};
-    const RetargetedClip naive = retarget_loaded_clip(source, std::move(again), options.fps, false);
-    write_file(options.tracks_path, tracks_csv(retargeted.result, naive.clip, retargeted.clip),
-               "--tracks");
+    const RetargetedClip naive = retarget_loaded_clip(source, target, options.fps, false);
+    write_file(options.tracks_path, tracks_csv(retargeted.result, naive, retargeted), "--tracks");
   }
   if (options.json)
     print_json(options, retargeted.result, mm_per_unit);

@@ -83,11 +83,11 @@ int run_sample(const SampleOptions& options) {
         options.mode);
   if (level_weights && options.kind == "dof_values")
     throw UsageError("--kind dof_values: --levels/--level-weights sample world poses only");
-  const LoadedClip loaded = load_clip(options.asf_path, options.amc_path, options.fps);
+  const LoadedMotion loaded = load_motion(options.asf_path, options.amc_path, options.fps);
   std::optional<RetargetedClip> retargeted;
   if (!options.retarget.empty())
     retargeted.emplace(retarget_loaded_clip(loaded, load_skeleton(options.retarget), options.fps));
-  const LoadedClip& clip = retargeted ? retargeted->clip : loaded;
+  const motion::Clip& clip = retargeted ? retargeted->clip : loaded.clip;
   const std::unique_ptr<PoseSampler> sampler =
       level_weights ? make_multilevel_sampler(
                           fit_loaded_multilevel(clip, options.settings.tolerance.value_or(0.01)),
@@ -106,10 +106,10 @@ int run_sample(const SampleOptions& options) {
   }
 
   if (options.kind == "dof_values") {
-    print_channels(*clip.skeleton.skeleton, times, *sampler, options.json);
+    print_channels(clip.skeleton, times, *sampler, options.json);
     return kExitOk;
   }
-  const motion::AsfSkeleton& asf = clip.skeleton.asf;
+  const motion::AsfSkeleton& asf = clip.asf;
   const std::vector<int> tips = breadth_first_bones(asf);
   if (options.json) {
     JsonWriter json;

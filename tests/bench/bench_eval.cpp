@@ -1,5 +1,6 @@
 // World-pose evaluation speed on cmu_09/09_06-run (31 bones): a naive evaluator (Euler lerp,
-// sin/cos per rotation, 4x4 float matrices) against RawSampleJob + LocalToWorldJob.
+// sin/cos per rotation, 4x4 float matrices) against the raw mode of motion::ClipSampler
+// (RawSampleJob + LocalToWorldJob).
 //
 // Run: build/bin/mocap_bench_eval. "per_pose" is the CPU time for one complete world pose.
 
@@ -20,6 +21,8 @@
 
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
+#include "mocap/motion/clip_builder.hpp"
+#include "mocap/motion/clip_sampler.hpp"
 #include "mocap/motion/pose.hpp"
 #include "mocap/motion/raw_clip.hpp"
 #include "mocap/motion/skeleton.hpp"
@@ -146,9 +149,8 @@ class NaiveEvaluator {
 };
 
 struct RunClip {
-  std::unique_ptr<Skeleton> skeleton;
   std::unique_ptr<AmcMotion> motion;
-  std::unique_ptr<RawClip> clip;
+  std::unique_ptr<Clip> clip;  // raw form only
   std::string error;
 };
 
@@ -161,10 +163,14 @@ const RunClip& run_clip() {
       return result;
     }
     try {
-      const AsfSkeleton asf = read_asf_file(dir / "09-run.asf");
-      result.motion = std::make_unique<AmcMotion>(read_amc_file(dir / "09_06-run.amc", asf));
-      result.skeleton = std::make_unique<Skeleton>(asf);
-      result.clip = std::make_unique<RawClip>(*result.skeleton, *result.motion);
+      ClipRecipe recipe;
+      recipe.source.name = "09_06-run";
+      recipe.source.skeleton_file = dir / "09-run.asf";
+      recipe.source.motion_file = dir / "09_06-run.amc";
+      recipe.source.fps = RawClip::kDefaultFps;
+      result.clip = std::make_unique<Clip>(ClipBuilder(recipe).build());
+      result.motion =
+          std::make_unique<AmcMotion>(read_amc_file(recipe.source.motion_file, result.clip->asf));
     } catch (const std::exception& error) {
       result.error = std::string("cannot load cmu_09/09_06-run: ") + error.what();
     }
@@ -202,11 +208,11 @@ void naive_world_pose(benchmark::State& state, bool sequential) {
     state.SkipWithError(data.error.c_str());
     return;
   }
-  NaiveEvaluator naive(*data.skeleton, *data.motion, RawClip::kDefaultFps);
-  const std::vector<double> table = random_times(data.clip->duration());
+  NaiveEvaluator naive(data.clip->skeleton, *data.motion, RawClip::kDefaultFps);
+  const std::vector<double> table = random_times(data.clip->raw.duration());
   std::size_t step = 0;
   for (auto _ : state) {
-    naive.evaluate(next_time(sequential, step++, data.clip->duration(), table));
+    naive.evaluate(next_time(sequential, step++, data.clip->raw.duration(), table));
     benchmark::DoNotOptimize(naive.tips().data());
     benchmark::ClobberMemory();
   }
@@ -220,33 +226,29 @@ void raw_clip_world_pose(benchmark::State& state, bool sequential, bool tips = t
     state.SkipWithError(data.error.c_str());
     return;
   }
-  const Skeleton& skeleton = *data.skeleton;
-  std::vector<LocalPose> local(skeleton.bone_count());
+  const Skeleton& skeleton = data.clip->skeleton;
+  ClipSampler sampler(*data.clip, SampleMode::raw,
+                      tips ? SampleKind::world_tips : SampleKind::world_transforms, false);
   std::vector<WorldPose> world(skeleton.bone_count());
-  const std::vector<double> table = random_times(data.clip->duration());
+  const std::vector<double> table = random_times(data.clip->raw.duration());
 
   // Both evaluators must compute the same pose, or the comparison means nothing.
   NaiveEvaluator naive(skeleton, *data.motion, RawClip::kDefaultFps);
-  for (const double time : {0.0, 0.123, 0.5, data.clip->duration()}) {
+  for (const double time : {0.0, 0.123, 0.5, data.clip->raw.duration()}) {
     naive.evaluate(time);
-    RawSampleJob{data.clip.get(), time, local}.Run();
-    LocalToWorldJob{&skeleton, local, world}.Run();
+    ClipSampler with_tips(*data.clip, SampleMode::raw, SampleKind::world_tips, false);
+    with_tips.sample(time, {.world = world});
     for (std::size_t b = 0; b < world.size(); ++b)
       if (glm::distance(glm::dvec3(naive.tips()[b]), world[b].tip) > 0.05) {
-        state.SkipWithError("naive evaluator and RawSampleJob disagree");
+        state.SkipWithError("naive evaluator and ClipSampler disagree");
         return;
       }
   }
 
   std::size_t step = 0;
   for (auto _ : state) {
-    const RawSampleJob sample{data.clip.get(),
-                              next_time(sequential, step++, data.clip->duration(), table), local};
-    const LocalToWorldJob to_world{&skeleton, local, world, tips};
-    if (!sample.Run() || !to_world.Run()) {
-      state.SkipWithError("job failed");
-      return;
-    }
+    sampler.sample(next_time(sequential, step++, data.clip->raw.duration(), table),
+                   {.world = world});
     benchmark::DoNotOptimize(world.data());
     benchmark::ClobberMemory();
   }

@@ -5,8 +5,9 @@
 // - BM_FittedBytes/<clip>: one fit at tolerance 0.0045; counters give bytes, raw float32 bytes
 //   and the ACL anchor for the clip (15,068 / 32,655 / 69,915 bytes).
 // - BM_FittedWorldPose vs BM_RawWorldPose: one complete 31-bone world pose at random times
-//   (FittedWorldJob, the decoded float SIMD evaluator; RawSampleJob + LocalToWorldJob), on
-//   09_06-run. BM_FittedWorldPoseReference: FittedSampleJob + LocalToWorldJob (double).
+//   through motion::ClipSampler's fit and raw modes (FittedWorldJob, the decoded float SIMD
+//   evaluator; RawSampleJob + LocalToWorldJob), on 09_06-run. BM_FittedWorldPoseReference:
+//   FittedSampleJob + LocalToWorldJob (double).
 
 #include <cstdlib>
 #include <filesystem>
@@ -18,7 +19,9 @@
 
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
+#include "mocap/motion/clip_builder.hpp"
 #include "mocap/motion/clip_fitter.hpp"
+#include "mocap/motion/clip_sampler.hpp"
 #include "mocap/motion/fitted_clip.hpp"
 #include "mocap/motion/pose.hpp"
 #include "mocap/motion/raw_clip.hpp"
@@ -102,6 +105,13 @@ BENCHMARK_CAPTURE(fitted_bytes, kick_10_01, "cmu_10/10.asf", "cmu_10/10_01.amc",
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 
+// The loaded run as a motion::Clip (raw form; fit added by the benchmark that needs it).
+Clip run_clip(const Loaded& loaded) {
+  ClipOrigin origin;
+  origin.fps = 120.0;
+  return ClipBuilder::from_motion("09_06-run", loaded.asf, loaded.motion, origin);
+}
+
 std::vector<double> random_times(double duration) {
   std::mt19937_64 generator(42);
   std::uniform_real_distribution<double> time(0.0, duration);
@@ -113,19 +123,24 @@ std::vector<double> random_times(double duration) {
 void BM_FittedWorldPose(benchmark::State& state) {
   Loaded loaded;
   if (!load("cmu_09/09-run.asf", "cmu_09/09_06-run.amc", loaded, state)) return;
-  const Skeleton skeleton(loaded.asf);
-  const FittedClip fitted = fit_clip(skeleton, loaded.motion, FitSettings{0.01, 120.0});
-  const std::vector<double> times = random_times(fitted.duration());
-  std::vector<WorldPose> world(skeleton.bone_count());
+  Clip clip = run_clip(loaded);
+  ClipBuilder::add_fit(clip, FitChoice{.tolerance = 0.01});
+  ClipSampler sampler(clip, SampleMode::fit, SampleKind::world_tips, false);
+  if (!sampler.uses_fast_world()) {
+    state.SkipWithError("ClipSampler does not use FittedWorldJob here");
+    return;
+  }
+  const std::vector<double> times = random_times(clip.fitted->duration());
+  std::vector<WorldPose> world(clip.skeleton.bone_count());
   std::size_t i = 0;
   for (auto _ : state) {
-    FittedWorldJob{&fitted, times[i++ & 4095], world}.Run();
+    sampler.sample(times[i++ & 4095], {.world = world});
     benchmark::DoNotOptimize(world.data());
     benchmark::ClobberMemory();
   }
-  state.counters["bones"] = static_cast<double>(skeleton.bone_count());
-  state.counters["format1_bytes"] = static_cast<double>(fitted.report().bytes);
-  state.counters["decoded_bytes"] = static_cast<double>(fitted.decoded_bytes());
+  state.counters["bones"] = static_cast<double>(clip.skeleton.bone_count());
+  state.counters["format1_bytes"] = static_cast<double>(clip.fitted->report().bytes);
+  state.counters["decoded_bytes"] = static_cast<double>(clip.fitted->decoded_bytes());
 }
 BENCHMARK(BM_FittedWorldPose)->Unit(benchmark::kNanosecond);
 
@@ -169,19 +184,17 @@ BENCHMARK(BM_FittedChannels)->Unit(benchmark::kNanosecond);
 void BM_RawWorldPose(benchmark::State& state) {
   Loaded loaded;
   if (!load("cmu_09/09-run.asf", "cmu_09/09_06-run.amc", loaded, state)) return;
-  const Skeleton skeleton(loaded.asf);
-  const RawClip raw(skeleton, loaded.motion);
-  const std::vector<double> times = random_times(raw.duration());
-  std::vector<LocalPose> local(skeleton.bone_count());
-  std::vector<WorldPose> world(skeleton.bone_count());
+  const Clip clip = run_clip(loaded);
+  ClipSampler sampler(clip, SampleMode::raw, SampleKind::world_tips, false);
+  const std::vector<double> times = random_times(clip.raw.duration());
+  std::vector<WorldPose> world(clip.skeleton.bone_count());
   std::size_t i = 0;
   for (auto _ : state) {
-    RawSampleJob{&raw, times[i++ & 4095], local}.Run();
-    LocalToWorldJob{&skeleton, local, world}.Run();
+    sampler.sample(times[i++ & 4095], {.world = world});
     benchmark::DoNotOptimize(world.data());
     benchmark::ClobberMemory();
   }
-  state.counters["bones"] = static_cast<double>(skeleton.bone_count());
+  state.counters["bones"] = static_cast<double>(clip.skeleton.bone_count());
 }
 BENCHMARK(BM_RawWorldPose)->Unit(benchmark::kNanosecond);
 

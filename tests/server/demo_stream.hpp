@@ -25,10 +25,9 @@ inline protocol::Subscribe demo_stream_request(double rate_hz, double start_time
   return request;
 }
 
-inline std::unique_ptr<Subscription> make_demo_stream(const std::shared_ptr<const LoadedClip>& clip,
-                                                      double rate_hz, double start_time,
-                                                      SteadyClock::time_point subscribed_at,
-                                                      std::uint32_t id = 1, bool catch_up = false) {
+inline std::unique_ptr<Subscription> make_demo_stream(
+    const std::shared_ptr<const motion::Clip>& clip, double rate_hz, double start_time,
+    SteadyClock::time_point subscribed_at, std::uint32_t id = 1, bool catch_up = false) {
   protocol::Subscribe request = demo_stream_request(rate_hz, start_time);
   request.catch_up = catch_up;
   protocol::PoseLayout layout;

@@ -37,9 +37,9 @@ struct SocketPair {
   SocketPair& operator=(const SocketPair&) = delete;
 };
 
-inline std::shared_ptr<StreamEntry> make_socket_entry(const std::shared_ptr<const LoadedClip>& clip,
-                                                      double rate_hz, int fd, std::uint32_t id,
-                                                      bool catch_up = false) {
+inline std::shared_ptr<StreamEntry> make_socket_entry(
+    const std::shared_ptr<const motion::Clip>& clip, double rate_hz, int fd, std::uint32_t id,
+    bool catch_up = false) {
   return std::make_shared<StreamEntry>(
       make_demo_stream(clip, rate_hz, 0.0, SteadyClock::now(), id, catch_up),
       std::make_shared<SessionOutput>(fd), std::weak_ptr<StreamOwner>{});

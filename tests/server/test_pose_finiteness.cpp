@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "clip_store.hpp"
+#include "mocap/motion/clip_builder.hpp"
 #include "mocap/motion/fitted_clip.hpp"
 #include "mocap/motion/quantized_channels.hpp"
 #include "mocap/protocol/frame_parser.hpp"
@@ -66,8 +67,8 @@ motion::AsfSkeleton sliding_skeleton() {
   return asf;
 }
 
-std::shared_ptr<const LoadedClip> overflow_clip() {
-  static const std::shared_ptr<const LoadedClip> clip = [] {
+std::shared_ptr<const motion::Clip> overflow_clip() {
+  static const std::shared_ptr<const motion::Clip> clip = [] {
     const motion::AsfSkeleton asf = sliding_skeleton();
     motion::AmcMotion still;  // every frame 0: a valid clip to start from
     for (std::size_t b = 0; b < asf.bones.size(); ++b) {
@@ -77,9 +78,11 @@ std::shared_ptr<const LoadedClip> overflow_clip() {
     still.channels_per_frame = asf.bones.size();
     still.frame_count = kFrames;
     still.values.assign(kFrames * still.channels_per_frame, 0.0);
-    auto built = std::make_shared<LoadedClip>(
-        "overflow", asf, still, kFps,
-        ClipBuildOptions{.loop = LoopChoice{.kind = LoopChoice::Kind::off}});
+    motion::ClipOrigin origin;
+    origin.fps = kFps;
+    auto built = std::make_shared<motion::Clip>(
+        motion::ClipBuilder::from_motion("overflow", asf, still, origin));
+    motion::ClipBuilder::add_loop(*built, motion::LoopBuild{});  // off
     // Channel splines (8 uniform control points over the clip): root tx 0, slide tx 5e37,
     // push tx 1.1e38 x codes 0 0 0 3 3 0 0 0 (3.16e38 at the middle, 0 at both ends).
     const std::vector<motion::QuantizedChannel> channels{

@@ -40,7 +40,7 @@ class SubscriptionSchedule : public ::testing::Test {
   static SteadyClock::time_point at_ns(std::int64_t ns) {
     return SteadyClock::time_point(nanoseconds(ns));
   }
-  std::shared_ptr<const LoadedClip> clip_ = make_demo_clip();
+  std::shared_ptr<const motion::Clip> clip_ = make_demo_clip();
 };
 
 TEST_F(SubscriptionSchedule, FirstFrameAtOnceThenOnTheRateGrid) {

@@ -1,0 +1,189 @@
+#include "mocap/motion/clip_builder.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "mocap/motion/clip_fitter.hpp"
+#include "mocap/motion/loop_search.hpp"
+#include "mocap/motion/synth.hpp"
+
+namespace mocap::motion {
+namespace {
+
+constexpr const char* kDemoSource = "<demo>";
+
+// Fitted angles are unwrapped, so a difference of a whole turn means no error.
+double channel_difference(double fitted, double raw, bool angle, double turn) {
+  double difference = fitted - raw;
+  if (angle) difference = std::remainder(difference, turn);
+  return std::abs(difference);
+}
+
+FitErrors measure_fit_errors(const Skeleton& skeleton, const RawClip& raw,
+                             const FittedClip& fitted) {
+  const double turn = raw.angle_unit() == AngleUnit::degrees ? 360.0 : 2.0 * std::numbers::pi;
+  const std::span<const Dof> dofs = skeleton.channel_dofs();
+  std::vector<double> raw_values(raw.channel_count());
+  std::vector<double> fitted_values(fitted.channel_count());
+  FitErrors errors;
+  double sum_of_squares = 0.0;
+  std::size_t count = 0;
+  for (std::size_t frame = 0; frame < raw.frame_count(); ++frame) {
+    const double time = raw.frame_time(frame);
+    const RawDofSampleJob raw_job{.clip = &raw, .time = time, .output = raw_values};
+    const FittedDofSampleJob fit_job{.clip = &fitted, .time = time, .output = fitted_values};
+    if (!raw_job.Run() || !fit_job.Run())
+      throw std::logic_error("dof sampling rejected a clip it was built from");
+    for (std::size_t c = 0; c < raw_values.size(); ++c) {
+      const double difference =
+          channel_difference(fitted_values[c], raw_values[c], is_angle(dofs[c]), turn);
+      errors.max = std::max(errors.max, difference);
+      sum_of_squares += difference * difference;
+      ++count;
+    }
+  }
+  errors.rms = count == 0 ? 0.0 : std::sqrt(sum_of_squares / static_cast<double>(count));
+  return errors;
+}
+
+// The raw frames as an AmcMotion, the first one twice when `hold` (a one-frame clip held for one
+// frame period).
+AmcMotion motion_of(const Skeleton& skeleton, const RawClip& raw, bool hold) {
+  AmcMotion motion;
+  motion.angle = raw.angle_unit();
+  motion.channel_offset.assign(skeleton.channel_offsets().begin(),
+                               skeleton.channel_offsets().end());
+  motion.frame_count = raw.frame_count();
+  motion.channels_per_frame = raw.channel_count();
+  for (std::size_t frame = 0; frame < raw.frame_count(); ++frame) {
+    const std::span<const double> values = raw.frame_channels(frame);
+    motion.values.insert(motion.values.end(), values.begin(), values.end());
+  }
+  if (hold) {
+    motion.values.insert(motion.values.end(), motion.values.begin(), motion.values.end());
+    motion.frame_count *= 2;
+  }
+  return motion;
+}
+
+FittedClip fit_raw(const Skeleton& skeleton, const RawClip& raw, const FitChoice& fit,
+                   const ProgressCallback& progress) {
+  const FitSettings settings{.tolerance = fit.tolerance, .fps = raw.fps()};
+  if (raw.frame_count() > 1 || !fit.hold_single_frame)
+    return fit_clip(skeleton, raw, settings, progress);
+  return fit_clip(skeleton, RawClip(skeleton, motion_of(skeleton, raw, true), raw.fps()), settings,
+                  progress);
+}
+
+LoopClip build_loop(const Clip& clip, const LoopBuild& loop, const ProgressCallback& progress) {
+  // The automatic build_loop_clip overload is exactly this search, then the build.
+  const LoopWindow window =
+      loop.choice.kind == LoopChoice::Kind::automatic
+          ? find_loop_window(clip.skeleton, clip.raw, loop.settings.search, progress)
+          : LoopWindow{loop.choice.start_frame, loop.choice.end_frame, 0.0, false};
+  if (progress) progress({"loop: building the loop", 0, 0, 0});
+  return build_loop_clip(clip.skeleton, clip.raw, window, loop.settings);
+}
+
+RetargetSummary summarize(const RetargetResult& result) {
+  RetargetSummary summary;
+  summary.root_scale = result.root_scale;
+  summary.contacts = result.reports.size();
+  for (const ContactReport& report : result.reports) {
+    summary.max_slide_before = std::max(summary.max_slide_before, report.slide_before);
+    summary.max_slide_after = std::max(summary.max_slide_after, report.slide_after);
+    summary.unreachable_frames += report.unreachable_frames.size();
+  }
+  return summary;
+}
+
+}  // namespace
+
+Clip ClipBuilder::from_motion(std::string name, AsfSkeleton asf, const AmcMotion& motion,
+                              ClipOrigin origin) {
+  Skeleton skeleton(asf);
+  RawClip raw(skeleton, motion, origin.fps);
+  return Clip{.name = std::move(name),
+              .asf = std::move(asf),
+              .skeleton = std::move(skeleton),
+              .raw = std::move(raw),
+              .fitted = std::nullopt,
+              .fit_errors = {},
+              .loop = std::nullopt,
+              .loop_unavailable = "no loop was built",
+              .origin = std::move(origin)};
+}
+
+void ClipBuilder::add_fit(Clip& clip, const FitChoice& fit, const ProgressCallback& progress) {
+  clip.fitted.emplace(fit_raw(clip.skeleton, clip.raw, fit, progress));
+  clip.fit_errors = measure_fit_errors(clip.skeleton, clip.raw, *clip.fitted);
+  clip.origin.fit_tolerance = fit.tolerance;
+}
+
+void ClipBuilder::add_loop(Clip& clip, const LoopBuild& loop, const ProgressCallback& progress) {
+  clip.origin.loop = loop.choice;
+  clip.loop.reset();
+  if (loop.choice.kind == LoopChoice::Kind::off) {
+    clip.loop_unavailable = "loop = \"off\" in its configuration";
+    return;
+  }
+  if (loop.required) {
+    clip.loop.emplace(build_loop(clip, loop, progress));
+    clip.loop_unavailable.clear();
+    return;
+  }
+  // A clip that does not loop (a single step, a turn on the spot...) still plays raw and fit.
+  if (clip.raw.frame_count() == 1) {
+    clip.loop_unavailable = "a one-frame clip has no cycle to loop";
+    return;
+  }
+  try {
+    clip.loop.emplace(build_loop(clip, loop, progress));
+    clip.loop_unavailable.clear();
+  } catch (const std::exception& e) {
+    clip.loop_unavailable = e.what();
+  }
+}
+
+Clip ClipBuilder::build(const ProgressCallback& progress) const {
+  const ClipSource& source = recipe_.source;
+  const bool demo = source.skeleton_file.empty() && source.motion_file.empty();
+  ClipOrigin origin;
+  origin.skeleton_file = demo ? kDemoSource : source.skeleton_file.string();
+  origin.motion_file = demo ? kDemoSource : source.motion_file.string();
+  origin.fps = source.fps;
+  AsfSkeleton asf;
+  AmcMotion amc;
+  if (demo) {
+    asf = make_synthetic_skeleton();
+    const double seconds = source.demo_strides * synth_stride_seconds(SynthKind::run);
+    amc = make_synthetic_motion(asf, SynthKind::run, seconds, source.fps);
+  } else {
+    asf = read_asf_file(source.skeleton_file, source.skeleton_limits);
+    amc = read_amc_file(source.motion_file, asf);
+  }
+  if (!source.retarget_target.empty()) {
+    RetargetResult result;
+    AsfSkeleton target;
+    try {
+      target = read_asf_file(source.retarget_target, source.skeleton_limits);
+      RetargetOptions options = source.retarget;
+      options.fps = source.fps;
+      result = retarget(asf, amc, target, options, progress);
+    } catch (const std::exception& e) {
+      throw RetargetError(e.what());
+    }
+    origin.retarget_target = source.retarget_target.string();
+    origin.retarget = summarize(result);
+    asf = std::move(target);
+    amc = std::move(result.motion);
+  }
+  Clip clip = from_motion(source.name, std::move(asf), amc, std::move(origin));
+  if (recipe_.fit) add_fit(clip, *recipe_.fit, progress);
+  add_loop(clip, recipe_.loop, progress);
+  return clip;
+}
+
+}  // namespace mocap::motion
