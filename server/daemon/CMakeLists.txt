@@ -7,6 +7,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(Threads REQUIRED)
 
 add_library(mocapd_core STATIC
+            authorization.cpp
             clip_messages.cpp
             clip_store.cpp
             config.cpp
@@ -22,6 +23,7 @@ add_library(mocapd_core STATIC
             service_log.cpp
             service_notifier.cpp
             session.cpp
+            stats_reply.cpp
             stream_engine.cpp
             stream_output.cpp
             subscription.cpp)

@@ -46,9 +46,19 @@ Server::Server(asio::io_context& io, ServerOptions options)
       workers_(options_.config.worker_threads),
       signals_(io, SIGINT, SIGTERM, SIGHUP),
       notifier_(io, options_.notify_service_manager),
-      started_at_(std::chrono::steady_clock::now()) {
+      rig_(options_.config.rig ? std::make_unique<RigDriver>(*options_.config.rig, clips_)
+                               : nullptr),
+      started_at_(std::chrono::steady_clock::now()),
+      session_context_{.config = options_.config,
+                       .clips = clips_,
+                       .stats = stats_,
+                       .streams = streams_,
+                       .workers = workers_,
+                       .rig = rig_.get(),
+                       .started_at = started_at_,
+                       .reply_bytes = reply_bytes_,
+                       .host = *this} {
   if (options_.config.rig) {
-    rig_ = std::make_unique<RigDriver>(*options_.config.rig, clips_);
     const std::string& name = options_.config.rig->estop_signal;
     estop_signal_ = name == "SIGUSR1" ? SIGUSR1 : name == "SIGUSR2" ? SIGUSR2 : 0;
     if (estop_signal_ != 0) signals_.add(estop_signal_);
@@ -202,7 +212,7 @@ void Server::on_accept(StreamSocket socket, bool is_tcp) {
   if (stopping_) return;
   const std::uint64_t id = next_session_id_++;
   std::string peer = peer_of(socket);
-  auto session = std::make_shared<Session>(*this, std::move(socket), id, is_tcp, peer);
+  auto session = std::make_shared<Session>(session_context_, std::move(socket), id, is_tcp, peer);
   ++stats_.connections_total;
   if (std::string reason = refusal_reason(peer); !reason.empty()) {
     ++stats_.connections_rejected;

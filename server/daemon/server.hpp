@@ -6,12 +6,10 @@
 // subscription's POSE frames; QUERY batches and reloads run on the asio::thread_pool and post
 // their results back. Clips are immutable and shared, so workers read them without locks.
 
-#include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
-#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -26,15 +24,15 @@
 #include "config.hpp"
 #include "listener.hpp"
 #include "rig_driver.hpp"
+#include "server_name.hpp"
 #include "server_stats.hpp"
 #include "service_notifier.hpp"
+#include "session_context.hpp"
 #include "stream_engine.hpp"
 
 namespace mocap::daemon {
 
 class Session;
-
-inline constexpr const char* kServerName = "mocapd 0.1.0";
 
 // Where the clip list comes from, so that a reload can rebuild it: the config file (re-read on
 // every reload) plus the --clip flags layered on top.
@@ -54,7 +52,9 @@ struct ServerOptions {
   bool notify_service_manager = false;
 };
 
-class Server {
+// Owns the sessions it accepts and hands each one only its SessionContext
+// (session_context.hpp): sessions never see this class.
+class Server final : private SessionHost {
  public:
   // Loads the clips (throws on failure: the daemon does not start with a broken library).
   Server(asio::io_context& io, ServerOptions options);
@@ -72,8 +72,8 @@ class Server {
 
   // Rebuilds the clips on a worker and swaps them in; `done(error, clip_count)` runs on a
   // worker thread (error empty on success; on failure the old clips stay).
-  using ReloadDone = std::function<void(std::optional<std::string> error, std::size_t clips)>;
-  void reload(ReloadDone done);
+  using ReloadDone = daemon::ReloadDone;
+  void reload(ReloadDone done) override;
 
   const ServerConfig& config() const noexcept { return options_.config; }
   ClipStore& clips() noexcept { return clips_; }
@@ -84,18 +84,11 @@ class Server {
   RigDriver* rig() noexcept { return rig_.get(); }
   std::chrono::steady_clock::time_point started_at() const noexcept { return started_at_; }
 
-  void session_closed(std::uint64_t id);
-
-  // Reply bytes all sessions hold (docs/server.md "Memory bounds"); each session reports the
-  // change of its own share.
-  void add_reply_bytes(std::ptrdiff_t delta) noexcept {
-    reply_bytes_held_.fetch_add(static_cast<std::size_t>(delta), std::memory_order_relaxed);
-  }
-  std::size_t reply_bytes_held() const noexcept {
-    return reply_bytes_held_.load(std::memory_order_relaxed);
-  }
+  // Reply bytes all sessions hold (docs/server.md "Memory bounds").
+  std::size_t reply_bytes_held() const noexcept { return reply_bytes_.held(); }
 
  private:
+  void session_closed(std::uint64_t id) override;
   void on_accept(StreamSocket socket, bool is_tcp);
   // Whether a new connection from `peer` must be refused, and why (empty: accept it).
   std::string refusal_reason(const std::string& peer) const;
@@ -111,7 +104,10 @@ class Server {
   asio::signal_set signals_;
   ServiceNotifier notifier_;
   std::unique_ptr<RigDriver> rig_;
-  int estop_signal_ = 0;  // SIGUSR1/SIGUSR2 when it e-stops the rig
+  ReplyBytesTotal reply_bytes_;
+  std::chrono::steady_clock::time_point started_at_;
+  SessionContext session_context_;  // after everything it refers to
+  int estop_signal_ = 0;            // SIGUSR1/SIGUSR2 when it e-stops the rig
   std::vector<std::unique_ptr<Listener>> listeners_;
   struct SessionSlot {
     std::weak_ptr<Session> session;
@@ -119,10 +115,8 @@ class Server {
   };
   std::map<std::uint64_t, SessionSlot> sessions_;              // io thread only
   std::map<std::string, std::uint32_t> connections_per_peer_;  // io thread only
-  std::atomic<std::size_t> reply_bytes_held_{0};
   std::uint64_t next_session_id_ = 1;
   bool stopping_ = false;
-  std::chrono::steady_clock::time_point started_at_;
 };
 
 }  // namespace mocap::daemon

@@ -15,12 +15,13 @@
 #include <asio/post.hpp>
 #include <asio/write.hpp>
 
+#include "authorization.hpp"
 #include "clip_messages.hpp"
 #include "mocap/protocol/encode.hpp"
 #include "mocap/protocol/text.hpp"
 #include "pose_service.hpp"
-#include "rig_stats.hpp"
-#include "server.hpp"
+#include "server_name.hpp"
+#include "stats_reply.hpp"
 
 namespace mocap::daemon {
 namespace {
@@ -120,9 +121,9 @@ void Session::post_contained(const char* entry, Body body, RequestContext contex
   }
 }
 
-Session::Session(Server& server, StreamSocket socket, std::uint64_t id, bool is_tcp,
+Session::Session(const SessionContext& context, StreamSocket socket, std::uint64_t id, bool is_tcp,
                  std::string peer)
-    : server_(server),
+    : context_(context),
       socket_(std::move(socket)),
       strand_(asio::make_strand(socket_.get_executor())),
       deadline_(strand_),
@@ -229,7 +230,7 @@ void Session::on_read(const asio::error_code& ec, std::size_t size) {
 bool Session::must_pause_input() const noexcept {
   return pending_.size() > kMaxPendingResponseBytes || queries_in_flight_ >= kMaxQueriesInFlight ||
          waiting_query_.has_value() ||
-         reply_bytes_held() >= server_.config().max_reply_bytes_per_session;
+         reply_bytes_held() >= context_.config.max_reply_bytes_per_session;
 }
 
 void Session::process_input(std::span<const std::byte> input) {
@@ -251,7 +252,7 @@ void Session::process_frames(std::span<const std::byte> input) {
     const protocol::ParseResult result = parser_.parse(input, message_);
     if (result.status == protocol::ParseStatus::need_more) break;
     input = input.subspan(result.consumed);
-    ++server_.stats().requests;
+    ++context_.stats.requests;
     if (result.status == protocol::ParseStatus::complete) {
       current_request_ = {message_.request_id, code_of(protocol::message_type(message_.body))};
       handle(message_);
@@ -332,20 +333,14 @@ void Session::handle(const protocol::Message& message) {
                fmt::format("{} before HELLO: send HELLO first", wire_name(type)));
     return;
   }
-  const auto clip_named = [&](const std::string& name, const char* field) {
-    auto clip = server_.clips().load()->find(name);
-    if (!clip)
-      send_error(id, ErrorCode::unknown_clip, code_of(type),
-                 fmt::format("{}.{}: no clip named {}", wire_name(type), field, quoted_name(name)));
-    return clip;
-  };
   switch (type) {
     case MessageType::list_clips:
-      send(id, clip_list(*server_.clips().load()));
+      send(id, clip_list(clip_set()));
       break;
     case MessageType::get_skeleton:
-      if (auto clip = clip_named(std::get<protocol::GetSkeleton>(message.body).clip, "clip"))
-        send(id, skeleton_message(*clip));
+      if (const auto* clip =
+              find_clip(id, type, std::get<protocol::GetSkeleton>(message.body).clip))
+        send(id, skeleton_message(**clip));
       break;
     case MessageType::query:
       handle_query(id, std::get<protocol::Query>(message.body));
@@ -396,14 +391,14 @@ void Session::handle_hello(std::uint32_t request_id, const protocol::Hello& hell
   }
   handshaken_ = true;
   // From the next frame on, the limit WELCOME announces (SPEC.md 2).
-  parser_.set_limits(server_.config().max_frame_size, server_.config().max_frame_size);
+  parser_.set_limits(context_.config.max_frame_size, context_.config.max_frame_size);
   spdlog::debug("session {}: HELLO from \"{}\"", id_, hello.client_name);
   protocol::Welcome welcome;
   welcome.version = protocol::kProtocolVersion;
-  welcome.max_payload_size = server_.config().max_frame_size;
+  welcome.max_payload_size = context_.config.max_frame_size;
   welcome.server_name = kServerName;
   welcome.capabilities = {"query", "subscribe", "catch-up", "time", "stats", "reload"};
-  if (server_.rig() != nullptr) {
+  if (context_.rig != nullptr) {
     welcome.capabilities.push_back("rig-control");
     welcome.capabilities.push_back("rig-playback");
   }
@@ -411,21 +406,36 @@ void Session::handle_hello(std::uint32_t request_id, const protocol::Hello& hell
 }
 
 const ClipSet& Session::clip_set() {
-  const std::uint64_t generation = server_.clips().generation();
+  const std::uint64_t generation = context_.clips.generation();
   if (!clip_set_ || generation != clip_set_generation_) {
-    clip_set_ = server_.clips().load();  // may be newer than `generation`: then looked up again
+    clip_set_ = context_.clips.load();  // may be newer than `generation`: then looked up again
     clip_set_generation_ = generation;
   }
   return *clip_set_;
 }
 
+const std::shared_ptr<const motion::Clip>* Session::find_clip(std::uint32_t request_id,
+                                                              MessageType type,
+                                                              const std::string& name) {
+  const std::shared_ptr<const motion::Clip>* clip = clip_set().lookup(name);
+  if (!clip)
+    send_error(request_id, ErrorCode::unknown_clip, code_of(type),
+               fmt::format("{}.clip: no clip named {}", wire_name(type), quoted_name(name)));
+  return clip;
+}
+
+bool Session::authorized(std::uint32_t request_id, MessageType type,
+                         const std::string& presented_token, std::string_view request) {
+  if (token_accepted(context_.config.auth_token, presented_token)) return true;
+  spdlog::warn("session {}: {} with a wrong token refused", id_, request);
+  send_error(request_id, ErrorCode::unauthorized, code_of(type), token_refusal_text(type));
+  return false;
+}
+
 void Session::handle_query(std::uint32_t request_id, const protocol::Query& query) {
-  const std::shared_ptr<const motion::Clip>* clip = clip_set().lookup(query.clip);
-  if (!clip) {
-    send_error(request_id, ErrorCode::unknown_clip, code_of(MessageType::query),
-               fmt::format("QUERY.clip: no clip named {}", quoted_name(query.clip)));
-    return;
-  }
+  const std::shared_ptr<const motion::Clip>* clip =
+      find_clip(request_id, MessageType::query, query.clip);
+  if (!clip) return;
   if (auto error = check_mode(**clip, query.mode, query.kind, "QUERY")) {
     send_error(request_id, error->code, code_of(MessageType::query), std::move(error->text));
     return;
@@ -471,17 +481,17 @@ std::size_t Session::reply_bytes_held() const noexcept {
 
 void Session::report_reply_bytes() noexcept {
   const std::size_t held = closed_ ? 0 : reply_bytes_held();
-  server_.add_reply_bytes(static_cast<std::ptrdiff_t>(held) -
-                          static_cast<std::ptrdiff_t>(reported_reply_bytes_));
+  context_.reply_bytes.add(static_cast<std::ptrdiff_t>(held) -
+                           static_cast<std::ptrdiff_t>(reported_reply_bytes_));
   reported_reply_bytes_ = held;
 }
 
 bool Session::reply_fits(std::size_t bytes) const noexcept {
-  const ServerConfig& config = server_.config();
+  const ServerConfig& config = context_.config;
   const std::size_t held = reply_bytes_held();
   // A session holding nothing may always take one answer, however large (at most one frame).
   const bool session_fits = held == 0 || held + bytes <= config.max_reply_bytes_per_session;
-  return session_fits && server_.reply_bytes_held() + bytes <= config.max_reply_bytes_total;
+  return session_fits && context_.reply_bytes.held() + bytes <= config.max_reply_bytes_total;
 }
 
 bool Session::start_waiting_query() {
@@ -491,7 +501,7 @@ bool Session::start_waiting_query() {
     // the server's total comes from other sessions, so look again shortly.
     const std::size_t held = reply_bytes_held();
     if (held == 0 ||
-        held + waiting_query_->reply_bytes <= server_.config().max_reply_bytes_per_session) {
+        held + waiting_query_->reply_bytes <= context_.config.max_reply_bytes_per_session) {
       admission_retry_.expires_after(kAdmissionRetry);
       admission_retry_.async_wait([self = shared_from_this()](const asio::error_code& ec) {
         if (!ec) self->contained("QUERY admission", [&] { self->resume_reading_if_drained(); });
@@ -509,7 +519,7 @@ void Session::start_worker_query(WaitingQuery job) {
   ++queries_in_flight_;
   query_reply_bytes_ += job.reply_bytes;
   report_reply_bytes();
-  asio::post(server_.workers(), [self = shared_from_this(), job = std::move(job)]() mutable {
+  asio::post(context_.workers, [self = shared_from_this(), job = std::move(job)]() mutable {
     // Nothing may escape into the pool's thread: it would end the process.
     try {
       std::vector<std::byte> frame;
@@ -556,12 +566,10 @@ void Session::finish_worker_query(std::uint32_t request_id, std::size_t reply_by
 
 void Session::handle_subscribe(std::uint32_t request_id, const protocol::Subscribe& request) {
   const std::uint16_t type = code_of(MessageType::subscribe);
-  auto clip = server_.clips().load()->find(request.clip);
-  if (!clip) {
-    send_error(request_id, ErrorCode::unknown_clip, type,
-               fmt::format("SUBSCRIBE.clip: no clip named {}", quoted_name(request.clip)));
-    return;
-  }
+  const std::shared_ptr<const motion::Clip>* found =
+      find_clip(request_id, MessageType::subscribe, request.clip);
+  if (!found) return;
+  std::shared_ptr<const motion::Clip> clip = *found;  // the stream keeps it past a reload
   if (auto error = check_mode(*clip, request.mode, request.kind, "SUBSCRIBE")) {
     send_error(request_id, error->code, type, std::move(error->text));
     return;
@@ -590,8 +598,8 @@ void Session::handle_subscribe(std::uint32_t request_id, const protocol::Subscri
                 request.clip, rate);
   auto entry = std::make_shared<StreamEntry>(std::move(stream), output_, weak_from_this());
   subscriptions_.emplace(subscription_id, entry);
-  ++server_.stats().subscriptions_active;
-  server_.streams().add(entry);  // the first frame is due now
+  ++context_.stats.subscriptions_active;
+  context_.streams.add(entry);  // the first frame is due now
 }
 
 void Session::handle_unsubscribe(std::uint32_t request_id, const protocol::Unsubscribe& request) {
@@ -606,49 +614,18 @@ void Session::handle_unsubscribe(std::uint32_t request_id, const protocol::Unsub
 }
 
 void Session::handle_stats(std::uint32_t request_id) {
-  ServerStats& stats = server_.stats();
-  protocol::StatsReply reply;
-  const auto add = [&](std::string key, std::uint64_t value) {
-    reply.entries.push_back({std::move(key), value});
-  };
-  reply.entries.push_back({"version", std::string(kServerName)});
-  add("uptime_s",
-      static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::seconds>(
-                                     std::chrono::steady_clock::now() - server_.started_at())
-                                     .count()));
-  add("connections_total", stats.connections_total);
-  add("connections_active", stats.connections_active);
-  add("connections_rejected", stats.connections_rejected);
-  add("requests", stats.requests);
-  add("errors", stats.errors);
-  add("frames_sent", stats.frames_sent);
-  add("frames_dropped", stats.frames_dropped);
-  add("frames_standby", stats.frames_standby);
-  add("frames_caught_up", stats.frames_caught_up);
-  add("subscriptions_active", stats.subscriptions_active);
-  add("reloads", stats.reloads);
-  add("reload_failures", stats.reload_failures);
-  add("rss_bytes", resident_set_bytes());
-  add("reply_bytes_held", server_.reply_bytes_held());
-  add("session_subscriptions", subscriptions_.size());
-  const auto clips = server_.clips().load();
-  add("clip_count", clips->clips().size());
-  // The same entries build_clip_set checked against the payload limit when the clips loaded.
-  for (const auto& clip : clips->clips()) append_clip_stats(*clip, reply.entries);
-  if (const RigDriver* rig = server_.rig()) append_rig_stats(rig->status(), reply.entries);
-  send(request_id, std::move(reply));
+  send(request_id, build_stats_reply({.counters = context_.stats,
+                                      .started_at = context_.started_at,
+                                      .reply_bytes_held = context_.reply_bytes.held(),
+                                      .session_subscriptions = subscriptions_.size(),
+                                      .clips = clip_set(),
+                                      .rig = context_.rig}));
 }
 
 void Session::handle_reload(std::uint32_t request_id, const protocol::Reload& request) {
-  const std::string& token = server_.config().auth_token;
-  if (!token.empty() && request.token != token) {
-    spdlog::warn("session {}: RELOAD with a wrong token refused", id_);
-    send_error(request_id, ErrorCode::unauthorized, code_of(MessageType::reload),
-               "RELOAD.token: missing or wrong auth token");
-    return;
-  }
-  server_.reload([self = shared_from_this(), request_id](std::optional<std::string> error,
-                                                         std::size_t clip_count) {
+  if (!authorized(request_id, MessageType::reload, request.token, "RELOAD")) return;
+  context_.host.reload([self = shared_from_this(), request_id](std::optional<std::string> error,
+                                                               std::size_t clip_count) {
     self->post_contained(
         "RELOAD answer",
         [session = self.get(), request_id, error = std::move(error), clip_count] {
@@ -667,71 +644,52 @@ void Session::handle_reload(std::uint32_t request_id, const protocol::Reload& re
   });
 }
 
+RigDriver* Session::attached_rig(std::uint32_t request_id, MessageType type,
+                                 std::string_view capability) {
+  if (context_.rig == nullptr)
+    send_error(request_id, ErrorCode::unsupported, code_of(type),
+               fmt::format("{}: no rig is attached to this server (capability {} absent)",
+                           wire_name(type), capability));
+  return context_.rig;
+}
+
+RigDriver::Done Session::rig_answer(std::uint32_t request_id, MessageType type,
+                                    protocol::RigCommand answered, const char* entry) {
+  return [self = shared_from_this(), request_id, type, answered, entry](RigCommandResult result) {
+    self->post_contained(
+        entry,
+        [session = self.get(), request_id, type, answered, result = std::move(result)]() mutable {
+          if (session->closed_ || session->failing_) return;
+          if (result.error)
+            session->send_error(request_id, *result.error, code_of(type), std::move(result.text));
+          else
+            session->send(request_id, protocol::RigStatus{answered, result.state});
+        },
+        {request_id, code_of(type)});
+  };
+}
+
 void Session::handle_rig_control(std::uint32_t request_id, const protocol::RigControl& request) {
-  const std::uint16_t type = code_of(MessageType::rig_control);
-  RigDriver* rig = server_.rig();
-  if (rig == nullptr) {
-    send_error(request_id, ErrorCode::unsupported, type,
-               "RIG_CONTROL: no rig is attached to this server (capability rig-control absent)");
+  RigDriver* rig = attached_rig(request_id, MessageType::rig_control, "rig-control");
+  if (rig == nullptr) return;
+  if (rig_command_needs_token(request.command) &&
+      !authorized(request_id, MessageType::rig_control, request.token,
+                  fmt::format("RIG_CONTROL {}", protocol::rig_command_name(request.command))))
     return;
-  }
-  // Stopping is always safe, so an e-stop needs no token; everything else does.
-  const std::string& token = server_.config().auth_token;
-  if (request.command != protocol::RigCommand::estop && !token.empty() && request.token != token) {
-    spdlog::warn("session {}: RIG_CONTROL {} with a wrong token refused", id_,
-                 protocol::rig_command_name(request.command));
-    send_error(request_id, ErrorCode::unauthorized, type,
-               "RIG_CONTROL.token: missing or wrong auth token");
-    return;
-  }
-  const protocol::RigCommand command = request.command;
-  rig->command(command, request.seek_time, id_,
-               [self = shared_from_this(), request_id, command, type](RigCommandResult result) {
-                 self->post_contained(
-                     "RIG_CONTROL answer",
-                     [session = self.get(), request_id, command, type,
-                      result = std::move(result)]() mutable {
-                       if (session->closed_ || session->failing_) return;
-                       if (result.error)
-                         session->send_error(request_id, *result.error, type,
-                                             std::move(result.text));
-                       else
-                         session->send(request_id, protocol::RigStatus{command, result.state});
-                     },
-                     {request_id, type});
-               });
+  rig->command(
+      request.command, request.seek_time, id_,
+      rig_answer(request_id, MessageType::rig_control, request.command, "RIG_CONTROL answer"));
 }
 
 void Session::handle_rig_playback(std::uint32_t request_id, const protocol::RigPlayback& request) {
-  const std::uint16_t type = code_of(MessageType::rig_playback);
-  RigDriver* rig = server_.rig();
-  if (rig == nullptr) {
-    send_error(request_id, ErrorCode::unsupported, type,
-               "RIG_PLAYBACK: no rig is attached to this server (capability rig-playback absent)");
-    return;
-  }
-  const std::string& token = server_.config().auth_token;
-  if (!token.empty() && request.token != token) {
-    spdlog::warn("session {}: RIG_PLAYBACK with a wrong token refused", id_);
-    send_error(request_id, ErrorCode::unauthorized, type,
-               "RIG_PLAYBACK.token: missing or wrong auth token");
-    return;
-  }
+  RigDriver* rig = attached_rig(request_id, MessageType::rig_playback, "rig-playback");
+  if (rig == nullptr) return;
+  if (!authorized(request_id, MessageType::rig_playback, request.token, "RIG_PLAYBACK")) return;
   const RigPlaybackChoice choice{request.clip, std::string(protocol::query_mode_name(request.mode)),
                                  request.speed, request.loop};
-  rig->select(choice, id_, [self = shared_from_this(), request_id, type](RigCommandResult result) {
-    self->post_contained(
-        "RIG_PLAYBACK answer",
-        [session = self.get(), request_id, type, result = std::move(result)]() mutable {
-          if (session->closed_ || session->failing_) return;
-          if (result.error)
-            session->send_error(request_id, *result.error, type, std::move(result.text));
-          else
-            session->send(request_id,
-                          protocol::RigStatus{protocol::RigCommand::select, result.state});
-        },
-        {request_id, type});
-  });
+  rig->select(choice, id_,
+              rig_answer(request_id, MessageType::rig_playback, protocol::RigCommand::select,
+                         "RIG_PLAYBACK answer"));
 }
 
 // ---------------------------------------------------------------------------------- writing
@@ -764,7 +722,7 @@ void Session::send_frame_owned(std::vector<std::byte>&& frame) {
 
 void Session::send_error(std::uint32_t request_id, ErrorCode code, std::uint16_t failed_type,
                          std::string text) {
-  ++server_.stats().errors;
+  ++context_.stats.errors;
   // Error texts quote outside input (a client's clip name, a clip file's bytes): made valid
   // UTF-8 within the str limit, so the ERROR always encodes.
   protocol::Error error{code, failed_type, protocol::wire_safe_text(text)};
@@ -875,14 +833,14 @@ void Session::on_written(const asio::error_code& ec) {
 // ---------------------------------------------------------------------------- subscriptions
 
 void Session::drop_subscriptions() {
-  for (auto& [id, entry] : subscriptions_) server_.streams().remove(*entry);
-  server_.stats().subscriptions_active -= subscriptions_.size();
+  for (auto& [id, entry] : subscriptions_) context_.streams.remove(*entry);
+  context_.stats.subscriptions_active -= subscriptions_.size();
   subscriptions_.clear();
 }
 
 void Session::end_subscription(SubscriptionMap::iterator it, std::uint32_t request_id) {
   const std::shared_ptr<StreamEntry> entry = it->second;
-  server_.streams().remove(*entry);  // from here on the stream is ours
+  context_.streams.remove(*entry);  // from here on the stream is ours
   Subscription& stream = *entry->stream;
   std::vector<std::byte> remaining;
   try {
@@ -894,7 +852,7 @@ void Session::end_subscription(SubscriptionMap::iterator it, std::uint32_t reque
         remaining.resize(before);
         throw;
       }
-      ++server_.stats().frames_sent;
+      ++context_.stats.frames_sent;
     }
   } catch (const std::exception& e) {
     // The frame that stopped the stream (stream_ended reports it); the rest is not sent.
@@ -905,14 +863,14 @@ void Session::end_subscription(SubscriptionMap::iterator it, std::uint32_t reque
   spdlog::debug("session {}: subscription {} ended ({} sent, {} dropped)", id_,
                 done.subscription_id, done.frames_sent, done.frames_dropped);
   subscriptions_.erase(it);
-  --server_.stats().subscriptions_active;
+  --context_.stats.subscriptions_active;
   send(request_id, done);
 }
 
 // ------------------------------------------------------------------------ timeouts and close
 
 void Session::arm_deadline() {
-  const auto& config = server_.config();
+  const auto& config = context_.config;
   // The handshake deadline counts from the connection, so chatter without HELLO cannot extend it.
   deadline_.expires_at(
       handshaken_ ? last_activity_ + std::chrono::milliseconds(config.idle_timeout_ms)
@@ -924,7 +882,7 @@ void Session::arm_deadline() {
 
 void Session::on_deadline() {
   if (closed_ || failing_) return;
-  const auto& config = server_.config();
+  const auto& config = context_.config;
   const auto now = std::chrono::steady_clock::now();
   if (!handshaken_) {
     if (now - connected_at_ >= std::chrono::milliseconds(config.handshake_timeout_ms)) {
@@ -971,7 +929,7 @@ void Session::do_close() {
   report_reply_bytes();  // gives back everything this session held
   drop_subscriptions();
   socket_.close(ignored);
-  server_.session_closed(id_);
+  context_.host.session_closed(id_);
   spdlog::debug("session {}: closed", id_);
 }
 

@@ -1,5 +1,8 @@
 #pragma once
-// One client connection: frame parsing, request dispatch, bounded output and subscriptions.
+// One client connection's protocol state machine: frame parsing, request dispatch, bounded
+// output and subscriptions. It reaches the server only through its SessionContext
+// (session_context.hpp) and leaves the token check to authorization.hpp, the STATS answer to
+// stats_reply.hpp, CLIPS and SKELETON to clip_messages.hpp and QUERY to pose_service.hpp.
 //
 // Session members are touched only on the session's strand (the I/O thread). The exceptions:
 // `output_` is shared with the stream thread under its mutex (stream_output.hpp), and the
@@ -32,13 +35,12 @@
 #include "mocap/protocol/frame_parser.hpp"
 #include "mocap/protocol/messages.hpp"
 #include "pose_service.hpp"
+#include "session_context.hpp"
 #include "stream_engine.hpp"
 #include "stream_output.hpp"
 #include "subscription.hpp"
 
 namespace mocap::daemon {
-
-class Server;
 
 inline constexpr std::size_t kMaxPendingResponseBytes = 4u * 1024u * 1024u;
 inline constexpr std::size_t kMaxQueriesInFlight = 8;
@@ -67,8 +69,9 @@ struct RequestContext {
 
 class Session : public std::enable_shared_from_this<Session>, public StreamOwner {
  public:
-  // `peer` names the remote side in logs (peer_of()).
-  Session(Server& server, StreamSocket socket, std::uint64_t id, bool is_tcp, std::string peer);
+  // `peer` names the remote side in logs (peer_of()). `context` outlives the session.
+  Session(const SessionContext& context, StreamSocket socket, std::uint64_t id, bool is_tcp,
+          std::string peer);
   ~Session() override;
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
@@ -115,6 +118,16 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   void handle(const protocol::Message& message);
   void handle_hello(std::uint32_t request_id, const protocol::Hello& hello);
   const ClipSet& clip_set();  // the current clip set (clip_set_ refreshed when a reload swapped it)
+  // The clip a request of `type` names in its `clip` field, looked up in clip_set() (the one
+  // way a session finds a clip); nullptr once an ERROR unknown_clip has answered. The pointer
+  // is the set's own: valid until clip_set() is called again.
+  const std::shared_ptr<const motion::Clip>* find_clip(std::uint32_t request_id,
+                                                       protocol::MessageType type,
+                                                       const std::string& name);
+  // Whether a token-guarded request of `type` may run (authorization.hpp); false once an ERROR
+  // unauthorized has answered. `request` names it in the log.
+  bool authorized(std::uint32_t request_id, protocol::MessageType type,
+                  const std::string& presented_token, std::string_view request);
   void handle_query(std::uint32_t request_id, const protocol::Query& query);
   // Hands a QUERY to the worker pool with `reply_bytes` reserved until its answer is written.
   void start_worker_query(WaitingQuery job);
@@ -132,6 +145,14 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   void handle_unsubscribe(std::uint32_t request_id, const protocol::Unsubscribe& request);
   void handle_stats(std::uint32_t request_id);
   void handle_reload(std::uint32_t request_id, const protocol::Reload& request);
+  // The rig for a RIG_CONTROL or RIG_PLAYBACK (`capability` names it in WELCOME), or nullptr
+  // once an ERROR unsupported has answered.
+  RigDriver* attached_rig(std::uint32_t request_id, protocol::MessageType type,
+                          std::string_view capability);
+  // What the rig thread calls with a request's result: posts RIG_STATUS (`answered`) or the
+  // ERROR to the strand (as `entry`).
+  RigDriver::Done rig_answer(std::uint32_t request_id, protocol::MessageType type,
+                             protocol::RigCommand answered, const char* entry);
   void handle_rig_control(std::uint32_t request_id, const protocol::RigControl& request);
   void handle_rig_playback(std::uint32_t request_id, const protocol::RigPlayback& request);
 
@@ -164,7 +185,7 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   void linger_then_close();
   void do_close();
 
-  Server& server_;
+  const SessionContext& context_;
   StreamSocket socket_;
   asio::strand<asio::any_io_executor> strand_;
   asio::steady_timer deadline_;
@@ -202,8 +223,9 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   std::size_t reported_reply_bytes_ = 0;  // this session's part of the server's total
   std::optional<WaitingQuery> waiting_query_;
   QueryScratch query_scratch_;  // inline QUERYs
-  // The clip set of the last QUERY, kept while the store's generation says it is current, so a
-  // QUERY takes neither the store's lock nor a reference count. Held until the next QUERY.
+  // The clip set of the last request that read one, kept while the store's generation says it
+  // is current, so a QUERY takes neither the store's lock nor a reference count. Held until
+  // the next such request.
   std::shared_ptr<const ClipSet> clip_set_;
   std::uint64_t clip_set_generation_ = 0;
   bool deferring_flush_ = false;  // while parsing one read: answers go out in one write

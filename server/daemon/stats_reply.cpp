@@ -1,0 +1,45 @@
+#include "stats_reply.hpp"
+
+#include <cstdint>
+#include <string>
+
+#include "clip_messages.hpp"
+#include "rig_stats.hpp"
+#include "server_name.hpp"
+
+namespace mocap::daemon {
+
+protocol::StatsReply build_stats_reply(const StatsSnapshot& snapshot) {
+  const ServerStats& stats = snapshot.counters;
+  protocol::StatsReply reply;
+  const auto add = [&](std::string key, std::uint64_t value) {
+    reply.entries.push_back({std::move(key), value});
+  };
+  reply.entries.push_back({"version", std::string(kServerName)});
+  add("uptime_s",
+      static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::seconds>(
+                                     std::chrono::steady_clock::now() - snapshot.started_at)
+                                     .count()));
+  add("connections_total", stats.connections_total);
+  add("connections_active", stats.connections_active);
+  add("connections_rejected", stats.connections_rejected);
+  add("requests", stats.requests);
+  add("errors", stats.errors);
+  add("frames_sent", stats.frames_sent);
+  add("frames_dropped", stats.frames_dropped);
+  add("frames_standby", stats.frames_standby);
+  add("frames_caught_up", stats.frames_caught_up);
+  add("subscriptions_active", stats.subscriptions_active);
+  add("reloads", stats.reloads);
+  add("reload_failures", stats.reload_failures);
+  add("rss_bytes", resident_set_bytes());
+  add("reply_bytes_held", snapshot.reply_bytes_held);
+  add("session_subscriptions", snapshot.session_subscriptions);
+  add("clip_count", snapshot.clips.clips().size());
+  // The same entries build_clip_set checked against the payload limit when the clips loaded.
+  for (const auto& clip : snapshot.clips.clips()) append_clip_stats(*clip, reply.entries);
+  if (snapshot.rig != nullptr) append_rig_stats(snapshot.rig->status(), reply.entries);
+  return reply;
+}
+
+}  // namespace mocap::daemon
