@@ -6,11 +6,12 @@ include(CMakePackageConfigHelpers)
 # --- Libraries -----------------------------------------------------------------------------------
 # Installed with their headers. The client and protocol libraries come shared (mocap::client,
 # mocap::protocol: what most users link) and static (mocap::client_static,
-# mocap::protocol_static); the offline motion library static only (mocap::motion). In the build
+# mocap::protocol_static); the motion library static only (mocap::motion, which links its
+# runtime part mocap::motion_runtime). In the build
 # tree the mocap::client / mocap::protocol aliases stay the static libraries the programs link.
 # The shared ones are made in protocol/ and clients/cpp/ (mocap_add_shared_twin), where the
 # imported targets they link are visible.
-set(MOCAP_PUBLIC_LIBRARIES mocap_protocol mocap_client mocap_motion)
+set(MOCAP_PUBLIC_LIBRARIES mocap_protocol mocap_client mocap_motion_runtime mocap_motion)
 foreach(_library IN LISTS MOCAP_PUBLIC_LIBRARIES ITEMS mocap_protocol_shared mocap_client_shared)
   # Their headers are C++20 (std::span, defaulted comparisons): users compile as C++20 too.
   target_compile_features(${_library} INTERFACE cxx_std_20)
@@ -20,6 +21,7 @@ set_target_properties(mocap_protocol PROPERTIES EXPORT_NAME protocol_static)
 set_target_properties(mocap_client_shared PROPERTIES EXPORT_NAME client)
 set_target_properties(mocap_client PROPERTIES EXPORT_NAME client_static)
 set_target_properties(mocap_motion PROPERTIES EXPORT_NAME motion)
+set_target_properties(mocap_motion_runtime PROPERTIES EXPORT_NAME motion_runtime)
 
 # The static libraries those link (common/*, e.g. mocap::net): a static archive's dependencies,
 # PRIVATE ones too, are needed by whoever links it, so they are installed and exported too, as

@@ -10,6 +10,7 @@
 #include "command.hpp"
 #include "json_writer.hpp"
 #include "mocap/motion/clip_builder.hpp"
+#include "mocap/motion/loop_builder.hpp"
 
 namespace mocap::cli {
 

@@ -11,7 +11,7 @@
 #include "clip_loading.hpp"
 #include "mocap/motion/clip.hpp"
 #include "mocap/motion/fitted_clip.hpp"
-#include "mocap/motion/loop_clip.hpp"
+#include "mocap/motion/loop_builder.hpp"
 #include "mocap/motion/progress.hpp"
 
 namespace mocap::cli {

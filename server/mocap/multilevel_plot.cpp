@@ -12,7 +12,7 @@
 #include "json_writer.hpp"
 #include "mocap/motion/angle_unwrap.hpp"
 #include "mocap/motion/angles.hpp"
-#include "mocap/motion/loop_clip.hpp"
+#include "mocap/motion/loop_builder.hpp"
 #include "mocap/motion/multilevel_clip.hpp"
 #include "mocap/motion/multilevel_loop.hpp"
 #include "multilevel_cli.hpp"

@@ -1,20 +1,11 @@
-# mocap::motion: ASF/AMC, skeleton + FK, clips, spline fitting, cycles, evaluation.
-# GLM (and Eigen, offline fitting only) are its only dependencies: no sockets, no threads.
-file(GLOB MOCAP_MOTION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(mocap_motion STATIC ${MOCAP_MOTION_SOURCES})
-add_library(mocap::motion ALIAS mocap_motion)
-target_include_directories(mocap_motion PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-                                        PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(mocap_motion PUBLIC glm::glm PRIVATE $<BUILD_INTERFACE:mocap::build_flags>)
-target_compile_definitions(mocap_motion PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
-# src/lanes.hpp hands 32-byte vectors between always-inlined functions; GCC's note on how they
-# would be passed by value across a real call is moot there, and an error under -Werror (Clang
-# warns the same way).
-if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(mocap_motion PRIVATE -Wno-psabi)
-endif()
-
-# Eigen is used only inside the offline spline fitters (sparse LDL^T); never in public headers.
-# Header-only, so the installed static library needs nothing of it: build tree only.
-find_package(Eigen3 REQUIRED)
-target_link_libraries(mocap_motion PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>)
+# mocap::motion, in two parts (docs/architecture.md):
+#   runtime/  mocap::motion_runtime: skeleton, clips in their played forms, the sampler and FK;
+#             no allocation per call, GLM only. What a program that plays clips links.
+#   offline/  the rest of mocap::motion: ASF/AMC readers and writers, fitting, loop building,
+#             retargeting, multilevel splines, synthesis (Eigen inside the fitters).
+# mocap::motion is the offline library, which links the runtime one publicly, so a program that
+# builds clips links mocap::motion and gets both. runtime/ never sees offline/'s headers, and
+# mocap_motion_runtime_check links every runtime object with nothing else: the build fails if
+# the runtime part reaches into the offline one.
+add_subdirectory(runtime)
+add_subdirectory(offline)

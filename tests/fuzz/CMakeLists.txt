@@ -14,8 +14,10 @@ target_compile_options(mocap_build_flags INTERFACE -Wno-missing-field-initialize
 set(MOCAP_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
                      -fno-omit-frame-pointer)
 # The parsers live in mocap_motion: instrument it for coverage and the sanitizers as well.
-target_compile_options(mocap_motion PRIVATE -fsanitize=fuzzer-no-link,address,undefined
-                                            -fno-sanitize-recover=all -fno-omit-frame-pointer)
+foreach(_motion_part mocap_motion_runtime mocap_motion)
+  target_compile_options(${_motion_part} PRIVATE -fsanitize=fuzzer-no-link,address,undefined
+                                                 -fno-sanitize-recover=all -fno-omit-frame-pointer)
+endforeach()
 
 foreach(format asf amc)
   mocap_add_executable(mocap_fuzz_${format} fuzz_${format}.cpp)

@@ -16,5 +16,5 @@ mocap_add_gtest(mocap_motion_clip_tests ${CMAKE_CURRENT_SOURCE_DIR}/clip mocap::
 find_program(MOCAP_NM nm)
 if(MOCAP_NM)
   add_test(NAME motion.lanes_never_cross_a_call
-           COMMAND sh -c "! '${MOCAP_NM}' -C '$<TARGET_FILE:mocap_motion>' | grep -E '(double|long) __vector\\(4\\)'")
+           COMMAND sh -c "! '${MOCAP_NM}' -C '$<TARGET_FILE:mocap_motion_runtime>' '$<TARGET_FILE:mocap_motion>' | grep -E '(double|long) __vector\\(4\\)'")
 endif()

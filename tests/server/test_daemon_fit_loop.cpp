@@ -17,7 +17,7 @@
 #include "mocap/motion/asf.hpp"
 #include "mocap/motion/clip_fitter.hpp"
 #include "mocap/motion/fitted_clip.hpp"
-#include "mocap/motion/loop_clip.hpp"
+#include "mocap/motion/loop_builder.hpp"
 #include "mocap/motion/pose.hpp"
 #include "mocap/motion/raw_clip.hpp"
 #include "mocap/motion/skeleton.hpp"

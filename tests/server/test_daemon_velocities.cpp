@@ -16,7 +16,7 @@
 #include "demo_reference.hpp"
 #include "mocap/motion/clip_fitter.hpp"
 #include "mocap/motion/fitted_clip.hpp"
-#include "mocap/motion/loop_clip.hpp"
+#include "mocap/motion/loop_builder.hpp"
 #include "mocap/motion/pose.hpp"
 
 namespace mocap::test {

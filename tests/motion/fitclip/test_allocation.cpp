@@ -7,7 +7,7 @@
 
 #include "fitclip_test_support.hpp"
 #include "mocap/motion/clip_fitter.hpp"
-#include "mocap/motion/loop_clip.hpp"
+#include "mocap/motion/loop_builder.hpp"
 
 namespace mocap::motion::test {
 namespace {

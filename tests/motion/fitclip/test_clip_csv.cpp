@@ -9,6 +9,7 @@
 
 #include "fitclip_test_support.hpp"
 #include "mocap/motion/clip_csv.hpp"
+#include "mocap/motion/loop_builder.hpp"
 #include "mocap/motion/clip_fitter.hpp"
 
 namespace mocap::motion::test {

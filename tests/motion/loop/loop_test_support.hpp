@@ -11,7 +11,7 @@
 #include <glm/geometric.hpp>
 
 #include "../fitclip/fitclip_test_support.hpp"
-#include "mocap/motion/loop_clip.hpp"
+#include "mocap/motion/loop_builder.hpp"
 #include "mocap/motion/raw_clip.hpp"
 
 namespace mocap::motion::test {

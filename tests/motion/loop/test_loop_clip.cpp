@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "loop_test_support.hpp"
-#include "mocap/motion/loop_clip.hpp"
+#include "mocap/motion/loop_builder.hpp"
 #include "mocap/motion/raw_clip.hpp"
 
 namespace mocap::motion::test {

@@ -2,6 +2,7 @@
 // LoopSampleJob's pose, with the root's yaw channel accumulating; allocation-free.
 
 #include <cmath>
+#include "mocap/motion/loop_builder.hpp"
 #include <vector>
 
 #include <gtest/gtest.h>

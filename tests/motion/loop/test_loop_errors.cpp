@@ -2,6 +2,7 @@
 // window checks themselves are in test_loop_search.cpp.
 
 #include <cmath>
+#include "mocap/motion/loop_builder.hpp"
 #include <limits>
 #include <stdexcept>
 #include <string>

@@ -3,6 +3,7 @@
 // fit tolerances allow (docs/looping.md, "How far the loop is from the recording").
 
 #include <cmath>
+#include "mocap/motion/loop_builder.hpp"
 #include <cstdio>
 
 #include <gtest/gtest.h>

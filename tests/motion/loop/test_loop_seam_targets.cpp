@@ -4,6 +4,7 @@
 // docs/looping.md.
 
 #include <cstdio>
+#include "mocap/motion/loop_builder.hpp"
 #include <stdexcept>
 #include <string>
 #include <vector>

@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "../fitclip/fitclip_test_support.hpp"
-#include "mocap/motion/loop_clip.hpp"
+#include "mocap/motion/loop_builder.hpp"
 #include "mocap/motion/loop_search.hpp"
 #include "mocap/motion/raw_clip.hpp"
 

@@ -10,7 +10,7 @@
 
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
-#include "mocap/motion/loop_clip.hpp"
+#include "mocap/motion/loop_builder.hpp"
 #include "mocap/motion/multilevel_loop.hpp"
 #include "mocap/motion/synth.hpp"
 #include "multilevel_test_support.hpp"

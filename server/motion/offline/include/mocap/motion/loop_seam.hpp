@@ -20,13 +20,9 @@
 #include <span>
 #include <vector>
 
-namespace mocap::motion {
+#include "mocap/motion/seam_blend_span.hpp"
 
-struct SeamBlendSpan {
-  std::size_t before = 0;  // samples of the blend before the seam (frames before A and B)
-  std::size_t after = 0;   // samples after it (frames after A and B)
-  std::size_t width() const noexcept { return before + after; }
-};
+namespace mocap::motion {
 
 // beta at offset k from the seam (k in [-before, after]; clamped outside).
 double seam_blend_beta(double k, SeamBlendSpan span) noexcept;

@@ -1,4 +1,5 @@
 #include "mocap/motion/multilevel_loop.hpp"
+#include "mocap/motion/loop_builder.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -16,19 +16,7 @@ std::string_view trim(std::string_view text) noexcept {
   return text.substr(begin, end - begin);
 }
 
-namespace {
-constexpr char to_lower_ascii(char c) noexcept {
-  return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c;
-}
-}  // namespace
-
-bool iequals(std::string_view a, std::string_view b) noexcept {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (to_lower_ascii(a[i]) != to_lower_ascii(b[i])) return false;
-  }
-  return true;
-}
+namespace {}  // namespace
 
 int TokenCursor::end_column() const noexcept {
   std::size_t end = line_.size();

@@ -7,6 +7,8 @@
 #include <string>
 #include <string_view>
 
+#include "ascii.hpp"
+
 namespace mocap::motion::detail {
 
 // Space, tab and the stray '\r' of CRLF files all separate tokens.
@@ -15,7 +17,6 @@ constexpr bool is_blank(char c) noexcept {
 }
 
 std::string_view trim(std::string_view text) noexcept;
-bool iequals(std::string_view a, std::string_view b) noexcept;
 
 // One line of text with its 1-based number, without the line terminator.
 struct TextLine {

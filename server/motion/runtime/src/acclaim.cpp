@@ -1,6 +1,6 @@
 #include "mocap/motion/acclaim.hpp"
 
-#include "text_scanner.hpp"
+#include "ascii.hpp"
 
 namespace mocap::motion {
 

@@ -17,6 +17,7 @@
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
 #include "mocap/motion/clip.hpp"
+#include "mocap/motion/loop_builder.hpp"
 #include "mocap/motion/progress.hpp"
 #include "mocap/motion/retarget.hpp"
 

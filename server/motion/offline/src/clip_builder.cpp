@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "mocap/motion/clip_fitter.hpp"
+#include "mocap/motion/loop_builder.hpp"
 #include "mocap/motion/loop_search.hpp"
 #include "mocap/motion/synth.hpp"
 

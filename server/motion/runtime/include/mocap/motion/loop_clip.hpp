@@ -1,5 +1,6 @@
 #pragma once
-// A seamless, travelling loop built from one cycle window A..B of a clip (loop_search.hpp).
+// A seamless, travelling loop built from one cycle window A..B of a clip by build_loop_clip
+// (loop_builder.hpp, offline); this header is what playing it needs.
 //
 // Every curve is a periodic cubic B-spline over the window's period T = (B - A) / fps, so the
 // loop is C2 across every seam by construction; the cycle is closed by cross-fading the
@@ -25,20 +26,16 @@
 #include <glm/ext/quaternion_double.hpp>
 #include <glm/vec3.hpp>
 
-#include "mocap/motion/loop_seam.hpp"
-#include "mocap/motion/loop_search.hpp"
 #include "mocap/motion/periodic_bspline.hpp"
 #include "mocap/motion/pose.hpp"
 #include "mocap/motion/raw_clip.hpp"
+#include "mocap/motion/seam_blend_span.hpp"
 #include "mocap/motion/skeleton.hpp"
 
 namespace mocap::motion {
 
-struct LoopSettings {
-  double angle_tolerance = 0.05;    // per-channel fit tolerance of angles, degrees
-  double length_tolerance = 0.002;  // per-channel fit tolerance of translations, ASF units
-  LoopSearchOptions search{};       // window scoring, the automatic search and the seam blend
-};
+struct LoopWindow;    // loop_search.hpp (offline)
+struct LoopSettings;  // loop_builder.hpp (offline)
 
 // A world-space jump across the seam of the loop (max over the root and every bone tip),
 // next to the same measure between consecutive frames of the raw clip (median over frames)
@@ -128,17 +125,6 @@ class LoopClip {
   LoopReport report_;
   friend struct LoopDofSampleJob;
 };
-
-// Builds the loop over an explicit window (its score is recomputed). Throws
-// std::invalid_argument for a window outside the clip, reversed, or shorter than the minimum
-// (see score_loop_window), a clip that does not match the skeleton, or bad tolerances.
-LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const LoopWindow& window,
-                         const LoopSettings& settings = {});
-LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, std::size_t start_frame,
-                         std::size_t end_frame, const LoopSettings& settings = {});
-// Window from find_loop_window(skeleton, clip, settings.search).
-LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip,
-                         const LoopSettings& settings);
 
 // Local pose of every bone at `time` seconds (any finite time, many cycles on). Same
 // LocalPose as RawSampleJob, so LocalToWorldJob makes world poses. Allocation-free.
