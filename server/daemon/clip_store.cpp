@@ -72,33 +72,15 @@ void check_set_servable(const ClipSet& set) {
   spdlog::debug("clip list {} bytes, clip STATS entries {} bytes", clips_size, stats_size);
 }
 
-motion::LoopChoice motion_loop_choice(const LoopChoice& choice) {
-  motion::LoopChoice out;
-  out.start_frame = choice.start_frame;
-  out.end_frame = choice.end_frame;
-  switch (choice.kind) {
-    case LoopChoice::Kind::off:
-      out.kind = motion::LoopChoice::Kind::off;
-      break;
-    case LoopChoice::Kind::automatic:
-      out.kind = motion::LoopChoice::Kind::automatic;
-      break;
-    case LoopChoice::Kind::window:
-      out.kind = motion::LoopChoice::Kind::window;
-      break;
-  }
-  return out;
-}
-
 // What mocapd builds of every clip: the fit (a one-frame clip's frame held, so fit mode serves
 // it: fit-mode times are clamped to the raw duration, 0 there) and a loop when one is found (a
 // clip that does not loop still serves raw and fit).
 motion::ClipRecipe served_recipe(motion::ClipSource source, double fit_tolerance,
-                                 const LoopChoice& loop) {
+                                 const motion::LoopChoice& loop) {
   motion::ClipRecipe recipe;
   recipe.source = std::move(source);
   recipe.fit = motion::FitChoice{.tolerance = fit_tolerance, .hold_single_frame = true};
-  recipe.loop.choice = motion_loop_choice(loop);
+  recipe.loop.choice = loop;
   recipe.loop.required = false;
   return recipe;
 }
@@ -178,7 +160,10 @@ std::shared_ptr<const motion::Clip> make_demo_clip() {
   demo.demo_strides = 4;
   demo.fps = 120.0;
   motion::Clip clip =
-      motion::ClipBuilder(served_recipe(std::move(demo), 0.01, LoopChoice{})).build();
+      motion::ClipBuilder(
+          served_recipe(std::move(demo), 0.01,
+                        motion::LoopChoice{.kind = motion::LoopChoice::Kind::automatic}))
+          .build();
   log_built_clip(clip);
   return std::make_shared<const motion::Clip>(std::move(clip));
 }

@@ -295,9 +295,9 @@ std::string printable_text(std::string_view text) {
   return out;
 }
 
-LoopChoice parse_loop_choice(std::string_view text) {
-  if (text == "auto") return {};
-  if (text == "off") return {.kind = LoopChoice::Kind::off};
+motion::LoopChoice parse_loop_choice(std::string_view text) {
+  if (text == "auto") return {.kind = motion::LoopChoice::Kind::automatic};
+  if (text == "off") return {.kind = motion::LoopChoice::Kind::off};
   const auto bad = [&](std::string_view problem) {
     throw std::invalid_argument(
         fmt::format("\"{}\": {} (expected \"auto\", \"off\" or \"A:B\" frames)", text, problem));
@@ -311,7 +311,7 @@ LoopChoice parse_loop_choice(std::string_view text) {
       bad(fmt::format("\"{}\" is not a frame number", digits));
     return value;
   };
-  LoopChoice choice{.kind = LoopChoice::Kind::window};
+  motion::LoopChoice choice{.kind = motion::LoopChoice::Kind::window};
   choice.start_frame = frame(text.substr(0, colon));
   choice.end_frame = frame(text.substr(colon + 1));
   if (choice.end_frame <= choice.start_frame) bad("the end frame must come after the start frame");

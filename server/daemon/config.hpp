@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "mocap/motion/loop_choice.hpp"
 #include "mocap/net/endpoint.hpp"
 #include "rig_settings.hpp"
 
@@ -21,16 +22,9 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Which loop to build for a clip (key `loop`): the best window found automatically, an explicit
-// frame window "A:B", or none.
-struct LoopChoice {
-  enum class Kind { automatic, window, off } kind = Kind::automatic;
-  std::size_t start_frame = 0;  // window only
-  std::size_t end_frame = 0;
-};
-
-// "auto", "off" or "A:B" (frames, A < B). Throws std::invalid_argument naming the problem.
-LoopChoice parse_loop_choice(std::string_view text);
+// Key `loop`: "auto", "off" or "A:B" (frames, A < B). Throws std::invalid_argument naming the
+// problem.
+motion::LoopChoice parse_loop_choice(std::string_view text);
 
 // Longest clip name, in bytes: every STATS key built from a name ("clip.NAME.duration_ms" is the
 // longest) must fit the protocol's strings (SPEC.md 3: u16 byte length, at most 65535).
@@ -54,7 +48,7 @@ struct ClipSpec {
   double fps = 120.0;              // AMC files carry no rate; CMU/HDM05 use 120
   std::string origin;              // where it was declared, for error messages
   double fit_tolerance = 0.01;     // world-space fit bound, ASF length units
-  LoopChoice loop{};
+  motion::LoopChoice loop{.kind = motion::LoopChoice::Kind::automatic};
   // Key `retarget`: serve the motion retargeted onto this skeleton (motion/retarget.hpp):
   // same bones and dofs, other lengths; GET_SKELETON then returns it. Empty: as recorded.
   std::filesystem::path retarget{};

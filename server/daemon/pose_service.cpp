@@ -101,8 +101,8 @@ motion::SampleKind sample_kind(protocol::PoseKind kind) noexcept {
   }
 }
 
-PoseSampler::PoseSampler(std::shared_ptr<const motion::Clip> clip, protocol::PoseLayout layout,
-                         protocol::QueryMode mode)
+LayoutSampler::LayoutSampler(std::shared_ptr<const motion::Clip> clip, protocol::PoseLayout layout,
+                             protocol::QueryMode mode)
     : clip_(std::move(clip)),
       layout_(std::move(layout)),
       mode_(mode),
@@ -127,7 +127,7 @@ PoseSampler::PoseSampler(std::shared_ptr<const motion::Clip> clip, protocol::Pos
   }
 }
 
-void PoseSampler::pack_pose(std::span<double> out) const {
+void LayoutSampler::pack_pose(std::span<double> out) const {
   const bool rates = layout_.velocities;
   double* cursor = out.data();
   if (layout_.kind == protocol::PoseKind::dof_values) {
@@ -183,7 +183,7 @@ std::size_t first_non_finite(std::span<const double> values) noexcept {
   return values.size();
 }
 
-std::string describe_non_finite_pose(const PoseSampler& sampler, double clip_time,
+std::string describe_non_finite_pose(const LayoutSampler& sampler, double clip_time,
                                      std::size_t value_index, double value) {
   const protocol::PoseLayout& layout = sampler.layout();
   std::size_t bone_slot = 0;
@@ -201,7 +201,7 @@ std::string describe_non_finite_pose(const PoseSampler& sampler, double clip_tim
       layout.bones.empty() ? 0 : layout.values_per_bone[bone_slot], value);
 }
 
-double PoseSampler::sample(double time, std::span<double> out) {
+double LayoutSampler::sample(double time, std::span<double> out) {
   // Spans made here, not kept: a moved sampler's buffers are elsewhere.
   const double clamped = sampler_.sample(time, {.channels = channels_,
                                                 .channel_rates = channel_rates_,
@@ -247,9 +247,9 @@ std::optional<RequestError> answer_query(const std::shared_ptr<const motion::Cli
             make_layout(*clip, query.kind, query.velocities, query.bones, "QUERY", scratch.layout))
       return error;
     scratch.requested_bones = query.bones;
-    scratch.sampler = std::make_unique<PoseSampler>(clip, scratch.layout, query.mode);
+    scratch.sampler = std::make_unique<LayoutSampler>(clip, scratch.layout, query.mode);
   }
-  PoseSampler& sampler = *scratch.sampler;
+  LayoutSampler& sampler = *scratch.sampler;
   const std::size_t per_pose = sampler.values_per_pose();
   const std::size_t payload =
       protocol::poses_payload_size(protocol::view_of(sampler.layout()), query.times.size());

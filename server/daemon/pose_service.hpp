@@ -47,10 +47,10 @@ motion::SampleKind sample_kind(protocol::PoseKind kind) noexcept;
 // same numbers `mocap sample --mode fit` prints) and the packing of its whole-skeleton result
 // into the layout's bones and value order. Reuses its buffers (one per thread, not shared). The
 // mode must have passed check_mode.
-class PoseSampler {
+class LayoutSampler {
  public:
-  PoseSampler(std::shared_ptr<const motion::Clip> clip, protocol::PoseLayout layout,
-              protocol::QueryMode mode);
+  LayoutSampler(std::shared_ptr<const motion::Clip> clip, protocol::PoseLayout layout,
+                protocol::QueryMode mode);
 
   const protocol::PoseLayout& layout() const noexcept { return layout_; }
   protocol::QueryMode mode() const noexcept { return mode_; }
@@ -88,7 +88,7 @@ std::size_t first_non_finite(std::span<const double> values) noexcept;
 
 // Names what a non-finite pose is: clip, mode, kind, clip time, and the bone and value within
 // the pose (`value_index` into the sampler's values_per_pose()).
-std::string describe_non_finite_pose(const PoseSampler& sampler, double clip_time,
+std::string describe_non_finite_pose(const LayoutSampler& sampler, double clip_time,
                                      std::size_t value_index, double value);
 
 // Answers a QUERY (already checked by make_layout/check_mode) with an encoded POSES frame, or
@@ -105,7 +105,7 @@ std::optional<RequestError> answer_query(std::shared_ptr<const motion::Clip> cli
 struct QueryScratch {
   protocol::PoseLayout layout;
   std::vector<std::uint16_t> requested_bones;  // QUERY.bones that produced `layout`
-  std::unique_ptr<PoseSampler> sampler;
+  std::unique_ptr<LayoutSampler> sampler;
   std::vector<double> clip_times, values;
   protocol::PosesPrefix prefix;  // the sampler's layout for prefix.time_count poses
 };

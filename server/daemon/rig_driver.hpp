@@ -1,7 +1,7 @@
 #pragma once
 // Drives a servo rig from a clip playback: a dedicated thread ticks at the rig's update rate
 // on rig::CyclicTimer (absolute clock_nanosleep deadlines), evaluates the playback pose with the
-// server's PoseSampler, maps channels to actuators, passes them through the SafetyEnvelope and
+// server's LayoutSampler, maps channels to actuators, passes them through the SafetyEnvelope and
 // sends them through the backend. RIG_CONTROL commands are queued to that thread; status is a
 // snapshot any thread may read. See docs/server.md ("Driving a rig").
 

@@ -19,14 +19,14 @@ protocol::QueryMode mode_of(const std::string& name) {
   throw std::runtime_error(fmt::format("rig.mode: \"{}\" is not raw, fit or loop", name));
 }
 
-PoseSampler make_sampler(const std::shared_ptr<const motion::Clip>& clip,
-                         protocol::QueryMode mode) {
+LayoutSampler make_sampler(const std::shared_ptr<const motion::Clip>& clip,
+                           protocol::QueryMode mode) {
   if (auto error = check_mode(*clip, mode, protocol::PoseKind::dof_values, "rig"))
     throw std::runtime_error(error->text);
   protocol::PoseLayout layout;
   if (auto error = make_layout(*clip, protocol::PoseKind::dof_values, false, {}, "rig", layout))
     throw std::runtime_error(error->text);
-  return PoseSampler(clip, std::move(layout), mode);
+  return LayoutSampler(clip, std::move(layout), mode);
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 #pragma once
 // The motion a rig follows: one clip played at a speed from a start time, optionally wrapping
-// at the end, evaluated with the server's PoseSampler (dof_values, AMC units) and mapped to one
+// at the end, evaluated with the server's LayoutSampler (dof_values, AMC units) and mapped to one
 // source value per actuator with the rig's ChannelMapping. Used by the rig thread only.
 
 #include <memory>
@@ -48,7 +48,7 @@ class RigPlayback {
 
  private:
   std::shared_ptr<const motion::Clip> clip_;
-  PoseSampler sampler_;
+  LayoutSampler sampler_;
   rig::ChannelMapping mapping_;
   double speed_;
   bool loop_;

@@ -18,7 +18,7 @@
 
 namespace mocap::daemon {
 
-std::vector<ClipSpec> ClipSource::resolve() const {
+std::vector<ClipSpec> ClipListSource::resolve() const {
   std::vector<ClipSpec> specs;
   if (config_file) specs = load_config_file(*config_file).clips;
   merge_clips(specs, flag_clips);

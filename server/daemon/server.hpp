@@ -36,7 +36,7 @@ class Session;
 
 // Where the clip list comes from, so that a reload can rebuild it: the config file (re-read on
 // every reload) plus the --clip flags layered on top.
-struct ClipSource {
+struct ClipListSource {
   std::optional<std::filesystem::path> config_file;
   std::vector<ClipSpec> flag_clips;
 
@@ -45,7 +45,7 @@ struct ClipSource {
 
 struct ServerOptions {
   ServerConfig config;
-  ClipSource clip_source;
+  ClipListSource clip_source;
   std::optional<std::filesystem::path> port_file;
   // Tell a service manager (systemd Type=notify) about readiness, reloads, stopping and the
   // watchdog when NOTIFY_SOCKET asks for it (service_notifier.hpp). The daemon sets it.

@@ -84,7 +84,7 @@ class Subscription {
   double speed_;
   bool repeat_;
   bool catch_up_;
-  PoseSampler sampler_;
+  LayoutSampler sampler_;
   SteadyClock::time_point start_;  // the subscription, then the first frame: the clip clock
   SteadyClock::duration period_;
   // The first frame goes at once; slot n >= 1 is due at grid_origin_ + n * period_, where

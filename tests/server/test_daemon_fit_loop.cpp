@@ -316,11 +316,11 @@ TEST(DaemonFitLoopConfig, LoopAndFitToleranceKeys) {
       "[[clip]]\nname = \"b\"\nskeleton = \"a.asf\"\nmotion = \"a.amc\"\n",
       "test.toml");
   ASSERT_EQ(config.clips.size(), 2u);
-  EXPECT_EQ(config.clips[0].loop.kind, daemon::LoopChoice::Kind::window);
+  EXPECT_EQ(config.clips[0].loop.kind, motion::LoopChoice::Kind::window);
   EXPECT_EQ(config.clips[0].loop.start_frame, 12u);
   EXPECT_EQ(config.clips[0].loop.end_frame, 140u);
   EXPECT_EQ(config.clips[0].fit_tolerance, 0.05);
-  EXPECT_EQ(config.clips[1].loop.kind, daemon::LoopChoice::Kind::automatic);
+  EXPECT_EQ(config.clips[1].loop.kind, motion::LoopChoice::Kind::automatic);
   EXPECT_EQ(config.clips[1].fit_tolerance, 0.01);
   for (const char* bad : {"\"9:3\"", "\"often\"", "\"1:x\"", "3"}) {
     const std::string text =

@@ -10,19 +10,12 @@
 
 #include "mocap/motion/acclaim.hpp"
 #include "mocap/motion/fitted_clip.hpp"
+#include "mocap/motion/loop_choice.hpp"
 #include "mocap/motion/loop_clip.hpp"
 #include "mocap/motion/raw_clip.hpp"
 #include "mocap/motion/skeleton.hpp"
 
 namespace mocap::motion {
-
-// Which loop a clip gets: none, the best window found, or a window of 0-based frames A:B.
-struct LoopChoice {
-  enum class Kind : std::uint8_t { off, automatic, window };
-  Kind kind = Kind::off;
-  std::size_t start_frame = 0;
-  std::size_t end_frame = 0;
-};
 
 // What a retarget did (RetargetResult, summed over the foot contacts).
 struct RetargetSummary {
