@@ -9,8 +9,8 @@
 
 #include "fitclip_test_support.hpp"
 #include "mocap/motion/clip_csv.hpp"
-#include "mocap/motion/loop_builder.hpp"
 #include "mocap/motion/clip_fitter.hpp"
+#include "mocap/motion/loop_builder.hpp"
 
 namespace mocap::motion::test {
 namespace {

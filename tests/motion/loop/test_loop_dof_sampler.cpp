@@ -2,8 +2,8 @@
 // LoopSampleJob's pose, with the root's yaw channel accumulating; allocation-free.
 
 #include <cmath>
-#include "mocap/motion/loop_builder.hpp"
 #include <vector>
+#include "mocap/motion/loop_builder.hpp"
 
 #include <gtest/gtest.h>
 

@@ -2,10 +2,10 @@
 // window checks themselves are in test_loop_search.cpp.
 
 #include <cmath>
-#include "mocap/motion/loop_builder.hpp"
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include "mocap/motion/loop_builder.hpp"
 
 #include <gtest/gtest.h>
 

@@ -3,8 +3,8 @@
 // fit tolerances allow (docs/looping.md, "How far the loop is from the recording").
 
 #include <cmath>
-#include "mocap/motion/loop_builder.hpp"
 #include <cstdio>
+#include "mocap/motion/loop_builder.hpp"
 
 #include <gtest/gtest.h>
 

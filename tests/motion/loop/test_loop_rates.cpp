@@ -3,9 +3,9 @@
 // finite differences of the values, at any time (before the cycle's start, many cycles on).
 
 #include <array>
-#include "mocap/motion/loop_builder.hpp"
 #include <cmath>
 #include <vector>
+#include "mocap/motion/loop_builder.hpp"
 
 #include <gtest/gtest.h>
 

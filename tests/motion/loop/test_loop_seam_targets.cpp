@@ -4,10 +4,10 @@
 // docs/looping.md.
 
 #include <cstdio>
-#include "mocap/motion/loop_builder.hpp"
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include "mocap/motion/loop_builder.hpp"
 
 #include <gtest/gtest.h>
 
