@@ -17,6 +17,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -249,6 +250,26 @@ inline protocol::Query demo_query(protocol::QueryMode mode, protocol::PoseKind k
   query.mode = mode;
   query.kind = kind;
   return query;
+}
+
+// STATS entries as text: counters in decimal, strings as they are.
+inline std::map<std::string, std::string> stats_text(const protocol::StatsReply& reply) {
+  std::map<std::string, std::string> out;
+  for (const auto& entry : reply.entries)
+    out[entry.key] = std::holds_alternative<std::uint64_t>(entry.value)
+                         ? std::to_string(std::get<std::uint64_t>(entry.value))
+                         : std::get<std::string>(entry.value);
+  return out;
+}
+
+// One counter of a STATS answer; throws when STATS has no such key.
+inline std::uint64_t stats_counter(Client& client, std::uint32_t request_id,
+                                   const std::string& key) {
+  client.send(request_id, protocol::StatsRequest{});
+  const auto reply = client.expect_reply(request_id);
+  for (const auto& entry : std::get<protocol::StatsReply>(reply.body).entries)
+    if (entry.key == key) return std::get<std::uint64_t>(entry.value);
+  throw std::runtime_error("STATS has no " + key);
 }
 
 }  // namespace mocap::test

@@ -90,13 +90,7 @@ class RigDaemonTest : public ::testing::Test {
     return call(protocol::RigControl{token, command, seek_time});
   }
   std::map<std::string, std::string> stats() {
-    const protocol::Message reply = call(protocol::StatsRequest{});
-    std::map<std::string, std::string> out;
-    for (const auto& entry : std::get<protocol::StatsReply>(reply.body).entries)
-      out[entry.key] = std::holds_alternative<std::uint64_t>(entry.value)
-                           ? std::to_string(std::get<std::uint64_t>(entry.value))
-                           : std::get<std::string>(entry.value);
-    return out;
+    return stats_text(std::get<protocol::StatsReply>(call(protocol::StatsRequest{}).body));
   }
   // Polls STATS until `key` has `value` (the rig thread applies state changes on its ticks).
   bool wait_for_stat(const std::string& key, const std::string& value,

@@ -31,13 +31,7 @@ class RigSession {
     return status ? status->state : protocol::RigState::fault;
   }
   std::map<std::string, std::string> stats() {
-    const protocol::Message reply = call(protocol::StatsRequest{});
-    std::map<std::string, std::string> out;
-    for (const auto& entry : std::get<protocol::StatsReply>(reply.body).entries)
-      out[entry.key] = std::holds_alternative<std::uint64_t>(entry.value)
-                           ? std::to_string(std::get<std::uint64_t>(entry.value))
-                           : std::get<std::string>(entry.value);
-    return out;
+    return stats_text(std::get<protocol::StatsReply>(call(protocol::StatsRequest{}).body));
   }
 
  private:

@@ -56,14 +56,6 @@ void expect_served(Client& client, std::uint32_t request_id, const std::string& 
   EXPECT_TRUE(std::holds_alternative<protocol::TimeReply>(reply.body)) << after;
 }
 
-std::uint64_t stat(Client& client, std::uint32_t request_id, const std::string& key) {
-  client.send(request_id, protocol::StatsRequest{});
-  const auto reply = client.expect_reply(request_id);
-  for (const auto& entry : std::get<protocol::StatsReply>(reply.body).entries)
-    if (entry.key == key) return std::get<std::uint64_t>(entry.value);
-  throw std::runtime_error("STATS has no " + key);
-}
-
 // A size field of /proc/PID/status ("VmRSS", "VmSize"), in bytes.
 std::uint64_t status_bytes(pid_t pid, const std::string& field) {
   std::ifstream status("/proc/" + std::to_string(pid) + "/status");
@@ -301,7 +293,7 @@ TEST(DaemonHardening, PipelinedQueriesNeverReadStayWithinTheReplyBounds) {
       const auto asked = std::chrono::steady_clock::now();
       expect_served(good, ++id, "hoarders pipelining", 2s);
       EXPECT_LT(std::chrono::steady_clock::now() - asked, 1s);
-      EXPECT_LE(stat(good, ++id, "reply_bytes_held"), defaults.max_reply_bytes_total);
+      EXPECT_LE(stats_counter(good, ++id, "reply_bytes_held"), defaults.max_reply_bytes_total);
       std::this_thread::sleep_for(100ms);
     }
   };
@@ -310,7 +302,7 @@ TEST(DaemonHardening, PipelinedQueriesNeverReadStayWithinTheReplyBounds) {
   std::vector<std::unique_ptr<Hoarder>> hoarders;
   hoarders.push_back(std::make_unique<Hoarder>(endpoint, query, 40));
   watch(1500ms, hoarders);
-  EXPECT_LE(stat(good, ++id, "reply_bytes_held"), defaults.max_reply_bytes_per_session);
+  EXPECT_LE(stats_counter(good, ++id, "reply_bytes_held"), defaults.max_reply_bytes_per_session);
   EXPECT_LT(peak - before, defaults.max_reply_bytes_per_session + (64u << 20))
       << "one connection that never reads grew mocapd by " << (peak - before) / 1000000 << " MB";
   good.send(++id, query);
@@ -332,7 +324,7 @@ TEST(DaemonHardening, PipelinedQueriesNeverReadStayWithinTheReplyBounds) {
   std::uint64_t held = 1;
   for (int attempt = 0; attempt < 50 && held != 0; ++attempt) {
     std::this_thread::sleep_for(100ms);
-    held = stat(good, ++id, "reply_bytes_held");
+    held = stats_counter(good, ++id, "reply_bytes_held");
   }
   EXPECT_EQ(held, 0u);
   good.send(++id, query);
@@ -375,7 +367,7 @@ TEST(DaemonHardening, OnePeerCannotTakeEveryConnection) {
   expect_refused(unix_socket, "third Unix-socket connection of this uid");
   for (std::size_t i = 0; i < held.size(); ++i)
     expect_served(*held[i], 50 + static_cast<std::uint32_t>(i), "a refused third connection");
-  EXPECT_EQ(stat(*held[0], 60, "connections_rejected"), 2u);
+  EXPECT_EQ(stats_counter(*held[0], 60, "connections_rejected"), 2u);
 
   // A slot a peer gives back is its own again.
   held[0].reset();

@@ -29,14 +29,6 @@ protocol::Subscribe fast_subscription(const std::string& clip, double rate_hz) {
   return request;
 }
 
-std::uint64_t stat(Client& client, std::uint32_t request_id, const std::string& key) {
-  client.send(request_id, protocol::StatsRequest{});
-  const auto reply = client.expect_reply(request_id);
-  for (const auto& entry : std::get<protocol::StatsReply>(reply.body).entries)
-    if (entry.key == key) return std::get<std::uint64_t>(entry.value);
-  throw std::runtime_error("STATS has no " + key);
-}
-
 // Per subscription: POSE frames seen, and whether one came after its UNSUBSCRIBED.
 struct Tally {
   std::uint64_t poses = 0;
@@ -249,8 +241,8 @@ TEST_P(DaemonStreamConcurrency, ClosingConnectionsMidStreamLeavesTheServerServin
   probe.handshake();
   std::uint64_t active = 1, connections = 0;
   for (std::uint32_t attempt = 0; attempt < 50; ++attempt) {
-    active = stat(probe, 100 + 2 * attempt, "subscriptions_active");
-    connections = stat(probe, 101 + 2 * attempt, "connections_active");
+    active = stats_counter(probe, 100 + 2 * attempt, "subscriptions_active");
+    connections = stats_counter(probe, 101 + 2 * attempt, "connections_active");
     if (active == 0 && connections == 1) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
@@ -308,8 +300,8 @@ TEST_P(DaemonStreamConcurrency, ManySessionsSubscribeAndUnsubscribeConcurrently)
   EXPECT_EQ(failures.load(), 0);
   Client probe(tcp());
   probe.handshake();
-  EXPECT_EQ(stat(probe, 2, "subscriptions_active"), 0u);
-  EXPECT_GE(stat(probe, 3, "frames_sent"), frames_seen.load());
+  EXPECT_EQ(stats_counter(probe, 2, "subscriptions_active"), 0u);
+  EXPECT_GE(stats_counter(probe, 3, "frames_sent"), frames_seen.load());
 }
 
 TEST(DaemonStreamReload, ReloadWhileStreamingKeepsTheStreamOnItsClip) {

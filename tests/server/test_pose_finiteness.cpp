@@ -20,10 +20,10 @@
 #include <vector>
 
 #include "clip_store.hpp"
+#include "decoded_frames.hpp"
 #include "mocap/motion/clip_builder.hpp"
 #include "mocap/motion/fitted_clip.hpp"
 #include "mocap/motion/quantized_channels.hpp"
-#include "mocap/protocol/frame_parser.hpp"
 #include "pose_service.hpp"
 #include "subscription.hpp"
 
@@ -108,21 +108,6 @@ protocol::Query tips_query(std::vector<double> times, bool velocities = false) {
   return query;
 }
 
-std::vector<protocol::Message> decode_all(const std::vector<std::byte>& bytes) {
-  protocol::FrameParser parser;
-  std::vector<protocol::Message> messages;
-  std::span<const std::byte> input(bytes);
-  while (!input.empty()) {
-    protocol::Message message;
-    const protocol::ParseResult result = parser.parse(input, message);
-    EXPECT_EQ(result.status, protocol::ParseStatus::complete) << result.reason;
-    if (result.status != protocol::ParseStatus::complete) break;
-    messages.push_back(std::move(message));
-    input = input.subspan(result.consumed);
-  }
-  return messages;
-}
-
 TEST(PoseFiniteness, FirstNonFiniteFindsTheFirstBadValueAnywhere) {
   std::vector<double> values(53);  // three whole blocks of 16 and a tail
   for (std::size_t i = 0; i < values.size(); ++i)
@@ -146,7 +131,7 @@ TEST(PoseFiniteness, TheClipIsServedWhereItIsFinite) {
   std::vector<std::byte> frame;
   const std::vector<double> times(std::begin(kFiniteTimes), std::end(kFiniteTimes));
   ASSERT_FALSE(answer_query(overflow_clip(), tips_query(times), 7, frame));
-  const auto messages = decode_all(frame);
+  const auto messages = test::decoded_frames(frame);
   ASSERT_EQ(messages.size(), 1u);
   const auto& poses = std::get<protocol::Poses>(messages[0].body);
   ASSERT_EQ(poses.values.size(), times.size() * 3 * 3);
@@ -222,7 +207,7 @@ TEST(PoseFiniteness, AStreamStopsAtThePoseItCannotSend) {
   EXPECT_FALSE(stream.has_queued()) << "nothing of the stream may follow";
   EXPECT_TRUE(stream.finished());
   EXPECT_EQ(stream.frames_sent(), 1u);
-  const auto messages = decode_all(out);
+  const auto messages = test::decoded_frames(out);
   ASSERT_EQ(messages.size(), 1u);
   EXPECT_EQ(std::get<protocol::Pose>(messages[0].body).clip_time, 0.0);
 }

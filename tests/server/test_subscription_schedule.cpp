@@ -7,8 +7,8 @@
 
 #include <chrono>
 
+#include "decoded_frames.hpp"
 #include "demo_stream.hpp"
-#include "mocap/protocol/frame_parser.hpp"
 
 namespace mocap::daemon {
 namespace {
@@ -24,17 +24,9 @@ class SubscriptionSchedule : public ::testing::Test {
   static std::vector<protocol::Pose> take_all(Subscription& stream) {
     std::vector<std::byte> bytes;
     while (stream.has_queued()) stream.take_frame(bytes);
-    protocol::FrameParser parser;
     std::vector<protocol::Pose> poses;
-    std::span<const std::byte> input(bytes);
-    while (!input.empty()) {
-      protocol::Message message;
-      const protocol::ParseResult result = parser.parse(input, message);
-      EXPECT_EQ(result.status, protocol::ParseStatus::complete) << result.reason;
-      if (result.status != protocol::ParseStatus::complete) break;
-      poses.push_back(std::get<protocol::Pose>(message.body));
-      input = input.subspan(result.consumed);
-    }
+    for (protocol::Message& message : test::decoded_frames(bytes))
+      poses.push_back(std::get<protocol::Pose>(std::move(message.body)));
     return poses;
   }
   static SteadyClock::time_point at_ns(std::int64_t ns) {

@@ -252,10 +252,8 @@ TEST(ClipSampler, SamplesWithoutAllocating) {
       }
 }
 
-TEST(ClipSampler, RefusesAMissingFormAndMisSizedOutput) {
-  ClipOrigin origin;
-  origin.fps = 120.0;
-  const Clip& full = demo();
+// A one-frame motion: the first frame of `full`.
+AmcMotion first_frame_only(const Clip& full) {
   AmcMotion motion;
   motion.frame_count = 1;
   motion.channels_per_frame = full.raw.channel_count();
@@ -263,6 +261,14 @@ TEST(ClipSampler, RefusesAMissingFormAndMisSizedOutput) {
                                full.skeleton.channel_offsets().end());
   const std::span<const double> first = full.raw.frame_channels(0);
   motion.values.assign(first.begin(), first.end());
+  return motion;
+}
+
+TEST(ClipSampler, RefusesAMissingFormAndMisSizedOutput) {
+  ClipOrigin origin;
+  origin.fps = 120.0;
+  const Clip& full = demo();
+  const AmcMotion motion = first_frame_only(full);
   const Clip raw_only = ClipBuilder::from_motion("still", full.asf, motion, origin);
   EXPECT_THROW(ClipSampler(raw_only, SampleMode::fit, SampleKind::dof_values, false),
                std::invalid_argument);
@@ -326,13 +332,7 @@ TEST(ClipBuilder, RecordsWhereTheClipCameFromAndHowItWasBuilt) {
 
 TEST(ClipBuilder, HoldsAOneFrameClipForItsFitOnlyWhenAsked) {
   const Clip& full = demo();
-  AmcMotion motion;
-  motion.frame_count = 1;
-  motion.channels_per_frame = full.raw.channel_count();
-  motion.channel_offset.assign(full.skeleton.channel_offsets().begin(),
-                               full.skeleton.channel_offsets().end());
-  const std::span<const double> first = full.raw.frame_channels(0);
-  motion.values.assign(first.begin(), first.end());
+  const AmcMotion motion = first_frame_only(full);
   ClipOrigin origin;
   origin.fps = 120.0;
   Clip still = ClipBuilder::from_motion("still", full.asf, motion, origin);

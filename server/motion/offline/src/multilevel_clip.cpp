@@ -35,18 +35,9 @@ void check_settings(const MultilevelClipSettings& s) {
 MultilevelClip::MultilevelClip(Skeleton skeleton, AngleUnit angle_unit, double fps,
                                std::size_t frame_count, std::vector<MultilevelBSpline> channels,
                                MultilevelFitReport report)
-    : skeleton_(std::move(skeleton)),
-      angle_unit_(angle_unit),
-      fps_(fps),
-      frame_count_(frame_count),
+    : FrameGrid("MultilevelClip", std::move(skeleton), angle_unit, fps, frame_count),
       channels_(std::move(channels)),
       report_(std::move(report)) {
-  if (!std::isfinite(fps_) || fps_ <= 0.0)
-    throw std::invalid_argument("MultilevelClip: fps must be finite and > 0, got " +
-                                std::to_string(fps_));
-  if (frame_count_ < 2)
-    throw std::invalid_argument("MultilevelClip: needs at least 2 frames, got " +
-                                std::to_string(frame_count_));
   if (channels_.size() != skeleton_.channel_count())
     throw std::invalid_argument("MultilevelClip: " + std::to_string(channels_.size()) +
                                 " channels for a skeleton with " +

@@ -20,20 +20,9 @@ using detail::rotate_about_axis;
 
 FittedClip::FittedClip(Skeleton skeleton, AngleUnit angle_unit, double fps, std::size_t frame_count,
                        QuantizedChannels channels, FitReport report)
-    : skeleton_(std::move(skeleton)),
-      angle_unit_(angle_unit),
-      fps_(fps),
-      frame_count_(frame_count),
+    : FrameGrid("FittedClip", std::move(skeleton), angle_unit, fps, frame_count),
       channels_(std::move(channels)),
       report_(std::move(report)) {
-  if (!std::isfinite(fps_) || fps_ <= 0.0)
-    throw std::invalid_argument("FittedClip: fps must be finite and > 0, got " +
-                                std::to_string(fps_));
-  if (frame_count_ < 2)
-    throw std::invalid_argument("FittedClip: needs at least 2 frames, got " +
-                                std::to_string(frame_count_));
-  if (angle_unit_ != AngleUnit::degrees && angle_unit_ != AngleUnit::radians)
-    throw std::invalid_argument("FittedClip: unknown angle unit");
   if (channels_.channel_count() != skeleton_.channel_count())
     throw std::invalid_argument("FittedClip: " + std::to_string(channels_.channel_count()) +
                                 " channel splines for a skeleton with " +

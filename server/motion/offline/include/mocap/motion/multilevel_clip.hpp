@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "mocap/motion/acclaim.hpp"
+#include "mocap/motion/frame_grid.hpp"
 #include "mocap/motion/multilevel_bspline.hpp"
 #include "mocap/motion/pose.hpp"
 #include "mocap/motion/raw_clip.hpp"
@@ -50,20 +51,13 @@ struct MultilevelFitReport {
   std::size_t rounds = 0;
 };
 
-class MultilevelClip {
+class MultilevelClip : public FrameGrid {
  public:
   // Throws std::invalid_argument when the channels do not match the skeleton, a channel has no
   // levels, fps is not finite and > 0, or frame_count < 2.
   MultilevelClip(Skeleton skeleton, AngleUnit angle_unit, double fps, std::size_t frame_count,
                  std::vector<MultilevelBSpline> channels, MultilevelFitReport report);
 
-  const Skeleton& skeleton() const noexcept { return skeleton_; }
-  AngleUnit angle_unit() const noexcept { return angle_unit_; }
-  double fps() const noexcept { return fps_; }
-  std::size_t frame_count() const noexcept { return frame_count_; }
-  double frame_time(std::size_t frame) const noexcept { return static_cast<double>(frame) / fps_; }
-  double duration() const noexcept { return frame_time(frame_count_ - 1); }
-  std::size_t bone_count() const noexcept { return skeleton_.bone_count(); }
   std::size_t channel_count() const noexcept { return channels_.size(); }
   std::span<const MultilevelBSpline> channels() const noexcept { return channels_; }
   const MultilevelFitReport& report() const noexcept { return report_; }
@@ -73,10 +67,6 @@ class MultilevelClip {
   MultilevelClip with_channel(std::size_t c, MultilevelBSpline channel) const;
 
  private:
-  Skeleton skeleton_;
-  AngleUnit angle_unit_;
-  double fps_;
-  std::size_t frame_count_;
   std::vector<MultilevelBSpline> channels_;
   MultilevelFitReport report_;
 };

@@ -15,6 +15,7 @@
 #include <glm/mat3x3.hpp>
 
 #include "mocap/motion/acclaim.hpp"
+#include "mocap/motion/frame_grid.hpp"
 #include "mocap/motion/pose.hpp"
 #include "mocap/motion/quantized_channels.hpp"
 #include "mocap/motion/skeleton.hpp"
@@ -47,7 +48,7 @@ struct FitReport {
   std::size_t refine_rounds = 0;  // world-error measurements during the fit
 };
 
-class FittedClip {
+class FittedClip : public FrameGrid {
  public:
   // Throws std::invalid_argument when the channels do not match the skeleton's channels or
   // span a different duration, fps is not finite and > 0, or frame_count < 2. Normally built
@@ -55,13 +56,6 @@ class FittedClip {
   FittedClip(Skeleton skeleton, AngleUnit angle_unit, double fps, std::size_t frame_count,
              QuantizedChannels channels, FitReport report);
 
-  const Skeleton& skeleton() const noexcept { return skeleton_; }
-  AngleUnit angle_unit() const noexcept { return angle_unit_; }
-  double fps() const noexcept { return fps_; }
-  std::size_t frame_count() const noexcept { return frame_count_; }
-  double frame_time(std::size_t frame) const noexcept { return static_cast<double>(frame) / fps_; }
-  double duration() const noexcept { return frame_time(frame_count_ - 1); }
-  std::size_t bone_count() const noexcept { return skeleton_.bone_count(); }
   std::size_t channel_count() const noexcept { return channels_.channel_count(); }
   const QuantizedChannels& channels() const noexcept { return channels_; }
   const FitReport& report() const noexcept { return report_; }
@@ -82,10 +76,6 @@ class FittedClip {
   };
 
  private:
-  Skeleton skeleton_;
-  AngleUnit angle_unit_;
-  double fps_;
-  std::size_t frame_count_;
   QuantizedChannels channels_;
   FitReport report_;
   std::vector<BonePlan> plan_;
