@@ -8,18 +8,15 @@
 #include <CLI/CLI.hpp>
 
 #include "mocap/client/client.hpp"
+#include "mocap/subcommand/subcommand.hpp"
 
 namespace mocap::ctl {
 
-inline constexpr int kExitOk = 0;
+using subcommand::Command;
+using subcommand::kExitBadInput;  // bad arguments, or the server refused the request
+using subcommand::kExitOk;
+using subcommand::UsageError;              // bad command-line input found after parsing
 inline constexpr int kExitConnection = 1;  // could not connect, or the connection broke
-inline constexpr int kExitBadInput = 2;    // bad arguments, or the server refused the request
-
-// Bad command-line input found after parsing (exit status 2).
-class UsageError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 struct GlobalOptions {
   std::string server{client::kDefaultServer};
@@ -28,12 +25,6 @@ struct GlobalOptions {
 
 // Connects to --server and performs the handshake.
 client::Client connect(const GlobalOptions& options, const std::string& client_name = "mocapctl");
-
-// A registered subcommand and what runs when it was chosen.
-struct Command {
-  CLI::App* app = nullptr;
-  std::function<int()> run;
-};
 
 // The arguments several subcommands take, spelled and checked the same way in each.
 CLI::Option* add_clip_argument(CLI::App& app, std::string& clip);  // required positional

@@ -8,22 +8,15 @@
 
 #include <CLI/CLI.hpp>
 
+#include "mocap/subcommand/subcommand.hpp"
+
 namespace mocap::cli {
 
-// Bad input from the user (arguments, file contents): `mocap` prints it and exits with 2.
-class UsageError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
-inline constexpr int kExitOk = 0;
+using subcommand::Command;
+using subcommand::kExitBadInput;
+using subcommand::kExitOk;
+using subcommand::UsageError;  // bad arguments or file contents
 inline constexpr int kExitInternal = 1;
-inline constexpr int kExitBadInput = 2;
-
-struct Command {
-  CLI::App* app = nullptr;   // the subcommand, owned by the parent app
-  std::function<int()> run;  // returns the exit status; throws UsageError on bad input
-};
 
 // The options several subcommands share, registered with one wording everywhere.
 // Positional "skeleton" and "motion" (both required).
