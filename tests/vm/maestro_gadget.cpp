@@ -213,6 +213,13 @@ int run(const std::string& ffs_dir, std::uint16_t product_id, double start_us,
     const ssize_t got = ::read(ep0, events, sizeof events);
     if (got < 0) {
       if (errno == EINTR || errno == EAGAIN) continue;
+      // An unplug in the middle of a control transfer cancels its setup: FunctionFS says so
+      // once, with EIDRM, on the next read. The function stays and is bound again on replug.
+      if (errno == EIDRM) {
+        std::fprintf(log, "setup-cancelled %.6f\n", gadget.now());
+        std::fflush(log);
+        continue;
+      }
       throw std::runtime_error("reading ep0: " + std::string(std::strerror(errno)));
     }
     for (ssize_t i = 0; i < got / static_cast<ssize_t>(sizeof events[0]); ++i) {

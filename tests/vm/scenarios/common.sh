@@ -180,6 +180,11 @@ start_gadget() {  # start_gadget NAME: gadget program up, function bound, host e
   wait_host yes || fail "$1: the host never enumerated the Maestro"
   wait_line /tmp/$1.gadget "^enable" || fail "$1: the host never configured the Maestro"
 }
+replug_gadget() {  # replug_gadget NAME: bind the UDC again; the gadget program must still be up
+  kill -0 $gadget_pid 2>/dev/null ||
+    fail "$1: the gadget program exited during the unplug: $(cat /tmp/$1.gadget.out)"
+  echo "$udc" > $g/UDC || fail "$1: cannot bind the gadget to $udc again"
+}
 stop_gadget() {
   echo "" > $g/UDC
   wait_host no

@@ -25,7 +25,7 @@ echo "" > $g/UDC  # unplug
 wait_host no || fail "the Maestro stayed on the bus after the unbind"
 expect_unplugged Maestro
 
-echo "$udc" > $g/UDC  # replug
+replug_gadget $name
 wait_host yes || fail "the host never enumerated the Maestro again"
 replug_and_estop
 stop_gadget

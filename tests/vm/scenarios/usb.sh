@@ -62,7 +62,7 @@ wait_line /tmp/usb-replug.drive "tracking" || fail "usb-replug: never tracking"
 echo "" > $g/UDC
 wait_line /tmp/usb-replug.drive "^lost" || fail "usb-replug: the drive did not see the unplug"
 wait_host no || fail "usb-replug: the Maestro stayed on the bus after the unbind"
-echo "$udc" > $g/UDC
+replug_gadget usb-replug
 wait_line /tmp/usb-replug.drive "^reconnected" || fail "usb-replug: no reconnect"
 wait $drive_pid || fail "usb-replug: mocap-rig-drive failed"
 sed "s/^/scenario: usb-replug: /" /tmp/usb-replug.out
