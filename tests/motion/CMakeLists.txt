@@ -18,3 +18,19 @@ if(MOCAP_NM)
   add_test(NAME motion.lanes_never_cross_a_call
            COMMAND sh -c "! '${MOCAP_NM}' -C '$<TARGET_FILE:mocap_motion_runtime>' '$<TARGET_FILE:mocap_motion>' | grep -E '(double|long) __vector\\(4\\)'")
 endif()
+
+# BVH reader: the gtests, and the world positions of every joint and End Site at every frame
+# checked to 1e-9 against bvh_reference_fk.py, an FK written without the library (its own
+# parser and rotation matrices). The shared-data group exits 77 (skipped) without the CMU file.
+mocap_add_gtest(mocap_motion_bvh_tests ${CMAKE_CURRENT_SOURCE_DIR}/bvh mocap::motion)
+mocap_add_executable(mocap-test-bvh-world ${CMAKE_CURRENT_SOURCE_DIR}/bvh/bvh_world_dump.cpp)
+target_link_libraries(mocap-test-bvh-world PRIVATE mocap::motion mocap::jsontext)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+foreach(_group IN ITEMS synthetic shared_data)
+  add_test(NAME motion.bvh_reference_fk_${_group}
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/bvh/bvh_reference_fk.py
+                   --dump $<TARGET_FILE:mocap-test-bvh-world> --data ${MOCAP_SHARED_DATA_DIR}
+                   --group ${_group})
+  set_tests_properties(motion.bvh_reference_fk_${_group} PROPERTIES TIMEOUT 300
+                                                                     SKIP_RETURN_CODE 77)
+endforeach()
