@@ -39,7 +39,9 @@ void check_skeleton_servable(const ClipSpec& spec, const motion::AsfSkeleton& as
   try {
     encoded_payload_size(skeleton_message(spec.name, asf));
   } catch (const protocol::EncodeError& e) {
-    const std::filesystem::path& file = spec.retarget.empty() ? spec.skeleton : spec.retarget;
+    const std::filesystem::path& file = !spec.retarget.empty()  ? spec.retarget
+                                        : spec.skeleton.empty() ? spec.motion  // a BVH file
+                                                                : spec.skeleton;
     throw std::runtime_error(
         fmt::format("{}: the skeleton cannot be served: {}", file.string(), e.what()));
   }

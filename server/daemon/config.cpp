@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include "mocap/motion/bvh.hpp"
 #include "mocap/motion/parse_error.hpp"
 #include "mocap/motion/read_whole_file.hpp"
 #include "mocap/protocol/text.hpp"
@@ -210,6 +211,7 @@ void parse_log_table(const std::string& file, const toml::table& table, ServerCo
 ClipSpec parse_clip_table(const std::string& file, const std::filesystem::path& base,
                           const toml::table& table, std::size_t index) {
   ClipSpec clip;
+  const toml::node* fps_node = nullptr;  // a BVH motion refuses it: it has its own Frame Time
   clip.origin = where(file, table.source());
   const std::string prefix = fmt::format("clip[{}].", index);
   for (auto&& [key, node] : table) {
@@ -222,6 +224,7 @@ ClipSpec parse_clip_table(const std::string& file, const std::filesystem::path& 
     } else if (key == "motion") {
       clip.motion = resolve(base, require_string(file, node, name));
     } else if (key == "fps") {
+      fps_node = &node;
       if (!node.is_number()) fail_at(file, node, name, "expected a number, got " + type_name(node));
       clip.fps = node.value<double>().value_or(0.0);
       if (!std::isfinite(clip.fps) || clip.fps <= 0.0)
@@ -250,13 +253,22 @@ ClipSpec parse_clip_table(const std::string& file, const std::filesystem::path& 
   }
   const auto missing = [&](std::string_view key) {
     throw ConfigError(
-        fmt::format("{}: {}{}: missing (every [[clip]] needs name, skeleton and "
-                    "motion)",
+        fmt::format("{}: {}{}: missing (every [[clip]] needs name and motion, and "
+                    "skeleton unless the motion is a BVH file)",
                     clip.origin, prefix, key));
   };
   if (clip.name.empty()) missing("name");
-  if (clip.skeleton.empty()) missing("skeleton");
   if (clip.motion.empty()) missing("motion");
+  if (motion::is_bvh_path(clip.motion)) {
+    if (const toml::node* skeleton = table.get("skeleton"))
+      fail_at(file, *skeleton, prefix + "skeleton",
+              "a BVH motion carries its skeleton: remove this key");
+    if (fps_node != nullptr)
+      fail_at(file, *fps_node, prefix + "fps",
+              "a BVH motion carries its frame rate (Frame Time): remove this key");
+  } else if (clip.skeleton.empty()) {
+    missing("skeleton");
+  }
   return clip;
 }
 
@@ -365,9 +377,11 @@ ServerConfig parse_config(std::string_view text, const std::string& file_name,
       const toml::table* table = node.as_table();
       if (!table) fail_at(file_name, node, "rig", "expected a table, got " + type_name(node));
       parse_rig_table(file_name, base_dir, *table, config);
+      const toml::array* outputs = node.as_array();
+      if (!outputs || !outputs->is_array_of_tables())
+      for (std::size_t i = 0; i < outputs->size(); ++i)
     } else {
       fail_at(file_name, node, key.str(),
-              "unknown key (expected [server], [log], [rig] or [[clip]])");
     }
   }
   return config;
@@ -389,8 +403,10 @@ ClipSpec parse_clip_flag(std::string_view flag) {
   std::string shown = printable_text(flag.substr(0, kShownFlagBytes));
   if (flag.size() > kShownFlagBytes) shown += "...";
   const auto bad = [&](std::string_view problem) {
-    throw ConfigError(fmt::format(
-        "--clip \"{}\": {} (expected NAME=SKEL.asf:MOTION.amc[@fps][>DST.asf])", shown, problem));
+    throw ConfigError(
+        fmt::format("--clip \"{}\": {} (expected NAME=SKEL.asf:MOTION.amc[@fps][>DST.asf] or "
+                    "NAME=MOTION.bvh[>DST.asf])",
+                    shown, problem));
   };
   ClipSpec clip;
   clip.origin = fmt::format("--clip {}", shown);
@@ -406,6 +422,11 @@ ClipSpec parse_clip_flag(std::string_view flag) {
     clip.retarget_origin = clip.origin;
     files = files.substr(0, gt);
   }
+  // A BVH file is skeleton, motion and frame rate in one (its path may hold ':' and '@').
+  if (motion::is_bvh_path(std::filesystem::path(files))) {
+    clip.motion = std::string(files);
+    return clip;
+  }
   if (const std::size_t at = files.rfind('@'); at != std::string_view::npos) {
     const std::string rate(files.substr(at + 1));
     std::size_t used = 0;
@@ -417,6 +438,8 @@ ClipSpec parse_clip_flag(std::string_view flag) {
     if (used != rate.size() || !std::isfinite(clip.fps) || clip.fps <= 0.0)
       bad("fps must be a finite number > 0");
     files = files.substr(0, at);
+    if (motion::is_bvh_path(std::filesystem::path(files)))
+      bad("a BVH file carries its frame rate (Frame Time): remove @fps");
   }
   const std::size_t colon = files.find(':');
   if (colon == std::string_view::npos || colon == 0 || colon + 1 == files.size())

@@ -43,9 +43,9 @@ std::string printable_text(std::string_view text);
 // One clip to serve. Relative paths in a config file are resolved against the file's folder.
 struct ClipSpec {
   std::string name;
-  std::filesystem::path skeleton;  // .asf
-  std::filesystem::path motion;    // .amc
-  double fps = 120.0;              // AMC files carry no rate; CMU/HDM05 use 120
+  std::filesystem::path skeleton;  // .asf; empty for a BVH motion
+  std::filesystem::path motion;    // .amc, or .bvh (skeleton, motion and rate in one)
+  double fps = 120.0;              // AMC files carry no rate; CMU/HDM05 use 120. Not for BVH.
   std::string origin;              // where it was declared, for error messages
   double fit_tolerance = 0.01;     // world-space fit bound, ASF length units
   motion::LoopChoice loop{.kind = motion::LoopChoice::Kind::automatic};

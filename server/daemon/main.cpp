@@ -91,8 +91,9 @@ int main(int argc, char** argv) {
                  "port 0 picks a free port; replaces [server] listen")
       ->type_name("ENDPOINT");
   app.add_option("--clip", line.clips,
-                 "clip to serve (repeatable): NAME=SKEL.asf:MOTION.amc[@fps][>DST.asf] (>DST.asf "
-                 "retargets onto DST); replaces a config clip of the same name")
+                 "clip to serve (repeatable): NAME=SKEL.asf:MOTION.amc[@fps][>DST.asf] or "
+                 "NAME=MOTION.bvh[>DST.asf] (>DST.asf retargets onto DST); replaces a config "
+                 "clip of the same name")
       ->type_name("SPEC");
   app.add_option("--config", line.config_path, "TOML config (see config/mocapd.reference.toml)")
       ->type_name("FILE");

@@ -6,6 +6,7 @@
 #include "command.hpp"
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
+#include "mocap/motion/bvh.hpp"
 #include "mocap/motion/clip_builder.hpp"
 
 namespace mocap::cli {
@@ -34,6 +35,14 @@ motion::ClipOrigin file_origin(const std::filesystem::path& asf_path,
   return origin;
 }
 
+// A BVH file is skeleton and motion at its own frame rate (Frame Time).
+LoadedMotion load_bvh_motion(const std::filesystem::path& bvh_path) {
+  motion::BvhMotion bvh = motion::read_bvh_file(bvh_path);
+  motion::Clip clip =
+      make_clip(bvh.skeleton, bvh.motion, file_origin(bvh_path, bvh_path, bvh.fps()));
+  return LoadedMotion{std::move(clip), std::move(bvh.motion)};
+}
+
 }  // namespace
 
 void check_fps(double fps) {
@@ -54,11 +63,20 @@ motion::Clip make_clip(const motion::AsfSkeleton& asf, const motion::AmcMotion& 
 }
 
 LoadedSkeleton load_skeleton(const std::filesystem::path& asf_path) {
+  if (motion::is_bvh_path(asf_path))
+    return make_loaded_skeleton(asf_path.string(), motion::read_bvh_file(asf_path).skeleton);
   return make_loaded_skeleton(asf_path.string(), motion::read_asf_file(asf_path));
 }
 
 LoadedMotion load_motion(const std::filesystem::path& asf_path,
                          const std::filesystem::path& amc_path, double fps) {
+  if (motion::is_bvh_path(asf_path)) {
+    if (!amc_path.empty())
+      throw UsageError("a BVH file carries its motion: give no motion file after " +
+                       asf_path.string());
+    return load_bvh_motion(asf_path);
+  }
+  if (amc_path.empty()) throw UsageError("missing the AMC motion file for " + asf_path.string());
   check_fps(fps);
   const LoadedSkeleton skeleton = load_skeleton(asf_path);
   motion::AmcMotion amc = motion::read_amc_file(amc_path, skeleton.asf);

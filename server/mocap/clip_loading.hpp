@@ -26,7 +26,10 @@ struct LoadedMotion {
   motion::AmcMotion amc;
 };
 
+// An ASF file, or the skeleton of a BVH file (is_bvh_path).
 LoadedSkeleton load_skeleton(const std::filesystem::path& asf_path);
+// ASF + AMC at `fps`; or a BVH file as `asf_path` with an empty `amc_path`, at the BVH's own
+// frame rate (`fps` unused). UsageError when the motion file is missing or is given after a BVH.
 LoadedMotion load_motion(const std::filesystem::path& asf_path,
                          const std::filesystem::path& amc_path, double fps);
 // load_motion's clip; its origin names the files and the fps.

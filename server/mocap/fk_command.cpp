@@ -34,8 +34,9 @@ std::vector<std::size_t> selected_frames(const FkOptions& options, std::size_t f
   for (const std::size_t f : frames)
     if (f >= frame_count)
       throw UsageError("--frames: frame " + std::to_string(f) + " is out of range: " +
-                       options.amc_path + " has " + std::to_string(frame_count) +
-                       " frames (0-based indices 0.." + std::to_string(frame_count - 1) + ")");
+                       (options.amc_path.empty() ? options.asf_path : options.amc_path) + " has " +
+                       std::to_string(frame_count) + " frames (0-based indices 0.." +
+                       std::to_string(frame_count - 1) + ")");
   return frames;
 }
 

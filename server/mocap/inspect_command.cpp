@@ -1,4 +1,5 @@
-// `mocap inspect SKEL.asf [MOTION.amc]`: what a skeleton (and motion) contains.
+// `mocap inspect SKEL.asf [MOTION.amc]` or `mocap inspect FILE.bvh`: what a skeleton (and
+// motion) contains.
 
 #include <iomanip>
 #include <iostream>
@@ -11,6 +12,7 @@
 #include "json_writer.hpp"
 #include "mocap/motion/amc.hpp"
 #include "mocap/motion/asf.hpp"
+#include "mocap/motion/bvh.hpp"
 
 namespace mocap::cli {
 
@@ -130,7 +132,24 @@ void print_json(const InspectOptions& options, const motion::AsfSkeleton& skelet
   std::cout << json.str() << '\n';
 }
 
+// A BVH file is skeleton and motion in one, at its own frame rate.
+int inspect_bvh(InspectOptions options) {
+  if (!options.amc_path.empty())
+    throw UsageError("a BVH file carries its motion: give no motion file after " +
+                     options.asf_path);
+  const motion::BvhMotion bvh = motion::read_bvh_file(options.asf_path);
+  options.amc_path = options.asf_path;
+  options.fps = bvh.fps();
+  if (options.json) {
+    print_json(options, bvh.skeleton, &bvh.motion);
+  } else {
+    print_text(options, bvh.skeleton, &bvh.motion);
+  }
+  return kExitOk;
+}
+
 int run_inspect(const InspectOptions& options) {
+  if (motion::is_bvh_path(options.asf_path)) return inspect_bvh(options);
   check_fps(options.fps);
   // Parse only: inspect should describe files even when they are not fit for playback.
   const motion::AsfSkeleton skeleton = motion::read_asf_file(options.asf_path);
@@ -151,8 +170,8 @@ Command add_inspect_command(CLI::App& parent) {
   auto options = std::make_shared<InspectOptions>();
   CLI::App* app = parent.add_subcommand(
       "inspect", "Describe a skeleton (bones, dofs, lengths, hierarchy) and optionally a motion");
-  app->add_option("skeleton", options->asf_path, "ASF skeleton file")->required();
-  app->add_option("motion", options->amc_path, "AMC motion file (optional)");
+  app->add_option("skeleton", options->asf_path, "ASF skeleton file, or a BVH file")->required();
+  app->add_option("motion", options->amc_path, "AMC motion file (optional; none after a BVH)");
   app->add_option("--fps", options->fps, "Frame rate for the duration (time of the last frame)")
       ->capture_default_str();
   add_json_flag(*app, options->json);

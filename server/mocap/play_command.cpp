@@ -17,6 +17,7 @@
 #include "clip_loading.hpp"
 #include "command.hpp"
 #include "json_writer.hpp"
+#include "mocap/motion/bvh.hpp"
 #include "play_summary.hpp"
 #include "pose_sampler.hpp"
 
@@ -58,8 +59,9 @@ class StopSignals {
 };
 
 void check_options(const PlayOptions& options) {
-  if (options.files.size() == 1)
-    throw UsageError("play takes both SKELETON and MOTION, or neither (for the demo clip)");
+  if (options.files.size() == 1 && !motion::is_bvh_path(options.files[0]))
+    throw UsageError(
+        "play takes both SKELETON and MOTION, a BVH file, or nothing (for the demo clip)");
   if (!std::isfinite(options.seconds) || options.seconds < 0.0)
     throw UsageError("--seconds must be >= 0 (0 = until Ctrl-C), got " +
                      format_double(options.seconds));
@@ -71,9 +73,11 @@ void check_options(const PlayOptions& options) {
 
 int run_play(const PlayOptions& options) {
   check_options(options);
-  const motion::Clip clip = options.files.empty()
-                                ? demo_clip(options.fps)
-                                : load_clip(options.files[0], options.files[1], options.fps);
+  const motion::Clip clip =
+      options.files.empty()
+          ? demo_clip(options.fps)
+          : load_clip(options.files[0], options.files.size() == 2 ? options.files[1] : "",
+                      options.fps);
   const std::unique_ptr<PoseSampler> sampler = make_pose_sampler("raw", clip);
   const PlaySummary summary(clip.asf);
   const bool terminal = isatty(STDOUT_FILENO) != 0;
@@ -125,7 +129,7 @@ Command add_play_command(CLI::App& parent) {
       "Play a clip in real time (default: the embedded demo run), printing a live pose "
       "summary");
   app->add_option("files", options->files,
-                  "SKELETON.asf MOTION.amc (both, or neither for the embedded demo)")
+                  "SKELETON.asf MOTION.amc, or FILE.bvh, or nothing for the embedded demo")
       ->expected(0, 2);
   app->add_option("--fps", options->fps, "Frame rate of the AMC")->capture_default_str();
   app->add_option("--seconds", options->seconds, "Stop after this many seconds (0: until Ctrl-C)")

@@ -220,14 +220,16 @@ int run_retarget(const RetargetOptions& options) {
     write_file(options.out_asf_path, motion::write_asf(target.asf), "--out-asf");
   const double mm_per_unit = 25.4 / target.asf.units.length;
   ProgressLine progress(options.quiet);
-  const RetargetedClip retargeted = retarget_loaded_clip(
-      source, target, options.fps, !options.naive, options.relax_limits, progress.callback());
+  const RetargetedClip retargeted =
+      retarget_loaded_clip(source, target, source.clip.origin.fps, !options.naive,
+                           options.relax_limits, progress.callback());
   progress.finish();
   if (!options.out_path.empty())
     write_file(options.out_path, motion::write_amc(retargeted.result.motion, retargeted.clip.asf),
                "--out");
   if (!options.tracks_path.empty()) {
-    const RetargetedClip naive = retarget_loaded_clip(source, target, options.fps, false);
+    const RetargetedClip naive =
+        retarget_loaded_clip(source, target, source.clip.origin.fps, false);
     write_file(options.tracks_path, tracks_csv(retargeted.result, naive, retargeted), "--tracks");
   }
   if (options.json)

@@ -86,7 +86,8 @@ int run_sample(const SampleOptions& options) {
   const LoadedMotion loaded = load_motion(options.asf_path, options.amc_path, options.fps);
   std::optional<RetargetedClip> retargeted;
   if (!options.retarget.empty())
-    retargeted.emplace(retarget_loaded_clip(loaded, load_skeleton(options.retarget), options.fps));
+    retargeted.emplace(
+        retarget_loaded_clip(loaded, load_skeleton(options.retarget), loaded.clip.origin.fps));
   const motion::Clip& clip = retargeted ? retargeted->clip : loaded.clip;
   const std::unique_ptr<PoseSampler> sampler =
       level_weights ? make_multilevel_sampler(

@@ -22,3 +22,5 @@ mocap_cli_test(mocap_retarget_cli test_retarget_cli.py 600)
 # The progress line of retarget, fit and loop on a terminal (a pseudo-terminal), and its absence
 # when piped or with --quiet.
 mocap_cli_test(mocap_progress_cli test_progress_cli.py 600)
+# A BVH file in place of SKEL MOTION for every subcommand that reads a clip.
+mocap_cli_test(mocap_bvh_cli test_bvh_cli.py 600)

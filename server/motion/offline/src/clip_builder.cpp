@@ -5,6 +5,7 @@
 #include <numbers>
 #include <vector>
 
+#include "mocap/motion/bvh.hpp"
 #include "mocap/motion/clip_fitter.hpp"
 #include "mocap/motion/loop_builder.hpp"
 #include "mocap/motion/loop_search.hpp"
@@ -161,6 +162,13 @@ Clip ClipBuilder::build(const ProgressCallback& progress) const {
     asf = make_synthetic_skeleton();
     const double seconds = source.demo_strides * synth_stride_seconds(SynthKind::run);
     amc = make_synthetic_motion(asf, SynthKind::run, seconds, source.fps);
+  } else if (is_bvh_path(source.motion_file)) {
+    BvhMotion bvh =
+        read_bvh_file(source.motion_file, BvhReadOptions{.limits = source.skeleton_limits});
+    origin.skeleton_file = source.motion_file.string();
+    origin.fps = bvh.fps();
+    asf = std::move(bvh.skeleton);
+    amc = std::move(bvh.motion);
   } else {
     asf = read_asf_file(source.skeleton_file, source.skeleton_limits);
     amc = read_amc_file(source.motion_file, asf);
@@ -171,7 +179,7 @@ Clip ClipBuilder::build(const ProgressCallback& progress) const {
     try {
       target = read_asf_file(source.retarget_target, source.skeleton_limits);
       RetargetOptions options = source.retarget;
-      options.fps = source.fps;
+      options.fps = origin.fps;
       result = retarget(asf, amc, target, options, progress);
     } catch (const std::exception& e) {
       throw RetargetError(e.what());

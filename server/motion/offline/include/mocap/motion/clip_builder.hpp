@@ -1,7 +1,7 @@
 #pragma once
-// Building a motion::Clip (clip.hpp) from a source description: read the ASF and AMC files (or
-// make the embedded demo), optionally retarget onto another skeleton, then fit and loop as
-// asked. Offline work (fitting and looping take time); what is built is recorded in
+// Building a motion::Clip (clip.hpp) from a source description: read the ASF and AMC files, or
+// a BVH file (or make the embedded demo), optionally retarget onto another skeleton, then fit and
+// loop as asked. Offline work (fitting and looping take time); what is built is recorded in
 // Clip::origin.
 //
 // Errors are the library's own exceptions, unchanged (ParseError naming file:line:column,
@@ -33,6 +33,8 @@ class RetargetError : public std::runtime_error {
 struct ClipSource {
   std::string name;
   // Both empty: the embedded demo, the synthetic skeleton running for `demo_strides` strides.
+  // A motion_file ending in .bvh (is_bvh_path) carries its own skeleton and frame rate: the
+  // skeleton_file is not read, and `fps` gives way to the file's Frame Time.
   std::filesystem::path skeleton_file;
   std::filesystem::path motion_file;
   int demo_strides = 4;
