@@ -24,3 +24,5 @@ mocap_cli_test(mocap_retarget_cli test_retarget_cli.py 600)
 mocap_cli_test(mocap_progress_cli test_progress_cli.py 600)
 # A BVH file in place of SKEL MOTION for every subcommand that reads a clip.
 mocap_cli_test(mocap_bvh_cli test_bvh_cli.py 600)
+# export: BVH, ASF/AMC and CSV files that read back to the exported world joint positions.
+mocap_cli_test(mocap_export_cli test_export_cli.py 600)

@@ -9,6 +9,8 @@ mocap_add_gtest(mocap_motion_loop_tests ${CMAKE_CURRENT_SOURCE_DIR}/loop mocap::
 mocap_add_gtest(mocap_motion_multilevel_tests ${CMAKE_CURRENT_SOURCE_DIR}/multilevel mocap::motion)
 mocap_add_gtest(mocap_motion_retarget_tests ${CMAKE_CURRENT_SOURCE_DIR}/retarget mocap::motion)
 mocap_add_gtest(mocap_motion_clip_tests ${CMAKE_CURRENT_SOURCE_DIR}/clip mocap::motion)
+# BVH writer: world joint positions of written files by the format's rules and through parse_bvh.
+mocap_add_gtest(mocap_motion_bvh_write_tests ${CMAKE_CURRENT_SOURCE_DIR}/bvh_write mocap::motion)
 
 # src/lanes.hpp: no function that takes or returns its 32-byte lanes may be a real call
 # (x86-64-v3 clones and baseline code pass them differently). Fails if the library defines one
