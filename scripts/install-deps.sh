@@ -9,7 +9,7 @@ packages=(
   libglm-dev libeigen3-dev libcli11-dev libspdlog-dev libfmt-dev libtomlplusplus-dev
   libasio-dev libhidapi-dev libusb-1.0-0-dev
   libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev
-  gnuplot-nox redis-server redis-tools
+  gnuplot-nox redis-server redis-tools liburdfdom-tools
   libglfw3-dev libepoxy-dev libimgui-dev libpng-dev xvfb xauth libgl1-mesa-dri mesa-utils
   qemu-system-x86 busybox-static can-utils iproute2 kmod cpio
   help2man dpkg-dev lintian file

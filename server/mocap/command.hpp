@@ -39,5 +39,6 @@ Command add_loop_command(CLI::App& parent);
 Command add_plot_command(CLI::App& parent);
 Command add_retarget_command(CLI::App& parent);
 Command add_export_command(CLI::App& parent);
+Command add_urdf_command(CLI::App& parent);
 
 }  // namespace mocap::cli

@@ -15,17 +15,17 @@ namespace {
 
 int run(int argc, char** argv) {
   using namespace mocap::cli;
-  CLI::App app{"mocap: inspect, evaluate and play Acclaim ASF/AMC motion capture"};
+  CLI::App app{"mocap: inspect, evaluate, export and play ASF/AMC and BVH motion capture"};
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "Print help for every subcommand");
   app.set_version_flag("--version", mocap::version::version_text("mocap"),
                        "Print the version, protocol version and git description, then exit");
 
-  const std::vector<Command> commands{add_inspect_command(app),  add_fk_command(app),
-                                      add_sample_command(app),   add_synth_command(app),
-                                      add_play_command(app),     add_fit_command(app),
-                                      add_loop_command(app),     add_plot_command(app),
-                                      add_retarget_command(app), add_export_command(app)};
+  const std::vector<Command> commands{
+      add_inspect_command(app), add_fk_command(app),    add_sample_command(app),
+      add_synth_command(app),   add_play_command(app),  add_fit_command(app),
+      add_loop_command(app),    add_plot_command(app),  add_retarget_command(app),
+      add_urdf_command(app),    add_export_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

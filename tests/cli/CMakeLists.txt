@@ -24,5 +24,7 @@ mocap_cli_test(mocap_retarget_cli test_retarget_cli.py 600)
 mocap_cli_test(mocap_progress_cli test_progress_cli.py 600)
 # A BVH file in place of SKEL MOTION for every subcommand that reads a clip.
 mocap_cli_test(mocap_bvh_cli test_bvh_cli.py 600)
+# urdf: check_urdf accepts it, and its joint chain at JointState positions reproduces mocap fk.
+mocap_cli_test(mocap_urdf_cli test_urdf_cli.py 300)
 # export: BVH, ASF/AMC and CSV files that read back to the exported world joint positions.
 mocap_cli_test(mocap_export_cli test_export_cli.py 600)

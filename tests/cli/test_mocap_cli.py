@@ -20,7 +20,8 @@ from cli_support import DATA, MOCAP, CliTestCase, have_data, main, mocap_file, r
 CMU_BONES = ("lhipjoint lfemur ltibia lfoot ltoes rhipjoint rfemur rtibia rfoot rtoes lowerback "
              "upperback thorax lowerneck upperneck head lclavicle lhumerus lradius lwrist lhand "
              "lfingers lthumb rclavicle rhumerus rradius rwrist rhand rfingers rthumb").split()
-SUBCOMMANDS = ["inspect", "fk", "sample", "synth", "play", "fit", "loop", "plot"]
+SUBCOMMANDS = ["inspect", "fk", "sample", "synth", "play", "fit", "loop", "plot", "retarget",
+               "export", "urdf"]
 UNITS_PER_METRE = 0.45 / 0.0254
 
 
