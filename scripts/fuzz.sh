@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets (ASF, AMC, protocol frames, and mocapd sessions against an
+# Builds the libFuzzer targets (ASF, AMC, BVH, protocol frames, and mocapd sessions against an
 # in-process server) with the `fuzz` preset (clang, ASan+UBSan) and runs each for SECONDS on a
 # seed corpus made from the shared clips (when present) plus small checked-in and embedded seeds.
 # Usage: scripts/fuzz.sh [SECONDS]  (default 60). Exits non-zero if a fuzzer fails; crashing
@@ -12,14 +12,14 @@ if ! [[ "$seconds" =~ ^[0-9]+$ ]] || [ "$seconds" -lt 1 ]; then
   exit 2
 fi
 
-targets=(asf amc protocol session)
+targets=(asf amc bvh protocol session)
 cmake --preset fuzz >/dev/null
 cmake --build build-fuzz -j "${FUZZ_BUILD_JOBS:-2}" --target "${targets[@]/#/mocap_fuzz_}"
 
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 artifacts="$PWD/build-fuzz/fuzz-artifacts"
-mkdir -p "$work/asf" "$work/amc" "$work/protocol" "$work/session" "$artifacts"
+mkdir -p "$work/asf" "$work/amc" "$work/bvh" "$work/protocol" "$work/session" "$artifacts"
 
 # Protocol seeds: every frame of the shared test vectors, one file each.
 python3 - "$work/protocol" protocol/vectors/*.json <<'PY'
@@ -95,6 +95,21 @@ printf '#seed\r\n:FULLY-SPECIFIED\r\n:DEGREES\r\n1\r\nroot 1 2 3 4 5 6\r\nlfemur
   >"$work/amc/embedded_crlf.amc"
 printf ':FULLY-SPECIFIED\n:FORCE-ALL-JOINTS-BE-3DOF\n:RADIANS\n17\nroot 1 2 3 4 5 6\nlfemur 1 2 3\nlfoot 4 5 0\nltoes 1 0 0\n18\nroot -0 0 0 0 0 0\nlfemur 0 0 0\nlfoot 0 0 0\nltoes 0 0 0\n' \
   >"$work/amc/embedded_3dof.amc"
+
+# BVH: 6 channels on every joint in Z X Y order with CRLF and tabs, a branching root with link
+# bones and a root End Site, and one frame of a joint without channels.
+printf 'HIERARCHY\r\nROOT Hips\r\n{\r\n\tOFFSET 1 2 3\r\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\r\n\tJOINT Left Leg\r\n\t{\r\n\t\tOFFSET 1 -10 0\r\n\t\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\r\n\t\tEnd Site\r\n\t\t{\r\n\t\t\tOFFSET 0 -5 0\r\n\t\t}\r\n\t}\r\n\tJOINT Right Leg\r\n\t{\r\n\t\tOFFSET -1 -10 0\r\n\t\tCHANNELS 3 Yrotation Xrotation Zrotation\r\n\t\tEnd Site\r\n\t\t{\r\n\t\t\tOFFSET 0 -5 0\r\n\t\t}\r\n\t}\r\n}\r\nMOTION\r\nFrames: 2\r\nFrame Time: 0.0333333\r\n1 2 3 0 0 0 1 -10 0 10 20 30 5 6 7\r\n1 2 3 90 0 0 1 -10 0 -10 20 30 5 6 1.9e-015\r\n' \
+  >"$work/bvh/embedded_6dof_crlf.bvh"
+printf 'HIERARCHY\nROOT root\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n  JOINT a\n  {\n    OFFSET 0 0 0\n    CHANNELS 0\n    JOINT b\n    {\n      OFFSET 0 1 0\n      CHANNELS 1 Xrotation\n    }\n  }\n  End Site\n  {\n    OFFSET 0 0 1\n  }\n}\nMOTION\nFrames: 1\nFrame Time: 0.25\n1 2 3 4\n' \
+  >"$work/bvh/embedded_branches.bvh"
+bvh_data="${MOCAP_SHARED_DATA_DIR:-$PWD/../shared/data}/bvh"
+for bvh in "$bvh_data"/*.bvh; do
+  [ -f "$bvh" ] || continue
+  # The hierarchy and the first 3 frames.
+  awk '/^Frames:/ { print "Frames: 3"; next } /^MOTION/ { motion = 1 }
+       motion && /^[-0-9]/ { if (++frames > 3) exit } { print }' "$bvh" \
+    >"$work/bvh/shared_$(basename "$bvh")"
+done
 
 data="${MOCAP_SHARED_DATA_DIR:-$PWD/../shared/data}/mocap"
 if [ -d "$data" ]; then

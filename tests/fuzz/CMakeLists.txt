@@ -1,4 +1,4 @@
-# libFuzzer targets for the ASF/AMC readers, the protocol codec and mocapd sessions (clang only;
+# libFuzzer targets for the ASF/AMC/BVH readers, the protocol codec and mocapd sessions (clang only;
 # see the `fuzz` preset and scripts/fuzz.sh, which also builds a seed corpus and runs them).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "MOCAP_BUILD_FUZZERS needs clang++ (use the `fuzz` preset)")
@@ -19,7 +19,7 @@ foreach(_motion_part mocap_motion_runtime mocap_motion)
                                                  -fno-sanitize-recover=all -fno-omit-frame-pointer)
 endforeach()
 
-foreach(format asf amc)
+foreach(format asf amc bvh)
   mocap_add_executable(mocap_fuzz_${format} fuzz_${format}.cpp)
   target_link_libraries(mocap_fuzz_${format} PRIVATE mocap::motion)
   target_compile_options(mocap_fuzz_${format} PRIVATE ${MOCAP_FUZZ_FLAGS})
