@@ -14,6 +14,7 @@ packages=(
   qemu-system-x86 busybox-static can-utils iproute2 kmod cpio
   help2man dpkg-dev lintian file
   systemd libsystemd-dev
+  liblo-dev liblo-tools python3-liblo
   python3-venv python3-setuptools python3-wheel python3-mypy
 )
 

@@ -1,5 +1,6 @@
 // `mocapctl stream CLIP --rate HZ --seconds S [--format text|json|csv]`: subscribe and print one
 // line per POSE frame (text), one JSON object per frame (json) or a CSV row per frame (csv).
+// `--osc HOST:PORT` also forwards every frame as an OSC bundle (osc_forward.hpp).
 
 #include <chrono>
 #include <cstdio>
@@ -11,6 +12,9 @@
 #include "arguments.hpp"
 #include "command.hpp"
 #include "json_text.hpp"
+#if MOCAP_HAVE_OSC
+#include "osc_forward.hpp"
+#endif
 #include "pose_formats.hpp"
 #include "pose_text.hpp"
 
@@ -32,7 +36,21 @@ struct StreamOptions {
   bool velocities = false;
   bool values = false;
   std::string format = "text";
+  std::string osc;  // HOST:PORT to forward every frame to as OSC; empty: none
+  std::string osc_prefix = "mocap";
 };
+
+#if MOCAP_HAVE_OSC
+// The pose's time on this machine's wall clock, in Unix nanoseconds: its server time mapped
+// through the clock sync when there is one, else the time it arrived.
+std::int64_t wall_ns_of(const client::Client& client, bool synced, const protocol::Pose& pose) {
+  const std::int64_t wall_now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                    std::chrono::system_clock::now().time_since_epoch())
+                                    .count();
+  if (!synced) return wall_now;
+  return wall_now - (client::Client::local_now_ns() - client.server_to_local(pose.server_time_ns));
+}
+#endif
 
 // One frame in the json or csv form (docs/clients.md, "Output formats"); `age_us` is left out
 // (json) or empty (csv) without a clock sync.
@@ -73,6 +91,16 @@ int run_stream(const GlobalOptions& global, const StreamOptions& options) {
                               .bones = {},
                               .catch_up = options.catch_up};
   if (!options.bones.empty()) request.bones = parse_bones(options.bones, skeleton);
+#if MOCAP_HAVE_OSC
+  std::unique_ptr<OscForward> osc;
+  if (!options.osc.empty())
+    osc = std::make_unique<OscForward>(options.osc, options.osc_prefix, options.clip, skeleton);
+#else
+  if (!options.osc.empty())
+    throw UsageError(
+        "--osc: this mocapctl was built without OSC (CMake option MOCAP_WITH_OSC, "
+        "liblo)");
+#endif
   // Machine formats keep stdout to the frames (the header first, so it is there even when no
   // frame comes); what the text form says around them goes to stderr.
   std::optional<PoseFields> fields;
@@ -92,6 +120,9 @@ int run_stream(const GlobalOptions& global, const StreamOptions& options) {
   std::uint64_t frames = 0;
   const auto on_pose = [&](const protocol::Pose& pose) {
     ++frames;
+#if MOCAP_HAVE_OSC
+    if (osc) osc->send(pose, wall_ns_of(client, synced, pose));
+#endif
     char line[256];
     const double age_us = synced
                               ? static_cast<double>(client::Client::local_now_ns() -
@@ -142,6 +173,14 @@ int run_stream(const GlobalOptions& global, const StreamOptions& options) {
   if (!ended) client.unsubscribe(subscribed.subscription_id);
   notes << (server_ended ? "stream ended by the server" : "unsubscribed") << ": received " << frames
         << ", server sent " << server_sent << ", server dropped " << server_dropped << '\n';
+#if MOCAP_HAVE_OSC
+  if (osc) {
+    notes << "osc: " << osc->sent() << " bundle(s) sent to " << options.osc << ", " << osc->errors()
+          << " send error(s)"
+          << (osc->errors() != 0 ? " (last: " + osc->last_error() + ")" : std::string()) << '\n';
+    if (osc->errors() != 0) return kExitConnection;  // the network would not take them
+  }
+#endif
   return kExitOk;
 }
 
@@ -173,6 +212,13 @@ Command add_stream_command(CLI::App& parent, const GlobalOptions& global) {
                   "text (one line per frame), json (one JSON object per frame per line) or csv "
                   "(a header row, then one row per frame); docs/clients.md names the fields")
       ->check(CLI::IsMember(kFormatNames))
+      ->capture_default_str();
+  app->add_option("--osc", options->osc,
+                  "Also send every frame as an OSC bundle over UDP to HOST:PORT: /PREFIX/CLIP/BONE "
+                  "and /PREFIX/CLIP/time, as mocapd's [[osc]] output (docs/clients.md \"OSC\")")
+      ->type_name("HOST:PORT");
+  app->add_option("--osc-prefix", options->osc_prefix,
+                  "First part(s) of every OSC address (empty: none)")
       ->capture_default_str();
   return {app, [&global, options] { return run_stream(global, *options); }};
 }

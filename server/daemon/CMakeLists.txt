@@ -12,6 +12,7 @@ add_library(mocapd_core STATIC
             clip_store.cpp
             config.cpp
             listener.cpp
+            osc_config.cpp
             pose_service.cpp
             rig_backend.cpp
             rig_command_log.cpp
@@ -51,6 +52,22 @@ if(MOCAP_SYSTEMD)
   endif()
   target_link_libraries(mocapd_core PRIVATE PkgConfig::LIBSYSTEMD)
   target_compile_definitions(mocapd_core PRIVATE MOCAP_HAVE_SYSTEMD=1)
+endif()
+
+# OSC output ([[osc]] blocks, osc_publisher.hpp): on by default when liblo-dev is installed;
+# without it an [[osc]] block is a config error naming the missing option.
+if(PkgConfig_FOUND)
+  pkg_check_modules(LIBLO IMPORTED_TARGET liblo)
+endif()
+option(MOCAP_WITH_OSC "OSC output of poses ([[osc]] config blocks) through liblo" ${LIBLO_FOUND})
+if(MOCAP_WITH_OSC)
+  if(NOT LIBLO_FOUND)
+    message(FATAL_ERROR "MOCAP_WITH_OSC needs liblo (Debian: liblo-dev, see "
+                        "scripts/install-deps.sh), or configure with -DMOCAP_WITH_OSC=OFF")
+  endif()
+  target_sources(mocapd_core PRIVATE osc_publisher.cpp)
+  target_link_libraries(mocapd_core PRIVATE PkgConfig::LIBLO)
+  target_compile_definitions(mocapd_core PRIVATE MOCAP_HAVE_OSC=1)
 endif()
 
 mocap_add_executable(mocapd main.cpp)

@@ -12,6 +12,7 @@
 #include "mocap/motion/parse_error.hpp"
 #include "mocap/motion/read_whole_file.hpp"
 #include "mocap/protocol/text.hpp"
+#include "osc_config.hpp"
 
 namespace mocap::daemon {
 namespace {
@@ -377,11 +378,15 @@ ServerConfig parse_config(std::string_view text, const std::string& file_name,
       const toml::table* table = node.as_table();
       if (!table) fail_at(file_name, node, "rig", "expected a table, got " + type_name(node));
       parse_rig_table(file_name, base_dir, *table, config);
+    } else if (key == "osc") {
       const toml::array* outputs = node.as_array();
       if (!outputs || !outputs->is_array_of_tables())
+        fail_at(file_name, node, "osc", "expected an array of tables ([[osc]] sections)");
       for (std::size_t i = 0; i < outputs->size(); ++i)
+        config.osc.push_back(parse_osc_table(file_name, *outputs->get(i)->as_table(), i));
     } else {
       fail_at(file_name, node, key.str(),
+              "unknown key (expected [server], [log], [rig], [[clip]] or [[osc]])");
     }
   }
   return config;

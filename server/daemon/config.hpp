@@ -12,6 +12,7 @@
 
 #include "mocap/motion/loop_choice.hpp"
 #include "mocap/net/endpoint.hpp"
+#include "osc_settings.hpp"
 #include "rig_settings.hpp"
 
 namespace mocap::daemon {
@@ -78,6 +79,7 @@ struct ServerConfig {
   std::string log_level = "info";
   std::vector<ClipSpec> clips;     // empty: serve the embedded demo clip
   std::optional<RigSettings> rig;  // [rig] or --rig: drive a servo rig from a playback
+  std::vector<OscSettings> osc;    // [[osc]]: OSC outputs (osc_publisher.hpp); start only
 };
 
 // Parses TOML text; `file_name` is used in error messages. Unknown keys and wrong types are

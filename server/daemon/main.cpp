@@ -131,6 +131,11 @@ int main(int argc, char** argv) {
     run_until_stopped(io);
     server.join_workers();
     spdlog::info("stopped");
+  } catch (const mocap::daemon::ConfigError& e) {
+    // Found once the clips are loaded (an [[osc]] block's clip, bones or target): still the
+    // config's fault.
+    spdlog::critical("configuration error: {}", e.what());
+    return 2;
   } catch (const std::exception& e) {
     spdlog::critical("{}", e.what());
     return 1;

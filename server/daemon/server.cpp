@@ -15,6 +15,9 @@
 #include <asio/post.hpp>
 
 #include "session.hpp"
+#if MOCAP_HAVE_OSC
+#include "osc_publisher.hpp"
+#endif
 
 namespace mocap::daemon {
 
@@ -63,6 +66,11 @@ Server::Server(asio::io_context& io, ServerOptions options)
     estop_signal_ = name == "SIGUSR1" ? SIGUSR1 : name == "SIGUSR2" ? SIGUSR2 : 0;
     if (estop_signal_ != 0) signals_.add(estop_signal_);
   }
+#if MOCAP_HAVE_OSC
+  // Checked against the clips just loaded (the config parser rejects [[osc]] without OSC).
+  if (!options_.config.osc.empty())
+    osc_ = std::make_shared<OscPublishers>(options_.config.osc, clips_, stats_);
+#endif
 }
 
 Server::~Server() { join_workers(); }
@@ -78,6 +86,9 @@ std::vector<std::string> Server::start() {
   }
   if (rig_) rig_->start();
   streams_.start();
+#if MOCAP_HAVE_OSC
+  if (osc_) osc_->start();
+#endif
   if (options_.port_file) write_port_file(endpoints);
   for (auto& listener : listeners_) listener->start();
   wait_for_signal();
@@ -167,6 +178,7 @@ void Server::shutdown() {
   asio::error_code ignored;
   signals_.cancel(ignored);
   if (rig_) rig_->stop();
+  stop_osc();
   // Copied first: a session may unregister itself while being closed.
   std::vector<std::shared_ptr<Session>> open;
   for (auto& [id, slot] : sessions_)
@@ -174,7 +186,14 @@ void Server::shutdown() {
   for (auto& session : open) session->close();
 }
 
+void Server::stop_osc() {
+#if MOCAP_HAVE_OSC
+  if (osc_) osc_->stop();
+#endif
+}
+
 void Server::join_workers() {
+  stop_osc();
   streams_.stop();
   workers_.join();
 }

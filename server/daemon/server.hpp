@@ -33,6 +33,7 @@
 namespace mocap::daemon {
 
 class Session;
+class OscPublishers;
 
 // Where the clip list comes from, so that a reload can rebuild it: the config file (re-read on
 // every reload) plus the --clip flags layered on top.
@@ -94,6 +95,7 @@ class Server final : private SessionHost {
   std::string refusal_reason(const std::string& peer) const;
   void wait_for_signal();
   void write_port_file(const std::vector<std::string>& endpoints) const;
+  void stop_osc();  // joins the OSC output threads; idempotent
 
   asio::io_context& io_;
   ServerOptions options_;
@@ -104,6 +106,9 @@ class Server final : private SessionHost {
   asio::signal_set signals_;
   ServiceNotifier notifier_;
   std::unique_ptr<RigDriver> rig_;
+  // [[osc]] outputs (osc_publisher.hpp); null without any, and in a build without OSC. A
+  // shared_ptr, whose deleter is bound where it is made: the type stays incomplete here.
+  std::shared_ptr<OscPublishers> osc_;
   ReplyBytesTotal reply_bytes_;
   std::chrono::steady_clock::time_point started_at_;
   SessionContext session_context_;  // after everything it refers to

@@ -19,6 +19,12 @@ struct ServerStats {
   std::atomic<std::uint64_t> subscriptions_active{0};
   std::atomic<std::uint64_t> reloads{0};
   std::atomic<std::uint64_t> reload_failures{0};
+  // OSC output (osc_publisher.hpp), over every [[osc]] block; STATS shows them when there is one.
+  std::atomic<std::uint64_t> osc_outputs{0};
+  std::atomic<std::uint64_t> osc_bundles_sent{0};
+  std::atomic<std::uint64_t> osc_messages_sent{0};
+  std::atomic<std::uint64_t> osc_send_errors{0};    // bundles not handed to the socket
+  std::atomic<std::uint64_t> osc_slots_skipped{0};  // ticks too late to be sent at all
 };
 
 // Resident set size of this process in bytes (0 when /proc is unavailable).

@@ -39,6 +39,13 @@ protocol::StatsReply build_stats_reply(const StatsSnapshot& snapshot) {
   // The same entries build_clip_set checked against the payload limit when the clips loaded.
   for (const auto& clip : snapshot.clips.clips()) append_clip_stats(*clip, reply.entries);
   if (snapshot.rig != nullptr) append_rig_stats(snapshot.rig->status(), reply.entries);
+  if (stats.osc_outputs != 0) {
+    add("osc.outputs", stats.osc_outputs);
+    add("osc.bundles_sent", stats.osc_bundles_sent);
+    add("osc.messages_sent", stats.osc_messages_sent);
+    add("osc.send_errors", stats.osc_send_errors);
+    add("osc.slots_skipped", stats.osc_slots_skipped);
+  }
   return reply;
 }
 

@@ -5,3 +5,23 @@ target_compile_definitions(mocap_server_tests PRIVATE MOCAPD_PATH="$<TARGET_FILE
                            MOCAP_SIM_RIG_PATH="${PROJECT_SOURCE_DIR}/tests/fixtures/sim_rig.toml"
                            MOCAP_REFERENCE_CONFIG_PATH="${PROJECT_SOURCE_DIR}/config/mocapd.reference.toml")
 add_dependencies(mocap_server_tests mocapd)
+
+# [[osc]] output received by python3-liblo, checked against the Python client's QUERY answers,
+# and `mocapctl stream --osc` against the frames it prints.
+# Debian's liblo module is built for the system Python, which need not be the Python CMake
+# found first: use the first of the two that imports it (the test skips itself when neither).
+if(MOCAP_WITH_OSC AND TARGET mocap AND TARGET mocapctl)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  set(_osc_python ${Python3_EXECUTABLE})
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import liblo" RESULT_VARIABLE _no_liblo
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(_no_liblo AND EXISTS /usr/bin/python3)
+    set(_osc_python /usr/bin/python3)
+  endif()
+  add_test(NAME mocapd_osc_output
+           COMMAND ${_osc_python} ${CMAKE_CURRENT_SOURCE_DIR}/test_osc_output.py
+                   --mocapd $<TARGET_FILE:mocapd> --mocap $<TARGET_FILE:mocap>
+                   --mocapctl $<TARGET_FILE:mocapctl>
+                   --python-client ${PROJECT_SOURCE_DIR}/clients/python)
+  set_tests_properties(mocapd_osc_output PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+endif()
