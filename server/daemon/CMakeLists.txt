@@ -11,6 +11,7 @@ add_library(mocapd_core STATIC
             clip_messages.cpp
             clip_store.cpp
             config.cpp
+            config_fields.cpp
             listener.cpp
             osc_config.cpp
             pose_service.cpp

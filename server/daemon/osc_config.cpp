@@ -7,62 +7,13 @@
 #include <fmt/format.h>
 
 #include "config.hpp"
+#include "config_fields.hpp"
 #include "mocap/net/endpoint.hpp"
 
 namespace mocap::daemon {
 namespace {
 
-std::string where(const std::string& file, const toml::node& node) {
-  return fmt::format("{}:{}:{}", file, node.source().begin.line, node.source().begin.column);
-}
-
-[[noreturn]] void fail_at(const std::string& file, const toml::node& node, std::string_view key,
-                          std::string_view problem) {
-  throw ConfigError(fmt::format("{}: {}: {}", where(file, node), key, problem));
-}
-
-std::string type_name(const toml::node& node) {
-  switch (node.type()) {
-    case toml::node_type::string:
-      return "string";
-    case toml::node_type::integer:
-      return "integer";
-    case toml::node_type::floating_point:
-      return "float";
-    case toml::node_type::boolean:
-      return "boolean";
-    case toml::node_type::array:
-      return "array";
-    case toml::node_type::table:
-      return "table";
-    default:
-      return "date/time";
-  }
-}
-
-std::string require_string(const std::string& file, const toml::node& node, std::string_view key) {
-  if (!node.is_string()) fail_at(file, node, key, "expected a string, got " + type_name(node));
-  return node.as_string()->get();
-}
-
-double require_number(const std::string& file, const toml::node& node, std::string_view key) {
-  if (!node.is_number()) fail_at(file, node, key, "expected a number, got " + type_name(node));
-  const double value = node.value<double>().value_or(0.0);
-  if (!std::isfinite(value)) fail_at(file, node, key, "must be finite");
-  return value;
-}
-
-std::string require_choice(const std::string& file, const toml::node& node, std::string_view key,
-                           std::initializer_list<std::string_view> choices) {
-  std::string value = require_string(file, node, key);
-  std::string list;
-  for (std::string_view choice : choices) {
-    if (value == choice) return value;
-    list += (list.empty() ? "" : ", ") + std::string(choice);
-  }
-  fail_at(file, node, key,
-          fmt::format("must be one of {}; got \"{}\"", list, printable_text(value)));
-}
+using namespace config_fields;
 
 void check_target(const std::string& file, const toml::node& node, const std::string& key,
                   const std::string& text) {
@@ -132,7 +83,7 @@ OscSettings parse_osc_table(const std::string& file, const toml::table& table, s
   bool has_target = false;
   for (auto&& [key, node] : table) {
     const std::string name = prefix + std::string(key.str());
-    const std::string located = where(file, node) + ": " + name;
+    const std::string located = where(file, node.source()) + ": " + name;
     if (key == "target") {
       osc.target = require_string(file, node, name);
       check_target(file, node, name, osc.target);
