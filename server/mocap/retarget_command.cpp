@@ -48,7 +48,7 @@ const char* foot_name(int foot) { return foot == 0 ? "left" : "right"; }
 std::string tracks_csv(const motion::RetargetResult& result, const RetargetedClip& naive,
                        const RetargetedClip& corrected) {
   const std::array<motion::LegBones, 2> legs =
-      motion::find_leg_bones(corrected.clip.skeleton, motion::cmu_leg_bone_names());
+      motion::find_leg_bones(corrected.clip.skeleton, motion::leg_bone_names(corrected.clip.asf));
   const motion::AmcMotion& naive_frames = naive.result.motion;
   const motion::AmcMotion& corrected_frames = corrected.result.motion;
   const auto before = motion::track_feet(naive.clip.skeleton, naive_frames, legs);
@@ -89,7 +89,7 @@ void print_json(const RetargetOptions& options, const motion::RetargetResult& re
   JsonWriter json;
   json.begin_object();
   json.key("source").value(options.asf_path);
-  json.key("motion").value(options.amc_path);
+  json.key("motion").value(options.amc_path.empty() ? options.asf_path : options.amc_path);
   json.key("target").value(options.target_path.empty()
                                ? "leg-scale " + format_double(options.leg_scale)
                                : options.target_path);
@@ -246,9 +246,7 @@ Command add_retarget_command(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand(
       "retarget",
       "Play a motion on a skeleton with other bone lengths, keeping planted feet planted");
-  app->add_option("skeleton", options->asf_path, "Source ASF skeleton file")->required();
-  app->add_option("motion", options->amc_path, "AMC motion file for the source skeleton")
-      ->required();
+  add_clip_files(*app, options->asf_path, options->amc_path);
   app->add_option("--to", options->target_path,
                   "Target ASF skeleton: the same bones and dofs, other lengths");
   app->add_option("--leg-scale", options->leg_scale,

@@ -109,6 +109,34 @@ class SyntheticBvh(CliTestCase):
         play = run("play", self.swing, "--seconds", "0.2")
         self.assert_ok(play)
 
+    def test_retarget_finds_the_legs_of_a_bvh_by_their_shape(self):
+        # The synthetic walk written as BVH, its bones renamed so that no CMU leg name is left:
+        # --leg-scale must find the legs from the skeleton's shape.
+        synth = run("synth", "--out", self.tmp.name, "--kind", "walk", "--seconds", "3")
+        self.assert_ok(synth)
+        bvh = os.path.join(self.tmp.name, "walk.bvh")
+        exported = run("export", os.path.join(self.tmp.name, "synth.asf"),
+                       os.path.join(self.tmp.name, "synth_walk.amc"), "--format", "bvh",
+                       "--out", bvh)
+        self.assert_ok(exported)
+        with open(bvh) as f:
+            text = f.read()
+        for cmu, other in (("lfemur", "LeftUpLeg"), ("ltibia", "LeftLeg"), ("lfoot", "LeftFoot"),
+                           ("ltoes", "LeftToe"), ("rfemur", "RightUpLeg"), ("rtibia", "RightLeg"),
+                           ("rfoot", "RightFoot"), ("rtoes", "RightToe")):
+            text = text.replace(f"JOINT {cmu}\n", f"JOINT {other}\n")
+        renamed = os.path.join(self.tmp.name, "renamed.bvh")
+        with open(renamed, "w") as f:
+            f.write(text)
+        result = run("retarget", renamed, "--leg-scale", "0.6", "--json", "--quiet")
+        self.assert_ok(result)
+        report = json.loads(result.stdout)
+        self.assertTrue(report["corrected"])
+        feet = {contact["foot"] for contact in report["contacts"]}
+        self.assertEqual(feet, {"left", "right"})
+        self.assertAlmostEqual(report["leg_length"]["target"],
+                               0.6 * report["leg_length"]["source"], places=9)
+
     def test_a_motion_file_after_a_bvh_and_a_missing_amc_are_usage_errors(self):
         extra = run("sample", self.leg, "other.amc", "--times", "0")
         self.assertEqual(extra.returncode, 2, extra.stderr)
@@ -132,12 +160,16 @@ class SharedDataBvh(CliTestCase):
         if DATA is None or not os.path.isfile(self.cmu):
             self.skipTest(f"no shared BVH data ({self.cmu} is absent)")
 
-    def test_the_cmu_file_inspects_and_fits(self):
+    def test_the_cmu_file_inspects_retargets_and_fits(self):
         result = run("inspect", self.cmu, "--json")
         self.assert_ok(result)
         motion = json.loads(result.stdout)["motion"]
         self.assertEqual(motion["frames"], 994)
         self.assertAlmostEqual(motion["fps"], 120.0, places=3)
+        retarget = run("retarget", self.cmu, "--leg-scale", "0.6", "--json", "--quiet",
+                       timeout=600)
+        self.assert_ok(retarget)
+        self.assertTrue(json.loads(retarget.stdout)["contacts"])
         fit = run("fit", self.cmu, "--tolerance", "0.05", "--json", timeout=600)
         self.assert_ok(fit)
         self.assertLessEqual(json.loads(fit.stdout)["max_error"], 0.05)

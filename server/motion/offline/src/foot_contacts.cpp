@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <glm/geometric.hpp>
 
@@ -14,6 +15,70 @@ namespace mocap::motion {
 std::array<LegBoneNames, 2> cmu_leg_bone_names() {
   return {LegBoneNames{"lfemur", "ltibia", "lfoot", "ltoes"},
           LegBoneNames{"rfemur", "rtibia", "rfoot", "rtoes"}};
+}
+
+namespace {
+
+// Rest-pose (zero channels) bone tips, in skeleton bone order.
+std::vector<glm::dvec3> rest_tips(const Skeleton& skeleton) {
+  const std::vector<double> zeros(skeleton.channel_count(), 0.0);
+  std::vector<LocalPose> local(skeleton.bone_count());
+  std::vector<WorldPose> world(skeleton.bone_count());
+  DofsToLocalJob{.skeleton = &skeleton, .channels = zeros, .output = local}.Run();
+  LocalToWorldJob{.skeleton = &skeleton, .input = local, .output = world}.Run();
+  std::vector<glm::dvec3> tips;
+  for (const WorldPose& pose : world) tips.push_back(pose.tip);
+  return tips;
+}
+
+}  // namespace
+
+std::array<LegBoneNames, 2> leg_bone_names(const AsfSkeleton& asf) {
+  const std::array<LegBoneNames, 2> cmu = cmu_leg_bone_names();
+  bool has_cmu = true;
+  for (const LegBoneNames& leg : cmu)
+    for (const std::string* name : {&leg.femur, &leg.tibia, &leg.foot, &leg.toes})
+      has_cmu = has_cmu && asf.find_bone(*name) >= 0;
+  if (has_cmu) return cmu;
+
+  const Skeleton skeleton(asf);
+  const std::vector<glm::dvec3> tips = rest_tips(skeleton);
+  const std::vector<std::vector<int>> children = asf.children();
+  struct Chain {
+    std::array<int, 4> bones;  // femur, tibia, foot, toes
+    glm::dvec3 toe_tip;
+  };
+  std::vector<Chain> chains;
+  for (std::size_t leaf = 0; leaf < asf.bones.size(); ++leaf) {
+    if (!children[leaf].empty()) continue;
+    std::array<int, 4> bones{-1, -1, -1, static_cast<int>(leaf)};
+    for (int i = 2; i >= 0 && bones[i + 1] > 0; --i)
+      bones[i] = asf.bones[static_cast<std::size_t>(bones[i + 1])].parent;
+    if (bones[0] > 0) chains.push_back({bones, tips[leaf]});
+  }
+  std::sort(chains.begin(), chains.end(),
+            [](const Chain& a, const Chain& b) { return a.toe_tip.y < b.toe_tip.y; });
+  // The lowest chain, and the lowest other one that shares none of its bones.
+  const auto disjoint = [](const Chain& a, const Chain& b) {
+    for (const int x : a.bones)
+      if (std::find(b.bones.begin(), b.bones.end(), x) != b.bones.end()) return false;
+    return true;
+  };
+  for (std::size_t second = 1; second < chains.size(); ++second) {
+    if (!disjoint(chains[0], chains[second])) continue;
+    const bool first_is_left = chains[0].toe_tip.x >= chains[second].toe_tip.x;
+    const Chain& left = first_is_left ? chains[0] : chains[second];
+    const Chain& right = first_is_left ? chains[second] : chains[0];
+    const auto names = [&](const Chain& chain) {
+      const auto name = [&](int b) { return asf.bones[static_cast<std::size_t>(b)].name; };
+      return LegBoneNames{name(chain.bones[0]), name(chain.bones[1]), name(chain.bones[2]),
+                          name(chain.bones[3])};
+    };
+    return {names(left), names(right)};
+  }
+  throw std::invalid_argument(
+      "cannot find two legs: the skeleton has neither the CMU leg bones (lfemur, ltibia, lfoot, "
+      "ltoes and the r* ones) nor two separate chains of four bones ending in a leaf");
 }
 
 std::array<LegBones, 2> find_leg_bones(const Skeleton& skeleton,

@@ -79,7 +79,8 @@ std::string bone_of_channel(const Skeleton& skeleton, std::size_t channel) {
 }  // namespace
 
 AsfSkeleton scale_leg_lengths(const AsfSkeleton& skeleton, double femur_factor, double tibia_factor,
-                              const std::array<LegBoneNames, 2>& legs) {
+                              const std::optional<std::array<LegBoneNames, 2>>& names) {
+  const std::array<LegBoneNames, 2> legs = names ? *names : leg_bone_names(skeleton);
   const std::vector<BoneLengthScale> scales{{legs[0].femur, femur_factor},
                                             {legs[0].tibia, tibia_factor},
                                             {legs[1].femur, femur_factor},
@@ -236,8 +237,9 @@ class Retargeter {
         progress_(progress),
         src_skeleton_(src),
         dst_skeleton_(dst),
-        src_legs_(find_leg_bones(src_skeleton_, options.legs)),
-        dst_legs_(find_leg_bones(dst_skeleton_, options.legs)),
+        leg_names_(options.legs ? *options.legs : leg_bone_names(src)),
+        src_legs_(find_leg_bones(src_skeleton_, leg_names_)),
+        dst_legs_(find_leg_bones(dst_skeleton_, leg_names_)),
         // Built first: the solvers reject zero-length femurs and tibias by name.
         solvers_(make_leg_solvers(dst, dst_skeleton_, dst_legs_, motion.angle, options)) {
     static_cast<void>(LegIk(src, src_skeleton_, src_legs_[0], motion.angle, options.ik));
@@ -291,6 +293,7 @@ class Retargeter {
   const ProgressCallback& progress_;
   const Skeleton src_skeleton_;
   const Skeleton dst_skeleton_;
+  const std::array<LegBoneNames, 2> leg_names_;
   const std::array<LegBones, 2> src_legs_;
   const std::array<LegBones, 2> dst_legs_;
   LegSolvers solvers_;

@@ -32,6 +32,13 @@ struct LegBoneNames {
 // CMU names: [0] = left (lfemur, ltibia, lfoot, ltoes), [1] = right.
 std::array<LegBoneNames, 2> cmu_leg_bone_names();
 
+// The legs of `skeleton`: the CMU names when it has them all; otherwise (a BVH file names its
+// joints as it likes: LeftUpLeg, LeftHip, ...) found from its shape: the two chains of four
+// bones, each the parent of the next and ending in a leaf, whose leaf tips are lowest (y) at the
+// zero pose; the one further along +x is the left (the CMU and BVH convention). Throws
+// std::invalid_argument when no two such chains exist.
+std::array<LegBoneNames, 2> leg_bone_names(const AsfSkeleton& skeleton);
+
 // Bone indices of one leg in a Skeleton.
 struct LegBones {
   int femur = -1;

@@ -23,6 +23,7 @@
 
 #include <array>
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,9 +36,10 @@
 namespace mocap::motion {
 
 // A copy of `skeleton` with both legs' femur and tibia lengths multiplied by the factors
-// (e.g. 0.6 and 0.6, or 0.1 and 0.1). Throws std::invalid_argument like scale_bone_lengths.
+// (e.g. 0.6 and 0.6, or 0.1 and 0.1). Throws std::invalid_argument like scale_bone_lengths, and
+// like leg_bone_names when `legs` is not given and the skeleton's legs cannot be found.
 AsfSkeleton scale_leg_lengths(const AsfSkeleton& skeleton, double femur_factor, double tibia_factor,
-                              const std::array<LegBoneNames, 2>& legs = cmu_leg_bone_names());
+                              const std::optional<std::array<LegBoneNames, 2>>& legs = {});
 
 // Throws std::invalid_argument unless `dst` has exactly the bones of `src` (by name) with the
 // same dof lists: the message lists missing bones, extra bones and dof mismatches.
@@ -57,7 +59,8 @@ AmcMotion scale_root_motion(const AsfSkeleton& src, const AmcMotion& motion, con
                             double root_scale, double vertical_offset = 0.0);
 
 struct RetargetOptions {
-  std::array<LegBoneNames, 2> legs = cmu_leg_bone_names();
+  // None: leg_bone_names(src) (the CMU names, or the legs found from the skeleton's shape).
+  std::optional<std::array<LegBoneNames, 2>> legs;
   FootContactOptions contacts{};
   LegIkOptions ik{};
   double fps = 120.0;
