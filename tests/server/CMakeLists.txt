@@ -23,5 +23,7 @@ if(MOCAP_WITH_OSC AND TARGET mocap AND TARGET mocapctl)
                    --mocapd $<TARGET_FILE:mocapd> --mocap $<TARGET_FILE:mocap>
                    --mocapctl $<TARGET_FILE:mocapctl>
                    --python-client ${PROJECT_SOURCE_DIR}/clients/python)
-  set_tests_properties(mocapd_osc_output PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+  # Counts every bundle at 120 Hz for 5 s and wants none late: alone, not beside compiler-heavy
+  # tests (install, package) that can starve its receiver on 2 cores.
+  set_tests_properties(mocapd_osc_output PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endif()

@@ -255,7 +255,8 @@ TEST(ClipFlag, NamesMustBeUtf8AndFitEveryStatsKey) {
     // The flag is quoted with its bytes escaped, so the message itself is valid UTF-8.
     EXPECT_EQ(std::string(e.what()),
               "--clip \"bad\\xff\\x01=a.asf:b.amc\": NAME is not valid UTF-8 (byte 4 of the "
-              "name, 0xff) (expected NAME=SKEL.asf:MOTION.amc[@fps][>DST.asf])");
+              "name, 0xff) (expected NAME=SKEL.asf:MOTION.amc[@fps][>DST.asf] or "
+              "NAME=MOTION.bvh[>DST.asf])");
   }
   try {
     parse_clip_flag(std::string(70000, 'n') + "=a.asf:b.amc");
