@@ -9,6 +9,7 @@ endif()
 mocap_add_executable(mocapctl ${MOCAPCTL_SOURCES})
 target_link_libraries(mocapctl PRIVATE mocap::client mocap::jsontext mocap::net mocap::version
                                        mocap::subcommand)
+target_link_libraries(mocapctl PRIVATE mocap::motion)  # `export` (clip_export.hpp)
 if(MOCAP_WITH_OSC)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)

@@ -47,5 +47,6 @@ Command add_time_command(CLI::App& parent, const GlobalOptions& global);
 Command add_stats_command(CLI::App& parent, const GlobalOptions& global);
 Command add_bench_command(CLI::App& parent, const GlobalOptions& global);
 Command add_rig_command(CLI::App& parent, const GlobalOptions& global);
+Command add_export_command(CLI::App& parent, const GlobalOptions& global);
 
 }  // namespace mocap::ctl

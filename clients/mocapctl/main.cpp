@@ -1,5 +1,5 @@
 // mocapctl: command-line client of mocapd (docs/clients.md).
-//   mocapctl --server HOST:PORT list|skeleton|query|stream|time|stats|bench|rig ...
+//   mocapctl --server HOST:PORT list|skeleton|query|stream|time|stats|bench|rig|export ...
 
 #include <iostream>
 #include <stdexcept>
@@ -28,10 +28,11 @@ int run(int argc, char** argv) {
       ->capture_default_str();
 
   const std::vector<Command> commands{
-      add_list_command(app, global),  add_skeleton_command(app, global),
-      add_query_command(app, global), add_stream_command(app, global),
-      add_time_command(app, global),  add_stats_command(app, global),
-      add_bench_command(app, global), add_rig_command(app, global),
+      add_list_command(app, global),   add_skeleton_command(app, global),
+      add_query_command(app, global),  add_stream_command(app, global),
+      add_time_command(app, global),   add_stats_command(app, global),
+      add_bench_command(app, global),  add_rig_command(app, global),
+      add_export_command(app, global),
   };
 
   try {

@@ -2,25 +2,21 @@
 // the server would play (the raw frames, the fitted clip, N cycles of the travelling loop, a
 // retargeted clip) as a BVH file, as AMC against its ASF, or as CSV. docs/export.md.
 
-#include <algorithm>
-#include <cctype>
-#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
-#include "channel_names.hpp"
 #include "clip_building.hpp"
 #include "clip_loading.hpp"
 #include "command.hpp"
 #include "json_writer.hpp"
-#include "mocap/motion/amc.hpp"
-#include "mocap/motion/asf.hpp"
-#include "mocap/motion/bvh_writer.hpp"
+#include "mocap/motion/clip_export.hpp"
 #include "mocap/motion/clip_sampler.hpp"
 #include "output_file.hpp"
 #include "progress_line.hpp"
@@ -30,8 +26,6 @@ namespace mocap::cli {
 
 namespace {
 
-// Poses held in memory at once (frames x bones): about 1.3 GB of local poses.
-constexpr double kMaxExportPoses = 2e7;
 constexpr double kDefaultFitTolerance = 0.01;  // as mocapd's fit_tolerance example and --levels
 
 struct ExportOptions {
@@ -53,67 +47,37 @@ struct ExportOptions {
   bool quiet = false;
 };
 
-// What was sampled: the clip in its mode at times i / rate.
-struct ExportPlan {
-  motion::SampleMode mode = motion::SampleMode::raw;
-  double rate = 0.0;
-  std::size_t frames = 0;
-  double duration = 0.0;
-};
-
-std::string lower_extension(const std::filesystem::path& path) {
-  std::string extension = path.extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return extension;
-}
-
-std::string resolve_format(const ExportOptions& options) {
-  if (!options.format.empty()) return options.format;
-  const std::string extension = lower_extension(options.out_path);
-  if (extension == ".bvh" || extension == ".amc" || extension == ".csv") return extension.substr(1);
-  throw UsageError("--format: not given, and --out " + options.out_path +
-                   " does not end in .bvh, .amc or .csv");
-}
-
 motion::SampleMode parse_mode(const std::string& mode) {
   if (mode == "fit") return motion::SampleMode::fit;
   if (mode == "loop") return motion::SampleMode::loop;
   return motion::SampleMode::raw;
 }
 
-void check_options(const ExportOptions& options, const std::string& format) {
-  const bool loop = options.mode == "loop";
-  if (!loop && (options.cycles || options.seconds))
-    throw UsageError("--cycles and --seconds apply to --mode loop only");
-  if (!loop && options.loop) throw UsageError("--loop applies to --mode loop only");
-  if (options.mode == "raw" && options.tolerance)
-    throw UsageError("--tolerance applies to --mode fit and loop only");
-  if (options.cycles && *options.cycles < 1)
-    throw UsageError("--cycles must be a whole number >= 1, got " +
-                     std::to_string(*options.cycles));
-  if (options.seconds && (!std::isfinite(*options.seconds) || *options.seconds < 0.0))
-    throw UsageError("--seconds must be a finite duration >= 0, got " +
-                     format_double(*options.seconds));
-  if (options.rate &&
-      (!std::isfinite(*options.rate) || *options.rate <= 0.0 || *options.rate > 100000.0))
-    throw UsageError("--rate must be a positive rate (at most 100000 Hz), got " +
-                     format_double(*options.rate));
-  if (!options.out_asf_path.empty() && format != "amc")
-    throw UsageError("--out-asf applies to --format amc only");
+motion::ExportTiming export_timing(const ExportOptions& options) {
+  return {.mode = parse_mode(options.mode),
+          .cycles = options.cycles,
+          .seconds = options.seconds,
+          .rate = options.rate};
 }
 
-std::filesystem::path asf_output_path(const ExportOptions& options) {
-  if (!options.out_asf_path.empty()) return options.out_asf_path;
-  return std::filesystem::path(options.out_path).replace_extension(".asf");
+motion::ExportOutputs check_options(const ExportOptions& options) {
+  const motion::ExportOutputs outputs = subcommand::invalid_argument_as_usage("", [&] {
+    return motion::resolve_export_outputs(options.format, options.out_path, options.out_asf_path);
+  });
+  subcommand::invalid_argument_as_usage(
+      "", [&] { motion::check_export_timing(export_timing(options)); });
+  if (options.mode != "loop" && options.loop)
+    throw UsageError("--loop applies to --mode loop only");
+  if (options.mode == "raw" && options.tolerance)
+    throw UsageError("--tolerance applies to --mode fit and loop only");
+  return outputs;
 }
 
 // Never overwrite an input: --out FILE.amc next to its own SKEL would replace it by default.
-void refuse_overwriting_inputs(const ExportOptions& options,
-                               const std::vector<std::filesystem::path>& outputs) {
+void refuse_overwriting_inputs(const ExportOptions& options, const motion::ExportOutputs& outputs) {
   for (const std::string& input : {options.asf_path, options.amc_path, options.target_path}) {
     if (input.empty()) continue;
-    for (const std::filesystem::path& output : outputs) {
+    for (const std::filesystem::path& output : outputs.files()) {
       std::error_code error;
       if (std::filesystem::equivalent(input, output, error))
         throw UsageError(
@@ -149,143 +113,39 @@ motion::Clip build_clip(const ExportOptions& options, ProgressLine& progress) {
   return clip;
 }
 
-ExportPlan plan_frames(const ExportOptions& options, const motion::Clip& clip) {
-  ExportPlan plan;
-  plan.mode = parse_mode(options.mode);
-  plan.rate = options.rate.value_or(clip.raw.fps());
-  if (plan.mode == motion::SampleMode::loop)
-    plan.duration = options.seconds.value_or(options.cycles.value_or(1) * clip.loop->period());
-  else
-    plan.duration = clip.raw.duration();
-  // The small allowance keeps the last frame of a clip sampled at its own rate, whose
-  // (n - 1) / fps * fps may round just below n - 1.
-  const double frames = std::floor(plan.duration * plan.rate + 1e-9) + 1.0;
-  const double poses = frames * static_cast<double>(clip.skeleton.bone_count());
-  if (poses > kMaxExportPoses)
-    throw UsageError("export of " + format_double(plan.duration) + " s at " +
-                     format_double(plan.rate) + " Hz is " + format_double(frames) + " frames of " +
-                     std::to_string(clip.skeleton.bone_count()) + " bones; at most " +
-                     format_double(kMaxExportPoses) +
-                     " poses are written at once (lower --rate, --seconds or --cycles)");
-  plan.frames = static_cast<std::size_t>(frames);
-  return plan;
+motion::ExportPlan plan_frames(const ExportOptions& options, const motion::Clip& clip) {
+  const motion::ExportClip offered{.duration = clip.raw.duration(),
+                                   .fps = clip.raw.fps(),
+                                   .loop_period = clip.loop ? clip.loop->period() : 0.0,
+                                   .bone_count = clip.skeleton.bone_count()};
+  return subcommand::invalid_argument_as_usage(
+      "", [&] { return motion::plan_export(export_timing(options), offered); });
 }
 
-double frame_time(const ExportPlan& plan, std::size_t frame) {
-  return static_cast<double>(frame) / plan.rate;
-}
-
-std::vector<motion::LocalPose> sample_local(const motion::Clip& clip, const ExportPlan& plan) {
-  const std::size_t bones = clip.skeleton.bone_count();
-  std::vector<motion::LocalPose> poses(plan.frames * bones);
-  motion::ClipSampler sampler(clip, plan.mode, motion::SampleKind::local_rotations, false);
-  for (std::size_t f = 0; f < plan.frames; ++f)
-    sampler.sample(frame_time(plan, f), {.local = std::span(poses).subspan(f * bones, bones)});
-  return poses;
-}
-
-std::vector<double> sample_channels(const motion::Clip& clip, const ExportPlan& plan) {
+// The clip's dof values (AMC layout and units) at the plan's times: what mocapd answers a
+// dof_values QUERY with, so `mocapctl export` writes the same files from a server.
+motion::ExportedFrames sample_frames(const motion::Clip& clip, const motion::ExportPlan& plan) {
   const std::size_t channels = clip.skeleton.channel_count();
   std::vector<double> values(plan.frames * channels);
   motion::ClipSampler sampler(clip, plan.mode, motion::SampleKind::dof_values, false);
   for (std::size_t f = 0; f < plan.frames; ++f)
-    sampler.sample(frame_time(plan, f),
+    sampler.sample(plan.frame_time(f),
                    {.channels = std::span(values).subspan(f * channels, channels)});
-  return values;
+  return motion::make_exported_frames(clip.asf, clip.raw.angle_unit(), std::move(values), plan,
+                                      "mocap export", clip.origin.motion_file);
 }
 
-std::string bvh_text(const motion::Clip& clip, const ExportPlan& plan) {
-  try {
-    return motion::write_bvh(clip.skeleton, sample_local(clip, plan), 1.0 / plan.rate);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(clip.origin.skeleton_file + ": cannot write BVH: " + e.what());
-  }
-}
-
-motion::AmcMotion exported_motion(const motion::Clip& clip, const ExportPlan& plan,
-                                  const ExportOptions& options) {
-  motion::AmcMotion amc;
-  amc.header_comment = "exported by mocap export: " + options.mode + " mode of " +
-                       clip.origin.motion_file + ", " + format_double(plan.rate) + " Hz";
-  amc.angle = clip.raw.angle_unit();
-  amc.frame_count = plan.frames;
-  amc.channels_per_frame = clip.skeleton.channel_count();
-  const auto offsets = clip.skeleton.channel_offsets();
-  amc.channel_offset.assign(offsets.begin(), offsets.end());
-  amc.values = sample_channels(clip, plan);
-  return amc;
-}
-
-// An ASF root is always "root" (AMC frames name it so); a BVH root has its own name.
-motion::AsfSkeleton asf_for_writing(const motion::Clip& clip) {
-  motion::AsfSkeleton asf = clip.asf;
-  if (asf.bones.empty() || asf.bones[0].name == "root") return asf;
-  if (asf.find_bone("root") >= 0)
-    throw UsageError(clip.origin.skeleton_file + ": cannot write ASF/AMC: the root joint '" +
-                     asf.bones[0].name +
-                     "' becomes the ASF root \"root\", but another bone has that name");
-  asf.bones[0].name = "root";
-  return asf;
-}
-
-void write_amc_and_asf(const motion::Clip& clip, const ExportPlan& plan,
-                       const ExportOptions& options) {
-  const motion::AsfSkeleton asf = asf_for_writing(clip);
-  std::string amc_text, asf_text;
-  try {
-    amc_text = motion::write_amc(exported_motion(clip, plan, options), asf);
-    asf_text = motion::write_asf(asf);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(clip.origin.skeleton_file + ": cannot write ASF/AMC: " + e.what());
-  }
-  write_file(asf_output_path(options), [&](std::ostream& out) { out << asf_text; });
-  write_file(options.out_path, [&](std::ostream& out) { out << amc_text; });
-}
-
-// frame, time, every channel (AMC layout and units), then the root and every bone tip in the
-// world: one row per exported frame.
-void write_csv(const motion::Clip& clip, const ExportPlan& plan, const std::string& path) {
-  const motion::Skeleton& skeleton = clip.skeleton;
-  const std::size_t bones = skeleton.bone_count();
-  const std::size_t channels = skeleton.channel_count();
-  const std::vector<double> values = sample_channels(clip, plan);
-  const std::vector<motion::LocalPose> local = sample_local(clip, plan);
-  std::vector<motion::WorldPose> world(bones);
-  write_file(path, [&](std::ostream& out) {
-    std::string row = "frame,time";
-    for (const ChannelName& name : channel_names(skeleton)) row += "," + name.label();
-    row += ",root.x,root.y,root.z";
-    for (std::size_t b = 0; b < bones; ++b)
-      for (const char* axis : {".tip.x", ".tip.y", ".tip.z"})
-        row += "," + skeleton.bone_name(b) + axis;
-    out << row << '\n';
-    for (std::size_t f = 0; f < plan.frames; ++f) {
-      motion::LocalToWorldJob{&skeleton, std::span(local).subspan(f * bones, bones), world}.Run();
-      row = std::to_string(f) + "," + format_double(frame_time(plan, f));
-      for (std::size_t c = 0; c < channels; ++c)
-        row += "," + format_double(values[f * channels + c]);
-      for (int axis = 0; axis < 3; ++axis) row += "," + format_double(world[0].origin[axis]);
-      for (const motion::WorldPose& pose : world)
-        for (int axis = 0; axis < 3; ++axis) row += "," + format_double(pose.tip[axis]);
-      out << row << '\n';
-    }
-  });
-}
-
-void print_summary(const ExportOptions& options, const std::string& format, const ExportPlan& plan,
-                   const motion::Clip& clip) {
-  const std::string asf_out = format == "amc" ? asf_output_path(options).string() : "";
+void print_summary(const ExportOptions& options, const motion::ExportOutputs& outputs,
+                   const motion::ExportPlan& plan, const motion::Clip& clip) {
   if (!options.json) {
-    std::cout << "wrote " << options.out_path << (asf_out.empty() ? "" : " and " + asf_out) << ": "
-              << plan.frames << " frames at " << format_double(plan.rate) << " Hz ("
-              << format_double(plan.duration) << " s, " << options.mode << " mode)\n";
+    std::cout << motion::export_summary(outputs, plan) << '\n';
     return;
   }
   JsonWriter json;
   json.begin_object();
-  json.key("out").value(options.out_path);
-  if (!asf_out.empty()) json.key("out_asf").value(asf_out);
-  json.key("format").value(format);
+  json.key("out").value(outputs.out.string());
+  if (!outputs.out_asf.empty()) json.key("out_asf").value(outputs.out_asf.string());
+  json.key("format").value(motion::export_format_name(outputs.format));
   json.key("mode").value(options.mode);
   json.key("frames").value(static_cast<std::uint64_t>(plan.frames));
   json.key("rate").value(plan.rate);
@@ -302,24 +162,16 @@ void print_summary(const ExportOptions& options, const std::string& format, cons
 }
 
 int run_export(const ExportOptions& options) {
-  const std::string format = resolve_format(options);
-  check_options(options, format);
-  std::vector<std::filesystem::path> outputs{options.out_path};
-  if (format == "amc") outputs.push_back(asf_output_path(options));
+  const motion::ExportOutputs outputs = check_options(options);
   refuse_overwriting_inputs(options, outputs);
 
   ProgressLine progress(options.quiet);
   const motion::Clip clip = build_clip(options, progress);
-  const ExportPlan plan = plan_frames(options, clip);
-  if (format == "bvh") {
-    const std::string text = bvh_text(clip, plan);
-    write_file(options.out_path, [&](std::ostream& out) { out << text; });
-  } else if (format == "amc") {
-    write_amc_and_asf(clip, plan, options);
-  } else {
-    write_csv(clip, plan, options.out_path);
-  }
-  print_summary(options, format, plan, clip);
+  const motion::ExportPlan plan = plan_frames(options, clip);
+  subcommand::invalid_argument_as_usage(clip.origin.skeleton_file, [&] {
+    motion::write_export(sample_frames(clip, plan), outputs, write_file);
+  });
+  print_summary(options, outputs, plan, clip);
   return kExitOk;
 }
 

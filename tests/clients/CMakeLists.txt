@@ -37,3 +37,12 @@ if(TARGET mocapd AND TARGET mocap)
                    --mocap $<TARGET_FILE:mocap> --python-client ${PROJECT_SOURCE_DIR}/clients/python)
   set_tests_properties(mocapctl_formats PROPERTIES TIMEOUT 300)
 endif()
+
+# mocapctl export of a live mocapd's clips against mocap export of their files: the same files.
+if(TARGET mocapd AND TARGET mocap)
+  add_test(NAME mocapctl_export
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_mocapctl_export.py
+                   --mocapd $<TARGET_FILE:mocapd> --mocapctl $<TARGET_FILE:mocapctl>
+                   --mocap $<TARGET_FILE:mocap> --python-client ${PROJECT_SOURCE_DIR}/clients/python)
+  set_tests_properties(mocapctl_export PROPERTIES TIMEOUT 300)
+endif()

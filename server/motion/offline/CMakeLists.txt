@@ -8,6 +8,8 @@ target_include_directories(mocap_motion PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT
                                                 ${CMAKE_CURRENT_SOURCE_DIR}/../runtime/src)
 target_link_libraries(mocap_motion PUBLIC mocap_motion_runtime
                                    PRIVATE $<BUILD_INTERFACE:mocap::build_flags>)
+# Exported CSV numbers (clip_export.hpp) in the spelling `mocap` and `mocapctl` print.
+target_link_libraries(mocap_motion PRIVATE mocap::jsontext)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(mocap_motion PRIVATE -Wno-psabi)
 endif()

@@ -194,4 +194,14 @@ std::string write_asf(const AsfSkeleton& skeleton) {
   return out;
 }
 
+AsfSkeleton asf_for_writing(const AsfSkeleton& skeleton) {
+  AsfSkeleton asf = skeleton;
+  if (asf.bones.empty() || asf.bones[0].name == "root") return asf;
+  if (asf.find_bone("root") >= 0)
+    throw std::invalid_argument("the root joint '" + asf.bones[0].name +
+                                "' becomes the ASF root \"root\", but another bone has that name");
+  asf.bones[0].name = "root";
+  return asf;
+}
+
 }  // namespace mocap::motion

@@ -35,4 +35,9 @@ AsfSkeleton read_asf_file(const std::filesystem::path& path, const AsfReadOption
 // Writes ASF text that parse_asf reads back to identical data (shortest round-trip numbers).
 std::string write_asf(const AsfSkeleton& skeleton);
 
+// `skeleton` as ASF and AMC files name its bones: the root is always "root" there (AMC frames
+// name it so), so a BVH root (bvh.hpp) is renamed. Throws std::invalid_argument when another
+// bone already has that name.
+AsfSkeleton asf_for_writing(const AsfSkeleton& skeleton);
+
 }  // namespace mocap::motion
