@@ -209,6 +209,17 @@ void print_text(const motion::RetargetResult& result, double mm_per_unit) {
   std::cout << out.str();
 }
 
+// ASF or AMC text of a skeleton as those files name it (a BVH root becomes "root"); what they
+// cannot hold (another bone named "root", names with whitespace) is a UsageError at `option`.
+template <typename Write>
+std::string asf_amc_text(const char* option, const Write& write) {
+  try {
+    return write();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string(option) + ": cannot write ASF/AMC: " + e.what());
+  }
+}
+
 int run_retarget(const RetargetOptions& options) {
   if (options.target_path.empty() == (options.leg_scale == 0.0))
     throw UsageError("give exactly one of --to DST.asf and --leg-scale F");
@@ -217,7 +228,10 @@ int run_retarget(const RetargetOptions& options) {
                                     ? leg_scaled_skeleton(source.clip, options.leg_scale)
                                     : load_skeleton(options.target_path);
   if (!options.out_asf_path.empty())
-    write_file(options.out_asf_path, motion::write_asf(target.asf), "--out-asf");
+    write_file(options.out_asf_path,
+               asf_amc_text("--out-asf",
+                            [&] { return motion::write_asf(motion::asf_for_writing(target.asf)); }),
+               "--out-asf");
   const double mm_per_unit = 25.4 / target.asf.units.length;
   ProgressLine progress(options.quiet);
   const RetargetedClip retargeted =
@@ -225,7 +239,13 @@ int run_retarget(const RetargetOptions& options) {
                            options.relax_limits, progress.callback());
   progress.finish();
   if (!options.out_path.empty())
-    write_file(options.out_path, motion::write_amc(retargeted.result.motion, retargeted.clip.asf),
+    write_file(options.out_path,
+               asf_amc_text("--out",
+                            [&] {
+                              return motion::write_amc(
+                                  retargeted.result.motion,
+                                  motion::asf_for_writing(retargeted.clip.asf));
+                            }),
                "--out");
   if (!options.tracks_path.empty()) {
     const RetargetedClip naive =

@@ -166,10 +166,16 @@ class SharedDataBvh(CliTestCase):
         motion = json.loads(result.stdout)["motion"]
         self.assertEqual(motion["frames"], 994)
         self.assertAlmostEqual(motion["fps"], 120.0, places=3)
-        retarget = run("retarget", self.cmu, "--leg-scale", "0.6", "--json", "--quiet",
-                       timeout=600)
-        self.assert_ok(retarget)
-        self.assertTrue(json.loads(retarget.stdout)["contacts"])
+        with tempfile.TemporaryDirectory() as out:
+            amc, asf = os.path.join(out, "short.amc"), os.path.join(out, "short.asf")
+            retarget = run("retarget", self.cmu, "--leg-scale", "0.6", "--json", "--quiet",
+                           "--out", amc, "--out-asf", asf, timeout=600)
+            self.assert_ok(retarget)
+            self.assertTrue(json.loads(retarget.stdout)["contacts"])
+            # Written as ASF/AMC (the BVH root named "root" there), they read back.
+            fk = run("fk", asf, amc, "--frames", "0", "--json")
+            self.assert_ok(fk)
+            self.assertIn("LeftHip", json.loads(fk.stdout)["bones"])
         fit = run("fit", self.cmu, "--tolerance", "0.05", "--json", timeout=600)
         self.assert_ok(fit)
         self.assertLessEqual(json.loads(fit.stdout)["max_error"], 0.05)
