@@ -30,6 +30,9 @@ add_subdirectory(conformance)
 add_subdirectory(viewer)
 add_subdirectory(vm)
 add_subdirectory(packaging)
+# ROS 2 interop of mocapd's DDS output, checked with a Fast DDS subscriber (built only when Fast
+# DDS is installed).
+add_subdirectory(dds)
 if(MOCAP_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
