@@ -15,6 +15,7 @@ packages=(
   help2man dpkg-dev lintian file
   systemd libsystemd-dev
   liblo-dev liblo-tools python3-liblo
+  cyclonedds-dev cyclonedds-tools libfastrtps-dev
   python3-venv python3-setuptools python3-wheel python3-mypy
 )
 

@@ -12,6 +12,7 @@ add_library(mocapd_core STATIC
             clip_store.cpp
             config.cpp
             config_fields.cpp
+            dds_config.cpp
             listener.cpp
             osc_config.cpp
             pose_service.cpp
@@ -28,7 +29,8 @@ add_library(mocapd_core STATIC
             stats_reply.cpp
             stream_engine.cpp
             stream_output.cpp
-            subscription.cpp)
+            subscription.cpp
+            timed_output.cpp)
 add_library(mocap::daemon_core ALIAS mocapd_core)
 target_include_directories(mocapd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # Standalone Asio (libasio-dev) is header-only and ships no CMake package.
@@ -69,6 +71,39 @@ if(MOCAP_WITH_OSC)
   target_sources(mocapd_core PRIVATE osc_publisher.cpp)
   target_link_libraries(mocapd_core PRIVATE PkgConfig::LIBLO)
   target_compile_definitions(mocapd_core PRIVATE MOCAP_HAVE_OSC=1)
+endif()
+
+# DDS output for ROS 2 ([[dds]] blocks, dds_publisher.hpp): on by default when Cyclone DDS
+# (cyclonedds-dev, with idlc from cyclonedds-tools) is installed; without it a [[dds]] block is a
+# config error naming the missing option. The ROS 2 message types are generated from
+# dds/idl/*.idl by idlc at build time.
+find_package(CycloneDDS QUIET)
+option(MOCAP_WITH_DDS "DDS output of poses for ROS 2 ([[dds]] config blocks) through Cyclone DDS"
+       ${CycloneDDS_FOUND})
+if(MOCAP_WITH_DDS)
+  if(NOT CycloneDDS_FOUND)
+    message(FATAL_ERROR "MOCAP_WITH_DDS needs Cyclone DDS (Debian: cyclonedds-dev and "
+                        "cyclonedds-tools, see scripts/install-deps.sh), or configure with "
+                        "-DMOCAP_WITH_DDS=OFF")
+  endif()
+  enable_language(C)  # idlc writes C
+  set(_ros_idl_dir ${CMAKE_CURRENT_SOURCE_DIR}/dds/idl)
+  idlc_generate(TARGET mocap_ros_types
+                FILES ${_ros_idl_dir}/builtin_interfaces.idl ${_ros_idl_dir}/std_msgs.idl
+                      ${_ros_idl_dir}/sensor_msgs.idl ${_ros_idl_dir}/geometry_msgs.idl
+                      ${_ros_idl_dir}/tf2_msgs.idl
+                INCLUDES ${_ros_idl_dir}
+                DEFAULT_EXTENSIBILITY final)
+  # The generated code compiled once, without the project's warning flags (it is not ours).
+  add_library(mocap_ros_msgs STATIC)
+  # The sources PRIVATE (C is enabled in this directory only), the headers for every user.
+  target_link_libraries(mocap_ros_msgs PRIVATE mocap_ros_types PUBLIC CycloneDDS::ddsc)
+  get_target_property(_ros_msgs_include mocap_ros_types INTERFACE_INCLUDE_DIRECTORIES)
+  target_include_directories(mocap_ros_msgs PUBLIC ${_ros_msgs_include})
+  target_compile_options(mocap_ros_msgs PRIVATE -w)  # also the C++-only options given to all
+  target_sources(mocapd_core PRIVATE dds_publisher.cpp)
+  target_link_libraries(mocapd_core PRIVATE mocap_ros_msgs)
+  target_compile_definitions(mocapd_core PRIVATE MOCAP_HAVE_DDS=1)
 endif()
 
 mocap_add_executable(mocapd main.cpp)

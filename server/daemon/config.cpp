@@ -9,6 +9,7 @@
 #include <toml++/toml.h>
 
 #include "config_fields.hpp"
+#include "dds_config.hpp"
 #include "mocap/motion/bvh.hpp"
 #include "mocap/motion/parse_error.hpp"
 #include "mocap/motion/read_whole_file.hpp"
@@ -321,9 +322,15 @@ ServerConfig parse_config(std::string_view text, const std::string& file_name,
         fail_at(file_name, node, "osc", "expected an array of tables ([[osc]] sections)");
       for (std::size_t i = 0; i < outputs->size(); ++i)
         config.osc.push_back(parse_osc_table(file_name, *outputs->get(i)->as_table(), i));
+    } else if (key == "dds") {
+      const toml::array* outputs = node.as_array();
+      if (!outputs || !outputs->is_array_of_tables())
+        fail_at(file_name, node, "dds", "expected an array of tables ([[dds]] sections)");
+      for (std::size_t i = 0; i < outputs->size(); ++i)
+        config.dds.push_back(parse_dds_table(file_name, *outputs->get(i)->as_table(), i));
     } else {
       fail_at(file_name, node, key.str(),
-              "unknown key (expected [server], [log], [rig], [[clip]] or [[osc]])");
+              "unknown key (expected [server], [log], [rig], [[clip]], [[osc]] or [[dds]])");
     }
   }
   return config;

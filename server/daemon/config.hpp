@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "dds_settings.hpp"
 #include "mocap/motion/loop_choice.hpp"
 #include "mocap/net/endpoint.hpp"
 #include "osc_settings.hpp"
@@ -80,6 +81,7 @@ struct ServerConfig {
   std::vector<ClipSpec> clips;     // empty: serve the embedded demo clip
   std::optional<RigSettings> rig;  // [rig] or --rig: drive a servo rig from a playback
   std::vector<OscSettings> osc;    // [[osc]]: OSC outputs (osc_publisher.hpp); start only
+  std::vector<DdsSettings> dds;    // [[dds]]: ROS 2 publications (dds_publisher.hpp); start only
 };
 
 // Parses TOML text; `file_name` is used in error messages. Unknown keys and wrong types are

@@ -5,7 +5,6 @@
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
-#include <pthread.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -15,12 +14,9 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <cstring>
-#include <mutex>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
 #include <fmt/format.h>
 #include <lo/lo.h>
@@ -30,11 +26,12 @@
 #include "mocap/net/endpoint.hpp"
 #include "osc_config.hpp"
 #include "pose_service.hpp"
+#include "timed_output.hpp"
 
 namespace mocap::daemon {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using Clock = TimedOutputLoop::Clock;
 
 // Seconds from the NTP epoch (1900) to the Unix epoch (1970): OSC timetags count from 1900.
 constexpr std::uint64_t kNtpUnixOffset_s = 2208988800u;
@@ -43,14 +40,6 @@ constexpr std::size_t kMaxDatagramBytes = 65507;
 // A TCP receiver that falls behind: frames kept for it beyond what the socket takes.
 constexpr std::size_t kTcpPendingFrames = 4;
 constexpr auto kTcpRetryInterval = std::chrono::seconds(1);
-// A late thread sends the slots it missed, with their own timetags, up to this much of them.
-constexpr double kCatchUpWindow_s = 0.1;
-
-protocol::QueryMode mode_of(const std::string& name) {
-  if (name == "fit") return protocol::QueryMode::fit;
-  if (name == "loop") return protocol::QueryMode::loop;
-  return protocol::QueryMode::raw;
-}
 
 // 64-bit NTP fixed point (32.32) of a system_clock time: what an OSC timetag holds.
 std::uint64_t ntp_fixed(std::chrono::system_clock::time_point when) {
@@ -173,7 +162,8 @@ class OscOutput {
         tcp_(settings.protocol == "tcp"),
         target_(resolve_target(settings, tcp_)),
         sampler_(make_sampler(settings, clips)),
-        frame_(messages(settings), tcp_) {
+        frame_(messages(settings), tcp_),
+        loop_(settings.rate_hz, stats.osc_slots_skipped) {
     values_.resize(sampler_.values_per_pose());
     map_values();
     const std::size_t bundle_bytes = frame_.size() - (tcp_ ? 4 : 0);
@@ -187,9 +177,6 @@ class OscOutput {
     } else {
       open_udp();
     }
-    period_s_ = 1.0 / settings_.rate_hz;
-    max_catch_up_ = std::max<std::uint64_t>(
-        1, static_cast<std::uint64_t>(std::floor(kCatchUpWindow_s * settings_.rate_hz)));
   }
 
   ~OscOutput() {
@@ -198,44 +185,27 @@ class OscOutput {
   }
 
   void start() {
-    thread_ = std::thread([this] { run(); });
+    loop_.start(fmt::format("mocapd-osc-{}", index_),
+                [this](const TimedOutputLoop::Tick& tick) { return send_slot(tick); });
     spdlog::info("osc[{}]: clip \"{}\" ({}, {}, {} bone(s)) at {} Hz to {} over {}", index_,
                  sampler_.clip().name, settings_.mode, settings_.kind,
                  sampler_.layout().bones.size(), settings_.rate_hz, settings_.target,
                  settings_.protocol);
   }
 
-  void stop() {
-    {
-      std::lock_guard lock(stop_mutex_);
-      stopping_ = true;
-    }
-    stop_signal_.notify_all();
-    if (thread_.joinable()) thread_.join();
-  }
+  void stop() { loop_.stop(); }
 
  private:
   static LayoutSampler make_sampler(const OscSettings& settings, const ClipSet& clips) {
     std::shared_ptr<const motion::Clip> clip =
-        settings.clip.empty() ? (clips.clips().empty() ? nullptr : clips.clips().front())
-                              : clips.find(settings.clip);
-    if (!clip) {
-      std::string served;
-      for (const auto& c : clips.clips())
-        served += (served.empty() ? "\"" : ", \"") + c->name + "\"";
-      throw ConfigError(fmt::format("{}: no clip named \"{}\" (served: {})", settings.clip_origin,
-                                    printable_text(settings.clip), served));
-    }
+        output_clip(clips, settings.clip, settings.clip_origin);
     if (const std::string problem = osc_address_part_problem(clip->name); !problem.empty())
       throw ConfigError(fmt::format("{}: clip \"{}\" cannot be part of an OSC address: its name {}",
                                     settings.clip_origin, printable_text(clip->name), problem));
-    const protocol::QueryMode mode = mode_of(settings.mode);
+    const protocol::QueryMode mode = output_mode(settings.mode);
     const protocol::PoseKind kind = settings.kind == "dof_values"
                                         ? protocol::PoseKind::dof_values
                                         : protocol::PoseKind::world_transforms;
-    if (auto error = check_mode(*clip, mode, kind, "osc"))
-      throw ConfigError(fmt::format("{}: clip \"{}\" has no loop: {}", settings.mode_origin,
-                                    clip->name, clip->loop_unavailable));
     const motion::Skeleton& skeleton = clip->skeleton;
     std::vector<std::uint16_t> bones;
     if (settings.bones.empty()) {
@@ -271,10 +241,8 @@ class OscOutput {
             "leave it out with `bones`",
             settings.bones_origin, clip->name));
     }
-    protocol::PoseLayout layout;
-    if (auto error = make_layout(*clip, kind, false, bones, "osc", layout))
-      throw ConfigError(fmt::format("{}: {}", settings.bones_origin, error->text));
-    return LayoutSampler(std::move(clip), std::move(layout), mode);
+    return output_sampler(std::move(clip), mode, kind, false, bones, "osc", settings.mode_origin,
+                          settings.bones_origin);
   }
 
   std::vector<BundleFrame::Message> messages(const OscSettings& settings) const {
@@ -307,15 +275,12 @@ class OscOutput {
       throw std::logic_error("OSC bundle layout: argument count differs from the pose's");
   }
 
-  // Clip seconds of slot n: start_time + speed x n / rate; raw and fit wrap (repeat) or hold
-  // the end, a loop runs on.
-  double clip_time_of(std::uint64_t slot) const {
-    const double t =
-        settings_.start_time + settings_.speed * (static_cast<double>(slot) / settings_.rate_hz);
-    if (sampler_.mode() == protocol::QueryMode::loop) return t;
-    const double duration = sampler_.clip().raw.duration();
-    if (!settings_.repeat) return std::min(t, duration);
-    return duration > 0.0 ? std::fmod(t, duration) : 0.0;
+  // What the clip time of slot n follows (output_clip_time, timed_output.hpp).
+  ClipTiming timing() const {
+    return {.rate_hz = settings_.rate_hz,
+            .speed = settings_.speed,
+            .repeat = settings_.repeat,
+            .start_time = settings_.start_time};
   }
 
   void open_udp() {
@@ -363,7 +328,7 @@ class OscOutput {
         return note_failure(fmt::format("connect: {}", std::strerror(error)));
       }
       // A nearby receiver answers within a fraction of a period: then this bundle goes too.
-      wait_ms = std::clamp(static_cast<int>(500.0 * period_s_), 0, 10);
+      wait_ms = std::clamp(static_cast<int>(500.0 * loop_.period_s()), 0, 10);
     }
     pollfd waiting{.fd = fd_, .events = POLLOUT, .revents = 0};
     if (::poll(&waiting, 1, wait_ms) <= 0) return false;  // still connecting
@@ -451,52 +416,24 @@ class OscOutput {
   }
 
   // Samples and sends slot n. False when the pose is not finite: the output stops.
-  bool send_slot(std::uint64_t slot, Clock::time_point now) {
-    const double clip_time = sampler_.sample(clip_time_of(slot), values_);
+  bool send_slot(const TimedOutputLoop::Tick& tick) {
+    const std::uint64_t slot = tick.slot;
+    const double clip_time = sampler_.sample(output_clip_time(timing(), sampler_, slot), values_);
     if (const std::size_t bad = first_non_finite(values_); bad != values_.size()) {
       spdlog::error("osc[{}]: {}; the output stops", index_,
                     describe_non_finite_pose(sampler_, clip_time, bad, values_[bad]));
       return false;
     }
-    frame_.set_timetag(start_ntp_ + static_cast<std::uint64_t>(std::llround(
-                                        static_cast<long double>(slot) * 4294967296.0L /
-                                        static_cast<long double>(settings_.rate_hz))));
+    // The pose time: the wall-clock time of slot 0 plus n / rate, in NTP fixed point.
+    frame_.set_timetag(
+        ntp_fixed(tick.start_wall) +
+        static_cast<std::uint64_t>(std::llround(static_cast<long double>(slot) * 4294967296.0L /
+                                                static_cast<long double>(settings_.rate_hz))));
     for (std::size_t k = 0; k < value_of_float_.size(); ++k)
       frame_.set_float(k, values_[value_of_float_[k]]);
     frame_.set_float(value_of_float_.size(), clip_time);
-    count_sent(send_frame(now));
+    count_sent(send_frame(tick.now));
     return true;
-  }
-
-  Clock::time_point due(std::uint64_t slot) const {
-    return start_ + std::chrono::duration_cast<Clock::duration>(
-                        std::chrono::duration<double>(static_cast<double>(slot) * period_s_));
-  }
-
-  void run() {
-    const std::string name = fmt::format("mocapd-osc-{}", index_);
-    pthread_setname_np(pthread_self(), name.substr(0, 15).c_str());
-    // The pose time: slot n is for start + n / rate, on the steady clock for the schedule and
-    // as wall-clock time (taken together with it) in the timetag.
-    start_ = Clock::now();
-    start_ntp_ = ntp_fixed(std::chrono::system_clock::now());
-    std::uint64_t next_slot = 0;
-    std::unique_lock lock(stop_mutex_);
-    while (!stopping_) {
-      if (stop_signal_.wait_until(lock, due(next_slot), [this] { return stopping_; })) break;
-      lock.unlock();
-      const Clock::time_point now = Clock::now();
-      const double behind = std::chrono::duration<double>(now - start_).count() / period_s_;
-      const auto current = std::max(next_slot, static_cast<std::uint64_t>(std::floor(behind)));
-      if (current - next_slot >= max_catch_up_) {
-        stats_.osc_slots_skipped += current - next_slot - max_catch_up_ + 1;
-        next_slot = current - max_catch_up_ + 1;
-      }
-      bool going = true;
-      for (; next_slot <= current && going; ++next_slot) going = send_slot(next_slot, now);
-      lock.lock();
-      if (!going) break;
-    }
   }
 
   OscSettings settings_;
@@ -508,10 +445,6 @@ class OscOutput {
   BundleFrame frame_;
   std::vector<double> values_;
   std::vector<std::size_t> value_of_float_;  // per bundle float but the last (the clip time)
-  double period_s_ = 0.0;
-  std::uint64_t max_catch_up_ = 1;
-  Clock::time_point start_;
-  std::uint64_t start_ntp_ = 0;
 
   int fd_ = -1;
   bool tcp_connected_ = false;
@@ -519,11 +452,7 @@ class OscOutput {
   std::vector<std::byte> pending_;  // TCP: bytes of frames the socket did not take yet
   bool failing_ = false;            // the last bundle was not sent (its reason was logged)
   std::uint64_t not_sent_ = 0;      // bundles not sent since the last one that was
-
-  std::thread thread_;
-  std::mutex stop_mutex_;
-  std::condition_variable stop_signal_;
-  bool stopping_ = false;
+  TimedOutputLoop loop_;            // last: its thread stops before the members it uses go
 };
 
 OscPublishers::OscPublishers(const std::vector<OscSettings>& settings, const ClipStore& clips,

@@ -16,6 +16,7 @@
 
 #include "session.hpp"
 #if MOCAP_HAVE_OSC
+#include "dds_publisher.hpp"
 #include "osc_publisher.hpp"
 #endif
 
@@ -71,6 +72,11 @@ Server::Server(asio::io_context& io, ServerOptions options)
   if (!options_.config.osc.empty())
     osc_ = std::make_shared<OscPublishers>(options_.config.osc, clips_, stats_);
 #endif
+#if MOCAP_HAVE_DDS
+  // The same for [[dds]]; the DDS entities themselves are made by start().
+  if (!options_.config.dds.empty())
+    dds_ = std::make_shared<DdsPublishers>(options_.config.dds, clips_, stats_);
+#endif
 }
 
 Server::~Server() { join_workers(); }
@@ -88,6 +94,9 @@ std::vector<std::string> Server::start() {
   streams_.start();
 #if MOCAP_HAVE_OSC
   if (osc_) osc_->start();
+#endif
+#if MOCAP_HAVE_DDS
+  if (dds_) dds_->start();
 #endif
   if (options_.port_file) write_port_file(endpoints);
   for (auto& listener : listeners_) listener->start();
@@ -178,7 +187,7 @@ void Server::shutdown() {
   asio::error_code ignored;
   signals_.cancel(ignored);
   if (rig_) rig_->stop();
-  stop_osc();
+  stop_outputs();
   // Copied first: a session may unregister itself while being closed.
   std::vector<std::shared_ptr<Session>> open;
   for (auto& [id, slot] : sessions_)
@@ -186,14 +195,17 @@ void Server::shutdown() {
   for (auto& session : open) session->close();
 }
 
-void Server::stop_osc() {
+void Server::stop_outputs() {
 #if MOCAP_HAVE_OSC
   if (osc_) osc_->stop();
+#endif
+#if MOCAP_HAVE_DDS
+  if (dds_) dds_->stop();
 #endif
 }
 
 void Server::join_workers() {
-  stop_osc();
+  stop_outputs();
   streams_.stop();
   workers_.join();
 }

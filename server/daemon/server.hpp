@@ -34,6 +34,7 @@ namespace mocap::daemon {
 
 class Session;
 class OscPublishers;
+class DdsPublishers;
 
 // Where the clip list comes from, so that a reload can rebuild it: the config file (re-read on
 // every reload) plus the --clip flags layered on top.
@@ -95,7 +96,7 @@ class Server final : private SessionHost {
   std::string refusal_reason(const std::string& peer) const;
   void wait_for_signal();
   void write_port_file(const std::vector<std::string>& endpoints) const;
-  void stop_osc();  // joins the OSC output threads; idempotent
+  void stop_outputs();  // joins the OSC and DDS output threads; idempotent
 
   asio::io_context& io_;
   ServerOptions options_;
@@ -109,6 +110,7 @@ class Server final : private SessionHost {
   // [[osc]] outputs (osc_publisher.hpp); null without any, and in a build without OSC. A
   // shared_ptr, whose deleter is bound where it is made: the type stays incomplete here.
   std::shared_ptr<OscPublishers> osc_;
+  std::shared_ptr<DdsPublishers> dds_;  // [[dds]] publications (dds_publisher.hpp), the same way
   ReplyBytesTotal reply_bytes_;
   std::chrono::steady_clock::time_point started_at_;
   SessionContext session_context_;  // after everything it refers to

@@ -1,8 +1,11 @@
 #pragma once
 // Server-wide counters reported by STATS. Updated from the I/O thread and the worker pool.
 
+#include <array>
 #include <atomic>
 #include <cstdint>
+
+#include "dds_settings.hpp"
 
 namespace mocap::daemon {
 
@@ -25,6 +28,20 @@ struct ServerStats {
   std::atomic<std::uint64_t> osc_messages_sent{0};
   std::atomic<std::uint64_t> osc_send_errors{0};    // bundles not handed to the socket
   std::atomic<std::uint64_t> osc_slots_skipped{0};  // ticks too late to be sent at all
+  // DDS output (dds_publisher.hpp): one slot per [[dds]] block, the first dds_publications used.
+  struct DdsPublication {
+    std::atomic<std::uint64_t> running{0};  // 1 while its thread publishes
+    std::atomic<std::uint64_t> domain_id{0};
+    std::atomic<std::uint64_t> joint_states_written{0};
+    std::atomic<std::uint64_t> joint_states_matched{0};  // subscribers matched right now
+    std::atomic<std::uint64_t> tf_written{0};
+    std::atomic<std::uint64_t> tf_matched{0};
+    std::atomic<std::uint64_t> write_errors{0};
+    std::atomic<std::uint64_t> slots_skipped{0};
+    std::atomic<std::uint64_t> rate_mhz{0};  // ticks per 1000 s over the last second
+  };
+  std::atomic<std::uint64_t> dds_publications{0};
+  std::array<DdsPublication, kMaxDdsPublications> dds{};
 };
 
 // Resident set size of this process in bytes (0 when /proc is unavailable).

@@ -1,5 +1,6 @@
 #include "stats_reply.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 
@@ -8,6 +9,32 @@
 #include "server_name.hpp"
 
 namespace mocap::daemon {
+namespace {
+
+// dds.N.* of every [[dds]] publication (docs/server.md "DDS output (ROS 2)").
+void add_dds_stats(const ServerStats& stats, protocol::StatsReply& reply) {
+  const std::size_t count = std::min<std::size_t>(stats.dds_publications, stats.dds.size());
+  if (count == 0) return;
+  reply.entries.push_back({"dds.publications", std::uint64_t{count}});
+  for (std::size_t n = 0; n < count; ++n) {
+    const ServerStats::DdsPublication& dds = stats.dds[n];
+    const std::string key = "dds." + std::to_string(n) + ".";
+    const auto add = [&](const char* name, std::uint64_t value) {
+      reply.entries.push_back({key + name, value});
+    };
+    add("running", dds.running);
+    add("domain_id", dds.domain_id);
+    add("joint_states.samples_written", dds.joint_states_written);
+    add("joint_states.matched_subscribers", dds.joint_states_matched);
+    add("tf.samples_written", dds.tf_written);
+    add("tf.matched_subscribers", dds.tf_matched);
+    add("write_errors", dds.write_errors);
+    add("slots_skipped", dds.slots_skipped);
+    add("rate_mhz", dds.rate_mhz);
+  }
+}
+
+}  // namespace
 
 protocol::StatsReply build_stats_reply(const StatsSnapshot& snapshot) {
   const ServerStats& stats = snapshot.counters;
@@ -46,6 +73,7 @@ protocol::StatsReply build_stats_reply(const StatsSnapshot& snapshot) {
     add("osc.send_errors", stats.osc_send_errors);
     add("osc.slots_skipped", stats.osc_slots_skipped);
   }
+  add_dds_stats(stats, reply);
   return reply;
 }
 

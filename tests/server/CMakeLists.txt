@@ -5,6 +5,11 @@ target_compile_definitions(mocap_server_tests PRIVATE MOCAPD_PATH="$<TARGET_FILE
                            MOCAP_SIM_RIG_PATH="${PROJECT_SOURCE_DIR}/tests/fixtures/sim_rig.toml"
                            MOCAP_REFERENCE_CONFIG_PATH="${PROJECT_SOURCE_DIR}/config/mocapd.reference.toml")
 add_dependencies(mocap_server_tests mocapd)
+# test_dds_output.cpp reads the [[dds]] publisher back with Cyclone DDS's reader.
+if(TARGET mocap_ros_msgs)
+  target_link_libraries(mocap_server_tests PRIVATE mocap_ros_msgs)
+  target_compile_definitions(mocap_server_tests PRIVATE MOCAP_HAVE_DDS=1)
+endif()
 
 # [[osc]] output received by python3-liblo, checked against the Python client's QUERY answers,
 # and `mocapctl stream --osc` against the frames it prints.

@@ -145,9 +145,10 @@ TEST(Config, ReferenceFileHasEveryKeyAtItsDefault) {
 TEST(Config, UnknownKeysAreErrorsWithTheirLine) {
   EXPECT_EQ(error_of("[server]\nmax_connections = 4\nworker_thread = 2\n"),
             "test.toml:3:17: server.worker_thread: unknown key");
-  EXPECT_EQ(error_of("[serve]\n"),
-            "test.toml:1:1: serve: unknown key (expected [server], [log], [rig], [[clip]] or "
-            "[[osc]])");
+  EXPECT_EQ(
+      error_of("[serve]\n"),
+      "test.toml:1:1: serve: unknown key (expected [server], [log], [rig], [[clip]], [[osc]] or "
+      "[[dds]])");
   EXPECT_NE(error_of("[[clip]]\nname = \"a\"\nskeleton = \"a\"\nmotion = \"b\"\nfsp = 3\n")
                 .find("test.toml:5:7: clip[0].fsp: unknown key"),
             std::string::npos);
