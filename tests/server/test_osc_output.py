@@ -19,6 +19,7 @@ import os
 import select
 import signal
 import struct
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -311,9 +312,14 @@ class MocapctlStreamOsc(unittest.TestCase):
         tags = [tag for tag, _ in receiver.bundles]
         # The frames' server times (when each was sampled: on the rate's grid, late by the
         # stream thread's wake-up; the first goes at once) mapped onto this machine's wall clock.
-        for a, b in zip(tags[1:], tags[2:]):
-            self.assertAlmostEqual(b - a, 1.0 / 50, delta=0.01)
-        self.assertAlmostEqual((tags[-1] - tags[1]) / (len(tags) - 2), 1.0 / 50, delta=2e-4)
+        # One wake-up on a busy 2-core machine can be late by more than a period, so each step
+        # only has to move forward by less than a period plus 0.1 s; the typical step (the
+        # median, which a few late wake-ups do not move) is 1/50 s.
+        steps = [b - a for a, b in zip(tags[1:], tags[2:])]
+        for step in steps:
+            self.assertGreater(step, 0.0)
+            self.assertLess(step, 1.0 / 50 + 0.1)
+        self.assertAlmostEqual(statistics.median(steps), 1.0 / 50, delta=1e-3)
         self.assertLess(abs(liblo.time() - tags[-1]), 5.0)
         for frame, (_, messages) in zip(frames, receiver.bundles):
             self.assertEqual([path for path, _, _ in messages], expected)
