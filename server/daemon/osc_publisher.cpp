@@ -68,7 +68,9 @@ class BundleFrame {
 
   BundleFrame(const std::vector<Message>& messages, bool length_prefixed) {
     const std::size_t head = length_prefixed ? 4 : 0;
-    lo_bundle bundle = lo_bundle_new(LO_TT_IMMEDIATE);
+    // LO_TT_IMMEDIATE spelled out: the macro is a C compound literal, which C++ lacks.
+    const lo_timetag immediate{0U, 1U};
+    lo_bundle bundle = lo_bundle_new(immediate);
     if (!bundle) throw std::bad_alloc();
     float marker = 1.0f;  // each argument gets its own value, to find it in the bytes below
     std::vector<std::size_t> message_bytes;
