@@ -32,6 +32,7 @@ set(MOCAP_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
 find_package(glm REQUIRED)
 
 add_subdirectory(common/jsontext)
+add_subdirectory(common/xmltext)
 add_subdirectory(common/net)
 add_subdirectory(common/version)
 add_subdirectory(common/subcommand)

@@ -17,6 +17,7 @@ endfunction()
 add_subdirectory(tools)
 
 add_subdirectory(common/jsontext)
+add_subdirectory(common/xmltext)
 add_subdirectory(common/net)
 add_subdirectory(common/version)
 add_subdirectory(motion)

@@ -18,4 +18,5 @@ mocap_add_executable(mocap-conformance
                      main.cpp
                      suite.cpp)
 target_link_libraries(mocap-conformance PRIVATE mocap::client mocap::net mocap::protocol mocap::version
+                                                mocap::xmltext
                                                 glm::glm Threads::Threads)

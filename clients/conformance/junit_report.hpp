@@ -25,11 +25,6 @@ struct RunReport {
   std::vector<CaseResult> cases;
 };
 
-// `text` escaped for XML 1.0 character data and attribute values: & < > " ' as entities,
-// control characters XML cannot hold and malformed UTF-8 bytes as U+FFFD (a server's error text
-// may contain anything).
-std::string xml_escape(std::string_view text);
-
 std::string junit_xml(const RunReport& report);
 
 // The current time as RunReport::timestamp spells it.

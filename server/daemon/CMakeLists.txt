@@ -38,7 +38,7 @@ target_compile_definitions(mocapd_core PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED
 target_link_libraries(mocapd_core
                       PUBLIC mocap::motion mocap::protocol mocap::net spdlog::spdlog fmt::fmt
                              tomlplusplus::tomlplusplus Threads::Threads
-                      PRIVATE mocap::build_flags mocap::rig)
+                      PRIVATE mocap::build_flags mocap::rig mocap::xmltext)
 
 # sd_notify for Type=notify units (service_notifier.hpp): on by default when libsystemd-dev is
 # installed; without it mocapd still runs under systemd as Type=simple.

@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <glm/gtc/quaternion.hpp>
+#include <mocap/xmltext/xml_text.hpp>
 
 #include "config.hpp"
 #include "mocap/motion/angles.hpp"
@@ -35,36 +36,13 @@ constexpr std::int32_t kJointStatesDepth = 10;
 constexpr std::int32_t kTfDepth = 100;
 constexpr auto kStatsInterval = std::chrono::seconds(1);
 
-std::string xml_attribute(const std::string& text) {
-  std::string out;
-  for (const char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
 // The Cyclone configuration of a domain whose publications name an interface: whatever
 // CYCLONEDDS_URI says, then this interface (later settings win).
 std::string domain_config(const std::string& interface) {
   const std::string xml = fmt::format(
       "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"{}\"/>"
       "</Interfaces></General></Domain></CycloneDDS>",
-      xml_attribute(interface));
+      xmltext::xml_escape(interface));
   const char* environment = std::getenv("CYCLONEDDS_URI");
   if (environment != nullptr && *environment != '\0') return std::string(environment) + "," + xml;
   return xml;

@@ -20,6 +20,7 @@
 #include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
+#include <mocap/xmltext/xml_text.hpp>
 
 #include "clip_loading.hpp"
 #include "command.hpp"
@@ -95,30 +96,6 @@ Rpy axis_rpy(const motion::AsfBone& bone, motion::AngleUnit unit) {
   return rpy_of(axis_frame(bone, unit));
 }
 
-// Characters that may not stand as they are in a double-quoted XML attribute value.
-std::string xml_attribute(std::string_view text) {
-  std::string out;
-  for (const char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
 std::string triple(double x, double y, double z) {
   // + 0.0 writes -0 as 0.
   return format_double(x + 0.0) + " " + format_double(y + 0.0) + " " + format_double(z + 0.0);
@@ -148,22 +125,24 @@ class UrdfText {
   UrdfText(std::string source, const std::string& robot, const std::string& units)
       : source_(std::move(source)) {
     out_ = "<?xml version=\"1.0\"?>\n<!-- Written by `mocap urdf` (docs/urdf.md). Lengths in " +
-           units + ", angles in radians. -->\n<robot name=\"" + xml_attribute(robot) + "\">\n";
+           units + ", angles in radians. -->\n<robot name=\"" + xmltext::xml_escape(robot) +
+           "\">\n";
   }
 
   void comment(const std::string& text) { out_ += "  <!-- " + text + " -->\n"; }
 
   void link(const std::string& name, const std::string& visual = "") {
     claim(link_names_, name, "links");
-    out_ += "  <link name=\"" + xml_attribute(name) + "\"";
+    out_ += "  <link name=\"" + xmltext::xml_escape(name) + "\"";
     out_ += visual.empty() ? "/>\n" : ">\n" + visual + "  </link>\n";
   }
 
   void joint(const UrdfJoint& joint) {
     claim(joint_names_, joint.name, "joints");
-    out_ += "  <joint name=\"" + xml_attribute(joint.name) + "\" type=\"" + joint.type + "\">\n";
-    out_ += "    <parent link=\"" + xml_attribute(joint.parent) + "\"/>\n";
-    out_ += "    <child link=\"" + xml_attribute(joint.child) + "\"/>\n";
+    out_ +=
+        "  <joint name=\"" + xmltext::xml_escape(joint.name) + "\" type=\"" + joint.type + "\">\n";
+    out_ += "    <parent link=\"" + xmltext::xml_escape(joint.parent) + "\"/>\n";
+    out_ += "    <child link=\"" + xmltext::xml_escape(joint.child) + "\"/>\n";
     out_ += "    <origin xyz=\"" + triple(joint.xyz) + "\" rpy=\"" + triple(joint.rpy) + "\"/>\n";
     if (joint.axis) out_ += "    <axis xyz=\"" + triple(*joint.axis) + "\"/>\n";
     // A motion capture skeleton has no actuators; urdfdom requires effort and velocity.

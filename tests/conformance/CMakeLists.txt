@@ -1,7 +1,7 @@
 # The protocol conformance suite (clients/conformance): run against the real mocapd as the CTest
 # test `conformance` (label `conformance`), and against scripted servers that break SPEC.md on
 # purpose, to show each case can fail.
-mocap_add_gtest(mocap_conformance_tests ${CMAKE_CURRENT_SOURCE_DIR} mocap::protocol)
+mocap_add_gtest(mocap_conformance_tests ${CMAKE_CURRENT_SOURCE_DIR} mocap::protocol mocap::xmltext)
 target_compile_definitions(mocap_conformance_tests PRIVATE
                            MOCAP_CONFORMANCE_PATH="$<TARGET_FILE:mocap-conformance>")
 add_dependencies(mocap_conformance_tests mocap-conformance)
