@@ -5,12 +5,8 @@
 
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 
-#include "child_process.hpp"
 #include "config.hpp"
 #include "config_test_support.hpp"
 #include "dds_config.hpp"
@@ -128,20 +124,8 @@ TEST_F(DdsConfig, RangesChoicesAndUnknownKeysAreLocated) {
 // The reference config documents [[dds]] as a commented-out block ("# key = value  # why"):
 // uncommented it must parse and give every default.
 TEST_F(DdsConfig, ReferenceListsEveryDdsKeyAtItsDefault) {
-  std::istringstream in(reference_config_text());
-  std::string block;
-  bool inside = false;
-  for (std::string line; std::getline(in, line);) {
-    if (line == "# [[dds]]") {
-      inside = true;
-      block = "[[dds]]\n";
-      continue;
-    }
-    if (!inside) continue;
-    if (!line.starts_with("# ")) break;
-    block += line.substr(2) + "\n";
-  }
-  ASSERT_TRUE(inside) << "no \"# [[dds]]\" block";
+  const std::string block = reference_block("dds");
+  ASSERT_FALSE(block.empty());
   const ServerConfig parsed = parse_config(block, "reference [[dds]]");
   ASSERT_EQ(parsed.dds.size(), 1u);
   const DdsSettings& reference = parsed.dds.front();
@@ -167,22 +151,9 @@ TEST_F(DdsConfig, ReferenceListsEveryDdsKeyAtItsDefault) {
 }
 
 // mocapd's output and exit status for a config with these [[dds]] blocks, wrong in a way only
-// the loaded clips or the host show. `timeout` ends a mocapd that wrongly starts.
-test::CommandResult run_mocapd_with(const std::string& dds_blocks) {
-  const std::filesystem::path dir = test::make_temp_dir("mocapd-dds-config-");
-  const std::filesystem::path config = dir / "dds.toml";
-  std::ofstream(config) << "[server]\nlisten = [\"127.0.0.1:0\"]\n\n" << dds_blocks;
-  test::CommandResult result =
-      test::run_command({"/usr/bin/timeout", "20", MOCAPD_PATH, "--config", config.string()});
-  std::filesystem::remove_all(dir);
-  return result;
-}
-
+// [[dds]] blocks wrong in a way only the loaded clips or the host show: mocapd refuses them.
 void expect_startup_error(const std::string& dds_blocks, const std::string& expected) {
-  const test::CommandResult result = run_mocapd_with(dds_blocks);
-  EXPECT_EQ(result.exit_code, 2) << result.err;
-  EXPECT_NE(result.err.find("configuration error: "), std::string::npos) << result.err;
-  EXPECT_NE(result.err.find("dds.toml:" + expected), std::string::npos) << result.err;
+  daemon::expect_startup_error("dds.toml", dds_blocks, expected);
 }
 
 TEST_F(DdsConfig, StartupRefusesUnknownClipInterfaceFrameAndSharedTopic) {

@@ -4,13 +4,9 @@
 
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
-#include "child_process.hpp"
 #include "config.hpp"
 #include "config_test_support.hpp"
 #include "osc_config.hpp"
@@ -134,20 +130,8 @@ TEST_F(OscConfig, RangesChoicesAndUnknownKeysAreLocated) {
 // The reference config documents [[osc]] as a commented-out block ("# key = value  # why"):
 // uncommented it must parse and give every default (only `target` has none).
 TEST_F(OscConfig, ReferenceListsEveryOscKeyAtItsDefault) {
-  std::istringstream in(reference_config_text());
-  std::string block;
-  bool inside = false;
-  for (std::string line; std::getline(in, line);) {
-    if (line == "# [[osc]]") {
-      inside = true;
-      block = "[[osc]]\n";
-      continue;
-    }
-    if (!inside) continue;
-    if (!line.starts_with("# ")) break;
-    block += line.substr(2) + "\n";
-  }
-  ASSERT_TRUE(inside) << "no \"# [[osc]]\" block";
+  const std::string block = reference_block("osc");
+  ASSERT_FALSE(block.empty());
   const ServerConfig parsed = parse_config(block, "reference [[osc]]");
   ASSERT_EQ(parsed.osc.size(), 1u);
   const OscSettings& reference = parsed.osc.front();
@@ -169,23 +153,10 @@ TEST_F(OscConfig, ReferenceListsEveryOscKeyAtItsDefault) {
 }
 
 // What mocapd says, and its exit status, for a config whose [[osc]] block is wrong in a way
-// only the loaded clips or the network show. `timeout` ends a mocapd that wrongly starts.
-test::CommandResult run_mocapd_with(const std::string& osc_block) {
-  const std::filesystem::path dir = test::make_temp_dir("mocapd-osc-config-");
-  const std::filesystem::path config = dir / "osc.toml";
-  std::ofstream(config) << "[server]\nlisten = [\"127.0.0.1:0\"]\n\n[[osc]]\n" << osc_block;
-  test::CommandResult result =
-      test::run_command({"/usr/bin/timeout", "20", MOCAPD_PATH, "--config", config.string()});
-  std::filesystem::remove_all(dir);
-  return result;
-}
-
-// `expected` in mocapd's output, with the config file's name before the location.
-void expect_startup_error(const std::string& osc_block, const std::string& expected) {
-  const test::CommandResult result = run_mocapd_with(osc_block);
-  EXPECT_EQ(result.exit_code, 2) << result.err;
-  EXPECT_NE(result.err.find("configuration error: "), std::string::npos) << result.err;
-  EXPECT_NE(result.err.find("osc.toml:" + expected), std::string::npos) << result.err;
+// An [[osc]] block with these keys, wrong in a way only the loaded clips or the network show:
+// mocapd refuses it.
+void expect_startup_error(const std::string& osc_keys, const std::string& expected) {
+  daemon::expect_startup_error("osc.toml", "[[osc]]\n" + osc_keys, expected);
 }
 
 TEST_F(OscConfig, StartupRefusesUnknownClipBoneHostAndUnreachableTarget) {
