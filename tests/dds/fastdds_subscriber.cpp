@@ -5,10 +5,13 @@
 // it against mocapd's [[dds]] output.
 //
 //   mocap-test-fastdds-sub --domain N --topics joint_states,tf [--namespace NS] --samples K
-//                          --timeout S
+//                          --timeout S [--output samples|timing] [--multicast GROUP:PORT]
 //
 // --namespace NS reads rt/NS/joint_states (the topic joint_states of a node in namespace /NS);
 // TF is rt/tf in every namespace, as tf2 has it.
+// --multicast GROUP:PORT makes that the participant's default multicast locator, so that a writer
+// can send one datagram to every reader listening there instead of one per reader
+// (tests/bench/dds_fanout.py).
 //
 // stdout, one JSON object per line:
 //   {"event": "matched", "topic": T, "matched_publishers": N}       on every match change
@@ -18,6 +21,9 @@
 //    "translation": [x, y, z], "rotation": [x, y, z, w]}]}
 //   {"event": "done", "topics": {T: {"samples", "matched_publishers", "rejected_samples",
 //    "lost_samples"}}}                                               last, on success and timeout
+// With --output timing no sample line is printed; instead each topic of the "done" line also
+// carries "stamps_ns" (header stamp) and "received_ns" (CLOCK_REALTIME when the sample was
+// taken) of its first K samples, for latency and loss figures without the cost of printing.
 // Exit status: 0 once every topic has K samples; 1 on timeout (the reason on stderr); 2 on bad
 // arguments or a DDS entity that cannot be created.
 
@@ -25,6 +31,8 @@
 
 #include <mocap/jsontext/json_text.hpp>
 
+#include <fastdds/rtps/common/Locator.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -37,8 +45,12 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
+
+#include <unistd.h>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -64,13 +76,16 @@ struct Options {
   std::string ros_namespace;  // without leading or trailing '/'
   long samples = 0;
   double timeout_s = 0;
+  bool timing_only = false;     // --output timing
+  std::string multicast_group;  // --multicast: empty, or an IPv4 group and a port
+  std::uint32_t multicast_port = 0;
 };
 
 [[noreturn]] void usage_error(const std::string& message) {
   std::cerr << kProgram << ": " << message << "\n"
             << "usage: " << kProgram
             << " --domain N --topics joint_states,tf [--namespace NS] --samples K"
-               " --timeout S\n";
+               " --timeout S [--output samples|timing] [--multicast GROUP:PORT]\n";
   std::exit(2);
 }
 
@@ -139,6 +154,18 @@ Options parse_options(int argc, char** argv) {
       options.samples = parse_integer(value, "--samples", 1, 10'000'000);
     } else if (flag == "--timeout") {
       options.timeout_s = parse_seconds(value, "--timeout");
+    } else if (flag == "--output") {
+      if (value != "samples" && value != "timing")
+        usage_error("--output: expected samples or timing, got '" + value + "'");
+      options.timing_only = value == "timing";
+    } else if (flag == "--multicast") {
+      const std::size_t colon = value.rfind(':');
+      if (colon == std::string::npos ||
+          !eprosima::fastrtps::rtps::IPLocator::isIPv4(value.substr(0, colon)))
+        usage_error("--multicast: expected IPV4_GROUP:PORT, got '" + value + "'");
+      options.multicast_group = value.substr(0, colon);
+      options.multicast_port = static_cast<std::uint32_t>(
+          parse_integer(value.substr(colon + 1), "--multicast", 1, 65535));
     } else {
       usage_error("unknown option '" + flag + "'");
     }
@@ -181,6 +208,8 @@ class Progress {
     return changed_.wait_until(lock, deadline, done);
   }
   std::mutex& mutex() { return mutex_; }
+  // The caller holds mutex().
+  void notify() { changed_.notify_all(); }
 
  private:
   std::mutex mutex_;
@@ -190,6 +219,17 @@ class Progress {
 std::string json_stamp(const mocap::dds_test::RosTime& stamp) {
   return "{\"sec\": " + std::to_string(stamp.sec) +
          ", \"nanosec\": " + std::to_string(stamp.nanosec) + "}";
+}
+
+std::int64_t ros_time_ns(const mocap::dds_test::RosTime& stamp) {
+  return std::int64_t{stamp.sec} * 1'000'000'000 + stamp.nanosec;
+}
+
+std::string json_integers(const std::vector<std::int64_t>& values) {
+  std::string text = "[";
+  for (std::size_t i = 0; i < values.size(); ++i)
+    text += (i ? ", " : "") + std::to_string(values[i]);
+  return text + "]";
 }
 
 std::string json_doubles(const std::vector<double>& values) {
@@ -234,14 +274,20 @@ std::string json_sample(const std::string& topic, const TfMessage& message) {
 template <typename Message, typename MessageType>
 class TopicReader final : public dds::DataReaderListener {
  public:
-  TopicReader(std::string topic_name, const char* type_name, int history_depth, long wanted,
-              Progress& progress)
+  TopicReader(std::string topic_name, const char* type_name, int history_depth,
+              const Options& options, Progress& progress)
       : topic_name_(std::move(topic_name)),
         type_(new MessageType(type_name)),
         type_support_(type_),
         history_depth_(history_depth),
-        wanted_(wanted),
-        progress_(progress) {}
+        wanted_(options.samples),
+        options_(options),
+        progress_(progress) {
+    if (options.timing_only) {
+      stamps_ns_.reserve(static_cast<std::size_t>(wanted_));
+      received_ns_.reserve(static_cast<std::size_t>(wanted_));
+    }
+  }
 
   // Registers the type and creates topic and reader; false (with the reason on stderr) when
   // Fast DDS refuses one of them.
@@ -277,7 +323,10 @@ class TopicReader final : public dds::DataReaderListener {
     dds::SampleInfo info;
     while (reader->take_next_sample(&message, &info) == ReturnCode::RETCODE_OK) {
       if (!info.valid_data) continue;  // a disposal or unregistration, no payload
-      progress_.add_sample(samples_, wanted_, json_sample(topic_name_, message));
+      if (options_.timing_only)
+        record_timing(message);
+      else
+        progress_.add_sample(samples_, wanted_, json_sample(topic_name_, message));
     }
   }
 
@@ -317,10 +366,14 @@ class TopicReader final : public dds::DataReaderListener {
     return text;
   }
   std::string status_json() const {
-    return json_quote(topic_name_) + ": {\"samples\": " + std::to_string(samples_) +
-           ", \"matched_publishers\": " + std::to_string(matched_publishers_) +
-           ", \"rejected_samples\": " + std::to_string(type_->rejected_samples()) +
-           ", \"lost_samples\": " + std::to_string(lost_samples_) + "}";
+    std::string text = json_quote(topic_name_) + ": {\"samples\": " + std::to_string(samples_) +
+                       ", \"matched_publishers\": " + std::to_string(matched_publishers_) +
+                       ", \"rejected_samples\": " + std::to_string(type_->rejected_samples()) +
+                       ", \"lost_samples\": " + std::to_string(lost_samples_);
+    if (options_.timing_only)
+      text += ", \"stamps_ns\": " + json_integers(stamps_ns_) +
+              ", \"received_ns\": " + json_integers(received_ns_);
+    return text + "}";
   }
 
  private:
@@ -331,21 +384,65 @@ class TopicReader final : public dds::DataReaderListener {
     return false;
   }
 
+  static std::int64_t stamp_ns(const JointStateMessage& message) {
+    return ros_time_ns(message.header.stamp);
+  }
+  static std::int64_t stamp_ns(const TfMessage& message) {
+    return message.transforms.empty() ? 0 : ros_time_ns(message.transforms.front().header.stamp);
+  }
+
+  // Taken first, so that the figure covers DDS's delivery and not the bookkeeping here.
+  void record_timing(const Message& message) {
+    timespec now{};
+    clock_gettime(CLOCK_REALTIME, &now);
+    const std::int64_t received = std::int64_t{now.tv_sec} * 1'000'000'000 + now.tv_nsec;
+    std::lock_guard lock(progress_.mutex());
+    if (samples_ >= wanted_) return;
+    stamps_ns_.push_back(stamp_ns(message));
+    received_ns_.push_back(received);
+    ++samples_;
+    progress_.notify();
+  }
+
   std::string topic_name_;
   MessageType* type_;  // owned by type_support_
   dds::TypeSupport type_support_;
   int history_depth_;
   long wanted_;
+  const Options& options_;
   Progress& progress_;
   dds::Topic* topic_ = nullptr;
   dds::DataReader* reader_ = nullptr;
   long samples_ = 0;  // guarded by progress_.mutex()
   int matched_publishers_ = 0;
   int lost_samples_ = 0;
+  std::vector<std::int64_t> stamps_ns_;  // --output timing, guarded by progress_.mutex()
+  std::vector<std::int64_t> received_ns_;
 };
 
 using JointStateReader = TopicReader<JointStateMessage, mocap::dds_test::JointStateType>;
 using TfReader = TopicReader<TfMessage, mocap::dds_test::TfMessageType>;
+
+// With --multicast the group is the participant's default multicast locator: every reader then
+// listens there as well as on the participant's unicast port, and a writer may choose either
+// (one reader: unicast; several: one datagram to the group).
+dds::DomainParticipantQos participant_qos(const Options& options) {
+  dds::DomainParticipantQos qos = dds::PARTICIPANT_QOS_DEFAULT;
+  if (!options.multicast_group.empty()) {
+    eprosima::fastrtps::rtps::Locator_t locator;
+    eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, options.multicast_group);
+    locator.port = options.multicast_port;
+    qos.wire_protocol().default_multicast_locator_list.push_back(locator);
+    // Set alone, the multicast list leaves the participant without a usable default unicast
+    // locator for user data: a writer that picks unicast (one reader) would send into nothing.
+    // So the unicast one is given as well, on every interface, at a port of this process's.
+    eprosima::fastrtps::rtps::Locator_t unicast;
+    eprosima::fastrtps::rtps::IPLocator::setIPv4(unicast, "0.0.0.0");
+    unicast.port = 20000 + static_cast<std::uint32_t>(getpid()) % 20000;
+    qos.wire_protocol().default_unicast_locator_list.push_back(unicast);
+  }
+  return qos;
+}
 
 int run(const Options& options) {
   Progress progress;
@@ -353,15 +450,14 @@ int run(const Options& options) {
   std::vector<std::unique_ptr<TfReader>> tf_readers;
   if (options.joint_states)
     joint_state_readers.push_back(std::make_unique<JointStateReader>(
-        joint_states_topic(options), mocap::dds_test::kJointStateTypeName, 10, options.samples,
-        progress));
+        joint_states_topic(options), mocap::dds_test::kJointStateTypeName, 10, options, progress));
   if (options.tf)
     tf_readers.push_back(std::make_unique<TfReader>(kTfTopic, mocap::dds_test::kTfMessageTypeName,
-                                                    100, options.samples, progress));
+                                                    100, options, progress));
 
   auto* factory = dds::DomainParticipantFactory::get_instance();
   dds::DomainParticipant* participant =
-      factory->create_participant(options.domain, dds::PARTICIPANT_QOS_DEFAULT);
+      factory->create_participant(options.domain, participant_qos(options));
   if (participant == nullptr) {
     std::cerr << kProgram << ": cannot join DDS domain " << options.domain << "\n";
     return 2;

@@ -230,6 +230,7 @@ class Topology:
             # SPDP goes to 239.255.0.1: without a default route multicast needs its own.
             self._ip("-n", namespace, "route", "add", "224.0.0.0/4", "dev", interface)
         self.interface = pub_if
+        self.publisher_address = f"10.200.{octet}.1"
         self.publisher_ns, self.subscriber_ns = publisher, subscriber
         print(f"network namespaces {publisher} (mocapd, {pub_if} 10.200.{octet}.1, decoy "
               f"{decoy} 10.201.{octet}.1) and {subscriber} (subscriber, {sub_if} "
@@ -264,7 +265,7 @@ class Topology:
 
 class Mocapd:
     def __init__(self, binary: str, config: pathlib.Path, topology: Topology,
-                 work: pathlib.Path):
+                 work: pathlib.Path, extra_args: tuple[str, ...] = ()):
         self.port_file = work / "port"
         self.log_path = work / "mocapd.log"
         self._log = open(self.log_path, "w+b")
@@ -272,7 +273,8 @@ class Mocapd:
         self.process = subprocess.Popen(
             topology.publisher_command([binary, "--listen", topology.listen_address(),
                                         "--port-file", str(self.port_file),
-                                        "--config", str(config), "--log-level", "info"]),
+                                        "--config", str(config), "--log-level", "info",
+                                        *extra_args]),
             stdout=self._log, stderr=subprocess.STDOUT)
 
         def started():
@@ -597,12 +599,17 @@ def verify(lines, expectation: Expectation, launched_ns: int, urdf_joints: list[
 
 # ------------------------------------------------------------------------------ the run
 
-def write_config(work: pathlib.Path, clip_dir: pathlib.Path, domain: int, interface: str
-                 ) -> pathlib.Path:
+def write_config(work: pathlib.Path, clip_dir: pathlib.Path, domain: int, interface: str,
+                 with_dds: bool = True) -> pathlib.Path:
     config = work / "mocapd.toml"
     lines = [
         "[[clip]]", 'name = "dancer"', f'skeleton = "{clip_dir / "synth.asf"}"',
         f'motion = "{clip_dir / "synth_run.amc"}"', "",
+    ]
+    if not with_dds:  # the clip alone (tests/bench/dds_fanout.py's own-protocol runs)
+        config.write_text("\n".join(lines) + "\n")
+        return config
+    lines += [
         "[[dds]]", 'clip = "dancer"', 'mode = "raw"', f"rate_hz = {RATE_HZ}",
         f"speed = {SPEED}", f"start_time = {START_TIME}", f"domain_id = {domain}",
         f'namespace = "{NAMESPACE}"', f'frame_id = "{FRAME_ID}"',
