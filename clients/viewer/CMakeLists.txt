@@ -2,12 +2,16 @@
 # mocap::motion): everything it draws comes over the socket.
 find_package(glm REQUIRED)
 
-# Camera math, playback clock and option parsing: no GL and no network, so the unit tests
-# need neither a display nor a server.
+# Camera math, playback clock, option parsing, body sides, loop sources, trails and HUD text:
+# no GL and no network, so the unit tests need neither a display nor a server.
 add_library(mocap_viewer_core STATIC
+            src/body_parts.cpp
             src/camera_view.cpp
             src/clip_choice.cpp
             src/damped_spring.cpp
+            src/hud_text.cpp
+            src/loop_source.cpp
+            src/motion_trails.cpp
             src/orbit_camera.cpp
             src/playback.cpp
             src/pose_source.cpp
@@ -37,8 +41,10 @@ mocap_add_executable(mocap-view
                      src/png_writer.cpp
                      src/scene_framing.cpp
                      src/scene_renderer.cpp
+                     src/scene_session.cpp
                      src/screenshot_mode.cpp
-                     src/shader_program.cpp)
+                     src/shader_program.cpp
+                     src/text_overlay.cpp)
 target_include_directories(mocap-view SYSTEM PRIVATE ${IMGUI_INCLUDEDIR}/backends)
 target_link_libraries(mocap-view PRIVATE mocap_viewer_core mocap::client mocap::version glfw
                                          PkgConfig::EPOXY PkgConfig::IMGUI PNG::PNG CLI11::CLI11

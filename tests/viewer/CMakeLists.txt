@@ -14,3 +14,8 @@ if(TARGET mocapd AND TARGET mocap-view)
                                                         MOCAP_VIEW_PATH="$<TARGET_FILE:mocap-view>")
   add_dependencies(mocap_viewer_tests mocapd mocap-view)
 endif()
+# `mocap synth` writes the clips the contact and compare screenshots show.
+if(TARGET mocap)
+  target_compile_definitions(mocap_viewer_tests PRIVATE MOCAP_TOOL_PATH="$<TARGET_FILE:mocap>")
+  add_dependencies(mocap_viewer_tests mocap)
+endif()

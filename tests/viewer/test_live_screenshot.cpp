@@ -21,65 +21,17 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <png.h>
 #include <nlohmann/json.hpp>
 
 #include "camera_view.hpp"
 #include "mocap/client/client.hpp"
 
-extern char** environ;
+#include "viewer_test_support.hpp"
 
-// Mesa's software GL stack leaks a few bytes at exit, outside our code; LeakSanitizer would
-// turn that into a failing exit status. Only the viewer process skips leak checks (ASan and
-// UBSan errors still fail it); mocapd, started separately, keeps them.
-constexpr const char* kViewerEnvironment = "LSAN_OPTIONS=detect_leaks=0 ";
 namespace mocap::viewer {
 namespace {
 
-namespace fs = std::filesystem;
-
-bool have_program(const std::string& name) {
-  return std::system(("command -v " + name + " >/dev/null 2>&1").c_str()) == 0;
-}
-
-struct Image {
-  int width = 0;
-  int height = 0;
-  std::vector<std::uint8_t> rgba;
-  std::array<int, 3> at(int x, int y) const {
-    const std::size_t i = (static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
-                           static_cast<std::size_t>(x)) *
-                          4u;
-    return {rgba[i], rgba[i + 1], rgba[i + 2]};
-  }
-};
-
-Image read_png(const fs::path& path) {
-  png_image image{};
-  image.version = PNG_IMAGE_VERSION;
-  if (!png_image_begin_read_from_file(&image, path.c_str()))
-    throw std::runtime_error("cannot read " + path.string() + ": " + image.message);
-  image.format = PNG_FORMAT_RGBA;
-  Image out;
-  out.width = static_cast<int>(image.width);
-  out.height = static_cast<int>(image.height);
-  out.rgba.resize(PNG_IMAGE_SIZE(image));
-  if (!png_image_finish_read(&image, nullptr, out.rgba.data(), 0, nullptr))
-    throw std::runtime_error("cannot decode " + path.string() + ": " + image.message);
-  return out;
-}
-
-// The bones' orange and the joints' amber, under any shading: red dominant over blue.
-bool is_character(const std::array<int, 3>& rgb) {
-  return rgb[0] > 70 && rgb[0] >= rgb[1] && rgb[0] > rgb[2] + 45;
-}
-
-glm::dmat4 matrix_from(const nlohmann::json& values) {
-  glm::dmat4 m(1.0);
-  for (int column = 0; column < 4; ++column)
-    for (int row = 0; row < 4; ++row) m[column][row] = values.at(column * 4 + row).get<double>();
-  return m;
-}
+using namespace mocap::viewer::testing;
 
 class LiveScreenshot : public ::testing::Test {
  protected:

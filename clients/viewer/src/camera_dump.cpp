@@ -50,8 +50,8 @@ void write_camera_json(const std::filesystem::path& path, const CameraDump& dump
   if (!out) throw std::runtime_error("--dump-camera " + path.string() + ": cannot open");
   out << "{\n  \"clip\": " << quoted(dump.clip) << ",\n  \"mode\": " << quoted(dump.mode)
       << ",\n  \"camera\": " << quoted(dump.camera) << ",\n  \"time\": " << number(dump.time)
-      << ",\n  \"width\": " << dump.width << ",\n  \"height\": " << dump.height
-      << ",\n  \"eye\": " << vector(dump.pose.eye)
+      << ",\n  \"floor_height\": " << number(dump.floor_height) << ",\n  \"width\": " << dump.width
+      << ",\n  \"height\": " << dump.height << ",\n  \"eye\": " << vector(dump.pose.eye)
       << ",\n  \"target\": " << vector(dump.pose.target) << ",\n  \"view\": " << matrix(dump.view)
       << ",\n  \"projection\": " << matrix(dump.projection)
       << ",\n  \"view_projection\": " << matrix(dump.projection * dump.view) << "\n}\n";

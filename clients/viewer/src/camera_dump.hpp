@@ -16,6 +16,7 @@ struct CameraDump {
   double time = 0.0;
   int width = 0;
   int height = 0;
+  double floor_height = 0.0;  // the floor the scene is drawn on, world units
   CameraPose pose;
   glm::dmat4 view{1.0};
   glm::dmat4 projection{1.0};

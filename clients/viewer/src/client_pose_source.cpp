@@ -90,7 +90,10 @@ std::vector<ClipSummary> ClientPoseSource::clips() {
   return with_connection([](client::Client& connection) {
     std::vector<ClipSummary> out;
     for (const protocol::ClipInfo& info : connection.list_clips())
-      out.push_back({info.name, info.duration_s, info.loop.has_loop, info.loop.period_s});
+      out.push_back({info.name, info.duration_s, info.loop.has_loop, info.loop.period_s, info.fps,
+                     static_cast<int>(info.frame_count),
+                     glm::dvec3(info.loop.stride[0], info.loop.stride[1], info.loop.stride[2]),
+                     info.loop.yaw_per_cycle_rad});
     return out;
   });
 }
@@ -100,7 +103,10 @@ SkeletonInfo ClientPoseSource::skeleton(const std::string& clip) {
     const protocol::Skeleton skeleton = connection.get_skeleton(clip);
     SkeletonInfo out;
     out.clip = skeleton.clip;
-    for (const protocol::Bone& bone : skeleton.bones) out.bones.push_back({bone.name, bone.parent});
+    for (const protocol::Bone& bone : skeleton.bones)
+      out.bones.push_back({bone.name, bone.parent,
+                           glm::dvec3(bone.direction[0], bone.direction[1], bone.direction[2]),
+                           bone.length});
     if (out.bones.empty())
       throw std::runtime_error("SKELETON of clip \"" + clip + "\" has no bones");
     return out;

@@ -6,7 +6,7 @@
 namespace mocap::viewer {
 
 ClipChoice choose_clip(const std::vector<ClipSummary>& clips, const std::string& requested,
-                       std::optional<SampleMode> mode) {
+                       std::optional<SampleMode> mode, const std::string& flag) {
   if (clips.empty()) throw std::runtime_error("the server lists no clips");
   const ClipSummary* chosen = &clips.front();
   if (!requested.empty()) {
@@ -17,7 +17,7 @@ ClipChoice choose_clip(const std::vector<ClipSummary>& clips, const std::string&
       known += (known.empty() ? "" : ", ") + clip.name;
     }
     if (!chosen)
-      throw std::runtime_error("--clip \"" + requested +
+      throw std::runtime_error(flag + " \"" + requested +
                                "\": the server has no such clip (it has " + known + ")");
   }
   const SampleMode picked = mode.value_or(chosen->has_loop ? SampleMode::loop : SampleMode::fit);

@@ -16,8 +16,9 @@ struct ClipChoice {
 
 // `requested` empty: the first clip. Mode defaults to loop when the clip has one, else fit.
 // Throws std::runtime_error for an unknown clip (listing the known ones) or loop without one.
+// `flag` names the option in the error (--clip, or --compare for the second clip).
 ClipChoice choose_clip(const std::vector<ClipSummary>& clips, const std::string& requested,
-                       std::optional<SampleMode> mode);
+                       std::optional<SampleMode> mode, const std::string& flag = "--clip");
 
 // Samples `choice` once at `time`; when the mode was not asked for explicitly and the server
 // refuses it (e.g. a server that serves only raw frames), falls back to raw. Returns that

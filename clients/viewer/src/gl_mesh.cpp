@@ -57,6 +57,33 @@ std::vector<MeshVertex> make_grid_lines(float spacing, int half_cells) {
   return out;
 }
 
+std::vector<MeshVertex> make_disc_triangles(int segments) {
+  std::vector<MeshVertex> out;
+  const glm::vec3 up{0.0f, 1.0f, 0.0f};
+  for (int i = 0; i < segments; ++i) {
+    const float a0 = kTwoPi * static_cast<float>(i) / static_cast<float>(segments);
+    const float a1 = kTwoPi * static_cast<float>(i + 1) / static_cast<float>(segments);
+    out.push_back({{0.0f, 0.0f, 0.0f}, up});
+    out.push_back({{std::cos(a0), 0.0f, std::sin(a0)}, up});
+    out.push_back({{std::cos(a1), 0.0f, std::sin(a1)}, up});
+  }
+  return out;
+}
+
+std::vector<MeshVertex> make_square_triangles() {
+  const glm::vec3 up{0.0f, 1.0f, 0.0f};
+  const MeshVertex a{{-1, 0, -1}, up}, b{{1, 0, -1}, up}, c{{1, 0, 1}, up}, d{{-1, 0, 1}, up};
+  return {a, b, c, a, c, d};
+}
+
+void GlMesh::update(const std::vector<MeshVertex>& vertices) {
+  vertex_count_ = static_cast<GLsizei>(vertices.size());
+  glBindBuffer(GL_ARRAY_BUFFER, vertex_buffer_);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(vertices.size() * sizeof(MeshVertex)),
+               vertices.data(), GL_DYNAMIC_DRAW);
+  glBindBuffer(GL_ARRAY_BUFFER, 0);
+}
+
 GlMesh::GlMesh(const std::vector<MeshVertex>& vertices, GLenum primitive)
     : vertex_count_(static_cast<GLsizei>(vertices.size())), primitive_(primitive) {
   glGenVertexArrays(1, &vertex_array_);

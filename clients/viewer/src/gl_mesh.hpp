@@ -20,6 +20,10 @@ std::vector<MeshVertex> make_cylinder_triangles(int segments);
 std::vector<MeshVertex> make_sphere_triangles(int slices, int stacks);
 // Lines on the plane y = 0 every `spacing` out to +-half_extent, normals up.
 std::vector<MeshVertex> make_grid_lines(float spacing, int half_cells);
+// Radius 1 disc on the plane y = 0 around the origin, normals up (shadows, the floor).
+std::vector<MeshVertex> make_disc_triangles(int segments);
+// The square [-1, 1]^2 on the plane y = 0, normals up.
+std::vector<MeshVertex> make_square_triangles();
 
 class GlMesh {
  public:
@@ -28,6 +32,8 @@ class GlMesh {
   GlMesh(const GlMesh&) = delete;
   GlMesh& operator=(const GlMesh&) = delete;
   void draw() const;
+  // Replaces the vertices (trails change every frame).
+  void update(const std::vector<MeshVertex>& vertices);
 
  private:
   GLuint vertex_array_ = 0;

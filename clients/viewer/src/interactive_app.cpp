@@ -6,6 +6,7 @@
 #include <exception>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <epoxy/gl.h>
 // epoxy first: GLFW must not include the system GL header.
@@ -20,6 +21,8 @@
 #include "playback_panel.hpp"
 #include "scene_framing.hpp"
 #include "scene_renderer.hpp"
+#include "scene_session.hpp"
+#include "text_overlay.hpp"
 
 namespace mocap::viewer {
 
@@ -59,10 +62,9 @@ class ImGuiSession {
 struct ViewerState {
   Playback playback;
   PanelState panel;
-  std::optional<ClipChoice> choice;
-  std::optional<SceneScale> scale;
-  std::optional<PoseFrame> pose;
-  std::optional<PoseFrame> ghost;
+  std::optional<SceneSession> session;
+  std::optional<FrameScene> frame;
+  bool cameras_ready = false;
   std::optional<OrbitCamera> orbit;
   TrackingCamera tracking;
   std::string error;
@@ -72,31 +74,30 @@ struct ViewerState {
 
 // Picks the clip and mode on (re)connecting and sets playback to it.
 void choose_and_start_clip(PoseSource& source, const ViewerOptions& options, ViewerState& state) {
-  state.choice = choose_clip(source.clips(), options.clip, options.mode);
-  source.skeleton(state.choice->clip.name);
-  first_pose_with_fallback(source, *state.choice, options.mode.has_value(), options.time);
+  state.session.emplace(source, options);
+  const ClipChoice& choice = state.session->main().choice;
   // After a reconnect to the same clip, carry on at the same time (the mode is chosen
   // afresh: the restarted server may not offer the previous one).
-  const bool same_clip = state.playback.clip().name == state.choice->clip.name;
+  const bool same_clip = state.playback.clip().name == choice.clip.name;
   const double resume_time = same_clip ? state.playback.time() : options.time;
-  state.playback.set_clip(state.choice->clip, state.choice->mode);
+  state.playback.set_clip(choice.clip, choice.mode);
   state.playback.seek(resume_time);
-  if (!same_clip) state.scale.reset();
+  if (!same_clip) state.cameras_ready = false;
 }
 
-// Advances playback by dt and fetches the pose (and the raw ghost) at the new time.
-void sample_current_pose(PoseSource& source, ViewerState& state, double dt) {
+// Advances playback by dt and fetches everything the frame shows at the new time.
+void sample_current_pose(ViewerState& state, double dt) {
+  SceneSession& session = *state.session;
   state.playback.advance(dt);
-  const std::array<double, 1> times{state.playback.time()};
-  state.pose = source.poses(state.choice->clip.name, state.playback.mode(), times).at(0);
-  if (!state.scale) {
-    state.scale = scale_for(*state.pose);
-    state.tracking = TrackingCamera(tracking_settings_for(*state.scale, *state.pose));
-    state.orbit = orbit_camera_for(*state.scale, *state.pose);
+  session.set_trail_seconds(state.panel.trails ? state.panel.trail_seconds : 0.0);
+  state.frame = session.sample(state.playback.time(), state.playback.mode(), state.panel.ghost);
+  if (!state.cameras_ready) {
+    PoseFrame framed = session.first_pose();
+    for (glm::dvec3& origin : framed.origins) origin += session.camera_shift();
+    state.tracking = TrackingCamera(tracking_settings_for(session.scale(), framed));
+    state.orbit = orbit_camera_for(session.scale(), framed);
+    state.cameras_ready = true;
   }
-  state.ghost.reset();
-  if (state.panel.ghost && state.playback.mode() != SampleMode::raw)
-    state.ghost = source.poses(state.choice->clip.name, SampleMode::raw, times).at(0);
 }
 
 // Server work: connect (or reconnect) and sample. Failures are shown and retried.
@@ -104,19 +105,20 @@ void update_from_server(PoseSource& source, const ViewerOptions& options, Viewer
                         double now, double dt) {
   if (now < state.retry_at) return;
   try {
-    if (!state.choice) choose_and_start_clip(source, options, state);
-    sample_current_pose(source, state, dt);
+    if (!state.session) choose_and_start_clip(source, options, state);
+    sample_current_pose(state, dt);
     // The window shows the state; stderr gets only the transitions (for logs and tests).
     if (!state.error.empty() || !state.announced)
       std::fprintf(stderr, "mocap-view: %s, clip \"%s\" (%s)\n", source.describe().c_str(),
-                   state.choice->clip.name.c_str(), sample_mode_name(state.playback.mode()));
+                   state.session->main().choice.clip.name.c_str(),
+                   sample_mode_name(state.playback.mode()));
     state.announced = true;
     state.error.clear();
   } catch (const std::exception& failure) {
     if (state.error != failure.what()) std::fprintf(stderr, "mocap-view: %s\n", failure.what());
     state.error = failure.what();
     state.retry_at = now + kRetrySeconds;
-    state.choice.reset();  // the server may have restarted with other clips
+    state.session.reset();  // the server may have restarted with other clips
   }
 }
 
@@ -141,31 +143,54 @@ void apply_orbit_controls(GLFWwindow* handle, MouseState& mouse, ViewerState& st
   mouse.scroll = 0.0;
 }
 
-// Draws the pose from the chosen camera, or just the background before there is one.
-void draw_scene(SceneRenderer& renderer, ViewerState& state, const Lens& lens, int fb_width,
-                int fb_height, double dt) {
+// Draws the frame from the chosen camera, or just the background before there is one.
+// Returns the view-projection used (for the text overlay), if anything was drawn.
+std::optional<glm::dmat4> draw_scene(SceneRenderer& renderer, ViewerState& state, const Lens& lens,
+                                     int fb_width, int fb_height, double dt) {
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   glViewport(0, 0, fb_width, fb_height);
-  if (!(state.pose && state.scale && fb_width > 0 && fb_height > 0)) {
+  if (!(state.frame && state.session && state.cameras_ready && fb_width > 0 && fb_height > 0)) {
     glClearColor(kBackgroundColour.r, kBackgroundColour.g, kBackgroundColour.b, 1.0f);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    return;
+    return std::nullopt;
   }
-  const PoseFrame& pose = *state.pose;
+  const SceneSession& session = *state.session;
+  const PoseFrame& pose = state.frame->pose;
   if (state.panel.reset_camera) {
-    state.orbit = orbit_camera_for(*state.scale, pose);
+    PoseFrame framed = pose;
+    for (glm::dvec3& origin : framed.origins) origin += session.camera_shift();
+    state.orbit = orbit_camera_for(session.scale(), framed);
     state.tracking = TrackingCamera(state.tracking.settings());
     state.panel.reset_camera = false;
   }
   double heading = state.tracking.initialised() ? state.tracking.smoothed_heading() : 0.0;
   heading = heading_of(pose.rotations.at(0), heading);
-  state.tracking.update(pose.origins.at(0), heading, dt);
+  state.tracking.update(pose.origins.at(0) + session.camera_shift(), heading, dt);
   const CameraPose camera_pose =
       state.panel.camera == CameraKind::track ? state.tracking.pose() : state.orbit->pose();
-  renderer.render(glm::mat4(view_matrix(camera_pose)),
-                  glm::mat4(projection_matrix(lens, static_cast<double>(fb_width) / fb_height)),
-                  glm::vec3(camera_pose.eye), *state.scale, glm::vec3(camera_pose.target), pose,
-                  state.ghost ? &*state.ghost : nullptr);
+  const glm::dmat4 view = view_matrix(camera_pose);
+  const glm::dmat4 projection = projection_matrix(lens, static_cast<double>(fb_width) / fb_height);
+  renderer.render(glm::mat4(view), glm::mat4(projection), glm::vec3(camera_pose.eye),
+                  session.scale(), glm::vec3(camera_pose.target), session.contents(*state.frame));
+  return projection * view;
+}
+
+// HUD and bone names behind the panels, in window coordinates.
+void draw_text_overlay(const ViewerState& state, const std::optional<glm::dmat4>& view_projection,
+                       int fb_width, int fb_height) {
+  if (!state.frame || !state.session || !view_projection) return;
+  ImDrawList& draw_list = *ImGui::GetBackgroundDrawList();
+  const ImVec2 display = ImGui::GetIO().DisplaySize;
+  if (state.panel.bone_names) {
+    std::vector<TextLabel> labels = bone_name_labels(
+        state.frame->pose, state.session->main().skeleton, *view_projection, fb_width, fb_height);
+    // Framebuffer pixels to window coordinates (they differ on high-DPI displays).
+    const float sx = fb_width > 0 ? display.x / static_cast<float>(fb_width) : 1.0f;
+    const float sy = fb_height > 0 ? display.y / static_cast<float>(fb_height) : 1.0f;
+    for (TextLabel& label : labels) label.pixel *= glm::vec2(sx, sy);
+    draw_labels(draw_list, labels);
+  }
+  if (state.panel.hud) draw_hud(draw_list, hud_lines(state.frame->hud), display);
 }
 
 }  // namespace
@@ -183,6 +208,10 @@ int run_interactive(PoseSource& source, const ViewerOptions& options) {
   ViewerState state;
   state.panel.camera = options.camera;
   state.panel.ghost = options.ghost;
+  state.panel.hud = options.hud;
+  state.panel.bone_names = options.bone_names;
+  state.panel.trails = options.trails_s > 0.0;
+  if (options.trails_s > 0.0) state.panel.trail_seconds = static_cast<float>(options.trails_s);
   double last_time = glfwGetTime();
   glfwGetCursorPos(handle, &mouse.last_cursor_x, &mouse.last_cursor_y);
   const Lens lens;
@@ -201,11 +230,16 @@ int run_interactive(PoseSource& source, const ViewerOptions& options) {
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
     apply_orbit_controls(handle, mouse, state, fb_height, lens);
-    draw_scene(renderer, state, lens, fb_width, fb_height, dt);
+    apply_playback_keys(state.playback, state.panel);
+    const std::optional<glm::dmat4> view_projection =
+        draw_scene(renderer, state, lens, fb_width, fb_height, dt);
+    draw_text_overlay(state, view_projection, fb_width, fb_height);
 
     std::string status = source.describe();
     if (!state.error.empty()) status += " (retrying)";
     draw_playback_panel(state.playback, state.panel, status, state.error);
+    if (state.session)
+      draw_timeline(state.playback, state.frame ? state.frame->hud.source_frame : std::nullopt);
     ImGui::Render();
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
     glfwSwapBuffers(handle);

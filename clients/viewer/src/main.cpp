@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   std::string mode_text;
   std::string camera_text = "track";
   std::string size_text;
+  std::string layout_text = "side";
+  std::string floor_text;
 
   CLI::App app{"mocap-view: draws the poses a mocapd serves"};
   app.set_version_flag("--version", mocap::version::version_text("mocap-view"),
@@ -29,7 +31,22 @@ int main(int argc, char** argv) {
   app.add_option("--mode", mode_text, "raw, fit or loop (default: loop if the clip has one)");
   app.add_option("--camera", camera_text, "track (follows the root) or orbit")
       ->capture_default_str();
-  app.add_flag("--ghost", options.ghost, "draw the raw frames translucent over fit/loop");
+  app.add_flag("--ghost", options.ghost,
+               "draw the raw frames translucent over fit/loop (in loop mode the frame each phase "
+               "came from, moved onto the cycle)");
+  app.add_option("--compare", options.compare,
+                 "a second clip of the same server, drawn time-locked in violet");
+  app.add_option("--compare-layout", layout_text,
+                 "side (the compare clip one body height to the right) or overlay")
+      ->capture_default_str();
+  app.add_flag("--hud", options.hud, "show clip, mode, time, frame and loop cycle (key H)");
+  app.add_flag("--bone-names", options.bone_names, "label every bone with its name (key N)");
+  app.add_option("--trails", options.trails_s,
+                 "paths of the feet and the root over the last SECONDS (key T)")
+      ->check(CLI::Range(0.0, 60.0));
+  app.add_option("--floor", floor_text,
+                 "floor height in world units (default: the lowest point of the raw frames); "
+                 "parts below it are tinted yellow");
   app.add_option("--size", size_text, "window or image size WIDTHxHEIGHT (default 1280x720)");
   app.add_option("--screenshot", options.screenshot_path,
                  "render one frame off-screen to this PNG and exit");
@@ -51,6 +68,12 @@ int main(int argc, char** argv) {
     else
       throw std::invalid_argument("--camera \"" + camera_text + "\": expected track or orbit");
     if (!size_text.empty()) std::tie(options.width, options.height) = parse_size(size_text);
+    const std::optional<CompareLayout> layout = parse_compare_layout(layout_text);
+    if (!layout)
+      throw std::invalid_argument("--compare-layout \"" + layout_text +
+                                  "\": expected side or overlay");
+    options.compare_layout = *layout;
+    if (!floor_text.empty()) options.floor_height = parse_floor_height(floor_text);
     if (!options.dump_camera_path.empty() && options.screenshot_path.empty())
       throw std::invalid_argument("--dump-camera needs --screenshot");
 

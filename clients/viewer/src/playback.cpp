@@ -30,6 +30,12 @@ void Playback::seek(double clip_time_s) {
   time_ = clip_time_s;
 }
 
+void Playback::step_frames(int frames, double fps) {
+  playing = false;
+  if (!(fps > 0.0)) return;
+  seek((std::round(time_ * fps) + frames) / fps);
+}
+
 long Playback::cycle() const {
   if (mode_ != SampleMode::loop || !(clip_.loop_period_s > 0.0)) return 0;
   return static_cast<long>(std::floor(time_ / clip_.loop_period_s));

@@ -11,6 +11,9 @@ class Playback {
   void set_clip(const ClipSummary& clip, SampleMode mode);
   void advance(double wall_dt_s);
   void seek(double clip_time_s);
+  // Pauses and moves `frames` frames from the frame nearest the current time (the panel's
+  // step buttons and the arrow keys).
+  void step_frames(int frames, double fps);
 
   double time() const { return time_; }
   bool playing = true;

@@ -19,11 +19,18 @@ struct ClipSummary {
   double duration_s = 0.0;
   bool has_loop = false;
   double loop_period_s = 0.0;
+  double fps = 0.0;  // of the raw frames
+  int frame_count = 0;
+  glm::dvec3 loop_stride{0.0};  // root displacement over cycle 0 (SPEC 4.4)
+  double loop_yaw_per_cycle_rad = 0.0;
 };
 
 struct SkeletonBone {
   std::string name;
   int parent = -1;  // index into SkeletonInfo::bones; -1 for the root
+  // Rest pose as the ASF states it: the bone's world direction and its length.
+  glm::dvec3 direction{0.0};
+  double length = 0.0;
 };
 
 struct SkeletonInfo {

@@ -35,7 +35,8 @@ OrbitCamera orbit_camera_for(const SceneScale& scale, const PoseFrame& pose) {
 }
 
 TrackingCamera warmed_tracking_camera(PoseSource& source, const std::string& clip, SampleMode mode,
-                                      double time, const TrackingSettings& settings) {
+                                      double time, const TrackingSettings& settings,
+                                      const glm::dvec3& shift) {
   constexpr double kStep = 1.0 / 60.0;
   const double start =
       mode == SampleMode::loop ? time - kTrackingWarmupS : std::max(0.0, time - kTrackingWarmupS);
@@ -50,9 +51,9 @@ TrackingCamera warmed_tracking_camera(PoseSource& source, const std::string& cli
   for (std::size_t i = 0; i < roots.size(); ++i) {
     heading = heading_of(roots[i].rotation, heading);
     if (i == 0)
-      camera.snap(roots[i].position, heading);
+      camera.snap(roots[i].position + shift, heading);
     else
-      camera.update(roots[i].position, heading, times[i] - times[i - 1]);
+      camera.update(roots[i].position + shift, heading, times[i] - times[i - 1]);
   }
   return camera;
 }

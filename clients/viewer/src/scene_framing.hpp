@@ -20,7 +20,9 @@ inline constexpr double kTrackingWarmupS = 2.0;
 
 // A tracking camera in the state it reaches at `time` when run at 60 Hz from
 // time - kTrackingWarmupS (clamped at 0 outside loop mode), using one root-only QUERY.
+// `shift` moves the followed point off the root (--compare side by side: halfway across).
 TrackingCamera warmed_tracking_camera(PoseSource& source, const std::string& clip, SampleMode mode,
-                                      double time, const TrackingSettings& settings);
+                                      double time, const TrackingSettings& settings,
+                                      const glm::dvec3& shift = glm::dvec3(0.0));
 
 }  // namespace mocap::viewer

@@ -1,42 +1,35 @@
 #include "screenshot_mode.hpp"
 
-#include <array>
-#include <optional>
 #include <stdexcept>
 #include <string>
 
 #include "camera_dump.hpp"
-#include "clip_choice.hpp"
 #include "gl_window.hpp"
 #include "offscreen_target.hpp"
 #include "png_writer.hpp"
 #include "scene_framing.hpp"
 #include "scene_renderer.hpp"
+#include "scene_session.hpp"
+#include "text_overlay.hpp"
 
 namespace mocap::viewer {
 
 void take_screenshot(PoseSource& source, const ViewerOptions& options) {
-  ClipChoice choice = choose_clip(source.clips(), options.clip, options.mode);
-  const SkeletonInfo skeleton = source.skeleton(choice.clip.name);
-  const std::array<double, 1> times{options.time};
-  const PoseFrame pose =
-      first_pose_with_fallback(source, choice, options.mode.has_value(), options.time);
-  if (pose.tips.size() != skeleton.bones.size())
-    throw std::runtime_error("clip \"" + choice.clip.name + "\": pose has " +
-                             std::to_string(pose.tips.size()) + " bones, skeleton " +
-                             std::to_string(skeleton.bones.size()));
-  std::optional<PoseFrame> ghost;
-  if (options.ghost && choice.mode != SampleMode::raw)
-    ghost = source.poses(choice.clip.name, SampleMode::raw, times).at(0);
+  SceneSession session(source, options);
+  const ClipChoice& choice = session.main().choice;
+  const FrameScene frame = session.sample(options.time, choice.mode, options.ghost);
 
-  const SceneScale scale = scale_for(pose);
+  const SceneScale scale = session.scale();
+  PoseFrame framed = session.first_pose();
+  for (glm::dvec3& origin : framed.origins) origin += session.camera_shift();
   CameraPose camera_pose;
   if (options.camera == CameraKind::track)
-    camera_pose = warmed_tracking_camera(source, choice.clip.name, choice.mode, options.time,
-                                         tracking_settings_for(scale, pose))
-                      .pose();
+    camera_pose =
+        warmed_tracking_camera(source, choice.clip.name, choice.mode, options.time,
+                               tracking_settings_for(scale, framed), session.camera_shift())
+            .pose();
   else
-    camera_pose = orbit_camera_for(scale, pose).pose();
+    camera_pose = orbit_camera_for(scale, framed).pose();
 
   const Lens lens;
   const glm::dmat4 view = view_matrix(camera_pose);
@@ -49,7 +42,18 @@ void take_screenshot(PoseSource& source, const ViewerOptions& options) {
   OffscreenTarget target(options.width, options.height);
   target.bind();
   renderer.render(glm::mat4(view), glm::mat4(projection), glm::vec3(camera_pose.eye), scale,
-                  glm::vec3(camera_pose.target), pose, ghost ? &*ghost : nullptr);
+                  glm::vec3(camera_pose.target), session.contents(frame));
+  if (options.hud || options.bone_names) {
+    OffscreenTextOverlay overlay;
+    overlay.render(options.width, options.height, [&](ImDrawList& draw_list) {
+      if (options.bone_names)
+        draw_labels(draw_list, bone_name_labels(frame.pose, session.main().skeleton,
+                                                projection * view, options.width, options.height));
+      if (options.hud)
+        draw_hud(draw_list, hud_lines(frame.hud),
+                 ImVec2(static_cast<float>(options.width), static_cast<float>(options.height)));
+    });
+  }
   glFinish();
   write_png_rgba(options.screenshot_path, options.width, options.height, target.read_rgba());
 
@@ -61,6 +65,7 @@ void take_screenshot(PoseSource& source, const ViewerOptions& options) {
     dump.time = options.time;
     dump.width = options.width;
     dump.height = options.height;
+    dump.floor_height = scale.ground_height;
     dump.pose = camera_pose;
     dump.view = view;
     dump.projection = projection;

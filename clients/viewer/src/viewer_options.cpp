@@ -1,6 +1,7 @@
 #include "viewer_options.hpp"
 
 #include <charconv>
+#include <cmath>
 #include <stdexcept>
 
 namespace mocap::viewer {
@@ -28,6 +29,22 @@ std::optional<SampleMode> parse_sample_mode(const std::string& text) {
   if (text == "raw") return SampleMode::raw;
   if (text == "fit") return SampleMode::fit;
   if (text == "loop") return SampleMode::loop;
+  return std::nullopt;
+}
+
+double parse_floor_height(const std::string& text) {
+  double value = 0.0;
+  const char* end = text.data() + text.size();
+  const auto parsed = std::from_chars(text.data(), end, value);
+  if (parsed.ec != std::errc() || parsed.ptr != end || !std::isfinite(value))
+    throw std::invalid_argument("--floor \"" + text +
+                                "\": expected a finite height in world units");
+  return value;
+}
+
+std::optional<CompareLayout> parse_compare_layout(const std::string& text) {
+  if (text == "side") return CompareLayout::side;
+  if (text == "overlay") return CompareLayout::overlay;
   return std::nullopt;
 }
 
