@@ -46,8 +46,9 @@ foreach(_library IN LISTS MOCAP_PUBLIC_LIBRARIES)
   get_target_property(_library_dir ${_library} SOURCE_DIR)
   install(DIRECTORY ${_library_dir}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endforeach()
-# Of mocap::net only the header mocap/client/endpoint.hpp includes (its Endpoint is the client's).
+# Of mocap::net only the headers the client's include: its Endpoint, and TlsClientOptions.
 install(FILES ${PROJECT_SOURCE_DIR}/common/net/include/mocap/net/endpoint.hpp
+              ${PROJECT_SOURCE_DIR}/common/net/include/mocap/net/tls_client.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mocap/net)
 
 # --- CMake package ---------------------------------------------------------------------------

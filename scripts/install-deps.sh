@@ -7,7 +7,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git python3
   clang libclang-rt-14-dev clang-format
   libglm-dev libeigen3-dev libcli11-dev libspdlog-dev libfmt-dev libtomlplusplus-dev
-  libasio-dev libhidapi-dev libusb-1.0-0-dev
+  libasio-dev libssl-dev openssl libhidapi-dev libusb-1.0-0-dev
   libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev
   gnuplot-nox redis-server redis-tools liburdfdom-tools
   libglfw3-dev libepoxy-dev libimgui-dev libpng-dev xvfb xauth libgl1-mesa-dri mesa-utils

@@ -22,19 +22,53 @@ int remaining_ms(Clock::time_point deadline) {
 
 }  // namespace
 
-Connection::Connection(const client::Endpoint& endpoint, Millis timeout, int receive_buffer)
+Connection::Connection(const client::Endpoint& endpoint, Millis timeout, int receive_buffer,
+                       const net::TlsClientOptions& tls)
     : timeout_(timeout) {
+  const auto deadline = Clock::now() + timeout;
   try {
     fd_.reset(net::connect_stream(endpoint,
                                   {.timeout = timeout, .receive_buffer_bytes = receive_buffer}));
+    if (endpoint.tls) tls_ = std::make_unique<net::TlsClient>(fd_.get(), endpoint, tls, deadline);
   } catch (const net::ConnectError& error) {
     throw CaseFailure(error.what());
+  } catch (const net::TlsError& error) {
+    throw CaseFailure(error.what());
   }
+}
+
+std::optional<std::size_t> Connection::read_some(std::span<std::byte> buffer,
+                                                 Clock::time_point deadline) {
+  if (tls_) {
+    try {
+      for (;;) {
+        std::size_t got = 0;
+        const net::TlsClient::Status status = tls_->read_some(buffer, got);
+        if (status == net::TlsClient::Status::done) return got;
+        if (status == net::TlsClient::Status::closed) return 0;
+        if (!net::wait_for_tls(fd_.get(), status, deadline)) return std::nullopt;
+      }
+    } catch (const net::TlsError&) {
+      return 0;  // a reset after the server's ERROR + close, as below
+    }
+  }
+  pollfd pfd{fd_.get(), POLLIN, 0};
+  if (::poll(&pfd, 1, remaining_ms(deadline)) <= 0) return std::nullopt;
+  const ssize_t n = ::recv(fd_.get(), buffer.data(), buffer.size(), 0);
+  return n <= 0 ? 0 : static_cast<std::size_t>(n);
 }
 
 void Connection::send_bytes(std::span<const std::byte> bytes) {
   std::size_t sent = 0;
   const auto deadline = Clock::now() + timeout_;
+  if (tls_) {
+    try {
+      tls_->write_all(bytes, deadline);
+    } catch (const net::TlsError& error) {
+      throw CaseFailure(error.what());
+    }
+    return;
+  }
   while (sent < bytes.size()) {
     const ssize_t n =
         ::send(fd_.get(), bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
@@ -86,11 +120,10 @@ std::optional<protocol::Message> Connection::receive(Millis timeout) {
         throw CaseFailure("server sent an invalid frame (SPEC 2.2/3): " + result.reason);
     }
     if (eof_) return std::nullopt;
-    pollfd pfd{fd_.get(), POLLIN, 0};
-    const int ready = ::poll(&pfd, 1, remaining_ms(deadline));
-    if (ready <= 0) return std::nullopt;
     std::byte buffer[65536];
-    const ssize_t n = ::recv(fd_.get(), buffer, sizeof buffer, 0);
+    const std::optional<std::size_t> got = read_some(buffer, deadline);
+    if (!got) return std::nullopt;
+    const auto n = static_cast<std::ptrdiff_t>(*got);
     if (n <= 0) {
       // A reset after the server's ERROR + close counts as the end of the stream too.
       eof_ = true;

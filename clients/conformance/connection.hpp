@@ -1,10 +1,12 @@
 #pragma once
-// A raw protocol connection for conformance cases: blocking POSIX socket with deadlines, frames
-// encoded and parsed with mocap::protocol, and direct byte access for malformed-frame cases.
+// A raw protocol connection for conformance cases: blocking POSIX socket with deadlines (or TLS
+// over it, for a tls:// server: the same bytes inside TLS records), frames encoded and parsed
+// with mocap::protocol, and direct byte access for malformed-frame cases.
 
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -12,6 +14,7 @@
 
 #include "mocap/client/endpoint.hpp"
 #include "mocap/net/owned_fd.hpp"
+#include "mocap/net/tls_client.hpp"
 #include "mocap/protocol/frame_parser.hpp"
 #include "mocap/protocol/messages.hpp"
 
@@ -23,8 +26,9 @@ class Connection {
  public:
   // Connects within `timeout` (net::connect_stream: TCP_NODELAY on TCP). receive_buffer > 0 sets
   // SO_RCVBUF before connecting, which keeps the TCP window small for slow-consumer cases.
-  // Throws CaseFailure.
-  Connection(const client::Endpoint& endpoint, Millis timeout, int receive_buffer = 0);
+  // A tls:// endpoint also does the TLS handshake with `tls`. Throws CaseFailure.
+  Connection(const client::Endpoint& endpoint, Millis timeout, int receive_buffer = 0,
+             const net::TlsClientOptions& tls = {});
 
   Millis timeout() const noexcept { return timeout_; }
   std::uint32_t next_id() noexcept { return ++last_id_; }
@@ -57,7 +61,13 @@ class Connection {
   static std::vector<std::byte> encode(std::uint32_t request_id, protocol::Body body);
 
  private:
+  // One read of what has arrived into `buffer`: its size, 0 at the end of the stream (or a
+  // reset), nullopt when nothing came before `deadline`.
+  std::optional<std::size_t> read_some(std::span<std::byte> buffer,
+                                       std::chrono::steady_clock::time_point deadline);
+
   net::OwnedFd fd_;
+  std::unique_ptr<net::TlsClient> tls_;
   Millis timeout_;
   std::uint32_t last_id_ = 1000;
   protocol::FrameParser parser_;

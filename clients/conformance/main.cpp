@@ -29,7 +29,8 @@ constexpr int kExitUsage = 2;
 constexpr std::string_view kUsage =
     R"(usage: mocap-conformance [--help] [--version] [--list] [--case NAME...] [--timeout S]
                          [--token T] [--allow-motion] [--junit FILE]
-                         HOST:PORT | [IPV6]:PORT | unix:PATH
+                         [--ca FILE] [--cert FILE] [--key FILE] [--server-name NAME]
+                         HOST:PORT | [IPV6]:PORT | unix:PATH | tls://HOST:PORT
 
 Runs the protocol conformance cases of protocol/SPEC.md against a running server and prints
 one line per case (PASS name / FAIL name: reason / SKIP name: why), then "N passed, M failed".
@@ -50,6 +51,11 @@ arms and plays the rig, so it runs only with --allow-motion.
                 for a rig that may move (a simulated one, or a real one cleared to move)
   --junit FILE  also write a JUnit XML report there: a testcase per case that ran, with its
                 time and a failure or skipped element giving the reason
+  --ca FILE     tls://: PEM CA file the server's certificate must chain to (default: the
+                system's CAs)
+  --cert FILE   tls://: PEM client certificate, for a server that asks for one
+  --key FILE    tls://: PEM private key of --cert (default: in the --cert file)
+  --server-name NAME  tls://: the name the server's certificate must carry (default: HOST)
   --version     print the version, protocol version and git description, and exit
 )";
 
@@ -145,6 +151,14 @@ int run(int argc, char** argv) {
       options.timeout = Millis(static_cast<std::int64_t>(std::ceil(seconds * 1000.0)));
     } else if (arg == "--token") {
       options.token = value();
+    } else if (arg == "--ca") {
+      options.tls.ca_file = value();
+    } else if (arg == "--cert") {
+      options.tls.certificate_file = value();
+    } else if (arg == "--key") {
+      options.tls.private_key_file = value();
+    } else if (arg == "--server-name") {
+      options.tls.server_name = value();
     } else if (arg == "--allow-motion") {
       options.allow_motion = true;
     } else if (arg.starts_with("-")) {
@@ -167,6 +181,10 @@ int run(int argc, char** argv) {
   }
   if (!server) throw std::invalid_argument("missing the server address");
   options.endpoint = client::parse_endpoint(*server);
+  const net::TlsClientOptions& tls = options.tls;
+  if (!options.endpoint.tls && (!tls.ca_file.empty() || !tls.certificate_file.empty() ||
+                                !tls.private_key_file.empty() || !tls.server_name.empty()))
+    throw std::invalid_argument("--ca, --cert, --key and --server-name need a tls:// server");
   // Opened before the run, so a report that cannot be written is a usage error, not a surprise
   // after minutes of cases.
   std::ofstream junit_file;

@@ -6,7 +6,7 @@
 namespace mocap::conformance {
 
 Connection Context::connect(int receive_buffer) const {
-  return Connection(options_.endpoint, options_.timeout, receive_buffer);
+  return Connection(options_.endpoint, options_.timeout, receive_buffer, options_.tls);
 }
 
 Connection Context::session() const {

@@ -38,6 +38,7 @@ struct Options {
   Millis timeout{5000};
   std::optional<std::string> token;  // the server's auth token, for the RELOAD case
   bool allow_motion = false;         // cases may arm and play the server's rig (rig_deadman)
+  net::TlsClientOptions tls;         // for a tls:// endpoint: --ca, --cert, --key, --server-name
 };
 
 // What every case may ask about the server; answers are fetched once and shared.

@@ -9,11 +9,33 @@
 
 namespace mocap::ctl {
 
+client::Endpoint server_endpoint(const GlobalOptions& options) {
+  client::Endpoint endpoint = client::parse_endpoint(options.server);
+  if (options.tls) {
+    if (endpoint.kind != client::Endpoint::Kind::tcp)
+      throw UsageError("--tls: TLS runs over TCP only, not to " + options.server);
+    endpoint.tls = true;
+  }
+  const net::TlsClientOptions& tls = options.tls_options;
+  if (!endpoint.tls) {
+    const char* flag = !tls.ca_file.empty()            ? "--ca"
+                       : !tls.certificate_file.empty() ? "--cert"
+                       : !tls.private_key_file.empty() ? "--key"
+                       : !tls.server_name.empty()      ? "--server-name"
+                                                       : nullptr;
+    if (flag != nullptr)
+      throw UsageError(std::string(flag) +
+                       " is for TLS: add --tls or use --server tls://HOST:PORT");
+  }
+  return endpoint;
+}
+
 client::Client connect(const GlobalOptions& options, const std::string& client_name) {
   client::ClientOptions client_options;
   client_options.client_name = client_name;
   client_options.timeout = std::chrono::milliseconds(options.timeout_ms);
-  return client::Client(client::parse_endpoint(options.server), client_options);
+  client_options.tls = options.tls_options;
+  return client::Client(server_endpoint(options), client_options);
 }
 
 CLI::Option* add_clip_argument(CLI::App& app, std::string& clip) {

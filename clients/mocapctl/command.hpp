@@ -21,7 +21,13 @@ inline constexpr int kExitConnection = 1;  // could not connect, or the connecti
 struct GlobalOptions {
   std::string server{client::kDefaultServer};
   int timeout_ms = 5000;
+  bool tls = false;                   // --tls: TLS to a HOST:PORT --server (as tls://HOST:PORT)
+  net::TlsClientOptions tls_options;  // --ca, --cert, --key, --server-name
 };
+
+// --server as an endpoint, TLS with --tls; UsageError for --tls on a unix socket, or --ca,
+// --cert, --key or --server-name without TLS.
+client::Endpoint server_endpoint(const GlobalOptions& options);
 
 // Connects to --server and performs the handshake.
 client::Client connect(const GlobalOptions& options, const std::string& client_name = "mocapctl");

@@ -5,6 +5,8 @@ find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(Threads REQUIRED)
+# TLS listeners (tls_context.hpp, session_stream.hpp): Asio's SSL support on Debian's OpenSSL 3.
+find_package(OpenSSL 3 REQUIRED)
 
 add_library(mocapd_core STATIC
             authorization.cpp
@@ -30,14 +32,16 @@ add_library(mocapd_core STATIC
             stream_engine.cpp
             stream_output.cpp
             subscription.cpp
-            timed_output.cpp)
+            timed_output.cpp
+            tls_context.cpp)
 add_library(mocap::daemon_core ALIAS mocapd_core)
 target_include_directories(mocapd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # Standalone Asio (libasio-dev) is header-only and ships no CMake package.
 target_compile_definitions(mocapd_core PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
 target_link_libraries(mocapd_core
                       PUBLIC mocap::motion mocap::protocol mocap::net spdlog::spdlog fmt::fmt
-                             tomlplusplus::tomlplusplus Threads::Threads
+                             tomlplusplus::tomlplusplus Threads::Threads OpenSSL::SSL
+                             OpenSSL::Crypto
                       PRIVATE mocap::build_flags mocap::rig mocap::xmltext)
 
 # sd_notify for Type=notify units (service_notifier.hpp): on by default when libsystemd-dev is

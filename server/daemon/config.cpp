@@ -30,10 +30,58 @@ std::filesystem::path resolve(const std::filesystem::path& base, const std::stri
   return p.is_relative() && !base.empty() ? base / p : p;
 }
 
-void parse_server_table(const std::string& file, const toml::table& table, ServerConfig& out) {
+void parse_tls_table(const std::string& file, const std::filesystem::path& base,
+                     const toml::table& table, ServerConfig& out) {
+  TlsSettings tls;
+  tls.origin = where(file, table.source());
+  for (auto&& [key, node] : table) {
+    const std::string name = "server.tls." + std::string(key.str());
+    const toml::node& value = node;  // a lambda may not capture a structured binding (clang)
+    const auto path_at = [&](std::string& origin) {
+      const std::string text = require_string(file, value, name);
+      if (text.empty()) fail_at(file, value, name, "must name a PEM file");
+      origin = where(file, value.source()) + ": " + name;
+      return resolve(base, text);
+    };
+    if (key == "certificate") {
+      tls.certificate = path_at(tls.certificate_origin);
+    } else if (key == "private_key") {
+      tls.private_key = path_at(tls.private_key_origin);
+    } else if (key == "client_ca") {
+      // Empty is the default: no client certificates asked for.
+      if (require_string(file, node, name).empty()) continue;
+      tls.client_ca = path_at(tls.client_ca_origin);
+    } else if (key == "require_client_cert") {
+      tls.require_client_cert = require_bool(file, node, name);
+    } else if (key == "min_version") {
+      tls.min_version = require_choice(file, node, name, {"1.2", "1.3"});
+    } else {
+      fail_at(file, node, name, "unknown key");
+    }
+  }
+  const auto missing = [&](std::string_view key, std::string_view why) {
+    throw ConfigError(fmt::format("{}: server.tls.{}: {}", tls.origin, key, why));
+  };
+  if (tls.certificate.empty())
+    missing("certificate", "missing (a [server.tls] table needs certificate and private_key)");
+  if (tls.private_key.empty())
+    missing("private_key", "missing (a [server.tls] table needs certificate and private_key)");
+  if (tls.require_client_cert && tls.client_ca.empty())
+    missing("client_ca", "missing: require_client_cert = true needs the CA to check them with");
+  out.tls = std::move(tls);
+}
+
+void parse_server_table(const std::string& file, const std::filesystem::path& base,
+                        const toml::table& table, ServerConfig& out) {
   for (auto&& [key, node] : table) {
     const std::string name = "server." + std::string(key.str());
-    if (key == "listen") {
+    if (key == "tls") {
+      const toml::table* tls = node.as_table();
+      if (!tls) fail_at(file, node, name, "expected a table, got " + type_name(node));
+      parse_tls_table(file, base, *tls, out);
+    } else if (key == "allow_insecure_remote") {
+      out.allow_insecure_remote = require_bool(file, node, name);
+    } else if (key == "listen") {
       const toml::array* list = node.as_array();
       if (!list) fail_at(file, node, name, "expected an array of strings, got " + type_name(node));
       if (list->empty()) fail_at(file, node, name, "must list at least one endpoint");
@@ -295,7 +343,7 @@ ServerConfig parse_config(std::string_view text, const std::string& file_name,
       const toml::table* table = node.as_table();
       if (!table) fail_at(file_name, node, key.str(), "expected a table, got " + type_name(node));
       if (key == "server")
-        parse_server_table(file_name, *table, config);
+        parse_server_table(file_name, base_dir, *table, config);
       else
         parse_log_table(file_name, *table, config);
     } else if (key == "clip") {

@@ -57,9 +57,28 @@ struct ClipSpec {
   std::string retarget_origin{};  // file:line:column of the key, for errors found at load
 };
 
+// [server.tls]: the certificate mocapd presents on its tls:// listeners, and how it checks the
+// clients' (docs/server.md "Running on a network"). Each path's `*_origin` is the
+// "FILE:LINE:COLUMN: server.tls.KEY" an error about that file names.
+struct TlsSettings {
+  std::filesystem::path certificate;  // PEM: the server's certificate, then its chain
+  std::filesystem::path private_key;  // PEM: the certificate's key (unencrypted)
+  std::filesystem::path client_ca;    // PEM: CAs whose client certificates are accepted; empty:
+                                      //   none asked for
+  bool require_client_cert = false;   // refuse clients without a certificate (needs client_ca)
+  std::string min_version = "1.2";    // "1.2" or "1.3"
+  std::string origin;                 // "FILE:LINE:COLUMN" of the [server.tls] table
+  std::string certificate_origin;
+  std::string private_key_origin;
+  std::string client_ca_origin;
+};
+
 struct ServerConfig {
   std::vector<std::string> listen{"127.0.0.1:47800"};  // endpoint strings (see parse_endpoint)
   std::string auth_token;                              // empty: RELOAD needs no token
+  // Start even when a TCP listener off loopback has neither TLS nor an auth token.
+  bool allow_insecure_remote = false;
+  std::optional<TlsSettings> tls;  // [server.tls]; needed by every tls:// listener
   std::uint32_t max_connections = 64;
   // Connections one peer may hold (TCP: remote address; Unix socket: the peer's uid). 0: the
   // default, connections_per_peer_limit().

@@ -79,9 +79,7 @@ std::string peer_of(StreamSocket& socket) {
 
 Listener::Listener(asio::io_context& io, const EndpointSpec& spec, AcceptHandler on_accept)
     : io_(io), spec_(spec), acceptor_(io), retry_timer_(io), on_accept_(std::move(on_accept)) {
-  const std::string label = spec.kind == EndpointSpec::Kind::unix_socket
-                                ? "unix:" + spec.path
-                                : fmt::format("{}:{}", spec.host, spec.port);
+  const std::string label = spec.to_string();
   try {
     if (spec.kind == EndpointSpec::Kind::unix_socket) remove_stale_unix_socket(spec.path);
     const auto endpoint = resolve_endpoint(io, spec);
@@ -108,8 +106,16 @@ Listener::Listener(asio::io_context& io, const EndpointSpec& spec, AcceptHandler
     asio::ip::tcp::endpoint tcp;
     std::memcpy(tcp.data(), local.data(), std::min<std::size_t>(local.size(), tcp.capacity()));
     tcp.resize(local.size());
-    bound_ = tcp.address().is_v6() ? fmt::format("[{}]:{}", tcp.address().to_string(), tcp.port())
-                                   : fmt::format("{}:{}", tcp.address().to_string(), tcp.port());
+    bound_ =
+        net::Endpoint{net::Endpoint::Kind::tcp, tcp.address().to_string(), tcp.port(), {}, spec.tls}
+            .to_string();
+    const asio::ip::address address = tcp.address();
+    // An IPv4-mapped loopback address ([::ffff:127.0.0.1]) is loopback too.
+    const bool loopback =
+        address.is_loopback() ||
+        (address.is_v6() && address.to_v6().is_v4_mapped() &&
+         asio::ip::make_address_v4(asio::ip::v4_mapped, address.to_v6()).is_loopback());
+    reachable_off_machine_ = !loopback;
   }
 }
 

@@ -35,8 +35,11 @@ class Listener {
 
   void start();
   void stop();
-  // The bound address in --listen syntax, with the real port ("127.0.0.1:40123").
+  // The bound address in --listen syntax, with the real port ("127.0.0.1:40123",
+  // "tls://[::1]:40124").
   const std::string& bound() const noexcept { return bound_; }
+  // A TCP listener on an address other machines can reach (not 127.0.0.0/8 or ::1).
+  bool reachable_off_machine() const noexcept { return reachable_off_machine_; }
 
  private:
   void accept_next();
@@ -47,6 +50,7 @@ class Listener {
   asio::steady_timer retry_timer_;
   AcceptHandler on_accept_;
   std::string bound_;
+  bool reachable_off_machine_ = false;
   bool stopped_ = false;
 };
 

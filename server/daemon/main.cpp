@@ -82,13 +82,15 @@ int main(int argc, char** argv) {
   CLI::App app{
       "mocapd: serves motion capture poses over the mocapd protocol (protocol/SPEC.md).\n"
       "With no arguments it serves the embedded demo clip \"demo\" on 127.0.0.1:47800.\n"
-      "SIGHUP reloads the clips; SIGINT/SIGTERM shut down cleanly; SIGUSR1 e-stops the rig."};
+      "SIGHUP reloads the clips and the TLS certificate; SIGINT/SIGTERM shut down cleanly; "
+      "SIGUSR1 e-stops the rig."};
   app.set_version_flag("--version", mocap::version::version_text("mocapd"),
                        "Print the version, protocol version and git description, then exit");
   CommandLine line;
   app.add_option("--listen", line.listen,
-                 "endpoint to listen on (repeatable): HOST:PORT, [V6]:PORT or unix:/path; "
-                 "port 0 picks a free port; replaces [server] listen")
+                 "endpoint to listen on (repeatable): HOST:PORT, [V6]:PORT, unix:/path, or "
+                 "tls://HOST:PORT (TLS, with [server.tls] in --config); port 0 picks a free port; "
+                 "replaces [server] listen")
       ->type_name("ENDPOINT");
   app.add_option("--clip", line.clips,
                  "clip to serve (repeatable): NAME=SKEL.asf:MOTION.amc[@fps][>DST.asf] or "

@@ -15,6 +15,7 @@
 #include <asio/post.hpp>
 
 #include "session.hpp"
+#include "tls_context.hpp"
 #if MOCAP_HAVE_OSC
 #include "dds_publisher.hpp"
 #include "osc_publisher.hpp"
@@ -82,11 +83,24 @@ Server::Server(asio::io_context& io, ServerOptions options)
 Server::~Server() { join_workers(); }
 
 std::vector<std::string> Server::start() {
+  const ServerConfig& config = options_.config;
+  std::vector<EndpointSpec> specs;
+  for (const std::string& text : config.listen) specs.push_back(parse_endpoint(text));
+  for (const EndpointSpec& spec : specs)
+    if (spec.tls && !config.tls)
+      throw ConfigError(fmt::format(
+          "listen {}: a tls:// listener needs a [server.tls] table with certificate and "
+          "private_key",
+          spec.to_string()));
+  if (config.tls) tls_context_ = make_tls_context(*config.tls);
   std::vector<std::string> endpoints;
-  for (const std::string& text : options_.config.listen) {
+  for (const EndpointSpec& spec : specs) {
     auto listener = std::make_unique<Listener>(
-        io_, parse_endpoint(text),
-        [this](StreamSocket socket, bool is_tcp) { on_accept(std::move(socket), is_tcp); });
+        io_, spec, [this, tls = spec.tls](StreamSocket socket, bool is_tcp) {
+          on_accept(std::move(socket), is_tcp, tls);
+        });
+    check_exposure(*listener, spec);
+    if (spec.tls) ++stats_.tls_listeners;
     endpoints.push_back(listener->bound());
     listeners_.push_back(std::move(listener));
   }
@@ -171,6 +185,7 @@ void Server::wait_for_signal() {
     if (signal_number == SIGHUP) {
       spdlog::info("SIGHUP: reloading clips");
       reload([](std::optional<std::string>, std::size_t) {});
+      reload_tls_certificate();
       wait_for_signal();
       return;
     }
@@ -239,11 +254,43 @@ void Server::reload(ReloadDone done) {
   });
 }
 
-void Server::on_accept(StreamSocket socket, bool is_tcp) {
+void Server::check_exposure(const Listener& listener, const EndpointSpec& spec) const {
+  const ServerConfig& config = options_.config;
+  if (!listener.reachable_off_machine() || spec.tls || !config.auth_token.empty()) return;
+  if (!config.allow_insecure_remote)
+    throw ConfigError(fmt::format(
+        "listen {}: other machines can reach this listener, and it has neither TLS nor an auth "
+        "token: listen on tls://{} with [server.tls], set server.auth_token, or set "
+        "server.allow_insecure_remote = true to serve it in clear anyway",
+        listener.bound(), spec.to_string()));
+  spdlog::warn(
+      "listen {}: reachable from other machines in clear text, without TLS or an auth token "
+      "(server.allow_insecure_remote = true): anyone on the network can control this server",
+      listener.bound());
+}
+
+void Server::reload_tls_certificate() {
+  if (!options_.config.tls) return;
+  const TlsSettings& tls = *options_.config.tls;
+  try {
+    tls_context_ = make_tls_context(tls);
+    ++stats_.tls_certificate_reloads;
+    spdlog::info("SIGHUP: TLS certificate {} and key {} reloaded for new connections",
+                 tls.certificate.string(), tls.private_key.string());
+  } catch (const std::exception& e) {
+    ++stats_.tls_certificate_reload_failures;
+    spdlog::error(
+        "SIGHUP: TLS certificate reload failed, new connections keep the previous one: {}",
+        e.what());
+  }
+}
+
+void Server::on_accept(StreamSocket socket, bool is_tcp, bool tls) {
   if (stopping_) return;
   const std::uint64_t id = next_session_id_++;
   std::string peer = peer_of(socket);
-  auto session = std::make_shared<Session>(session_context_, std::move(socket), id, is_tcp, peer);
+  auto session = std::make_shared<Session>(session_context_, std::move(socket), id, is_tcp, peer,
+                                           tls ? tls_context_ : nullptr);
   ++stats_.connections_total;
   if (std::string reason = refusal_reason(peer); !reason.empty()) {
     ++stats_.connections_rejected;

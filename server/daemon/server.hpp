@@ -18,6 +18,7 @@
 
 #include <asio/io_context.hpp>
 #include <asio/signal_set.hpp>
+#include <asio/ssl/context.hpp>
 #include <asio/thread_pool.hpp>
 
 #include "clip_store.hpp"
@@ -91,7 +92,13 @@ class Server final : private SessionHost {
 
  private:
   void session_closed(std::uint64_t id) override;
-  void on_accept(StreamSocket socket, bool is_tcp);
+  void on_accept(StreamSocket socket, bool is_tcp, bool tls);
+  // Refuses (ConfigError) a listener other machines can reach with neither TLS nor a token,
+  // unless server.allow_insecure_remote; warns when that lets it through.
+  void check_exposure(const Listener& listener, const EndpointSpec& spec) const;
+  // SIGHUP: a new TLS context from the [server.tls] files for the connections accepted from now
+  // on; on failure the current one stays, and why is logged.
+  void reload_tls_certificate();
   // Whether a new connection from `peer` must be refused, and why (empty: accept it).
   std::string refusal_reason(const std::string& peer) const;
   void wait_for_signal();
@@ -116,6 +123,8 @@ class Server final : private SessionHost {
   SessionContext session_context_;  // after everything it refers to
   int estop_signal_ = 0;            // SIGUSR1/SIGUSR2 when it e-stops the rig
   std::vector<std::unique_ptr<Listener>> listeners_;
+  // What new tls:// connections get (io thread only); each session keeps the one it began with.
+  std::shared_ptr<asio::ssl::context> tls_context_;
   struct SessionSlot {
     std::weak_ptr<Session> session;
     std::string peer;  // peer_of()

@@ -22,6 +22,12 @@ struct ServerStats {
   std::atomic<std::uint64_t> subscriptions_active{0};
   std::atomic<std::uint64_t> reloads{0};
   std::atomic<std::uint64_t> reload_failures{0};
+  // TLS (tls:// listeners); STATS shows them when there is one.
+  std::atomic<std::uint64_t> tls_listeners{0};
+  std::atomic<std::uint64_t> tls_handshakes{0};          // completed
+  std::atomic<std::uint64_t> tls_handshake_failures{0};  // refused, broken or timed out
+  std::atomic<std::uint64_t> tls_certificate_reloads{0};
+  std::atomic<std::uint64_t> tls_certificate_reload_failures{0};
   // OSC output (osc_publisher.hpp), over every [[osc]] block; STATS shows them when there is one.
   std::atomic<std::uint64_t> osc_outputs{0};
   std::atomic<std::uint64_t> osc_bundles_sent{0};

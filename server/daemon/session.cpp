@@ -22,6 +22,7 @@
 #include "pose_service.hpp"
 #include "server_name.hpp"
 #include "stats_reply.hpp"
+#include "tls_context.hpp"
 
 namespace mocap::daemon {
 namespace {
@@ -122,10 +123,10 @@ void Session::post_contained(const char* entry, Body body, RequestContext contex
 }
 
 Session::Session(const SessionContext& context, StreamSocket socket, std::uint64_t id, bool is_tcp,
-                 std::string peer)
+                 std::string peer, std::shared_ptr<asio::ssl::context> tls)
     : context_(context),
-      socket_(std::move(socket)),
-      strand_(asio::make_strand(socket_.get_executor())),
+      stream_(std::move(socket), std::move(tls)),
+      strand_(asio::make_strand(stream_.socket().get_executor())),
       deadline_(strand_),
       linger_(strand_),
       admission_retry_(strand_),
@@ -135,7 +136,8 @@ Session::Session(const SessionContext& context, StreamSocket socket, std::uint64
       parser_(protocol::kMaxPayloadSize),
       connected_at_(std::chrono::steady_clock::now()),
       last_activity_(connected_at_),
-      output_(std::make_shared<SessionOutput>(socket_.native_handle())) {
+      output_(std::make_shared<SessionOutput>(stream_.direct_send_fd())),
+      tls_established_(!stream_.is_tls()) {
   // Until WELCOME any frame up to the protocol's 16 MiB is accepted (SPEC.md 2), whatever
   // max_frame_size says, but only one the size of a HELLO is decoded: a larger one is skipped
   // unread, so a peer that has not said HELLO pins at most that much memory.
@@ -143,7 +145,7 @@ Session::Session(const SessionContext& context, StreamSocket socket, std::uint64
   if (is_tcp_) {
     // POSE streams are small latency-sensitive frames (SPEC.md section 1).
     const int on = 1;
-    ::setsockopt(socket_.native_handle(), IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);
+    ::setsockopt(stream_.socket().native_handle(), IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);
   }
 }
 
@@ -153,12 +155,40 @@ Session::~Session() {
   output_->closed = true;
 }
 
+template <typename Then>
+void Session::begin(Then then) {
+  // The handshake deadline (armed by the caller) covers the TLS handshake too.
+  if (tls_established_) {
+    then();
+    return;
+  }
+  stream_.async_handshake(asio::bind_executor(
+      strand_,
+      [self = shared_from_this(), then = std::move(then)](const asio::error_code& ec) mutable {
+        self->contained("TLS handshake", [&] {
+          if (self->closed_) return;
+          if (ec) {
+            ++self->context_.stats.tls_handshake_failures;
+            spdlog::warn("session {}: TLS handshake with {} failed: {}", self->id_, self->peer_,
+                         tls_failure_text(ec, self->stream_.ssl()));
+            self->do_close();
+            return;
+          }
+          self->tls_established_ = true;
+          ++self->context_.stats.tls_handshakes;
+          spdlog::debug("session {}: TLS established with {}", self->id_, self->peer_);
+          then();
+        });
+      }));
+}
+
 void Session::start() {
   asio::dispatch(strand_, [self = shared_from_this()] {
     self->contained("start", [&] {
-      spdlog::debug("session {}: connected from {}", self->id_, self->peer_);
+      spdlog::debug("session {}: connected from {}{}", self->id_, self->peer_,
+                    self->stream_.is_tls() ? " (TLS)" : "");
       self->arm_deadline();
-      self->read_more();
+      self->begin([session = self.get()] { session->read_more(); });
     });
   });
 }
@@ -166,8 +196,11 @@ void Session::start() {
 void Session::reject(std::string reason) {
   asio::dispatch(strand_, [self = shared_from_this(), reason = std::move(reason)]() mutable {
     self->contained("refusal", [&] {
-      // Sent before any HELLO, with request id 0 (SPEC.md 2.2).
-      self->fail(0, ErrorCode::resource_exhausted, 0, std::move(reason));
+      if (!self->tls_established_) self->arm_deadline();  // bounds the TLS handshake
+      self->begin([session = self.get(), reason = std::move(reason)]() mutable {
+        // Sent before any HELLO, with request id 0 (SPEC.md 2.2).
+        session->fail(0, ErrorCode::resource_exhausted, 0, std::move(reason));
+      });
     });
   });
 }
@@ -205,7 +238,7 @@ void Session::stream_connection_lost() {
 
 void Session::read_more() {
   if (closed_ || failing_) return;
-  socket_.async_read_some(
+  stream_.async_read_some(
       asio::buffer(read_buffer_),
       asio::bind_executor(
           strand_, [self = shared_from_this()](const asio::error_code& ec, std::size_t size) {
@@ -218,7 +251,10 @@ void Session::on_read(const asio::error_code& ec, std::size_t size) {
   if (ec) {
     if (ec != asio::error::operation_aborted)
       spdlog::debug("session {}: {}", id_,
-                    ec == asio::error::eof ? "closed by peer" : ec.message());
+                    ec == asio::error::eof || ec == asio::ssl::error::stream_truncated
+                        ? "closed by peer"
+                    : stream_.is_tls() ? tls_failure_text(ec, stream_.ssl())
+                                       : ec.message());
     do_close();
     return;
   }
@@ -787,12 +823,11 @@ void Session::flush_locked(std::unique_lock<std::mutex>& lock) {
 
 void Session::start_async_write(std::size_t offset) {
   writing_bytes_ = write_buffer_.size() - offset;
-  asio::async_write(
-      socket_, asio::buffer(write_buffer_.data() + offset, write_buffer_.size() - offset),
-      asio::bind_executor(strand_,
-                          [self = shared_from_this()](const asio::error_code& ec, std::size_t) {
-                            self->contained("write", [&] { self->on_written(ec); });
-                          }));
+  stream_.async_write(asio::buffer(write_buffer_.data() + offset, write_buffer_.size() - offset),
+                      asio::bind_executor(strand_, [self = shared_from_this()](
+                                                       const asio::error_code& ec, std::size_t) {
+                        self->contained("write", [&] { self->on_written(ec); });
+                      }));
 }
 
 void Session::write_handoff() {
@@ -884,7 +919,16 @@ void Session::on_deadline() {
   if (closed_ || failing_) return;
   const auto& config = context_.config;
   const auto now = std::chrono::steady_clock::now();
-  if (!handshaken_) {
+  if (!tls_established_) {
+    if (now - connected_at_ >= std::chrono::milliseconds(config.handshake_timeout_ms)) {
+      // No channel to send an ERROR on yet: the connection just ends.
+      spdlog::warn("session {}: TLS handshake with {} not done within {} ms; closing", id_, peer_,
+                   config.handshake_timeout_ms);
+      ++context_.stats.tls_handshake_failures;
+      do_close();
+      return;
+    }
+  } else if (!handshaken_) {
     if (now - connected_at_ >= std::chrono::milliseconds(config.handshake_timeout_ms)) {
       spdlog::debug("session {}: no HELLO within {} ms", id_, config.handshake_timeout_ms);
       fail(0, ErrorCode::handshake_required, 0,
@@ -905,8 +949,8 @@ void Session::on_deadline() {
 
 void Session::linger_then_close() {
   // Half-close so the peer reads the ERROR and sees EOF, then give it a moment before closing.
-  asio::error_code ignored;
-  socket_.shutdown(asio::socket_base::shutdown_send, ignored);
+  stream_.shutdown_send(
+      asio::bind_executor(strand_, [self = shared_from_this()](const asio::error_code&) {}));
   linger_.expires_after(kLingerAfterFatal);
   linger_.async_wait([self = shared_from_this()](const asio::error_code&) {
     self->contained("close", [&] { self->do_close(); });
@@ -928,7 +972,7 @@ void Session::do_close() {
   waiting_query_.reset();
   report_reply_bytes();  // gives back everything this session held
   drop_subscriptions();
-  socket_.close(ignored);
+  stream_.close();
   context_.host.session_closed(id_);
   spdlog::debug("session {}: closed", id_);
 }

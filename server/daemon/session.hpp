@@ -1,8 +1,9 @@
 #pragma once
 // One client connection's protocol state machine: frame parsing, request dispatch, bounded
-// output and subscriptions. It reaches the server only through its SessionContext
-// (session_context.hpp) and leaves the token check to authorization.hpp, the STATS answer to
-// stats_reply.hpp, CLIPS and SKELETON to clip_messages.hpp and QUERY to pose_service.hpp.
+// output and subscriptions, over a plain socket or TLS alike (session_stream.hpp). It reaches the
+// server only through its SessionContext (session_context.hpp) and leaves the token check to
+// authorization.hpp, the STATS answer to stats_reply.hpp, CLIPS and SKELETON to clip_messages.hpp
+// and QUERY to pose_service.hpp.
 //
 // Session members are touched only on the session's strand (the I/O thread). The exceptions:
 // `output_` is shared with the stream thread under its mutex (stream_output.hpp), and the
@@ -36,6 +37,7 @@
 #include "mocap/protocol/messages.hpp"
 #include "pose_service.hpp"
 #include "session_context.hpp"
+#include "session_stream.hpp"
 #include "stream_engine.hpp"
 #include "stream_output.hpp"
 #include "subscription.hpp"
@@ -69,15 +71,18 @@ struct RequestContext {
 
 class Session : public std::enable_shared_from_this<Session>, public StreamOwner {
  public:
-  // `peer` names the remote side in logs (peer_of()). `context` outlives the session.
+  // `peer` names the remote side in logs (peer_of()). `context` outlives the session. With `tls`
+  // the session speaks TLS with that context (a tls:// listener): the TLS handshake comes first,
+  // within the handshake timeout, and the protocol runs inside it unchanged.
   Session(const SessionContext& context, StreamSocket socket, std::uint64_t id, bool is_tcp,
-          std::string peer);
+          std::string peer, std::shared_ptr<asio::ssl::context> tls = nullptr);
   ~Session() override;
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
 
   void start();
-  // Refuses the connection: one ERROR resource_exhausted, then close.
+  // Refuses the connection: one ERROR resource_exhausted (after the TLS handshake on a TLS
+  // session), then close.
   void reject(std::string reason);
   // Thread-safe: closes the session on its strand.
   void close();
@@ -107,6 +112,10 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   template <typename Body>
   void post_contained(const char* entry, Body body, RequestContext context = {});
 
+  // The TLS handshake of a TLS session, then `then` on the strand; a failure is logged with the
+  // peer and OpenSSL's reason and closes only this session.
+  template <typename Then>
+  void begin(Then then);
   void read_more();
   void on_read(const asio::error_code& ec, std::size_t size);
   void process_input(std::span<const std::byte> input);
@@ -186,7 +195,7 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   void do_close();
 
   const SessionContext& context_;
-  StreamSocket socket_;
+  SessionStream stream_;
   asio::strand<asio::any_io_executor> strand_;
   asio::steady_timer deadline_;
   asio::steady_timer linger_;
@@ -212,7 +221,8 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   std::shared_ptr<SessionOutput> output_;
   bool read_paused_ = false;
   bool handshaken_ = false;
-  bool failing_ = false;  // a fatal ERROR is on its way; then linger and close
+  bool tls_established_ = false;  // a plain session, or the TLS handshake is done
+  bool failing_ = false;          // a fatal ERROR is on its way; then linger and close
   bool closed_ = false;
 
   SubscriptionMap subscriptions_;

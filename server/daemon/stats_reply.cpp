@@ -66,6 +66,13 @@ protocol::StatsReply build_stats_reply(const StatsSnapshot& snapshot) {
   // The same entries build_clip_set checked against the payload limit when the clips loaded.
   for (const auto& clip : snapshot.clips.clips()) append_clip_stats(*clip, reply.entries);
   if (snapshot.rig != nullptr) append_rig_stats(snapshot.rig->status(), reply.entries);
+  if (stats.tls_listeners != 0) {
+    add("tls.listeners", stats.tls_listeners);
+    add("tls.handshakes", stats.tls_handshakes);
+    add("tls.handshake_failures", stats.tls_handshake_failures);
+    add("tls.certificate_reloads", stats.tls_certificate_reloads);
+    add("tls.certificate_reload_failures", stats.tls_certificate_reload_failures);
+  }
   if (stats.osc_outputs != 0) {
     add("osc.outputs", stats.osc_outputs);
     add("osc.bundles_sent", stats.osc_bundles_sent);

@@ -8,6 +8,8 @@ namespace mocap::daemon {
 
 SendStatus send_nonblocking(int fd, std::span<const std::byte> bytes, std::size_t& sent) noexcept {
   sent = 0;
+  // No descriptor (a TLS session): everything is left for the session's own writes.
+  if (fd < 0) return bytes.empty() ? SendStatus::complete : SendStatus::partial;
   while (sent < bytes.size()) {
     const ssize_t n =
         ::send(fd, bytes.data() + sent, bytes.size() - sent, MSG_DONTWAIT | MSG_NOSIGNAL);

@@ -15,6 +15,8 @@
 namespace mocap::daemon {
 
 struct SessionOutput {
+  // `socket_fd` -1: the bytes cannot be sent directly (TLS, session_stream.hpp), so every send
+  // is a partial one of 0 bytes that leaves them to the session's Asio write.
   explicit SessionOutput(int socket_fd) : fd(socket_fd) {}
 
   std::mutex mutex;
@@ -30,6 +32,7 @@ enum class SendStatus { complete, partial, failed };
 
 // Non-blocking send of `bytes` on `fd` (MSG_DONTWAIT | MSG_NOSIGNAL, EINTR retried); `sent`
 // is how many bytes the kernel took. `failed` means the connection is broken (errno is kept).
+// `fd` -1 takes nothing: partial (complete for no bytes).
 SendStatus send_nonblocking(int fd, std::span<const std::byte> bytes, std::size_t& sent) noexcept;
 
 }  // namespace mocap::daemon

@@ -32,3 +32,18 @@ if(MOCAP_WITH_OSC AND TARGET mocap AND TARGET mocapctl)
   # tests (install, package) that can starve its receiver on 2 cores.
   set_tests_properties(mocapd_osc_output PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endif()
+
+# TLS (tls:// listeners, [server.tls], SIGHUP certificate reload, the insecure-remote rule) with a
+# CA and certificates made in the test by the openssl command; one scenario per test.
+if(TARGET mocapctl AND TARGET mocap-conformance)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  foreach(_scenario IN ITEMS clients reload startup conformance)
+    add_test(NAME mocapd_tls_${_scenario}
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_tls.py
+                     --scenario ${_scenario} --mocapd $<TARGET_FILE:mocapd>
+                     --mocapctl $<TARGET_FILE:mocapctl> --suite $<TARGET_FILE:mocap-conformance>
+                     --python-client ${PROJECT_SOURCE_DIR}/clients/python)
+    set_tests_properties(mocapd_tls_${_scenario} PROPERTIES TIMEOUT 60)
+  endforeach()
+  set_tests_properties(mocapd_tls_conformance PROPERTIES LABELS conformance)
+endif()

@@ -31,6 +31,7 @@ std::map<std::string, std::string> server_settings(const ServerConfig& config) {
   return {
       {"listen", listen},
       {"auth_token", config.auth_token},
+      {"allow_insecure_remote", config.allow_insecure_remote ? "true" : "false"},
       {"max_connections", number(config.max_connections)},
       {"max_connections_per_peer", number(config.max_connections_per_peer)},
       {"max_reply_bytes_per_session", number(config.max_reply_bytes_per_session)},
@@ -78,6 +79,7 @@ constexpr const char* kEveryKey = R"(
 [server]
 listen = ["127.0.0.1:0", "[::1]:4000", "unix:/tmp/m.sock"]
 auth_token = "t0k"
+allow_insecure_remote = true
 max_connections = 8
 max_frame_size = 65536
 worker_threads = 3
@@ -103,6 +105,7 @@ TEST(Config, ReadsEveryKey) {
   const ServerConfig config = parse_config(kEveryKey, "test.toml", "/base");
   expect_settings(config, {{"listen", "127.0.0.1:0 [::1]:4000 unix:/tmp/m.sock"},
                            {"auth_token", "t0k"},
+                           {"allow_insecure_remote", "true"},
                            {"max_connections", "8"},
                            {"max_frame_size", "65536"},
                            {"worker_threads", "3"},
@@ -140,6 +143,80 @@ TEST(Config, ReferenceFileHasEveryKeyAtItsDefault) {
   expect_settings(reference, server_settings(defaults));
   EXPECT_TRUE(reference.clips.empty());
   EXPECT_FALSE(reference.rig.has_value());
+}
+
+TEST(Config, ReadsTheTlsTable) {
+  const ServerConfig config = parse_config(R"([server]
+listen = ["tls://0.0.0.0:0", "unix:/tmp/m.sock"]
+[server.tls]
+certificate = "tls/server.pem"
+private_key = "/keys/server.key"
+client_ca = "tls/ca.pem"
+require_client_cert = true
+min_version = "1.3"
+)",
+                                           "test.toml", "/base");
+  ASSERT_TRUE(config.tls.has_value());
+  const TlsSettings& tls = *config.tls;
+  EXPECT_EQ(tls.certificate, std::filesystem::path("/base/tls/server.pem"));
+  EXPECT_EQ(tls.private_key, std::filesystem::path("/keys/server.key"));
+  EXPECT_EQ(tls.client_ca, std::filesystem::path("/base/tls/ca.pem"));
+  EXPECT_TRUE(tls.require_client_cert);
+  EXPECT_EQ(tls.min_version, "1.3");
+  // Errors about a file name the key and where it was set.
+  EXPECT_EQ(tls.certificate_origin, "test.toml:4:15: server.tls.certificate");
+  EXPECT_EQ(tls.private_key_origin, "test.toml:5:15: server.tls.private_key");
+  EXPECT_EQ(tls.client_ca_origin, "test.toml:6:13: server.tls.client_ca");
+  EXPECT_EQ(parse_endpoint(config.listen[0]).tls, true);
+  EXPECT_FALSE(parse_config("", "test.toml").tls.has_value());
+  EXPECT_FALSE(parse_config("", "test.toml").allow_insecure_remote);
+}
+
+TEST(Config, TlsTableErrorsNameTheKey) {
+  const std::string both = "certificate = \"c.pem\"\nprivate_key = \"k.pem\"\n";
+  EXPECT_EQ(error_of("[server.tls]\nprivate_key = \"k.pem\"\n"),
+            "test.toml:1:1: server.tls.certificate: missing (a [server.tls] table needs "
+            "certificate and private_key)");
+  EXPECT_EQ(error_of("[server.tls]\ncertificate = \"c.pem\"\n"),
+            "test.toml:1:1: server.tls.private_key: missing (a [server.tls] table needs "
+            "certificate and private_key)");
+  EXPECT_EQ(error_of("[server.tls]\n" + both + "require_client_cert = true\n"),
+            "test.toml:1:1: server.tls.client_ca: missing: require_client_cert = true needs the "
+            "CA to check them with");
+  EXPECT_NE(error_of("[server.tls]\n" + both + "min_version = \"1.1\"\n")
+                .find("test.toml:4:15: server.tls.min_version: "),
+            std::string::npos);
+  EXPECT_EQ(error_of("[server.tls]\n" + both + "ciphers = \"ALL\"\n"),
+            "test.toml:4:11: server.tls.ciphers: unknown key");
+  EXPECT_EQ(error_of("[server.tls]\ncertificate = \"\"\n"),
+            "test.toml:2:15: server.tls.certificate: must name a PEM file");
+  EXPECT_EQ(error_of("[server]\ntls = 3\n"),
+            "test.toml:2:7: server.tls: expected a table, got integer");
+  EXPECT_NE(error_of("[server]\nlisten = [\"tls://unix:/x\"]\n").find("TLS runs over TCP only"),
+            std::string::npos);
+}
+
+TEST(Config, ReferenceFileDocumentsEveryTlsKeyAtItsDefault) {
+  // The commented-out [server.tls] block, uncommented, parses and states every default.
+  std::istringstream reference(reference_config_text());
+  std::string block;
+  bool inside = false;
+  for (std::string line; std::getline(reference, line);) {
+    if (line == "# [server.tls]") inside = true;
+    if (!inside) continue;
+    if (!line.starts_with("# ")) break;
+    block += line.substr(2) + "\n";
+  }
+  ASSERT_FALSE(block.empty()) << "the reference config has no \"# [server.tls]\" block";
+  for (const char* key : {"certificate = ", "private_key = ", "client_ca = ",
+                          "require_client_cert = ", "min_version = "})
+    EXPECT_NE(block.find(std::string("\n") + key), std::string::npos) << "it lacks " << key;
+  const ServerConfig config = parse_config(block, "reference.toml", "/etc/mocapd");
+  ASSERT_TRUE(config.tls.has_value());
+  const TlsSettings defaults;
+  EXPECT_EQ(config.tls->client_ca, defaults.client_ca);
+  EXPECT_EQ(config.tls->require_client_cert, defaults.require_client_cert);
+  EXPECT_EQ(config.tls->min_version, defaults.min_version);
 }
 
 TEST(Config, UnknownKeysAreErrorsWithTheirLine) {

@@ -21,8 +21,8 @@ std::string type_name_of(const protocol::Body& body) {
 
 Client::Client(const Endpoint& endpoint, ClientOptions options)
     : endpoint_(endpoint), options_(std::move(options)) {
-  channel_ =
-      std::make_unique<detail::FrameChannel>(detail::Socket::connect(endpoint_, options_.timeout));
+  channel_ = std::make_unique<detail::FrameChannel>(
+      detail::Socket::connect(endpoint_, options_.timeout, options_.tls));
   handshake();
 }
 

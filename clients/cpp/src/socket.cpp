@@ -24,10 +24,17 @@ int milliseconds_until(Clock::time_point deadline) {
 
 }  // namespace
 
-Socket Socket::connect(const Endpoint& endpoint, std::chrono::milliseconds timeout) {
+Socket Socket::connect(const Endpoint& endpoint, std::chrono::milliseconds timeout,
+                       const net::TlsClientOptions& tls) {
+  const Clock::time_point deadline = Clock::now() + timeout;
   try {
-    return Socket(net::connect_stream(endpoint, {.timeout = timeout}));
+    Socket socket(net::connect_stream(endpoint, {.timeout = timeout}));
+    if (endpoint.tls)
+      socket.tls_ = std::make_unique<net::TlsClient>(socket.fd_.get(), endpoint, tls, deadline);
+    return socket;
   } catch (const net::ConnectError& error) {
+    throw ConnectionError(error.what());
+  } catch (const net::TlsError& error) {
     throw ConnectionError(error.what());
   }
 }
@@ -44,6 +51,14 @@ bool Socket::wait_for(short events, Clock::time_point deadline) {
 
 void Socket::send_all(std::span<const std::byte> bytes, Clock::time_point deadline) {
   if (!is_open()) throw ConnectionError("send on a closed connection");
+  if (tls_) {
+    try {
+      tls_->write_all(bytes, deadline);
+    } catch (const net::TlsError& error) {
+      throw ConnectionError(error.what());
+    }
+    return;
+  }
   while (!bytes.empty()) {
     if (!wait_for(POLLOUT, deadline))
       throw ConnectionError("send timed out with " + std::to_string(bytes.size()) +
@@ -60,12 +75,28 @@ void Socket::send_all(std::span<const std::byte> bytes, Clock::time_point deadli
 std::optional<std::size_t> Socket::receive_some(std::span<std::byte> buffer,
                                                 Clock::time_point deadline) {
   if (!is_open()) throw ConnectionError("receive on a closed connection");
+  if (tls_) return receive_tls(buffer, deadline);
   while (true) {
     if (!wait_for(POLLIN, deadline)) return std::nullopt;
     const ssize_t got = ::recv(fd_.get(), buffer.data(), buffer.size(), MSG_DONTWAIT);
     if (got >= 0) return static_cast<std::size_t>(got);
     if (errno == EINTR || errno == EAGAIN || errno == EWOULDBLOCK) continue;
     throw ConnectionError("receive failed: " + errno_text(errno));
+  }
+}
+
+std::optional<std::size_t> Socket::receive_tls(std::span<std::byte> buffer,
+                                               Clock::time_point deadline) {
+  try {
+    while (true) {
+      std::size_t got = 0;
+      const net::TlsClient::Status status = tls_->read_some(buffer, got);
+      if (status == net::TlsClient::Status::done) return got;
+      if (status == net::TlsClient::Status::closed) return 0;
+      if (!net::wait_for_tls(fd_.get(), status, deadline)) return std::nullopt;
+    }
+  } catch (const net::TlsError& error) {
+    throw ConnectionError(error.what());
   }
 }
 

@@ -1,4 +1,4 @@
-"""Blocking pose-protocol client over TCP or a Unix socket, mirroring clients/cpp.
+"""Blocking pose-protocol client over TCP, TLS (stdlib ssl) or a Unix socket, mirroring clients/cpp.
 
 One Client is one connection; it owns no thread and is not thread-safe. Requests carry
 increasing ids; replies are matched by id, so send() + wait() pipeline freely. POSE frames that
@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import collections
 import socket
+import ssl
 import time
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, cast
@@ -53,8 +54,21 @@ class Subscription:
 
 class Client:
     def __init__(self, address: str = DEFAULT_SERVER, client_name: str = "mocap-py/0.1",
-                 versions: Sequence[int] = (wire.PROTOCOL_VERSION,), timeout: float = 5.0) -> None:
+                 versions: Sequence[int] = (wire.PROTOCOL_VERSION,), timeout: float = 5.0,
+                 *, tls: bool = False, ca: str | None = None, cert: str | None = None,
+                 key: str | None = None, server_name: str | None = None) -> None:
+        """`address` "tls://HOST:PORT" (or `tls`) speaks TLS: the server's certificate must chain
+        to `ca` (default: the system's CAs) and be for `server_name` (default: the host);
+        `cert` and `key` are the client certificate for a server that asks for one."""
         self.endpoint = parse_endpoint(address)
+        if tls and not self.endpoint.tls:
+            if self.endpoint.kind != "tcp":
+                raise ValueError(f"server address '{address}': TLS runs over TCP only")
+            self.endpoint = type(self.endpoint)("tcp", host=self.endpoint.host,
+                                                port=self.endpoint.port, tls=True)
+        if not self.endpoint.tls and (ca or cert or key or server_name):
+            raise ValueError("ca, cert, key and server_name are for TLS: use tls://HOST:PORT")
+        self._tls_files = (ca, cert, key, server_name)
         self.timeout = timeout
         self.clock = ClockSync()
         self._last_id = 0
@@ -93,7 +107,33 @@ class Client:
                 sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         except OSError as error:
             raise ConnectionFailed(where + str(error)) from None
+        if self.endpoint.tls:
+            return self._wrap_tls(sock)
         return sock
+
+    def _wrap_tls(self, sock: socket.socket) -> socket.socket:
+        ca, cert, key, server_name = self._tls_files
+        where = f"TLS to {self.endpoint}: "
+        try:
+            context = ssl.create_default_context(cafile=ca)
+            context.minimum_version = ssl.TLSVersion.TLSv1_2
+            # A server that closes without close_notify ends the stream like one that sends it:
+            # every frame carries its length, so a cut shows in the frame parser anyway.
+            context.options |= getattr(ssl, "OP_IGNORE_UNEXPECTED_EOF", 0)
+            if cert:
+                context.load_cert_chain(cert, key)
+        except (OSError, ssl.SSLError) as error:
+            sock.close()
+            raise ConnectionFailed(where + str(error)) from None
+        try:
+            return context.wrap_socket(sock, server_hostname=server_name or self.endpoint.host)
+        except ssl.SSLCertVerificationError as error:
+            sock.close()
+            raise ConnectionFailed(f"TLS handshake with {self.endpoint} failed: "
+                                   f"{error.verify_message}") from None
+        except (OSError, ssl.SSLError) as error:
+            sock.close()
+            raise ConnectionFailed(f"TLS handshake with {self.endpoint} failed: {error}") from None
 
     def close(self) -> None:
         if self._socket is not None:

@@ -1,4 +1,5 @@
-"""Server addresses: "host:port", "[ipv6]:port" or "unix:/path" (same rules as the C++ client)."""
+"""Server addresses: "host:port", "[ipv6]:port", "unix:/path", or "tls://host:port" for TLS
+(same rules as the C++ client)."""
 
 from __future__ import annotations
 
@@ -14,12 +15,13 @@ class Endpoint:
     host: str = ""
     port: int = 0
     path: str = ""
+    tls: bool = False  # tcp only: TLS around the protocol
 
     def __str__(self) -> str:
         if self.kind == "unix":
             return "unix:" + self.path
         host = f"[{self.host}]" if ":" in self.host else self.host
-        return f"{host}:{self.port}"
+        return f"{'tls://' if self.tls else ''}{host}:{self.port}"
 
 
 def parse_endpoint(text: str) -> Endpoint:
@@ -30,6 +32,14 @@ def parse_endpoint(text: str) -> Endpoint:
             f"server address '{text}': {why} (expected HOST:PORT, [IPV6]:PORT or unix:/PATH)"
         )
 
+    if text.startswith("tls://"):
+        if text.startswith("tls://unix:"):
+            reject("TLS runs over TCP only, not a unix socket")
+        try:
+            inner = parse_endpoint(text[len("tls://") :])
+        except ValueError as error:
+            raise ValueError(str(error).replace(f"'{text[len('tls://'):]}'", f"'{text}'", 1)) from None
+        return Endpoint("tcp", host=inner.host, port=inner.port, tls=True)
     if text.startswith("unix:"):
         if len(text) == len("unix:"):
             reject("empty socket path")

@@ -14,6 +14,18 @@ class Endpoints(unittest.TestCase):
         unix = parse_endpoint("unix:/run/mocapd.sock")
         self.assertEqual((unix.kind, unix.path), ("unix", "/run/mocapd.sock"))
 
+    def test_tls_forms(self):
+        v4 = parse_endpoint("tls://127.0.0.1:47800")
+        self.assertEqual((v4.kind, v4.host, v4.port, v4.tls), ("tcp", "127.0.0.1", 47800, True))
+        self.assertEqual(str(v4), "tls://127.0.0.1:47800")
+        self.assertEqual(str(parse_endpoint("tls://[::1]:9000")), "tls://[::1]:9000")
+        self.assertFalse(parse_endpoint("127.0.0.1:47800").tls)
+        for text, fragment in [("tls://unix:/x", "TCP only"), ("tls://host", "missing ':port'")]:
+            with self.subTest(text), self.assertRaises(ValueError) as caught:
+                parse_endpoint(text)
+            self.assertIn(fragment, str(caught.exception))
+            self.assertIn(f"'{text}'", str(caught.exception))
+
     def test_rejections_name_the_problem(self):
         for text, fragment in [("localhost", "missing ':port'"), ("h:0", "1..65535"),
                                ("h:x", "port 'x'"), (":1", "empty host"),

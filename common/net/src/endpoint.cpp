@@ -12,6 +12,7 @@ namespace {
 static_assert(kMaxUnixPathBytes + 1 == sizeof(sockaddr_un::sun_path));
 
 constexpr std::string_view kUnixPrefix = "unix:";
+constexpr std::string_view kTlsPrefix = "tls://";
 
 [[noreturn]] void reject(const std::string& why) {
   throw EndpointError(why + " (expected HOST:PORT, [IPV6]:PORT or unix:/PATH)");
@@ -40,10 +41,18 @@ Endpoint parse_unix(std::string_view path) {
 std::string Endpoint::to_string() const {
   if (kind == Kind::unix_socket) return std::string(kUnixPrefix) + path;
   const bool bracket = host.find(':') != std::string::npos;
-  return (bracket ? "[" + host + "]" : host) + ":" + std::to_string(port);
+  return (tls ? std::string(kTlsPrefix) : std::string()) + (bracket ? "[" + host + "]" : host) +
+         ":" + std::to_string(port);
 }
 
 Endpoint parse_endpoint(std::string_view text, Role role) {
+  if (text.starts_with(kTlsPrefix)) {
+    const std::string_view address = text.substr(kTlsPrefix.size());
+    if (address.starts_with(kUnixPrefix)) reject("TLS runs over TCP only, not a unix socket");
+    Endpoint endpoint = parse_endpoint(address, role);
+    endpoint.tls = true;
+    return endpoint;
+  }
   if (text.starts_with(kUnixPrefix)) return parse_unix(text.substr(kUnixPrefix.size()));
   Endpoint endpoint;
   std::string_view port;

@@ -48,6 +48,30 @@ TEST(EndpointParse, AcceptsEveryFormInBothRoles) {
       EXPECT_EQ(parse_endpoint(c.text, role), c.expected) << c.text << " as " << role_name(role);
 }
 
+TEST(EndpointParse, TlsFormsAreTcpWithTls) {
+  for (const Role role : kBothRoles) {
+    Endpoint v4 = tcp("127.0.0.1", 47800);
+    v4.tls = true;
+    Endpoint v6 = tcp("::1", 9000);
+    v6.tls = true;
+    EXPECT_EQ(parse_endpoint("tls://127.0.0.1:47800", role), v4) << role_name(role);
+    EXPECT_EQ(parse_endpoint("tls://[::1]:9000", role), v6) << role_name(role);
+    EXPECT_EQ(v4.to_string(), "tls://127.0.0.1:47800");
+    EXPECT_EQ(v6.to_string(), "tls://[::1]:9000");
+    EXPECT_FALSE(parse_endpoint("127.0.0.1:47800", role).tls);
+    try {
+      parse_endpoint("tls://unix:/run/mocapd.sock", role);
+      FAIL() << "TLS over a unix socket was accepted";
+    } catch (const EndpointError& error) {
+      EXPECT_STREQ(error.what(),
+                   "TLS runs over TCP only, not a unix socket (expected HOST:PORT, [IPV6]:PORT or "
+                   "unix:/PATH)");
+    }
+    EXPECT_THROW(parse_endpoint("tls://", role), EndpointError);
+    EXPECT_THROW(parse_endpoint("tls://host", role), EndpointError);
+  }
+}
+
 TEST(EndpointParse, PortZeroOnlyForAListener) {
   // A listener on port 0 gets a free port from the kernel; nothing can be reached at port 0.
   EXPECT_EQ(parse_endpoint("127.0.0.1:0", Role::listen), tcp("127.0.0.1", 0));

@@ -1,5 +1,6 @@
 #pragma once
-// A blocking client of mocapd's pose protocol (protocol/SPEC.md) over TCP or a Unix socket.
+// A blocking client of mocapd's pose protocol (protocol/SPEC.md) over TCP, TLS (a tls://
+// endpoint) or a Unix socket.
 //
 // Threading: a Client owns no thread and is not thread-safe; use one per thread (mocapctl bench
 // opens one per connection). Every call blocks for at most ClientOptions::timeout.
@@ -26,6 +27,7 @@
 #include "mocap/client/clock_sync.hpp"
 #include "mocap/client/endpoint.hpp"
 #include "mocap/client/errors.hpp"
+#include "mocap/net/tls_client.hpp"
 #include "mocap/protocol/messages.hpp"
 
 namespace mocap::client {
@@ -39,6 +41,10 @@ struct ClientOptions {
   std::vector<std::uint16_t> versions{protocol::kProtocolVersion};  // most preferred first
   std::chrono::milliseconds timeout{5000};                          // connect and each request
   std::size_t max_queued_poses = 4096;
+  // For a tls:// endpoint (Endpoint::tls): the CA the server's certificate must chain to, the
+  // client certificate and key for a server that asks for one, the name to check the server's
+  // certificate for (mocap/net/tls_client.hpp). Unused for other endpoints.
+  net::TlsClientOptions tls;
 };
 
 using PoseCallback = std::function<void(const protocol::Pose&)>;

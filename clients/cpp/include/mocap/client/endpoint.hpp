@@ -1,5 +1,6 @@
 #pragma once
-// Where a mocapd listens: "host:port", "[ipv6]:port" or "unix:/path/to/socket". The type is
+// Where a mocapd listens: "host:port", "[ipv6]:port", "unix:/path/to/socket", or
+// "tls://host:port" for TLS (ClientOptions::tls says how to check the server). The type is
 // mocap::net::Endpoint, the one spelling shared with mocapd's listen addresses; only a listener
 // may name port 0.
 

@@ -1,6 +1,8 @@
 #pragma once
 // The one spelling of a socket address, shared by mocapd's listen addresses and every client's
-// server address: "HOST:PORT" (IPv4 or a host name), "[IPV6]:PORT" or "unix:/path/to/socket".
+// server address: "HOST:PORT" (IPv4 or a host name), "[IPV6]:PORT" or "unix:/path/to/socket",
+// and "tls://HOST:PORT" / "tls://[IPV6]:PORT" for TCP with TLS around the protocol (SPEC.md
+// section 1.1).
 
 #include <cstddef>
 #include <cstdint>
@@ -16,9 +18,10 @@ struct Endpoint {
   std::string host;  // tcp: name or address literal, without IPv6 brackets
   std::uint16_t port = 0;
   std::string path;  // unix_socket
+  bool tls = false;  // tcp only: TLS around the protocol ("tls://" in the text)
 
   // The text parse_endpoint accepts: "[::1]:47800" (brackets when the host holds a ':'),
-  // "unix:/run/mocapd.sock".
+  // "unix:/run/mocapd.sock", "tls://mocap.example:47800".
   std::string to_string() const;
   bool operator==(const Endpoint&) const = default;
 };
@@ -39,7 +42,8 @@ class EndpointError : public std::invalid_argument {
 };
 
 // Throws EndpointError. The port is decimal, 1..65535 (0..65535 for Role::listen); an IPv6 host
-// needs brackets; a unix path is at most kMaxUnixPathBytes bytes.
+// needs brackets; a unix path is at most kMaxUnixPathBytes bytes; "tls://" takes a TCP address
+// only (a Unix socket never leaves the machine).
 Endpoint parse_endpoint(std::string_view text, Role role);
 
 }  // namespace mocap::net
