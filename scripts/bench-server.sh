@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Pose-server performance targets (docs/PERFORMANCE.md "Pose server"), each against a baseline
 # measured in the same run on the same machine:
-#   1. throughput: `mocapctl bench` poses/s vs `redis-benchmark` GET of the same payload size,
-#      connections and pipeline depth (redis-server started here on loopback, no persistence),
-#      in PAIRS alternating rounds (the host's speed drifts): every pair's ratio, the median
-#      and the lowest
+#   1. throughput and server CPU per request: `mocapctl bench` against mocapd and, with the same
+#      lean client (`--redis`), redis GET of a value of the POSES payload's size (redis-server
+#      started here on loopback, no persistence), at 1, 4, 16 and 64 connections, pipelined 1
+#      and 16 deep, in PAIRS alternating rounds (the host's speed drifts); each server's CPU per
+#      request from its /proc/PID/stat (`--server-pid`)
 #   2. latency: one QUERY round trip vs a bare blocking TCP ping-pong of the same sizes
 #   3. streaming: 1000 subscribers at 120 Hz + 1 at 1 kHz, jitter and drops, against a bare
 #      one-thread server in mocap-bench-stream sending the same frames to the same sockets
@@ -36,10 +37,12 @@ build="${build:-$here/build}"
 bin="$build/bin"
 
 if [ "$short" -eq 1 ]; then
-  T=3; WARM=1; STREAM_T=5; SOAK_T=15; PAIRS=2; PAIR_T=2
+  T=3; WARM=1; STREAM_T=5; SOAK_T=15; PAIRS=1; PAIR_T=1
 else
-  T=10; WARM=2; STREAM_T=20; SOAK_T=60; PAIRS=5; PAIR_T=4
+  T=10; WARM=2; STREAM_T=20; SOAK_T=60; PAIRS=3; PAIR_T=2
 fi
+# Throughput points: connections x pipeline depth, each in PAIRS alternating pairs of runs.
+POINTS="1x1 4x1 16x1 64x1 1x16 4x16 16x16 64x16"
 CONNS=4
 PIPE=16
 # mocapd streams with 3 stream threads (a fast lane for the 1 kHz stream, two for the 120 Hz
@@ -57,7 +60,7 @@ if [ "$RT_PRIO" -gt 0 ] &&
 fi
 BULK_PRIO=$((RT_PRIO > 10 ? RT_PRIO - 10 : RT_PRIO > 1 ? RT_PRIO - 1 : RT_PRIO))
 
-for tool in redis-server redis-benchmark; do
+for tool in redis-server redis-cli; do
   command -v "$tool" >/dev/null || { echo "bench-server: $tool missing (scripts/install-deps.sh)" >&2; exit 2; }
 done
 if [ "$build_first" -eq 1 ]; then
@@ -128,34 +131,47 @@ rr() {  # $1 server, $2 target, $3 connections, $4 pipeline, $5 out
   head -1 "$5"
 }
 
-echo "== 1. throughput: mocapctl bench vs redis-benchmark GET (-d $PAYLOAD -c $CONNS -P $PIPE), $PAIRS pairs"
+echo "== 1. throughput: mocapctl bench against mocapd and against redis GET (the same lean client, --redis), $PAIRS pairs per point"
 RPORT=$(free_port)
 redis-server --port "$RPORT" --bind 127.0.0.1 --save '' --appendonly no --daemonize no \
   --loglevel warning >"$work/redis.log" 2>&1 &
 REDIS_PID=$!
 pids+=("$REDIS_PID")
 for _ in $(seq 100); do redis-cli -p "$RPORT" ping >/dev/null 2>&1 && break; sleep 0.05; done
-redis-benchmark -h 127.0.0.1 -p "$RPORT" -t set -d "$PAYLOAD" -n 1000 -q >/dev/null
+# One stored value of the POSES payload's size, as redis would serve a precomputed pose.
+head -c "$PAYLOAD" /dev/zero | tr '\0' 'v' | redis-cli -p "$RPORT" -x set mocap-bench >/dev/null
 : >"$work/pairs"
-for pair in $(seq "$PAIRS"); do
-  "$bin/mocapctl" --server "$EP" bench --connections "$CONNS" --pipeline "$PIPE" --seconds "$PAIR_T" \
-    --kind world_transforms >"$work/ctl"
-  poses=$(sed -n 's/.*poses [0-9]* (\([0-9.]*\)\/s).*/\1/p' "$work/ctl")
-  # About PAIR_T seconds of GETs at the rate mocapd just reached.
-  redis-benchmark -h 127.0.0.1 -p "$RPORT" -t get -d "$PAYLOAD" -c "$CONNS" -P "$PIPE" \
-    -n "$(python3 -c "print(max(100000, int(float('$poses') * $PAIR_T)))")" --csv >"$work/redis"
-  gets=$(grep -i '"GET"' "$work/redis" | cut -d, -f2 | tr -d '"')
-  echo "pair $pair: mocapd $poses poses/s, redis GET $gets/s, ratio $(ratio "$poses" "$gets")"
-  echo "$poses $gets" >>"$work/pairs"
+per_second() { sed -n "s/.*$1 [0-9]* (\([0-9.]*\)\/s).*/\1/p" "$2"; }
+cpu_per_request() { sed -n 's/^server cpu: .* \([0-9.]*\) us per request$/\1/p' "$1"; }
+for point in $POINTS; do
+  conns="${point%x*}" pipe="${point#*x}"
+  for pair in $(seq "$PAIRS"); do
+    "$bin/mocapctl" --server "$EP" bench --connections "$conns" --pipeline "$pipe" \
+      --seconds "$PAIR_T" --kind world_transforms --server-pid "$MOCAPD_PID" >"$work/ctl"
+    "$bin/mocapctl" bench --redis "127.0.0.1:$RPORT" --get mocap-bench --connections "$conns" \
+      --pipeline "$pipe" --seconds "$PAIR_T" --server-pid "$REDIS_PID" >"$work/redis"
+    poses=$(per_second poses "$work/ctl") gets=$(per_second requests "$work/redis")
+    cpu_m=$(cpu_per_request "$work/ctl") cpu_r=$(cpu_per_request "$work/redis")
+    echo "$conns x $pipe pair $pair: mocapd $poses poses/s ($cpu_m us CPU each), redis $gets GET/s ($cpu_r us), ratio $(ratio "$poses" "$gets")"
+    echo "$conns $pipe $poses $gets $cpu_m $cpu_r" >>"$work/pairs"
+  done
 done
 stop "$REDIS_PID"
-read -r CTL_POSES REDIS_GET PAIR_MEDIAN PAIR_MIN PAIR_MAX < <(python3 -c '
+python3 - "$work/pairs" >"$work/throughput" <<'PY'
 import statistics, sys
-pairs = [tuple(map(float, line.split())) for line in open(sys.argv[1]) if line.strip()]
-ratios = [m / r for m, r in pairs]
-print(f"{statistics.median(m for m, _ in pairs):.0f} {statistics.median(r for _, r in pairs):.0f}",
-      f"{statistics.median(ratios):.2f} {min(ratios):.2f} {max(ratios):.2f}")' "$work/pairs")
-echo "throughput ratio: median $PAIR_MEDIAN, lowest $PAIR_MIN, highest $PAIR_MAX"
+points = {}
+for line in open(sys.argv[1]):
+    c, p, *values = line.split()
+    points.setdefault((int(c), int(p)), []).append(tuple(map(float, values)))
+for (c, p), pairs in sorted(points.items(), key=lambda item: (item[0][1], item[0][0])):
+    median = lambda i: statistics.median(v[i] for v in pairs)
+    ratios = [m / r for m, r, *_ in pairs]
+    cpu = [cm / cr for *_, cm, cr in pairs]
+    print(f"| {c} conn x {p} | {median(0):,.0f} | {median(1):,.0f} | {statistics.median(ratios):.2f} "
+          f"({min(ratios):.2f}-{max(ratios):.2f}) | {median(2):.2f} | {median(3):.2f} | "
+          f"{statistics.median(cpu):.2f} |")
+PY
+cat "$work/throughput"
 
 echo "== 2. latency: 1 connection, 1 QUERY at a time vs blocking ping-pong of the same sizes"
 rr "$EP" mocapd 1 1 "$work/lat_mocapd"
@@ -204,9 +220,12 @@ stop "$MOCAPD_PID"
 f() { figure "$1" "$work/$2"; }
 echo
 echo "machine load at end: $(uptime)"
+echo "| connections x pipeline | mocapd poses/s | redis GET/s | ratio, median (pairs) | mocapd CPU us/pose | redis CPU us/GET | CPU ratio |"
+echo "|---|---|---|---|---|---|---|"
+cat "$work/throughput"
+echo
 echo "| target | mocapd | baseline (same run) | ratio | goal |"
 echo "|---|---|---|---|---|"
-echo "| throughput, poses/s ($CONNS conn x $PIPE pipelined; medians of $PAIRS pairs) | $CTL_POSES | redis GET $REDIS_GET/s | $PAIR_MEDIAN median of the pairs' ratios ($PAIR_MIN-$PAIR_MAX) | >= 1.0 |"
 echo "| latency p50 us | $(f p50_us lat_mocapd) | ping-pong $(f p50_us lat_ping) | $(ratio "$(f p50_us lat_mocapd)" "$(f p50_us lat_ping)") | |"
 echo "| latency p99 us | $(f p99_us lat_mocapd) | ping-pong $(f p99_us lat_ping) | $(ratio "$(f p99_us lat_mocapd)" "$(f p99_us lat_ping)") | <= 2.0 |"
 for g in slow fast; do

@@ -4,6 +4,12 @@
 // redis-benchmark: on a small machine more client threads only take cores from the server).
 // Replies are checked and counted without decoding the pose values (redis-benchmark does not
 // parse its payloads either); --full-decode measures with a complete decode instead.
+//
+// `--redis HOST:PORT --get KEY` points the same loop, batches and timing at a redis server (a GET
+// per request, resp_connection.hpp): the baseline of docs/PERFORMANCE.md, with a client exactly
+// as lean as the pose one. `--server-pid PID` adds that server process's CPU time per request
+// over the run (utime + stime from /proc/PID/stat), the figure that does not depend on the
+// client.
 
 #include <sys/epoll.h>
 #include <unistd.h>
@@ -16,7 +22,6 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
-#include <iostream>
 #include <memory>
 #include <mutex>
 #include <span>
@@ -32,6 +37,7 @@
 #include "mocap/client/errors.hpp"
 #include "mocap/protocol/encode.hpp"
 #include "mocap/protocol/frame_parser.hpp"
+#include "resp_connection.hpp"
 
 namespace mocap::ctl {
 
@@ -49,6 +55,9 @@ struct BenchOptions {
   std::string kind = "world_tips";
   int times_per_query = 1;
   bool full_decode = false;
+  std::string redis;  // HOST:PORT: benchmark redis GETs instead of mocapd QUERYs
+  std::string redis_key = "mocap-bench";
+  int server_pid = 0;  // 0: no server CPU figure
 };
 
 struct WorkerResult {
@@ -104,6 +113,19 @@ class RequestTemplate {
   std::uint64_t counter_;
 };
 
+// The GET of one key, the same bytes for every request (RESP has no ids).
+class RespGetTemplate {
+ public:
+  explicit RespGetTemplate(const std::string& key) { append_resp_get(key, request_); }
+  std::size_t size() const noexcept { return request_.size(); }
+  void append(std::uint32_t, std::vector<std::byte>& out) const {
+    out.insert(out.end(), request_.begin(), request_.end());
+  }
+
+ private:
+  std::vector<std::byte> request_;
+};
+
 // Decodes one patched request to make sure the offsets above are the wire's.
 void check_template(RequestTemplate& requests, const protocol::Query& query) {
   std::vector<std::byte> probe;
@@ -119,22 +141,22 @@ void check_template(RequestTemplate& requests, const protocol::Query& query) {
     throw std::logic_error("bench: patched QUERY does not decode as the request");
 }
 
-// Runs the connections first..last (indices) on the calling thread: one epoll loop over all
-// of them, as redis-benchmark does.
-void run_worker(const GlobalOptions& global, const protocol::Query& base, double duration_s,
-                int pipeline, bool full_decode, int first, int last, Clock::time_point stop,
-                WorkerResult& result) {
-  int epoll_fd = -1;
-  try {
-    const client::Endpoint endpoint = client::parse_endpoint(global.server);
-    std::vector<BenchConnection> connections;
-    for (int c = first; c < last; ++c)
-      connections.emplace_back(endpoint, global.timeout_ms, full_decode);
-    RequestTemplate requests(base, duration_s, static_cast<std::uint64_t>(first) * 7919u);
-    check_template(requests, base);
+// One epoll loop over `connections` on the calling thread, as redis-benchmark runs: each
+// connection writes a batch of `pipeline` requests at once and collects all their answers before
+// the next batch, until `stop`. Connection is BenchConnection or RespConnection, Requests the
+// matching template.
+template <class Connection, class Requests>
+class ClosedLoop {
+ public:
+  ~ClosedLoop() {
+    if (epoll_fd_ >= 0) ::close(epoll_fd_);
+  }
+  void run(std::vector<Connection>& connections, Requests& requests, int pipeline, int timeout_ms,
+           Clock::time_point stop, WorkerResult& result) {
     const auto depth = static_cast<std::size_t>(pipeline);
     std::vector<ConnectionState> states(connections.size());
-    epoll_fd = ::epoll_create1(EPOLL_CLOEXEC);
+    epoll_fd_ = ::epoll_create1(EPOLL_CLOEXEC);
+    const int epoll_fd = epoll_fd_;
     if (epoll_fd < 0)
       throw client::ConnectionError(std::string("epoll_create1: ") + strerror(errno));
     const auto watch = [&](std::size_t c, int op, std::uint32_t events) {
@@ -177,14 +199,13 @@ void run_worker(const GlobalOptions& global, const protocol::Query& base, double
     std::vector<BenchConnection::Reply> replies;
     while (active > 0) {
       const int ready =
-          ::epoll_wait(epoll_fd, events.data(), static_cast<int>(events.size()), global.timeout_ms);
+          ::epoll_wait(epoll_fd, events.data(), static_cast<int>(events.size()), timeout_ms);
       if (ready < 0) {
         if (errno == EINTR) continue;
         throw client::ConnectionError(std::string("epoll_wait: ") + strerror(errno));
       }
       if (ready == 0)
-        throw client::ConnectionError("no reply within " + std::to_string(global.timeout_ms) +
-                                      " ms");
+        throw client::ConnectionError("no reply within " + std::to_string(timeout_ms) + " ms");
       // One timestamp per wake-up: every reply read in it arrived by then.
       const Clock::time_point now = Clock::now();
       for (int e = 0; e < ready; ++e) {
@@ -198,7 +219,9 @@ void run_worker(const GlobalOptions& global, const protocol::Query& base, double
         connections[c].receive(replies);
         const double latency = std::chrono::duration<double, std::micro>(now - state.sent).count();
         for (const BenchConnection::Reply& reply : replies) {
-          const std::uint32_t slot = reply.request_id - state.first_id;
+          const std::uint32_t slot = reply.request_id == BenchConnection::Reply::kInOrder
+                                         ? static_cast<std::uint32_t>(state.answered_count)
+                                         : reply.request_id - state.first_id;
           if (state.done || slot >= depth || state.answered[slot])
             throw client::ProtocolError("reply to unexpected request id " +
                                         std::to_string(reply.request_id));
@@ -216,10 +239,38 @@ void run_worker(const GlobalOptions& global, const protocol::Query& base, double
         }
       }
     }
+  }
+
+ private:
+  int epoll_fd_ = -1;
+};
+
+// Runs the connections first..last (indices) on the calling thread.
+void run_worker(const GlobalOptions& global, const BenchOptions& options,
+                const protocol::Query& base, double duration_s, int first, int last,
+                Clock::time_point stop, WorkerResult& result) {
+  try {
+    const client::Endpoint endpoint =
+        client::parse_endpoint(options.redis.empty() ? global.server : options.redis);
+    if (!options.redis.empty()) {
+      std::vector<RespConnection> connections;
+      for (int c = first; c < last; ++c)
+        connections.emplace_back(endpoint, global.timeout_ms, options.redis_key);
+      RespGetTemplate requests(options.redis_key);
+      ClosedLoop<RespConnection, RespGetTemplate>().run(connections, requests, options.pipeline,
+                                                        global.timeout_ms, stop, result);
+      return;
+    }
+    std::vector<BenchConnection> connections;
+    for (int c = first; c < last; ++c)
+      connections.emplace_back(endpoint, global.timeout_ms, options.full_decode);
+    RequestTemplate requests(base, duration_s, static_cast<std::uint64_t>(first) * 7919u);
+    check_template(requests, base);
+    ClosedLoop<BenchConnection, RequestTemplate>().run(connections, requests, options.pipeline,
+                                                       global.timeout_ms, stop, result);
   } catch (...) {
     result.failure = std::current_exception();
   }
-  if (epoll_fd >= 0) ::close(epoll_fd);
 }
 
 double percentile(const std::vector<double>& sorted, double fraction) {
@@ -227,6 +278,51 @@ double percentile(const std::vector<double>& sorted, double fraction) {
   const auto rank =
       static_cast<std::size_t>(std::ceil(fraction * static_cast<double>(sorted.size())));
   return sorted[std::min(sorted.size() - 1, rank == 0 ? 0 : rank - 1)];
+}
+
+// utime + stime of process `pid` (all its threads, ended ones included), in seconds.
+double process_cpu_seconds(int pid) {
+  const std::string path = "/proc/" + std::to_string(pid) + "/stat";
+  std::FILE* file = std::fopen(path.c_str(), "r");
+  if (file == nullptr) throw UsageError("--server-pid: cannot read " + path);
+  char text[1024] = {};
+  const std::size_t size = std::fread(text, 1, sizeof text - 1, file);
+  std::fclose(file);
+  // Fields after the command name (which may hold spaces), from its closing parenthesis:
+  // state is field 3, utime and stime are fields 14 and 15.
+  const char* at = std::strrchr(text, ')');
+  unsigned long long utime = 0, stime = 0;
+  if (size == 0 || at == nullptr ||
+      std::sscanf(at + 1, " %*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %llu %llu", &utime,
+                  &stime) != 2)
+    throw UsageError("--server-pid: cannot parse " + path);
+  return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
+void print_report(const BenchOptions& options, const protocol::Query& base, int thread_count,
+                  double elapsed, const std::vector<double>& latencies, std::uint64_t poses) {
+  const double requests = static_cast<double>(latencies.size());
+  if (!options.redis.empty())
+    std::printf(
+        "bench: redis %s, GET %s, %d connections x pipeline %d on %d thread(s) for %.2f s, "
+        "replies checked (bulk string of the value's size; bytes not copied)\n"
+        "requests %zu (%.1f/s)\n",
+        options.redis.c_str(), options.redis_key.c_str(), options.connections, options.pipeline,
+        thread_count, elapsed, latencies.size(), requests / elapsed);
+  else
+    std::printf(
+        "bench: %d connections x pipeline %d on %d thread(s) for %.2f s, clip %s, mode "
+        "%s, kind %s, %d time(s) per query, replies %s\n"
+        "queries %zu (%.1f/s)  poses %llu (%.1f/s)\n",
+        options.connections, options.pipeline, thread_count, elapsed, base.clip.c_str(),
+        options.mode.c_str(), options.kind.c_str(), options.times_per_query,
+        options.full_decode ? "fully decoded"
+                            : "checked (type, id, layout header, size; values not decoded)",
+        latencies.size(), requests / elapsed, static_cast<unsigned long long>(poses),
+        static_cast<double>(poses) / elapsed);
+  std::printf("latency us: p50 %.1f  p90 %.1f  p99 %.1f  p999 %.1f  max %.1f\n",
+              percentile(latencies, 0.50), percentile(latencies, 0.90), percentile(latencies, 0.99),
+              percentile(latencies, 0.999), latencies.empty() ? 0.0 : latencies.back());
 }
 
 int run_bench(const GlobalOptions& global, const BenchOptions& options) {
@@ -239,8 +335,11 @@ int run_bench(const GlobalOptions& global, const BenchOptions& options) {
       .velocities = false,
       .bones = {},
       .times = std::vector<double>(static_cast<std::size_t>(options.times_per_query))};
+  // The load generator drives raw sockets from one epoll loop (bench_connection.hpp).
+  if (options.redis.empty() && server_endpoint(global).tls)
+    throw UsageError("bench: the load generator speaks plain TCP and Unix sockets only, not TLS");
   double duration_s = 1.0;
-  {
+  if (options.redis.empty()) {
     client::Client probe = connect(global, "mocapctl-bench");
     const auto clips = probe.list_clips();
     if (clips.empty()) throw UsageError("the server has no clips to query");
@@ -257,19 +356,21 @@ int run_bench(const GlobalOptions& global, const BenchOptions& options) {
   }
 
   const int thread_count = std::min(options.threads, options.connections);
+  const double server_cpu_before = options.server_pid ? process_cpu_seconds(options.server_pid) : 0;
   std::vector<WorkerResult> results(static_cast<std::size_t>(thread_count));
   std::vector<std::thread> threads;
   const Clock::time_point start = Clock::now();
   const Clock::time_point stop = start + std::chrono::duration_cast<Clock::duration>(
                                              std::chrono::duration<double>(options.seconds));
   for (int w = 0; w < thread_count; ++w)
-    threads.emplace_back(run_worker, std::cref(global), std::cref(base), duration_s,
-                         options.pipeline, options.full_decode,
-                         w * options.connections / thread_count,
+    threads.emplace_back(run_worker, std::cref(global), std::cref(options), std::cref(base),
+                         duration_s, w * options.connections / thread_count,
                          (w + 1) * options.connections / thread_count, stop,
                          std::ref(results[static_cast<std::size_t>(w)]));
   for (std::thread& thread : threads) thread.join();
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  const double server_cpu_s =
+      options.server_pid ? process_cpu_seconds(options.server_pid) - server_cpu_before : 0;
 
   std::vector<double> latencies;
   std::uint64_t poses = 0;
@@ -279,22 +380,12 @@ int run_bench(const GlobalOptions& global, const BenchOptions& options) {
     poses += result.poses;
   }
   std::sort(latencies.begin(), latencies.end());
-  char text[768];
-  std::snprintf(text, sizeof text,
-                "bench: %d connections x pipeline %d on %d thread(s) for %.2f s, clip %s, mode "
-                "%s, kind %s, %d time(s) per query, replies %s\n"
-                "queries %zu (%.1f/s)  poses %llu (%.1f/s)\n"
-                "latency us: p50 %.1f  p90 %.1f  p99 %.1f  p999 %.1f  max %.1f\n",
-                options.connections, options.pipeline, thread_count, elapsed, base.clip.c_str(),
-                options.mode.c_str(), options.kind.c_str(), options.times_per_query,
-                options.full_decode ? "fully decoded"
-                                    : "checked (type, id, layout header, size; values not decoded)",
-                latencies.size(), static_cast<double>(latencies.size()) / elapsed,
-                static_cast<unsigned long long>(poses), static_cast<double>(poses) / elapsed,
-                percentile(latencies, 0.50), percentile(latencies, 0.90),
-                percentile(latencies, 0.99), percentile(latencies, 0.999),
-                latencies.empty() ? 0.0 : latencies.back());
-  std::cout << text;
+  print_report(options, base, thread_count, elapsed, latencies, poses);
+  if (options.server_pid)
+    std::printf(
+        "server cpu: pid %d, %.3f s over the run, %.3f us per request\n", options.server_pid,
+        server_cpu_s,
+        latencies.empty() ? 0.0 : server_cpu_s * 1e6 / static_cast<double>(latencies.size()));
   return kExitOk;
 }
 
@@ -321,6 +412,15 @@ Command add_bench_command(CLI::App& parent, const GlobalOptions& global) {
   app->add_option("--times-per-query", options->times_per_query, "Time points per QUERY")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
+  app->add_option("--redis", options->redis,
+                  "Benchmark a redis server at HOST:PORT instead (a GET of --get per request, with "
+                  "the same connections, batches and timing: the lean baseline)");
+  app->add_option("--get", options->redis_key, "--redis: the key to GET (must hold a string)")
+      ->capture_default_str();
+  app->add_option("--server-pid", options->server_pid,
+                  "Also report this server process's CPU time per request over the run "
+                  "(/proc/PID/stat)")
+      ->check(CLI::PositiveNumber);
   app->add_flag("--full-decode", options->full_decode,
                 "Decode and validate every POSES completely (as a real client does) instead of "
                 "checking its header and size and counting its poses");

@@ -1,17 +1,15 @@
 #include "bench_connection.hpp"
 
-#include <fcntl.h>
 #include <poll.h>
 #include <sys/socket.h>
 
 #include <algorithm>
 #include <bit>
 #include <cerrno>
-#include <chrono>
 #include <cstring>
 
+#include "bench_socket.hpp"
 #include "mocap/client/errors.hpp"
-#include "mocap/net/connect.hpp"
 #include "mocap/protocol/decode.hpp"
 #include "mocap/protocol/encode.hpp"
 
@@ -38,14 +36,6 @@ constexpr std::size_t kMinFree = 64 * 1024;
 
 std::string errno_text() { return std::strerror(errno); }
 
-int connect_endpoint(const client::Endpoint& endpoint, int timeout_ms) {
-  try {
-    return net::connect_stream(endpoint, {.timeout = std::chrono::milliseconds(timeout_ms)});
-  } catch (const net::ConnectError& error) {
-    throw client::ConnectionError(error.what());
-  }
-}
-
 }  // namespace
 
 std::string count_poses(std::span<const std::byte> payload, std::uint32_t& poses) {
@@ -67,7 +57,7 @@ std::string count_poses(std::span<const std::byte> payload, std::uint32_t& poses
 }
 
 BenchConnection::BenchConnection(const client::Endpoint& endpoint, int timeout_ms, bool full_decode)
-    : fd_(connect_endpoint(endpoint, timeout_ms)),
+    : fd_(connect_bench_socket(endpoint, timeout_ms)),
       timeout_ms_(timeout_ms),
       full_decode_(full_decode),
       in_(kReceiveBuffer) {
@@ -93,24 +83,11 @@ BenchConnection::BenchConnection(const client::Endpoint& endpoint, int timeout_m
                               refused->text);
   if (begin_ != end_) throw client::ProtocolError("unrequested frame after WELCOME");
   begin_ = end_ = 0;
-  const int flags = ::fcntl(fd_.get(), F_GETFL);
-  if (flags < 0 || ::fcntl(fd_.get(), F_SETFL, flags | O_NONBLOCK) != 0)
-    throw client::ConnectionError("fcntl O_NONBLOCK: " + errno_text());
+  make_non_blocking(fd_.get());
 }
 
 std::size_t BenchConnection::send_some(std::span<const std::byte> bytes) {
-  std::size_t written = 0;
-  while (written < bytes.size()) {
-    const ssize_t n = ::send(fd_.get(), bytes.data() + written, bytes.size() - written,
-                             MSG_NOSIGNAL | MSG_DONTWAIT);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      if (errno == EAGAIN || errno == EWOULDBLOCK) break;
-      throw client::ConnectionError("send: " + errno_text());
-    }
-    written += static_cast<std::size_t>(n);
-  }
-  return written;
+  return send_available(fd_.get(), bytes);
 }
 
 bool BenchConnection::take_frame(Frame& frame) {
@@ -149,16 +126,7 @@ void BenchConnection::make_room() {
 
 bool BenchConnection::read_available() {
   make_room();
-  ssize_t n;
-  do n = ::recv(fd_.get(), in_.data() + end_, in_.size() - end_, MSG_DONTWAIT);
-  while (n < 0 && errno == EINTR);
-  if (n == 0) throw client::ConnectionError("the server closed the connection");
-  if (n < 0) {
-    if (errno == EAGAIN || errno == EWOULDBLOCK) return false;
-    throw client::ConnectionError("recv: " + errno_text());
-  }
-  end_ += static_cast<std::size_t>(n);
-  return true;
+  return receive_available(fd_.get(), in_, end_);
 }
 
 BenchConnection::Frame BenchConnection::wait_frame() {

@@ -35,8 +35,11 @@ class BenchConnection {
   std::size_t send_some(std::span<const std::byte> bytes);
 
   struct Reply {
+    // A wire without request ids (RESP) answers in request order: its replies carry kInOrder
+    // and stand for the next unanswered request of their batch. SPEC.md ids are never 0 here.
+    static constexpr std::uint32_t kInOrder = 0;
     std::uint32_t request_id = 0;
-    std::uint32_t poses = 0;
+    std::uint32_t poses = 0;  // values, for RESP: 1 per GET
   };
   // One non-blocking read; appends every complete, checked POSES reply to `replies`. A closed
   // connection or a bad reply throws; ERROR -> ServerError.

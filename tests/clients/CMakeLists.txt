@@ -46,3 +46,12 @@ if(TARGET mocapd AND TARGET mocap)
                    --mocap $<TARGET_FILE:mocap> --python-client ${PROJECT_SOURCE_DIR}/clients/python)
   set_tests_properties(mocapctl_export PROPERTIES TIMEOUT 300)
 endif()
+
+# mocapctl bench against mocapd and, with --redis, against a real redis-server (the lean
+# baseline of docs/PERFORMANCE.md), with each server's CPU per request; bad RESP replies refused.
+if(TARGET mocapd)
+  add_test(NAME mocapctl_bench
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_mocapctl_bench.py
+                   --mocapd $<TARGET_FILE:mocapd> --mocapctl $<TARGET_FILE:mocapctl>)
+  set_tests_properties(mocapctl_bench PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+endif()
