@@ -111,6 +111,15 @@ void log_built_clip(const motion::Clip& clip) {
         "{:.2f} deg/cycle, score {:.4f}",
         clip.name, report.start_frame, report.end_frame, report.period_s, report.stride.x,
         report.stride.y, report.stride.z, report.yaw_per_cycle_deg, report.score);
+    if (report.has_action)
+      spdlog::info("clip \"{}\": its action spans frames {}..{}", clip.name, report.action_first,
+                   report.action_last);
+    if (report.transition.synthesized)
+      spdlog::info(
+          "clip \"{}\": loop closes through a synthesised transition of {:.3f} s, planted foot "
+          "slide {:.4g} units, seam ratio {:.3f}",
+          clip.name, report.transition.seconds, report.transition.pivot_slide, report.seam_ratio);
+    if (!report.warning.empty()) spdlog::warn("clip \"{}\": loop: {}", clip.name, report.warning);
   } else if (clip.origin.loop.kind != motion::LoopChoice::Kind::off) {
     spdlog::warn("clip \"{}\": no loop, loop requests will be refused: {}", clip.name,
                  clip.loop_unavailable);

@@ -296,10 +296,11 @@ std::string printable_text(std::string_view text) {
 
 motion::LoopChoice parse_loop_choice(std::string_view text) {
   if (text == "auto") return {.kind = motion::LoopChoice::Kind::automatic};
+  if (text == "auto-any") return {.kind = motion::LoopChoice::Kind::automatic_any};
   if (text == "off") return {.kind = motion::LoopChoice::Kind::off};
   const auto bad = [&](std::string_view problem) {
-    throw std::invalid_argument(
-        fmt::format("\"{}\": {} (expected \"auto\", \"off\" or \"A:B\" frames)", text, problem));
+    throw std::invalid_argument(fmt::format(
+        "\"{}\": {} (expected \"auto\", \"auto-any\", \"off\" or \"A:B\" frames)", text, problem));
   };
   const std::size_t colon = text.find(':');
   if (colon == std::string_view::npos) bad("not a loop choice");

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <iostream>
 #include <numbers>
 #include <stdexcept>
 #include <vector>
@@ -41,16 +42,27 @@ double longest_chain(const motion::Skeleton& skeleton) {
 
 }  // namespace
 
+motion::LoopChoice LoopRequest::choice() const noexcept {
+  if (!automatic)
+    return {.kind = motion::LoopChoice::Kind::window,
+            .start_frame = start_frame,
+            .end_frame = end_frame};
+  return {.kind = any_window ? motion::LoopChoice::Kind::automatic_any
+                             : motion::LoopChoice::Kind::automatic};
+}
+
 LoopRequest parse_loop_request(std::string_view text) {
   if (text == "auto") return LoopRequest{};
+  if (text == "auto-any") return LoopRequest{.automatic = true, .any_window = true};
   const std::size_t colon = text.find(':');
   if (colon != std::string_view::npos) {
     const auto start = parse_frame(text.substr(0, colon));
     const auto end = parse_frame(text.substr(colon + 1));
-    if (start && end) return LoopRequest{false, *start, *end};
+    if (start && end)
+      return LoopRequest{.automatic = false, .start_frame = *start, .end_frame = *end};
   }
   throw UsageError(
-      "--loop: expected 'auto' or a window A:B of 0-based frames (e.g. 42:130), got '" +
+      "--loop: expected 'auto', 'auto-any' or a window A:B of 0-based frames (e.g. 42:130), got '" +
       std::string(text) + "'");
 }
 
@@ -87,10 +99,7 @@ void add_loop(motion::Clip& clip, const LoopRequest& request, const motion::Loop
   motion::LoopBuild build;
   build.settings = settings;
   build.required = true;
-  build.choice.kind =
-      request.automatic ? motion::LoopChoice::Kind::automatic : motion::LoopChoice::Kind::window;
-  build.choice.start_frame = request.start_frame;
-  build.choice.end_frame = request.end_frame;
+  build.choice = request.choice();
   try {
     motion::ClipBuilder::add_loop(clip, build, progress);
   } catch (const std::invalid_argument& e) {
@@ -99,6 +108,11 @@ void add_loop(motion::Clip& clip, const LoopRequest& request, const motion::Loop
     // find_loop_window: even the best window scores above max_score.
     throw UsageError(clip.origin.motion_file + ": cannot loop: " + e.what());
   }
+}
+
+void print_loop_warning(const std::string& motion_file, const motion::LoopReport& report) {
+  if (!report.warning.empty())
+    std::cerr << "warning: " << motion_file << ": " << report.warning << '\n';
 }
 
 motion::LoopClip build_loaded_loop(const motion::Clip& clip, const LoopRequest& request,

@@ -16,14 +16,19 @@
 
 namespace mocap::cli {
 
-// --loop: an explicit window "A:B" (0-based frames, inclusive) or "auto" (best window).
+// --loop: an explicit window "A:B" (0-based frames, inclusive), "auto" (the best window holding
+// the clip's action, loop_action.hpp) or "auto-any" (the best window of all).
 struct LoopRequest {
   bool automatic = true;
+  bool any_window = false;  // automatic only: "auto-any"
   std::size_t start_frame = 0;
   std::size_t end_frame = 0;
+
+  motion::LoopChoice choice() const noexcept;
 };
 
-// UsageError naming --loop for anything but "auto" or two non-negative integers "A:B".
+// UsageError naming --loop for anything but "auto", "auto-any" or two non-negative integers
+// "A:B".
 LoopRequest parse_loop_request(std::string_view text);
 
 // ClipBuilder::add_fit; the library's message (bad tolerance, 1-frame clip) as UsageError
@@ -36,6 +41,11 @@ void add_fit(motion::Clip& clip, double tolerance, const motion::ProgressCallbac
 // loop".
 void add_loop(motion::Clip& clip, const LoopRequest& request, const motion::LoopSettings& settings,
               const motion::ProgressCallback& progress = {});
+
+// A loop built, but not quite as asked (an action filling the clip, an explicit window missing
+// it; LoopReport::warning): "warning: FILE: ..." on stderr, never silently. Callers print it
+// after their progress line is finished.
+void print_loop_warning(const std::string& motion_file, const motion::LoopReport& report);
 
 // The fitted form alone (add_fit on a copy of the clip).
 motion::FittedClip fit_loaded_clip(const motion::Clip& clip, double tolerance,

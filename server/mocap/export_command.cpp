@@ -110,6 +110,7 @@ motion::Clip build_clip(const ExportOptions& options, ProgressLine& progress) {
     add_loop(clip, parse_loop_request(options.loop.value_or("auto")),
              loop_settings(clip.skeleton, options.tolerance), progress.callback());
   progress.finish();
+  if (clip.loop) print_loop_warning(clip.origin.motion_file, clip.loop->report());
   return clip;
 }
 
@@ -189,15 +190,18 @@ Command add_export_command(CLI::App& parent) {
                   "written next to it (see --out-asf); csv = per frame the channels, the root "
                   "and every bone tip. Default: from --out's extension")
       ->check(CLI::IsMember({"bvh", "amc", "csv"}));
-  app->add_option("--mode", options->mode,
-                  "raw = the frames; fit = the B-spline fit (--tolerance U, default 0.01); loop "
-                  "= the travelling loop of --loop A:B|auto (default auto), its root moving on")
+  app->add_option(
+         "--mode", options->mode,
+         "raw = the frames; fit = the B-spline fit (--tolerance U, default 0.01); loop "
+         "= the travelling loop of --loop A:B|auto|auto-any (default auto), its root moving on")
       ->check(CLI::IsMember({"raw", "fit", "loop"}))
       ->capture_default_str();
   app->add_option("--tolerance", options->tolerance,
                   "fit: largest world distance from the raw pose (ASF length units); loop: curve "
                   "fit tolerance (see `mocap loop --help`)");
-  app->add_option("--loop", options->loop, "loop: cycle window A:B (0-based frames) or 'auto'");
+  app->add_option(
+      "--loop", options->loop,
+      "loop: cycle window A:B (0-based frames), 'auto' (holding the action) or 'auto-any'");
   auto* cycles = app->add_option("--cycles", options->cycles, "loop: this many cycles (default 1)");
   app->add_option("--seconds", options->seconds, "loop: this many seconds instead of --cycles")
       ->excludes(cycles);

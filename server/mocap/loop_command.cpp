@@ -57,6 +57,42 @@ void print_json(const motion::LoopReport& report) {
   json.key("seam_blend_s").begin_array();
   json.value(report.seam_blend_before_s).value(report.seam_blend_after_s);
   json.end_array();
+  // The clip's action (docs/looping.md "Action-aware windows"): [first, last] frames, or null
+  // when it was not looked for (auto-any) or none was found; the warning, or null.
+  json.key("action");
+  if (report.has_action) {
+    json.begin_array();
+    json.value(static_cast<std::uint64_t>(report.action_first))
+        .value(static_cast<std::uint64_t>(report.action_last));
+    json.end_array();
+  } else {
+    json.null();
+  }
+  json.key("warning");
+  if (report.warning.empty())
+    json.null();
+  else
+    json.value(report.warning);
+  json.key("seam_ratio").value(report.seam_ratio);
+  // A cycle closed through a synthesised transition (loop_transition.hpp), or null.
+  json.key("transition");
+  const motion::LoopTransitionReport& t = report.transition;
+  if (t.synthesized) {
+    json.begin_object();
+    json.key("kept").begin_array();
+    json.value(static_cast<std::uint64_t>(t.kept_first))
+        .value(static_cast<std::uint64_t>(t.kept_last));
+    json.end_array();
+    json.key("seconds").value(t.seconds);
+    json.key("start_s").value(t.start_s);
+    json.key("long").value(t.long_transition);
+    json.key("pivot_slide").value(t.pivot_slide);
+    json.key("stepped").value(t.stepped);
+    json.key("step_length").value(t.step_length);
+    json.end_object();
+  } else {
+    json.null();
+  }
   json.end_object();
   std::cout << json.str() << '\n';
 }
@@ -82,6 +118,19 @@ void print_text(const LoopOptions& options, const motion::LoopReport& report) {
                     format_double(report.seam_blend_after_s) + " s after"
               : std::string("mismatch spread over the cycle"))
       << '\n'
+      << "action: "
+      << (report.has_action ? "frames " + std::to_string(report.action_first) + ".." +
+                                  std::to_string(report.action_last)
+                            : std::string("not looked for or none found"))
+      << '\n'
+      << (report.transition.synthesized
+              ? "transition: synthesised, " + format_double(report.transition.seconds) +
+                    " s from " + format_double(report.transition.start_s) + " s into the cycle" +
+                    (report.transition.long_transition ? " (long)" : "") + ", planted foot slide " +
+                    format_double(report.transition.pivot_slide) + " units\n"
+              : std::string())
+      << "seam ratio (largest seam jump / the clip's median): " << format_double(report.seam_ratio)
+      << '\n'
       << "control points: " << report.control_points << '\n'
       << "seam jumps (max over root and bone tips):\n";
   jump_row("position", report.position, "units");
@@ -97,6 +146,7 @@ int run_loop(const LoopOptions& options) {
   const motion::LoopClip loop = build_loaded_loop(
       clip, request, loop_settings(clip.skeleton, options.tolerance), progress.callback());
   progress.finish();
+  print_loop_warning(options.amc_path, loop.report());
   if (options.json) {
     print_json(loop.report());
   } else {
@@ -113,8 +163,9 @@ Command add_loop_command(CLI::App& parent) {
       "loop", "Build a seamless travelling loop from one cycle of a clip; report its seam");
   add_clip_files(*app, options->asf_path, options->amc_path);
   app->add_option("--loop", options->loop,
-                  "Cycle window A:B (0-based frames, B the pose that should equal A) or 'auto' "
-                  "for the best-scoring window")
+                  "Cycle window A:B (0-based frames, B the pose that should equal A), 'auto' "
+                  "for the best window holding the clip's action, or 'auto-any' for the "
+                  "best-scoring window of all")
       ->required();
   app->add_option("--tolerance", options->tolerance,
                   "Curve fit tolerance: translations in units, angles U / (longest root-to-tip "

@@ -12,6 +12,7 @@
 #include "json_writer.hpp"
 #include "mocap/motion/angle_unwrap.hpp"
 #include "mocap/motion/angles.hpp"
+#include "mocap/motion/loop_action.hpp"
 #include "mocap/motion/loop_builder.hpp"
 #include "mocap/motion/multilevel_clip.hpp"
 #include "mocap/motion/multilevel_loop.hpp"
@@ -135,10 +136,7 @@ SeamComparison write_seam_csv(std::ostream& out, const motion::Clip& clip,
   const motion::LoopSettings settings = loop_settings(skeleton, std::nullopt);
   SeamComparison result;
   try {
-    result.window = request.automatic
-                        ? motion::find_loop_window(skeleton, raw, settings.search)
-                        : motion::score_loop_window(skeleton, raw, request.start_frame,
-                                                    request.end_frame, settings.search);
+    result.window = motion::choose_loop_window(skeleton, raw, request.choice(), settings.search);
   } catch (const std::exception& e) {
     throw UsageError(clip.origin.motion_file + ": --loop: " + e.what());
   }

@@ -22,6 +22,8 @@
 #include "mocap/motion/angles.hpp"
 #include "mocap/motion/clip_csv.hpp"
 #include "mocap/motion/clip_sampler.hpp"
+#include "mocap/motion/loop_action.hpp"
+#include "mocap/motion/pose.hpp"
 #include "multilevel_plot.hpp"
 #include "output_file.hpp"
 #include "plot_script.hpp"
@@ -169,6 +171,61 @@ void check_options(const PlotOptions& options) {
                      std::to_string(options.cycles));
 }
 
+// Bones whose tip heights show the action: toes, hands and head by their CMU names, else
+// every bone without children.
+std::vector<std::size_t> action_height_bones(const motion::Skeleton& skeleton) {
+  std::vector<std::size_t> out;
+  for (const char* name : {"ltoes", "rtoes", "lhand", "rhand", "head"})
+    if (const int b = skeleton.find_bone(name); b >= 0) out.push_back(static_cast<std::size_t>(b));
+  if (!out.empty()) return out;
+  std::vector<bool> parent(skeleton.bone_count(), false);
+  for (std::size_t b = 0; b < skeleton.bone_count(); ++b)
+    if (skeleton.bone(b).parent >= 0)
+      parent[static_cast<std::size_t>(skeleton.bone(b).parent)] = true;
+  for (std::size_t b = 0; b < skeleton.bone_count(); ++b)
+    if (!parent[b]) out.push_back(b);
+  return out;
+}
+
+// kActionCsv and what the script needs to draw it; none when the clip has no detectable action
+// (a held pose: nothing to show).
+std::optional<ActionPlot> write_action_csv(const fs::path& path, const motion::Clip& clip,
+                                           const std::optional<LoopPlot>& loop) {
+  const motion::Skeleton& skeleton = clip.skeleton;
+  const motion::RawClip& raw = clip.raw;
+  motion::LoopAction action;
+  try {
+    action = motion::detect_loop_action(skeleton, raw);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  const std::vector<std::size_t> bones = action_height_bones(skeleton);
+  write_file(path, [&](std::ostream& out) {
+    out << "frame,time,speed";
+    for (const std::size_t b : bones) out << ',' << skeleton.bone_name(b) << ".y";
+    out << '\n';
+    std::vector<motion::WorldPose> world(skeleton.bone_count());
+    for (std::size_t f = 0; f < raw.frame_count(); ++f) {
+      motion::LocalToWorldJob{&skeleton, raw.frame_pose(f), world}.Run();
+      out << f << ',' << format_double(raw.frame_time(f)) << ',' << format_double(action.speed[f]);
+      for (const std::size_t b : bones) out << ',' << format_double(world[b].tip.y);
+      out << '\n';
+    }
+  });
+  ActionPlot plot;
+  plot.clip_name = fs::path(clip.origin.motion_file).stem().string();
+  plot.first_time = raw.frame_time(action.first_frame);
+  plot.last_time = raw.frame_time(action.last_frame);
+  plot.threshold = action.threshold;
+  for (const std::size_t b : bones) plot.heights.push_back(skeleton.bone_name(b));
+  if (loop) {
+    plot.has_loop = true;
+    plot.loop_start_time = raw.frame_time(loop->start_frame);
+    plot.loop_end_time = raw.frame_time(loop->end_frame);
+  }
+  return plot;
+}
+
 fs::path prepare_out_dir(const std::string& out_dir) {
   const fs::path dir(out_dir);
   std::error_code error;
@@ -210,6 +267,7 @@ int run_plot(const PlotOptions& options) {
     const motion::LoopClip loop =
         build_loaded_loop(clip, *loop_request, loop_settings(skeleton, std::nullopt));
     const motion::LoopReport& report = loop.report();
+    print_loop_warning(clip.origin.motion_file, report);
     write_file(dir / kLoopCsv, [&](std::ostream& out) {
       motion::write_loop_csv(out, loop, options.cycles * loop.period(), clip.raw.fps());
     });
@@ -221,16 +279,27 @@ int run_plot(const PlotOptions& options) {
     written.insert(written.end(), {dir / kLoopCsv, dir / kLoopSeamCsv});
     loop_plot = LoopPlot{
         clip_name, report.start_frame,         report.end_frame, loop.period(), options.cycles,
-        {},        kSeamCycle * loop.period(), {"root"}};
+        {},        kSeamCycle * loop.period(), {"root"},         0.0,           0.0,
+        {}};
     for (const std::size_t b : feet) {
       loop_plot->feet.push_back(skeleton.bone_name(b));
       loop_plot->seam_joints.push_back(skeleton.bone_name(b));
     }
+    if (report.transition.synthesized) {
+      loop_plot->transition_start = report.transition.start_s;
+      loop_plot->transition_seconds = report.transition.seconds;
+      for (const char* hand : {"lhand", "rhand"})
+        if (skeleton.find_bone(hand) >= 0) loop_plot->hands.emplace_back(hand);
+    }
   }
 
+  const std::optional<ActionPlot> action_plot = write_action_csv(dir / kActionCsv, clip, loop_plot);
+  if (action_plot) written.push_back(dir / kActionCsv);
+
   const std::optional<FitPlot> fit_plot_opt(fit_plot);
-  write_file(dir / kPlotScript,
-             [&](std::ostream& out) { out << make_plot_script(fit_plot_opt, loop_plot); });
+  write_file(dir / kPlotScript, [&](std::ostream& out) {
+    out << make_plot_script(fit_plot_opt, loop_plot, action_plot);
+  });
   written.push_back(dir / kPlotScript);
   for (const fs::path& path : written) std::cout << "wrote " << path.string() << '\n';
   if (options.multilevel)
@@ -248,7 +317,7 @@ int run_plot(const PlotOptions& options) {
   if (!result.ok)
     throw std::runtime_error(gnuplot->string() + " " + kPlotScript + " in " + dir.string() + ": " +
                              result.failure);
-  for (const std::string& image : plot_images(fit_plot_opt, loop_plot)) {
+  for (const std::string& image : plot_images(fit_plot_opt, loop_plot, action_plot)) {
     if (!fs::is_regular_file(dir / image) || fs::file_size(dir / image) == 0)
       throw std::runtime_error("gnuplot did not render " + (dir / image).string());
     std::cout << "rendered " << (dir / image).string() << '\n';
@@ -267,7 +336,9 @@ Command add_plot_command(CLI::App& parent) {
       ->required();
   app->add_option("--tolerance", options->tolerance, "Fit tolerance (world distance, units)")
       ->capture_default_str();
-  app->add_option("--loop", options->loop, "Cycle window A:B, 'auto', or 'none' for no loop")
+  app->add_option(
+         "--loop", options->loop,
+         "Cycle window A:B, 'auto' (holding the action), 'auto-any', or 'none' for no loop")
       ->capture_default_str();
   app->add_option("--channels", options->channels,
                   "Channels to plot raw vs fitted, e.g. lfemur.rx,ltibia.rx (default: the four "

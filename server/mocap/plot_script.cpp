@@ -14,6 +14,7 @@ constexpr const char* kFitErrorPng = "fit_error.png";
 constexpr const char* kLoopPathPng = "loop_path.png";
 constexpr const char* kLoopFeetPng = "loop_feet.png";
 constexpr const char* kLoopSeamPng = "loop_seam.png";
+constexpr const char* kActionPng = "action.png";
 
 // Stacked panels share their x extent only with fixed margins (keys differ in width).
 constexpr const char* kFixedMargins = "set lmargin at screen 0.12\nset rmargin at screen 0.79\n";
@@ -131,15 +132,31 @@ void write_loop_plots(std::ostringstream& out, const LoopPlot& loop) {
   out << "# Foot heights over the cycles; dotted lines are the seams.\n";
   set_terminal(out, 900, 450, kLoopFeetPng);
   cycle_lines(out, loop);
-  out << "set title " << quote(loop.clip_name + ": foot heights over the loop (" + window + ")")
+  const bool transition = loop.transition_seconds > 0.0;
+  if (transition)
+    for (int c = 0; c < loop.cycles; ++c) {
+      const double from = c * loop.period + loop.transition_start;
+      out << "set object " << 10 + c << " rect from " << number(from) << ", graph 0 to "
+          << number(from + loop.transition_seconds)
+          << ", graph 1 behind fillcolor rgb '#ffbb78' fillstyle solid 0.35 noborder\n";
+    }
+  out << "set title "
+      << quote(loop.clip_name + (transition ? ": foot and hand heights" : ": foot heights") +
+               " over the loop (" + window + ")" +
+               (transition ? ", synthesised transition shaded" : ""))
       << "\n"
       << "set xlabel 'time (s)'\nset ylabel 'tip height y (units)'\n"
       << "plot ";
-  for (std::size_t f = 0; f < loop.feet.size(); ++f)
+  std::vector<std::string> tips = loop.feet;
+  if (transition) tips.insert(tips.end(), loop.hands.begin(), loop.hands.end());
+  for (std::size_t f = 0; f < tips.size(); ++f)
     out << (f == 0 ? "" : ", \\\n     ") << quote(kLoopCsv)
-        << " using 'time':" << quote(loop.feet[f] + ".tip.y") << " with lines lw 1.5 title "
-        << quote(loop.feet[f]);
-  out << "\nunset arrow\n\n";
+        << " using 'time':" << quote(tips[f] + ".tip.y") << " with lines lw 1.5 title "
+        << quote(tips[f]);
+  out << "\nunset arrow\n";
+  if (transition)
+    for (int c = 0; c < loop.cycles; ++c) out << "unset object " << 10 + c << "\n";
+  out << "\n";
 
   out << "# Close-up of the seam between cycles 3 and 4: the loop vs cutting frame B back to A.\n";
   const auto panels = static_cast<int>(loop.seam_joints.size());
@@ -163,22 +180,55 @@ void write_loop_plots(std::ostringstream& out, const LoopPlot& loop) {
       << kAutoMargins << "\n";
 }
 
+// Speed and heights over the clip, the action span shaded orange, the loop window blue.
+void write_action_plot(std::ostringstream& out, const ActionPlot& action) {
+  out << "# The action: end-effector speed and heights over the clip.\n";
+  set_terminal(out, 900, 560, kActionPng);
+  const auto shade = [&](int id, double from, double to, const char* colour) {
+    out << "set object " << id << " rect from " << number(from) << ", graph 0 to " << number(to)
+        << ", graph 1 behind fillcolor rgb '" << colour << "' fillstyle solid 0.35 noborder\n";
+  };
+  shade(1, action.first_time, action.last_time, "#ffbb78");
+  if (action.has_loop) shade(2, action.loop_start_time, action.loop_end_time, "#aec7e8");
+  out << "set key outside right top\nset autoscale xfix\n"
+      << kFixedMargins << "set multiplot layout 2,1 title "
+      << quote(action.clip_name + ": the action (orange)" +
+               (action.has_loop ? std::string(", the loop window (blue)") : std::string()))
+      << "\n"
+      << "set ylabel 'end-effector speed (units/s)'\nunset xlabel\n"
+      << "plot " << quote(kActionCsv)
+      << " using 'time':'speed' with lines lw 1.5 lc rgb '#1f77b4' title 'speed', \\\n"
+      << "     " << number(action.threshold)
+      << " with lines dt 2 lc rgb 'black' title 'threshold'\n"
+      << "set ylabel 'height (units)'\nset xlabel 'time (s)'\nplot";
+  for (std::size_t h = 0; h < action.heights.size(); ++h)
+    out << (h == 0 ? " " : ", \\\n     ") << quote(kActionCsv)
+        << " using 'time':" << quote(action.heights[h] + ".y") << " with lines lw 1.5 title "
+        << quote(action.heights[h]);
+  out << "\nunset multiplot\nunset object 1\nunset object 2\nset key inside top right\n"
+      << "set autoscale x\n"
+      << kAutoMargins << "\n";
+}
+
 }  // namespace
 
 std::vector<std::string> plot_images(const std::optional<FitPlot>& fit,
-                                     const std::optional<LoopPlot>& loop) {
+                                     const std::optional<LoopPlot>& loop,
+                                     const std::optional<ActionPlot>& action) {
   std::vector<std::string> images;
   if (fit) images.insert(images.end(), {kFitChannelsPng, kFitErrorPng});
   if (loop) images.insert(images.end(), {kLoopPathPng, kLoopFeetPng, kLoopSeamPng});
+  if (action) images.emplace_back(kActionPng);
   return images;
 }
 
-std::string make_plot_script(const std::optional<FitPlot>& fit,
-                             const std::optional<LoopPlot>& loop) {
+std::string make_plot_script(const std::optional<FitPlot>& fit, const std::optional<LoopPlot>& loop,
+                             const std::optional<ActionPlot>& action) {
   std::ostringstream out;
   write_preamble(out);
   if (fit) write_fit_plots(out, *fit);
   if (loop) write_loop_plots(out, *loop);
+  if (action) write_action_plot(out, *action);
   return out.str();
 }
 

@@ -67,10 +67,12 @@ std::unique_ptr<PoseSampler> make_fitted(const motion::Clip& clip, const SampleS
 }
 
 std::unique_ptr<PoseSampler> make_loop(const motion::Clip& clip, const SampleSettings& settings) {
-  if (settings.loop.empty()) throw UsageError("--mode loop needs --loop A:B or --loop auto");
+  if (settings.loop.empty())
+    throw UsageError("--mode loop needs --loop A:B, --loop auto or --loop auto-any");
   const LoopRequest request = parse_loop_request(settings.loop);
   motion::Clip looped = clip;
   add_loop(looped, request, loop_settings(looped.skeleton, settings.tolerance));
+  print_loop_warning(looped.origin.motion_file, looped.loop->report());
   return std::make_unique<ClipModeSampler>(std::move(looped), motion::SampleMode::loop);
 }
 

@@ -153,8 +153,9 @@ Command add_sample_command(CLI::App& parent) {
   app->add_option("--tolerance", options->settings.tolerance,
                   "fit: largest world distance (ASF length units) from the raw pose; loop: "
                   "curve fit tolerance (see `mocap loop --help`)");
-  app->add_option("--loop", options->settings.loop,
-                  "loop: cycle window A:B (0-based frames) or 'auto'");
+  app->add_option(
+      "--loop", options->settings.loop,
+      "loop: cycle window A:B (0-based frames), 'auto' (holding the action) or 'auto-any'");
   add_fps_option(*app, options->fps);
   app->add_option("--times", options->times, "Comma-separated times in seconds")->required();
   app->add_option("--kind", options->kind,

@@ -19,7 +19,8 @@ FIT_KEYS = ["tolerance", "max_error", "rms_error", "control_points", "raw_values
             "raw_bytes", "channels"]
 CHANNEL_KEYS = ["bone", "dof", "control_points", "max_error"]
 LOOP_KEYS = ["start_frame", "end_frame", "period_s", "stride", "yaw_per_cycle_deg", "score",
-             "seam", "seam_raw_median", "seam_naive_cut", "seam_heading_yaw_deg", "seam_blend_s"]
+             "seam", "seam_raw_median", "seam_naive_cut", "seam_heading_yaw_deg", "seam_blend_s",
+             "action", "warning", "seam_ratio", "transition"]
 SEAM_KEYS = ["position", "velocity", "acceleration"]
 FIT_PNGS = ["fit_channels.png", "fit_error.png"]
 LOOP_PNGS = ["loop_path.png", "loop_feet.png", "loop_seam.png"]
@@ -234,6 +235,9 @@ class SyntheticData(FitLoopTestCase):
         self.assertGreater(auto["stride"][2], 10.0)  # the synthetic run goes along +z
         window = f"{auto['start_frame']}:{auto['end_frame']}"
         explicit = self.check_loop(self.asf, self.amc, window)
+        # The same loop; only auto says that the run's action fills the clip.
+        self.assertIn("the whole clip", auto.pop("warning"))
+        self.assertIsNone(explicit.pop("warning"))
         self.assertEqual(explicit, auto)
         other = self.check_loop(self.asf, self.amc, "10:120")
         self.assertEqual((other["start_frame"], other["end_frame"]), (10, 120))
@@ -489,15 +493,42 @@ class SharedData(FitLoopTestCase):
             self.assertLess(report["seam"][key], report["seam_naive_cut"][key] / 2)
         self.check_loop_travels(self.asf, self.amc, "auto", report)
 
-    def test_kick_10_03_is_not_loopable(self):
-        asf, amc = mocap_file("cmu_10/10.asf"), mocap_file("cmu_10/10_03.amc")
-        result = run("loop", asf, amc, "--loop", "auto")
-        self.assert_bad_input(result, "10_03.amc", "score")
+    def test_kicks_loop_through_a_synthesised_transition(self):
+        # No recorded window holding the kick closes: auto synthesises a transition from the
+        # stance after the kick back to the one before it (docs/looping.md).
+        asf = mocap_file("cmu_10/10.asf")
+        for amc, action in (("10_01.amc", [537, 723]), ("10_03.amc", [22, 229])):
+            with self.subTest(amc=amc):
+                result = run("loop", asf, mocap_file("cmu_10/" + amc), "--loop", "auto",
+                             "--json")
+                self.assert_ok(result)
+                report = json.loads(result.stdout)
+                self.assertEqual(report["action"], action)
+                self.assertLessEqual(report["start_frame"], action[0])
+                self.assertGreaterEqual(report["end_frame"], action[1])
+                self.assertLessEqual(report["seam_ratio"], 1.0)
+                transition = report["transition"]
+                self.assertEqual(transition["kept"], [report["start_frame"], report["end_frame"]])
+                self.assertGreater(transition["seconds"], 0.5)
+                self.assertLess(transition["pivot_slide"], 0.45 / 25.4)  # 1 mm
+                self.assertIn("synthesised transition", result.stderr)
+
+    def test_kick_10_01_auto_any_loops_the_stance_and_says_where_the_action_is(self):
+        asf, amc = mocap_file("cmu_10/10.asf"), mocap_file("cmu_10/10_01.amc")
+        report = self.check_loop(asf, amc, "auto-any")
+        self.assertIsNone(report["action"])
+        self.assertIsNone(report["transition"])
+        self.assertLess(report["end_frame"], 537)
+        explicit = run("loop", asf, amc, "--loop", "39:101", "--json")
+        self.assert_ok(explicit)
+        self.assertEqual(json.loads(explicit.stdout)["action"], [537, 723])
+        self.assertIn("does not hold all of the action", explicit.stderr)
 
     def test_plot_09_06_and_10_01(self):
         self.check_plot(self.asf, self.amc, "--tolerance", "0.01")
+        # auto refuses the kick (no window holding it closes); auto-any loops the stance.
         self.check_plot(mocap_file("cmu_10/10.asf"), mocap_file("cmu_10/10_01.amc"),
-                        "--cycles", "4")
+                        "--cycles", "4", "--loop", "auto-any")
 
 
 if __name__ == "__main__":

@@ -105,7 +105,8 @@ class Synthetic(ProgressChecks):
                        ["fit: encoding channels, round 1", "fit: checking frames, round 1"])
 
     def test_loop_auto(self):
-        self.check_job(["loop", self.asf, self.run_amc, "--loop", "auto", "--json"],
+        # auto-any: auto would also warn (on stderr) that the run is all action.
+        self.check_job(["loop", self.asf, self.run_amc, "--loop", "auto-any", "--json"],
                        ["loop search: scoring windows", "loop search: checking seams",
                         "loop: building the loop"])
 
@@ -154,7 +155,7 @@ class SharedData(ProgressChecks):
         amc = mocap_file("gsimchoni_mocap/lambada.amc")
         self.check_job(["fit", asf, amc, "--tolerance", "0.01", "--json"],
                        ["fit: checking frames, round 1"])
-        self.check_job(["loop", asf, amc, "--loop", "auto"], ["loop search: scoring windows"])
+        self.check_job(["loop", asf, amc, "--loop", "auto-any"], ["loop search: scoring windows"])
 
     def test_run_retarget(self):
         self.check_job(["retarget", mocap_file("cmu_09/09-run.asf"),

@@ -313,16 +313,19 @@ TEST(DaemonFitLoopConfig, LoopAndFitToleranceKeys) {
   const auto config = daemon::parse_config(
       "[[clip]]\nname = \"a\"\nskeleton = \"a.asf\"\nmotion = \"a.amc\"\nloop = \"12:140\"\n"
       "fit_tolerance = 0.05\n"
-      "[[clip]]\nname = \"b\"\nskeleton = \"a.asf\"\nmotion = \"a.amc\"\n",
+      "[[clip]]\nname = \"b\"\nskeleton = \"a.asf\"\nmotion = \"a.amc\"\n"
+      "[[clip]]\nname = \"c\"\nskeleton = \"a.asf\"\nmotion = \"a.amc\"\nloop = \"auto-any\"\n",
       "test.toml");
-  ASSERT_EQ(config.clips.size(), 2u);
+  ASSERT_EQ(config.clips.size(), 3u);
+  // "auto" looks for the clip's action, "auto-any" takes any window (loop_action.hpp).
+  EXPECT_EQ(config.clips[2].loop.kind, motion::LoopChoice::Kind::automatic_any);
   EXPECT_EQ(config.clips[0].loop.kind, motion::LoopChoice::Kind::window);
   EXPECT_EQ(config.clips[0].loop.start_frame, 12u);
   EXPECT_EQ(config.clips[0].loop.end_frame, 140u);
   EXPECT_EQ(config.clips[0].fit_tolerance, 0.05);
   EXPECT_EQ(config.clips[1].loop.kind, motion::LoopChoice::Kind::automatic);
   EXPECT_EQ(config.clips[1].fit_tolerance, 0.01);
-  for (const char* bad : {"\"9:3\"", "\"often\"", "\"1:x\"", "3"}) {
+  for (const char* bad : {"\"9:3\"", "\"often\"", "\"1:x\"", "3", "\"auto-all\""}) {
     const std::string text =
         std::string("[[clip]]\nname = \"a\"\nskeleton = \"a.asf\"\nmotion = \"a.amc\"\nloop = ") +
         bad + "\n";

@@ -1,5 +1,8 @@
 #include "mocap/motion/clip_builder.hpp"
 
+#include "mocap/motion/loop_action.hpp"
+#include "mocap/motion/loop_transition.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -80,11 +83,16 @@ FittedClip fit_raw(const Skeleton& skeleton, const RawClip& raw, const FitChoice
 }
 
 LoopClip build_loop(const Clip& clip, const LoopBuild& loop, const ProgressCallback& progress) {
-  // The automatic build_loop_clip overload is exactly this search, then the build.
-  const LoopWindow window =
-      loop.choice.kind == LoopChoice::Kind::automatic
-          ? find_loop_window(clip.skeleton, clip.raw, loop.settings.search, progress)
-          : LoopWindow{loop.choice.start_frame, loop.choice.end_frame, 0.0, false};
+  LoopWindow window;
+  try {
+    window = choose_loop_window(clip.skeleton, clip.raw, loop.choice, loop.settings.search, {},
+                                progress);
+  } catch (const ActionNotLoopableError& e) {
+    // No recorded window shows the action: close the cycle through a synthesised transition.
+    if (progress) progress({"loop: synthesising a transition", 0, 0, 0});
+    return build_transition_loop(clip.asf, clip.skeleton, clip.raw, e.action(), loop.settings,
+                                 "no recorded window holding the action closes");
+  }
   if (progress) progress({"loop: building the loop", 0, 0, 0});
   return build_loop_clip(clip.skeleton, clip.raw, window, loop.settings);
 }

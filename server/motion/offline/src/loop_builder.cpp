@@ -103,6 +103,20 @@ ClipJoints clip_joints(const Skeleton& skeleton, const RawClip& clip) {
   return out;
 }
 
+// An angle channel that flips by nearly half a turn in one frame (a wrist near its Euler
+// singularity) can unwrap into a whole turn over the cycle although every pose repeats: the
+// value at B is that at A plus k turns. The same rotations with the k turns taken off again at
+// the cycle's largest step (where the unwrap added them) make the channel periodic.
+void undo_whole_turns(std::vector<double>& channel, std::size_t ia, std::size_t ib, double turn) {
+  const double turns = std::round((channel[ib] - channel[ia]) / turn);
+  if (turns == 0.0 || std::abs(channel[ib] - channel[ia] - turns * turn) > turn / 8.0) return;
+  std::size_t largest = ia;
+  for (std::size_t i = ia; i < ib; ++i)
+    if (std::abs(channel[i + 1] - channel[i]) > std::abs(channel[largest + 1] - channel[largest]))
+      largest = i;
+  for (std::size_t i = largest + 1; i < channel.size(); ++i) channel[i] -= turns * turn;
+}
+
 // Closes one channel's cycle (cross-fade around the seam, or spread the mismatch where too
 // little recorded motion surrounds it) and fits it periodically.
 struct CycleFitter {
@@ -277,7 +291,10 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
       continue;
     for (std::size_t i = 0; i < samples; ++i) channel[i] = clip.frame_channels(first + i)[c];
     const bool angle = is_angle(skeleton.channel_dofs()[c]);
-    if (angle) unwrap_angles_in_place(channel, full_turn(unit));
+    if (angle) {
+      unwrap_angles_in_place(channel, full_turn(unit));
+      undo_whole_turns(channel, cycle.ia, cycle.ib, full_turn(unit));
+    }
     loop.channel_curve_[c] = static_cast<int>(loop.curves_.size());
     loop.curves_.push_back(
         fit_cycle(channel, angle ? channel_angle_tolerance : settings.length_tolerance));
@@ -295,11 +312,30 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
   report.seam_blend_before_s = static_cast<double>(used.before) * dt;
   report.seam_blend_after_s = static_cast<double>(used.after) * dt;
   report.seam_crossfade = crossfade;
+  report.has_action = window.has_action;
+  report.action_first = window.action_first;
+  report.action_last = window.action_last;
+  report.warning = window.warning;
   loop.blend_ = used;
   for (const PeriodicCubicBSpline& curve : loop.curves_)
     report.control_points += curve.control_point_count();
   report.stride = loop.root_motion(period).position - loop.root_motion(0.0).position;
   measure_seam_jumps(skeleton, loop, joints, root, cycle, dt, report);
+  report.transition = window.transition;
+  if (window.median_position > 0.0) {
+    report.position.raw_median = window.median_position;
+    report.velocity.raw_median = window.median_velocity;
+    report.acceleration.raw_median = window.median_acceleration;
+  }
+  if (window.transition.synthesized) {
+    report.start_frame = window.transition.kept_first;
+    report.end_frame = window.transition.kept_last;
+  }
+  const auto ratio = [](const SeamJump& jump) {
+    return jump.raw_median > 0.0 ? jump.loop / jump.raw_median : 0.0;
+  };
+  report.seam_ratio =
+      std::max({ratio(report.position), ratio(report.velocity), ratio(report.acceleration)});
   return loop;
 }
 

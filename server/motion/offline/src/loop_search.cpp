@@ -226,6 +226,12 @@ LoopWindow score_loop_window(const Skeleton& skeleton, const RawClip& clip, std:
 
 LoopWindow find_loop_window(const Skeleton& skeleton, const RawClip& clip,
                             const LoopSearchOptions& options, const ProgressCallback& progress) {
+  return find_loop_window(skeleton, clip, options, progress, {});
+}
+
+LoopWindow find_loop_window(const Skeleton& skeleton, const RawClip& clip,
+                            const LoopSearchOptions& options, const ProgressCallback& progress,
+                            const LoopWindowFilter& accept) {
   check_options(options);
   check_clip(skeleton, clip);
   const std::size_t frames = clip.frame_count();
@@ -253,6 +259,7 @@ LoopWindow find_loop_window(const Skeleton& skeleton, const RawClip& clip,
   for (std::size_t a = 0; a + minimum < frames; ++a) {
     const std::size_t last = std::min(frames - 1, a + maximum);
     for (std::size_t b = a + minimum; b <= last; ++b) {
+      if (accept && !accept(a, b)) continue;
       const double score = features.score(a, b);
       if (score < best.score) best = {a, b, score};
       if (options.calm_seam_fraction <= 0.0 || score > options.max_score) continue;
@@ -287,6 +294,10 @@ LoopWindow find_loop_window(const Skeleton& skeleton, const RawClip& clip,
       if (limit >= options.calm_seam_fraction) break;
     }
   }
+  if (!std::isfinite(best.score))
+    throw std::runtime_error("loop search: nothing loopable; no window of " +
+                             std::to_string(minimum) + " to " + std::to_string(maximum) +
+                             " frames is accepted");
   if (!(best.score <= options.max_score))
     throw std::runtime_error(
         "loop search: nothing loopable; the best window " + std::to_string(best.start_frame) + ":" +

@@ -10,7 +10,10 @@
 // in ASF length units, w = LoopSearchOptions::velocity_weight seconds.
 
 #include <cstddef>
+#include <functional>
+#include <string>
 
+#include "mocap/motion/loop_clip.hpp"
 #include "mocap/motion/progress.hpp"
 #include "mocap/motion/raw_clip.hpp"
 #include "mocap/motion/skeleton.hpp"
@@ -26,7 +29,22 @@ struct LoopWindow {
   std::size_t end_frame = 0;    // B: the pose that should equal A (window inclusive)
   double score = 0.0;           // see above; lower is better
   bool calm_seam = false;       // find_loop_window: A and B pass the calm-seam test
+  // The clip's action (loop_action.hpp), when choose_loop_window looked for one and found it.
+  bool has_action = false;
+  std::size_t action_first = 0;  // inclusive frames
+  std::size_t action_last = 0;
+  std::string warning{};  // what the window could not do as asked (empty: nothing)
+  // Set when the window is a synthesised cycle (loop_transition.hpp), copied to the report.
+  LoopTransitionReport transition{};
+  // A synthesised cycle is measured against the clip it came from: that clip's median
+  // frame-to-frame changes (SeamJump::raw_median), when > 0.
+  double median_position = 0.0;
+  double median_velocity = 0.0;
+  double median_acceleration = 0.0;
 };
+
+// Which windows A:B a search may take (find_loop_window); empty: every one.
+using LoopWindowFilter = std::function<bool(std::size_t start_frame, std::size_t end_frame)>;
 
 struct LoopSearchOptions {
   double min_cycle_seconds = 0.5;  // shortest window B - A, seconds
@@ -59,5 +77,10 @@ LoopWindow score_loop_window(const Skeleton& skeleton, const RawClip& clip, std:
 LoopWindow find_loop_window(const Skeleton& skeleton, const RawClip& clip,
                             const LoopSearchOptions& options = {},
                             const ProgressCallback& progress = {});
+// The same over the windows `accept` takes; the error's best window is the best of those (and
+// says "no window accepted" when it takes none).
+LoopWindow find_loop_window(const Skeleton& skeleton, const RawClip& clip,
+                            const LoopSearchOptions& options, const ProgressCallback& progress,
+                            const LoopWindowFilter& accept);
 
 }  // namespace mocap::motion

@@ -21,6 +21,7 @@
 
 #include <cstddef>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <glm/ext/quaternion_double.hpp>
@@ -50,6 +51,21 @@ struct SeamJump {
   double naive_cut = 0.0;
 };
 
+// A cycle closed through a synthesised transition (loop_transition.hpp) instead of a recorded
+// window: what was kept, how long the transition is, where it starts in the cycle, and how
+// still the pivot foot stayed.
+struct LoopTransitionReport {
+  bool synthesized = false;
+  std::size_t kept_first = 0;  // clip frames played as recorded
+  std::size_t kept_last = 0;
+  double seconds = 0.0;      // transition length
+  double start_s = 0.0;      // cycle time where it starts
+  double pivot_slide = 0.0;  // length units: largest horizontal move of the planted foot's pin
+  bool stepped = false;      // the other foot stepped (its stances differ)
+  double step_length = 0.0;  // length units
+  bool long_transition = false;
+};
+
 struct LoopReport {
   std::size_t start_frame = 0;
   std::size_t end_frame = 0;
@@ -72,6 +88,17 @@ struct LoopReport {
   bool seam_crossfade = false;
   double seam_blend_before_s = 0.0;
   double seam_blend_after_s = 0.0;
+  // The clip's action (loop_action.hpp), when the window was chosen knowing it: frames
+  // [action_first, action_last] of the clip. `warning`: what the loop could not do as asked
+  // (the action fills the clip, an explicit window misses it...), empty when nothing.
+  bool has_action = false;
+  std::size_t action_first = 0;
+  std::size_t action_last = 0;
+  std::string warning{};
+  LoopTransitionReport transition{};
+  // Largest of the three seam jumps over the clip's median change of the same measure: at most
+  // 1, the seam changes like an ordinary frame of the recording.
+  double seam_ratio = 0.0;
 };
 
 // Root placement of the loop at one time (or, as returned by root_rate, the time derivative
