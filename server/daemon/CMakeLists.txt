@@ -9,6 +9,8 @@ find_package(Threads REQUIRED)
 find_package(OpenSSL 3 REQUIRED)
 
 add_library(mocapd_core STATIC
+            access_config.cpp
+            access_control.cpp
             authorization.cpp
             clip_messages.cpp
             clip_store.cpp

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include "access_config.hpp"
 #include "config_fields.hpp"
 #include "dds_config.hpp"
 #include "mocap/motion/bvh.hpp"
@@ -98,6 +99,8 @@ void parse_server_table(const std::string& file, const std::filesystem::path& ba
       }
     } else if (key == "auth_token") {
       out.auth_token = require_string(file, node, name);
+    } else if (is_access_key(key.str())) {
+      parse_access_key(file, key.str(), node, out.access);
     } else if (key == "max_connections") {
       out.max_connections = require_uint(file, node, name, 1, 100000);
     } else if (key == "max_connections_per_peer") {

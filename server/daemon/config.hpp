@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "access_settings.hpp"
 #include "dds_settings.hpp"
 #include "mocap/motion/loop_choice.hpp"
 #include "mocap/net/endpoint.hpp"
@@ -75,7 +76,8 @@ struct TlsSettings {
 
 struct ServerConfig {
   std::vector<std::string> listen{"127.0.0.1:47800"};  // endpoint strings (see parse_endpoint)
-  std::string auth_token;                              // empty: RELOAD needs no token
+  std::string auth_token;  // a credential named "auth_token" with role rig; empty: none
+  AccessSettings access;   // [[server.credentials]], anonymous_role, auth_backoff_*
   // Start even when a TCP listener off loopback has neither TLS nor an auth token.
   bool allow_insecure_remote = false;
   std::optional<TlsSettings> tls;  // [server.tls]; needed by every tls:// listener

@@ -53,6 +53,7 @@ Server::Server(asio::io_context& io, ServerOptions options)
       notifier_(io, options_.notify_service_manager),
       rig_(options_.config.rig ? std::make_unique<RigDriver>(*options_.config.rig, clips_)
                                : nullptr),
+      access_(options_.config, stats_),
       started_at_(std::chrono::steady_clock::now()),
       session_context_{.config = options_.config,
                        .clips = clips_,
@@ -62,7 +63,8 @@ Server::Server(asio::io_context& io, ServerOptions options)
                        .rig = rig_.get(),
                        .started_at = started_at_,
                        .reply_bytes = reply_bytes_,
-                       .host = *this} {
+                       .host = *this,
+                       .access = access_} {
   if (options_.config.rig) {
     const std::string& name = options_.config.rig->estop_signal;
     estop_signal_ = name == "SIGUSR1" ? SIGUSR1 : name == "SIGUSR2" ? SIGUSR2 : 0;
@@ -256,7 +258,7 @@ void Server::reload(ReloadDone done) {
 
 void Server::check_exposure(const Listener& listener, const EndpointSpec& spec) const {
   const ServerConfig& config = options_.config;
-  if (!listener.reachable_off_machine() || spec.tls || !config.auth_token.empty()) return;
+  if (!listener.reachable_off_machine() || spec.tls || access_.has_tokens()) return;
   if (!config.allow_insecure_remote)
     throw ConfigError(fmt::format(
         "listen {}: other machines can reach this listener, and it has neither TLS nor an auth "

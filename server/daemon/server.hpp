@@ -119,6 +119,7 @@ class Server final : private SessionHost {
   std::shared_ptr<OscPublishers> osc_;
   std::shared_ptr<DdsPublishers> dds_;  // [[dds]] publications (dds_publisher.hpp), the same way
   ReplyBytesTotal reply_bytes_;
+  AccessControl access_;  // credentials of the config (and --auth-token)
   std::chrono::steady_clock::time_point started_at_;
   SessionContext session_context_;  // after everything it refers to
   int estop_signal_ = 0;            // SIGUSR1/SIGUSR2 when it e-stops the rig

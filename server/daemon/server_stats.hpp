@@ -28,6 +28,12 @@ struct ServerStats {
   std::atomic<std::uint64_t> tls_handshake_failures{0};  // refused, broken or timed out
   std::atomic<std::uint64_t> tls_certificate_reloads{0};
   std::atomic<std::uint64_t> tls_certificate_reload_failures{0};
+  // Roles and tokens (access_control.hpp); STATS shows them when a token can authenticate or a
+  // request was refused.
+  std::atomic<std::uint64_t> auth_tokens{0};    // credentials with a token (auth_token too)
+  std::atomic<std::uint64_t> auth_refused{0};   // requests answered ERROR unauthorized
+  std::atomic<std::uint64_t> auth_failures{0};  // wrong tokens
+  std::atomic<std::uint64_t> auth_delayed{0};   // refusals of wrong tokens sent late (backoff)
   // OSC output (osc_publisher.hpp), over every [[osc]] block; STATS shows them when there is one.
   std::atomic<std::uint64_t> osc_outputs{0};
   std::atomic<std::uint64_t> osc_bundles_sent{0};

@@ -130,9 +130,11 @@ Session::Session(const SessionContext& context, StreamSocket socket, std::uint64
       deadline_(strand_),
       linger_(strand_),
       admission_retry_(strand_),
+      refusal_delay_(strand_),
       id_(id),
       is_tcp_(is_tcp),
       peer_(std::move(peer)),
+      principal_(context.access.session_principal({})),
       parser_(protocol::kMaxPayloadSize),
       connected_at_(std::chrono::steady_clock::now()),
       last_activity_(connected_at_),
@@ -176,7 +178,10 @@ void Session::begin(Then then) {
           }
           self->tls_established_ = true;
           ++self->context_.stats.tls_handshakes;
-          spdlog::debug("session {}: TLS established with {}", self->id_, self->peer_);
+          self->principal_ = self->context_.access.session_principal(
+              verified_certificate_identities(self->stream_.ssl()));
+          spdlog::debug("session {}: TLS established with {} (credential {}, role {})", self->id_,
+                        self->peer_, self->principal_.credential, role_name(self->principal_.role));
           then();
         });
       }));
@@ -265,7 +270,7 @@ void Session::on_read(const asio::error_code& ec, std::size_t size) {
 
 bool Session::must_pause_input() const noexcept {
   return pending_.size() > kMaxPendingResponseBytes || queries_in_flight_ >= kMaxQueriesInFlight ||
-         waiting_query_.has_value() ||
+         waiting_query_.has_value() || refusal_pending_ ||
          reply_bytes_held() >= context_.config.max_reply_bytes_per_session;
 }
 
@@ -369,6 +374,7 @@ void Session::handle(const protocol::Message& message) {
                fmt::format("{} before HELLO: send HELLO first", wire_name(type)));
     return;
   }
+  if (!role_allows(id, type)) return;
   switch (type) {
     case MessageType::list_clips:
       send(id, clip_list(clip_set()));
@@ -460,12 +466,66 @@ const std::shared_ptr<const motion::Clip>* Session::find_clip(std::uint32_t requ
   return clip;
 }
 
-bool Session::authorized(std::uint32_t request_id, MessageType type,
-                         const std::string& presented_token, std::string_view request) {
-  if (token_accepted(context_.config.auth_token, presented_token)) return true;
-  spdlog::warn("session {}: {} with a wrong token refused", id_, request);
-  send_error(request_id, ErrorCode::unauthorized, code_of(type), token_refusal_text(type));
+bool Session::role_allows(std::uint32_t request_id, MessageType type) {
+  // The control requests judge their tokens in their handlers.
+  if (type == MessageType::reload || type == MessageType::rig_control ||
+      type == MessageType::rig_playback)
+    return true;
+  const Role needed = role_needed(type, protocol::RigCommand::estop);
+  if (principal_.role >= needed) return true;
+  ++context_.stats.auth_refused;
+  send_error(request_id, ErrorCode::unauthorized, code_of(type),
+             role_refusal_text(wire_name(type), needed, principal_.role));
   return false;
+}
+
+std::optional<Principal> Session::authorized(std::uint32_t request_id, MessageType type,
+                                             Role needed, const std::string& presented_token,
+                                             const std::string& request) {
+  if (needed == Role::none) return principal_;  // an e-stop: anyone connected, any token
+  AccessControl& access = context_.access;
+  const AccessVerdict verdict = access.judge(needed, principal_, presented_token);
+  if (verdict.allowed) return verdict.principal;
+  ++context_.stats.auth_refused;
+  const std::string role_text = role_refusal_text(request, needed, verdict.principal.role);
+  if (!verdict.wrong_token) {
+    audit_log(peer_, verdict.principal, request,
+              fmt::format("refused: needs role {}", role_name(needed)));
+    send_error(request_id, ErrorCode::unauthorized, code_of(type), role_text);
+    return std::nullopt;
+  }
+  ++context_.stats.auth_failures;
+  spdlog::warn("session {}: {} with a wrong token refused", id_, request);
+  audit_log(peer_, verdict.principal, request, "refused: wrong token");
+  std::string text = fmt::format("{} ({})", token_refusal_text(type), role_text);
+  const std::chrono::milliseconds delay =
+      access.throttle().record_failure(peer_, std::chrono::steady_clock::now());
+  if (delay.count() > 0) {
+    ++context_.stats.auth_delayed;
+    refuse_later(request_id, type, std::move(text), delay);
+  } else {
+    send_error(request_id, ErrorCode::unauthorized, code_of(type), std::move(text));
+  }
+  return std::nullopt;
+}
+
+void Session::refuse_later(std::uint32_t request_id, MessageType type, std::string text,
+                           std::chrono::milliseconds delay) {
+  refusal_pending_ = true;
+  refusal_delay_.expires_after(delay);
+  refusal_delay_.async_wait(
+      asio::bind_executor(strand_, [self = shared_from_this(), request_id, type,
+                                    text = std::move(text)](const asio::error_code& ec) mutable {
+        self->contained("delayed refusal",
+                        [&] {
+                          self->refusal_pending_ = false;
+                          if (ec || self->closed_ || self->failing_) return;
+                          self->send_error(request_id, ErrorCode::unauthorized, code_of(type),
+                                           std::move(text));
+                          self->resume_reading_if_drained();
+                        },
+                        {request_id, code_of(type)});
+      }));
 }
 
 void Session::handle_query(std::uint32_t request_id, const protocol::Query& query) {
@@ -659,12 +719,16 @@ void Session::handle_stats(std::uint32_t request_id) {
 }
 
 void Session::handle_reload(std::uint32_t request_id, const protocol::Reload& request) {
-  if (!authorized(request_id, MessageType::reload, request.token, "RELOAD")) return;
-  context_.host.reload([self = shared_from_this(), request_id](std::optional<std::string> error,
-                                                               std::size_t clip_count) {
+  std::optional<Principal> who =
+      authorized(request_id, MessageType::reload, Role::operator_, request.token, "RELOAD");
+  if (!who) return;
+  context_.host.reload([self = shared_from_this(), request_id, who = std::move(*who)](
+                           std::optional<std::string> error, std::size_t clip_count) {
     self->post_contained(
         "RELOAD answer",
-        [session = self.get(), request_id, error = std::move(error), clip_count] {
+        [session = self.get(), request_id, who, error = std::move(error), clip_count] {
+          audit_log(session->peer_, who, "RELOAD",
+                    error ? "error: " + *error : fmt::format("ok ({} clips)", clip_count));
           if (session->closed_ || session->failing_) return;
           // The error quotes clip files, whose bytes may be anything: send_error makes it
           // wire-safe.
@@ -690,11 +754,18 @@ RigDriver* Session::attached_rig(std::uint32_t request_id, MessageType type,
 }
 
 RigDriver::Done Session::rig_answer(std::uint32_t request_id, MessageType type,
-                                    protocol::RigCommand answered, const char* entry) {
-  return [self = shared_from_this(), request_id, type, answered, entry](RigCommandResult result) {
+                                    protocol::RigCommand answered, const char* entry, Principal who,
+                                    std::string request) {
+  return [self = shared_from_this(), request_id, type, answered, entry, who = std::move(who),
+          request = std::move(request)](RigCommandResult result) {
     self->post_contained(
         entry,
-        [session = self.get(), request_id, type, answered, result = std::move(result)]() mutable {
+        [session = self.get(), request_id, type, answered, who, request,
+         result = std::move(result)]() mutable {
+          audit_log(session->peer_, who, request,
+                    result.error
+                        ? "error: " + result.text
+                        : fmt::format("ok (state {})", protocol::rig_state_name(result.state)));
           if (session->closed_ || session->failing_) return;
           if (result.error)
             session->send_error(request_id, *result.error, code_of(type), std::move(result.text));
@@ -708,24 +779,33 @@ RigDriver::Done Session::rig_answer(std::uint32_t request_id, MessageType type,
 void Session::handle_rig_control(std::uint32_t request_id, const protocol::RigControl& request) {
   RigDriver* rig = attached_rig(request_id, MessageType::rig_control, "rig-control");
   if (rig == nullptr) return;
-  if (rig_command_needs_token(request.command) &&
-      !authorized(request_id, MessageType::rig_control, request.token,
-                  fmt::format("RIG_CONTROL {}", protocol::rig_command_name(request.command))))
-    return;
-  rig->command(
-      request.command, request.seek_time, id_,
-      rig_answer(request_id, MessageType::rig_control, request.command, "RIG_CONTROL answer"));
+  std::string action =
+      request.command == protocol::RigCommand::seek
+          ? fmt::format("RIG_CONTROL seek {}", request.seek_time)
+          : fmt::format("RIG_CONTROL {}", protocol::rig_command_name(request.command));
+  std::optional<Principal> who =
+      authorized(request_id, MessageType::rig_control,
+                 role_needed(MessageType::rig_control, request.command), request.token, action);
+  if (!who) return;
+  rig->command(request.command, request.seek_time, id_,
+               rig_answer(request_id, MessageType::rig_control, request.command,
+                          "RIG_CONTROL answer", std::move(*who), std::move(action)));
 }
 
 void Session::handle_rig_playback(std::uint32_t request_id, const protocol::RigPlayback& request) {
   RigDriver* rig = attached_rig(request_id, MessageType::rig_playback, "rig-playback");
   if (rig == nullptr) return;
-  if (!authorized(request_id, MessageType::rig_playback, request.token, "RIG_PLAYBACK")) return;
+  std::string action =
+      fmt::format("RIG_PLAYBACK clip={} mode={} speed={} loop={}", quoted_name(request.clip),
+                  protocol::query_mode_name(request.mode), request.speed, request.loop);
+  std::optional<Principal> who =
+      authorized(request_id, MessageType::rig_playback, Role::rig, request.token, action);
+  if (!who) return;
   const RigPlaybackChoice choice{request.clip, std::string(protocol::query_mode_name(request.mode)),
                                  request.speed, request.loop};
   rig->select(choice, id_,
               rig_answer(request_id, MessageType::rig_playback, protocol::RigCommand::select,
-                         "RIG_PLAYBACK answer"));
+                         "RIG_PLAYBACK answer", std::move(*who), std::move(action)));
 }
 
 // ---------------------------------------------------------------------------------- writing
@@ -969,6 +1049,7 @@ void Session::do_close() {
   deadline_.cancel();
   linger_.cancel();
   admission_retry_.cancel();
+  refusal_delay_.cancel();
   waiting_query_.reset();
   report_reply_bytes();  // gives back everything this session held
   drop_subscriptions();

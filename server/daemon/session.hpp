@@ -1,8 +1,8 @@
 #pragma once
 // One client connection's protocol state machine: frame parsing, request dispatch, bounded
 // output and subscriptions, over a plain socket or TLS alike (session_stream.hpp). It reaches the
-// server only through its SessionContext (session_context.hpp) and leaves the token check to
-// authorization.hpp, the STATS answer to stats_reply.hpp, CLIPS and SKELETON to clip_messages.hpp
+// server only through its SessionContext (session_context.hpp) and leaves who may do what to
+// access_control.hpp, the STATS answer to stats_reply.hpp, CLIPS and SKELETON to clip_messages.hpp
 // and QUERY to pose_service.hpp.
 //
 // Session members are touched only on the session's strand (the I/O thread). The exceptions:
@@ -133,10 +133,20 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   const std::shared_ptr<const motion::Clip>* find_clip(std::uint32_t request_id,
                                                        protocol::MessageType type,
                                                        const std::string& name);
-  // Whether a token-guarded request of `type` may run (authorization.hpp); false once an ERROR
-  // unauthorized has answered. `request` names it in the log.
-  bool authorized(std::uint32_t request_id, protocol::MessageType type,
-                  const std::string& presented_token, std::string_view request);
+  // Who a control request of `type` needing `needed` acts as (its token's credential when that
+  // raises the session's role, access_control.hpp); nullopt once ERROR unauthorized has
+  // answered (late for a wrong token past the free ones) and the refusal is in the audit log.
+  // `request` names it there ("RIG_CONTROL arm").
+  std::optional<Principal> authorized(std::uint32_t request_id, protocol::MessageType type,
+                                      Role needed, const std::string& presented_token,
+                                      const std::string& request);
+  // Whether this session's role allows a request without a token field; false once ERROR
+  // unauthorized has answered.
+  bool role_allows(std::uint32_t request_id, protocol::MessageType type);
+  // ERROR unauthorized after `delay`; reading pauses until it has gone (the answers stay in
+  // request order, and only this session waits).
+  void refuse_later(std::uint32_t request_id, protocol::MessageType type, std::string text,
+                    std::chrono::milliseconds delay);
   void handle_query(std::uint32_t request_id, const protocol::Query& query);
   // Hands a QUERY to the worker pool with `reply_bytes` reserved until its answer is written.
   void start_worker_query(WaitingQuery job);
@@ -160,8 +170,10 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
                           std::string_view capability);
   // What the rig thread calls with a request's result: posts RIG_STATUS (`answered`) or the
   // ERROR to the strand (as `entry`).
+  // `who` and `request` go to the audit line of the result.
   RigDriver::Done rig_answer(std::uint32_t request_id, protocol::MessageType type,
-                             protocol::RigCommand answered, const char* entry);
+                             protocol::RigCommand answered, const char* entry, Principal who,
+                             std::string request);
   void handle_rig_control(std::uint32_t request_id, const protocol::RigControl& request);
   void handle_rig_playback(std::uint32_t request_id, const protocol::RigPlayback& request);
 
@@ -200,9 +212,11 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   asio::steady_timer deadline_;
   asio::steady_timer linger_;
   asio::steady_timer admission_retry_;
+  asio::steady_timer refusal_delay_;  // a wrong token's late ERROR (refuse_later)
   std::uint64_t id_;
   bool is_tcp_;
   std::string peer_;
+  Principal principal_;  // the session's role: its client certificate's, else anonymous
   RequestContext current_request_;
 
   protocol::FrameParser parser_;
@@ -220,6 +234,7 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   std::vector<std::byte> write_buffer_;
   std::shared_ptr<SessionOutput> output_;
   bool read_paused_ = false;
+  bool refusal_pending_ = false;  // refuse_later's timer is armed
   bool handshaken_ = false;
   bool tls_established_ = false;  // a plain session, or the TLS handshake is done
   bool failing_ = false;          // a fatal ERROR is on its way; then linger and close

@@ -15,6 +15,7 @@
 
 #include <asio/thread_pool.hpp>
 
+#include "access_control.hpp"
 #include "clip_store.hpp"
 #include "config.hpp"
 #include "rig_driver.hpp"
@@ -63,6 +64,7 @@ struct SessionContext {
   std::chrono::steady_clock::time_point started_at;
   ReplyBytesTotal& reply_bytes;
   SessionHost& host;
+  AccessControl& access;  // roles, tokens and their backoff
 };
 
 }  // namespace mocap::daemon

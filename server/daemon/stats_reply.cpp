@@ -73,6 +73,12 @@ protocol::StatsReply build_stats_reply(const StatsSnapshot& snapshot) {
     add("tls.certificate_reloads", stats.tls_certificate_reloads);
     add("tls.certificate_reload_failures", stats.tls_certificate_reload_failures);
   }
+  if (stats.auth_tokens != 0 || stats.auth_refused != 0) {
+    add("auth.tokens", stats.auth_tokens);
+    add("auth.refused", stats.auth_refused);
+    add("auth.failures", stats.auth_failures);
+    add("auth.delayed", stats.auth_delayed);
+  }
   if (stats.osc_outputs != 0) {
     add("osc.outputs", stats.osc_outputs);
     add("osc.bundles_sent", stats.osc_bundles_sent);

@@ -218,6 +218,10 @@ ServedDaemon& served_daemon() {
   mocap::daemon::ServerOptions options;
   options.config.listen = {"unix:" + daemon->socket_path};
   options.config.auth_token = std::string(kAuthToken);
+  // Every wrong token of every input comes from this one peer: a backoff of 1 ms keeps the
+  // delayed refusals exercised without the default's seconds per input.
+  options.config.access.auth_backoff_ms = 1;
+  options.config.access.auth_backoff_max_ms = 1;
   options.config.max_connections = kMaxConnections;
   options.config.worker_threads = kWorkerThreads;
   const SavedSignalHandlers signals;

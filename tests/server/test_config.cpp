@@ -46,6 +46,12 @@ std::map<std::string, std::string> server_settings(const ServerConfig& config) {
       {"stream_standby_us", number(config.stream_standby_us)},
       {"stream_spin_us", number(config.stream_spin_us)},
       {"log_level", config.log_level},
+      {"anonymous_role", config.access.anonymous_role
+                             ? std::string(role_name(*config.access.anonymous_role))
+                             : "auto"},
+      {"auth_free_failures", number(config.access.auth_free_failures)},
+      {"auth_backoff_ms", number(config.access.auth_backoff_ms)},
+      {"auth_backoff_max_ms", number(config.access.auth_backoff_max_ms)},
   };
 }
 
@@ -90,6 +96,10 @@ stream_realtime_priority = 40
 stream_bulk_realtime_priority = 30
 stream_standby_us = 250
 stream_spin_us = 100
+anonymous_role = "none"
+auth_free_failures = 5
+auth_backoff_ms = 20
+auth_backoff_max_ms = 400
 
 [log]
 level = "debug"
@@ -116,6 +126,10 @@ TEST(Config, ReadsEveryKey) {
                            {"stream_bulk_realtime_priority", "30"},
                            {"stream_standby_us", "250"},
                            {"stream_spin_us", "100"},
+                           {"anonymous_role", "none"},
+                           {"auth_free_failures", "5"},
+                           {"auth_backoff_ms", "20"},
+                           {"auth_backoff_max_ms", "400"},
                            {"log_level", "debug"}});
   ASSERT_EQ(config.clips.size(), 1u);
   EXPECT_EQ(config.clips[0].skeleton, std::filesystem::path("/base/09.asf"));
