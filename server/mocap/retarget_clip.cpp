@@ -11,11 +11,13 @@ namespace mocap::cli {
 
 RetargetedClip retarget_loaded_clip(const LoadedMotion& source, const LoadedSkeleton& target,
                                     double fps, bool correct, bool relax_limits,
-                                    const motion::ProgressCallback& progress) {
+                                    const motion::ProgressCallback& progress,
+                                    bool floor_constraint) {
   motion::RetargetOptions options;
   options.fps = fps;
   options.correct = correct;
   options.ik.relax_limits = relax_limits;
+  options.floor_constraint = floor_constraint;
   motion::RetargetResult result;
   const motion::ClipOrigin& from = source.clip.origin;
   try {

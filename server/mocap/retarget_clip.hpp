@@ -18,7 +18,8 @@ struct RetargetedClip {
 // degenerate.
 RetargetedClip retarget_loaded_clip(const LoadedMotion& source, const LoadedSkeleton& target,
                                     double fps, bool correct = true, bool relax_limits = false,
-                                    const motion::ProgressCallback& progress = {});
+                                    const motion::ProgressCallback& progress = {},
+                                    bool floor_constraint = false);
 
 // The source skeleton with both femurs and tibias scaled by `factor`, named "<source> legs xF".
 LoadedSkeleton leg_scaled_skeleton(const motion::Clip& source, double factor);

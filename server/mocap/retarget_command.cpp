@@ -28,9 +28,11 @@ struct RetargetOptions {
   std::string out_path;
   std::string out_asf_path;
   std::string tracks_path;
+  std::string ground_tracks_path;
   double fps = 120.0;
   bool naive = false;
   bool relax_limits = false;
+  bool floor = false;
   bool json = false;
   bool quiet = false;
 };
@@ -84,6 +86,96 @@ std::string tracks_csv(const motion::RetargetResult& result, const RetargetedCli
   return out.str();
 }
 
+// Per foot point of one contact: slide (and the source's), penetration below the floor; and
+// the clearance shortfall of the swing that follows.
+void print_contact_ground(JsonWriter& json, const motion::ContactGround& ground) {
+  json.key("points").begin_object();
+  for (std::size_t p = 0; p < 3; ++p) {
+    json.key(motion::foot_point_name(motion::kFootPoints[p])).begin_object();
+    json.key("slide").value(ground.slide[p]);
+    json.key("source_slide").value(ground.source_slide[p]);
+    json.key("penetration").value(ground.penetration[p]);
+    json.end_object();
+  }
+  json.end_object();
+  json.key("swing").begin_object();
+  json.key("first_frame").value(static_cast<std::uint64_t>(ground.swing_first));
+  json.key("last_frame").value(static_cast<std::uint64_t>(ground.swing_last));
+  json.key("clearance_deficit").value(ground.swing_clearance_deficit);
+  json.end_object();
+}
+
+// The floor, and per foot and point: penetration, swing clearance shortfall, slide over the
+// source's plant windows, distance from the source.
+void print_ground(JsonWriter& json, const motion::GroundMeasure& ground) {
+  json.key("ground").begin_object();
+  json.key("floor").value(ground.floor);
+  json.key("penetration").value(ground.penetration);
+  json.key("clearance_deficit").value(ground.clearance_deficit);
+  json.key("plant_slide").value(ground.plant_slide);
+  json.key("source_plant_slide").value(ground.source_plant_slide);
+  json.key("deviation").value(ground.deviation);
+  for (std::size_t side = 0; side < 2; ++side) {
+    json.key(foot_name(static_cast<int>(side))).begin_object();
+    for (std::size_t p = 0; p < 3; ++p) {
+      const motion::FootPointGround& figures = ground.points[side][p];
+      json.key(motion::foot_point_name(motion::kFootPoints[p])).begin_object();
+      json.key("penetration").value(figures.penetration);
+      json.key("penetration_frame").value(static_cast<std::uint64_t>(figures.penetration_frame));
+      json.key("clearance_deficit").value(figures.clearance_deficit);
+      json.key("clearance_frame").value(static_cast<std::uint64_t>(figures.clearance_frame));
+      json.key("plant_slide").value(figures.plant_slide);
+      json.key("source_plant_slide").value(figures.source_plant_slide);
+      json.key("deviation").value(figures.deviation);
+      json.end_object();
+    }
+    json.end_object();
+  }
+  json.end_object();
+}
+
+// Per frame, every foot point (ankle, ball, toe) of the source, the naive retarget and the
+// result, the source's planted flags and the floor, for plots of heights and planted positions.
+std::string ground_tracks_csv(const LoadedMotion& source, const RetargetedClip& naive,
+                              const RetargetedClip& corrected) {
+  const auto legs_of = [](const motion::Clip& clip) {
+    return motion::find_leg_bones(clip.skeleton, motion::leg_bone_names(clip.asf));
+  };
+  const std::array<motion::FootPointTracks, 3> tracks{
+      motion::track_foot_points(source.clip.skeleton, source.amc, legs_of(source.clip)),
+      motion::track_foot_points(naive.clip.skeleton, naive.result.motion, legs_of(naive.clip)),
+      motion::track_foot_points(corrected.clip.skeleton, corrected.result.motion,
+                                legs_of(corrected.clip))};
+  const std::size_t frames = corrected.result.motion.frame_count;
+  std::array<std::vector<int>, 2> planted{std::vector<int>(frames, 0), std::vector<int>(frames, 0)};
+  for (const motion::ContactReport& report : corrected.result.reports)
+    for (std::size_t f = report.contact.first_frame; f <= report.contact.last_frame; ++f)
+      planted[static_cast<std::size_t>(report.contact.foot)][f] = 1;
+  static constexpr std::array<const char*, 3> kForms{"source", "naive", "after"};
+  std::ostringstream out;
+  out << "frame,floor";
+  for (std::size_t side = 0; side < 2; ++side) {
+    out << ',' << foot_name(static_cast<int>(side)) << "_planted";
+    for (const char* form : kForms)
+      for (const motion::FootPoint point : motion::kFootPoints)
+        for (const char axis : {'x', 'y', 'z'})
+          out << ',' << foot_name(static_cast<int>(side)) << '_' << motion::foot_point_name(point)
+              << '_' << form << '_' << axis;
+  }
+  out << '\n';
+  for (std::size_t f = 0; f < frames; ++f) {
+    out << f << ',' << format_double(corrected.result.ground.floor);
+    for (std::size_t side = 0; side < 2; ++side) {
+      out << ',' << planted[side][f];
+      for (const motion::FootPointTracks& form : tracks)
+        for (std::size_t p = 0; p < 3; ++p)
+          for (int axis = 0; axis < 3; ++axis) out << ',' << format_double(form[side][p][f][axis]);
+    }
+    out << '\n';
+  }
+  return out.str();
+}
+
 void print_json(const RetargetOptions& options, const motion::RetargetResult& result,
                 double mm_per_unit) {
   JsonWriter json;
@@ -108,7 +200,8 @@ void print_json(const RetargetOptions& options, const motion::RetargetResult& re
   double worst_before = 0.0, worst_after = 0.0;
   std::vector<std::size_t> unreachable;
   json.key("contacts").begin_array();
-  for (const motion::ContactReport& report : result.reports) {
+  for (std::size_t i = 0; i < result.reports.size(); ++i) {
+    const motion::ContactReport& report = result.reports[i];
     worst_before = std::max(worst_before, report.slide_before);
     worst_after = std::max(worst_after, report.slide_after);
     unreachable.insert(unreachable.end(), report.unreachable_frames.begin(),
@@ -128,9 +221,23 @@ void print_json(const RetargetOptions& options, const motion::RetargetResult& re
     json.key("unreachable_frames").begin_array();
     for (const std::size_t f : report.unreachable_frames) json.value(static_cast<std::uint64_t>(f));
     json.end_array();
+    // What the unreachable frames got: the pose closest to the pin that the rounds found
+    // (held-foot root rounds, then least-change IK), within the ASF limits or past them.
+    json.key("unreachable_handling")
+        .value(report.unreachable_frames.empty() ? "none"
+               : options.relax_limits
+                   ? "closest reach, femur and foot limits relaxed (limits_relaxed)"
+                   : "closest reach within the ASF limits (max_pin_error)");
+    if (i < result.ground.contacts.size()) print_contact_ground(json, result.ground.contacts[i]);
     json.end_object();
   }
   json.end_array();
+  print_ground(json, result.ground);
+  json.key("swing_lift").begin_object();
+  json.key("frames").value(static_cast<std::uint64_t>(result.lifted_frames));
+  json.key("max_lift").value(result.max_swing_lift);
+  json.key("max_toe_turn").value(result.max_swing_pitch);
+  json.end_object();
   json.key("max_slide_before").value(worst_before);
   json.key("max_slide_after").value(worst_after);
   json.key("max_slide_before_mm").value(worst_before * mm_per_unit);
@@ -236,7 +343,7 @@ int run_retarget(const RetargetOptions& options) {
   ProgressLine progress(options.quiet);
   const RetargetedClip retargeted =
       retarget_loaded_clip(source, target, source.clip.origin.fps, !options.naive,
-                           options.relax_limits, progress.callback());
+                           options.relax_limits, progress.callback(), options.floor);
   progress.finish();
   if (!options.out_path.empty())
     write_file(options.out_path,
@@ -247,10 +354,14 @@ int run_retarget(const RetargetOptions& options) {
                                   motion::asf_for_writing(retargeted.clip.asf));
                             }),
                "--out");
-  if (!options.tracks_path.empty()) {
+  if (!options.tracks_path.empty() || !options.ground_tracks_path.empty()) {
     const RetargetedClip naive =
         retarget_loaded_clip(source, target, source.clip.origin.fps, false);
-    write_file(options.tracks_path, tracks_csv(retargeted.result, naive, retargeted), "--tracks");
+    if (!options.tracks_path.empty())
+      write_file(options.tracks_path, tracks_csv(retargeted.result, naive, retargeted), "--tracks");
+    if (!options.ground_tracks_path.empty())
+      write_file(options.ground_tracks_path, ground_tracks_csv(source, naive, retargeted),
+                 "--ground-tracks");
   }
   if (options.json)
     print_json(options, retargeted.result, mm_per_unit);
@@ -275,12 +386,18 @@ Command add_retarget_command(CLI::App& parent) {
   app->add_option("--out-asf", options->out_asf_path, "Write the target skeleton as ASF");
   app->add_option("--tracks", options->tracks_path,
                   "Write per-frame foot (ball) positions before/after and planted flags as CSV");
+  app->add_option("--ground-tracks", options->ground_tracks_path,
+                  "Write per-frame ankle, ball and toe positions of source, naive and corrected "
+                  "motion, planted flags and the floor as CSV");
   add_fps_option(*app, options->fps);
   app->add_flag("--naive", options->naive,
                 "Only scale the root translation (no foot correction), for comparison");
   app->add_flag("--relax-limits", options->relax_limits,
                 "Where the femur/foot ASF limits keep a plant out of reach, solve without them "
                 "(JSON limits_relaxed: frames and degrees past the limits)");
+  app->add_flag("--floor", options->floor,
+                "Lift swing feet to the source's floor and clearance (pitch, then hip and knee; "
+                "JSON swing_lift)");
   add_json_flag(*app, options->json,
                 "Print JSON: per-contact slide before/after (units and mm), angle changes");
   add_quiet_flag(*app, options->quiet);

@@ -48,6 +48,20 @@ class Synthetic(CliTestCase):
             self.assertAlmostEqual(contact["slide_after_mm"], contact["slide_after"] * MM_PER_UNIT)
             self.assertIn(contact["foot"], ("left", "right"))
         self.assertLessEqual(report["max_step"]["result"], 1.05 * report["max_step"]["source"])
+        # The floor figures: per foot and point, per contact, and what the swing lift did.
+        ground = report["ground"]
+        for key in ("floor", "penetration", "clearance_deficit", "plant_slide", "deviation"):
+            self.assertIn(key, ground)
+        for side in ("left", "right"):
+            for point in ("ankle", "ball", "toe"):
+                self.assertLessEqual(ground[side][point]["penetration"], ground["penetration"])
+        for contact in report["contacts"]:
+            self.assertEqual(set(contact["points"]), {"ankle", "ball", "toe"})
+            self.assertGreaterEqual(contact["swing"]["clearance_deficit"], 0.0)
+            self.assertEqual(contact["unreachable_handling"],
+                             "none" if not contact["unreachable_frames"] else
+                             "closest reach within the ASF limits (max_pin_error)")
+        self.assertEqual(report["swing_lift"]["frames"], 0)  # --floor is off by default
         # The written pair loads, and --to with the written skeleton gives the same report.
         again = run("retarget", self.asf, self.amc, "--to", out_asf, "--json")
         self.assert_ok(again)
@@ -104,6 +118,26 @@ class SharedData(CliTestCase):
                          ("cmu_02/02.asf", "cmu_02/02_01.amc")):
             with self.subTest(amc=amc):
                 self.retarget_planted(asf, amc, "0.6")
+
+    def test_cmu_walk_onto_another_subject_keeps_the_floor(self):
+        # 02_01 onto subject 09's skeleton: no foot point under the source's floor (1 mm), and
+        # the ground tracks name every point of source, naive and result.
+        with tempfile.TemporaryDirectory() as tmp:
+            tracks = os.path.join(tmp, "ground.csv")
+            result = run("retarget", mocap_file("cmu_02/02.asf"), mocap_file("cmu_02/02_01.amc"),
+                         "--to", mocap_file("cmu_09/09-run.asf"), "--ground-tracks", tracks,
+                         "--floor", "--json")
+            self.assert_ok(result)
+            report = json.loads(result.stdout)
+            self.assertLess(report["ground"]["penetration"] * MM_PER_UNIT, 1.0)
+            self.assertGreater(report["swing_lift"]["frames"], 0)
+            self.assertEqual(report["unreachable_frames"], [])
+            with open(tracks) as f:
+                header = f.readline().strip().split(",")
+                rows = f.readlines()
+            self.assertIn("left_toe_after_y", header)
+            self.assertIn("right_ankle_source_x", header)
+            self.assertEqual(len(rows), 343)
 
     def test_cmu_walks_ten_percent(self):
         # The toe-offs the limits held short of their pins (3.9 and 2.6 mm before) are met

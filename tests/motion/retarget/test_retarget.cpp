@@ -356,5 +356,66 @@ TEST(RetargetShared, SmoothedIkSpreadsTheHandOverAtALimit) {
   EXPECT_EQ(after.relaxed_frames, 0u);  // limits kept
 }
 
+// One row of docs/retargeting.md's floor table: the worst of every foot point (units and mm).
+void print_ground_row(const char* what, const RetargetResult& r, double mm) {
+  std::printf(
+      "%-22s pen %7.3f (%6.1f mm)  clearance short %7.3f (%6.1f mm)  plant slide %6.3f "
+      "(source %6.3f)  deviation %7.3f  step %.2f/%.2f  unreachable %zu\n",
+      what, r.ground.penetration, r.ground.penetration * mm, r.ground.clearance_deficit,
+      r.ground.clearance_deficit * mm, r.ground.plant_slide, r.ground.source_plant_slide,
+      r.ground.deviation, r.result_max_step, r.source_max_step, [&] {
+        std::size_t n = 0;
+        for (const ContactReport& c : r.reports) n += c.unreachable_frames.size();
+        return n;
+      }());
+}
+
+TEST(RetargetShared, FloorFiguresAtEveryLegScale) {
+  MOCAP_REQUIRE_SHARED_DATA();
+  // 09_06 on legs at 10-150 %, and 02_01 onto subject 09's skeleton: every foot point against
+  // the source's floor, before (steps 1-5) and after (with the floor constraint). The figures are
+  // the table of docs/retargeting.md ("Floor").
+  const AsfSkeleton run = read_asf_file(mocap::test::shared_mocap("cmu_09/09-run.asf"));
+  const AmcMotion run_motion =
+      read_amc_file(mocap::test::shared_mocap("cmu_09/09_06-run.amc"), run);
+  const AsfSkeleton walker = read_asf_file(mocap::test::shared_mocap("cmu_02/02.asf"));
+  const AmcMotion walk = read_amc_file(mocap::test::shared_mocap("cmu_02/02_01.amc"), walker);
+  RetargetOptions with_floor;
+  with_floor.floor_constraint = true;
+  const double mm = mm_per_unit(run);
+  const double one_mm = 1.0 / mm;
+  const auto check = [&](const AsfSkeleton& src, const AmcMotion& motion, const AsfSkeleton& dst,
+                         const std::string& what, bool floor_met) {
+    SCOPED_TRACE(what);
+    const RetargetResult before = retarget(src, motion, dst);
+    const RetargetResult after = retarget(src, motion, dst, with_floor);
+    print_ground_row((what + " before").c_str(), before, mm);
+    print_ground_row((what + " after").c_str(), after, mm);
+    // Never deeper, never a larger step than the source's, plants held as before.
+    EXPECT_LE(after.ground.penetration, before.ground.penetration + 1e-9);
+    EXPECT_LE(after.ground.clearance_deficit, before.ground.clearance_deficit + 1e-9);
+    EXPECT_LE(after.result_max_step, after.source_max_step * (1.0 + 1e-9));
+    for (std::size_t i = 0; i < after.reports.size(); ++i) {
+      EXPECT_LE(after.reports[i].slide_after, before.reports[i].slide_after + 1e-9);
+      EXPECT_EQ(after.reports[i].unreachable_frames.size(),
+                before.reports[i].unreachable_frames.size());
+    }
+    if (floor_met) {
+      EXPECT_LE(after.ground.penetration, one_mm);
+    }
+    return after;
+  };
+  for (const double scale : {0.1, 0.3, 0.6, 1.0, 1.5}) {
+    const RetargetResult r = check(run, run_motion, scale_leg_lengths(run, scale, scale),
+                                   "09_06 x" + std::to_string(scale), scale >= 1.0);
+    if (scale == 1.0) {
+      // Nothing was rescaled: the feet move by at most the lift that repairs the clearance the
+      // pins' correction takes away (docs/retargeting.md), a few source slides.
+      EXPECT_LT(r.ground.deviation, 3.0 * r.ground.source_plant_slide);
+    }
+  }
+  check(walker, walk, run, "02_01 onto 09", true);
+}
+
 }  // namespace
 }  // namespace mocap::motion::test

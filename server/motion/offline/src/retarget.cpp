@@ -14,6 +14,7 @@
 #include "mocap/motion/pose.hpp"
 #include "mocap/motion/skeleton.hpp"
 #include "root_adjustment.hpp"
+#include "swing_lift.hpp"
 
 namespace mocap::motion {
 
@@ -252,12 +253,15 @@ class Retargeter {
     result_.motion = naive_;
     if (!options_.correct || naive_.frame_count == 0) {
       result_.result_max_step = max_angle_step(result_.motion, dst_skeleton_.channel_dofs()).value;
+      measure_ground();
       return std::move(result_);
     }
     prepare_correction();
     correct_in_rounds();
+    if (options_.floor_constraint) lift_swing_feet();
     collect_limit_reports();
     measure_result();
+    measure_ground();
     return std::move(result_);
   }
 
@@ -279,12 +283,20 @@ class Retargeter {
   void smooth_corrections(std::size_t side, LegIk& ik, LegCorrection& correction);
   void apply_corrections(std::size_t side, const LegCorrection& correction);
   void note_limit(int bone, std::size_t frame);
+  // ---- step 6: swing feet above the floor
+  void lift_swing_feet();
   void report_progress(std::string_view stage, std::size_t done, std::size_t total) const {
     if (progress_) progress_({stage, static_cast<std::size_t>(result_.rounds) + 1, done, total});
   }
   // ---- reports
   void collect_limit_reports();
   void measure_result();
+  void measure_ground() {
+    result_.ground =
+        motion::measure_ground(track_foot_points(src_skeleton_, motion_, src_legs_),
+                               track_foot_points(dst_skeleton_, result_.motion, dst_legs_),
+                               result_.contacts, result_.target_leg_length, options_.ground);
+  }
 
   const AsfSkeleton& src_;
   const AmcMotion& motion_;
@@ -301,6 +313,8 @@ class Retargeter {
   RetargetResult result_;
   AmcMotion naive_;
   std::array<FootTrack, 2> naive_tracks_;
+  FootPointTracks source_points_;
+  double floor_ = 0.0;                  // lowest foot point of the source
   std::vector<WorldPose> naive_world_;  // frame-major
   std::size_t frames_ = 0;
   std::size_t channels_ = 0;
@@ -335,6 +349,8 @@ void Retargeter::retarget_naively() {
   result_.target_leg_length = mean_leg_length(dst_skeleton_, dst_legs_);
 
   const std::array<FootTrack, 2> src_tracks = track_feet(src_skeleton_, motion_, src_legs_);
+  source_points_ = track_foot_points(src_skeleton_, motion_, src_legs_);
+  floor_ = lowest_foot_point(source_points_);
   result_.contacts =
       detect_foot_contacts(src_tracks, options_.fps, result_.source_leg_length, options_.contacts);
   // Root at rest height above the source's ground -> target root at its rest height.
@@ -380,6 +396,15 @@ void Retargeter::place_pins() {
       planted_[static_cast<std::size_t>(contact.foot)][f] = static_cast<int>(i);
     }
     pins_[i] = sum / static_cast<double>(contact.frame_count());
+    // The pin stands as high above the floor as the source's anchor stood over the plant (the
+    // floor is where it is for both skeletons): no plant sinks into it or floats above it.
+    if (options_.plants_on_floor) {
+      const auto& source = source_points_[static_cast<std::size_t>(contact.foot)]
+                                         [contact.anchor == ContactPoint::ball ? 1 : 2];
+      double height = 0.0;
+      for (std::size_t f = contact.first_frame; f <= contact.last_frame; ++f) height += source[f].y;
+      pins_[i].y = height / static_cast<double>(contact.frame_count());
+    }
   }
 }
 
@@ -536,6 +561,24 @@ void Retargeter::adjust_root(std::array<LegIk, 2>& ik) {
     result_.max_root_shift = std::max(result_.max_root_shift, glm::length(root.offsets[f]));
     result_.max_root_drop = std::max(result_.max_root_drop, -root.offsets[f].y);
     result_.max_root_raise = std::max(result_.max_root_raise, root.offsets[f].y);
+  }
+}
+
+// Step 6: each swing foot pitched and raised where a point is lower than the floor or than
+// the source's clearance at that frame (swing_lift.hpp); planted frames keep their pins.
+void Retargeter::lift_swing_feet() {
+  detail::SwingLiftOptions lift;
+  lift.floor = floor_;
+  lift.clearance_band = options_.ground.clearance_band * result_.target_leg_length;
+  lift.window_frames = options_.swing_window * options_.fps;
+  lift.max_step = result_.source_max_step;
+  for (std::size_t side = 0; side < 2; ++side) {
+    const detail::SwingLiftReport report = detail::lift_swing_foot(
+        solvers_.strict[side], result_.motion, naive_, planted_[side], source_points_[side], lift);
+    result_.lifted_frames += report.lifted_frames;
+    result_.max_swing_lift = std::max(result_.max_swing_lift, report.max_lift);
+    result_.max_swing_pitch =
+        std::max(result_.max_swing_pitch, from_radians(report.max_pitch, naive_.angle));
   }
 }
 

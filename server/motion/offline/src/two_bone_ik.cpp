@@ -389,6 +389,70 @@ LegIkResult LegIk::solve_least_change(std::span<double> channels,
   return result;
 }
 
+double LegIk::lift_point(std::span<double> channels, std::span<const double> source_channels,
+                         ContactPoint point, double height, LiftDofs which) {
+  std::vector<std::size_t> dofs;
+  std::vector<AngleRange> bounds;
+  const auto add = [&](const BoneDofs& bone) {
+    const std::vector<AngleRange> ranges = widened(bone, source_channels);
+    for (std::size_t k = 0; k < bone.channels.size(); ++k) {
+      dofs.push_back(bone.channels[k]);
+      bounds.push_back(ranges[k]);
+    }
+  };
+  if (which == LiftDofs::foot) {
+    add(foot_);
+  } else {
+    add(femur_);
+    add(tibia_);
+  }
+  const auto point_height = [&] {
+    const std::span<const WorldPose> w = world(channels);
+    return (point == ContactPoint::ball ? w[static_cast<std::size_t>(leg_.foot)].tip
+                                        : w[static_cast<std::size_t>(leg_.toes)].tip)
+        .y;
+  };
+  const double h = 1e-6;  // radians
+  double lambda = 1e-6 * leg_length_ * leg_length_;
+  double missing = height - point_height();
+  std::vector<double> slope(dofs.size()), saved(dofs.size());
+  for (int iteration = 0; iteration < 40 && std::abs(missing) > 1e-10 * leg_length_; ++iteration) {
+    const double base = height - missing;
+    double norm = lambda;
+    for (std::size_t i = 0; i < dofs.size(); ++i) {
+      saved[i] = channels[dofs[i]];
+      channels[dofs[i]] = saved[i] + from_radians(h, unit_);
+      slope[i] = (point_height() - base) / h;
+      channels[dofs[i]] = saved[i];
+      // Active set: a dof at a bound that would have to go further out is held.
+      const double value = to_radians(saved[i], unit_);
+      if ((slope[i] > 0.0 && value >= bounds[i].max - 1e-9) ||
+          (slope[i] < 0.0 && value <= bounds[i].min + 1e-9))
+        slope[i] = 0.0;
+      norm += slope[i] * slope[i];
+    }
+    // Minimal-norm step for one equation; at most 0.1 rad per dof.
+    double largest = 0.0;
+    for (const double s : slope) largest = std::max(largest, std::abs(s * missing / norm));
+    const double shrink = largest > 0.1 ? 0.1 / largest : 1.0;
+    for (std::size_t i = 0; i < dofs.size(); ++i)
+      channels[dofs[i]] =
+          from_radians(std::clamp(to_radians(saved[i], unit_) + shrink * slope[i] * missing / norm,
+                                  bounds[i].min, bounds[i].max),
+                       unit_);
+    const double next = height - point_height();
+    if (std::abs(next) < std::abs(missing)) {
+      missing = next;
+      lambda = std::max(lambda / 3.0, 1e-12 * leg_length_ * leg_length_);
+    } else {
+      for (std::size_t i = 0; i < dofs.size(); ++i) channels[dofs[i]] = saved[i];
+      lambda *= 10.0;
+      if (lambda > 1e6 * leg_length_ * leg_length_) break;
+    }
+  }
+  return missing;
+}
+
 void LegIk::refine(std::span<double> channels, ContactPoint point, const glm::dvec3& target,
                    const Ranges& ranges) {
   const auto foot = static_cast<std::size_t>(leg_.foot);

@@ -19,6 +19,9 @@
 //    frame, keeping the foot's world orientation as far as its dofs allow.
 // 5. The corrections (root height, femur/tibia/foot dofs) are spread over the clip with a
 //    multilevel B-spline displacement map (displacement_map.hpp): no jump at contact ends.
+// 6. Swing feet lower than the source's floor or its clearance at that frame are pitched
+//    toe-up and raised (LegIk::lift_point), never stepping further in a frame than the source;
+//    RetargetResult::ground measures every foot point against the source (foot_ground.hpp).
 // See docs/retargeting.md.
 
 #include <array>
@@ -30,6 +33,7 @@
 #include "mocap/motion/acclaim.hpp"
 #include "mocap/motion/displacement_map.hpp"
 #include "mocap/motion/foot_contacts.hpp"
+#include "mocap/motion/foot_ground.hpp"
 #include "mocap/motion/progress.hpp"
 #include "mocap/motion/two_bone_ik.hpp"
 
@@ -109,6 +113,18 @@ struct RetargetOptions {
   // fill does not add to a swing's fastest frames (false: uniform smoothstep, as before).
   bool headroom_fill = true;
   bool correct = true;  // false: stop after step 1 (naive), still measuring skate
+  // The floor (step 6): swing feet pitched toe-up and raised where a foot point is lower than
+  // asked (ground.clearance_band), the asked heights smoothed over +-`swing_window` seconds,
+  // never stepping further in a frame than the source does. Off by default: with it on,
+  // mocapd's build of a retargeted clip and an in-process one differ on swing frames, cause not
+  // yet found (docs/retargeting.md, "Floor").
+  bool floor_constraint = false;
+  // Pins at the source anchor's own height above the floor instead of the mean naive height.
+  // Off by default: at 10 % legs the raised pins are out of reach within the ASF limits on the
+  // CMU walks (docs/retargeting.md, "Limits").
+  bool plants_on_floor = false;
+  double swing_window = 0.05;
+  GroundMeasureOptions ground{};  // what the floor constraint asks for, and how it is measured
 };
 
 struct ContactReport {
@@ -159,6 +175,14 @@ struct RetargetResult {
   std::vector<std::size_t> softened_frames;  // a planted knee entered its soft zone
   std::size_t displacement_levels = 0;       // most multilevel B-spline levels of any channel
   int rounds = 0;                            // root adjustment + IK rounds run
+  // Every foot point of the result against the source's floor, swing clearance and plant
+  // windows (foot_ground.hpp); contacts in the order of `reports`.
+  GroundMeasure ground;
+  // The floor constraint's swing frames: how many were solved, and the most a foot was asked
+  // to rise by hip and knee (DST units) and how far its toe lever turned (motion's angle unit).
+  std::size_t lifted_frames = 0;
+  double max_swing_lift = 0.0;
+  double max_swing_pitch = 0.0;
 };
 
 // Throws std::invalid_argument for incompatible skeletons (check_retarget_compatible), missing

@@ -131,6 +131,14 @@ class LegIk {
                                  std::span<const double> source_channels, ContactPoint point,
                                  const glm::dvec3& target);
 
+  // The least change (damped least squares on height alone, active set at the same limits as
+  // solve) of the foot's dofs (`foot`: the ankle stays) or of femur and tibia (`leg`: the foot
+  // keeps its dofs) that brings `point`'s height (world Y) to `height`, up or down. Returns
+  // the height still missing (negative: still above it).
+  enum class LiftDofs { foot, leg };
+  double lift_point(std::span<double> channels, std::span<const double> source_channels,
+                    ContactPoint point, double height, LiftDofs dofs);
+
   // World pose of `channels` (buffers are the solver's own; valid until the next call).
   std::span<const WorldPose> world(std::span<const double> channels);
 
