@@ -14,20 +14,24 @@
 #   0. host: how often the host stops a vCPU for 1 ms or more (mocap-bench-host-stalls), the
 #      context for the 1 kHz figures
 #
-#   scripts/bench-server.sh [--short] [--no-build] [BUILD_DIR]     (default build dir: build)
+#   scripts/bench-server.sh [--short] [--throughput-only] [--no-build] [BUILD_DIR]
+#                                                              (default build dir: build)
+# --throughput-only: part 1 alone (about 2 minutes), then its table.
 #
 # Not run in CI: the full run takes about 5 minutes and wants the machine to itself. The load
 # generators share the cores with the servers they measure.
 set -euo pipefail
 
 short=0
+throughput_only=0
 build_first=1
 build=""
 for arg in "$@"; do
   case "$arg" in
     --short) short=1 ;;
     --no-build) build_first=0 ;;
-    -h|--help) sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --throughput-only) throughput_only=1 ;;
+    -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "bench-server: unknown option $arg" >&2; exit 2 ;;
     *) build="$arg" ;;
   esac
@@ -172,6 +176,17 @@ for (c, p), pairs in sorted(points.items(), key=lambda item: (item[0][1], item[0
           f"{statistics.median(cpu):.2f} |")
 PY
 cat "$work/throughput"
+throughput_table() {
+  echo "| connections x pipeline | mocapd poses/s | redis GET/s | ratio, median (pairs) | mocapd CPU us/pose | redis CPU us/GET | CPU ratio |"
+  echo "|---|---|---|---|---|---|---|"
+  cat "$work/throughput"
+}
+if [ "$throughput_only" -eq 1 ]; then
+  echo
+  echo "machine load at end: $(uptime)"
+  throughput_table
+  exit 0
+fi
 
 echo "== 2. latency: 1 connection, 1 QUERY at a time vs blocking ping-pong of the same sizes"
 rr "$EP" mocapd 1 1 "$work/lat_mocapd"
@@ -220,9 +235,7 @@ stop "$MOCAPD_PID"
 f() { figure "$1" "$work/$2"; }
 echo
 echo "machine load at end: $(uptime)"
-echo "| connections x pipeline | mocapd poses/s | redis GET/s | ratio, median (pairs) | mocapd CPU us/pose | redis CPU us/GET | CPU ratio |"
-echo "|---|---|---|---|---|---|---|"
-cat "$work/throughput"
+throughput_table
 echo
 echo "| target | mocapd | baseline (same run) | ratio | goal |"
 echo "|---|---|---|---|---|"

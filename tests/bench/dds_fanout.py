@@ -20,7 +20,7 @@ for DDS also the samples lost (a missing slot between consecutive stamps of one 
 latency from a sample's stamp to its receipt (both clocks are this host's CLOCK_REALTIME; the
 stamp is the slot's nominal time, so the figure includes mocapd's wake-up delay). The cost per
 subscriber is (CPU(N) - CPU(0)) / N for each transport, CPU(0) being the same mocapd with no
-subscriber.
+subscriber, and overall the least-squares slope of CPU over N (0 included).
 
   sudo tests/bench/dds_fanout.py [--build DIR] [--subscribers 1,8,32] [--window S] [--json FILE]
 
@@ -210,6 +210,15 @@ def main() -> int:
             print(f"{transport:14s} {row['subscribers']:5d}  {row['cpu_share'] * 100:8.2f} %  "
                   f"{extra:17.3f} %  {row.get('lost', '-'):>4}  {lat}  "
                   f"{row['slots_skipped']}/{row['frames_dropped']}")
+    print("\nper subscriber (least-squares slope of mocapd CPU over the subscriber counts):")
+    for transport in args.transports.split(","):
+        rows = [r for r in results if r["transport"] == transport]
+        xs = [r["subscribers"] for r in rows]
+        ys = [r["cpu_share"] * 100 for r in rows]
+        mean_x, mean_y = sum(xs) / len(xs), sum(ys) / len(ys)
+        slope = (sum((x - mean_x) * (y - mean_y) for x, y in zip(xs, ys))
+                 / max(1e-12, sum((x - mean_x) ** 2 for x in xs)))
+        print(f"  {transport:14s} {slope:.3f} % of a core ({slope * 10:.2f} ms of CPU per second)")
     if args.json:
         args.json.write_text(json.dumps(results, indent=1) + "\n")
     return 0
