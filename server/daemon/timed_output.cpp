@@ -85,10 +85,46 @@ TimedOutputLoop::Clock::time_point TimedOutputLoop::due(std::uint64_t slot) cons
                       std::chrono::duration<double>(static_cast<double>(slot) * period_s_));
 }
 
+namespace {
+
+// The steady and the wall clock read at one instant. Read one after the other, a preemption
+// between the two reads (milliseconds on a loaded machine) would put every later wall-clock
+// stamp that far ahead of the steady deadlines: OSC receivers then hold each bundle back until
+// its timetag (liblo dispatches its messages later, outside the bundle), and ROS 2 sees stamps
+// from the future. So the wall clock is read between two steady reads, and again while they
+// lie far apart; the wall time is taken for the first steady read.
+struct ClockPair {
+  TimedOutputLoop::Clock::time_point steady;
+  std::chrono::system_clock::time_point wall;
+};
+
+ClockPair read_clock_pair() {
+  constexpr auto kClose = std::chrono::microseconds(20);
+  ClockPair best{};
+  auto best_gap = TimedOutputLoop::Clock::duration::max();
+  for (int attempt = 0; attempt < 20; ++attempt) {
+    const auto before = TimedOutputLoop::Clock::now();
+    const auto wall = std::chrono::system_clock::now();
+    const auto after = TimedOutputLoop::Clock::now();
+    if (after - before < best_gap) {
+      best_gap = after - before;
+      // The wall reading happened somewhere in [before, after]: taking it for `before` can
+      // only make stamps earlier than the truth (by at most the gap), never later.
+      best = {before, wall - std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                                 after - before)};
+    }
+    if (best_gap <= kClose) break;
+  }
+  return best;
+}
+
+}  // namespace
+
 void TimedOutputLoop::run(const std::string& thread_name) {
   pthread_setname_np(pthread_self(), thread_name.substr(0, 15).c_str());
-  start_ = Clock::now();
-  start_wall_ = std::chrono::system_clock::now();
+  const ClockPair start = read_clock_pair();
+  start_ = start.steady;
+  start_wall_ = start.wall;
   std::uint64_t next_slot = 0;
   std::unique_lock lock(stop_mutex_);
   while (!stopping_) {
