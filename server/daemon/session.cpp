@@ -877,7 +877,7 @@ void Session::flush_locked(std::unique_lock<std::mutex>& lock) {
   // operation, completion handler or strand hop. Only what the kernel does not take goes
   // through async_write. Under the output lock, so no POSE frame lands inside the answer.
   std::size_t written = 0;
-  const SendStatus status = send_nonblocking(output_->fd, write_buffer_, written);
+  const SendStatus status = output_->send_now(write_buffer_, written);
   if (status == SendStatus::failed) {
     const int error = errno;
     lock.unlock();

@@ -6,9 +6,10 @@
 //
 // The stream thread sends POSE frames straight on a plain socket (stream_output.hpp); TLS
 // records can only be written by the session on its strand, so a TLS session gives the stream
-// thread no descriptor (direct_send_fd() is -1) and every frame goes through async_write.
+// thread no descriptor (direct_send_fd() is empty) and every frame goes through async_write.
 
 #include <memory>
+#include <optional>
 #include <utility>
 #include <variant>
 
@@ -37,8 +38,11 @@ class SessionStream {
     if (auto* tls = std::get_if<TlsStream>(&stream_)) return tls->next_layer();
     return std::get<StreamSocket>(stream_);
   }
-  // Where the stream thread may send bytes directly, or -1 (TLS: never).
-  int direct_send_fd() noexcept { return is_tls() ? -1 : socket().native_handle(); }
+  // Where the stream thread may send bytes directly; none for TLS.
+  std::optional<int> direct_send_fd() noexcept {
+    if (is_tls()) return std::nullopt;
+    return socket().native_handle();
+  }
   // The OpenSSL session (SSL*), or null for a plain socket; for tls_failure_text().
   const void* ssl() noexcept {
     auto* tls = std::get_if<TlsStream>(&stream_);

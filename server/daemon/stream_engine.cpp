@@ -284,7 +284,7 @@ StreamEngine::TickResult StreamEngine::tick(StreamEntry& entry, std::vector<std:
         failed = true;
       }
       std::size_t sent = 0;
-      const SendStatus status = send_nonblocking(output.fd, buffer, sent);
+      const SendStatus status = output.send_now(buffer, sent);
       if (status == SendStatus::failed) return TickResult::connection_lost;
       if (status == SendStatus::partial) {
         // The rest goes out through the session's Asio write, before anything else.

@@ -8,8 +8,6 @@ namespace mocap::daemon {
 
 SendStatus send_nonblocking(int fd, std::span<const std::byte> bytes, std::size_t& sent) noexcept {
   sent = 0;
-  // No descriptor (a TLS session): everything is left for the session's own writes.
-  if (fd < 0) return bytes.empty() ? SendStatus::complete : SendStatus::partial;
   while (sent < bytes.size()) {
     const ssize_t n =
         ::send(fd, bytes.data() + sent, bytes.size() - sent, MSG_DONTWAIT | MSG_NOSIGNAL);
@@ -22,6 +20,12 @@ SendStatus send_nonblocking(int fd, std::span<const std::byte> bytes, std::size_
     return SendStatus::partial;  // the socket is full
   }
   return SendStatus::complete;
+}
+
+SendStatus SessionOutput::send_now(std::span<const std::byte> bytes, std::size_t& sent) noexcept {
+  if (fd) return send_nonblocking(*fd, bytes, sent);
+  sent = 0;
+  return bytes.empty() ? SendStatus::complete : SendStatus::partial;
 }
 
 }  // namespace mocap::daemon

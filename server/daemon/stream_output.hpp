@@ -9,18 +9,25 @@
 
 #include <cstddef>
 #include <mutex>
+#include <optional>
 #include <span>
 #include <vector>
 
 namespace mocap::daemon {
 
+enum class SendStatus { complete, partial, failed };
+
 struct SessionOutput {
-  // `socket_fd` -1: the bytes cannot be sent directly (TLS, session_stream.hpp), so every send
-  // is a partial one of 0 bytes that leaves them to the session's Asio write.
-  explicit SessionOutput(int socket_fd) : fd(socket_fd) {}
+  // No `socket_fd`: the bytes cannot be sent directly (TLS, session_stream.hpp).
+  explicit SessionOutput(std::optional<int> socket_fd) : fd(socket_fd) {}
+
+  // Under `mutex`: sends what the socket takes at once (send_nonblocking). Without a direct
+  // descriptor it takes nothing (partial; complete for no bytes), which leaves the bytes to the
+  // session's Asio write.
+  SendStatus send_now(std::span<const std::byte> bytes, std::size_t& sent) noexcept;
 
   std::mutex mutex;
-  const int fd;
+  const std::optional<int> fd;
   bool busy = false;    // guarded by mutex
   bool closed = false;  // guarded by mutex
   // Guarded by mutex: the unsent tail of the stream thread's last send, for the I/O thread to
@@ -28,11 +35,8 @@ struct SessionOutput {
   std::vector<std::byte> handoff;
 };
 
-enum class SendStatus { complete, partial, failed };
-
 // Non-blocking send of `bytes` on `fd` (MSG_DONTWAIT | MSG_NOSIGNAL, EINTR retried); `sent`
 // is how many bytes the kernel took. `failed` means the connection is broken (errno is kept).
-// `fd` -1 takes nothing: partial (complete for no bytes).
 SendStatus send_nonblocking(int fd, std::span<const std::byte> bytes, std::size_t& sent) noexcept;
 
 }  // namespace mocap::daemon
