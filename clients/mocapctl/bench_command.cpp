@@ -10,7 +10,13 @@
 // as lean as the pose one. `--server-pid PID` adds that server process's CPU time per request
 // over the run (utime + stime from /proc/PID/stat), the figure that does not depend on the
 // client.
+//
+// Both modes speak TLS to a tls:// server (or with --tls), checked with --ca, --cert, --key and
+// --server-name as every mocapctl command checks it (net::TlsClient). Every connection is made,
+// TLS and protocol handshakes included, before the clock starts; the timed loop is the same
+// for plain and TLS connections (bench_socket.hpp).
 
+#include <signal.h>
 #include <sys/epoll.h>
 #include <unistd.h>
 
@@ -22,6 +28,7 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <latch>
 #include <memory>
 #include <mutex>
 #include <span>
@@ -63,7 +70,17 @@ struct BenchOptions {
 struct WorkerResult {
   std::vector<double> latencies_us;
   std::uint64_t poses = 0;
+  std::string tls_version;  // of the worker's first connection; empty: plain
   std::exception_ptr failure;
+};
+
+// Where the workers wait for one another: the clock starts once every connection is made.
+struct StartLine {
+  explicit StartLine(int workers) : connected(workers) {}
+  std::latch connected;  // every worker has made its connections (or failed to)
+  std::latch go{1};      // opened by run_bench once `stop` and `abandon` are set
+  Clock::time_point stop;
+  bool abandon = false;  // a worker could not connect: nobody runs
 };
 
 // One connection's closed loop: a batch of `pipeline` requests written with one send, all of
@@ -245,32 +262,48 @@ class ClosedLoop {
   int epoll_fd_ = -1;
 };
 
-// Runs the connections first..last (indices) on the calling thread.
+// Makes the connections first..last (indices), waits at the start line, then runs them on the
+// calling thread.
 void run_worker(const GlobalOptions& global, const BenchOptions& options,
-                const protocol::Query& base, double duration_s, int first, int last,
-                Clock::time_point stop, WorkerResult& result) {
+                const client::Endpoint& endpoint, const protocol::Query& base, double duration_s,
+                int first, int last, StartLine& start, WorkerResult& result) {
+  bool arrived = false;
+  const auto arrive = [&] {  // true when the run goes ahead
+    if (!arrived) {
+      arrived = true;
+      start.connected.count_down();
+      start.go.wait();
+    }
+    return !start.abandon;
+  };
+  const auto run = [&](auto& connections, auto& requests) {
+    if (!connections.empty()) result.tls_version = connections.front().socket().tls_version();
+    if (!arrive()) return;
+    ClosedLoop<typename std::decay_t<decltype(connections)>::value_type,
+               std::decay_t<decltype(requests)>>()
+        .run(connections, requests, options.pipeline, global.timeout_ms, start.stop, result);
+  };
   try {
-    const client::Endpoint endpoint =
-        client::parse_endpoint(options.redis.empty() ? global.server : options.redis);
     if (!options.redis.empty()) {
       std::vector<RespConnection> connections;
       for (int c = first; c < last; ++c)
-        connections.emplace_back(endpoint, global.timeout_ms, options.redis_key);
+        connections.emplace_back(endpoint, global.timeout_ms, global.tls_options,
+                                 options.redis_key);
       RespGetTemplate requests(options.redis_key);
-      ClosedLoop<RespConnection, RespGetTemplate>().run(connections, requests, options.pipeline,
-                                                        global.timeout_ms, stop, result);
-      return;
+      run(connections, requests);
+    } else {
+      std::vector<BenchConnection> connections;
+      for (int c = first; c < last; ++c)
+        connections.emplace_back(endpoint, global.timeout_ms, global.tls_options,
+                                 options.full_decode);
+      RequestTemplate requests(base, duration_s, static_cast<std::uint64_t>(first) * 7919u);
+      check_template(requests, base);
+      run(connections, requests);
     }
-    std::vector<BenchConnection> connections;
-    for (int c = first; c < last; ++c)
-      connections.emplace_back(endpoint, global.timeout_ms, options.full_decode);
-    RequestTemplate requests(base, duration_s, static_cast<std::uint64_t>(first) * 7919u);
-    check_template(requests, base);
-    ClosedLoop<BenchConnection, RequestTemplate>().run(connections, requests, options.pipeline,
-                                                       global.timeout_ms, stop, result);
   } catch (...) {
     result.failure = std::current_exception();
   }
+  arrive();
 }
 
 double percentile(const std::vector<double>& sorted, double fraction) {
@@ -299,8 +332,10 @@ double process_cpu_seconds(int pid) {
   return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
 }
 
-void print_report(const BenchOptions& options, const protocol::Query& base, int thread_count,
-                  double elapsed, const std::vector<double>& latencies, std::uint64_t poses) {
+void print_report(const BenchOptions& options, const protocol::Query& base,
+                  const client::Endpoint& endpoint, const std::string& tls_version,
+                  int thread_count, double elapsed, const std::vector<double>& latencies,
+                  std::uint64_t poses) {
   const double requests = static_cast<double>(latencies.size());
   if (!options.redis.empty())
     std::printf(
@@ -320,6 +355,9 @@ void print_report(const BenchOptions& options, const protocol::Query& base, int 
                             : "checked (type, id, layout header, size; values not decoded)",
         latencies.size(), requests / elapsed, static_cast<unsigned long long>(poses),
         static_cast<double>(poses) / elapsed);
+  std::printf("connection: %s, %s\n", endpoint.to_string().c_str(),
+              tls_version.empty() ? "plain (no TLS)"
+                                  : (tls_version + ", handshakes before the timed run").c_str());
   std::printf("latency us: p50 %.1f  p90 %.1f  p99 %.1f  p999 %.1f  max %.1f\n",
               percentile(latencies, 0.50), percentile(latencies, 0.90), percentile(latencies, 0.99),
               percentile(latencies, 0.999), latencies.empty() ? 0.0 : latencies.back());
@@ -335,9 +373,22 @@ int run_bench(const GlobalOptions& global, const BenchOptions& options) {
       .velocities = false,
       .bones = {},
       .times = std::vector<double>(static_cast<std::size_t>(options.times_per_query))};
-  // The load generator drives raw sockets from one epoll loop (bench_connection.hpp).
-  if (options.redis.empty() && server_endpoint(global).tls)
-    throw UsageError("bench: the load generator speaks plain TCP and Unix sockets only, not TLS");
+  // --tls, --ca, ... apply to the server benchmarked: mocapd, or redis with --redis.
+  GlobalOptions target = global;
+  if (!options.redis.empty()) {
+    const net::TlsClientOptions& tls = global.tls_options;
+    const bool tls_asked = global.tls || options.redis.starts_with("tls://");
+    if (!tls_asked && !(tls.ca_file.empty() && tls.certificate_file.empty() &&
+                        tls.private_key_file.empty() && tls.server_name.empty()))
+      throw UsageError(
+          "--ca, --cert, --key and --server-name are for TLS: add --tls or use --redis "
+          "tls://HOST:PORT");
+    target.server = options.redis;
+  }
+  const client::Endpoint endpoint = server_endpoint(target);
+  // A TLS write to a peer that has gone away must fail with an error, not kill the process
+  // (OpenSSL writes with write(2), not send(2) with MSG_NOSIGNAL).
+  if (endpoint.tls) ::signal(SIGPIPE, SIG_IGN);
   double duration_s = 1.0;
   if (options.redis.empty()) {
     client::Client probe = connect(global, "mocapctl-bench");
@@ -356,18 +407,31 @@ int run_bench(const GlobalOptions& global, const BenchOptions& options) {
   }
 
   const int thread_count = std::min(options.threads, options.connections);
-  const double server_cpu_before = options.server_pid ? process_cpu_seconds(options.server_pid) : 0;
   std::vector<WorkerResult> results(static_cast<std::size_t>(thread_count));
   std::vector<std::thread> threads;
-  const Clock::time_point start = Clock::now();
-  const Clock::time_point stop = start + std::chrono::duration_cast<Clock::duration>(
-                                             std::chrono::duration<double>(options.seconds));
+  StartLine start_line(thread_count);
   for (int w = 0; w < thread_count; ++w)
-    threads.emplace_back(run_worker, std::cref(global), std::cref(options), std::cref(base),
-                         duration_s, w * options.connections / thread_count,
-                         (w + 1) * options.connections / thread_count, stop,
+    threads.emplace_back(run_worker, std::cref(global), std::cref(options), std::cref(endpoint),
+                         std::cref(base), duration_s, w * options.connections / thread_count,
+                         (w + 1) * options.connections / thread_count, std::ref(start_line),
                          std::ref(results[static_cast<std::size_t>(w)]));
+  start_line.connected.wait();
+  for (const WorkerResult& result : results)
+    if (result.failure) start_line.abandon = true;
+  double server_cpu_before = 0;
+  std::exception_ptr no_server_cpu;  // the workers must be let go and joined before it is thrown
+  try {
+    if (options.server_pid) server_cpu_before = process_cpu_seconds(options.server_pid);
+  } catch (...) {
+    no_server_cpu = std::current_exception();
+    start_line.abandon = true;
+  }
+  const Clock::time_point start = Clock::now();
+  start_line.stop = start + std::chrono::duration_cast<Clock::duration>(
+                                std::chrono::duration<double>(options.seconds));
+  start_line.go.count_down();
   for (std::thread& thread : threads) thread.join();
+  if (no_server_cpu) std::rethrow_exception(no_server_cpu);
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
   const double server_cpu_s =
       options.server_pid ? process_cpu_seconds(options.server_pid) - server_cpu_before : 0;
@@ -380,7 +444,8 @@ int run_bench(const GlobalOptions& global, const BenchOptions& options) {
     poses += result.poses;
   }
   std::sort(latencies.begin(), latencies.end());
-  print_report(options, base, thread_count, elapsed, latencies, poses);
+  print_report(options, base, endpoint, results.front().tls_version, thread_count, elapsed,
+               latencies, poses);
   if (options.server_pid)
     std::printf(
         "server cpu: pid %d, %.3f s over the run, %.3f us per request\n", options.server_pid,
@@ -413,8 +478,9 @@ Command add_bench_command(CLI::App& parent, const GlobalOptions& global) {
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   app->add_option("--redis", options->redis,
-                  "Benchmark a redis server at HOST:PORT instead (a GET of --get per request, with "
-                  "the same connections, batches and timing: the lean baseline)");
+                  "Benchmark a redis server at HOST:PORT (tls://HOST:PORT or --tls for its TLS "
+                  "port) instead: a GET of --get per request, with the same connections, batches "
+                  "and timing (the lean baseline)");
   app->add_option("--get", options->redis_key, "--redis: the key to GET (must hold a string)")
       ->capture_default_str();
   app->add_option("--server-pid", options->server_pid,

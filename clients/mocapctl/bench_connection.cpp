@@ -1,11 +1,7 @@
 #include "bench_connection.hpp"
 
-#include <poll.h>
-#include <sys/socket.h>
-
 #include <algorithm>
 #include <bit>
-#include <cerrno>
 #include <cstring>
 
 #include "bench_socket.hpp"
@@ -34,8 +30,6 @@ T load(const std::byte* at) noexcept {
 constexpr std::size_t kReceiveBuffer = 512 * 1024;
 constexpr std::size_t kMinFree = 64 * 1024;
 
-std::string errno_text() { return std::strerror(errno); }
-
 }  // namespace
 
 std::string count_poses(std::span<const std::byte> payload, std::uint32_t& poses) {
@@ -56,21 +50,16 @@ std::string count_poses(std::span<const std::byte> payload, std::uint32_t& poses
   return {};
 }
 
-BenchConnection::BenchConnection(const client::Endpoint& endpoint, int timeout_ms, bool full_decode)
-    : fd_(connect_bench_socket(endpoint, timeout_ms)),
+BenchConnection::BenchConnection(const client::Endpoint& endpoint, int timeout_ms,
+                                 const net::TlsClientOptions& tls, bool full_decode)
+    : socket_(endpoint, timeout_ms, tls),
       timeout_ms_(timeout_ms),
       full_decode_(full_decode),
       in_(kReceiveBuffer) {
   std::vector<std::byte> hello;
   protocol::encode(
       protocol::Message{1, protocol::Hello{{protocol::kProtocolVersion}, "mocapctl-bench"}}, hello);
-  std::span<const std::byte> rest(hello);
-  while (!rest.empty()) {
-    const ssize_t n = ::send(fd_.get(), rest.data(), rest.size(), MSG_NOSIGNAL);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) throw client::ConnectionError("send: " + errno_text());
-    rest = rest.subspan(static_cast<std::size_t>(n));
-  }
+  socket_.send_all(hello, timeout_ms_, "HELLO not sent");
   const Frame frame = wait_frame();
   const auto type = protocol::message_type_from_code(frame.header.type_code);
   if (!type || (*type != protocol::MessageType::welcome && *type != protocol::MessageType::error))
@@ -83,11 +72,10 @@ BenchConnection::BenchConnection(const client::Endpoint& endpoint, int timeout_m
                               refused->text);
   if (begin_ != end_) throw client::ProtocolError("unrequested frame after WELCOME");
   begin_ = end_ = 0;
-  make_non_blocking(fd_.get());
 }
 
 std::size_t BenchConnection::send_some(std::span<const std::byte> bytes) {
-  return send_available(fd_.get(), bytes);
+  return socket_.send_available(bytes);
 }
 
 bool BenchConnection::take_frame(Frame& frame) {
@@ -126,29 +114,25 @@ void BenchConnection::make_room() {
 
 bool BenchConnection::read_available() {
   make_room();
-  return receive_available(fd_.get(), in_, end_);
+  return socket_.receive_available(in_, end_);
 }
 
 BenchConnection::Frame BenchConnection::wait_frame() {
   Frame frame;
   while (!take_frame(frame)) {
-    pollfd ready{fd_.get(), POLLIN, 0};
-    const int rc = ::poll(&ready, 1, timeout_ms_);
-    if (rc == 0)
-      throw client::ConnectionError("no reply within " + std::to_string(timeout_ms_) + " ms");
-    if (rc < 0) {
-      if (errno == EINTR) continue;
-      throw client::ConnectionError("poll: " + errno_text());
-    }
+    socket_.wait_readable(timeout_ms_, "no reply to HELLO");
     read_available();
   }
   return frame;
 }
 
 void BenchConnection::receive(std::vector<Reply>& replies) {
-  if (!read_available()) return;
-  Frame frame;
-  while (take_frame(frame)) replies.push_back(check_reply(frame));
+  // A read stops early only with the buffer full; TLS may then still hold decrypted replies.
+  do {
+    if (!read_available()) return;
+    Frame frame;
+    while (take_frame(frame)) replies.push_back(check_reply(frame));
+  } while (socket_.has_buffered());
 }
 
 BenchConnection::Reply BenchConnection::check_reply(const Frame& frame) {

@@ -1,9 +1,10 @@
 #pragma once
-// One `mocapctl bench` connection: a socket that speaks SPEC.md frames directly, so the load
-// generator spends its time on the wire rather than on decoding what it only counts. After the
-// HELLO/WELCOME handshake (blocking) the socket is non-blocking and driven by the caller's epoll
-// loop (bench_command.cpp): send_some() writes what the socket takes, receive() reads what has
-// arrived and checks every complete reply in place in the receive buffer.
+// One `mocapctl bench` connection: a socket (plain or TLS, bench_socket.hpp) that speaks SPEC.md
+// frames directly, so the load generator spends its time on the wire rather than on decoding
+// what it only counts. After the TLS and HELLO/WELCOME handshakes (waited for) the connection is
+// driven by the caller's epoll loop (bench_command.cpp): send_some() writes what the socket
+// takes, receive() reads what has arrived and checks every complete reply in place in the
+// receive buffer.
 //
 // By default a reply is checked, not decoded: it must be POSES (an ERROR is decoded and thrown)
 // with a valid layout header whose payload size matches its time count exactly; the pose values
@@ -16,8 +17,9 @@
 #include <string>
 #include <vector>
 
+#include "bench_socket.hpp"
 #include "mocap/client/endpoint.hpp"
-#include "mocap/net/owned_fd.hpp"
+#include "mocap/net/tls_client.hpp"
 #include "mocap/protocol/messages.hpp"
 #include "mocap/protocol/wire.hpp"
 
@@ -25,11 +27,13 @@ namespace mocap::ctl {
 
 class BenchConnection {
  public:
-  // Connects and performs HELLO/WELCOME; throws client::ConnectionError / ServerError /
-  // ProtocolError like the client library.
-  BenchConnection(const client::Endpoint& endpoint, int timeout_ms, bool full_decode);
+  // Connects (with TLS for a tls:// endpoint, checked as `tls` says) and performs HELLO/WELCOME;
+  // throws client::ConnectionError / ServerError / ProtocolError like the client library.
+  BenchConnection(const client::Endpoint& endpoint, int timeout_ms,
+                  const net::TlsClientOptions& tls, bool full_decode);
 
-  int fd() const noexcept { return fd_.get(); }
+  int fd() const noexcept { return socket_.fd(); }
+  const BenchSocket& socket() const noexcept { return socket_; }
 
   // Writes as much of `bytes` as the socket takes without blocking; returns the count written.
   std::size_t send_some(std::span<const std::byte> bytes);
@@ -41,8 +45,9 @@ class BenchConnection {
     std::uint32_t request_id = 0;
     std::uint32_t poses = 0;  // values, for RESP: 1 per GET
   };
-  // One non-blocking read; appends every complete, checked POSES reply to `replies`. A closed
-  // connection or a bad reply throws; ERROR -> ServerError.
+  // Non-blocking reads of what has arrived (including what TLS holds decrypted, which epoll does
+  // not report); appends every complete, checked POSES reply to `replies`. A closed connection
+  // or a bad reply throws; ERROR -> ServerError.
   void receive(std::vector<Reply>& replies);
 
  private:
@@ -56,13 +61,13 @@ class BenchConnection {
   // bytes (moves the partial frame to the front).
   void make_room();
   Reply check_reply(const Frame& frame);
-  // One non-blocking recv into the buffer (room made first); false when nothing had arrived.
-  // Throws ConnectionError when the server closed the connection or recv failed.
+  // One non-blocking read into the buffer (room made first); false when nothing had arrived.
+  // Throws ConnectionError when the server closed the connection or the read failed.
   bool read_available();
   // Blocking read of one frame, for the handshake.
   Frame wait_frame();
 
-  net::OwnedFd fd_;
+  BenchSocket socket_;
   int timeout_ms_ = 5000;
   bool full_decode_ = false;
   std::vector<std::byte> in_;

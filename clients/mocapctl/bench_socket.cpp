@@ -1,8 +1,10 @@
 #include "bench_socket.hpp"
 
 #include <fcntl.h>
+#include <poll.h>
 #include <sys/socket.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -14,16 +16,8 @@
 namespace mocap::ctl {
 
 namespace {
-std::string errno_text() { return std::strerror(errno); }
-}  // namespace
 
-int connect_bench_socket(const client::Endpoint& endpoint, int timeout_ms) {
-  try {
-    return net::connect_stream(endpoint, {.timeout = std::chrono::milliseconds(timeout_ms)});
-  } catch (const net::ConnectError& error) {
-    throw client::ConnectionError(error.what());
-  }
-}
+std::string errno_text() { return std::strerror(errno); }
 
 void make_non_blocking(int fd) {
   const int flags = ::fcntl(fd, F_GETFL);
@@ -31,32 +25,121 @@ void make_non_blocking(int fd) {
     throw client::ConnectionError("fcntl O_NONBLOCK: " + errno_text());
 }
 
-std::size_t send_available(int fd, std::span<const std::byte> bytes) {
+}  // namespace
+
+BenchSocket::BenchSocket(const client::Endpoint& endpoint, int timeout_ms,
+                         const net::TlsClientOptions& tls)
+    : peer_(endpoint.to_string()) {
+  const auto timeout = std::chrono::milliseconds(timeout_ms);
+  const auto deadline = net::TlsClient::Clock::now() + timeout;
+  try {
+    fd_ = net::OwnedFd(net::connect_stream(endpoint, {.timeout = timeout}));
+    if (endpoint.tls)  // makes the socket non-blocking itself
+      tls_ = std::make_unique<net::TlsClient>(fd_.get(), endpoint, tls, deadline);
+    else
+      make_non_blocking(fd_.get());
+  } catch (const net::ConnectError& error) {
+    throw client::ConnectionError(error.what());
+  } catch (const net::TlsError& error) {
+    throw client::ConnectionError(error.what());
+  }
+}
+
+BenchSocket::BenchSocket(BenchSocket&&) noexcept = default;
+BenchSocket& BenchSocket::operator=(BenchSocket&&) noexcept = default;
+BenchSocket::~BenchSocket() = default;
+
+std::string BenchSocket::tls_version() const { return tls_ ? tls_->version() : std::string(); }
+
+std::size_t BenchSocket::send_available(std::span<const std::byte> bytes) {
   std::size_t written = 0;
+  if (tls_) {
+    try {
+      while (written < bytes.size()) {
+        std::size_t wrote = 0;
+        tls_wants_ = tls_->write_some(bytes.subspan(written), wrote);
+        if (tls_wants_ == net::TlsClient::Status::closed)
+          throw client::ConnectionError(peer_ + ": the server closed the connection");
+        if (tls_wants_ != net::TlsClient::Status::done) break;
+        written += wrote;
+      }
+    } catch (const net::TlsError& error) {
+      throw client::ConnectionError(error.what());
+    }
+    return written;
+  }
   while (written < bytes.size()) {
     const ssize_t n =
-        ::send(fd, bytes.data() + written, bytes.size() - written, MSG_NOSIGNAL | MSG_DONTWAIT);
+        ::send(fd_.get(), bytes.data() + written, bytes.size() - written, MSG_NOSIGNAL);
     if (n < 0) {
       if (errno == EINTR) continue;
       if (errno == EAGAIN || errno == EWOULDBLOCK) break;
-      throw client::ConnectionError("send: " + errno_text());
+      throw client::ConnectionError(peer_ + ": send: " + errno_text());
     }
     written += static_cast<std::size_t>(n);
   }
   return written;
 }
 
-bool receive_available(int fd, std::vector<std::byte>& buffer, std::size_t& end) {
+bool BenchSocket::receive_available(std::vector<std::byte>& buffer, std::size_t& end) {
+  if (tls_) {
+    // One SSL_read yields at most one TLS record (16 KiB): read on until OpenSSL needs the
+    // socket again, so that level-triggered epoll reports whatever is still to come.
+    const std::size_t before = end;
+    try {
+      while (end < buffer.size()) {
+        std::size_t got = 0;
+        tls_wants_ = tls_->read_some(std::span(buffer).subspan(end), got);
+        if (tls_wants_ == net::TlsClient::Status::closed)
+          throw client::ConnectionError(peer_ + ": the server closed the connection");
+        if (tls_wants_ != net::TlsClient::Status::done) break;
+        end += got;
+      }
+    } catch (const net::TlsError& error) {
+      throw client::ConnectionError(error.what());
+    }
+    return end != before;
+  }
   ssize_t n;
-  do n = ::recv(fd, buffer.data() + end, buffer.size() - end, MSG_DONTWAIT);
+  do n = ::recv(fd_.get(), buffer.data() + end, buffer.size() - end, 0);
   while (n < 0 && errno == EINTR);
-  if (n == 0) throw client::ConnectionError("the server closed the connection");
+  if (n == 0) throw client::ConnectionError(peer_ + ": the server closed the connection");
   if (n < 0) {
     if (errno == EAGAIN || errno == EWOULDBLOCK) return false;
-    throw client::ConnectionError("recv: " + errno_text());
+    throw client::ConnectionError(peer_ + ": recv: " + errno_text());
   }
   end += static_cast<std::size_t>(n);
   return true;
+}
+
+bool BenchSocket::has_buffered() const noexcept { return tls_ && tls_->has_buffered(); }
+
+void BenchSocket::send_all(std::span<const std::byte> bytes, int timeout_ms,
+                           const std::string& what) {
+  while (!bytes.empty()) {
+    bytes = bytes.subspan(send_available(bytes));
+    if (bytes.empty()) return;
+    wait_for(tls_ && tls_wants_ == net::TlsClient::Status::want_read ? POLLIN : POLLOUT, timeout_ms,
+             what);
+  }
+}
+
+void BenchSocket::wait_readable(int timeout_ms, const std::string& what) {
+  if (has_buffered()) return;
+  wait_for(tls_ && tls_wants_ == net::TlsClient::Status::want_write ? POLLOUT : POLLIN, timeout_ms,
+           what);
+}
+
+void BenchSocket::wait_for(short events, int timeout_ms, const std::string& what) {
+  pollfd ready{fd_.get(), events, 0};
+  for (;;) {
+    const int rc = ::poll(&ready, 1, timeout_ms);
+    if (rc > 0) return;
+    if (rc == 0)
+      throw client::ConnectionError(peer_ + ": " + what + " within " + std::to_string(timeout_ms) +
+                                    " ms");
+    if (errno != EINTR) throw client::ConnectionError("poll: " + errno_text());
+  }
 }
 
 }  // namespace mocap::ctl

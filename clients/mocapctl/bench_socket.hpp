@@ -1,27 +1,64 @@
 #pragma once
-// The socket calls both `mocapctl bench` wires share (SPEC.md frames in bench_connection.hpp,
-// RESP in resp_connection.hpp): connecting, and the non-blocking send and receive the epoll
-// loop drives.
+// The socket both `mocapctl bench` wires share (SPEC.md frames in bench_connection.hpp, RESP in
+// resp_connection.hpp): plain TCP, a Unix socket, or TLS around TCP (net::TlsClient, the one
+// TLS client of the project: same verification as every other mocapctl command). It is
+// non-blocking from the start; the blocking helpers serve the handshakes that come before the
+// timed run, the non-blocking calls the epoll loop (bench_command.cpp).
+//
+// TLS and epoll: OpenSSL may hold decrypted bytes that the kernel no longer reports as readable,
+// so a read goes on until OpenSSL asks for more from the socket (or the buffer is full), and
+// has_buffered() tells the caller that what is left must be read without waiting for epoll.
 
 #include <cstddef>
+#include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "mocap/client/endpoint.hpp"
+#include "mocap/net/owned_fd.hpp"
+#include "mocap/net/tls_client.hpp"
 
 namespace mocap::ctl {
 
-// A connected stream socket (blocking); client::ConnectionError when it cannot be made.
-int connect_bench_socket(const client::Endpoint& endpoint, int timeout_ms);
+class BenchSocket {
+ public:
+  // Connects and, for a tls:// endpoint, performs the TLS handshake (checking the server's
+  // certificate as `tls` says), all within `timeout_ms`. client::ConnectionError when it cannot:
+  // "TLS handshake with tls://HOST:PORT failed: certificate verify failed: ...".
+  BenchSocket(const client::Endpoint& endpoint, int timeout_ms, const net::TlsClientOptions& tls);
+  BenchSocket(BenchSocket&&) noexcept;
+  BenchSocket& operator=(BenchSocket&&) noexcept;
+  ~BenchSocket();
 
-// Sets O_NONBLOCK; client::ConnectionError on failure.
-void make_non_blocking(int fd);
+  int fd() const noexcept { return fd_.get(); }
+  // "TLSv1.3", or empty for a plain socket.
+  std::string tls_version() const;
 
-// Writes as much of `bytes` as the socket takes without blocking; returns the count written.
-std::size_t send_available(int fd, std::span<const std::byte> bytes);
+  // Writes as much of `bytes` as the socket takes without blocking; returns the count written.
+  std::size_t send_available(std::span<const std::byte> bytes);
+  // Reads what has arrived into buffer[end..] without blocking; advances `end`, false when
+  // nothing had. Throws client::ConnectionError naming the endpoint when the peer closed the
+  // connection or the read failed.
+  bool receive_available(std::vector<std::byte>& buffer, std::size_t& end);
+  // TLS bytes already decrypted and not yet read: epoll will not report them.
+  bool has_buffered() const noexcept;
 
-// One non-blocking recv into buffer[end..]; advances `end`, false when nothing had arrived.
-// Throws client::ConnectionError when the peer closed the connection or recv failed.
-bool receive_available(int fd, std::vector<std::byte>& buffer, std::size_t& end);
+  // Blocking helpers for the handshakes before the timed run; after timeout_ms they throw
+  // ConnectionError("<endpoint>: <what> within <timeout_ms> ms"), e.g. what = "no reply to
+  // HELLO".
+  void send_all(std::span<const std::byte> bytes, int timeout_ms, const std::string& what);
+  void wait_readable(int timeout_ms, const std::string& what);
+
+ private:
+  void wait_for(short events, int timeout_ms, const std::string& what);
+
+  std::string peer_;  // the endpoint as text, for errors
+  net::OwnedFd fd_;
+  std::unique_ptr<net::TlsClient> tls_;
+  // What the last TLS call asked to wait for before it can go on (a TLS read may need the
+  // socket writable and a write readable).
+  net::TlsClient::Status tls_wants_ = net::TlsClient::Status::done;
+};
 
 }  // namespace mocap::ctl

@@ -1,9 +1,6 @@
 #include "resp_connection.hpp"
 
-#include <poll.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <charconv>
 #include <cstring>
 
@@ -37,33 +34,23 @@ void append_resp_get(const std::string& key, std::vector<std::byte>& out) {
 }
 
 RespConnection::RespConnection(const client::Endpoint& endpoint, int timeout_ms,
-                               const std::string& key)
-    : fd_(connect_bench_socket(endpoint, timeout_ms)), in_(kReceiveBuffer) {
+                               const net::TlsClientOptions& tls, const std::string& key)
+    : socket_(endpoint, timeout_ms, tls), in_(kReceiveBuffer) {
   std::vector<std::byte> get;
   append_resp_get(key, get);
-  std::span<const std::byte> rest(get);
-  while (!rest.empty()) rest = rest.subspan(send_available(fd_.get(), rest));
+  socket_.send_all(get, timeout_ms, "redis: GET not sent");
   std::size_t length = 0;
   while ((length = complete_reply(true)) == 0) {
-    pollfd ready{fd_.get(), POLLIN, 0};
-    const int rc = ::poll(&ready, 1, timeout_ms);
-    if (rc == 0)
-      throw client::ConnectionError("redis: no reply to GET within " + std::to_string(timeout_ms) +
-                                    " ms");
-    if (rc < 0 && errno != EINTR)
-      throw client::ConnectionError(std::string("poll: ") + std::strerror(errno));
-    if (rc > 0) {
-      make_room();
-      receive_available(fd_.get(), in_, end_);
-    }
+    socket_.wait_readable(timeout_ms, "redis: no reply to GET");
+    make_room();
+    socket_.receive_available(in_, end_);
   }
   if (begin_ + length != end_) throw client::ProtocolError("redis: unrequested reply after GET");
   begin_ = end_ = 0;
-  make_non_blocking(fd_.get());
 }
 
 std::size_t RespConnection::send_some(std::span<const std::byte> bytes) {
-  return send_available(fd_.get(), bytes);
+  return socket_.send_available(bytes);
 }
 
 std::size_t RespConnection::complete_reply(bool learn_size) {
@@ -109,12 +96,15 @@ void RespConnection::make_room() {
 }
 
 void RespConnection::receive(std::vector<BenchConnection::Reply>& replies) {
-  make_room();
-  if (!receive_available(fd_.get(), in_, end_)) return;
-  while (const std::size_t length = complete_reply(false)) {
-    begin_ += length;
-    replies.push_back({BenchConnection::Reply::kInOrder, 1});
-  }
+  // A read stops early only with the buffer full; TLS may then still hold decrypted replies.
+  do {
+    make_room();
+    if (!socket_.receive_available(in_, end_)) return;
+    while (const std::size_t length = complete_reply(false)) {
+      begin_ += length;
+      replies.push_back({BenchConnection::Reply::kInOrder, 1});
+    }
+  } while (socket_.has_buffered());
 }
 
 }  // namespace mocap::ctl

@@ -15,22 +15,27 @@
 #include <vector>
 
 #include "bench_connection.hpp"
+#include "bench_socket.hpp"
 #include "mocap/client/endpoint.hpp"
-#include "mocap/net/owned_fd.hpp"
+#include "mocap/net/tls_client.hpp"
 
 namespace mocap::ctl {
 
 class RespConnection {
  public:
-  // Connects, then checks with one blocking GET that `key` holds a string value; throws
-  // client::ConnectionError, or client::ProtocolError for a redis error or a reply that is not one.
-  RespConnection(const client::Endpoint& endpoint, int timeout_ms, const std::string& key);
+  // Connects (with TLS for a tls:// endpoint, checked as `tls` says), then checks with one GET,
+  // waited for, that `key` holds a string value; throws client::ConnectionError, or
+  // client::ProtocolError for a redis error or a reply that is not one.
+  RespConnection(const client::Endpoint& endpoint, int timeout_ms, const net::TlsClientOptions& tls,
+                 const std::string& key);
 
-  int fd() const noexcept { return fd_.get(); }
+  int fd() const noexcept { return socket_.fd(); }
+  const BenchSocket& socket() const noexcept { return socket_; }
   std::size_t value_size() const noexcept { return value_size_; }
 
   std::size_t send_some(std::span<const std::byte> bytes);
-  // One non-blocking read; appends a Reply{kInOrder, 1} per complete, checked GET reply.
+  // Non-blocking reads of what has arrived (including what TLS holds decrypted); appends a
+  // Reply{kInOrder, 1} per complete, checked GET reply.
   void receive(std::vector<BenchConnection::Reply>& replies);
 
  private:
@@ -39,7 +44,7 @@ class RespConnection {
   std::size_t complete_reply(bool learn_size);
   void make_room();
 
-  net::OwnedFd fd_;
+  BenchSocket socket_;
   std::vector<std::byte> in_;
   std::size_t begin_ = 0, end_ = 0;
   std::size_t value_size_ = 0;

@@ -7,9 +7,14 @@
   the GET replies are counted and their server CPU reported the same way; a key that does not
   exist, a value whose size changes under the benchmark, and a server that answers with an
   error or with something that is not a bulk string are each refused with a clear message
-  (the last three from a small scripted RESP server in this file).
+  (the last three from a small scripted RESP server in this file);
+* over TLS (a test CA and server certificate made with the `openssl` command in a temporary
+  folder): against a tls:// mocapd listener, and against redis-server's TLS port, replies are
+  counted and the report names the TLS version; a server whose certificate does not chain to
+  --ca fails with the handshake's reason and a nonzero exit.
 
-Skips (exit 77) without redis-server.
+The redis parts skip, with a message, without redis-server (or one built without TLS); the TLS
+parts skip without the openssl command. All skipped: exit 77.
 
     test_mocapctl_bench.py --mocapd PATH --mocapctl PATH
 """
@@ -22,6 +27,7 @@ import pathlib
 import re
 import shutil
 import socket
+import ssl
 import subprocess
 import sys
 import tempfile
@@ -97,6 +103,66 @@ class ScriptedResp:
         self.listener.close()
 
 
+def start_mocapd(args: list[str], port_file: str) -> tuple[subprocess.Popen, list[str]]:
+    """mocapd with `args`, once it has written its endpoints to `port_file`."""
+    process = subprocess.Popen([ARGS.mocapd, *args, "--port-file", port_file])
+    deadline = time.monotonic() + 30
+    while not (os.path.exists(port_file) and pathlib.Path(port_file).read_text().strip()):
+        if time.monotonic() > deadline or process.poll() is not None:
+            process.kill()
+            raise RuntimeError(f"mocapd {' '.join(args)} did not start")
+        time.sleep(0.05)
+    return process, pathlib.Path(port_file).read_text().split()
+
+
+def set_bench_value(connect, value: bytes) -> bool:
+    """SETs the benchmark key to `value` over connect() (a socket); False while it fails."""
+    try:
+        with connect() as s:
+            s.sendall(b"*3\r\n$3\r\nSET\r\n$11\r\nmocap-bench\r\n$%d\r\n" % len(value) +
+                      value + b"\r\n")
+            return s.recv(16).startswith(b"+OK")
+    except OSError:
+        return False
+
+
+def openssl(*args: str, cwd: str) -> None:
+    result = subprocess.run(["openssl", *args], cwd=cwd, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise RuntimeError(f"openssl {' '.join(args)}: {result.stderr}")
+
+
+def make_pki(folder: str) -> None:
+    """ca.pem, other-ca.pem and server.pem/server.key (localhost, 127.0.0.1, signed by ca)."""
+    for ca in ("ca", "other-ca"):
+        openssl("req", "-x509", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1",
+                "-nodes", "-keyout", f"{ca}.key", "-out", f"{ca}.pem", "-days", "2", "-subj",
+                f"/CN={ca} of test_mocapctl_bench", cwd=folder)
+    openssl("req", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes",
+            "-keyout", "server.key", "-out", "server.csr", "-subj", "/CN=localhost", cwd=folder)
+    pathlib.Path(folder, "server.ext").write_text("subjectAltName=DNS:localhost,IP:127.0.0.1\n")
+    openssl("x509", "-req", "-in", "server.csr", "-CA", "ca.pem", "-CAkey", "ca.key",
+            "-CAcreateserial", "-out", "server.pem", "-days", "2", "-extfile", "server.ext",
+            cwd=folder)
+
+
+def sane_run(test: unittest.TestCase, result: subprocess.CompletedProcess, counted: str) -> None:
+    """A successful bench over TLS: many requests counted, the report says TLSv1.x."""
+    test.assertEqual(result.returncode, 0, result.stderr)
+    counts = re.search(rf"{counted} (\d+) \(([0-9.]+)/s\)", result.stdout)
+    test.assertTrue(counts, result.stdout)
+    test.assertGreater(int(counts.group(1)), 100, result.stdout)
+    if counted == "queries":
+        poses = re.search(r"poses (\d+)", result.stdout)
+        test.assertGreater(int(poses.group(1)), 100, result.stdout)
+    test.assertRegex(result.stdout, r"connection: tls://127\.0\.0\.1:\d+, TLSv1\.[23], "
+                     r"handshakes before the timed run")
+    p50, p99 = map(float, re.search(r"p50 ([0-9.]+) .* p99 ([0-9.]+)", result.stdout).groups())
+    test.assertTrue(0 < p50 <= p99, result.stdout)
+
+
+@unittest.skipIf(shutil.which("redis-server") is None,
+                 "redis-server is not installed (scripts/install-deps.sh installs it)")
 class MocapctlBench(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -186,8 +252,111 @@ class MocapctlBench(unittest.TestCase):
                 self.assertIn(message, result.stderr)
 
 
+@unittest.skipIf(shutil.which("openssl") is None, "the openssl command is not installed")
+class MocapctlBenchTls(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.work = tempfile.mkdtemp(prefix="mocapctl-bench-tls-")
+        make_pki(cls.work)
+        cls.ca = os.path.join(cls.work, "ca.pem")
+        cls.other_ca = os.path.join(cls.work, "other-ca.pem")
+        config = pathlib.Path(cls.work, "mocapd.toml")
+        config.write_text(f'[server]\nlisten = ["tls://127.0.0.1:0"]\n[server.tls]\n'
+                          f'certificate = "{cls.work}/server.pem"\n'
+                          f'private_key = "{cls.work}/server.key"\n[log]\nlevel = "error"\n')
+        cls.mocapd, endpoints = start_mocapd(["--config", str(config)],
+                                             os.path.join(cls.work, "port"))
+        cls.mocapd_tls = endpoints[0]
+        cls.redis, cls.redis_missing = None, None
+        if shutil.which("redis-server") is None:
+            cls.redis_missing = "redis-server is not installed (scripts/install-deps.sh installs it)"
+            return
+        cls.redis_port = free_port()
+        cls.redis_log = open(os.path.join(cls.work, "redis.log"), "w")
+        cls.redis = subprocess.Popen(
+            ["redis-server", "--port", "0", "--tls-port", str(cls.redis_port), "--bind",
+             "127.0.0.1", "--tls-cert-file", f"{cls.work}/server.pem", "--tls-key-file",
+             f"{cls.work}/server.key", "--tls-ca-cert-file", cls.ca, "--tls-auth-clients", "no",
+             "--save", "", "--appendonly", "no"], stdout=cls.redis_log, stderr=subprocess.STDOUT)
+        deadline = time.monotonic() + 30
+        while not cls.set_redis_value(b"v" * 1845):
+            if cls.redis.poll() is not None:
+                cls.redis_missing = ("redis-server did not start with TLS (built without it?): " +
+                                     pathlib.Path(cls.work, "redis.log").read_text()[-300:])
+                cls.redis = None
+                return
+            if time.monotonic() > deadline:
+                raise RuntimeError("redis-server with TLS did not answer")
+            time.sleep(0.05)
+
+    @classmethod
+    def tearDownClass(cls):
+        for process in (cls.mocapd, cls.redis):
+            if process is not None:
+                process.terminate()
+                process.wait(timeout=15)
+        shutil.rmtree(cls.work, ignore_errors=True)
+
+    @classmethod
+    def set_redis_value(cls, value: bytes) -> bool:
+        context = ssl.create_default_context(cafile=cls.ca)
+        return set_bench_value(lambda: context.wrap_socket(
+            socket.create_connection(("127.0.0.1", cls.redis_port), timeout=5),
+            server_hostname="127.0.0.1"), value)
+
+    def need_redis(self):
+        if self.redis is None:
+            self.skipTest(self.redis_missing)
+
+    def test_mocapd_over_tls(self):
+        sane_run(self, bench("--server", self.mocapd_tls, "--ca", self.ca, "bench", "--seconds",
+                             "1", "--kind", "world_transforms"), "queries")
+
+    def test_mocapd_over_tls_with_the_tls_flag_many_connections_and_threads(self):
+        host_port = self.mocapd_tls.removeprefix("tls://")
+        sane_run(self, bench("--server", host_port, "--tls", "--ca", self.ca, "bench",
+                             "--seconds", "1", "--connections", "16", "--pipeline", "16",
+                             "--threads", "2", "--times-per-query", "20"), "queries")
+
+    def test_mocapd_with_a_wrong_ca_fails_clearly(self):
+        result = bench("--server", self.mocapd_tls, "--ca", self.other_ca, "bench", "--seconds",
+                       "1")
+        self.assertNotEqual(result.returncode, 0, result.stdout)
+        self.assertIn(f"TLS handshake with {self.mocapd_tls} failed: certificate verify failed",
+                      result.stderr)
+
+    def test_redis_over_tls(self):
+        self.need_redis()
+        endpoint = f"tls://127.0.0.1:{self.redis_port}"
+        sane_run(self, bench("--ca", self.ca, "bench", "--redis", endpoint, "--seconds", "1"),
+                 "requests")
+        # --tls with a HOST:PORT, and large TLS replies: 64 KiB values, 16 deep.
+        self.assertTrue(self.set_redis_value(b"w" * 65536))
+        try:
+            sane_run(self, bench("--tls", "--ca", self.ca, "bench", "--redis",
+                                 f"127.0.0.1:{self.redis_port}", "--connections", "2",
+                                 "--pipeline", "16", "--seconds", "1"), "requests")
+        finally:
+            self.set_redis_value(b"v" * 1845)
+
+    def test_redis_with_a_wrong_ca_fails_clearly(self):
+        self.need_redis()
+        endpoint = f"tls://127.0.0.1:{self.redis_port}"
+        result = bench("--ca", self.other_ca, "bench", "--redis", endpoint, "--seconds", "1")
+        self.assertEqual(result.returncode, 1, result.stdout)
+        self.assertIn(f"TLS handshake with {endpoint} failed: certificate verify failed",
+                      result.stderr)
+
+    def test_tls_options_without_tls_are_refused(self):
+        result = bench("--ca", self.ca, "bench", "--redis", "127.0.0.1:6379", "--seconds", "1")
+        self.assertEqual(result.returncode, 2, result.stdout)
+        self.assertIn("--ca, --cert, --key and --server-name are for TLS: add --tls or use "
+                      "--redis tls://HOST:PORT", result.stderr)
+
+
 if __name__ == "__main__":
-    if shutil.which("redis-server") is None:
-        print("SKIP: redis-server is not installed (scripts/install-deps.sh installs it)")
+    outcome = unittest.main(argv=[sys.argv[0]], verbosity=2, exit=False).result
+    if not outcome.wasSuccessful():
+        sys.exit(1)
+    if outcome.skipped and len(outcome.skipped) == outcome.testsRun:
         sys.exit(SKIP)
-    unittest.main(argv=[sys.argv[0]], verbosity=2)
