@@ -60,6 +60,15 @@ endforeach()
 file(INSTALL "${MOCAP_SOURCE_DIR}/config/mocapd.reference.toml"
      DESTINATION "${MOCAP_INSTALL_FULL_SYSCONFDIR}/mocapd" RENAME mocapd.toml)
 
+# SYSCONFDIR/mocapd/tls, the place for [server.tls]'s certificate and key (docs/server.md
+# "Running on a network"): installed empty so that dpkg owns it. The usual 0755 here (lintian
+# wants packaged folders so); the .deb's postinst makes it root:mocapd 0750 (dpkg-statoverride),
+# and a source install does that by hand.
+file(MAKE_DIRECTORY "${_work}/tls")
+file(INSTALL "${_work}/tls" DESTINATION "${MOCAP_INSTALL_FULL_SYSCONFDIR}/mocapd"
+     DIR_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ
+                     WORLD_EXECUTE)
+
 # `cmake --install --strip` (and cpack, CPACK_STRIP_FILES) strips programs and shared libraries;
 # static archives lose their debug sections too, as Debian's dh_strip does.
 if(CMAKE_INSTALL_DO_STRIP AND MOCAP_STRIP)

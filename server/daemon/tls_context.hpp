@@ -14,7 +14,9 @@ namespace mocap::daemon {
 
 // Loads the certificate chain, the private key (checked against the certificate) and the client
 // CA, and sets the minimum version and the client-certificate policy; the cipher policy is
-// OpenSSL's default. Throws ConfigError naming the key, the file and OpenSSL's reason.
+// OpenSSL's default. Refuses a private key file that other users may read (owner and mode,
+// checked on the descriptor it is read from: docs/server.md "Running on a network"). Throws
+// ConfigError naming the key, the file and the reason (OpenSSL's, or the file's mode).
 std::shared_ptr<asio::ssl::context> make_tls_context(const TlsSettings& settings);
 
 // Why a TLS handshake (or a TLS read or write) failed: OpenSSL's reason, and the certificate

@@ -122,6 +122,10 @@ class Layout(unittest.TestCase):
         self.assertIsNotNone(exec_start, unit)
         self.assertEqual(exec_start.group(1), str(PREFIX / ARGS.bindir / "mocapd"))
         self.assertIn(f"--config {installed_config}", unit)
+        # The TLS keys' folder beside the config, empty (docs/server.md "Running as a service").
+        tls = installed_config.parent / "tls"
+        self.assertTrue(tls.is_dir(), f"{tls} not installed")
+        self.assertEqual(list(tls.iterdir()), [], f"{tls} is not empty")
         self.assertTrue(list((PREFIX / "lib" / "udev" / "rules.d").glob("*.rules")))
         for sysusers in (ARGS.source_dir / "config" / "systemd").glob("*.sysusers"):
             installed = PREFIX / "lib" / "sysusers.d" / f"{sysusers.stem}.conf"

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """`cpack -G DEB` from the build tree: the package's name, control fields (computed dependencies,
-the conffile, maintainer scripts, shlibs), its files, the unpacked mocapd and mocapctl serving
+the conffile, maintainer scripts, shlibs), its files (among them the empty /etc/mocapd/tls, which
+postinst gives to root:mocapd 0750), the unpacked mocapd and mocapctl serving
 and querying a pose, and lintian: no error, and every warning it reports is one that
 docs/packaging.md names and explains."""
 
@@ -70,6 +71,19 @@ class Control(unittest.TestCase):
             control_file(script)  # unpacks the control area
             run(["sh", "-n", pathlib.Path(WORK.name) / "control" / script])
 
+    def test_maintainer_scripts_give_the_tls_folder_to_the_service_group(self):
+        # root:mocapd 0750 through dpkg-statoverride, once the user exists, only when no
+        # override is recorded (so a reinstall or an administrator's choice is left alone);
+        # forgotten on purge.
+        postinst = control_file("postinst")
+        add = "dpkg-statoverride --update --add root mocapd 0750 /etc/mocapd/tls"
+        self.assertRegex(postinst, r"if ! dpkg-statoverride --list /etc/mocapd/tls >/dev/null; "
+                                   r"then\n\s*" + re.escape(add) + r"\n\s*fi\n", postinst)
+        self.assertLess(postinst.index("adduser --system"), postinst.index(add))
+        purge = control_file("postrm").split('if [ "$1" = "purge" ]; then', 1)[-1]
+        self.assertRegex(purge, r"if dpkg-statoverride --list /etc/mocapd/tls >/dev/null; then\n"
+                                r"\s*dpkg-statoverride --remove /etc/mocapd/tls\n", purge)
+
     def test_shared_libraries_have_shlibs_and_the_ldconfig_trigger(self):
         major, minor, _ = ARGS.version.split(".")
         so = f"{major}.{minor}" if major == "0" else major
@@ -99,6 +113,15 @@ class Files(unittest.TestCase):
             self.assertTrue((ROOT / relative).is_file(), f"{relative} not in the package")
         if ARGS.man_pages == "1":
             self.assertTrue((ROOT / "usr/share/man/man1/mocapd.1.gz").is_file())
+
+    def test_tls_folder_is_an_empty_package_directory(self):
+        # In the package (so dpkg owns it), with no key in it; 0755 as lintian wants packaged
+        # folders, postinst's statoverride (checked above) closes it.
+        listing = run(["dpkg-deb", "-c", DEB])
+        entry = re.search(r"^(\S+) (\S+) .* \./etc/mocapd/tls/$", listing, re.MULTILINE)
+        self.assertIsNotNone(entry, f"no ./etc/mocapd/tls/ in:\n{listing}")
+        self.assertEqual(entry.groups(), ("drwxr-xr-x", "root/root"), entry.group(0))
+        self.assertNotRegex(listing, r"\./etc/mocapd/tls/.")
 
     def test_unit_and_pkg_config_name_the_installed_paths(self):
         unit = (ROOT / "usr/lib/systemd/system/mocapd.service").read_text()

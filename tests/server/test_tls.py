@@ -10,9 +10,10 @@ ever committed). One scenario per CTest test (--scenario), each a few seconds:
             refused with a clear error on both sides (the server log names the peer and the
             reason), while a session opened before them keeps streaming.
   reload    SIGHUP with a new certificate: an open session keeps streaming and answering, a new
-            connection sees the new certificate; a reload with a broken key keeps the current one
-            and logs why.
-  startup   bad [server.tls] values stop mocapd (exit 2) naming the key and the file; the TLS
+            connection sees the new certificate; a reload with a broken key, or with a key other
+            users may read, keeps the current one and logs why.
+  startup   bad [server.tls] values stop mocapd (exit 2) naming the key and the file, among them
+            private keys other users may read (0644, and 0640 unless root owns it); the TLS
             handshake counts against handshake_timeout_ms; the refuse-insecure-remote rule.
   conformance  the whole mocap-conformance suite over TLS, with a required client certificate.
 """
@@ -141,13 +142,15 @@ class Mocapd:
         self.log.close()
 
 
-def run_mocapd_once(binary, folder, config, extra=()):
-    """mocapd that is expected not to start: (exit status, output)."""
+def run_mocapd_once(binary, folder, config, extra=(), user=None):
+    """mocapd that is expected not to start: (exit status, output). `user`: a uid to run it as
+    (with that gid, no other groups), when the test runs as root."""
     path = folder / "bad.toml"
     path.write_text(config)
+    as_user = {} if user is None else dict(user=user, group=user, extra_groups=[])
     try:
         result = subprocess.run([binary, "--config", str(path), *extra], capture_output=True,
-                                text=True, timeout=15)
+                                text=True, timeout=15, **as_user)
     except subprocess.TimeoutExpired:
         raise Failure(f"mocapd started with:\n{config}") from None
     return result.returncode, result.stdout + result.stderr
@@ -325,14 +328,113 @@ def scenario_reload(args, folder, pki):
         check(serial_of(port, pki.ca) == second, "a failed reload changed the certificate")
         next(stream)
         check(session.stats()["tls.certificate_reload_failures"] == 1, "STATS reload failures")
+
+        # A matching key that other users may read: refused like at start-up, nothing changes;
+        # once made 0600 the same files load.
+        third_cert, third_key = pki.issue("third", "localhost", "ca",
+                                          san="DNS:localhost,IP:127.0.0.1")
+        os.replace(third_cert, pki.server[0])
+        os.replace(third_key, pki.server[1])
+        os.chmod(pki.server[1], 0o644)
+        daemon.process.send_signal(signal.SIGHUP)
+        daemon.wait_for_log(r"TLS certificate reload failed, new connections keep the previous "
+                            r"one: .*private_key: .*server\.key: readable by other users "
+                            r"\(mode 0644\)")
+        check(serial_of(port, pki.ca) == second, "a reload with a 0644 key changed the certificate")
+        next(stream)
+        check(session.stats()["tls.certificate_reload_failures"] == 2, "STATS reload failures")
+        os.chmod(pki.server[1], 0o600)
+        daemon.process.send_signal(signal.SIGHUP)
+        wait_for_count(daemon, r"TLS certificate .* reloaded for new connections", 2)
+        check(serial_of(port, pki.ca) != second, "the 0600 key was not loaded on SIGHUP")
+        check(session.list_clips()[0]["name"] == "demo", "the open session stopped answering")
     finally:
         daemon.stop()
+
+
+def wait_for_count(daemon, pattern, count, timeout=5.0):
+    deadline = time.monotonic() + timeout
+    while len(re.findall(pattern, daemon.text())) < count:
+        check(time.monotonic() < deadline, f"mocapd logged /{pattern}/ fewer than {count} times; "
+                                           f"log:\n{daemon.text()}")
+        time.sleep(0.02)
+
+
+NOBODY = 65534  # a user other than root to run mocapd as, when the test runs as root
+
+
+def key_copy(folder, pki, name, mode, owner=None):
+    """The server's key copied to NAME with MODE (and OWNER's uid and gid, when given)."""
+    path = folder / name
+    path.write_bytes(pathlib.Path(pki.server[1]).read_bytes())
+    os.chmod(path, mode)
+    if owner is not None:
+        os.chown(path, owner, owner)
+    return path
+
+
+def check_key_modes(args, folder, pki):
+    """The private key rule (docs/server.md "Running on a network"): owned by the user mocapd runs
+    as, 0600; owned by root, 0640 at most; anything other users may read is refused."""
+    cert = pki.server[0]
+
+    def config(key):
+        return (f'[server]\nlisten = ["tls://127.0.0.1:0"]\n[server.tls]\n'
+                f'certificate = "{cert}"\nprivate_key = "{key}"\n')
+
+    hint = r"; make it 0600 for the user mocapd runs as \(\S+\), or 0640 root:\S+"
+    refused = [(key_copy(folder, pki, "world.key", 0o644),
+                r"bad\.toml:5:15: server\.tls\.private_key: \S*world\.key: readable by other "
+                r"users \(mode 0644\)" + hint, None),
+               (key_copy(folder, pki, "world-writable.key", 0o602),
+                r"world-writable\.key: writable or executable by other users \(mode 0602\)" + hint,
+                None)]
+    if os.geteuid() == 0:
+        # Group-readable and owned by the user mocapd runs as: mocapd runs as nobody for it, as
+        # root owns the root:GROUP 0640 case that is allowed.
+        os.chmod(folder, 0o755)
+        refused.append((key_copy(folder, pki, "own-group.key", 0o640, owner=NOBODY),
+                        r"own-group\.key: readable by its group, and owned by the user mocapd runs "
+                        r"as, not root \(mode 0640\)" + hint, NOBODY))
+        refused.append((key_copy(folder, pki, "foreign.key", 0o600, owner=NOBODY),
+                        r"foreign\.key: owned by nobody, neither the user mocapd runs as nor root "
+                        r"\(mode 0600\)" + hint, None))
+        refused.append((key_copy(folder, pki, "root-group-writable.key", 0o660),
+                        r"root-group-writable\.key: writable or executable by its group "
+                        r"\(mode 0660\)" + hint, None))
+    else:
+        refused.append((key_copy(folder, pki, "own-group.key", 0o640),
+                        r"own-group\.key: readable by its group, and owned by the user mocapd runs "
+                        r"as, not root \(mode 0640\)" + hint, None))
+        print("not root: the root-owned and foreign-owned key cases are not run", flush=True)
+    for key, pattern, user in refused:
+        status, output = run_mocapd_once(args.mocapd, folder, config(key), user=user)
+        check(status == 2, f"mocapd exited with {status}, not 2, for key mode "
+                           f"{os.stat(key).st_mode & 0o777:04o}:\n{output}")
+        check(re.search(pattern, output), f"no /{pattern}/ in:\n{output}")
+        print(f"refused at start: {key.name} {os.stat(key).st_mode & 0o777:04o}", flush=True)
+
+    # openssl writes keys 0600 (the ones every other scenario uses), and the packaged layout is
+    # root:mocapd 0640.
+    accepted = [key_copy(folder, pki, "private.key", 0o600)]
+    if os.geteuid() == 0:
+        accepted.append(key_copy(folder, pki, "root-group.key", 0o640))
+    for key in accepted:
+        daemon = Mocapd(args.mocapd, folder, tls_config(pki, '["tls://127.0.0.1:0"]').replace(
+            pki.server[1], str(key)))
+        try:
+            check(python_client(daemon.endpoint("tls://"), ca=pki.ca).list_clips(),
+                  f"not served with a {os.stat(key).st_mode & 0o777:04o} key")
+            print(f"accepted: {key.name} {os.stat(key).st_mode & 0o777:04o}", flush=True)
+        finally:
+            daemon.stop()
 
 
 def scenario_startup(args, folder, pki):
     cert, key = pki.server
     garbage = folder / "garbage.pem"
     garbage.write_text("not a key\n")
+    garbage.chmod(0o600)  # refused for its content, not for its mode
     bad = [
         (f'[server]\nlisten = ["tls://127.0.0.1:0"]\n[server.tls]\ncertificate = "{folder}/none.pem"'
          f'\nprivate_key = "{key}"\n', rf"bad\.toml:4:15: server\.tls\.certificate: {folder}/none\.pem:"
@@ -360,6 +462,7 @@ def scenario_startup(args, folder, pki):
         check(status == 2, f"mocapd exited with {status}, not 2, for:\n{config}\n{output}")
         check(re.search(pattern, output), f"no /{pattern}/ in:\n{output}")
         print(f"refused at start: {pattern[:60]}", flush=True)
+    check_key_modes(args, folder, pki)
 
     # Off loopback with TLS, with a token, or with allow_insecure_remote (which warns) it starts.
     for config, extra, warned in [

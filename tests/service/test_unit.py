@@ -9,7 +9,10 @@ build tree's mocapd, then:
 - it can drive every backend: a dedicated user in the groups the udev rules grant, the device
   classes those rules cover allowed, AF_CAN and AF_NETLINK, real-time priority permitted,
   Type=notify with a watchdog;
-- the sysusers file creates the user and the groups the unit names.
+- the sysusers file creates the user and the groups the unit names;
+- the TLS keys stay private: the service's group is the one the package gives /etc/mocapd/tls
+  to (packaging/debian/postinst), /etc is read-only to it, and its umask keeps what it creates
+  from other users.
 Exit 77 (skipped) when systemd-analyze is missing or cannot verify even a trivial unit here.
 """
 
@@ -32,6 +35,8 @@ MAX_EXPOSURE = 30
 HIGHEST_CONFIG_PRIORITY = 99
 # udev SUBSYSTEM -> the device class (/proc/devices name) DeviceAllow= must list for its nodes.
 DEVICE_CLASS_OF_SUBSYSTEM = {"hidraw": "char-hidraw", "usb": "char-usb_device"}
+# The .deb's postinst, which gives /etc/mocapd/tls to the group that reads the TLS keys.
+POSTINST = Path(__file__).resolve().parents[2] / "packaging" / "debian" / "postinst"
 PLACEHOLDERS = ("MOCAP_INSTALL_FULL_BINDIR", "MOCAP_INSTALL_FULL_SYSCONFDIR",
                 "MOCAP_INSTALL_FULL_DOCDIR")
 
@@ -138,6 +143,8 @@ def check_unit_contents(service, rules, sysusers_text):
           "LimitMEMLOCK=infinity: real-time threads lock memory (mlockall)")
     check(last("RestrictRealtime") in ("", "no", "false"), "RestrictRealtime forbids SCHED_FIFO")
 
+    check_key_privacy(service, last)
+
     entries = [line.split() for line in sysusers_text.splitlines()
                if line.strip() and not line.lstrip().startswith("#")]
     check(["u", "mocapd"] in [entry[:2] for entry in entries],
@@ -145,6 +152,27 @@ def check_unit_contents(service, rules, sysusers_text):
     made_groups = {entry[1] for entry in entries if entry[0] in ("u", "g")}
     for group in groups:
         check(group in made_groups, f"the sysusers file does not create group {group}")
+
+
+def check_key_privacy(service, last):
+    """The key in /etc/mocapd/tls (root:mocapd 0640) is readable by the service through its
+    group only, and the service can neither change it nor leave files open to others."""
+    check(last("Group") == "mocapd", f"Group={last('Group')}: the service reads its TLS key "
+                                     "through group mocapd (root:mocapd 0640)")
+    override = re.search(r"dpkg-statoverride --update --add root (\S+) 0750 /etc/mocapd/tls",
+                         POSTINST.read_text())
+    check(override and override.group(1) == last("Group"),
+          f"{POSTINST} does not give /etc/mocapd/tls to the unit's Group={last('Group')}")
+    check(last("ProtectSystem") == "strict",
+          "ProtectSystem=strict: /etc, and the TLS key in it, read-only to the service")
+    writable = [path for value in service.get("ReadWritePaths", []) for path in value.split()]
+    check(not [path for path in writable if path.lstrip("-+") in ("/", "/etc")
+               or path.lstrip("-+").startswith("/etc/")],
+          f"ReadWritePaths={writable} lets the service write /etc (its TLS key)")
+    umask = last("UMask")
+    check(re.fullmatch(r"0?[0-7]{3}", umask) is not None and int(umask, 8) & 0o027 == 0o027,
+          f"UMask={umask or '(systemd default 0022)'}: files the service creates must not be "
+          "group-writable or open to other users (0027)")
 
 
 def main():
