@@ -119,6 +119,7 @@ void log_built_clip(const motion::Clip& clip) {
           "clip \"{}\": loop closes through a synthesised transition of {:.3f} s, planted foot "
           "slide {:.4g} units, seam ratio {:.3f}",
           clip.name, report.transition.seconds, report.transition.pivot_slide, report.seam_ratio);
+    if (!report.note.empty()) spdlog::info("clip \"{}\": loop: {}", clip.name, report.note);
     if (!report.warning.empty()) spdlog::warn("clip \"{}\": loop: {}", clip.name, report.warning);
   } else if (clip.origin.loop.kind != motion::LoopChoice::Kind::off) {
     spdlog::warn("clip \"{}\": no loop, loop requests will be refused: {}", clip.name,

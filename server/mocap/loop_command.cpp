@@ -73,6 +73,11 @@ void print_json(const motion::LoopReport& report) {
     json.null();
   else
     json.value(report.warning);
+  json.key("note");
+  if (report.note.empty())
+    json.null();
+  else
+    json.value(report.note);
   json.key("seam_ratio").value(report.seam_ratio);
   // A cycle closed through a synthesised transition (loop_transition.hpp), or null.
   json.key("transition");
@@ -123,6 +128,7 @@ void print_text(const LoopOptions& options, const motion::LoopReport& report) {
                                   std::to_string(report.action_last)
                             : std::string("not looked for or none found"))
       << '\n'
+      << (report.note.empty() ? std::string() : "note: " + report.note + '\n')
       << (report.transition.synthesized
               ? "transition: synthesised, " + format_double(report.transition.seconds) +
                     " s from " + format_double(report.transition.start_s) + " s into the cycle" +

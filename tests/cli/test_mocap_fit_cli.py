@@ -20,7 +20,7 @@ FIT_KEYS = ["tolerance", "max_error", "rms_error", "control_points", "raw_values
 CHANNEL_KEYS = ["bone", "dof", "control_points", "max_error"]
 LOOP_KEYS = ["start_frame", "end_frame", "period_s", "stride", "yaw_per_cycle_deg", "score",
              "seam", "seam_raw_median", "seam_naive_cut", "seam_heading_yaw_deg", "seam_blend_s",
-             "action", "warning", "seam_ratio", "transition"]
+             "action", "warning", "note", "seam_ratio", "transition"]
 SEAM_KEYS = ["position", "velocity", "acceleration"]
 FIT_PNGS = ["fit_channels.png", "fit_error.png"]
 LOOP_PNGS = ["loop_path.png", "loop_feet.png", "loop_seam.png"]
@@ -235,8 +235,11 @@ class SyntheticData(FitLoopTestCase):
         self.assertGreater(auto["stride"][2], 10.0)  # the synthetic run goes along +z
         window = f"{auto['start_frame']}:{auto['end_frame']}"
         explicit = self.check_loop(self.asf, self.amc, window)
-        # The same loop; only auto says that the run's action fills the clip.
-        self.assertIn("the whole clip", auto.pop("warning"))
+        # The same loop; only auto says (in a note, not a warning) that the run's action fills
+        # the clip.
+        self.assertIn("the whole clip", auto.pop("note"))
+        self.assertIsNone(auto.pop("warning"))
+        self.assertIsNone(explicit.pop("note"))
         self.assertIsNone(explicit.pop("warning"))
         self.assertEqual(explicit, auto)
         other = self.check_loop(self.asf, self.amc, "10:120")

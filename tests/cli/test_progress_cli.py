@@ -105,8 +105,9 @@ class Synthetic(ProgressChecks):
                        ["fit: encoding channels, round 1", "fit: checking frames, round 1"])
 
     def test_loop_auto(self):
-        # auto-any: auto would also warn (on stderr) that the run is all action.
-        self.check_job(["loop", self.asf, self.run_amc, "--loop", "auto-any", "--json"],
+        # The run is all action: auto searches every window, with a note in the report and
+        # nothing on stderr (check_job: stderr stays empty).
+        self.check_job(["loop", self.asf, self.run_amc, "--loop", "auto", "--json"],
                        ["loop search: scoring windows", "loop search: checking seams",
                         "loop: building the loop"])
 

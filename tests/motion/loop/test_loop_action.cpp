@@ -212,9 +212,39 @@ TEST(LoopAction, AnActionFillingTheClipSearchesEveryWindowAndSaysSo) {
   EXPECT_EQ(aware.start_frame, any.start_frame);
   EXPECT_EQ(aware.end_frame, any.end_frame);
   EXPECT_TRUE(aware.has_action);
-  EXPECT_NE(aware.warning.find("the whole clip"), std::string::npos) << aware.warning;
-  EXPECT_NE(aware.warning.find("no stance"), std::string::npos) << aware.warning;
+  // A cyclic motion holds its action in every cycle: a note, no warning.
+  EXPECT_EQ(aware.warning, "");
+  EXPECT_NE(aware.note.find("the whole clip"), std::string::npos) << aware.note;
+  EXPECT_NE(aware.note.find("no stance"), std::string::npos) << aware.note;
   EXPECT_FALSE(any.has_action);
+  EXPECT_EQ(any.note, "");
+}
+
+// mocapd's embedded demo (a run, loop = "auto"): its loop closes over the whole-clip search,
+// so the report carries a note (logged at info) and no warning; a loop with a real problem (an
+// explicit window missing the action) still warns, and says so in the report.
+TEST(LoopAction, TheDemoRunUnderAutoNotesWhereAProblemWarns) {
+  ClipRecipe demo;  // no files: the embedded demo, as mocapd builds it
+  demo.source.name = "demo";
+  demo.loop.choice = {.kind = LoopChoice::Kind::automatic};
+  demo.loop.required = true;
+  const Clip run = ClipBuilder(demo).build();
+  ASSERT_TRUE(run.loop);
+  EXPECT_EQ(run.loop->report().warning, "");
+  EXPECT_NE(run.loop->report().note.find("the whole clip"), std::string::npos)
+      << run.loop->report().note;
+
+  const AsfSkeleton asf = make_synthetic_skeleton();
+  Clip missing = ClipBuilder::from_motion("kick", asf, synthetic_kick(asf, 1.0, 1.0, After::same),
+                                          origin_at_fps());
+  ClipBuilder::add_loop(
+      missing,
+      LoopBuild{.choice = {.kind = LoopChoice::Kind::window, .start_frame = 10, .end_frame = 70},
+                .required = true});
+  ASSERT_TRUE(missing.loop);
+  EXPECT_NE(missing.loop->report().warning.find("does not hold"), std::string::npos)
+      << missing.loop->report().warning;
+  EXPECT_EQ(missing.loop->report().note, "");
 }
 
 TEST(LoopAction, AnExplicitWindowMissingTheActionIsWarnedAbout) {

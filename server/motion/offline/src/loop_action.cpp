@@ -140,11 +140,13 @@ bool fills_clip(const LoopAction& action, const LoopActionOptions& options, doub
   return action.stance_before_frames() < min_stance && action.stance_after_frames() < min_stance;
 }
 
-LoopWindow with_action(LoopWindow window, const LoopAction& action, std::string warning) {
+LoopWindow with_action(LoopWindow window, const LoopAction& action, std::string warning,
+                       std::string note = {}) {
   window.has_action = true;
   window.action_first = action.first_frame;
   window.action_last = action.last_frame;
   window.warning = std::move(warning);
+  window.note = std::move(note);
   return window;
 }
 
@@ -152,8 +154,11 @@ LoopWindow action_aware_window(const Skeleton& skeleton, const RawClip& clip,
                                const LoopSearchOptions& search, const LoopActionOptions& options,
                                const ProgressCallback& progress) {
   const LoopAction action = detect_loop_action(skeleton, clip, options);
+  // A cyclic motion repeats its action in every cycle: the best window of all holds it, and
+  // finding one that closes is no problem (a note, not a warning; find_loop_window throws
+  // when none closes).
   if (fills_clip(action, options, clip.fps()))
-    return with_action(find_loop_window(skeleton, clip, search, progress), action,
+    return with_action(find_loop_window(skeleton, clip, search, progress), action, "",
                        action_text(action) +
                            ", the whole clip, with no stance before or after "
                            "it: every window was searched (a cyclic motion repeats its action)");

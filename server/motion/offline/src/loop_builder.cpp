@@ -134,6 +134,29 @@ struct CycleFitter {
   }
 };
 
+// The samples a window's cycle is fitted from: the window and the blend margins around it.
+// Sample i is frame `first + i`, so frame A is sample `used.before` and frame B sample
+// `used.before + n`.
+struct CycleSamples {
+  std::size_t a, b, n;
+  bool crossfade;  // false: too little recorded motion around the seam, the mismatch is spread
+  SeamBlendSpan used;
+  std::size_t first, samples;
+};
+
+CycleSamples plan_cycle_samples(const RawClip& clip, std::size_t a, std::size_t b,
+                                const LoopSearchOptions& search) {
+  const std::size_t n = b - a;
+  const double wanted_frames = std::round(search.seam_blend_seconds * clip.fps());
+  const SeamBlendSpan blend =
+      choose_seam_blend(a, b, clip.frame_count(), static_cast<std::size_t>(wanted_frames));
+  // Too little recorded motion around the seam to cross-fade over: close the window by
+  // spreading the end mismatch instead (values and end slopes).
+  const bool crossfade = blend.width() >= kMinSeamBlendFrames;
+  const SeamBlendSpan used = crossfade ? blend : SeamBlendSpan{};
+  return {a, b, n, crossfade, used, a - used.before, n + 1 + used.width()};
+}
+
 // Where the window's cycle starts and how it repeats: heading, yaw and stride per cycle.
 struct CycleGeometry {
   std::size_t a, b, ia, ib, n;
@@ -141,7 +164,103 @@ struct CycleGeometry {
   double yaw;
   bool turning;
   Complex unturn, stride, centre;
+  double path_yaw_weight;  // detail::CycleYaw::path_weight
 };
+
+CycleGeometry cycle_geometry(const ClipJoints& joints, const RootSamples& root,
+                             const CycleSamples& span) {
+  std::vector<glm::dvec3> roots(joints.joints.size());
+  for (std::size_t f = 0; f < roots.size(); ++f) roots[f] = joints.joints[f][0];
+  const detail::CycleYaw cycle_yaw = detail::estimate_cycle_yaw(
+      roots, joints.heading, detail::body_size(joints.joints), span.a, span.b);
+  CycleGeometry cycle{span.a,
+                      span.b,
+                      span.used.before,
+                      span.used.before + span.n,
+                      span.n,
+                      root.heading[span.used.before],
+                      cycle_yaw.yaw,
+                      std::abs(cycle_yaw.yaw) >= kStraightBelowRadians,
+                      {},
+                      {},
+                      {},
+                      cycle_yaw.path_weight};
+  cycle.unturn = std::polar(1.0, -cycle.psi0);
+  cycle.stride = cycle.unturn * (root.position[cycle.ib] - root.position[cycle.ia]);
+  cycle.centre = cycle.turning ? cycle.stride / (1.0 - std::polar(1.0, cycle.yaw)) : Complex();
+  return cycle;
+}
+
+// The root's curves (LoopClip::kRootCurves, in their order), appended to `curves`. The
+// periodic parts are defined at every sample time t (negative before A, past T after B): for a
+// cyclic motion q(t + T) = q(t), which is what the seam blend compares.
+void fit_root_curves(const RootSamples& root, const CycleGeometry& cycle, const CycleSamples& span,
+                     const CycleFitter& fit_cycle, const LoopSettings& settings,
+                     std::vector<PeriodicCubicBSpline>& curves) {
+  const std::size_t samples = span.samples;
+  std::vector<double> heading_residual(samples), u_re(samples), u_im(samples);
+  for (std::size_t i = 0; i < samples; ++i) {
+    const double cycles =
+        (static_cast<double>(i) - static_cast<double>(cycle.ia)) / static_cast<double>(cycle.n);
+    heading_residual[i] = root.heading[i] - cycle.psi0 - cycle.yaw * cycles;
+    const Complex d = cycle.unturn * (root.position[i] - root.position[cycle.ia]);
+    const Complex u = cycle.turning ? std::polar(1.0, -cycle.yaw * cycles) * (d - cycle.centre)
+                                    : d - cycle.stride * cycles;
+    u_re[i] = u.real();
+    u_im[i] = u.imag();
+  }
+  const double angle_tolerance_rad = settings.angle_tolerance * std::numbers::pi / 180.0;
+  // A quaternion component moves by half the angle.
+  const double swing_tolerance = 0.5 * angle_tolerance_rad;
+  curves.push_back(fit_cycle(root.height, settings.length_tolerance));
+  curves.push_back(fit_cycle(heading_residual, angle_tolerance_rad));
+  curves.push_back(fit_cycle(root.swing_x, swing_tolerance));
+  curves.push_back(fit_cycle(root.swing_z, swing_tolerance));
+  curves.push_back(fit_cycle(u_re, settings.length_tolerance));
+  curves.push_back(fit_cycle(u_im, settings.length_tolerance));
+}
+
+// Root rotation channels at A (radians, rx ry rz), for LoopDofSampleJob's choice of angle
+// branches.
+glm::dvec3 root_angles_at(const Skeleton& skeleton, const RawClip& clip, std::size_t a) {
+  glm::dvec3 angles{0.0};
+  const BoneConstants& root_bone = skeleton.bone(0);
+  for (std::size_t k = 0; k < root_bone.channel_count; ++k) {
+    const Dof dof = skeleton.channel_dofs()[root_bone.channel_offset + k];
+    if (is_angle(dof))
+      angles[static_cast<int>(dof) - static_cast<int>(Dof::rx)] +=
+          to_radians(clip.frame_channels(a)[root_bone.channel_offset + k], clip.angle_unit());
+  }
+  return angles;
+}
+
+// Every non-root channel: its own periodic curve, appended to `curves`; `channel_curve` gets
+// each channel's curve index (-1 for the root's channels).
+void fit_channel_curves(const Skeleton& skeleton, const RawClip& clip, const CycleSamples& span,
+                        const CycleGeometry& cycle, const CycleFitter& fit_cycle,
+                        const LoopSettings& settings, std::vector<PeriodicCubicBSpline>& curves,
+                        std::vector<int>& channel_curve) {
+  const AngleUnit unit = clip.angle_unit();
+  const BoneConstants& root_bone = skeleton.bone(0);
+  channel_curve.assign(skeleton.channel_count(), -1);
+  const double channel_angle_tolerance =
+      from_radians(settings.angle_tolerance * std::numbers::pi / 180.0, unit);
+  std::vector<double> channel(span.samples);
+  for (std::size_t c = 0; c < skeleton.channel_count(); ++c) {
+    if (c >= root_bone.channel_offset && c < root_bone.channel_offset + root_bone.channel_count)
+      continue;
+    for (std::size_t i = 0; i < span.samples; ++i)
+      channel[i] = clip.frame_channels(span.first + i)[c];
+    const bool angle = is_angle(skeleton.channel_dofs()[c]);
+    if (angle) {
+      unwrap_angles_in_place(channel, full_turn(unit));
+      undo_whole_turns(channel, cycle.ia, cycle.ib, full_turn(unit));
+    }
+    channel_curve[c] = static_cast<int>(curves.size());
+    curves.push_back(
+        fit_cycle(channel, angle ? channel_angle_tolerance : settings.length_tolerance));
+  }
+}
 
 // Seam jumps: the loop's at a seam, the raw clip's typical frame-to-frame change, and the naive
 // cut's (..., B-1, B, then A+1, A+2 placed where B's root is).
@@ -190,136 +309,31 @@ void measure_seam_jumps(const Skeleton& skeleton, const LoopClip& loop, const Cl
                          at_naive_cut.acceleration};
 }
 
-}  // namespace
-
-LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const LoopWindow& window,
-                         const LoopSettings& settings) {
-  check_settings(settings);
-  const LoopWindow scored =
-      score_loop_window(skeleton, clip, window.start_frame, window.end_frame, settings.search);
-  const std::size_t a = scored.start_frame;
-  const std::size_t b = scored.end_frame;
-  const double dt = 1.0 / clip.fps();
-  const double period = static_cast<double>(b - a) * dt;
-  const AngleUnit unit = clip.angle_unit();
-
-  LoopClip loop(skeleton, unit);
-  loop.period_ = period;
-
-  // Root placement over the window and the blend margins around it: sample i is frame
-  // a - before + i, so frame A is sample `before` and frame B sample `before + n`.
-  const std::size_t n = b - a;
-  const double wanted_frames = std::round(settings.search.seam_blend_seconds * clip.fps());
-  const SeamBlendSpan blend =
-      choose_seam_blend(a, b, clip.frame_count(), static_cast<std::size_t>(wanted_frames));
-  // Too little recorded motion around the seam to cross-fade over: close the window by
-  // spreading the end mismatch instead (values and end slopes).
-  const bool crossfade = blend.width() >= kMinSeamBlendFrames;
-  const SeamBlendSpan used = crossfade ? blend : SeamBlendSpan{};
-  const std::size_t first = a - used.before;
-  const std::size_t samples = n + 1 + used.width();
-  const RootSamples root = sample_root(clip, first, samples);
-
-  // World joints of every frame: the yaw estimate, the clip's median changes and the naive cut.
-  const ClipJoints joints = clip_joints(skeleton, clip);
-  std::vector<glm::dvec3> roots(joints.joints.size());
-  for (std::size_t f = 0; f < roots.size(); ++f) roots[f] = joints.joints[f][0];
-  const detail::CycleYaw cycle_yaw =
-      detail::estimate_cycle_yaw(roots, joints.heading, detail::body_size(joints.joints), a, b);
-  CycleGeometry cycle{a,
-                      b,
-                      used.before,
-                      used.before + n,
-                      n,
-                      root.heading[used.before],
-                      cycle_yaw.yaw,
-                      std::abs(cycle_yaw.yaw) >= kStraightBelowRadians,
-                      {},
-                      {},
-                      {}};
-  cycle.unturn = std::polar(1.0, -cycle.psi0);
-  cycle.stride = cycle.unturn * (root.position[cycle.ib] - root.position[cycle.ia]);
-  cycle.centre = cycle.turning ? cycle.stride / (1.0 - std::polar(1.0, cycle.yaw)) : Complex();
-  loop.start_position_ = clip.frame_pose(a)[0].translation;
-  loop.start_heading_ = cycle.psi0;
-  loop.yaw_per_cycle_ = cycle.yaw;
-  loop.turning_ = cycle.turning;
-  loop.stride_re_ = cycle.stride.real();
-  loop.stride_im_ = cycle.stride.imag();
-  loop.centre_re_ = cycle.centre.real();
-  loop.centre_im_ = cycle.centre.imag();
-
-  // The periodic parts, defined at every sample time t (negative before A, past T after B):
-  // for a cyclic motion q(t + T) = q(t), which is what the seam blend compares.
-  std::vector<double> heading_residual(samples), u_re(samples), u_im(samples);
-  for (std::size_t i = 0; i < samples; ++i) {
-    const double cycles =
-        (static_cast<double>(i) - static_cast<double>(cycle.ia)) / static_cast<double>(n);
-    heading_residual[i] = root.heading[i] - cycle.psi0 - cycle.yaw * cycles;
-    const Complex d = cycle.unturn * (root.position[i] - root.position[cycle.ia]);
-    const Complex u = cycle.turning ? std::polar(1.0, -cycle.yaw * cycles) * (d - cycle.centre)
-                                    : d - cycle.stride * cycles;
-    u_re[i] = u.real();
-    u_im[i] = u.imag();
-  }
-
-  const CycleFitter fit_cycle{crossfade, n, used, dt, period};
-  const double angle_tolerance_rad = settings.angle_tolerance * std::numbers::pi / 180.0;
-  // A quaternion component moves by half the angle.
-  const double swing_tolerance = 0.5 * angle_tolerance_rad;
-  loop.curves_.push_back(fit_cycle(root.height, settings.length_tolerance));
-  loop.curves_.push_back(fit_cycle(heading_residual, angle_tolerance_rad));
-  loop.curves_.push_back(fit_cycle(root.swing_x, swing_tolerance));
-  loop.curves_.push_back(fit_cycle(root.swing_z, swing_tolerance));
-  loop.curves_.push_back(fit_cycle(u_re, settings.length_tolerance));
-  loop.curves_.push_back(fit_cycle(u_im, settings.length_tolerance));
-
-  // Root rotation channels at A, for LoopDofSampleJob's choice of angle branches.
-  const BoneConstants& root_bone = skeleton.bone(0);
-  for (std::size_t k = 0; k < root_bone.channel_count; ++k) {
-    const Dof dof = skeleton.channel_dofs()[root_bone.channel_offset + k];
-    if (is_angle(dof))
-      loop.root_angles_at_start_[static_cast<int>(dof) - static_cast<int>(Dof::rx)] +=
-          to_radians(clip.frame_channels(a)[root_bone.channel_offset + k], unit);
-  }
-  // Every other channel: its own periodic curve.
-  loop.channel_curve_.assign(skeleton.channel_count(), -1);
-  const double channel_angle_tolerance = from_radians(angle_tolerance_rad, unit);
-  std::vector<double> channel(samples);
-  for (std::size_t c = 0; c < skeleton.channel_count(); ++c) {
-    if (c >= root_bone.channel_offset && c < root_bone.channel_offset + root_bone.channel_count)
-      continue;
-    for (std::size_t i = 0; i < samples; ++i) channel[i] = clip.frame_channels(first + i)[c];
-    const bool angle = is_angle(skeleton.channel_dofs()[c]);
-    if (angle) {
-      unwrap_angles_in_place(channel, full_turn(unit));
-      undo_whole_turns(channel, cycle.ia, cycle.ib, full_turn(unit));
-    }
-    loop.channel_curve_[c] = static_cast<int>(loop.curves_.size());
-    loop.curves_.push_back(
-        fit_cycle(channel, angle ? channel_angle_tolerance : settings.length_tolerance));
-  }
-
-  LoopReport& report = loop.report_;
-  report.start_frame = a;
-  report.end_frame = b;
-  report.period_s = period;
+// The loop's report: the window, its geometry and seam, what the window says about the action
+// and a synthesised transition, and the seam jumps measured on the built loop.
+LoopReport loop_report(const Skeleton& skeleton, const LoopClip& loop, const LoopWindow& window,
+                       double score, const CycleSamples& span, const CycleGeometry& cycle,
+                       const RootSamples& root, const ClipJoints& joints, double dt) {
+  LoopReport report;
+  report.start_frame = span.a;
+  report.end_frame = span.b;
+  report.period_s = loop.period();
   report.yaw_per_cycle_deg = cycle.yaw * 180.0 / std::numbers::pi;
   report.seam_heading_yaw_deg = (root.heading[cycle.ib] - cycle.psi0) * 180.0 / std::numbers::pi;
-  report.path_yaw_weight = cycle_yaw.path_weight;
-  report.score = scored.score;
+  report.path_yaw_weight = cycle.path_yaw_weight;
+  report.score = score;
   report.turning = cycle.turning;
-  report.seam_blend_before_s = static_cast<double>(used.before) * dt;
-  report.seam_blend_after_s = static_cast<double>(used.after) * dt;
-  report.seam_crossfade = crossfade;
+  report.seam_blend_before_s = static_cast<double>(span.used.before) * dt;
+  report.seam_blend_after_s = static_cast<double>(span.used.after) * dt;
+  report.seam_crossfade = span.crossfade;
   report.has_action = window.has_action;
   report.action_first = window.action_first;
   report.action_last = window.action_last;
   report.warning = window.warning;
-  loop.blend_ = used;
-  for (const PeriodicCubicBSpline& curve : loop.curves_)
+  report.note = window.note;
+  for (const PeriodicCubicBSpline& curve : loop.curves())
     report.control_points += curve.control_point_count();
-  report.stride = loop.root_motion(period).position - loop.root_motion(0.0).position;
+  report.stride = loop.root_motion(loop.period()).position - loop.root_motion(0.0).position;
   measure_seam_jumps(skeleton, loop, joints, root, cycle, dt, report);
   report.transition = window.transition;
   if (window.median_position > 0.0) {
@@ -336,6 +350,42 @@ LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const Lo
   };
   report.seam_ratio =
       std::max({ratio(report.position), ratio(report.velocity), ratio(report.acceleration)});
+  return report;
+}
+
+}  // namespace
+
+LoopClip build_loop_clip(const Skeleton& skeleton, const RawClip& clip, const LoopWindow& window,
+                         const LoopSettings& settings) {
+  check_settings(settings);
+  const LoopWindow scored =
+      score_loop_window(skeleton, clip, window.start_frame, window.end_frame, settings.search);
+  const double dt = 1.0 / clip.fps();
+  const CycleSamples span =
+      plan_cycle_samples(clip, scored.start_frame, scored.end_frame, settings.search);
+  const double period = static_cast<double>(span.n) * dt;
+  const RootSamples root = sample_root(clip, span.first, span.samples);
+  // World joints of every frame: the yaw estimate, the clip's median changes and the naive cut.
+  const ClipJoints joints = clip_joints(skeleton, clip);
+  const CycleGeometry cycle = cycle_geometry(joints, root, span);
+
+  LoopClip loop(skeleton, clip.angle_unit());
+  loop.period_ = period;
+  loop.start_position_ = clip.frame_pose(span.a)[0].translation;
+  loop.start_heading_ = cycle.psi0;
+  loop.yaw_per_cycle_ = cycle.yaw;
+  loop.turning_ = cycle.turning;
+  loop.stride_re_ = cycle.stride.real();
+  loop.stride_im_ = cycle.stride.imag();
+  loop.centre_re_ = cycle.centre.real();
+  loop.centre_im_ = cycle.centre.imag();
+  const CycleFitter fit_cycle{span.crossfade, span.n, span.used, dt, period};
+  fit_root_curves(root, cycle, span, fit_cycle, settings, loop.curves_);
+  loop.root_angles_at_start_ = root_angles_at(skeleton, clip, span.a);
+  fit_channel_curves(skeleton, clip, span, cycle, fit_cycle, settings, loop.curves_,
+                     loop.channel_curve_);
+  loop.blend_ = span.used;
+  loop.report_ = loop_report(skeleton, loop, window, scored.score, span, cycle, root, joints, dt);
   return loop;
 }
 

@@ -410,88 +410,109 @@ AmcMotion three_cycles(FramePoser& poser, const RawClip& clip, const AmcMotion& 
   return out;
 }
 
-}  // namespace
-
-LoopTransition synthesize_loop_transition(const AsfSkeleton& asf, const Skeleton& skeleton,
-                                          const RawClip& clip, const LoopAction& action,
-                                          const LoopTransitionOptions& options) {
-  if (clip.bone_count() != skeleton.bone_count() ||
-      clip.channel_count() != skeleton.channel_count())
-    throw std::invalid_argument("loop transition: the clip does not match the skeleton");
-  const std::size_t frames = clip.frame_count();
-  const double fps = clip.fps();
-  const AngleUnit unit = clip.angle_unit();
+// The clip's frames as an AmcMotion: the layout the three cycles are written in.
+AmcMotion motion_of(const Skeleton& skeleton, const RawClip& clip) {
   AmcMotion source;
-  source.angle = unit;
-  source.frame_count = frames;
+  source.angle = clip.angle_unit();
+  source.frame_count = clip.frame_count();
   source.channels_per_frame = skeleton.channel_count();
   source.channel_offset.assign(skeleton.channel_offsets().begin(),
                                skeleton.channel_offsets().end());
-  for (std::size_t f = 0; f < frames; ++f) {
+  for (std::size_t f = 0; f < clip.frame_count(); ++f) {
     const std::span<const double> values = clip.frame_channels(f);
     source.values.insert(source.values.end(), values.begin(), values.end());
   }
-  const auto frame = [&](std::size_t f) { return frame_of(clip, f); };
+  return source;
+}
 
+Feet find_feet(const AsfSkeleton& asf, const Skeleton& skeleton, const AmcMotion& source,
+               double fps) {
   Feet feet;
   feet.legs = find_leg_bones(skeleton, leg_bone_names(asf));
   feet.leg_length = mean_leg_length(skeleton, feet.legs);
   feet.tracks = track_feet(skeleton, source, feet.legs);
   feet.contacts = detect_foot_contacts(feet.tracks, fps, feet.leg_length);
-  const Ends ends = choose_ends(feet, FrameCalm(skeleton, clip), action, frames, fps, options);
-  const int pivot = ends.pivot;
-  const int other = 1 - pivot;
-  const FootTrack& pivot_track = feet.tracks[static_cast<std::size_t>(pivot)];
-  const ContactPoint pin = pivot_track.ball[ends.last].y <= pivot_track.toe[ends.last].y
-                               ? ContactPoint::ball
-                               : ContactPoint::toe;
+  return feet;
+}
 
-  FramePoser poser(skeleton, unit);
-  const std::vector<WorldPose> before(poser.world(frame(ends.first)).begin(),
-                                      poser.world(frame(ends.first)).end());
-  const std::vector<WorldPose> after(poser.world(frame(ends.last)).begin(),
-                                     poser.world(frame(ends.last)).end());
-  const LegBones& pivot_leg = feet.legs[static_cast<std::size_t>(pivot)];
-  const LegBones& other_leg = feet.legs[static_cast<std::size_t>(other)];
+// How the feet get from the stance after the action back to the stance before it: the pivot
+// stays planted at its pin (the cycle's step G carries the stance before onto the one after),
+// the other foot moves from where it stands after the action to where it stood before (moved
+// by G), stepping when that is far enough; and the transition's length in frames.
+struct StanceChange {
+  int pivot = 0, other = 1;
+  ContactPoint pin = ContactPoint::ball;
+  glm::dvec3 pin_before{0.0}, pin_after{0.0};
+  GroundStep step;
+  glm::dvec3 other_from{0.0}, other_to{0.0};
+  double travel = 0.0;  // of the other foot, horizontal
+  bool stepping = false;
+  std::size_t m = 0;  // transition frames
+};
+
+StanceChange stance_change(FramePoser& poser, const RawClip& clip, const Feet& feet,
+                           const Ends& ends, const LoopTransitionOptions& options) {
+  StanceChange out;
+  out.pivot = ends.pivot;
+  out.other = 1 - ends.pivot;
+  const FootTrack& pivot_track = feet.tracks[static_cast<std::size_t>(out.pivot)];
+  out.pin = pivot_track.ball[ends.last].y <= pivot_track.toe[ends.last].y ? ContactPoint::ball
+                                                                          : ContactPoint::toe;
+  const std::vector<WorldPose> before(poser.world(frame_of(clip, ends.first)).begin(),
+                                      poser.world(frame_of(clip, ends.first)).end());
+  const std::vector<WorldPose> after(poser.world(frame_of(clip, ends.last)).begin(),
+                                     poser.world(frame_of(clip, ends.last)).end());
+  const LegBones& pivot_leg = feet.legs[static_cast<std::size_t>(out.pivot)];
+  const LegBones& other_leg = feet.legs[static_cast<std::size_t>(out.other)];
 
   // G: the pivot foot's pin and heading before the action onto those after it.
-  GroundStep step;
-  step.yaw = shortest_angle_difference(foot_heading(before, pivot_leg),
-                                       foot_heading(after, pivot_leg), AngleUnit::radians);
-  const glm::dvec3 pin_before = foot_point(before, pivot_leg, pin);
-  const glm::dvec3 pin_after = foot_point(after, pivot_leg, pin);
-  step.shift = pin_after - yaw_rotation(step.yaw) * pin_before;
-  step.shift.y = 0.0;
+  out.step.yaw = shortest_angle_difference(foot_heading(before, pivot_leg),
+                                           foot_heading(after, pivot_leg), AngleUnit::radians);
+  out.pin_before = foot_point(before, pivot_leg, out.pin);
+  out.pin_after = foot_point(after, pivot_leg, out.pin);
+  out.step.shift = out.pin_after - yaw_rotation(out.step.yaw) * out.pin_before;
+  out.step.shift.y = 0.0;
 
   // The other foot: from where it stands after the action to where it stood before (moved).
-  const glm::dvec3 other_from = foot_point(after, other_leg, ContactPoint::ball);
-  const glm::dvec3 other_to = step.apply(foot_point(before, other_leg, ContactPoint::ball));
-  const double travel = horizontal_distance(other_from, other_to);
-  const bool stepping = travel > options.step_below * feet.leg_length;
+  out.other_from = foot_point(after, other_leg, ContactPoint::ball);
+  out.other_to = out.step.apply(foot_point(before, other_leg, ContactPoint::ball));
+  out.travel = horizontal_distance(out.other_from, out.other_to);
+  out.stepping = out.travel > options.step_below * feet.leg_length;
   const double seconds =
       std::min(options.max_seconds,
-               options.min_seconds + options.seconds_per_leg_length * travel / feet.leg_length);
-  const auto m = static_cast<std::size_t>(std::max(2.0, std::round(seconds * fps)));
+               options.min_seconds + options.seconds_per_leg_length * out.travel / feet.leg_length);
+  out.m = static_cast<std::size_t>(std::max(2.0, std::round(seconds * clip.fps())));
+  return out;
+}
 
-  const AlignedStreams streams = aligned_streams(poser, clip, ends, step, m);
-  const std::vector<Channels>& runs_on = streams.runs_on;
-  const std::vector<Channels>& leads_in = streams.leads_in;
-  const std::vector<std::pair<double, double>>& pairs = streams.pairs;
+// The transition's frames k = 0..m (the blend of the two aligned streams, the feet held by
+// IK) and the largest horizontal move of the pivot's pin over them.
+struct TransitionFrames {
+  std::vector<Channels> frames;
+  double pivot_slide = 0.0;
+};
 
+TransitionFrames blend_transition(FramePoser& poser, const AsfSkeleton& asf,
+                                  const Skeleton& skeleton, const RawClip& clip, const Feet& feet,
+                                  const Ends& ends, const StanceChange& change,
+                                  const LoopTransitionOptions& options) {
+  const std::size_t m = change.m;
+  const AlignedStreams streams = aligned_streams(poser, clip, ends, change.step, m);
+  const LegBones& pivot_leg = feet.legs[static_cast<std::size_t>(change.pivot)];
+  const LegBones& other_leg = feet.legs[static_cast<std::size_t>(change.other)];
   // No soft zone: the transition's pins are where the recorded feet stand, reachable by the
   // recorded legs, and a stance on straight legs must stay straight where it joins the
   // recording (a softened knee would bend there and jump back).
   LegIkOptions ik;
   ik.softness = 0.0;
-  LegIk pivot_ik(asf, skeleton, pivot_leg, unit, ik);
-  LegIk other_ik(asf, skeleton, other_leg, unit, ik);
+  LegIk pivot_ik(asf, skeleton, pivot_leg, clip.angle_unit(), ik);
+  LegIk other_ik(asf, skeleton, other_leg, clip.angle_unit(), ik);
   const double lift = options.step_height * feet.leg_length;
-  std::vector<Channels> transition(m + 1);
-  LoopTransition out;
+  TransitionFrames out{std::vector<Channels>(m + 1), 0.0};
   for (std::size_t k = 0; k <= m; ++k) {
     const double u = static_cast<double>(k) / static_cast<double>(m);
-    const Channels from = stream_frame(poser, skeleton, runs_on, pairs[k].first);
-    const Channels to = stream_frame(poser, skeleton, leads_in, pairs[k].second);
+    const Channels from = stream_frame(poser, skeleton, streams.runs_on, streams.pairs[k].first);
+    const Channels to = stream_frame(poser, skeleton, streams.leads_in, streams.pairs[k].second);
     const double w = smootherstep(u);
     Channels blended = blend_frames(poser, skeleton, from, to, w);
     if (k > 0 && k < m) {
@@ -500,40 +521,61 @@ LoopTransition synthesize_loop_transition(const AsfSkeleton& asf, const Skeleton
       // stands still at both ends and is held.
       const std::span<const WorldPose> from_world = poser.world(from);
       const glm::dvec3 other_from_moved =
-          foot_point(from_world, other_leg, ContactPoint::ball) - other_from;
+          foot_point(from_world, other_leg, ContactPoint::ball) - change.other_from;
       const std::span<const WorldPose> to_world = poser.world(to);
       const glm::dvec3 other_to_moved =
-          foot_point(to_world, other_leg, ContactPoint::ball) - other_to;
+          foot_point(to_world, other_leg, ContactPoint::ball) - change.other_to;
       const std::span<const WorldPose> world = poser.world(blended);
       const glm::dquat pivot_rotation = world[static_cast<std::size_t>(pivot_leg.foot)].rotation;
       const glm::dquat other_rotation = world[static_cast<std::size_t>(other_leg.foot)].rotation;
       const Channels source_channels = blended;
-      const glm::dvec3 pivot_target = (1.0 - u) * pin_after + u * step.apply(pin_before);
-      pivot_ik.solve(blended, source_channels, pin, pivot_target, pivot_rotation);
+      const glm::dvec3 pivot_target =
+          (1.0 - u) * change.pin_after + u * change.step.apply(change.pin_before);
+      pivot_ik.solve(blended, source_channels, change.pin, pivot_target, pivot_rotation);
       // The step itself in the middle 60 % of the transition, planted before and after.
       const double s = smootherstep((u - 0.2) / 0.6);
-      glm::dvec3 other_target =
-          (1.0 - s) * (other_from + other_from_moved) + s * (other_to + other_to_moved);
-      if (stepping) other_target.y += lift * std::sin(std::numbers::pi * s);
+      glm::dvec3 other_target = (1.0 - s) * (change.other_from + other_from_moved) +
+                                s * (change.other_to + other_to_moved);
+      if (change.stepping) other_target.y += lift * std::sin(std::numbers::pi * s);
       other_ik.solve(blended, source_channels, ContactPoint::ball, other_target, other_rotation);
     }
     const std::span<const WorldPose> world = poser.world(blended);
-    out.pivot_slide = std::max(out.pivot_slide,
-                               horizontal_distance(foot_point(world, pivot_leg, pin), pin_after));
-
-    transition[k] = std::move(blended);
+    out.pivot_slide =
+        std::max(out.pivot_slide,
+                 horizontal_distance(foot_point(world, pivot_leg, change.pin), change.pin_after));
+    out.frames[k] = std::move(blended);
   }
+  return out;
+}
 
-  out.motion = three_cycles(poser, clip, source, ends, transition, step);
-  const std::size_t n = (ends.last - ends.first) + m;
-  out.cycle_frames = n;
+}  // namespace
+
+LoopTransition synthesize_loop_transition(const AsfSkeleton& asf, const Skeleton& skeleton,
+                                          const RawClip& clip, const LoopAction& action,
+                                          const LoopTransitionOptions& options) {
+  if (clip.bone_count() != skeleton.bone_count() ||
+      clip.channel_count() != skeleton.channel_count())
+    throw std::invalid_argument("loop transition: the clip does not match the skeleton");
+  const AmcMotion source = motion_of(skeleton, clip);
+  const Feet feet = find_feet(asf, skeleton, source, clip.fps());
+  const Ends ends =
+      choose_ends(feet, FrameCalm(skeleton, clip), action, clip.frame_count(), clip.fps(), options);
+  FramePoser poser(skeleton, clip.angle_unit());
+  const StanceChange change = stance_change(poser, clip, feet, ends, options);
+  const TransitionFrames transition =
+      blend_transition(poser, asf, skeleton, clip, feet, ends, change, options);
+
+  LoopTransition out;
+  out.motion = three_cycles(poser, clip, source, ends, transition.frames, change.step);
+  out.cycle_frames = (ends.last - ends.first) + change.m;
   out.kept_first = ends.first;
   out.kept_last = ends.last;
-  out.transition_frames = m;
-  out.pivot_foot = pivot;
-  out.stepped = stepping;
-  out.step_length = travel;
-  out.yaw_per_cycle = step.yaw;
+  out.transition_frames = change.m;
+  out.pivot_foot = change.pivot;
+  out.stepped = change.stepping;
+  out.step_length = change.travel;
+  out.yaw_per_cycle = change.step.yaw;
+  out.pivot_slide = transition.pivot_slide;
   return out;
 }
 

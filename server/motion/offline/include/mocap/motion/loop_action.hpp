@@ -79,14 +79,15 @@ LoopAction detect_loop_action(const Skeleton& skeleton, const RawClip& clip,
                               const LoopActionOptions& options = {});
 
 // The loop window a LoopChoice asks for, with the action recorded in it (LoopWindow::action_*,
-// warning) when one is found:
+// warning, note) when one is found:
 // - automatic: detect_loop_action (its error when there is none). An action with less than
-//   min_stance_seconds of stance on both sides fills the clip: every window is searched and the
-//   window says so in its warning. Otherwise only windows A <= first, B >= last are searched;
-//   when none closes (find_loop_window's max_score), windows whose own peak speed reaches
-//   repeat_fraction of the clip's (with a warning); when none of those closes either,
-//   ActionNotLoopableError naming the action, the best window holding it and its score. A
-//   max_cycle_seconds shorter than the action is std::invalid_argument.
+//   min_stance_seconds of stance on both sides fills the clip (a cyclic motion): every window
+//   is searched and the window says so in its note (no warning: every cycle holds the action;
+//   find_loop_window's error when none closes). Otherwise only windows A <= first,
+//   B >= last are searched; when none closes (find_loop_window's max_score), windows whose
+//   own peak speed reaches repeat_fraction of the clip's (with a warning); when none of those
+//   closes either, ActionNotLoopableError naming the action, the best window holding it and
+//   its score. A max_cycle_seconds shorter than the action is std::invalid_argument.
 // - automatic_any: find_loop_window over every window (the action is not looked for).
 // - window: the explicit window (score_loop_window); when an action is detected and the
 //   window does not hold it, the warning names both.

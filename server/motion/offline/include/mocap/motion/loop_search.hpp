@@ -33,7 +33,12 @@ struct LoopWindow {
   bool has_action = false;
   std::size_t action_first = 0;  // inclusive frames
   std::size_t action_last = 0;
-  std::string warning{};  // what the window could not do as asked (empty: nothing)
+  // A problem for whoever uses the loop (logged as a warning): what the window could not do
+  // as asked. Empty: none.
+  std::string warning{};
+  // Worth knowing but no problem (logged at info): how the window was found, e.g. that a
+  // cyclic motion is all action so every window was searched. Empty: nothing to say.
+  std::string note{};
   // Set when the window is a synthesised cycle (loop_transition.hpp), copied to the report.
   LoopTransitionReport transition{};
   // A synthesised cycle is measured against the clip it came from: that clip's median

@@ -89,12 +89,15 @@ struct LoopReport {
   double seam_blend_before_s = 0.0;
   double seam_blend_after_s = 0.0;
   // The clip's action (loop_action.hpp), when the window was chosen knowing it: frames
-  // [action_first, action_last] of the clip. `warning`: what the loop could not do as asked
-  // (the action fills the clip, an explicit window misses it...), empty when nothing.
+  // [action_first, action_last] of the clip. `warning`: a problem, what the loop could not do
+  // as asked (an explicit window misses the action, a transition had to be synthesised...);
+  // `note`: no problem, how the window was found (the action fills a cyclic clip). Empty when
+  // there is nothing to say; callers log the warning as a warning and the note at info.
   bool has_action = false;
   std::size_t action_first = 0;
   std::size_t action_last = 0;
   std::string warning{};
+  std::string note{};
   LoopTransitionReport transition{};
   // Largest of the three seam jumps over the clip's median change of the same measure: at most
   // 1, the seam changes like an ordinary frame of the recording.
