@@ -25,8 +25,9 @@ std::vector<std::byte> text_bytes(std::string_view text) {
 
 void check_welcome(const protocol::Welcome& welcome, const std::string& what) {
   require(welcome.version == protocol::kProtocolVersion,
-          what + ": WELCOME.version " + std::to_string(welcome.version) +
-              ", expected 1, the first offered version a version-1 server speaks (SPEC 5.1)");
+          what + ": WELCOME.version " + std::to_string(welcome.version) + ", expected " +
+              std::to_string(protocol::kProtocolVersion) +
+              ", the first offered version the server speaks (SPEC 5.1)");
   require(welcome.max_payload_size >= 1024 && welcome.max_payload_size <= protocol::kMaxPayloadSize,
           what + ": WELCOME.max_payload_size " + std::to_string(welcome.max_payload_size) +
               " outside 1024 ... 16777216 (SPEC 5.2)");
@@ -38,7 +39,7 @@ void handshake_case(Context& context) {
     connection.send(7, protocol::Hello{{protocol::kProtocolVersion}, "mocap-conformance"});
     const auto welcome = require_body<protocol::Welcome>(connection.reply_to(7, "HELLO"),
                                                          "HELLO must be answered with WELCOME");
-    check_welcome(welcome, "HELLO [1]");
+    check_welcome(welcome, "HELLO [" + std::to_string(protocol::kProtocolVersion) + "]");
     require_alive(connection, "the handshake");
   }
   {
@@ -46,9 +47,9 @@ void handshake_case(Context& context) {
     Connection connection = context.connect();
     connection.send(0, protocol::Hello{{kUnspokenVersion, protocol::kProtocolVersion}, ""});
     const auto welcome =
-        require_body<protocol::Welcome>(connection.reply_to(0, "HELLO [65534, 1] with id 0"),
-                                        "HELLO [65534, 1] must be answered with WELCOME");
-    check_welcome(welcome, "HELLO [65534, 1]");
+        require_body<protocol::Welcome>(connection.reply_to(0, "HELLO [65534, 2] with id 0"),
+                                        "HELLO [65534, 2] must be answered with WELCOME");
+    check_welcome(welcome, "HELLO [65534, 2]");
   }
 }
 
@@ -185,7 +186,8 @@ void truncated_idle_case(Context& context) {
 
 void split_writes_case(Context& context) {
   const auto& clip = context.any_clip();
-  std::vector<std::byte> stream = Connection::encode(1, protocol::Hello{{1}, "split"});
+  std::vector<std::byte> stream =
+      Connection::encode(1, protocol::Hello{{protocol::kProtocolVersion}, "split"});
   const auto list = Connection::encode(2, protocol::ListClips{});
   const auto skeleton = Connection::encode(3, protocol::GetSkeleton{clip.name});
   const auto time = Connection::encode(4, protocol::TimeRequest{123456789});
@@ -370,7 +372,7 @@ void concurrent_clients_case(Context& context) {
 
 std::vector<Case> framing_cases() {
   return {
-      {"handshake", "HELLO -> WELCOME with version 1, first spoken version picked, id 0 legal",
+      {"handshake", "HELLO -> WELCOME with version 2, first spoken version picked, id 0 legal",
        handshake_case},
       {"handshake_required", "a request before HELLO gets handshake_required, then HELLO works",
        handshake_required_case},

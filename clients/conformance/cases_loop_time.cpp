@@ -1,7 +1,8 @@
 // Cases for the clip-time rules: loop mode at negative times and its cycles turned about +Y with
 // the stride (SPEC.md 4.4), loop streams that never end in either direction, the clip clock of
 // a stream started outside the clip, the request id of an UNSUBSCRIBED the server sends, the
-// first interval of a schedule (5.10), and a non-finite RIG_CONTROL seek_time (5.21, 3).
+// first interval of a schedule (5.10), a non-finite RIG_CONTROL seek_time (5.21, 3), and the
+// CLIPS loop window in both versions' layouts (5.5).
 
 #include <algorithm>
 #include <cmath>
@@ -283,6 +284,40 @@ void rig_control_nonfinite_seek_case(Context& context) {
   }
 }
 
+// CLIPS's loop window (SPEC 5.5): the frames of every loop fit its period, and a version 1
+// session gets the same clips without it.
+void loop_window_case(Context& context) {
+  require_loop_clip(context);  // skips when no clip has a loop
+  for (const protocol::ClipInfo& each : context.clips()) {
+    if (!each.loop.has_loop) continue;
+    const protocol::LoopInfo& loop = each.loop;
+    const double recorded_s = (loop.last_frame - loop.first_frame) / each.fps;
+    const double period_s = recorded_s + loop.transition_s;
+    require(std::abs(period_s - loop.period_s) <= 0.5 / each.fps,
+            "clip \"" + each.name + "\": loop window frames " + std::to_string(loop.first_frame) +
+                ".." + std::to_string(loop.last_frame) + " and transition " +
+                std::to_string(loop.transition_s) + " s make a " + std::to_string(period_s) +
+                " s cycle, CLIPS.loop_period_s is " + std::to_string(loop.period_s) +
+                " (SPEC 5.5)");
+  }
+  Connection old = context.connect();
+  const protocol::Welcome welcome = old.handshake(1);
+  require(welcome.version == 1, "HELLO [1] answered with WELCOME.version " +
+                                    std::to_string(welcome.version) + " (SPEC 5.1, 7)");
+  const std::uint32_t id = old.send(protocol::ListClips{});
+  auto listed = require_body<protocol::Clips>(old.reply_to(id, "LIST_CLIPS on version 1"),
+                                              "LIST_CLIPS must be answered with CLIPS")
+                    .clips;
+  std::vector<protocol::ClipInfo> expected = context.clips();
+  for (protocol::ClipInfo& each : expected) {
+    each.loop.first_frame = each.loop.last_frame = 0;
+    each.loop.transition_s = 0.0;
+  }
+  require(listed == expected,
+          "a version 1 session's CLIPS differs from the version 2 clips without their loop "
+          "windows (SPEC 5.5)");
+}
+
 }  // namespace
 
 std::vector<Case> loop_time_cases() {
@@ -297,6 +332,8 @@ std::vector<Case> loop_time_cases() {
        first_interval_case},
       {"rig_control_nonfinite_seek", "RIG_CONTROL with a NaN/inf seek_time is malformed_payload",
        rig_control_nonfinite_seek_case},
+      {"loop_window", "CLIPS loop windows fit the loop period; version 1 CLIPS have none",
+       loop_window_case},
   };
 }
 

@@ -164,11 +164,14 @@ bool Connection::closed_within(Millis timeout) {
   return eof_;
 }
 
-protocol::Welcome Connection::handshake() {
+protocol::Welcome Connection::handshake(std::uint16_t version) {
   const std::uint32_t id = next_id();
-  send(id, protocol::Hello{{protocol::kProtocolVersion}, "mocap-conformance/0.1"});
+  send(id, protocol::Hello{{version}, "mocap-conformance/0.1"});
   const protocol::Message reply = reply_to(id, "HELLO");
-  return require_body<protocol::Welcome>(reply, "HELLO must be answered with WELCOME (SPEC 5.1)");
+  const auto welcome =
+      require_body<protocol::Welcome>(reply, "HELLO must be answered with WELCOME (SPEC 5.1)");
+  parser_.set_version(welcome.version);
+  return welcome;
 }
 
 void Connection::shutdown_write() { ::shutdown(fd_.get(), SHUT_WR); }

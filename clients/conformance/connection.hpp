@@ -54,8 +54,9 @@ class Connection {
   // Bytes that arrived but do not yet form a complete frame.
   std::size_t pending_bytes() const noexcept { return pending_.size(); }
 
-  // HELLO offering version 1, expecting WELCOME.
-  protocol::Welcome handshake();
+  // HELLO offering `version` (the newest by default), expecting WELCOME; later frames are decoded
+  // in the layout of the version it picked.
+  protocol::Welcome handshake(std::uint16_t version = protocol::kProtocolVersion);
   void shutdown_write();
 
   static std::vector<std::byte> encode(std::uint32_t request_id, protocol::Body body);

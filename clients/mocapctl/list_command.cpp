@@ -1,4 +1,5 @@
-// `mocapctl list [--json]`: the clips the server offers (LIST_CLIPS).
+// `mocapctl list [--json]`: the clips the server offers (LIST_CLIPS), with each loop's source
+// window (SPEC.md 5.5; a version 1 server sends none).
 
 #include <string>
 
@@ -20,8 +21,21 @@ std::string clip_json(const protocol::ClipInfo& clip) {
          format_double(loop.stride[0]) + ", " + format_double(loop.stride[1]) + ", " +
          format_double(loop.stride[2]) +
          "], \"loop_yaw_per_cycle_rad\": " + format_double(loop.yaw_per_cycle_rad) +
+         ", \"loop_first_frame\": " + std::to_string(loop.first_frame) +
+         ", \"loop_last_frame\": " + std::to_string(loop.last_frame) +
+         ", \"loop_transition_s\": " + format_double(loop.transition_s) +
          ", \"fit_rms_error\": " + format_double(clip.fit_rms_error) +
          ", \"fit_max_error\": " + format_double(clip.fit_max_error) + "}";
+}
+
+// "frames 3..87" or "frames 40..220 + 1 s transition"; empty when the server sent no window.
+std::string loop_window_text(const protocol::LoopInfo& loop) {
+  if (loop.last_frame <= loop.first_frame) return "";
+  std::string text =
+      ", frames " + std::to_string(loop.first_frame) + ".." + std::to_string(loop.last_frame);
+  if (loop.transition_s > 0.0)
+    text += " + " + format_double(loop.transition_s) + " s synthesised transition";
+  return text;
 }
 
 std::string clip_line(const protocol::ClipInfo& clip) {
@@ -33,7 +47,7 @@ std::string clip_line(const protocol::ClipInfo& clip) {
     line += "  loop " + format_double(clip.loop.period_s) + " s, stride [" +
             format_double(clip.loop.stride[0]) + ", " + format_double(clip.loop.stride[1]) + ", " +
             format_double(clip.loop.stride[2]) + "], yaw " +
-            format_double(clip.loop.yaw_per_cycle_rad) + " rad/cycle";
+            format_double(clip.loop.yaw_per_cycle_rad) + " rad/cycle" + loop_window_text(clip.loop);
   else
     line += "  no loop";
   return line;

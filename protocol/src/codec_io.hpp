@@ -74,9 +74,11 @@ class FieldPath {
 
 class CodecBase {
  public:
-  explicit CodecBase(std::string_view message) : path_(message) {}
+  CodecBase(std::string_view message, std::uint16_t version) : path_(message), version_(version) {}
 
   [[noreturn]] void fail(std::string_view field, std::string_view problem) const;
+  // The negotiated protocol version: the layout of a message that differs between versions.
+  std::uint16_t version() const noexcept { return version_; }
 
   // While alive, field names are reported as inside element `index` of `name`.
   class [[nodiscard]] Element {
@@ -100,13 +102,16 @@ class CodecBase {
 
  private:
   FieldPath path_;
+  std::uint16_t version_;
 };
 
 class Writer : public CodecBase {
  public:
   static constexpr bool reading = false;
 
-  Writer(std::vector<std::byte>& out, std::string_view message) : CodecBase(message), out_(out) {}
+  Writer(std::vector<std::byte>& out, std::string_view message,
+         std::uint16_t version = kProtocolVersion)
+      : CodecBase(message, version), out_(out) {}
 
   template <class T>
   void number(const char* /*field*/, T value) {
@@ -173,8 +178,9 @@ class Reader : public CodecBase {
  public:
   static constexpr bool reading = true;
 
-  Reader(std::span<const std::byte> payload, std::string_view message)
-      : CodecBase(message), payload_(payload) {}
+  Reader(std::span<const std::byte> payload, std::string_view message,
+         std::uint16_t version = kProtocolVersion)
+      : CodecBase(message, version), payload_(payload) {}
 
   template <class T>
   void number(const char* field, T& value) {

@@ -5,12 +5,15 @@
 namespace mocap::protocol {
 
 std::optional<std::string> decode_payload(MessageType type, std::span<const std::byte> payload,
-                                          Body& out) {
+                                          Body& out, std::uint16_t version) {
+  if (!is_known_version(version))
+    return std::string(message_type_name(type)) + ": protocol version " + std::to_string(version) +
+           " is not one this codec speaks";
   if (out.valueless_by_exception() || message_type(out) != type) out = make_body(type);
   try {
     std::visit(
         [&](auto& body) {
-          detail::Reader reader(payload, message_type_name(type));
+          detail::Reader reader(payload, message_type_name(type), version);
           detail::codec(reader, body);
           reader.finish();
         },

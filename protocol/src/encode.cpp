@@ -13,11 +13,14 @@ namespace {
 // Any failure leaves `out` exactly as it was.
 template <class WritePayload>
 void encode_frame(MessageType type, std::uint32_t request_id, std::vector<std::byte>& out,
-                  WritePayload&& write_payload) {
+                  WritePayload&& write_payload, std::uint16_t version = kProtocolVersion) {
   const std::size_t start = out.size();
   try {
     out.resize(start + kHeaderSize);
-    detail::Writer writer(out, message_type_name(type));
+    if (!is_known_version(version))
+      throw detail::CodecFailure{std::string(message_type_name(type)) + ": protocol version " +
+                                 std::to_string(version) + " is not one this codec speaks"};
+    detail::Writer writer(out, message_type_name(type), version);
     write_payload(writer);
     const std::size_t payload_size = out.size() - start - kHeaderSize;
     if (payload_size > kMaxPayloadSize) {
@@ -52,11 +55,12 @@ PoseLayoutView view_of(const PoseLayout& layout) noexcept {
   return {layout.kind, layout.velocities, layout.bones, layout.values_per_bone};
 }
 
-void encode(const Message& message, std::vector<std::byte>& out) {
+void encode(const Message& message, std::vector<std::byte>& out, std::uint16_t version) {
   std::visit(
       [&](const auto& body) {
-        encode_frame(message_type(message.body), message.request_id, out,
-                     [&](detail::Writer& writer) { detail::codec(writer, body); });
+        encode_frame(
+            message_type(message.body), message.request_id, out,
+            [&](detail::Writer& writer) { detail::codec(writer, body); }, version);
       },
       message.body);
 }

@@ -81,7 +81,7 @@ ParseResult FrameParser::finish_payload(std::span<const std::byte> payload, std:
   result.header_valid = true;
   // The type was checked when the header arrived.
   const MessageType type = *message_type_from_code(header_.type_code);
-  if (auto problem = decode_payload(type, payload, out.body)) {
+  if (auto problem = decode_payload(type, payload, out.body, version_)) {
     result.status = ParseStatus::bad;
     result.error = ErrorCode::malformed_payload;
     result.recoverable = true;

@@ -87,11 +87,39 @@ void codec(Io& /*io*/, Field<Io, ListClips>& /*m*/) {}
 template <class Io>
 void codec(Io& /*io*/, Field<Io, StatsRequest>& /*m*/) {}
 
-inline constexpr std::size_t kMinClipBytes = 2 + 8 + 8 + 4 + 1 + 8 + 24 + 8 + 8 + 8;
+inline constexpr std::size_t kMinClipBytesV1 = 2 + 8 + 8 + 4 + 1 + 8 + 24 + 8 + 8 + 8;
+inline constexpr std::size_t kLoopWindowBytes = 4 + 4 + 8;  // version 2 on
+
+// Version 2's loop window after the version 1 fields (SPEC.md 5.5); a version 1 entry has none.
+template <class Io>
+void loop_window_codec(Io& io, Field<Io, ClipInfo>& clip) {
+  if (io.version() < 2) {
+    if constexpr (Io::reading) {
+      clip.loop.first_frame = 0;
+      clip.loop.last_frame = 0;
+      clip.loop.transition_s = 0.0;
+    }
+    return;
+  }
+  io.number("loop_first_frame", clip.loop.first_frame);
+  io.number("loop_last_frame", clip.loop.last_frame);
+  io.real("loop_transition_s", clip.loop.transition_s, Real::non_negative);
+  if (!clip.loop.has_loop) {
+    if (clip.loop.first_frame != 0 || clip.loop.last_frame != 0 || clip.loop.transition_s != 0.0)
+      io.fail("has_loop", "is 0 but the loop window fields are not all 0");
+    return;
+  }
+  if (clip.loop.first_frame >= clip.loop.last_frame || clip.loop.last_frame >= clip.frame_count)
+    io.fail("loop_last_frame", "must be above loop_first_frame (" +
+                                   std::to_string(clip.loop.first_frame) +
+                                   ") and below frame_count (" + std::to_string(clip.frame_count) +
+                                   "), got " + std::to_string(clip.loop.last_frame));
+}
 
 template <class Io>
 void codec(Io& io, Field<Io, Clips>& m) {
-  io.count32("clip_count", m.clips, kMinClipBytes);
+  const std::size_t min_clip_bytes = kMinClipBytesV1 + (io.version() >= 2 ? kLoopWindowBytes : 0);
+  io.count32("clip_count", m.clips, min_clip_bytes);
   for (std::size_t i = 0; i < m.clips.size(); ++i) {
     auto element = io.element("clips", i);
     auto& clip = m.clips[i];
@@ -111,6 +139,7 @@ void codec(Io& io, Field<Io, Clips>& m) {
     }
     io.real("fit_rms_error", clip.fit_rms_error, Real::non_negative);
     io.real("fit_max_error", clip.fit_max_error, Real::non_negative);
+    loop_window_codec(io, clip);
   }
 }
 

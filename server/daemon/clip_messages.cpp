@@ -26,6 +26,11 @@ protocol::ClipInfo clip_info(const motion::Clip& clip) {
     info.loop.period_s = report.period_s;
     info.loop.stride = to_array(report.stride);
     info.loop.yaw_per_cycle_rad = report.yaw_per_cycle_deg * std::numbers::pi / 180.0;
+    // The source window (SPEC.md 5.5): a recorded window's frames A..B, or a synthesised
+    // transition's kept frames (the report gives those as start and end) and its length.
+    info.loop.first_frame = static_cast<std::uint32_t>(report.start_frame);
+    info.loop.last_frame = static_cast<std::uint32_t>(report.end_frame);
+    info.loop.transition_s = report.transition.synthesized ? report.transition.seconds : 0.0;
   }
   return info;
 }

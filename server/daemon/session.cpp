@@ -30,6 +30,14 @@ namespace {
 using protocol::ErrorCode;
 using protocol::MessageType;
 
+// "1, 2": the versions unsupported_version names (SPEC.md 5.1).
+std::string supported_versions_text() {
+  std::string out;
+  for (std::uint16_t v = protocol::kOldestProtocolVersion; v <= protocol::kProtocolVersion; ++v)
+    out += (out.empty() ? "" : ", ") + std::to_string(v);
+  return out;
+}
+
 std::uint16_t code_of(MessageType type) { return static_cast<std::uint16_t>(type); }
 
 bool sent_by_clients(MessageType type) {
@@ -425,18 +433,21 @@ void Session::handle_hello(std::uint32_t request_id, const protocol::Hello& hell
                "HELLO: the handshake is already done on this connection");
     return;
   }
-  if (std::find(hello.versions.begin(), hello.versions.end(), protocol::kProtocolVersion) ==
-      hello.versions.end()) {
+  // The client's most preferred version that the server speaks (SPEC.md 5.1).
+  const auto chosen =
+      std::find_if(hello.versions.begin(), hello.versions.end(), protocol::is_known_version);
+  if (chosen == hello.versions.end()) {
     fail(request_id, ErrorCode::unsupported_version, code_of(MessageType::hello),
-         fmt::format("server speaks versions {}", protocol::kProtocolVersion));
+         fmt::format("server speaks versions {}", supported_versions_text()));
     return;
   }
   handshaken_ = true;
+  version_ = *chosen;
   // From the next frame on, the limit WELCOME announces (SPEC.md 2).
   parser_.set_limits(context_.config.max_frame_size, context_.config.max_frame_size);
   spdlog::debug("session {}: HELLO from \"{}\"", id_, hello.client_name);
   protocol::Welcome welcome;
-  welcome.version = protocol::kProtocolVersion;
+  welcome.version = version_;
   welcome.max_payload_size = context_.config.max_frame_size;
   welcome.server_name = kServerName;
   welcome.capabilities = {"query", "subscribe", "catch-up", "time", "stats", "reload"};
@@ -814,7 +825,7 @@ void Session::send(std::uint32_t request_id, protocol::Body body) {
   if (closed_) return;
   try {
     // encode appends to the pending output and leaves it unchanged when it throws.
-    protocol::encode(protocol::Message{request_id, std::move(body)}, pending_);
+    protocol::encode(protocol::Message{request_id, std::move(body)}, pending_, version_);
   } catch (const std::exception& e) {
     // E.g. a STATS key over 65535 bytes: report rather than drop the request silently.
     send_error(request_id, ErrorCode::internal, 0,

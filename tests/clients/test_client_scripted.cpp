@@ -55,11 +55,54 @@ TEST(ClientScripted, HandshakeRecordsVersionAndCapabilities) {
     return {};
   });
   const Client client(parse_endpoint(server.address()), quick());
-  EXPECT_EQ(offered, std::vector<std::uint16_t>{1});
-  EXPECT_EQ(client.version(), 1);
+  EXPECT_EQ(offered, (std::vector<std::uint16_t>{protocol::kProtocolVersion,
+                                                 protocol::kOldestProtocolVersion}));
+  EXPECT_EQ(client.version(), protocol::kProtocolVersion);
   EXPECT_EQ(client.welcome().server_name, "scripted 0.0");
   EXPECT_TRUE(client.has_capability("subscribe"));
   EXPECT_FALSE(client.has_capability("rig-control"));
+}
+
+// A server answering CLIPS in the layout of the version its WELCOME picked (SPEC.md 5.5).
+std::vector<protocol::ClipInfo> clips_from_server_of_version(std::uint16_t version) {
+  protocol::ClipInfo run;
+  run.name = "run";
+  run.duration_s = 1.0;
+  run.fps = 120.0;
+  run.frame_count = 121;
+  run.loop = {.has_loop = true,
+              .period_s = 0.5,
+              .stride = {0.0, 0.0, 10.0},
+              .first_frame = 30,
+              .last_frame = 90};
+  ScriptedServer server([&](const Message& m) -> std::vector<Message> {
+    if (std::holds_alternative<protocol::Hello>(m.body))
+      return {ScriptedServer::welcome(m.request_id, version)};
+    if (std::holds_alternative<protocol::ListClips>(m.body))
+      return {{m.request_id, protocol::Clips{{run}}}};
+    return {};
+  });
+  Client client(parse_endpoint(server.address()), quick());
+  EXPECT_EQ(client.version(), version);
+  return client.list_clips();
+}
+
+TEST(ClientScripted, ClipsCarryTheLoopWindowFromVersion2) {
+  const std::vector<protocol::ClipInfo> clips = clips_from_server_of_version(2);
+  ASSERT_EQ(clips.size(), 1u);
+  EXPECT_EQ(clips[0].loop.first_frame, 30u);
+  EXPECT_EQ(clips[0].loop.last_frame, 90u);
+  EXPECT_EQ(clips[0].loop.period_s, 0.5);
+}
+
+TEST(ClientScripted, AVersion1ServersClipsDecodeWithoutTheWindow) {
+  // The client offers 2 and 1 and decodes in the layout of the one picked.
+  const std::vector<protocol::ClipInfo> clips = clips_from_server_of_version(1);
+  ASSERT_EQ(clips.size(), 1u);
+  EXPECT_TRUE(clips[0].loop.has_loop);
+  EXPECT_EQ(clips[0].loop.period_s, 0.5);
+  EXPECT_EQ(clips[0].loop.first_frame, 0u);
+  EXPECT_EQ(clips[0].loop.last_frame, 0u);
 }
 
 TEST(ClientScripted, RefusedHandshakeThrowsServerError) {

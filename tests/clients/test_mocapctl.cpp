@@ -154,7 +154,18 @@ TEST_F(MocapctlLive, ListSkeletonTimeStats) {
   EXPECT_EQ(list.out.rfind("demo  ", 0), 0u) << list.out;
   const CommandResult list_json = ctl({"list", "--json"});
   ASSERT_EQ(list_json.exit_code, 0) << list_json.err;
-  EXPECT_EQ(Json::parse(list_json.out)[0]["name"], "demo");
+  const Json demo = Json::parse(list_json.out)[0];
+  EXPECT_EQ(demo["name"], "demo");
+  // The loop's source window (SPEC.md 5.5), in both forms.
+  ASSERT_TRUE(demo["has_loop"].get<bool>()) << list_json.out;
+  const auto first = demo["loop_first_frame"].get<std::uint32_t>();
+  const auto last = demo["loop_last_frame"].get<std::uint32_t>();
+  EXPECT_LT(first, last);
+  EXPECT_LT(last, demo["frame_count"].get<std::uint32_t>());
+  EXPECT_EQ(demo["loop_transition_s"].get<double>(), 0.0);
+  EXPECT_NE(list.out.find(", frames " + std::to_string(first) + ".." + std::to_string(last)),
+            std::string::npos)
+      << list.out;
 
   const CommandResult skeleton = ctl({"skeleton", "demo"});
   ASSERT_EQ(skeleton.exit_code, 0) << skeleton.err;

@@ -18,7 +18,7 @@ using namespace mocap;
 using protocol::Message;
 using test::ScriptedServer;
 
-Message welcome(std::uint32_t id, std::uint16_t version = 1) {
+Message welcome(std::uint32_t id, std::uint16_t version = protocol::kProtocolVersion) {
   return {id, protocol::Welcome{version, protocol::kMaxPayloadSize, "scripted", {"time"}}};
 }
 
@@ -34,9 +34,9 @@ struct HonestServer {
   std::vector<Message> answer(const Message& message) {
     if (const auto* hello = std::get_if<protocol::Hello>(&message.body)) {
       for (const std::uint16_t version : hello->versions)
-        if (version == 1) return {welcome(message.request_id)};
+        if (version == protocol::kProtocolVersion) return {welcome(message.request_id)};
       return {{message.request_id, protocol::Error{protocol::ErrorCode::unsupported_version, 1,
-                                                   "server speaks versions 1"}}};
+                                                   "server speaks versions 2"}}};
     }
     if (std::holds_alternative<protocol::ListClips>(message.body))
       return {{message.request_id, protocol::Clips{}}};
@@ -76,7 +76,8 @@ TEST(ConformanceScripted, RepliesOutOfOrderAreFine) {
 
 TEST(ConformanceScripted, FailsOnAWrongWelcomeVersion) {
   ScriptedServer server([](const Message& m) -> std::vector<Message> {
-    if (std::holds_alternative<protocol::Hello>(m.body)) return {welcome(m.request_id, 2)};
+    if (std::holds_alternative<protocol::Hello>(m.body))
+      return {welcome(m.request_id, protocol::kProtocolVersion + 1)};
     return {};
   });
   const auto result = run_suite(server, "handshake");
@@ -127,7 +128,9 @@ TEST(ConformanceScripted, FailsWhenTheServerClockGoesBackwards) {
 std::vector<Message> flat_pose_server(const Message& m) {
   using protocol::PoseKind;
   if (std::holds_alternative<protocol::Hello>(m.body))
-    return {{m.request_id, protocol::Welcome{1, protocol::kMaxPayloadSize, "scripted", {"query"}}}};
+    return {{m.request_id,
+             protocol::Welcome{
+                 protocol::kProtocolVersion, protocol::kMaxPayloadSize, "scripted", {"query"}}}};
   if (std::holds_alternative<protocol::ListClips>(m.body)) {
     protocol::ClipInfo clip;
     clip.name = "flat";
@@ -195,8 +198,10 @@ struct RigServer {
     using protocol::RigState;
     const std::uint16_t type = static_cast<std::uint16_t>(protocol::MessageType::rig_playback);
     if (std::holds_alternative<protocol::Hello>(m.body))
-      return {{m.request_id,
-               protocol::Welcome{1, protocol::kMaxPayloadSize, "scripted", {"rig-playback"}}}};
+      return {{m.request_id, protocol::Welcome{protocol::kProtocolVersion,
+                                               protocol::kMaxPayloadSize,
+                                               "scripted",
+                                               {"rig-playback"}}}};
     if (std::holds_alternative<protocol::ListClips>(m.body)) {
       protocol::ClipInfo clip;
       clip.name = "walk";

@@ -1,6 +1,7 @@
 // Every message type survives encode -> parse unchanged, and the JSON form round-trips.
 #include <algorithm>
 #include <set>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
@@ -118,6 +119,86 @@ TEST(ProtocolRoundTrip, EveryStrictPayloadPrefixIsRejected) {
     ASSERT_TRUE(problem);
     EXPECT_NE(problem->find("trailing"), std::string::npos) << *problem;
   }
+}
+
+// The CLIPS sample of messages.json ("clips": a loop with a window, a clip without one).
+Clips sample_clips_message() {
+  for (const auto& sample : sample_messages())
+    if (sample.name == "clips") return std::get<Clips>(sample.message.body);
+  throw std::logic_error("no \"clips\" sample");
+}
+
+TEST(ProtocolVersions, Version1ClipsHaveNoLoopWindow) {
+  const Clips clips = sample_clips_message();
+  ASSERT_TRUE(clips.clips[0].loop.has_loop);
+  ASSERT_NE(clips.clips[0].loop.last_frame, 0u);
+  std::vector<std::byte> v1;
+  std::vector<std::byte> v2;
+  encode(Message{2, clips}, v1, 1);
+  encode(Message{2, clips}, v2, 2);
+  // 16 bytes of window per entry (SPEC.md 5.5), the rest the same bytes.
+  ASSERT_EQ(v2.size(), v1.size() + 16 * clips.clips.size());
+
+  FrameParser parser;
+  parser.set_version(1);
+  Message decoded{0, clips};  // storage reused: the window must still come out 0
+  ASSERT_EQ(parser.parse(v1, decoded).status, ParseStatus::complete);
+  Clips expected = clips;
+  for (ClipInfo& clip : expected.clips) {
+    clip.loop.first_frame = clip.loop.last_frame = 0;
+    clip.loop.transition_s = 0.0;
+  }
+  EXPECT_EQ(std::get<Clips>(decoded.body), expected);
+
+  // Each layout is refused when read as the other.
+  const auto payload = [](const std::vector<std::byte>& frame) {
+    return std::span<const std::byte>(frame).subspan(kHeaderSize);
+  };
+  Body body;
+  EXPECT_TRUE(decode_payload(MessageType::clips, payload(v1), body, 2));
+  EXPECT_TRUE(decode_payload(MessageType::clips, payload(v2), body, 1));
+  EXPECT_FALSE(decode_payload(MessageType::clips, payload(v2), body, 2));
+}
+
+TEST(ProtocolVersions, UnknownVersionsAreRefused) {
+  std::vector<std::byte> out;
+  EXPECT_THROW(encode(Message{1, ListClips{}}, out, 0), EncodeError);
+  EXPECT_THROW(encode(Message{1, ListClips{}}, out, kProtocolVersion + 1), EncodeError);
+  EXPECT_TRUE(out.empty());
+  Body body;
+  const auto problem = decode_payload(MessageType::list_clips, {}, body, kProtocolVersion + 1);
+  ASSERT_TRUE(problem);
+  EXPECT_NE(problem->find("protocol version"), std::string::npos) << *problem;
+  FrameParser parser;
+  parser.set_version(0);
+  EXPECT_EQ(parser.version(), kProtocolVersion);
+}
+
+TEST(ProtocolVersions, LoopWindowRules) {
+  const auto refusal = [](const ClipInfo& clip) -> std::string {
+    std::vector<std::byte> out;
+    try {
+      encode(Message{2, Clips{{clip}}}, out);
+    } catch (const EncodeError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  ClipInfo clip = sample_clips_message().clips[0];
+  EXPECT_EQ(refusal(clip), "");
+  ClipInfo reversed = clip;
+  reversed.loop.last_frame = reversed.loop.first_frame;
+  EXPECT_EQ(refusal(reversed).rfind("CLIPS.clips[0].loop_last_frame", 0), 0u) << refusal(reversed);
+  ClipInfo past = clip;
+  past.loop.last_frame = past.frame_count;
+  EXPECT_EQ(refusal(past).rfind("CLIPS.clips[0].loop_last_frame", 0), 0u) << refusal(past);
+  ClipInfo negative = clip;
+  negative.loop.transition_s = -0.5;
+  EXPECT_EQ(refusal(negative).rfind("CLIPS.clips[0].loop_transition_s", 0), 0u);
+  ClipInfo no_loop = sample_clips_message().clips[1];
+  ASSERT_FALSE(no_loop.loop.has_loop);
+  no_loop.loop.first_frame = 1;
+  EXPECT_EQ(refusal(no_loop).rfind("CLIPS.clips[0].has_loop", 0), 0u) << refusal(no_loop);
 }
 
 TEST(ProtocolRoundTrip, DecodeOverwritesADifferentMessageType) {

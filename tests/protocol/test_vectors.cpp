@@ -33,9 +33,12 @@ TEST(ProtocolVectors, MessagesDecodeAndEncodeExactly) {
     const auto bytes = from_hex(vector.at("hex").get<std::string>());
     const Message expected{vector.at("request_id").get<std::uint32_t>(),
                            body_from_json(*type, vector.at("fields"))};
+    // A vector of an older layout names its version (SPEC.md 8).
+    const auto version = vector.value("version", kProtocolVersion);
 
     // Decode, whole and byte by byte.
     FrameParser parser;
+    parser.set_version(version);
     Message decoded;
     const ParseResult result = parser.parse(bytes, decoded);
     ASSERT_EQ(result.status, ParseStatus::complete) << result.reason;
@@ -46,7 +49,9 @@ TEST(ProtocolVectors, MessagesDecodeAndEncodeExactly) {
     EXPECT_EQ(one_by_one.messages[0], expected);
 
     // Encode the JSON-described message.
-    EXPECT_EQ(to_hex(test::encoded(expected)), vector.at("hex").get<std::string>());
+    std::vector<std::byte> encoded;
+    encode(expected, encoded, version);
+    EXPECT_EQ(to_hex(encoded), vector.at("hex").get<std::string>());
   }
   for (MessageType type : all_message_types()) {
     EXPECT_TRUE(covered.count(type)) << "no vector for " << message_type_name(type);

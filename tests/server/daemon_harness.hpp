@@ -207,12 +207,15 @@ class Client {
     return eof_;
   }
 
-  protocol::Welcome handshake() {
-    send(1, protocol::Hello{{1}, "mocapd-test"});
+  // Offers `version` alone; later frames are decoded in the layout of the one WELCOME picks.
+  protocol::Welcome handshake(std::uint16_t version = protocol::kProtocolVersion) {
+    send(1, protocol::Hello{{version}, "mocapd-test"});
     const protocol::Message reply = expect_reply(1);
     if (!std::holds_alternative<protocol::Welcome>(reply.body))
       throw std::runtime_error("HELLO not answered with WELCOME");
-    return std::get<protocol::Welcome>(reply.body);
+    const auto& welcome = std::get<protocol::Welcome>(reply.body);
+    parser_.set_version(welcome.version);
+    return welcome;
   }
 
   int fd() const { return fd_; }

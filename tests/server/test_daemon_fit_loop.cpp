@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -195,6 +196,66 @@ TEST_F(DaemonFitLoop, ListClipsReportsLoopAndFitError) {
   EXPECT_GE(info.fit_max_error, info.fit_rms_error);
   EXPECT_GT(info.fit_rms_error, 0.0);
   EXPECT_TRUE(std::isfinite(info.fit_max_error));
+}
+
+// RMS distance between the world tips of two poses of a POSES answer (poses a and b).
+double tips_rms(const protocol::Poses& poses, std::size_t a, std::size_t b) {
+  const std::size_t per_pose = poses.layout.values_per_pose();
+  double sum = 0.0;
+  for (std::size_t i = 0; i < per_pose; ++i) {
+    const double d = poses.values[a * per_pose + i] - poses.values[b * per_pose + i];
+    sum += d * d;
+  }
+  return std::sqrt(sum / static_cast<double>(per_pose / 3));
+}
+
+TEST_F(DaemonFitLoop, ListClipsLoopWindowIsWhereCycleZeroComesFrom) {
+  Client client(tcp());
+  client.handshake();
+  const protocol::ClipInfo info = demo_info(client, 2);
+  ASSERT_TRUE(info.loop.has_loop);
+  const protocol::LoopInfo& loop = info.loop;
+  ASSERT_LT(loop.first_frame, loop.last_frame);
+  ASSERT_LT(loop.last_frame, info.frame_count);
+  // The run closes through a recorded window: its frames are exactly one cycle.
+  EXPECT_EQ(loop.transition_s, 0.0);
+  EXPECT_NEAR((loop.last_frame - loop.first_frame) / info.fps, loop.period_s, 1e-9);
+
+  // Cycle 0 is the recording from the window's first frame on, in its world frame (SPEC 5.5):
+  // mid-cycle, away from the seam's cross-fade, the loop matches the raw frame it came from
+  // and not its neighbours four frames either side.
+  const double phase = 0.5 * loop.period_s;
+  const double source = loop.first_frame / info.fps + phase;
+  protocol::Query raw = demo_query(protocol::QueryMode::raw, protocol::PoseKind::world_tips);
+  raw.times = {source, source - 4.0 / info.fps, source + 4.0 / info.fps};
+  client.send(3, raw);
+  protocol::Poses poses = expect_poses(client.expect_reply(3));
+  protocol::Query looped = demo_query(protocol::QueryMode::loop, protocol::PoseKind::world_tips);
+  looped.times = {phase};
+  client.send(4, looped);
+  const protocol::Poses loop_pose = expect_poses(client.expect_reply(4));
+  ASSERT_EQ(loop_pose.values.size(), poses.layout.values_per_pose());
+  poses.values.insert(poses.values.end(), loop_pose.values.begin(), loop_pose.values.end());
+  const double right = tips_rms(poses, 3, 0);
+  const double early = tips_rms(poses, 3, 1);
+  const double late = tips_rms(poses, 3, 2);
+  EXPECT_LT(right, 0.2 * std::min(early, late))
+      << "loop vs frame " << source * info.fps << ": " << right << ", vs 4 frames earlier " << early
+      << ", later " << late;
+}
+
+TEST_F(DaemonFitLoop, AVersion1SessionListsClipsWithoutTheLoopWindow) {
+  Client newest(tcp());
+  newest.handshake();
+  const protocol::ClipInfo with_window = demo_info(newest, 2);
+  ASSERT_GT(with_window.loop.last_frame, 0u);
+  Client old(tcp());
+  EXPECT_EQ(old.handshake(1).version, 1);
+  const protocol::ClipInfo without = demo_info(old, 2);
+  protocol::ClipInfo expected = with_window;
+  expected.loop.first_frame = expected.loop.last_frame = 0;
+  expected.loop.transition_s = 0.0;
+  EXPECT_EQ(without, expected);
 }
 
 TEST_F(DaemonFitLoop, LoopRootAdvancesOneStridePerCycle) {

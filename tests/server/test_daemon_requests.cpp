@@ -49,7 +49,7 @@ TEST_F(DaemonRequests, HandshakeOverTcpAndUnixSocket) {
   for (const std::string& endpoint : daemon_->endpoints()) {
     Client client(endpoint);
     const protocol::Welcome welcome = client.handshake();
-    EXPECT_EQ(welcome.version, 1) << endpoint;
+    EXPECT_EQ(welcome.version, protocol::kProtocolVersion) << endpoint;
     EXPECT_EQ(welcome.server_name, "mocapd 0.1.0");
     for (const char* capability : {"query", "subscribe", "catch-up", "time", "stats", "reload"})
       EXPECT_NE(std::find(welcome.capabilities.begin(), welcome.capabilities.end(), capability),
@@ -68,10 +68,10 @@ TEST_F(DaemonRequests, PicksTheSupportedVersionOutOfSeveral) {
 
 TEST_F(DaemonRequests, VersionMismatchIsRefusedAndDisconnected) {
   Client client(tcp());
-  client.send(9, protocol::Hello{{2, 3}, "future"});
+  client.send(9, protocol::Hello{{3, 4}, "future"});
   const auto error = expect_error(client.expect_reply(9));
   EXPECT_EQ(error.code, ErrorCode::unsupported_version);
-  EXPECT_EQ(error.text, "server speaks versions 1");
+  EXPECT_EQ(error.text, "server speaks versions 1, 2");
   EXPECT_TRUE(client.closed_by_server());
 }
 

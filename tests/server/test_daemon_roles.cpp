@@ -483,7 +483,7 @@ TEST(DaemonRoles, AClientCertificateGivesItsSessionTheRoleItMapsTo) {
       "tls://127.0.0.1:0");
   const auto hello = [](TlsProtocolClient& client) {
     return std::holds_alternative<protocol::Welcome>(
-        client.call(1, protocol::Hello{{1}, "roles-test"}).body);
+        client.call(1, protocol::Hello{{protocol::kProtocolVersion}, "roles-test"}).body);
   };
 
   TlsProtocolClient rigger(server.endpoint(), pki, "rigger");

@@ -219,7 +219,7 @@ TEST_F(DaemonStreams, OversizedFrameIsFatal) {
   EXPECT_TRUE(client.closed_by_server());
   // Other connections are unaffected.
   Client other(tcp());
-  EXPECT_EQ(other.handshake().version, 1);
+  EXPECT_EQ(other.handshake().version, protocol::kProtocolVersion);
 }
 
 TEST_F(DaemonStreams, SigtermExitsCleanlyWithOpenSessions) {

@@ -61,8 +61,10 @@ class ScriptedServer {
   std::uint16_t port() const noexcept { return port_; }
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
 
-  static protocol::Message welcome(std::uint32_t request_id) {
-    return {request_id, protocol::Welcome{.version = 1,
+  // Later replies are encoded in the layout of `version` (CLIPS differs: SPEC.md 5.5).
+  static protocol::Message welcome(std::uint32_t request_id,
+                                   std::uint16_t version = protocol::kProtocolVersion) {
+    return {request_id, protocol::Welcome{.version = version,
                                           .max_payload_size = protocol::kMaxPayloadSize,
                                           .server_name = "scripted 0.0",
                                           .capabilities = {"query", "subscribe", "time", "stats"}}};
@@ -80,6 +82,7 @@ class ScriptedServer {
 
   void serve(int fd) {
     protocol::FrameParser parser;
+    std::uint16_t version = protocol::kProtocolVersion;
     std::vector<std::byte> chunk(65536);
     for (;;) {
       const ssize_t got = ::recv(fd, chunk.data(), chunk.size(), 0);
@@ -94,7 +97,11 @@ class ScriptedServer {
         std::vector<std::byte> out;
         {
           const std::scoped_lock lock(handler_mutex_);
-          for (const protocol::Message& reply : handler_(message)) protocol::encode(reply, out);
+          for (const protocol::Message& reply : handler_(message)) {
+            protocol::encode(reply, out, version);
+            if (const auto* welcome = std::get_if<protocol::Welcome>(&reply.body))
+              version = welcome->version;
+          }
         }
         if (!out.empty() && ::send(fd, out.data(), out.size(), MSG_NOSIGNAL) < 0) return;
       }

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -19,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "camera_view.hpp"
+#include "loop_source.hpp"
 #include "mocap/client/client.hpp"
 #include "viewer_test_support.hpp"
 
@@ -438,6 +440,61 @@ TEST_F(ViewerFeatures, LoopGhostSitsOnThePoseItCameFrom) {
   std::printf("ghost pixels: %d on the loop pose's box, %d elsewhere\n", inside, all - inside);
   EXPECT_GT(inside, 50) << "no ghost on the figure";
   EXPECT_LT(all - inside, 10) << "the ghost is away from the loop pose";
+}
+
+// RMS distance between the loop's joints at `time` and the raw frame the viewer takes as their
+// source (loop_source.hpp) through `window`, moved onto the cycle.
+double ghost_rms(const Joints& loop, const Joints& cycle_zero, const Joints& cycle_start,
+                 const std::function<Joints(double)>& raw_at, const LoopSourceWindow& window,
+                 const protocol::ClipInfo& info, double time) {
+  const LoopPhase phase = loop_phase(time, info.loop.period_s);
+  const std::optional<double> raw_time = loop_source_time(window, info.fps, phase.phase_s);
+  if (!raw_time) return -1.0;
+  const Joints raw = raw_at(*raw_time);
+  PoseFrame frame;
+  frame.origins = raw.origins;
+  frame.tips = raw.tips;
+  const PoseFrame moved =
+      move_onto_cycle(frame, cycle_zero.origins.at(0), cycle_start.origins.at(0), phase.cycle,
+                      info.loop.yaw_per_cycle_rad);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < loop.tips.size(); ++i) {
+    const glm::dvec3 d = moved.tips.at(i) - loop.tips[i];
+    sum += glm::dot(d, d);
+  }
+  return std::sqrt(sum / static_cast<double>(loop.tips.size()));
+}
+
+TEST_F(ViewerFeatures, CLIPSLoopWindowIsWhereTheLoopCameFrom) {
+  const protocol::ClipInfo info = clip_info("run");
+  ASSERT_TRUE(info.loop.has_loop);
+  const LoopSourceWindow window{static_cast<int>(info.loop.first_frame),
+                                static_cast<int>(info.loop.last_frame), info.loop.transition_s};
+  // A recorded window: its frames span exactly one cycle.
+  EXPECT_EQ(info.loop.transition_s, 0.0);
+  EXPECT_NEAR((window.last_frame - window.first_frame) / info.fps, info.loop.period_s, 1e-9);
+  // Mid-cycle, three cycles on, away from the seam's cross-fade: the loop is the recording.
+  const double time = 3.5 * info.loop.period_s;
+  const Joints loop = joints_at("run", "loop", time);
+  const Joints cycle_zero = joints_at("run", "loop", 0.0);
+  const Joints cycle_start = joints_at("run", "loop", 3.0 * info.loop.period_s);
+  const auto raw_at = [&](double raw_time) { return joints_at("run", "raw", raw_time); };
+  const double height = body_height(loop);
+  const double right = ghost_rms(loop, cycle_zero, cycle_start, raw_at, window, info, time);
+  std::printf("ghost vs loop RMS %.4g (body height %.3g)\n", right, height);
+  EXPECT_GE(right, 0.0);
+  EXPECT_LT(right, 0.01 * height) << "the window's frames are not the loop's";
+  // A window a few frames off puts the ghost visibly away from the loop pose.
+  int shifts_tried = 0;
+  for (const int shift : {-4, 4}) {
+    const LoopSourceWindow off{window.first_frame + shift, window.last_frame + shift, 0.0};
+    if (off.first_frame < 0 || off.last_frame >= static_cast<int>(info.frame_count)) continue;
+    ++shifts_tried;
+    const double wrong = ghost_rms(loop, cycle_zero, cycle_start, raw_at, off, info, time);
+    std::printf("window shifted by %d frames: RMS %.4g\n", shift, wrong);
+    EXPECT_GT(wrong, 5.0 * right + 0.01 * height) << "shift " << shift;
+  }
+  EXPECT_GT(shifts_tried, 0);
 }
 
 }  // namespace

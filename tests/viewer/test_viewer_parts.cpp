@@ -91,37 +91,24 @@ TEST(BodyParts, FootPointsAreAnklesBallsAndToes) {
   EXPECT_EQ(foot_point_bones(s), (std::vector<int>{1, 2}));
 }
 
-// A recording whose points never repeat exactly (the root travels, the limbs swing).
-std::vector<std::vector<glm::dvec3>> recording(int frames) {
-  std::vector<std::vector<glm::dvec3>> out;
-  for (int f = 0; f < frames; ++f) {
-    const double t = f / 120.0;
-    out.push_back({{0.3 * t, 10.0, 40.0 * t},
-                   {1.0 + std::sin(7.0 * t), 2.0 + std::cos(5.3 * t), 40.0 * t + 3.0},
-                   {-1.0 - std::sin(9.1 * t), 1.0, 40.0 * t - std::cos(2.0 * t)}});
-  }
-  return out;
+TEST(LoopSource, ARecordedWindowSourcesEveryPhase) {
+  // Frames 143..231 at 120 fps: an 88-frame cycle.
+  const LoopSourceWindow window{143, 231, 0.0};
+  EXPECT_NEAR(*loop_source_time(window, 120.0, 0.0), 143.0 / 120.0, 1e-12);
+  EXPECT_NEAR(*loop_source_time(window, 120.0, 0.5), 143.0 / 120.0 + 0.5, 1e-12);
+  EXPECT_EQ(loop_source_frame(window, 120.0, 0.5), 203);
+  EXPECT_EQ(loop_source_frame(window, 120.0, 87.9 / 120.0), 231);
+  EXPECT_FALSE(loop_source_time(window, 0.0, 0.5));
+  EXPECT_FALSE(loop_source_time(LoopSourceWindow{}, 120.0, 0.5));
 }
 
-TEST(LoopSource, FindsTheWindowStartFromTheLoopsMidCycle) {
-  const auto raw = recording(300);
-  const int start = 143;
-  const int cycle = 88;
-  const std::vector<int> phases = loop_match_phase_frames(cycle);
-  ASSERT_GE(phases.size(), 4u);
-  EXPECT_GE(phases.front(), cycle / 3 - 1);
-  EXPECT_LE(phases.back(), 2 * cycle / 3 + 1);
-  std::vector<std::vector<glm::dvec3>> loop;
-  for (const int m : phases) {
-    std::vector<glm::dvec3> points = raw[static_cast<std::size_t>(start + m)];
-    for (glm::dvec3& p : points) p += glm::dvec3(0.004, -0.003, 0.002);  // the fit's error
-    loop.push_back(points);
-  }
-  const LoopSourceEstimate found = estimate_loop_start_frame(raw, phases, loop, cycle);
-  EXPECT_EQ(found.start_frame, start);
-  EXPECT_LT(found.rms, 0.01);
-  EXPECT_THROW(estimate_loop_start_frame(recording(50), phases, loop, cycle),
-               std::invalid_argument);
+TEST(LoopSource, ASynthesisedTransitionHasNoSourceFrame) {
+  // Frames 40..220 (1.5 s) as recorded, then a 1 s transition: a 2.5 s cycle.
+  const LoopSourceWindow window{40, 220, 1.0};
+  EXPECT_EQ(loop_source_frame(window, 120.0, 0.0), 40);
+  EXPECT_EQ(loop_source_frame(window, 120.0, 1.5), 220);
+  EXPECT_FALSE(loop_source_time(window, 120.0, 1.52));
+  EXPECT_FALSE(loop_source_time(window, 120.0, 2.4));
 }
 
 TEST(LoopSource, PhaseAndCycleOfAnyTime) {
@@ -197,6 +184,11 @@ TEST(HudText, SaysClipModeTimeFrameAndCycle) {
   EXPECT_EQ(lines[1], "t 2.000 s   cycle 2   phase 0.517 s");
   EXPECT_EQ(lines[2], "source frame 85 / 141");
   EXPECT_EQ(lines[3], "compare run60 (loop, beside)");
+  info.source_frame.reset();
+  info.in_transition = true;
+  lines = hud_lines(info);
+  ASSERT_EQ(lines.size(), 4u);
+  EXPECT_EQ(lines[2], "synthesised transition: no source frame");
   EXPECT_EQ(frame_at(10.0, 120.0, 141), 140);  // clamped to the last frame
   EXPECT_EQ(frame_at(1.0 / 120.0 * 3.0, 120.0, 141), 3);
 }

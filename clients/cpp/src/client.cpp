@@ -40,6 +40,7 @@ void Client::handshake() {
     throw ProtocolError("server picked protocol version " + std::to_string(welcome_.version) +
                         ", which this client did not offer");
   }
+  channel_->set_version(welcome_.version);
 }
 
 bool Client::has_capability(std::string_view name) const {

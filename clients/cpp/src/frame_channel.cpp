@@ -17,14 +17,15 @@ FrameChannel::FrameChannel(Socket socket) : socket_(std::move(socket)), inbox_(k
 
 void FrameChannel::send(const protocol::Message& message, Clock::time_point deadline) {
   outbox_.clear();
-  protocol::encode(message, outbox_);
+  protocol::encode(message, outbox_, parser_.version());
   socket_.send_all(outbox_, deadline);
 }
 
 void FrameChannel::send_batch(const std::vector<protocol::Message>& messages,
                               Clock::time_point deadline) {
   outbox_.clear();
-  for (const protocol::Message& message : messages) protocol::encode(message, outbox_);
+  for (const protocol::Message& message : messages)
+    protocol::encode(message, outbox_, parser_.version());
   socket_.send_all(outbox_, deadline);
 }
 

@@ -54,7 +54,8 @@ class Subscription:
 
 class Client:
     def __init__(self, address: str = DEFAULT_SERVER, client_name: str = "mocap-py/0.1",
-                 versions: Sequence[int] = (wire.PROTOCOL_VERSION,), timeout: float = 5.0,
+                 versions: Sequence[int] = (wire.PROTOCOL_VERSION, wire.OLDEST_PROTOCOL_VERSION),
+                 timeout: float = 5.0,
                  *, tls: bool = False, ca: str | None = None, cert: str | None = None,
                  key: str | None = None, server_name: str | None = None) -> None:
         """`address` "tls://HOST:PORT" (or `tls`) speaks TLS: the server's certificate must chain
@@ -77,6 +78,8 @@ class Client:
         self._time_received: dict[int, int] = {}  # TIME request id -> client receive ns
         self._subscriptions: dict[int, Subscription] = {}
         self._buffer = bytearray()
+        # Frames are encoded and decoded in this version's layouts: WELCOME's from then on.
+        self._protocol_version = wire.PROTOCOL_VERSION
         self._socket: socket.socket | None = self._connect()
         try:
             self.welcome = self._call(
@@ -84,6 +87,7 @@ class Client:
             if self.welcome["version"] not in versions:
                 raise ProtocolError(f"server picked protocol version {self.welcome['version']}, "
                                     f"which this client did not offer")
+            self._protocol_version = self.welcome["version"]
         except BaseException:
             self.close()
             raise
@@ -172,7 +176,7 @@ class Client:
         body = dict(fields or {})
         if type_name == "TIME":
             body["client_send_ns"] = time.monotonic_ns()
-        frame = codec.encode_frame(type_name, request_id, body)
+        frame = codec.encode_frame(type_name, request_id, body, self._protocol_version)
         try:
             self._socket.sendall(frame)
         except OSError as error:
@@ -207,7 +211,7 @@ class Client:
     def _read_one(self, deadline: float) -> bool:
         """Reads until one frame is filed; False when `deadline` (monotonic s) passed first."""
         while True:
-            result = parse_frame(self._buffer)
+            result = parse_frame(self._buffer, version=self._protocol_version)
             if result.status == "complete":
                 assert result.message is not None  # parse_frame sets it on every complete frame
                 del self._buffer[: result.consumed]

@@ -622,6 +622,18 @@ def _loop_fields_zero_without_loop(clip: dict[str, Any]) -> tuple[str, str] | No
     return None
 
 
+def _loop_window_rules(clip: dict[str, Any]) -> tuple[str, str] | None:
+    first, last = clip["loop_first_frame"], clip["loop_last_frame"]
+    if not clip["has_loop"]:
+        if first or last or clip["loop_transition_s"]:
+            return "has_loop", "is 0 but the loop window fields are not all 0"
+        return None
+    if first >= last or last >= clip["frame_count"]:
+        return "loop_last_frame", (f"must be above loop_first_frame ({first}) and below "
+                                   f"frame_count ({clip['frame_count']}), got {last}")
+    return None
+
+
 def _parent_of_bone(parent: int, bone: _Within) -> str | None:
     # A bone is always an element of SKELETON.bones, so it has an index and a count.
     assert bone.index is not None and bone.count is not None
@@ -686,7 +698,7 @@ _LAYOUT: Final[_Struct] = _Struct(
     _Check(_values_per_bone_fit_kind),
 )
 
-_CLIP: Final[_Struct] = _Struct(
+_CLIP_V1_FIELDS: Final[tuple[_Row, ...]] = (
     _Field("name", _NAME),
     _Field("duration_s", _Real("non_negative")),
     _Field("fps", _Real("positive")),
@@ -698,6 +710,15 @@ _CLIP: Final[_Struct] = _Struct(
     _Check(_loop_fields_zero_without_loop),
     _Field("fit_rms_error", _Real("non_negative")),
     _Field("fit_max_error", _Real("non_negative")),
+)
+_CLIP_V1: Final[_Struct] = _Struct(*_CLIP_V1_FIELDS)
+# Version 2 appends the loop window (SPEC.md 5.5).
+_CLIP: Final[_Struct] = _Struct(
+    *_CLIP_V1_FIELDS,
+    _Field("loop_first_frame", _U32),
+    _Field("loop_last_frame", _U32),
+    _Field("loop_transition_s", _Real("non_negative")),
+    _Check(_loop_window_rules),
 )
 
 _BONE: Final[_Struct] = _Struct(
@@ -823,19 +844,37 @@ _MESSAGES: Final[dict[str, _Struct]] = {
 # ---------------------------------------------------------------- public entry points
 
 
-def decode_payload(type_name: str, payload: bytes | bytearray | memoryview) -> dict[str, Any]:
-    """Fields of a payload of message `type_name`; MalformedPayload names the bad field."""
-    layout = _MESSAGES[type_name]
+# The layouts of each version: only CLIPS differs (SPEC.md 5.5).
+_LAYOUTS: Final[dict[int, dict[str, _Struct]]] = {
+    1: {**_MESSAGES, "CLIPS": _Struct(_Field("clips", _Array(_Count("clip_count", "I"), _CLIP_V1)))},
+    2: _MESSAGES,
+}
+
+
+def _layout(type_name: str, version: int) -> _Struct:
+    if version not in _LAYOUTS:
+        raise ValueError(f"protocol version {version} is not one this client speaks "
+                         f"({wire.OLDEST_PROTOCOL_VERSION}..{wire.PROTOCOL_VERSION})")
+    return _LAYOUTS[version][type_name]
+
+
+def decode_payload(type_name: str, payload: bytes | bytearray | memoryview,
+                   version: int = wire.PROTOCOL_VERSION) -> dict[str, Any]:
+    """Fields of a payload of message `type_name` in the layout of protocol `version`;
+    MalformedPayload names the bad field."""
+    layout = _layout(type_name, version)
     reader = _Reader(type_name, payload)
     fields = layout.read(reader, "", _Within())
     reader.end()
     return fields
 
 
-def encode_payload(type_name: str, fields: dict[str, Any]) -> bytes:
-    """Payload bytes of one message; EncodeError names the field that cannot be sent."""
+def encode_payload(type_name: str, fields: dict[str, Any],
+                   version: int = wire.PROTOCOL_VERSION) -> bytes:
+    """Payload bytes of one message in the layout of protocol `version`; EncodeError names the
+    field that cannot be sent."""
     try:
-        layout = _MESSAGES[type_name]
+        layout = _layout(type_name, version)
     except (KeyError, TypeError):
         raise EncodeError(f"unknown message type {type_name!r}") from None
     writer = _Writer(type_name)
@@ -847,14 +886,15 @@ def encode_payload(type_name: str, fields: dict[str, Any]) -> bytes:
     if len(payload) > wire.MAX_PAYLOAD_SIZE:
         raise EncodeError(f"{type_name}: payload of {len(payload)} bytes exceeds {wire.MAX_PAYLOAD_SIZE}")
     try:
-        decode_payload(type_name, payload)
+        decode_payload(type_name, payload, version)
     except MalformedPayload as error:
         raise EncodeError(str(error)) from None
     return payload
 
 
-def encode_frame(type_name: str, request_id: int, fields: dict[str, Any]) -> bytes:
+def encode_frame(type_name: str, request_id: int, fields: dict[str, Any],
+                 version: int = wire.PROTOCOL_VERSION) -> bytes:
     """A whole frame: header + payload."""
-    payload = encode_payload(type_name, fields)
+    payload = encode_payload(type_name, fields, version)
     header = wire.HEADER.pack(wire.MAGIC, len(payload), wire.MESSAGE_TYPES[type_name], 0, request_id)
     return header + payload

@@ -34,8 +34,10 @@ class ParseResult:
 
 
 def parse_frame(data: bytes | bytearray | memoryview,
-                max_payload_size: int = wire.MAX_PAYLOAD_SIZE) -> ParseResult:
-    """Looks for one frame at the start of `data` (bytes-like)."""
+                max_payload_size: int = wire.MAX_PAYLOAD_SIZE, *,
+                version: int = wire.PROTOCOL_VERSION) -> ParseResult:
+    """Looks for one frame at the start of `data` (bytes-like), decoded in the layout of
+    protocol `version` (the one WELCOME picked)."""
     data = memoryview(data)
     for i in range(min(len(data), len(wire.MAGIC))):
         if data[i] != wire.MAGIC[i]:
@@ -62,7 +64,7 @@ def parse_frame(data: bytes | bytearray | memoryview,
         return ParseResult("bad", end, error="bad_flags", recoverable=True, request_id=request_id,
                            reason=f"header flags 0x{flags:04x} of {type_name}, must be 0")
     try:
-        fields = codec.decode_payload(type_name, data[wire.HEADER_SIZE : end])
+        fields = codec.decode_payload(type_name, data[wire.HEADER_SIZE : end], version)
     except MalformedPayload as error:
         return ParseResult("bad", end, error="malformed_payload", recoverable=True,
                            request_id=request_id, reason=str(error))

@@ -5,7 +5,9 @@ from __future__ import annotations
 import struct
 from typing import Final
 
-PROTOCOL_VERSION: Final[int] = 1
+# The newest protocol version; every one from OLDEST_PROTOCOL_VERSION on is spoken (SPEC.md 7).
+PROTOCOL_VERSION: Final[int] = 2
+OLDEST_PROTOCOL_VERSION: Final[int] = 1
 MAGIC: Final[bytes] = b"MCAP"
 HEADER_SIZE: Final[int] = 16
 MAX_PAYLOAD_SIZE: Final[int] = 16 * 1024 * 1024

@@ -56,6 +56,24 @@ class LiveServer(unittest.TestCase):
         self.assertEqual(skeleton["bones"][0]["name"], "root")
         self.assertEqual(len(skeleton["bones"]), 31)  # root + the synthetic skeleton's 30 bones
 
+    def test_loop_window_by_version(self):
+        clip = self.demo_clip()
+        self.assertTrue(clip["has_loop"])
+        first, last = clip["loop_first_frame"], clip["loop_last_frame"]
+        self.assertLess(first, last)
+        self.assertLess(last, clip["frame_count"])
+        # The demo run closes through a recorded window: its frames are one cycle.
+        self.assertEqual(clip["loop_transition_s"], 0.0)
+        self.assertAlmostEqual((last - first) / clip["fps"], clip["loop_period_s"], places=9)
+        # A version 1 session gets the same clips without the window.
+        with mocap_client.Client(self.daemon.address, versions=(1,)) as old:
+            self.assertEqual(old.version, 1)
+            old_clip = next(c for c in old.list_clips() if c["name"] == "demo")
+        self.assertNotIn("loop_first_frame", old_clip)
+        self.assertEqual(old_clip, {key: value for key, value in clip.items()
+                                    if key not in ("loop_first_frame", "loop_last_frame",
+                                                   "loop_transition_s")})
+
     def test_query(self):
         skeleton = self.client.get_skeleton("demo")
         poses = self.client.query("demo", [0.0, 0.25, 0.5], mode="raw", kind="world_tips")

@@ -17,6 +17,10 @@ class MessageVectors(unittest.TestCase):
         covered = {vector["type"] for vector in self.vectors}
         self.assertEqual(covered, set(wire.MESSAGE_TYPES))
 
+    def test_document_is_of_the_newest_version(self):
+        self.assertEqual(vectors.load_document("messages.json")["protocol_version"],
+                         wire.PROTOCOL_VERSION)
+
     def test_type_codes_match(self):
         for vector in self.vectors:
             self.assertEqual(wire.MESSAGE_TYPES[vector["type"]], vector["type_code"], vector["name"])
@@ -25,7 +29,7 @@ class MessageVectors(unittest.TestCase):
         for vector in self.vectors:
             with self.subTest(vector["name"]):
                 frame = bytes.fromhex(vector["hex"])
-                result = framing.parse_frame(frame)
+                result = framing.parse_frame(frame, version=vectors.version_of(vector))
                 self.assertEqual(result.status, "complete", result.reason)
                 self.assertEqual(result.consumed, len(frame))
                 self.assertEqual(result.message.type, vector["type"])
@@ -36,11 +40,21 @@ class MessageVectors(unittest.TestCase):
         for vector in self.vectors:
             with self.subTest(vector["name"]):
                 frame = codec.encode_frame(vector["type"], vector["request_id"],
-                                           vectors.normalized(vector["fields"]))
+                                           vectors.normalized(vector["fields"]),
+                                           vectors.version_of(vector))
                 self.assertEqual(frame.hex(), vector["hex"])
 
+    def test_a_version_1_clips_is_refused_in_the_newer_layout(self):
+        old = [vector for vector in self.vectors if vectors.version_of(vector) == 1]
+        self.assertTrue(old)
+        for vector in old:
+            result = framing.parse_frame(bytes.fromhex(vector["hex"]))
+            self.assertEqual(result.status, "bad", vector["name"])
+            self.assertEqual(result.error, "malformed_payload")
+
     def test_frames_split_anywhere_reassemble(self):
-        stream = b"".join(bytes.fromhex(vector["hex"]) for vector in self.vectors)
+        newest = [vector for vector in self.vectors if "version" not in vector]
+        stream = b"".join(bytes.fromhex(vector["hex"]) for vector in newest)
         for cut in (1, 7, 16, 17, 100):
             buffer, decoded = bytearray(), []
             for start in range(0, len(stream), cut):
@@ -52,7 +66,7 @@ class MessageVectors(unittest.TestCase):
                         break
                     decoded.append(result.message.type)
                     del buffer[: result.consumed]
-            self.assertEqual(decoded, [vector["type"] for vector in self.vectors], f"cut {cut}")
+            self.assertEqual(decoded, [vector["type"] for vector in newest], f"cut {cut}")
 
 
 class NegativeVectors(unittest.TestCase):

@@ -4,6 +4,8 @@ import json
 import os
 import pathlib
 
+from mocap_client import wire
+
 _DEFAULT_DIR = pathlib.Path(__file__).resolve().parents[3] / "protocol" / "vectors"
 
 
@@ -14,6 +16,16 @@ def vectors_dir():
 def load(name):
     with open(vectors_dir() / name, encoding="utf-8") as file:
         return json.load(file)["vectors"]
+
+
+def load_document(name):
+    with open(vectors_dir() / name, encoding="utf-8") as file:
+        return json.load(file)
+
+
+def version_of(vector):
+    """The layout a vector is in: its own "version" when older than the newest (SPEC.md 8)."""
+    return vector.get("version", wire.PROTOCOL_VERSION)
 
 
 def normalized(fields):

@@ -94,6 +94,12 @@ std::vector<ClipSummary> ClientPoseSource::clips() {
                      static_cast<int>(info.frame_count),
                      glm::dvec3(info.loop.stride[0], info.loop.stride[1], info.loop.stride[2]),
                      info.loop.yaw_per_cycle_rad});
+      // The loop window is in CLIPS from protocol version 2 on (SPEC 5.5).
+      if (info.loop.has_loop && connection.version() >= 2)
+        out.back().loop_window =
+            LoopSourceWindow{static_cast<int>(info.loop.first_frame),
+                             static_cast<int>(info.loop.last_frame), info.loop.transition_s};
+    }
     return out;
   });
 }

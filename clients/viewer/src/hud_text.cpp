@@ -26,6 +26,8 @@ std::vector<std::string> hud_lines(const HudInfo& info) {
       std::snprintf(line, sizeof line, "source frame %d / %d", *info.source_frame,
                     info.frame_count);
       out.emplace_back(line);
+    } else if (info.in_transition) {
+      out.emplace_back("synthesised transition: no source frame");
     }
   } else {
     std::snprintf(line, sizeof line, "t %.3f s   frame %d / %d", info.time_s,

@@ -20,7 +20,8 @@ struct HudInfo {
   long cycle = 0;
   double phase_s = 0.0;
   std::optional<int> source_frame;
-  std::string compare;  // "NAME (mode)" of the --compare clip, empty without one
+  bool in_transition = false;  // in the synthesised transition closing the cycle: no source frame
+  std::string compare;         // "NAME (mode)" of the --compare clip, empty without one
   bool ghost = false;
 };
 

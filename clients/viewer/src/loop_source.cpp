@@ -1,9 +1,6 @@
 #include "loop_source.hpp"
 
 #include <cmath>
-#include <limits>
-#include <stdexcept>
-#include <string>
 
 #include <glm/gtc/quaternion.hpp>
 
@@ -18,45 +15,19 @@ LoopPhase loop_phase(double time_s, double period_s) {
   return {static_cast<long>(cycle), phase};
 }
 
-std::vector<int> loop_match_phase_frames(int cycle_frames) {
-  std::vector<int> out;
-  constexpr int kPhases = 6;
-  for (int j = 0; j < kPhases; ++j) {
-    const double at = cycle_frames * (1.0 / 3.0 + (1.0 / 3.0) * j / (kPhases - 1));
-    const int frame = static_cast<int>(std::lround(at));
-    if (out.empty() || out.back() != frame) out.push_back(frame);
-  }
-  return out;
+std::optional<double> loop_source_time(const LoopSourceWindow& window, double fps, double phase_s) {
+  if (!(fps > 0.0) || window.last_frame <= window.first_frame) return std::nullopt;
+  const double recorded_s = (window.last_frame - window.first_frame) / fps;
+  // A recorded window's phases all come from it (its last frame is the next cycle's first);
+  // half a frame of slack absorbs the rounding of the period.
+  if (window.transition_s > 0.0 && phase_s > recorded_s + 0.5 / fps) return std::nullopt;
+  return window.first_frame / fps + phase_s;
 }
 
-LoopSourceEstimate estimate_loop_start_frame(
-    const std::vector<std::vector<glm::dvec3>>& raw_frames, std::span<const int> phase_frames,
-    const std::vector<std::vector<glm::dvec3>>& loop_points, int cycle_frames) {
-  const int frame_count = static_cast<int>(raw_frames.size());
-  const int last_start = frame_count - 1 - cycle_frames;
-  if (last_start < 0 || phase_frames.empty() || loop_points.size() != phase_frames.size())
-    throw std::invalid_argument("loop source: a cycle of " + std::to_string(cycle_frames) +
-                                " frames does not fit in " + std::to_string(frame_count) +
-                                " raw frames");
-  LoopSourceEstimate best{0, std::numeric_limits<double>::infinity()};
-  for (int start = 0; start <= last_start; ++start) {
-    double sum = 0.0;
-    std::size_t count = 0;
-    for (std::size_t j = 0; j < phase_frames.size(); ++j) {
-      const std::vector<glm::dvec3>& raw =
-          raw_frames[static_cast<std::size_t>(start + phase_frames[j])];
-      const std::vector<glm::dvec3>& loop = loop_points[j];
-      for (std::size_t p = 0; p < raw.size() && p < loop.size(); ++p) {
-        const glm::dvec3 d = raw[p] - loop[p];
-        sum += glm::dot(d, d);
-        ++count;
-      }
-    }
-    const double rms = count ? std::sqrt(sum / static_cast<double>(count))
-                             : std::numeric_limits<double>::infinity();
-    if (rms < best.rms) best = {start, rms};
-  }
-  return best;
+std::optional<int> loop_source_frame(const LoopSourceWindow& window, double fps, double phase_s) {
+  const std::optional<double> time = loop_source_time(window, fps, phase_s);
+  if (!time) return std::nullopt;
+  return static_cast<int>(std::lround(*time * fps));
 }
 
 PoseFrame move_onto_cycle(const PoseFrame& raw, const glm::dvec3& loop_origin,

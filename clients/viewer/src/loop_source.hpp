@@ -1,19 +1,15 @@
 #pragma once
-// Where a loop-mode pose comes from in the recording, from what the protocol gives.
+// Where a loop-mode pose comes from in the recording, from the clip's CLIPS loop window
+// (SPEC 5.5, LoopSourceWindow in pose_source.hpp).
 //
-// The protocol says how long a cycle is (CLIPS loop_period_s), how it moves on (loop_stride,
-// loop_yaw_per_cycle_rad, SPEC 4.4) and how many raw frames there are, but not which raw
-// frames the cycle was cut from. mocapd builds cycle 0 in the recording's own world frame
-// (it starts at the first frame of the window with that frame's root placement), so the
-// window's first frame A is the one where raw frames A + m match the loop at times m / fps,
-// m frames into cycle 0. The viewer compares the loop with the raw frames at a few phases
-// in the middle third of the cycle (away from the cross-fade at the seam) for every candidate
-// A and takes the best. Loop time t is then cycle k = floor(t / T) at phase u = t - kT, and
-// its source is the raw frame at A / fps + u, moved rigidly onto cycle k:
+// mocapd builds cycle 0 in the recording's own world frame: it starts at the window's first
+// frame with that frame's root placement. Loop time t is cycle k = floor(t / T) at phase
+// u = t - kT; while u is within the recorded part of the cycle, its source is the raw frame at
+// first_frame / fps + u, moved rigidly onto cycle k:
 //   x' = p(kT) + Ry(k psi) (x - p(0)),   rotation' = Ry(k psi) rotation.
+// The rest of a cycle closed by a synthesised transition has no source frame.
 
-#include <span>
-#include <vector>
+#include <optional>
 
 #include <glm/glm.hpp>
 
@@ -27,20 +23,11 @@ struct LoopPhase {
 };
 LoopPhase loop_phase(double time_s, double period_s);
 
-// Frames into cycle 0 at which the loop is compared with the recording (its middle third).
-std::vector<int> loop_match_phase_frames(int cycle_frames);
-
-struct LoopSourceEstimate {
-  int start_frame = 0;  // A
-  double rms = 0.0;     // RMS world distance of the best match, clip length units
-};
-
-// raw_frames[f][p]: point p (root origin, then every tip) at raw frame f; loop_points[j][p] the
-// same points of the loop at phase_frames[j] / fps into cycle 0. Candidates A run over every
-// frame with A + cycle_frames inside the clip. Throws std::invalid_argument when there is none.
-LoopSourceEstimate estimate_loop_start_frame(
-    const std::vector<std::vector<glm::dvec3>>& raw_frames, std::span<const int> phase_frames,
-    const std::vector<std::vector<glm::dvec3>>& loop_points, int cycle_frames);
+// Raw clip time of the source frame at cycle phase `phase_s`, or nullopt when the phase is in
+// the synthesised transition (or fps is not positive).
+std::optional<double> loop_source_time(const LoopSourceWindow& window, double fps, double phase_s);
+// The raw frame nearest that time (for the HUD and the timeline).
+std::optional<int> loop_source_frame(const LoopSourceWindow& window, double fps, double phase_s);
 
 // The raw pose of the source frame moved onto cycle `cycle`: `loop_origin` is the loop's root
 // at time 0, `cycle_origin` its root at cycle * period.

@@ -3,6 +3,7 @@
 // renderer, cameras and screenshot path do not depend on the network layer. Every method
 // throws std::runtime_error (naming what failed) instead of returning partial data.
 
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -14,6 +15,15 @@ namespace mocap::viewer {
 
 enum class SampleMode { raw, fit, loop };
 
+// Which raw frames a loop's cycle came from (CLIPS loop window, SPEC 5.5): cycle time u in
+// [0, (last_frame - first_frame) / fps] plays raw frame first_frame + u * fps; the rest of the
+// cycle, transition_s long (0 for a recorded window), is a synthesised transition.
+struct LoopSourceWindow {
+  int first_frame = 0;
+  int last_frame = 0;
+  double transition_s = 0.0;
+};
+
 struct ClipSummary {
   std::string name;
   double duration_s = 0.0;
@@ -23,6 +33,8 @@ struct ClipSummary {
   int frame_count = 0;
   glm::dvec3 loop_stride{0.0};  // root displacement over cycle 0 (SPEC 4.4)
   double loop_yaw_per_cycle_rad = 0.0;
+  // Absent from a version 1 server, which does not send it.
+  std::optional<LoopSourceWindow> loop_window{};
 };
 
 struct SkeletonBone {

@@ -113,56 +113,28 @@ double SceneSession::lowest_raw_point() {
   return std::isfinite(low) ? low : static_cast<double>(scale_.ground_height);
 }
 
-const std::optional<LoopSourceEstimate>& SceneSession::estimate_loop_source() {
-  if (loop_source_tried_) return loop_source_;
-  loop_source_tried_ = true;
+std::optional<PoseFrame> SceneSession::loop_ghost(double time) {
   const ClipSummary& clip = main_.choice.clip;
-  if (!clip.has_loop || !(clip.fps > 0.0)) return loop_source_;
-  const int cycle_frames = static_cast<int>(std::lround(clip.loop_period_s * clip.fps));
-  const std::vector<int> phases = loop_match_phase_frames(cycle_frames);
-  std::vector<double> times;
-  for (const int frame : phases) times.push_back(frame / clip.fps);
-  std::vector<std::vector<glm::dvec3>> loop_points;
-  for (const PoseFrame& pose : source_.poses(clip.name, SampleMode::loop, times))
-    loop_points.push_back(root_and_tips(pose));
-  std::vector<std::vector<glm::dvec3>> raw_points;
-  for (const PoseFrame& pose : raw_frames(0, clip.frame_count))
-    raw_points.push_back(root_and_tips(pose));
-  try {
-    loop_source_ = estimate_loop_start_frame(raw_points, phases, loop_points, cycle_frames);
-  } catch (const std::invalid_argument& why) {
-    std::fprintf(stderr,
-                 "mocap-view: clip \"%s\": %s; the ghost shows the raw frame at the loop time\n",
-                 clip.name.c_str(), why.what());
-    return loop_source_;
-  }
-  loop_origin_ =
-      source_.roots(clip.name, SampleMode::loop, std::array<double, 1>{0.0}).at(0).position;
-  std::fprintf(stderr,
-               "mocap-view: clip \"%s\": the loop's cycle 0 starts at raw frame %d "
-               "(RMS %.3g units from the recording at mid-cycle)\n",
-               clip.name.c_str(), loop_source_->start_frame, loop_source_->rms);
-  return loop_source_;
-}
-
-PoseFrame SceneSession::loop_ghost(double time) {
-  const ClipSummary& clip = main_.choice.clip;
-  const std::optional<LoopSourceEstimate>& start = estimate_loop_source();
-  const std::array<double, 1> times{time};
-  if (!start) return source_.poses(clip.name, SampleMode::raw, times).at(0);
+  if (!clip.loop_window) return source_.poses(clip.name, SampleMode::raw, std::array{time}).at(0);
   const LoopPhase phase = loop_phase(time, clip.loop_period_s);
-  const std::array<double, 1> raw_time{start->start_frame / clip.fps + phase.phase_s};
-  const PoseFrame raw = source_.poses(clip.name, SampleMode::raw, raw_time).at(0);
+  const std::optional<double> raw_time =
+      loop_source_time(*clip.loop_window, clip.fps, phase.phase_s);
+  if (!raw_time) return std::nullopt;
+  const PoseFrame raw = source_.poses(clip.name, SampleMode::raw, std::array{*raw_time}).at(0);
+  if (!loop_origin_)
+    loop_origin_ = source_.roots(clip.name, SampleMode::loop, std::array{0.0}).at(0).position;
   auto found = cycle_origins_.find(phase.cycle);
   if (found == cycle_origins_.end()) {
     if (cycle_origins_.size() > 64) cycle_origins_.clear();
-    const std::array<double, 1> cycle_start{static_cast<double>(phase.cycle) * clip.loop_period_s};
-    found = cycle_origins_
-                .emplace(phase.cycle,
-                         source_.roots(clip.name, SampleMode::loop, cycle_start).at(0).position)
-                .first;
+    const double cycle_start = static_cast<double>(phase.cycle) * clip.loop_period_s;
+    found =
+        cycle_origins_
+            .emplace(
+                phase.cycle,
+                source_.roots(clip.name, SampleMode::loop, std::array{cycle_start}).at(0).position)
+            .first;
   }
-  return move_onto_cycle(raw, loop_origin_, found->second, phase.cycle,
+  return move_onto_cycle(raw, *loop_origin_, found->second, phase.cycle,
                          clip.loop_yaw_per_cycle_rad);
 }
 
@@ -242,8 +214,10 @@ FrameScene SceneSession::sample(double time, SampleMode mode, bool ghost) {
     const LoopPhase phase = loop_phase(time, clip.loop_period_s);
     hud.cycle = phase.cycle;
     hud.phase_s = phase.phase_s;
-    if (const std::optional<LoopSourceEstimate>& start = estimate_loop_source())
-      hud.source_frame = start->start_frame + frame_at(phase.phase_s, clip.fps, clip.frame_count);
+    if (clip.loop_window) {
+      hud.source_frame = loop_source_frame(*clip.loop_window, clip.fps, phase.phase_s);
+      hud.in_transition = !hud.source_frame;
+    }
   }
   return frame;
 }

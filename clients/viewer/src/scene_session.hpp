@@ -56,8 +56,6 @@ class SceneSession {
   const PoseFrame& first_pose() const { return first_pose_; }
   // Where the cameras look relative to the main root: halfway to the side-by-side figure.
   glm::dvec3 camera_shift() const { return 0.5 * compare_offset_; }
-  // Loop mode: the raw frame cycle 0 starts at, once estimated (for the HUD and the ghost).
-  std::optional<LoopSourceEstimate> loop_source() const { return loop_source_; }
 
  private:
   ShownClip load_clip(const std::string& flag, const std::string& name,
@@ -65,8 +63,9 @@ class SceneSession {
                       PoseFrame& first_pose);
   double lowest_raw_point();
   std::vector<PoseFrame> raw_frames(int first, int count);
-  const std::optional<LoopSourceEstimate>& estimate_loop_source();
-  PoseFrame loop_ghost(double time);
+  // Loop mode: the raw pose the loop phase came from, moved onto its cycle; nullopt in a
+  // synthesised transition. Without a loop window (a version 1 server): the raw frame at `time`.
+  std::optional<PoseFrame> loop_ghost(double time);
   std::vector<TrailDraw> trails(double time, SampleMode mode, const PoseFrame& pose);
   double compare_time(double time, SampleMode mode, SampleMode compare_mode) const;
 
@@ -77,9 +76,7 @@ class SceneSession {
   PoseFrame first_pose_;
   SceneScale scale_;
   glm::dvec3 compare_offset_{0.0};
-  std::optional<LoopSourceEstimate> loop_source_;
-  bool loop_source_tried_ = false;
-  glm::dvec3 loop_origin_{0.0};
+  std::optional<glm::dvec3> loop_origin_;  // the loop's root at time 0, fetched once
   std::map<long, glm::dvec3> cycle_origins_;
   TrailHistory trail_history_;
   std::optional<SampleMode> trail_mode_;

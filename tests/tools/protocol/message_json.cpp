@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 namespace mocap::protocol {
 namespace {
@@ -72,19 +73,26 @@ json to_fields(const Error& m) {
 }
 json to_fields(const ListClips&) { return json::object(); }
 json to_fields(const StatsRequest&) { return json::object(); }
-json to_fields(const Clips& m) {
+// Version 1 entries have no loop window (SPEC.md 5.5), so their fields leave it out.
+json clips_to_fields(const Clips& m, std::uint16_t version) {
   json clips = json::array();
   for (const auto& clip : m.clips) {
-    clips.push_back({{"name", clip.name},
-                     {"duration_s", clip.duration_s},
-                     {"fps", clip.fps},
-                     {"frame_count", clip.frame_count},
-                     {"has_loop", clip.loop.has_loop},
-                     {"loop_period_s", clip.loop.period_s},
-                     {"loop_stride", clip.loop.stride},
-                     {"loop_yaw_per_cycle_rad", clip.loop.yaw_per_cycle_rad},
-                     {"fit_rms_error", clip.fit_rms_error},
-                     {"fit_max_error", clip.fit_max_error}});
+    json entry = {{"name", clip.name},
+                  {"duration_s", clip.duration_s},
+                  {"fps", clip.fps},
+                  {"frame_count", clip.frame_count},
+                  {"has_loop", clip.loop.has_loop},
+                  {"loop_period_s", clip.loop.period_s},
+                  {"loop_stride", clip.loop.stride},
+                  {"loop_yaw_per_cycle_rad", clip.loop.yaw_per_cycle_rad},
+                  {"fit_rms_error", clip.fit_rms_error},
+                  {"fit_max_error", clip.fit_max_error}};
+    if (version >= 2) {
+      entry["loop_first_frame"] = clip.loop.first_frame;
+      entry["loop_last_frame"] = clip.loop.last_frame;
+      entry["loop_transition_s"] = clip.loop.transition_s;
+    }
+    clips.push_back(std::move(entry));
   }
   return {{"clips", clips}};
 }
@@ -221,6 +229,10 @@ void from_fields(const json& j, Clips& m) {
     clip.loop.yaw_per_cycle_rad = c.at("loop_yaw_per_cycle_rad").get<double>();
     clip.fit_rms_error = c.at("fit_rms_error").get<double>();
     clip.fit_max_error = c.at("fit_max_error").get<double>();
+    // Absent in a version 1 vector.
+    clip.loop.first_frame = c.value("loop_first_frame", std::uint32_t{0});
+    clip.loop.last_frame = c.value("loop_last_frame", std::uint32_t{0});
+    clip.loop.transition_s = c.value("loop_transition_s", 0.0);
     m.clips.push_back(std::move(clip));
   }
 }
@@ -344,8 +356,15 @@ void from_fields(const json& j, RigPlayback& m) {
 
 }  // namespace
 
-nlohmann::json body_to_json(const Body& body) {
-  return std::visit([](const auto& m) { return to_fields(m); }, body);
+nlohmann::json body_to_json(const Body& body, std::uint16_t version) {
+  return std::visit(
+      [version](const auto& m) {
+        if constexpr (std::is_same_v<std::decay_t<decltype(m)>, Clips>)
+          return clips_to_fields(m, version);
+        else
+          return to_fields(m);
+      },
+      body);
 }
 
 Body body_from_json(MessageType type, const nlohmann::json& fields) {

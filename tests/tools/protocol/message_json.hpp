@@ -15,8 +15,9 @@
 
 namespace mocap::protocol {
 
-// The "fields" object of one message body.
-nlohmann::json body_to_json(const Body& body);
+// The "fields" object of one message body as protocol `version` carries it (a version 1 CLIPS
+// has no loop window).
+nlohmann::json body_to_json(const Body& body, std::uint16_t version = kProtocolVersion);
 // Builds a body of `type` from its "fields" object. Throws std::runtime_error (or a
 // nlohmann::json exception naming the key) when a field is missing or has the wrong form.
 Body body_from_json(MessageType type, const nlohmann::json& fields);

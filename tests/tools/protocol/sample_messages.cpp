@@ -13,7 +13,7 @@ Clips sample_clips() {
   run.duration_s = 0.75;
   run.fps = 120.0;
   run.frame_count = 91;
-  run.loop = LoopInfo{true, 0.7, {0.0, 0.0, 23.5}, 0.015625};
+  run.loop = LoopInfo{true, 0.7, {0.0, 0.0, 23.5}, 0.015625, 3, 87, 0.0};
   run.fit_rms_error = 0.125;
   run.fit_max_error = 0.5;
   ClipInfo kick;
@@ -25,6 +25,20 @@ Clips sample_clips() {
   kick.fit_max_error = 0.25;
   clips.clips = {run, kick};
   return clips;
+}
+
+// A loop closed by a synthesised transition: frames 40..220 (1.5 s) as recorded, then 1 s of
+// transition, a 2.5 s cycle.
+Clips sample_transition_loop_clips() {
+  ClipInfo kick;
+  kick.name = "kick";
+  kick.duration_s = 4.0;
+  kick.fps = 120.0;
+  kick.frame_count = 481;
+  kick.loop = LoopInfo{true, 2.5, {4.0, 0.0, 0.0}, 0.5, 40, 220, 1.0};
+  kick.fit_rms_error = 0.0625;
+  kick.fit_max_error = 0.25;
+  return Clips{{kick}};
 }
 
 // A root, a limited three-axis joint, and a bone with a length dof and unbounded limits.
@@ -95,8 +109,9 @@ Pose sample_streamed_pose() {
 
 std::vector<NamedMessage> sample_messages() {
   std::vector<NamedMessage> samples;
-  auto add = [&](std::string name, std::uint32_t request_id, Body body) {
-    samples.push_back({std::move(name), Message{request_id, std::move(body)}});
+  auto add = [&](std::string name, std::uint32_t request_id, Body body,
+                 std::uint16_t version = kProtocolVersion) {
+    samples.push_back({std::move(name), Message{request_id, std::move(body)}, version});
   };
 
   add("hello", 1, Hello{{1}, "mocap-py/0.1"});
@@ -106,6 +121,9 @@ std::vector<NamedMessage> sample_messages() {
   add("error", 7, Error{ErrorCode::unknown_clip, 0x0020, "no clip named \"jog\""});
   add("list_clips", 2, ListClips{});
   add("clips", 2, sample_clips());
+  add("clips_transition_loop", 2, sample_transition_loop_clips());
+  // Version 1 has no loop window: the same clips in its layout, the window left out.
+  add("clips_version_1", 2, sample_clips(), 1);
   add("clips_empty", 2, Clips{});
   add("get_skeleton", 3, GetSkeleton{"run"});
   add("skeleton", 3, sample_skeleton());

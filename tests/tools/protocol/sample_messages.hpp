@@ -12,6 +12,7 @@ namespace mocap::protocol {
 struct NamedMessage {
   std::string name;  // vector name, e.g. "hello" or "pose_velocities"
   Message message;
+  std::uint16_t version = kProtocolVersion;  // the layout it is encoded in
 };
 
 // Every message type appears at least once; small enough to read as hex.

@@ -150,6 +150,9 @@ void add_malformed_clip_vectors(json& vectors) {
                                   .f64(0)
                                   .f64(0)
                                   .f64(0)
+                                  .f64(0)
+                                  .u32(0)
+                                  .u32(0)
                                   .f64(0),
                               "CLIPS.clips[0].fps"));
   vectors.push_back(malformed("clips_bool_two", "has_loop = 2", MessageType::clips,
@@ -166,8 +169,49 @@ void add_malformed_clip_vectors(json& vectors) {
                                   .f64(0)
                                   .f64(0)
                                   .f64(0)
+                                  .f64(0)
+                                  .u32(0)
+                                  .u32(0)
                                   .f64(0),
                               "CLIPS.clips[0].has_loop"));
+  vectors.push_back(malformed("clips_loop_window_past_the_clip",
+                              "a loop window whose last frame 121 is past the clip's 121 frames",
+                              MessageType::clips,
+                              Bytes()
+                                  .u32(1)
+                                  .str("run")
+                                  .f64(1.0)
+                                  .f64(120.0)
+                                  .u32(121)
+                                  .u8(1)
+                                  .f64(0.5)
+                                  .f64(0)
+                                  .f64(0)
+                                  .f64(10)
+                                  .f64(0)
+                                  .f64(0)
+                                  .f64(0)
+                                  .u32(61)
+                                  .u32(121)
+                                  .f64(0),
+                              "CLIPS.clips[0].loop_last_frame"));
+  vectors.push_back(malformed("clips_version_1_entry", "a version 1 clip entry (no loop window)",
+                              MessageType::clips,
+                              Bytes()
+                                  .u32(1)
+                                  .str("run")
+                                  .f64(1.0)
+                                  .f64(120.0)
+                                  .u32(121)
+                                  .u8(0)
+                                  .f64(0)
+                                  .f64(0)
+                                  .f64(0)
+                                  .f64(0)
+                                  .f64(0)
+                                  .f64(0)
+                                  .f64(0),
+                              "CLIPS.clip_count"));
   vectors.push_back(malformed("skeleton_bad_axis_order", "a root with axis order \"XXZ\"",
                               MessageType::skeleton,
                               Bytes()
@@ -272,14 +316,17 @@ json make_message_vectors() {
   json vectors = json::array();
   for (const auto& sample : sample_messages()) {
     std::vector<std::byte> bytes;
-    encode(sample.message, bytes);
+    encode(sample.message, bytes, sample.version);
     const MessageType type = message_type(sample.message.body);
-    vectors.push_back({{"name", sample.name},
-                       {"type", message_type_name(type)},
-                       {"type_code", static_cast<std::uint16_t>(type)},
-                       {"request_id", sample.message.request_id},
-                       {"hex", to_hex(bytes)},
-                       {"fields", body_to_json(sample.message.body)}});
+    json vector = {{"name", sample.name},
+                   {"type", message_type_name(type)},
+                   {"type_code", static_cast<std::uint16_t>(type)},
+                   {"request_id", sample.message.request_id},
+                   {"hex", to_hex(bytes)},
+                   {"fields", body_to_json(sample.message.body, sample.version)}};
+    // Only vectors of an older layout name their version; the others are protocol_version's.
+    if (sample.version != kProtocolVersion) vector["version"] = sample.version;
+    vectors.push_back(std::move(vector));
   }
   return {{"protocol_version", kProtocolVersion}, {"vectors", vectors}};
 }

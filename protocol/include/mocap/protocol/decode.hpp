@@ -16,7 +16,9 @@ namespace mocap::protocol {
 // the same shape decodes without allocating. Returns nullopt on success, otherwise a reason
 // naming the message and field ("CLIPS.clips[2].fps: must be finite and > 0, got -1"); `out`
 // is then valid but unspecified. The error code for such a failure is malformed_payload.
+// `version` is the negotiated protocol version, whose layout is read (CLIPS differs, 5.5); one
+// this codec does not speak is refused with a reason.
 std::optional<std::string> decode_payload(MessageType type, std::span<const std::byte> payload,
-                                          Body& out);
+                                          Body& out, std::uint16_t version = kProtocolVersion);
 
 }  // namespace mocap::protocol

@@ -17,9 +17,12 @@ class EncodeError : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
-// Appends one complete frame. Validates every field with the same rules the decoder applies,
-// so whatever encodes also decodes. On EncodeError `out` is left as it was.
-void encode(const Message& message, std::vector<std::byte>& out);
+// Appends one complete frame in the layout of protocol `version` (only CLIPS differs between
+// versions: SPEC.md 5.5). Validates every field with the same rules the decoder applies, so
+// whatever encodes also decodes. On EncodeError (also for a version outside
+// kOldestProtocolVersion..kProtocolVersion) `out` is left as it was.
+void encode(const Message& message, std::vector<std::byte>& out,
+            std::uint16_t version = kProtocolVersion);
 
 // Hot-path encoders for the server: the pose values come straight from the caller's spans.
 struct PoseLayoutView {

@@ -55,6 +55,13 @@ class FrameParser {
   void set_limits(std::uint32_t max_payload_size, std::uint32_t max_decoded_size) noexcept;
   std::uint32_t max_payload_size() const noexcept { return max_payload_size_; }
 
+  // The protocol version whose layouts the following frames are decoded with (default
+  // kProtocolVersion); a client sets the one WELCOME picked. Ignored when not a known version.
+  void set_version(std::uint16_t version) noexcept {
+    if (is_known_version(version)) version_ = version;
+  }
+  std::uint16_t version() const noexcept { return version_; }
+
   // Forgets any partial frame and a fatal error.
   void reset() noexcept;
   bool failed() const noexcept { return state_ == State::failed; }
@@ -70,6 +77,7 @@ class FrameParser {
 
   std::uint32_t max_payload_size_;
   std::uint32_t max_decoded_size_;
+  std::uint16_t version_ = kProtocolVersion;
   State state_ = State::header;
   std::array<std::byte, kHeaderSize> header_bytes_{};
   std::size_t header_have_ = 0;

@@ -1,5 +1,5 @@
 #pragma once
-// Decoded form of every message of protocol version 1 (field meanings: protocol/SPEC.md).
+// Decoded form of every message of protocol versions 1 and 2 (field meanings: protocol/SPEC.md).
 //
 // Plain value types: a Message is a request id plus one alternative of Body. Angles and
 // lengths are in the units named by SKELETON (the clip's own ASF units) unless a field's name
@@ -89,6 +89,12 @@ struct LoopInfo {
   double period_s = 0.0;
   std::array<double, 3> stride{};  // root displacement per cycle, ASF length units
   double yaw_per_cycle_rad = 0.0;
+  // The loop's source window (version 2; 0 on a version 1 connection): cycle time u in
+  // [0, (last_frame - first_frame) / fps] plays raw frame first_frame + u * fps; the rest of the
+  // cycle, transition_s long (0 for a recorded window), is a synthesised transition.
+  std::uint32_t first_frame = 0;
+  std::uint32_t last_frame = 0;
+  double transition_s = 0.0;
   bool operator==(const LoopInfo&) const = default;
 };
 

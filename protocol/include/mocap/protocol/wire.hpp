@@ -11,7 +11,14 @@
 
 namespace mocap::protocol {
 
-inline constexpr std::uint16_t kProtocolVersion = 1;
+// The newest protocol version (SPEC.md 7); every version from kOldestProtocolVersion up to it
+// is spoken by this codec, which takes the negotiated one where a layout differs (CLIPS).
+inline constexpr std::uint16_t kProtocolVersion = 2;
+inline constexpr std::uint16_t kOldestProtocolVersion = 1;
+// True for the versions this codec speaks.
+constexpr bool is_known_version(std::uint16_t version) noexcept {
+  return version >= kOldestProtocolVersion && version <= kProtocolVersion;
+}
 
 // "MCAP" in ASCII; lets a server reject an HTTP or TLS client on the first byte.
 inline constexpr std::array<std::byte, 4> kMagic{std::byte{'M'}, std::byte{'C'}, std::byte{'A'},

@@ -38,8 +38,10 @@ class FrameChannel;
 
 struct ClientOptions {
   std::string client_name = "mocap-client-cpp/0.1";
-  std::vector<std::uint16_t> versions{protocol::kProtocolVersion};  // most preferred first
-  std::chrono::milliseconds timeout{5000};                          // connect and each request
+  // Most preferred first. A version 1 server lists clips without their loop windows
+  // (ClipInfo::loop first_frame, last_frame and transition_s are then 0).
+  std::vector<std::uint16_t> versions{protocol::kProtocolVersion, protocol::kOldestProtocolVersion};
+  std::chrono::milliseconds timeout{5000};  // connect and each request
   std::size_t max_queued_poses = 4096;
   // For a tls:// endpoint (Endpoint::tls): the CA the server's certificate must chain to, the
   // client certificate and key for a server that asks for one, the name to check the server's
