@@ -32,7 +32,8 @@ for path in sys.argv[2:]:
 PY
 
 # Session seeds: request sequences after the HELLO, in the input format documented at the top
-# of tests/fuzz/fuzz_session.cpp, that reach every request handler on the served demo clip.
+# of tests/fuzz/fuzz_session.cpp, that reach every request handler on the served demo clip, each
+# over the Unix socket and over TLS.
 python3 - "$work/session" <<'PY'
 import pathlib, struct, sys
 out = pathlib.Path(sys.argv[1])
@@ -83,6 +84,8 @@ seeds = {
 }
 for name, data in seeds.items():
     (out / f"{name}.bin").write_bytes(data)
+    # The same sequence over the tls:// listener (options bit 1).
+    (out / f"{name}_tls.bin").write_bytes(bytes([data[0] | 0x02]) + data[1:])
 PY
 
 # Checked-in and embedded seeds, so fuzzing works without the shared data. The skeleton is the

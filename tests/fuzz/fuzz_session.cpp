@@ -1,13 +1,18 @@
 // libFuzzer target for mocapd's sessions. A real mocap::daemon::Server (the embedded demo clip,
-// a Unix socket in a temporary folder, its io_context on a background thread) is started once.
-// Every input opens a connection, sends HELLO and then the frames the input describes, reads
-// every reply until the server closes the connection, and finally checks on a fresh connection
-// that the server still answers HELLO + TIME. Reported as a crash: an exception leaving the
-// server's io_context (mocapd would exit), a server that no longer answers, a frame from the
-// server that does not decode or that only clients may send, and any sanitizer report.
+// its io_context on a background thread) is started once, listening on a Unix socket in a
+// temporary folder and on tls://127.0.0.1:0 with an EC P-256 key and a self-signed certificate
+// made there at start-up. Every input opens a connection (the Unix socket, or TLS over TCP with
+// the server's certificate checked against the one made), sends HELLO and then the frames the
+// input describes, reads every reply until the server closes the connection, and finally checks
+// on a fresh connection of the same kind that the server still answers HELLO + TIME. Reported as
+// a crash: an exception leaving the server's io_context (mocapd would exit), a server that no
+// longer answers, a failed TLS handshake, a frame from the server that does not decode or that
+// only clients may send, and any sanitizer report.
 //
 // Input format, read front to back (reads past the end give zeros, so every input is valid):
 //   options u8   bit 0: no automatic HELLO first (the requests then meet the handshake checks)
+//                bit 1: connect to the tls:// listener; the same bytes then go in TLS records
+//                (the end of the request is the client's close_notify instead of a half-close)
 //   then up to kMaxOperations operations: `op u8` (taken modulo the count) and its fields:
 //    0 HELLO         id, u8 version_count (% 70), that many u8 versions, str client_name
 //    1 LIST_CLIPS    id
@@ -43,8 +48,12 @@
 //      repeated while it fits in `length` bytes (e.g. "x" + "é" x 32000)
 // Strings are written byte for byte (protocol/SPEC.md section 3 `str`), not through the
 // encoder, which refuses invalid UTF-8; the server must answer those with malformed_payload.
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
+#include <pthread.h>
 #include <signal.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -54,6 +63,7 @@
 #include <array>
 #include <bit>
 #include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <condition_variable>
 #include <cstddef>
@@ -66,6 +76,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -79,7 +90,16 @@
 #include <asio/io_context.hpp>
 #include <asio/post.hpp>
 
+#include <openssl/bio.h>
+#include <openssl/err.h>
+#include <openssl/evp.h>
+#include <openssl/pem.h>
+#include <openssl/ssl.h>
+#include <openssl/x509.h>
+#include <openssl/x509v3.h>
+
 #include "clip_store.hpp"
+#include "mocap/net/owned_fd.hpp"
 #include "mocap/protocol/encode.hpp"
 #include "mocap/protocol/frame_parser.hpp"
 #include "mocap/protocol/messages.hpp"
@@ -142,9 +162,115 @@ constexpr std::array<MessageType, 12> kServerTypes = {
     MessageType::pose,        MessageType::unsubscribed, MessageType::time_reply,
     MessageType::stats_reply, MessageType::reloaded,     MessageType::rig_status};
 
+// The options byte of an input.
+constexpr std::uint8_t kOptionNoHello = 1 << 0;
+constexpr std::uint8_t kOptionTls = 1 << 1;
+
+// The address of the tls:// listener, and the name its certificate is made for.
+constexpr const char* kLoopbackAddress = "127.0.0.1";
+
 [[noreturn]] void fail(const std::string& what) {
   std::fprintf(stderr, "fuzz_session: %s\n", what.c_str());
   std::abort();
+}
+
+// ------------------------------------------------------------------------------ the certificate
+
+template <auto Free>
+struct OpenSslDeleter {
+  template <typename T>
+  void operator()(T* object) const noexcept {
+    Free(object);
+  }
+};
+using PrivateKey = std::unique_ptr<EVP_PKEY, OpenSslDeleter<&::EVP_PKEY_free>>;
+using Certificate = std::unique_ptr<X509, OpenSslDeleter<&::X509_free>>;
+using CertificateExtension =
+    std::unique_ptr<X509_EXTENSION, OpenSslDeleter<&::X509_EXTENSION_free>>;
+using PemFile = std::unique_ptr<BIO, OpenSslDeleter<&::BIO_free_all>>;
+using TlsContext = std::unique_ptr<SSL_CTX, OpenSslDeleter<&::SSL_CTX_free>>;
+using TlsSession = std::unique_ptr<SSL, OpenSslDeleter<&::SSL_free>>;
+
+// Every reason OpenSSL queued since the last call, oldest first.
+std::string openssl_reasons() {
+  std::string text;
+  while (const unsigned long code = ::ERR_get_error()) {
+    const char* reason = ::ERR_reason_error_string(code);
+    if (!text.empty()) text += "; ";
+    text += reason != nullptr ? reason : "OpenSSL error " + std::to_string(code);
+  }
+  return text.empty() ? "no reason given" : text;
+}
+
+struct TlsFiles {
+  std::filesystem::path certificate;
+  std::filesystem::path private_key;
+};
+
+template <typename Write>
+void write_pem(const std::filesystem::path& path, const char* what, Write write) {
+  const PemFile file(::BIO_new_file(path.c_str(), "w"));
+  if (!file || write(file.get()) != 1)
+    fail("cannot write the " + std::string(what) + " " + path.string() + ": " + openssl_reasons());
+}
+
+// A fresh EC P-256 key and a certificate for kLoopbackAddress signed with it, written to `dir`
+// as PEM: the server presents it, and the harness trusts exactly it.
+TlsFiles make_self_signed_certificate(const std::filesystem::path& dir) {
+  const PrivateKey key(EVP_EC_gen("P-256"));
+  const Certificate certificate(::X509_new());
+  if (!key || !certificate) fail("cannot make a key and certificate: " + openssl_reasons());
+  X509* cert = certificate.get();
+  ::X509_set_version(cert, X509_VERSION_3);
+  ::ASN1_INTEGER_set(::X509_get_serialNumber(cert), 1);
+  // Valid from an hour ago (clock steps) for longer than any fuzzing run.
+  ::X509_gmtime_adj(::X509_getm_notBefore(cert), -3600L);
+  ::X509_gmtime_adj(::X509_getm_notAfter(cert), 365L * 24 * 3600);
+  X509_NAME* name = ::X509_get_subject_name(cert);
+  ::X509_NAME_add_entry_by_txt(name, "CN", MBSTRING_ASC,
+                               reinterpret_cast<const unsigned char*>("mocap-fuzz-session"), -1, -1,
+                               0);
+  ::X509_set_issuer_name(cert, name);
+  ::X509_set_pubkey(cert, key.get());
+  X509V3_CTX extension_context;
+  X509V3_set_ctx_nodb(&extension_context);
+  ::X509V3_set_ctx(&extension_context, cert, cert, nullptr, nullptr, 0);
+  const std::string alt_name = std::string("IP:") + kLoopbackAddress;
+  const CertificateExtension address(
+      ::X509V3_EXT_conf_nid(nullptr, &extension_context, NID_subject_alt_name, alt_name.c_str()));
+  if (!address || ::X509_add_ext(cert, address.get(), -1) != 1 ||
+      ::X509_sign(cert, key.get(), ::EVP_sha256()) == 0)
+    fail("cannot sign the certificate: " + openssl_reasons());
+
+  const TlsFiles files{dir / "certificate.pem", dir / "private_key.pem"};
+  write_pem(files.private_key, "private key", [&](BIO* file) {
+    return ::PEM_write_bio_PrivateKey(file, key.get(), nullptr, nullptr, 0, nullptr, nullptr);
+  });
+  // mocapd refuses a key other users can read (in a folder only we can enter, as mkdtemp made).
+  std::error_code ec;
+  std::filesystem::permissions(
+      files.private_key, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write,
+      ec);
+  if (ec) fail("cannot make " + files.private_key.string() + " private: " + ec.message());
+  write_pem(files.certificate, "certificate",
+            [&](BIO* file) { return ::PEM_write_bio_X509(file, cert); });
+  return files;
+}
+
+// The client side: the server's certificate must be the one made, for kLoopbackAddress (set per
+// connection). A server closing without close_notify reads as the end of the stream, as a
+// plain socket's close does.
+TlsContext make_client_context(const std::filesystem::path& trusted_certificate) {
+  TlsContext context(::SSL_CTX_new(::TLS_client_method()));
+  if (!context) fail("SSL_CTX_new: " + openssl_reasons());
+  ::SSL_CTX_set_verify(context.get(), SSL_VERIFY_PEER, nullptr);
+  if (::SSL_CTX_load_verify_locations(context.get(), trusted_certificate.c_str(), nullptr) != 1)
+    fail("cannot trust " + trusted_certificate.string() + ": " + openssl_reasons());
+  ::SSL_CTX_set_options(context.get(), SSL_OP_IGNORE_UNEXPECTED_EOF);
+  // Writes are retried from wherever the request has got to (see Connection::exchange).
+  ::SSL_CTX_set_mode(context.get(),
+                     SSL_MODE_ENABLE_PARTIAL_WRITE | SSL_MODE_ACCEPT_MOVING_WRITE_BUFFER);
+  return context;
 }
 
 // ------------------------------------------------------------------------------ the server
@@ -152,6 +278,8 @@ constexpr std::array<MessageType, 12> kServerTypes = {
 struct ServedDaemon {
   std::filesystem::path dir;
   std::string socket_path;
+  std::uint16_t tls_port = 0;  // of the tls:// listener
+  TlsContext tls_client;       // trusts only the certificate made at start-up
   asio::io_context io{1};
   std::unique_ptr<mocap::daemon::Server> server;
   std::thread io_thread;
@@ -205,6 +333,48 @@ void install_logger() {
   spdlog::set_default_logger(std::move(logger));
 }
 
+mocap::daemon::ServerOptions server_options(const ServedDaemon& daemon, const TlsFiles& tls_files) {
+  mocap::daemon::ServerOptions options;
+  options.config.listen = {"unix:" + daemon.socket_path,
+                           "tls://" + std::string(kLoopbackAddress) + ":0"};
+  mocap::daemon::TlsSettings tls;
+  tls.certificate = tls_files.certificate;
+  tls.private_key = tls_files.private_key;
+  tls.origin = tls.certificate_origin = tls.private_key_origin = "fuzz_session";
+  options.config.tls = std::move(tls);
+  options.config.auth_token = std::string(kAuthToken);
+  // Every wrong token of every input comes from one of two peers (this uid on the Unix socket,
+  // 127.0.0.1 over TLS): a backoff of 1 ms keeps the delayed refusals exercised without the
+  // default's seconds per input.
+  options.config.access.auth_backoff_ms = 1;
+  options.config.access.auth_backoff_max_ms = 1;
+  options.config.max_connections = kMaxConnections;
+  options.config.worker_threads = kWorkerThreads;
+  return options;
+}
+
+// The port of the tls:// listener among the bound endpoints ("tls://127.0.0.1:40124").
+std::uint16_t tls_port_of(const std::vector<std::string>& endpoints) {
+  for (const std::string& endpoint : endpoints) {
+    if (!endpoint.starts_with("tls://")) continue;
+    const std::string_view port = std::string_view(endpoint).substr(endpoint.rfind(':') + 1);
+    std::uint16_t value = 0;
+    const auto [end, error] = std::from_chars(port.data(), port.data() + port.size(), value);
+    if (error == std::errc{} && end == port.data() + port.size() && value != 0) return value;
+  }
+  fail("the server reported no tls:// listener with a port");
+}
+
+// OpenSSL writes the client's TLS records with write(2), which raises SIGPIPE once the server
+// has closed. Blocked in this thread only: the daemon's threads, started before, keep the
+// default action, so a server write that can raise SIGPIPE still ends the run.
+void block_sigpipe_in_this_thread() {
+  sigset_t pipe;
+  ::sigemptyset(&pipe);
+  ::sigaddset(&pipe, SIGPIPE);
+  ::pthread_sigmask(SIG_BLOCK, &pipe, nullptr);
+}
+
 ServedDaemon& served_daemon() {
   if (g_daemon) return *g_daemon;
   install_logger();
@@ -214,25 +384,20 @@ ServedDaemon& served_daemon() {
   if (!::mkdtemp(pattern.data())) fail("mkdtemp: " + std::string(std::strerror(errno)));
   daemon->dir = pattern;
   daemon->socket_path = (daemon->dir / "mocapd.sock").string();
+  const TlsFiles tls_files = make_self_signed_certificate(daemon->dir);
+  daemon->tls_client = make_client_context(tls_files.certificate);
 
-  mocap::daemon::ServerOptions options;
-  options.config.listen = {"unix:" + daemon->socket_path};
-  options.config.auth_token = std::string(kAuthToken);
-  // Every wrong token of every input comes from this one peer: a backoff of 1 ms keeps the
-  // delayed refusals exercised without the default's seconds per input.
-  options.config.access.auth_backoff_ms = 1;
-  options.config.access.auth_backoff_max_ms = 1;
-  options.config.max_connections = kMaxConnections;
-  options.config.worker_threads = kWorkerThreads;
   const SavedSignalHandlers signals;
   try {
-    daemon->server = std::make_unique<mocap::daemon::Server>(daemon->io, std::move(options));
-    daemon->server->start();
+    daemon->server =
+        std::make_unique<mocap::daemon::Server>(daemon->io, server_options(*daemon, tls_files));
+    daemon->tls_port = tls_port_of(daemon->server->start());
   } catch (const std::exception& e) {
     fail(std::string("the server did not start: ") + e.what());
   }
   signals.restore();
   daemon->io_thread = std::thread(run_io, daemon);
+  block_sigpipe_in_this_thread();
   g_daemon = daemon;
   std::atexit([] {
     std::error_code ignored;
@@ -584,7 +749,11 @@ class ReplyChecker {
     if (std::find(kServerTypes.begin(), kServerTypes.end(), type) == kServerTypes.end())
       fail("the server sent " + std::string(message_type_name(type)) + ", which only clients send");
     if (g_trace_replies) trace(message);
-    if (type == MessageType::welcome) welcome_seen_ = true;
+    if (const auto* welcome = std::get_if<Welcome>(&message.body)) {
+      welcome_seen_ = true;
+      // The replies after it are in the layouts of the version it picked (CLIPS differs).
+      parser_.set_version(welcome->version);
+    }
     if (type == MessageType::time_reply && awaited_time_reply_ == message.request_id)
       time_reply_seen_ = true;
   }
@@ -606,67 +775,258 @@ class ReplyChecker {
 
 enum class Ending { server_closed, time_reply, deadline };
 
-// A client connection on the daemon's Unix socket, non-blocking so that writing a large
-// request never waits on a server that is itself waiting for us to read its answers.
+// Waits with poll(2) until `fd` is ready for `events` or `deadline` passed (then false).
+bool wait_until_ready(int fd, short events, Clock::time_point deadline) {
+  while (true) {
+    const auto now = Clock::now();
+    if (now >= deadline) return false;
+    const auto wait = std::chrono::ceil<std::chrono::milliseconds>(deadline - now);
+    pollfd poll_fd{fd, events, 0};
+    const int ready = ::poll(&poll_fd, 1, static_cast<int>(wait.count()));
+    if (ready < 0 && errno != EINTR) fail("poll: " + std::string(std::strerror(errno)));
+    if (ready > 0) return true;
+  }
+}
+
+// The client's end of a connection, non-blocking: plain bytes on the Unix socket, or TLS
+// records over TCP. Connection::exchange drives both through these calls alone.
+class ClientStream {
+ public:
+  enum class Status { done, would_block, closed };
+
+  explicit ClientStream(mocap::net::OwnedFd fd) : fd_(std::move(fd)) {
+    ::fcntl(fd_.get(), F_SETFL, ::fcntl(fd_.get(), F_GETFL) | O_NONBLOCK);
+  }
+  virtual ~ClientStream() = default;
+  ClientStream(const ClientStream&) = delete;
+  ClientStream& operator=(const ClientStream&) = delete;
+
+  int fd() const noexcept { return fd_.get(); }
+  // `done` with `got` > 0 bytes; `closed` at the end of the stream or when the server reset it
+  // (closed with our bytes unread); `would_block`: poll(2) for input, then call again.
+  virtual Status read_some(std::span<std::byte> buffer, std::size_t& got) = 0;
+  // `done` with `wrote` bytes; `closed` once the server no longer reads (after a fatal framing
+  // error); `would_block`: poll(2) for output, then call again from where the request got to.
+  virtual Status write_some(std::span<const std::byte> bytes, std::size_t& wrote) = 0;
+  // Ends the sending direction, so the server reads our last byte and then the end of the
+  // stream; replies can still be read. `would_block`: call again once writable.
+  virtual Status end_sending() = 0;
+
+ private:
+  mocap::net::OwnedFd fd_;
+};
+
+class PlainStream final : public ClientStream {
+ public:
+  using ClientStream::ClientStream;
+
+  Status read_some(std::span<std::byte> buffer, std::size_t& got) override {
+    const ssize_t result = ::recv(fd(), buffer.data(), buffer.size(), 0);
+    if (result > 0) {
+      got = static_cast<std::size_t>(result);
+      return Status::done;
+    }
+    if (result < 0 && (errno == EAGAIN || errno == EINTR)) return Status::would_block;
+    return Status::closed;
+  }
+
+  Status write_some(std::span<const std::byte> bytes, std::size_t& wrote) override {
+    const ssize_t result = ::send(fd(), bytes.data(), bytes.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (result >= 0) {
+      wrote = static_cast<std::size_t>(result);
+      return Status::done;
+    }
+    return errno == EAGAIN || errno == EINTR ? Status::would_block : Status::closed;
+  }
+
+  Status end_sending() override {
+    ::shutdown(fd(), SHUT_WR);
+    return Status::done;
+  }
+};
+
+class TlsStream final : public ClientStream {
+ public:
+  // Performs the handshake before `deadline`; the server's certificate must pass `context`'s
+  // check and be for kLoopbackAddress. A failed or late handshake is reported as a crash: the
+  // server accepts every connection with a handshake (refusals are sent over TLS too).
+  TlsStream(mocap::net::OwnedFd fd, SSL_CTX* context, Clock::time_point deadline)
+      : ClientStream(std::move(fd)), ssl_(::SSL_new(context)) {
+    if (!ssl_ || ::SSL_set_fd(ssl_.get(), this->fd()) != 1)
+      fail("cannot make a TLS session: " + openssl_reasons());
+    ::X509_VERIFY_PARAM_set1_ip_asc(::SSL_get0_param(ssl_.get()), kLoopbackAddress);
+    ::SSL_set_connect_state(ssl_.get());
+    handshake(deadline);
+  }
+
+  Status read_some(std::span<std::byte> buffer, std::size_t& got) override {
+    ::ERR_clear_error();
+    const int result = ::SSL_read(ssl_.get(), buffer.data(), clamp_to_int(buffer.size()));
+    if (result > 0) {
+      got = static_cast<std::size_t>(result);
+      return Status::done;
+    }
+    return status_after(result, "read");
+  }
+
+  Status write_some(std::span<const std::byte> bytes, std::size_t& wrote) override {
+    ::ERR_clear_error();
+    const int result = ::SSL_write(ssl_.get(), bytes.data(), clamp_to_int(bytes.size()));
+    if (result > 0) {
+      wrote = static_cast<std::size_t>(result);
+      return Status::done;
+    }
+    return status_after(result, "write");
+  }
+
+  // The first SSL_shutdown sends close_notify only; SSL_read goes on until the server's end.
+  Status end_sending() override {
+    ::ERR_clear_error();
+    const int result = ::SSL_shutdown(ssl_.get());
+    return result >= 0 ? Status::done : status_after(result, "close_notify");
+  }
+
+ private:
+  static int clamp_to_int(std::size_t size) noexcept {
+    return static_cast<int>(std::min<std::size_t>(size, std::numeric_limits<int>::max()));
+  }
+
+  void handshake(Clock::time_point deadline) {
+    while (true) {
+      ::ERR_clear_error();
+      const int result = ::SSL_do_handshake(ssl_.get());
+      if (result == 1) return;
+      const int error = ::SSL_get_error(ssl_.get(), result);
+      if (error != SSL_ERROR_WANT_READ && error != SSL_ERROR_WANT_WRITE)
+        fail("the TLS handshake with the server failed: " + failure_text(error));
+      const short events = error == SSL_ERROR_WANT_READ ? POLLIN : POLLOUT;
+      if (!wait_until_ready(fd(), events, deadline))
+        fail("the server did not complete the TLS handshake in time");
+    }
+  }
+
+  // After a call that returned `result` <= 0: `would_block` when OpenSSL waits for the socket
+  // (poll(2) reports it: every record read is drained before polling again), else `closed`.
+  Status status_after(int result, const char* call) {
+    const int error = ::SSL_get_error(ssl_.get(), result);
+    if (error == SSL_ERROR_WANT_READ || error == SSL_ERROR_WANT_WRITE) return Status::would_block;
+    if (g_trace_replies && error != SSL_ERROR_ZERO_RETURN)
+      std::fprintf(stderr, "fuzz_session: TLS %s ended the connection: %s\n", call,
+                   failure_text(error).c_str());
+    return Status::closed;
+  }
+
+  std::string failure_text(int error) const {
+    std::string text =
+        error == SSL_ERROR_SYSCALL && errno != 0 ? std::strerror(errno) : openssl_reasons();
+    const long verdict = ::SSL_get_verify_result(ssl_.get());
+    if (verdict != X509_V_OK)
+      text += std::string(" (certificate check: ") + ::X509_verify_cert_error_string(verdict) + ")";
+    return text;
+  }
+
+  TlsSession ssl_;  // freed before ClientStream closes the socket
+};
+
+mocap::net::OwnedFd connect_unix_socket(const std::string& socket_path) {
+  mocap::net::OwnedFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+  if (!fd.is_open()) fail("socket: " + std::string(std::strerror(errno)));
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::strncpy(address.sun_path, socket_path.c_str(), sizeof address.sun_path - 1);
+  if (::connect(fd.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0)
+    fail("cannot connect to the server (" + socket_path +
+         "): " + std::string(std::strerror(errno)));
+  return fd;
+}
+
+mocap::net::OwnedFd connect_loopback_tcp(std::uint16_t port) {
+  mocap::net::OwnedFd fd(::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0));
+  if (!fd.is_open()) fail("socket: " + std::string(std::strerror(errno)));
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(port);
+  ::inet_pton(AF_INET, kLoopbackAddress, &address.sin_addr);
+  if (::connect(fd.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0)
+    fail("cannot connect to the server (tls://" + std::string(kLoopbackAddress) + ":" +
+         std::to_string(port) + "): " + std::string(std::strerror(errno)));
+  // The handshake's flights and the small requests go out at once, as the server sends its own.
+  const int on = 1;
+  ::setsockopt(fd.get(), IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);
+  return fd;
+}
+
+// Which listener an input goes to (options bit 1).
+enum class Route { unix_socket, tls };
+
+const char* route_name(Route route) { return route == Route::tls ? "TLS" : "the Unix socket"; }
+
+std::unique_ptr<ClientStream> open_stream(const ServedDaemon& daemon, Route route,
+                                          Clock::time_point deadline) {
+  if (route == Route::unix_socket)
+    return std::make_unique<PlainStream>(connect_unix_socket(daemon.socket_path));
+  return std::make_unique<TlsStream>(connect_loopback_tcp(daemon.tls_port), daemon.tls_client.get(),
+                                     deadline);
+}
+
+// A client connection to the daemon, non-blocking so that writing a large request never waits
+// on a server that is itself waiting for us to read its answers.
 class Connection {
  public:
-  explicit Connection(const std::string& socket_path) {
-    fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    if (fd_ < 0) fail("socket: " + std::string(std::strerror(errno)));
-    sockaddr_un address{};
-    address.sun_family = AF_UNIX;
-    std::strncpy(address.sun_path, socket_path.c_str(), sizeof address.sun_path - 1);
-    if (::connect(fd_, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0)
-      fail("cannot connect to the server (" + socket_path +
-           "): " + std::string(std::strerror(errno)));
-    ::fcntl(fd_, F_SETFL, ::fcntl(fd_, F_GETFL) | O_NONBLOCK);
-  }
-  ~Connection() { ::close(fd_); }
-  Connection(const Connection&) = delete;
-  Connection& operator=(const Connection&) = delete;
+  // Connects (and for TLS completes the handshake) before `deadline`.
+  Connection(const ServedDaemon& daemon, Route route, Clock::time_point deadline)
+      : stream_(open_stream(daemon, route, deadline)) {}
 
-  // Sends `request` while feeding every reply to `replies`; after the last byte, half-closes
-  // when `half_close`. Returns once the server closes, the awaited TIME_REPLY arrived, or at
-  // `deadline`.
+  // Sends `request` while feeding every reply to `replies`; after the last byte, ends the
+  // sending direction when `half_close`. Returns once the server closes, the awaited TIME_REPLY
+  // arrived, or at `deadline`.
   Ending exchange(std::span<const std::byte> request, bool half_close, Clock::time_point deadline,
                   ReplyChecker& replies) {
     std::size_t sent = 0;
-    bool write_side_done = false;
+    bool sending = true;  // until the last byte and (half_close) the end of the stream went
     while (true) {
-      if (sent == request.size() && !write_side_done) {
-        if (half_close) ::shutdown(fd_, SHUT_WR);
-        write_side_done = true;
-      }
+      if (sending && sent == request.size())
+        sending = half_close && stream_->end_sending() == ClientStream::Status::would_block;
       const auto now = Clock::now();
       if (now >= deadline) return Ending::deadline;
       const auto wait = std::chrono::ceil<std::chrono::milliseconds>(deadline - now);
-      pollfd poll_fd{fd_, static_cast<short>(POLLIN | (write_side_done ? 0 : POLLOUT)), 0};
+      pollfd poll_fd{stream_->fd(), static_cast<short>(POLLIN | (sending ? POLLOUT : 0)), 0};
       const int ready = ::poll(&poll_fd, 1, static_cast<int>(wait.count()));
       if (ready < 0 && errno != EINTR) fail("poll: " + std::string(std::strerror(errno)));
       if (ready <= 0) continue;
-      if (poll_fd.revents & (POLLIN | POLLHUP | POLLERR)) {
-        const ssize_t got = ::recv(fd_, read_buffer_.data(), read_buffer_.size(), 0);
-        if (got == 0) return Ending::server_closed;
-        if (got > 0) {
-          replies.feed(std::span(read_buffer_.data(), static_cast<std::size_t>(got)));
-          if (replies.time_reply_seen()) return Ending::time_reply;
-        } else if (errno != EAGAIN && errno != EINTR) {
-          return Ending::server_closed;  // reset: the server closed with our bytes unread
-        }
-      }
-      if (!write_side_done && (poll_fd.revents & POLLOUT)) {
-        const ssize_t wrote =
-            ::send(fd_, request.data() + sent, request.size() - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
-        if (wrote > 0)
-          sent += static_cast<std::size_t>(wrote);
-        else if (wrote < 0 && errno != EAGAIN && errno != EINTR)
-          write_side_done = true;  // the server stopped reading (fatal framing error): read on
+      if (poll_fd.revents & (POLLIN | POLLHUP | POLLERR))
+        if (const std::optional<Ending> ending = read_available(deadline, replies)) return *ending;
+      if (sending && sent < request.size() && (poll_fd.revents & POLLOUT)) {
+        std::size_t wrote = 0;
+        const ClientStream::Status status = stream_->write_some(request.subspan(sent), wrote);
+        if (status == ClientStream::Status::done) sent += wrote;
+        // The server stopped reading (fatal framing error): read on.
+        if (status == ClientStream::Status::closed) sending = false;
       }
     }
   }
 
  private:
-  int fd_ = -1;
+  // Reads until the stream has nothing more for now: a TLS record can hold more than one read
+  // takes, and poll(2) does not see what OpenSSL has already decrypted.
+  std::optional<Ending> read_available(Clock::time_point deadline, ReplyChecker& replies) {
+    while (Clock::now() < deadline) {
+      std::size_t got = 0;
+      switch (stream_->read_some(read_buffer_, got)) {
+        case ClientStream::Status::done:
+          replies.feed(std::span(read_buffer_.data(), got));
+          if (replies.time_reply_seen()) return Ending::time_reply;
+          break;
+        case ClientStream::Status::would_block:
+          return std::nullopt;
+        case ClientStream::Status::closed:
+          return Ending::server_closed;
+      }
+    }
+    return std::nullopt;
+  }
+
+  std::unique_ptr<ClientStream> stream_;
   static inline std::array<std::byte, 256 * 1024> read_buffer_{};  // one input at a time
 };
 
@@ -701,20 +1061,24 @@ void wait_for_worker_pool(mocap::daemon::Server& server) {
   rendezvous->changed.wait_until(lock, deadline, [&] { return rendezvous->complete(); });
 }
 
-void check_server_alive(const ServedDaemon& daemon) {
+// On a fresh connection over `route`, the one the input used.
+void check_server_alive(const ServedDaemon& daemon, Route route) {
   std::vector<std::byte> request;
   append_valid_hello(request, 1);
   append_message(request, 2, TimeRequest{42});
   ReplyChecker replies;
   replies.expect_time_reply(2);
-  Connection connection(daemon.socket_path);
-  const Ending ending =
-      connection.exchange(request, false, Clock::now() + kLivenessTimeout, replies);
+  const auto deadline = Clock::now() + kLivenessTimeout;
+  Connection connection(daemon, route, deadline);
+  const Ending ending = connection.exchange(request, false, deadline, replies);
+  const std::string over = std::string(" over ") + route_name(route);
   if (ending == Ending::server_closed)
-    fail("after the input the server closed a fresh connection without answering HELLO + TIME");
+    fail("after the input the server closed a fresh connection" + over +
+         " without answering HELLO + TIME");
   if (ending == Ending::deadline)
-    fail("after the input the server did not answer HELLO + TIME within 3 s");
-  if (!replies.welcome_seen()) fail("after the input the server answered TIME without WELCOME");
+    fail("after the input the server did not answer HELLO + TIME" + over + " within 3 s");
+  if (!replies.welcome_seen())
+    fail("after the input the server answered TIME without WELCOME" + over);
 }
 
 }  // namespace
@@ -725,22 +1089,24 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   InputReader in(data, size);
   const std::uint8_t options = in.u8();
+  const Route route = (options & kOptionTls) != 0 ? Route::tls : Route::unix_socket;
   std::vector<std::byte> request;
-  if ((options & 1) == 0) append_valid_hello(request, 0);
+  if ((options & kOptionNoHello) == 0) append_valid_hello(request, 0);
   for (std::size_t i = 0; i < kMaxOperations && !in.exhausted(); ++i) append_operation(in, request);
 
   {
     ReplyChecker replies;
-    Connection connection(daemon.socket_path);
-    const Ending ending =
-        connection.exchange(request, true, Clock::now() + kExchangeTimeout, replies);
+    const auto deadline = Clock::now() + kExchangeTimeout;
+    Connection connection(daemon, route, deadline);
+    const Ending ending = connection.exchange(request, true, deadline, replies);
     if (g_trace_replies)
-      std::fprintf(stderr, "fuzz_session: sent %zu bytes; %s, %zu bytes of a partial reply\n",
-                   request.size(),
+      std::fprintf(stderr,
+                   "fuzz_session: sent %zu bytes over %s; %s, %zu bytes of a partial reply\n",
+                   request.size(), route_name(route),
                    ending == Ending::deadline ? "gave up waiting" : "the server closed",
                    replies.partial_frame_bytes());
   }
   wait_for_worker_pool(*daemon.server);
-  check_server_alive(daemon);
+  check_server_alive(daemon, route);
   return 0;
 }
