@@ -11,6 +11,7 @@ mocap_add_executable(mocap-conformance
                      cases_query.cpp
                      cases_request_errors.cpp
                      cases_rig.cpp
+                     cases_roles.cpp
                      cases_stream.cpp
                      connection.cpp
                      forward_kinematics.cpp

@@ -1,6 +1,7 @@
 // mocap-conformance: checks a server against protocol/SPEC.md (docs/clients.md).
 //   mocap-conformance [--case NAME...] [--list] [--timeout S] [--token T] [--allow-motion]
-//                     [--junit FILE] HOST:PORT|unix:PATH
+//                     [--role-token ROLE=T...] [--session-role ROLE] [--junit FILE]
+//                     HOST:PORT|unix:PATH
 
 #include <algorithm>
 #include <chrono>
@@ -8,6 +9,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <set>
 #include <string>
 #include <string_view>
@@ -29,6 +31,7 @@ constexpr int kExitUsage = 2;
 constexpr std::string_view kUsage =
     R"(usage: mocap-conformance [--help] [--version] [--list] [--case NAME...] [--timeout S]
                          [--token T] [--allow-motion] [--junit FILE]
+                         [--role-token ROLE=TOKEN...] [--session-role ROLE]
                          [--ca FILE] [--cert FILE] [--key FILE] [--server-name NAME]
                          HOST:PORT | [IPV6]:PORT | unix:PATH | tls://HOST:PORT
 
@@ -49,6 +52,16 @@ arms and plays the rig, so it runs only with --allow-motion.
                 rig_playback cases need it when the server has one
   --allow-motion  let rig_deadman arm the server's rig, play it and disarm it again: only
                 for a rig that may move (a simulated one, or a real one cleared to move)
+  --role-token ROLE=TOKEN  a token of role observer, operator or rig (repeatable, one per
+                role): roles_token_ROLE sends every request, RELOAD / RIG_CONTROL /
+                RIG_PLAYBACK with that token, and checks each is served or refused
+                unauthorized as SPEC 1.2's role table says (skipped without it)
+  --session-role ROLE  the role the server gives this suite's sessions (none, observer,
+                operator or rig: a --cert's role, else the server's anonymous role);
+                roles_session checks every request without a token against it (default:
+                observer once a --role-token is given, as mocapd's anonymous_role "auto";
+                skipped with neither). With a rig (rig-control) the role cases arm, start
+                and e-stop it, so they run only with --allow-motion
   --junit FILE  also write a JUnit XML report there: a testcase per case that ran, with its
                 time and a failure or skipped element giving the reason
   --ca FILE     tls://: PEM CA file the server's certificate must chain to (default: the
@@ -62,6 +75,19 @@ arms and plays the rig, so it runs only with --allow-motion.
 int usage_error(const std::string& message) {
   std::cerr << "mocap-conformance: " << message << "\n\n" << kUsage;
   return kExitUsage;
+}
+
+// --role-token ROLE=TOKEN into `tokens`: ROLE one that a credential can have, one token each.
+void add_role_token(const std::string& text, std::map<std::string, std::string>& tokens) {
+  const std::size_t equals = text.find('=');
+  const std::string role = text.substr(0, equals);
+  if (equals == std::string::npos || equals + 1 == text.size())
+    throw std::invalid_argument("--role-token: expected ROLE=TOKEN, got '" + text + "'");
+  if (role != "observer" && role != "operator" && role != "rig")
+    throw std::invalid_argument("--role-token " + text +
+                                ": ROLE must be observer, operator or rig, got '" + role + "'");
+  if (!tokens.emplace(role, text.substr(equals + 1)).second)
+    throw std::invalid_argument("--role-token: role " + role + " given twice");
 }
 
 // Runs the chosen cases (all when `wanted` is empty) in order, printing each one's line as it
@@ -151,6 +177,14 @@ int run(int argc, char** argv) {
       options.timeout = Millis(static_cast<std::int64_t>(std::ceil(seconds * 1000.0)));
     } else if (arg == "--token") {
       options.token = value();
+    } else if (arg == "--role-token") {
+      add_role_token(value(), options.role_tokens);
+    } else if (arg == "--session-role") {
+      const std::string role = value();
+      if (role != "none" && role != "observer" && role != "operator" && role != "rig")
+        throw std::invalid_argument(
+            "--session-role: expected none, observer, operator or rig, got '" + role + "'");
+      options.session_role = role;
     } else if (arg == "--ca") {
       options.tls.ca_file = value();
     } else if (arg == "--cert") {

@@ -78,7 +78,7 @@ std::string Context::missing_clip_name() {
 std::vector<Case> all_cases() {
   std::vector<Case> cases;
   for (auto group : {framing_cases, request_error_cases, query_cases, stream_cases, rig_cases,
-                     loop_time_cases, hardening_cases, pose_consistency_cases}) {
+                     loop_time_cases, hardening_cases, pose_consistency_cases, role_cases}) {
     auto part = group();
     cases.insert(cases.end(), std::make_move_iterator(part.begin()),
                  std::make_move_iterator(part.end()));

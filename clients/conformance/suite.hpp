@@ -39,6 +39,10 @@ struct Options {
   std::optional<std::string> token;  // the server's auth token, for the RELOAD case
   bool allow_motion = false;         // cases may arm and play the server's rig (rig_deadman)
   net::TlsClientOptions tls;         // for a tls:// endpoint: --ca, --cert, --key, --server-name
+  // --role-token ROLE=TOKEN: a token of each role (observer, operator, rig) for the roles_token_*
+  // cases; --session-role: the role the server gives this suite's sessions (cases_roles.cpp).
+  std::map<std::string, std::string> role_tokens;
+  std::optional<std::string> session_role;
 };
 
 // What every case may ask about the server; answers are fetched once and shared.
@@ -85,6 +89,7 @@ std::vector<Case> rig_cases();
 std::vector<Case> hardening_cases();
 std::vector<Case> loop_time_cases();
 std::vector<Case> pose_consistency_cases();
+std::vector<Case> role_cases();
 std::vector<Case> all_cases();
 
 // ---------------------------------------------------------------- helpers shared by cases

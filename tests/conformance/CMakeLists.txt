@@ -25,6 +25,13 @@ if(TARGET mocapd)
                    --shared-data ${MOCAP_SHARED_DATA_DIR}
                    --rig ${PROJECT_SOURCE_DIR}/tests/fixtures/sim_rig.toml)
   set_tests_properties(conformance_rig PROPERTIES LABELS conformance TIMEOUT 300)
+  # SPEC 1.2's role table: mocapd with a token per role (and the simulated rig, so RIG_CONTROL
+  # gets past "no rig" to the role check), every request from every role.
+  add_test(NAME conformance_roles
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/run_conformance.py
+                   --mocapd $<TARGET_FILE:mocapd> --suite $<TARGET_FILE:mocap-conformance>
+                   --roles --rig ${PROJECT_SOURCE_DIR}/tests/fixtures/sim_rig.toml)
+  set_tests_properties(conformance_roles PROPERTIES LABELS conformance TIMEOUT 300)
   # --junit FILE: the report read back with xml.etree against what the run printed.
   add_test(NAME conformance_junit
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_junit_report.py

@@ -12,6 +12,13 @@ With --rig RIG.toml (the `conformance_rig` test, a simulated rig) every mocapd a
 rig, and only the cases that involve it run (with --allow-motion: the rig is simulated): the
 RIG_PLAYBACK cases and rig_deadman must then PASS, not skip, on the demo clip and (with the shared
 data) on the CMU clip without a loop.
+
+With --roles (the `conformance_roles` test) mocapd drives the simulated rig and holds one
+credential per role (observer and operator tokens in [[server.credentials]], the --auth-token
+being the rig credential), and only the role cases run, with every token and --allow-motion:
+once with anonymous_role = "none" (--session-role none), once with the default "auto" (observer,
+the suite's default), and each of the four must PASS. The plain run requires them to SKIP (no
+tokens given).
 """
 
 import argparse
@@ -30,6 +37,9 @@ CMU_MOTION = "mocap/cmu_09/09_06-run.amc"
 RIG_CASES = ["rig_playback", "rig_playback_fields", "rig_deadman"]
 RIG_RUN_CASES = ",".join(RIG_CASES + ["reserved_messages", "control_auth"])
 SMALL_LIMIT_CASES = "hello_above_max_payload,non_utf8_clip_names"
+ROLE_CASES = ["roles_session", "roles_token_observer", "roles_token_operator", "roles_token_rig"]
+ROLE_TOKENS = {"observer": "conformance-observer", "operator": "conformance-operator",
+               "rig": TOKEN}
 
 
 def start_mocapd(mocapd, directory, extra=()):
@@ -50,8 +60,9 @@ def start_mocapd(mocapd, directory, extra=()):
     return process, log, port_file.read_text().split()
 
 
-def run_suite(suite, endpoint, extra, must_pass=()):
-    """Runs the suite; 0 when it passed and every case named in must_pass printed PASS."""
+def run_suite(suite, endpoint, extra, must_pass=(), must_skip=()):
+    """Runs the suite; 0 when it passed, every case named in must_pass printed PASS and every
+    one in must_skip printed SKIP."""
     command = [suite, *extra, endpoint]
     print("$", " ".join(command), flush=True)
     result = subprocess.run(command, stdout=subprocess.PIPE, text=True)
@@ -60,6 +71,11 @@ def run_suite(suite, endpoint, extra, must_pass=()):
     missing = [name for name in must_pass if f"PASS {name}" not in lines]
     if missing:
         print("did not pass (skipped or absent): " + ", ".join(missing), flush=True)
+        return 1
+    not_skipped = [name for name in must_skip
+                   if not any(line.startswith(f"SKIP {name}: ") for line in lines)]
+    if not_skipped:
+        print("did not skip: " + ", ".join(not_skipped), flush=True)
         return 1
     return result.returncode
 
@@ -95,14 +111,46 @@ def with_mocapd(mocapd, extra, runs):
         return failures
 
 
+def role_runs(mocapd, suite, rig):
+    """The role cases against mocapd with one credential per role; 0 when all passed."""
+    tokens = [argument for role, token in ROLE_TOKENS.items()
+              for argument in ("--role-token", f"{role}={token}")]
+    credentials = "".join(
+        f'[[server.credentials]]\nname = "conformance-{role}"\ntoken = "{token}"\n'
+        f'role = "{role}"\n' for role, token in ROLE_TOKENS.items() if role != "rig")
+    failures = []
+    for anonymous, session in (("none", ["--session-role", "none"]), ("auto", [])):
+        with tempfile.TemporaryDirectory(prefix="mocap-conformance-roles-") as name:
+            config = pathlib.Path(name) / "mocapd.toml"
+            config.write_text(f'[server]\nanonymous_role = "{anonymous}"\n' + credentials)
+            failures += with_mocapd(
+                mocapd, ["--config", str(config), *rig],
+                lambda tcp, unix: [] if run_suite(
+                    suite, tcp,
+                    [*tokens, *session, "--allow-motion", "--case", ",".join(ROLE_CASES)],
+                    ROLE_CASES) == 0
+                else [f"role cases with anonymous_role {anonymous} ({tcp})"])
+    if failures:
+        print("FAILED: " + "; ".join(failures))
+        return 1
+    return 0
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--mocapd", required=True, help="path to the mocapd binary")
     parser.add_argument("--suite", required=True, help="path to mocap-conformance")
     parser.add_argument("--shared-data", default="", help="the shared data directory (optional)")
     parser.add_argument("--rig", default="", help="a rig file: run the rig cases with it")
+    parser.add_argument("--roles", action="store_true",
+                        help="run only the role cases, against servers with a credential per role "
+                        "(needs --rig)")
     args = parser.parse_args()
     rig = ["--rig", args.rig] if args.rig else []
+    if args.roles:
+        if not args.rig:
+            parser.error("--roles needs --rig (the role matrix covers RIG_CONTROL)")
+        return role_runs(args.mocapd, args.suite, rig)
 
     def demo_runs(tcp, unix):
         failures = []
@@ -112,7 +160,7 @@ def main():
                          RIG_CASES) != 0:
                 failures.append(f"rig cases over TCP ({tcp})")
             return failures
-        if run_suite(args.suite, tcp, ["--token", TOKEN]) != 0:
+        if run_suite(args.suite, tcp, ["--token", TOKEN], must_skip=ROLE_CASES) != 0:
             failures.append(f"suite over TCP ({tcp})")
         if run_suite(args.suite, unix, ["--case", UNIX_CASES]) != 0:
             failures.append(f"suite over the Unix socket ({unix})")

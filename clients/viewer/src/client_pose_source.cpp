@@ -57,13 +57,15 @@ glm::dvec3 vector_at(const std::vector<double>& values, std::size_t at) {
 
 }  // namespace
 
-ClientPoseSource::ClientPoseSource(client::Endpoint endpoint) : endpoint_(std::move(endpoint)) {}
+ClientPoseSource::ClientPoseSource(client::Endpoint endpoint, net::TlsClientOptions tls)
+    : endpoint_(std::move(endpoint)), tls_(std::move(tls)) {}
 
 client::Client& ClientPoseSource::connection() {
   if (!client_) {
     client::ClientOptions options;
     options.client_name = "mocap-view/0.1";
     options.timeout = std::chrono::milliseconds(2000);
+    options.tls = tls_;
     client_ = std::make_unique<client::Client>(endpoint_, options);
   }
   return *client_;
@@ -89,7 +91,7 @@ auto ClientPoseSource::with_connection(Call&& call) {
 std::vector<ClipSummary> ClientPoseSource::clips() {
   return with_connection([](client::Client& connection) {
     std::vector<ClipSummary> out;
-    for (const protocol::ClipInfo& info : connection.list_clips())
+    for (const protocol::ClipInfo& info : connection.list_clips()) {
       out.push_back({info.name, info.duration_s, info.loop.has_loop, info.loop.period_s, info.fps,
                      static_cast<int>(info.frame_count),
                      glm::dvec3(info.loop.stride[0], info.loop.stride[1], info.loop.stride[2]),

@@ -14,7 +14,8 @@ namespace mocap::viewer {
 
 class ClientPoseSource final : public PoseSource {
  public:
-  explicit ClientPoseSource(client::Endpoint endpoint);
+  // `tls` says how to check a tls:// server (and which client certificate to show it).
+  explicit ClientPoseSource(client::Endpoint endpoint, net::TlsClientOptions tls = {});
 
   std::vector<ClipSummary> clips() override;
   SkeletonInfo skeleton(const std::string& clip) override;
@@ -32,6 +33,7 @@ class ClientPoseSource final : public PoseSource {
   auto with_connection(Call&& call);
 
   client::Endpoint endpoint_;
+  net::TlsClientOptions tls_;
   std::unique_ptr<client::Client> client_;
 };
 

@@ -25,8 +25,23 @@ int main(int argc, char** argv) {
   CLI::App app{"mocap-view: draws the poses a mocapd serves"};
   app.set_version_flag("--version", mocap::version::version_text("mocap-view"),
                        "Print the version, protocol version and git description, then exit");
-  app.add_option("--server", options.server, "HOST:PORT, [IPv6]:PORT or unix:PATH")
+  app.add_option("--server", options.server,
+                 "Server address: HOST:PORT, [IPV6]:PORT, unix:/PATH, or tls://HOST:PORT")
       ->capture_default_str();
+  // The TLS flags as mocapctl has them (same names and help).
+  app.add_option("--ca", options.tls.ca_file,
+                 "TLS: PEM CA file the server's certificate must chain to (default: the "
+                 "system's CAs)")
+      ->type_name("FILE");
+  app.add_option("--cert", options.tls.certificate_file,
+                 "TLS: PEM client certificate, for a server that asks for one")
+      ->type_name("FILE");
+  app.add_option("--key", options.tls.private_key_file,
+                 "TLS: PEM private key of --cert (default: in the --cert file)")
+      ->type_name("FILE");
+  app.add_option("--server-name", options.tls.server_name,
+                 "TLS: the name the server's certificate must carry (default: the --server host)")
+      ->type_name("NAME");
   app.add_option("--clip", options.clip, "clip to show (default: the first one listed)");
   app.add_option("--mode", mode_text, "raw, fit or loop (default: loop if the clip has one)");
   app.add_option("--camera", camera_text, "track (follows the root) or orbit")
@@ -77,7 +92,16 @@ int main(int argc, char** argv) {
     if (!options.dump_camera_path.empty() && options.screenshot_path.empty())
       throw std::invalid_argument("--dump-camera needs --screenshot");
 
-    ClientPoseSource source(mocap::client::parse_endpoint(options.server));
+    const mocap::client::Endpoint endpoint = mocap::client::parse_endpoint(options.server);
+    if (const char* flag = first_tls_flag(options.tls); flag != nullptr && !endpoint.tls)
+      throw std::invalid_argument(
+          std::string(flag) + " is for TLS: use --server tls://HOST:PORT, not " + options.server);
+    mocap::net::TlsClientOptions tls;
+    tls.ca_file = options.tls.ca_file;
+    tls.certificate_file = options.tls.certificate_file;
+    tls.private_key_file = options.tls.private_key_file;
+    tls.server_name = options.tls.server_name;
+    ClientPoseSource source(endpoint, tls);
     if (!options.screenshot_path.empty()) {
       take_screenshot(source, options);
       return 0;
