@@ -115,9 +115,9 @@ struct RetargetOptions {
   bool correct = true;  // false: stop after step 1 (naive), still measuring skate
   // The floor (step 6): swing feet pitched toe-up and raised where a foot point is lower than
   // asked (ground.clearance_band), the asked heights smoothed over +-`swing_window` seconds,
-  // never stepping further in a frame than the source does. Off by default: with it on,
-  // mocapd's build of a retargeted clip and an in-process one differ on swing frames, cause not
-  // yet found (docs/retargeting.md, "Floor").
+  // never stepping further in a frame than the source does. Off by default: at 100 % legs it
+  // moves swing feet further from the source than the slide correction did (docs/retargeting.md,
+  // "Floor").
   bool floor_constraint = false;
   // Pins at the source anchor's own height above the floor instead of the mean naive height.
   // Off by default: at 10 % legs the raised pins are out of reach within the ASF limits on the
