@@ -16,6 +16,7 @@
 #include "loop_test_support.hpp"
 #include "mocap/motion/clip_builder.hpp"
 #include "mocap/motion/loop_action.hpp"
+#include "mocap/motion/loop_transition.hpp"
 #include "shared_data.hpp"
 
 namespace mocap::motion::test {
@@ -48,9 +49,11 @@ struct Kick {
 
 // Stance `before` s, a right-leg kick of 0.5 s (femur forward by 70 degrees and back, knee bent
 // and snapped), stance `after` s; both stances sway with a 0.5 s period (spine and arms, the
-// feet planted), so a window whose length is a whole number of sways closes.
+// feet planted), so a window whose length is a whole number of sways closes. The body (feet
+// and all) settles `sink` units lower during the kick: a recording whose floor height differs
+// between the stances, as 10_02's (1 unit).
 AmcMotion synthetic_kick(const AsfSkeleton& asf, double before, double after, After ending,
-                         Kick* kick = nullptr) {
+                         Kick* kick = nullptr, double sink = 0.0) {
   const Skeleton skeleton(asf);
   AmcMotion motion = make_synthetic_motion(asf, SynthKind::run, before + 0.5 + after, kFps);
   const std::size_t width = motion.channels_per_frame;
@@ -73,7 +76,7 @@ AmcMotion synthetic_kick(const AsfSkeleton& asf, double before, double after, Af
     const double t = static_cast<double>(f) / kFps;
     const double sway = std::sin(2.0 * std::numbers::pi * t / 0.5);
     // The root stays (planted feet stand still); the upper body and arms sway.
-    v[ty] = root_height - 0.3;
+    v[ty] = root_height - 0.3;  // lowered by sink * settle below
     v[spine] = 2.0 * sway;
     v[arm] = 5.0 * sway;
     // Knees a little bent, as people stand (a straight knee has no direction to keep).
@@ -88,6 +91,7 @@ AmcMotion synthetic_kick(const AsfSkeleton& asf, double before, double after, Af
                         : ending == After::leg_held_up ? -60.0
                                                        : 0.0;
     v[femur] += -70.0 * bump + held * settle;
+    v[ty] -= sink * settle;
     v[tibia] += 60.0 * std::sin(2.0 * std::numbers::pi * u) * (u < 0.5 ? 1.0 : 0.3);
   }
   return motion;
@@ -458,6 +462,45 @@ TEST(LoopAction, SyntheticKickLoopsThroughASynthesisedTransition) {
   const AsfSkeleton asf = make_synthetic_skeleton();
   expect_transition_loop("synthetic kick", asf, synthetic_kick(asf, 0.8, 0.8, After::leg_held_up),
                          1e-3);
+}
+
+// A synthetic kick whose stance after the kick stands 0.5 units (2.8 cm) lower than the one
+// before it: the planted pivot is held in 3D through the transition (within 1 mm, measured on
+// the synthesised frames by forward kinematics, and so reported), not carried from the one
+// stance's height to the other; the loop meets every other target too.
+TEST(LoopAction, PlantedPivotHoldsItsHeightWhenTheStancesStandAtDifferentHeights) {
+  const AsfSkeleton asf = make_synthetic_skeleton();
+  const Skeleton skeleton(asf);
+  const AmcMotion motion = synthetic_kick(asf, 0.8, 0.8, After::leg_held_up, nullptr, 0.5);
+  const RawClip raw(skeleton, motion, kFps);
+  const LoopTransition t =
+      synthesize_loop_transition(asf, skeleton, raw, detect_loop_action(skeleton, raw));
+  const RawClip cycles(skeleton, t.motion, kFps);
+  const char* ball = t.pivot_foot == 0 ? "lfoot" : "rfoot";
+  const char* toe = t.pivot_foot == 0 ? "ltoes" : "rtoes";
+  const auto tip = [&](const std::vector<glm::dvec3>& joints, const char* bone) {
+    return joints[static_cast<std::size_t>(skeleton.find_bone(bone)) + 1];
+  };
+  // The middle cycle's transition, k = 0..m: its first frame is the last kept frame and its
+  // last the next cycle's first (the pin is the lower of ball and toe where it starts).
+  const std::size_t start = t.cycle_frames + (t.kept_last - t.kept_first);
+  const std::vector<glm::dvec3> first = raw_joints(skeleton, cycles, start);
+  const char* pin = tip(first, ball).y <= tip(first, toe).y ? ball : toe;
+  double drift = 0.0, lift = 0.0;
+  for (std::size_t k = 0; k <= t.transition_frames; ++k) {
+    const std::vector<glm::dvec3> joints = raw_joints(skeleton, cycles, start + k);
+    drift = std::max(drift, glm::distance(tip(joints, pin), tip(first, pin)));
+    lift = std::max(lift, std::abs(tip(joints, pin).y - tip(first, pin).y));
+  }
+  std::printf(
+      "stances 0.5 units apart: planted pivot drift %.3g units (vertical %.3g), "
+      "reported %.3g\n",
+      drift, lift, t.pivot_slide);
+  const double mm = 0.45 / 25.4;  // 1 unit = 1/0.45 inch
+  EXPECT_LE(drift, mm);
+  EXPECT_LE(t.pivot_slide, mm);
+  EXPECT_NEAR(t.pivot_slide, drift, 1e-9);  // the report measures what the frames do
+  expect_transition_loop("synthetic kick, stances at two heights", asf, motion, mm);
 }
 
 // The CMU kicks: 1 mm is 0.45 / 25.4 units (1 unit = 1/0.45 inch).

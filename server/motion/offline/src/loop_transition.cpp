@@ -9,6 +9,8 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include <glm/ext/quaternion_common.hpp>
@@ -351,6 +353,51 @@ Ends choose_ends(const Feet& feet, const FrameCalm& calm, const LoopAction& acti
   return best;
 }
 
+// The pivot stands on the floor in both stances, so a difference in its recorded height
+// between them is the recording's (10_02's stance before the kick stands 1 unit higher than
+// the one after it), not a lift: both stances are brought to one height of the pivot's pin
+// (`before`, `after`: vertical shifts of the two stances, see settle_stances), and the kept
+// frames go from the one shift to the other where the pivot is in the air: over its longest
+// swing in the kept frames (frames ramp_first..ramp_last, standing still at both), or, when
+// it never leaves the floor, over the action (where the recording moves most). A pivot
+// planted at either end is then moved by a constant, never lifted or sunk while it stands.
+struct StanceSettle {
+  double before = 0.0, after = 0.0;
+  std::size_t ramp_first = 0, ramp_last = 0;
+
+  // How far kept frame f is from the shift before to the one after: 0 up to ramp_first, 1
+  // from ramp_last, the quintic smoothstep between (no velocity or acceleration added where
+  // the ramp starts and ends).
+  double fraction(std::size_t f) const noexcept {
+    if (f <= ramp_first) return 0.0;
+    if (f >= ramp_last) return 1.0;
+    return smootherstep(static_cast<double>(f - ramp_first) /
+                        static_cast<double>(ramp_last - ramp_first));
+  }
+  double at(std::size_t f) const noexcept { return before + (after - before) * fraction(f); }
+};
+
+// Frames first..last of the pivot's longest swing in the kept frames (standing still at both),
+// or the action's when it stands still at every one.
+std::pair<std::size_t, std::size_t> pivot_swing(const Feet& feet, int pivot, const Ends& ends,
+                                                const LoopAction& action, double fps) {
+  std::pair<std::size_t, std::size_t> best{std::max(ends.first, action.first_frame),
+                                           std::min(ends.last, action.last_frame)};
+  std::size_t best_length = 0;
+  std::size_t still = ends.first;  // the last frame standing still so far
+  for (std::size_t f = ends.first + 1; f <= ends.last; ++f) {
+    if (!foot_still(feet, pivot, f, fps)) continue;
+    if (f - still > 1 && f - still > best_length) {
+      best_length = f - still;
+      best = {still, f};
+    }
+    still = f;
+  }
+  return best;
+}
+
+GroundStep lift_by(double height) noexcept { return {0.0, glm::dvec3(0.0, height, 0.0)}; }
+
 // The two streams of the transition, m + 1 frames each: the recording running on after the
 // kept end, and the recording leading into the kept start (moved by G), each held at the
 // clip's ends; and their alignment: the warp where both streams matter, real time at both
@@ -367,14 +414,17 @@ Channels frame_of(const RawClip& clip, std::size_t f) {
 }
 
 AlignedStreams aligned_streams(FramePoser& poser, const RawClip& clip, const Ends& ends,
-                               const GroundStep& step, std::size_t m) {
+                               const GroundStep& step, const StanceSettle& settle, std::size_t m) {
+  const GroundStep runs_on_move = lift_by(settle.after);
+  const GroundStep leads_in_move{step.yaw, step.shift + glm::dvec3(0.0, settle.before, 0.0)};
   AlignedStreams out{std::vector<Channels>(m + 1), std::vector<Channels>(m + 1), {}};
   std::vector<std::vector<glm::dvec3>> runs_on_joints(m + 1), leads_in_joints(m + 1);
   for (std::size_t k = 0; k <= m; ++k) {
-    out.runs_on[k] = frame_of(clip, std::min(clip.frame_count() - 1, ends.last + k));
+    out.runs_on[k] =
+        poser.moved(frame_of(clip, std::min(clip.frame_count() - 1, ends.last + k)), runs_on_move);
     const long into = static_cast<long>(ends.first) - static_cast<long>(m) + static_cast<long>(k);
     out.leads_in[k] =
-        poser.moved(frame_of(clip, static_cast<std::size_t>(std::max(0L, into))), step);
+        poser.moved(frame_of(clip, static_cast<std::size_t>(std::max(0L, into))), leads_in_move);
     runs_on_joints[k] = heading_frame_joints(poser.world(out.runs_on[k]));
     leads_in_joints[k] = heading_frame_joints(poser.world(out.leads_in[k]));
   }
@@ -389,13 +439,15 @@ AlignedStreams aligned_streams(FramePoser& poser, const RawClip& clip, const End
   return out;
 }
 
-// The cycle: kept frames, then the transition up to (not including) its last frame, which is
-// the next cycle's first; three cycles moved by G^-1, 1, G, and the closing frame.
+// The cycle: kept frames (settled onto the pivot's floor), then the transition up to (not
+// including) its last frame, which is the next cycle's first; three cycles moved by G^-1, 1,
+// G, and the closing frame.
 AmcMotion three_cycles(FramePoser& poser, const RawClip& clip, const AmcMotion& layout,
-                       const Ends& ends, const std::vector<Channels>& transition,
-                       const GroundStep& step) {
+                       const Ends& ends, const StanceSettle& settle,
+                       const std::vector<Channels>& transition, const GroundStep& step) {
   std::vector<Channels> cycle;
-  for (std::size_t f = ends.first; f <= ends.last; ++f) cycle.push_back(frame_of(clip, f));
+  for (std::size_t f = ends.first; f <= ends.last; ++f)
+    cycle.push_back(poser.moved(frame_of(clip, f), lift_by(settle.at(f))));
   for (std::size_t k = 1; k + 1 < transition.size(); ++k) cycle.push_back(transition[k]);
   AmcMotion out = layout;
   out.values.clear();
@@ -443,6 +495,8 @@ struct StanceChange {
   int pivot = 0, other = 1;
   ContactPoint pin = ContactPoint::ball;
   glm::dvec3 pin_before{0.0}, pin_after{0.0};
+  glm::dvec3 pin_point{0.0};  // where the pivot's pin is held through the transition
+  StanceSettle settle;
   GroundStep step;
   glm::dvec3 other_from{0.0}, other_to{0.0};
   double travel = 0.0;  // of the other foot, horizontal
@@ -450,8 +504,42 @@ struct StanceChange {
   std::size_t m = 0;  // transition frames
 };
 
+// The two stances at one pivot height: the one standing higher is lowered onto the other
+// (the floor is where the foot stands lowest), as far as no foot point of the frames it moves
+// (the kept frames by their share of the shift, and the m frames either side that the
+// transition's streams play) goes under the clip's lowest foot point; the rest of the
+// difference raises the lower stance.
+StanceSettle settle_stances(const Feet& feet, const Ends& ends, const LoopAction& action, int pivot,
+                            double height_before, double height_after, std::size_t m, double fps) {
+  StanceSettle out;
+  std::tie(out.ramp_first, out.ramp_last) = pivot_swing(feet, pivot, ends, action, fps);
+  const std::size_t frames = feet.tracks[0].ball.size();
+  std::vector<double> lowest(frames, std::numeric_limits<double>::infinity());
+  for (const FootTrack& track : feet.tracks)
+    for (std::size_t f = 0; f < frames; ++f)
+      lowest[f] = std::min({lowest[f], track.ball[f].y, track.toe[f].y});
+  const double ground = *std::min_element(lowest.begin(), lowest.end());
+  const double difference = height_before - height_after;
+  const bool lower_before = difference > 0.0;
+  double drop = std::abs(difference);
+  const std::size_t first = ends.first > m ? ends.first - m : 0;
+  const std::size_t last = std::min(frames - 1, ends.last + m);
+  for (std::size_t f = first; f <= last; ++f) {
+    const double share = f < ends.first  ? (lower_before ? 1.0 : 0.0)
+                         : f > ends.last ? (lower_before ? 0.0 : 1.0)
+                         : lower_before  ? 1.0 - out.fraction(f)
+                                         : out.fraction(f);
+    if (share > 0.0) drop = std::min(drop, (lowest[f] - ground) / share);
+  }
+  const double raise = std::abs(difference) - drop;
+  out.before = lower_before ? -drop : raise;
+  out.after = lower_before ? raise : -drop;
+  return out;
+}
+
 StanceChange stance_change(FramePoser& poser, const RawClip& clip, const Feet& feet,
-                           const Ends& ends, const LoopTransitionOptions& options) {
+                           const Ends& ends, const LoopAction& action,
+                           const LoopTransitionOptions& options) {
   StanceChange out;
   out.pivot = ends.pivot;
   out.other = 1 - ends.pivot;
@@ -482,11 +570,18 @@ StanceChange stance_change(FramePoser& poser, const RawClip& clip, const Feet& f
       std::min(options.max_seconds,
                options.min_seconds + options.seconds_per_leg_length * out.travel / feet.leg_length);
   out.m = static_cast<std::size_t>(std::max(2.0, std::round(seconds * clip.fps())));
+
+  out.settle = settle_stances(feet, ends, action, out.pivot, out.pin_before.y, out.pin_after.y,
+                              out.m, clip.fps());
+  out.pin_point = out.pin_after;
+  out.pin_point.y += out.settle.after;
+  out.other_from.y += out.settle.after;
+  out.other_to.y += out.settle.before;
   return out;
 }
 
 // The transition's frames k = 0..m (the blend of the two aligned streams, the feet held by
-// IK) and the largest horizontal move of the pivot's pin over them.
+// IK) and the largest distance (3D) of the pivot's pin from where it is held over them.
 struct TransitionFrames {
   std::vector<Channels> frames;
   double pivot_slide = 0.0;
@@ -497,7 +592,7 @@ TransitionFrames blend_transition(FramePoser& poser, const AsfSkeleton& asf,
                                   const Ends& ends, const StanceChange& change,
                                   const LoopTransitionOptions& options) {
   const std::size_t m = change.m;
-  const AlignedStreams streams = aligned_streams(poser, clip, ends, change.step, m);
+  const AlignedStreams streams = aligned_streams(poser, clip, ends, change.step, change.settle, m);
   const LegBones& pivot_leg = feet.legs[static_cast<std::size_t>(change.pivot)];
   const LegBones& other_leg = feet.legs[static_cast<std::size_t>(change.other)];
   // No soft zone: the transition's pins are where the recorded feet stand, reachable by the
@@ -529,9 +624,7 @@ TransitionFrames blend_transition(FramePoser& poser, const AsfSkeleton& asf,
       const glm::dquat pivot_rotation = world[static_cast<std::size_t>(pivot_leg.foot)].rotation;
       const glm::dquat other_rotation = world[static_cast<std::size_t>(other_leg.foot)].rotation;
       const Channels source_channels = blended;
-      const glm::dvec3 pivot_target =
-          (1.0 - u) * change.pin_after + u * change.step.apply(change.pin_before);
-      pivot_ik.solve(blended, source_channels, change.pin, pivot_target, pivot_rotation);
+      pivot_ik.solve(blended, source_channels, change.pin, change.pin_point, pivot_rotation);
       // The step itself in the middle 60 % of the transition, planted before and after.
       const double s = smootherstep((u - 0.2) / 0.6);
       glm::dvec3 other_target = (1.0 - s) * (change.other_from + other_from_moved) +
@@ -540,9 +633,8 @@ TransitionFrames blend_transition(FramePoser& poser, const AsfSkeleton& asf,
       other_ik.solve(blended, source_channels, ContactPoint::ball, other_target, other_rotation);
     }
     const std::span<const WorldPose> world = poser.world(blended);
-    out.pivot_slide =
-        std::max(out.pivot_slide,
-                 horizontal_distance(foot_point(world, pivot_leg, change.pin), change.pin_after));
+    out.pivot_slide = std::max(
+        out.pivot_slide, glm::distance(foot_point(world, pivot_leg, change.pin), change.pin_point));
     out.frames[k] = std::move(blended);
   }
   return out;
@@ -561,12 +653,13 @@ LoopTransition synthesize_loop_transition(const AsfSkeleton& asf, const Skeleton
   const Ends ends =
       choose_ends(feet, FrameCalm(skeleton, clip), action, clip.frame_count(), clip.fps(), options);
   FramePoser poser(skeleton, clip.angle_unit());
-  const StanceChange change = stance_change(poser, clip, feet, ends, options);
+  const StanceChange change = stance_change(poser, clip, feet, ends, action, options);
   const TransitionFrames transition =
       blend_transition(poser, asf, skeleton, clip, feet, ends, change, options);
 
   LoopTransition out;
-  out.motion = three_cycles(poser, clip, source, ends, transition.frames, change.step);
+  out.motion =
+      three_cycles(poser, clip, source, ends, change.settle, transition.frames, change.step);
   out.cycle_frames = (ends.last - ends.first) + change.m;
   out.kept_first = ends.first;
   out.kept_last = ends.last;

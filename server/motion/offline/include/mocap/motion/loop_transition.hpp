@@ -4,7 +4,12 @@
 // the action back to the stance before it.
 //
 // - Kept: clip frames [kept_first, kept_last], the action and keep_stance_seconds of stance
-//   on each side (moved into the stances until a foot is planted at both ends).
+//   on each side (moved into the stances until a foot is planted at both ends), as recorded
+//   but for a vertical shift that puts the pivot (below) at one height in both stances: the
+//   stance standing higher is lowered onto the other as far as no foot goes under the clip's
+//   lowest foot point, the lower one raised by the rest, the shift going from the one to the
+//   other by a smoothstep over the pivot's longest swing in the kept frames (over the action
+//   when it never leaves the floor).
 // - The cycle's step G (a yaw about +Y and a horizontal shift) carries the stance before onto
 //   the stance after through the pivot foot, a foot planted at both ends: its pinned point and
 //   its heading at kept_first, moved by G, are those at kept_last. So the pivot stays planted
@@ -16,10 +21,10 @@
 //   heading frame, blended with the quintic smoothstep w(k/m): every bone's local rotation by
 //   slerp, mapped back to its dofs by least squares from the blended values (fit_dof_angles),
 //   the root by heading, swing (slerp), height and position.
-// - Feet: the pivot foot is pinned where it stands by two-bone IK (two_bone_ik.hpp) at every
-//   transition frame; the other foot, when its place in the two stances differs, steps along
-//   a lifted arc from where it stands after the action to where it stands before it (moved by
-//   G), pinned at both ends of the step.
+// - Feet: the pivot foot is pinned in 3D where it stands (at the stances' common height) by
+//   two-bone IK (two_bone_ik.hpp) at every transition frame; the other foot, when its place in the
+//   two stances differs, steps along a lifted arc from where it stands after the action to where it
+//   stands before it (moved by G), pinned at both ends of the step.
 // - The result, three cycles of it, is an AmcMotion the loop builder fits periodically over
 //   the middle cycle; the seam is inside recorded motion, so it is C2 like every other loop.
 
@@ -58,7 +63,7 @@ struct LoopTransition {
   int pivot_foot = 0;                 // 0 left, 1 right (foot_contacts.hpp)
   bool stepped = false;               // the other foot stepped
   double step_length = 0.0;           // length units, horizontal
-  double pivot_slide = 0.0;           // largest horizontal move of the pivot's pin, units
+  double pivot_slide = 0.0;           // units: largest 3D move of the pivot's pin from its hold
   double yaw_per_cycle = 0.0;         // radians: G's yaw
 };
 

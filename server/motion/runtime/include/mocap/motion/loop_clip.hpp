@@ -60,7 +60,8 @@ struct LoopTransitionReport {
   std::size_t kept_last = 0;
   double seconds = 0.0;      // transition length
   double start_s = 0.0;      // cycle time where it starts
-  double pivot_slide = 0.0;  // length units: largest horizontal move of the planted foot's pin
+  double pivot_slide = 0.0;  // length units: largest 3D distance of the planted foot's pin from
+                             // the point it is held at
   bool stepped = false;      // the other foot stepped (its stances differ)
   double step_length = 0.0;  // length units
   bool long_transition = false;
