@@ -23,7 +23,7 @@
 # --throughput-only: part 1 alone (about 2 minutes), then its table.
 # --tls-only: part 1t alone (about 2 minutes), then its table (no part 0).
 #
-# Not run in CI: the full run takes about 5 minutes and wants the machine to itself. The load
+# Not run in CI: the full run takes about 7 minutes and wants the machine to itself. The load
 # generators share the cores with the servers they measure.
 set -euo pipefail
 
