@@ -277,6 +277,35 @@ class SharedData(ExportCase):
         self.assert_round_trip(fk(self, bvh), fk(self, os.path.join(self.tmp.name, "131_01.asf"),
                                                   amc), "CMU 131_01 BVH -> ASF/AMC")
 
+    def test_cmu_kick_loop_exports_the_kick_every_cycle(self):
+        """10_01's loop closes through a synthesised transition: exported like any other loop,
+        three cycles in BVH read back to the CSV's joints, the root travels on, and the kicking
+        foot rises to the recording's height in every cycle."""
+        asf, amc = mocap_file("cmu_10/10.asf"), mocap_file("cmu_10/10_01.amc")
+        out = os.path.join(self.tmp.name, "kick.bvh")
+        table = os.path.join(self.tmp.name, "kick.csv")
+        summary = self.export(asf, amc, "--mode", "loop", "--loop", "auto", "--cycles", "3",
+                              "--out", out)
+        self.export(asf, amc, "--mode", "loop", "--loop", "auto", "--cycles", "3", "--out", table)
+        with open(table) as f:
+            rows = list(csv.DictReader(f))
+        self.assertEqual(len(rows), summary["frames"])
+        read = fk(self, out)
+        self.assertEqual(len(read), len(rows))
+        worst = max(distance([float(row[f"rtoes.tip.{k}"]) for k in "xyz"],
+                             frame["tips"]["rtoes"]) for row, frame in zip(rows, read))
+        self.assertLess(worst, BOUND * size_of(read), "BVH and CSV disagree")
+        stride = math.hypot(summary["stride"][0], summary["stride"][2])
+        roots = [(float(row["root.x"]), float(row["root.z"])) for row in rows]
+        travel = math.hypot(roots[-1][0] - roots[0][0], roots[-1][1] - roots[0][1])
+        self.assertGreater(travel, 1.5 * stride, "the root must move on past one cycle")
+        recorded = max(frame["tips"]["rtoes"][1] for frame in fk(self, asf, amc))
+        per_cycle = (len(rows) - 1) // 3
+        for cycle in range(3):
+            cycle_rows = rows[cycle * per_cycle:(cycle + 1) * per_cycle]
+            peak = max(float(row["rtoes.tip.y"]) for row in cycle_rows)
+            self.assertGreater(peak, 0.9 * recorded, f"no kick in cycle {cycle}")
+
 
 if __name__ == "__main__":
     sys.exit(main(Synthetic, SharedData))
