@@ -712,6 +712,13 @@ _CLIP_V1_FIELDS: Final[tuple[_Row, ...]] = (
     _Field("fit_max_error", _Real("non_negative")),
 )
 _CLIP_V1: Final[_Struct] = _Struct(*_CLIP_V1_FIELDS)
+
+
+def _clips_of(entry: _Struct) -> _Struct:
+    """The CLIPS payload: a counted array of `entry` (the version's clip layout)."""
+    return _Struct(_Field("clips", _Array(_Count("clip_count", "I"), entry)))
+
+
 # Version 2 appends the loop window (SPEC.md 5.5).
 _CLIP: Final[_Struct] = _Struct(
     *_CLIP_V1_FIELDS,
@@ -756,7 +763,7 @@ _MESSAGES: Final[dict[str, _Struct]] = {
         _Field("text", _TEXT),
     ),
     "LIST_CLIPS": _Struct(),
-    "CLIPS": _Struct(_Field("clips", _Array(_Count("clip_count", "I"), _CLIP))),
+    "CLIPS": _clips_of(_CLIP),
     "GET_SKELETON": _Struct(_Field("clip", _NAME)),
     "SKELETON": _Struct(
         _Field("clip", _NAME),
@@ -846,7 +853,7 @@ _MESSAGES: Final[dict[str, _Struct]] = {
 
 # The layouts of each version: only CLIPS differs (SPEC.md 5.5).
 _LAYOUTS: Final[dict[int, dict[str, _Struct]]] = {
-    1: {**_MESSAGES, "CLIPS": _Struct(_Field("clips", _Array(_Count("clip_count", "I"), _CLIP_V1)))},
+    1: {**_MESSAGES, "CLIPS": _clips_of(_CLIP_V1)},
     2: _MESSAGES,
 }
 
@@ -877,6 +884,8 @@ def encode_payload(type_name: str, fields: dict[str, Any],
         layout = _layout(type_name, version)
     except (KeyError, TypeError):
         raise EncodeError(f"unknown message type {type_name!r}") from None
+    except ValueError as error:  # a version this client does not speak
+        raise EncodeError(str(error)) from None
     writer = _Writer(type_name)
     try:
         layout.write(writer, "", fields, _Within())

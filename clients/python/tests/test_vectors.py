@@ -102,6 +102,11 @@ class EncoderValidation(unittest.TestCase):
         self.assert_refused("HELLO", {"versions": [], "client_name": ""}, "HELLO.version_count")
         self.assert_refused("TIME", {"client_send_ns": -1}, "TIME.client_send_ns")
 
+    def test_a_version_it_does_not_speak_is_an_encode_error(self):
+        with self.assertRaises(EncodeError) as caught:
+            codec.encode_frame("STATS", 1, {}, version=wire.PROTOCOL_VERSION + 1)
+        self.assertIn(f"protocol version {wire.PROTOCOL_VERSION + 1}", str(caught.exception))
+
 
 if __name__ == "__main__":
     unittest.main()
