@@ -193,6 +193,24 @@ TEST(HudText, SaysClipModeTimeFrameAndCycle) {
   EXPECT_EQ(frame_at(1.0 / 120.0 * 3.0, 120.0, 141), 3);
 }
 
+// The timeline's label: the frame, or in loop mode the cycle and its source frame; a phase in
+// the synthesised transition says so instead of naming a frame.
+TEST(HudText, TimelineNamesTheSourceFrameOrTheTransition) {
+  HudInfo info;
+  info.mode = SampleMode::fit;
+  info.time_s = 0.5;
+  info.fps = 120.0;
+  info.frame_count = 141;
+  EXPECT_EQ(timeline_format(info), "%.3f s  frame 60 / 141");
+  info.mode = SampleMode::loop;
+  info.cycle = 3;
+  info.source_frame = 85;
+  EXPECT_EQ(timeline_format(info), "cycle 3  %.3f s  source frame 85");
+  info.source_frame.reset();
+  info.in_transition = true;
+  EXPECT_EQ(timeline_format(info), "cycle 3  %.3f s  synthesised transition");
+}
+
 TEST(Playback, StepsWholeFramesAndPauses) {
   Playback playback;
   playback.set_clip({"walk", 3.0, false, 0.0, 120.0, 360}, SampleMode::fit);

@@ -45,4 +45,18 @@ std::vector<std::string> hud_lines(const HudInfo& info) {
   return out;
 }
 
+std::string timeline_format(const HudInfo& info) {
+  char label[96];
+  if (info.mode != SampleMode::loop)
+    std::snprintf(label, sizeof label, "%%.3f s  frame %d / %d",
+                  frame_at(info.time_s, info.fps, info.frame_count), info.frame_count);
+  else if (info.source_frame)
+    std::snprintf(label, sizeof label, "cycle %ld  %%.3f s  source frame %d", info.cycle,
+                  *info.source_frame);
+  else
+    std::snprintf(label, sizeof label, "cycle %ld  %%.3f s  %s", info.cycle,
+                  info.in_transition ? "synthesised transition" : "no source frame");
+  return label;
+}
+
 }  // namespace mocap::viewer

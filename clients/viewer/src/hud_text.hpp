@@ -30,4 +30,9 @@ int frame_at(double time_s, double fps, int frame_count);
 
 std::vector<std::string> hud_lines(const HudInfo& info);
 
+// The timeline scrubber's ImGui format: "%.3f" stands for the time within the clip or cycle.
+// Loop mode names the cycle and the source frame, or says the phase is in the synthesised
+// transition (which has none).
+std::string timeline_format(const HudInfo& info);
+
 }  // namespace mocap::viewer

@@ -96,13 +96,15 @@ void draw_timeline(Playback& playback, std::optional<int> source_frame) {
   const double length = playback.scrub_length();
   const bool loop = playback.mode() == SampleMode::loop;
   const double cycle_start = loop ? playback.cycle() * clip.loop_period_s : 0.0;
-  char label[96];
-  if (loop)
-    std::snprintf(label, sizeof label, "cycle %ld  %%.3f s  source frame %d", playback.cycle(),
-                  source_frame.value_or(-1));
-  else
-    std::snprintf(label, sizeof label, "%%.3f s  frame %d / %d",
-                  frame_at(playback.time(), clip.fps, clip.frame_count), clip.frame_count);
+  HudInfo timeline;
+  timeline.mode = playback.mode();
+  timeline.time_s = playback.time();
+  timeline.fps = clip.fps;
+  timeline.frame_count = clip.frame_count;
+  timeline.cycle = playback.cycle();
+  timeline.source_frame = source_frame;
+  timeline.in_transition = loop && clip.loop_window && !source_frame;
+  const std::string label = timeline_format(timeline);
   ImGui::SameLine();
   if (loop) {
     if (ImGui::ArrowButton("##previous_cycle", ImGuiDir_Left))
@@ -115,7 +117,7 @@ void draw_timeline(Playback& playback, std::optional<int> source_frame) {
   ImGui::SetNextItemWidth(-1.0f);
   if (length > 0.0) {
     float within = static_cast<float>(playback.time() - cycle_start);
-    if (ImGui::SliderFloat("##time", &within, 0.0f, static_cast<float>(length), label))
+    if (ImGui::SliderFloat("##time", &within, 0.0f, static_cast<float>(length), label.c_str()))
       playback.seek(cycle_start + within);
   }
   ImGui::End();
