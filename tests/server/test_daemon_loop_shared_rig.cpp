@@ -134,9 +134,12 @@ TEST_F(LoopSharedRig, TheRigPlaysTheKickLoopThroughItsSeams) {
   ASSERT_EQ(status_of(control(RigCommand::arm), RigCommand::arm), RigState::armed);
   ASSERT_EQ(status_of(control(RigCommand::start), RigCommand::start), RigState::running);
   ASSERT_TRUE(wait_for_stat("rig.envelope_state", "tracking"));
-  // Two seams and a little more, at the recording's speed.
-  const auto play = std::chrono::duration<double>(2.0 * period_ + 0.6);
-  std::this_thread::sleep_for(play);
+  // Two seams and a little more, at the recording's speed (polled: a loaded host's rig thread
+  // may run late).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::stod(stats()["rig.playback_time_s"]) < 2.0 * period_ + 0.3 &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_EQ(stats()["rig.state"], "running");
   ASSERT_EQ(status_of(control(RigCommand::disarm), RigCommand::disarm), RigState::disarmed);
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
