@@ -170,6 +170,9 @@ protocol::Welcome Connection::handshake(std::uint16_t version) {
   const protocol::Message reply = reply_to(id, "HELLO");
   const auto welcome =
       require_body<protocol::Welcome>(reply, "HELLO must be answered with WELCOME (SPEC 5.1)");
+  if (!protocol::is_known_version(welcome.version))
+    throw CaseFailure("WELCOME picked protocol version " + std::to_string(welcome.version) +
+                      ", which this suite does not speak (SPEC 5.2: one the client offered)");
   parser_.set_version(welcome.version);
   return welcome;
 }

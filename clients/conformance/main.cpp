@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <string_view>
@@ -18,6 +19,7 @@
 #include "junit_report.hpp"
 #include "mocap/client/endpoint.hpp"
 #include "mocap/version/version.hpp"
+#include "roles.hpp"
 #include "suite.hpp"
 
 namespace {
@@ -78,16 +80,17 @@ int usage_error(const std::string& message) {
 }
 
 // --role-token ROLE=TOKEN into `tokens`: ROLE one that a credential can have, one token each.
-void add_role_token(const std::string& text, std::map<std::string, std::string>& tokens) {
+void add_role_token(const std::string& text, std::map<Role, std::string>& tokens) {
   const std::size_t equals = text.find('=');
-  const std::string role = text.substr(0, equals);
+  const std::string name = text.substr(0, equals);
   if (equals == std::string::npos || equals + 1 == text.size())
     throw std::invalid_argument("--role-token: expected ROLE=TOKEN, got '" + text + "'");
-  if (role != "observer" && role != "operator" && role != "rig")
+  const std::optional<Role> role = role_named(name);
+  if (!role || *role == Role::none)
     throw std::invalid_argument("--role-token " + text +
-                                ": ROLE must be observer, operator or rig, got '" + role + "'");
-  if (!tokens.emplace(role, text.substr(equals + 1)).second)
-    throw std::invalid_argument("--role-token: role " + role + " given twice");
+                                ": ROLE must be observer, operator or rig, got '" + name + "'");
+  if (!tokens.emplace(*role, text.substr(equals + 1)).second)
+    throw std::invalid_argument("--role-token: role " + name + " given twice");
 }
 
 // Runs the chosen cases (all when `wanted` is empty) in order, printing each one's line as it
@@ -180,11 +183,11 @@ int run(int argc, char** argv) {
     } else if (arg == "--role-token") {
       add_role_token(value(), options.role_tokens);
     } else if (arg == "--session-role") {
-      const std::string role = value();
-      if (role != "none" && role != "observer" && role != "operator" && role != "rig")
+      const std::string name = value();
+      options.session_role = role_named(name);
+      if (!options.session_role)
         throw std::invalid_argument(
-            "--session-role: expected none, observer, operator or rig, got '" + role + "'");
-      options.session_role = role;
+            "--session-role: expected none, observer, operator or rig, got '" + name + "'");
     } else if (arg == "--ca") {
       options.tls.ca_file = value();
     } else if (arg == "--cert") {

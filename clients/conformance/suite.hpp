@@ -16,6 +16,7 @@
 #include "connection.hpp"
 #include "mocap/client/endpoint.hpp"
 #include "mocap/protocol/messages.hpp"
+#include "roles.hpp"
 
 namespace mocap::conformance {
 
@@ -41,8 +42,8 @@ struct Options {
   net::TlsClientOptions tls;         // for a tls:// endpoint: --ca, --cert, --key, --server-name
   // --role-token ROLE=TOKEN: a token of each role (observer, operator, rig) for the roles_token_*
   // cases; --session-role: the role the server gives this suite's sessions (cases_roles.cpp).
-  std::map<std::string, std::string> role_tokens;
-  std::optional<std::string> session_role;
+  std::map<Role, std::string> role_tokens;
+  std::optional<Role> session_role;
 };
 
 // What every case may ask about the server; answers are fetched once and shared.

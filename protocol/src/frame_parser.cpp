@@ -1,6 +1,7 @@
 #include "mocap/protocol/frame_parser.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 #include <string>
 
 #include "mocap/protocol/decode.hpp"
@@ -27,6 +28,15 @@ void FrameParser::set_limits(std::uint32_t max_payload_size,
                              std::uint32_t max_decoded_size) noexcept {
   max_payload_size_ = max_payload_size;
   max_decoded_size_ = std::min(max_decoded_size, max_payload_size);
+}
+
+void FrameParser::set_version(std::uint16_t version) {
+  if (!is_known_version(version))
+    throw std::invalid_argument("FrameParser::set_version: protocol version " +
+                                std::to_string(version) + " is not one this codec speaks (" +
+                                std::to_string(kOldestProtocolVersion) + " to " +
+                                std::to_string(kProtocolVersion) + ")");
+  version_ = version;
 }
 
 void FrameParser::reset() noexcept {

@@ -443,6 +443,10 @@ void Session::handle_hello(std::uint32_t request_id, const protocol::Hello& hell
   }
   handshaken_ = true;
   version_ = *chosen;
+  // The client's later frames are in the negotiated version's layouts too (SPEC.md 7). No
+  // request differs between versions, but a server-only message a client sends (a version 1
+  // CLIPS) must decode in its own layout to be answered unexpected_message, not malformed.
+  parser_.set_version(version_);
   // From the next frame on, the limit WELCOME announces (SPEC.md 2).
   parser_.set_limits(context_.config.max_frame_size, context_.config.max_frame_size);
   spdlog::debug("session {}: HELLO from \"{}\"", id_, hello.client_name);

@@ -236,7 +236,8 @@ class Session : public std::enable_shared_from_this<Session>, public StreamOwner
   bool read_paused_ = false;
   bool refusal_pending_ = false;  // refuse_later's timer is armed
   bool handshaken_ = false;
-  // The version HELLO/WELCOME agreed on: the layout every answer is encoded in (SPEC.md 7).
+  // The version HELLO/WELCOME agreed on: the layout every answer is encoded in, and parser_'s
+  // for the client's frames after HELLO (SPEC.md 7).
   std::uint16_t version_ = protocol::kProtocolVersion;
   bool tls_established_ = false;  // a plain session, or the TLS handshake is done
   bool failing_ = false;          // a fatal ERROR is on its way; then linger and close

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -16,16 +17,37 @@
 
 namespace mocap::protocol::test {
 
-inline std::vector<std::byte> encoded(const Message& message) {
+inline std::vector<std::byte> encoded(const Message& message,
+                                      std::uint16_t version = kProtocolVersion) {
   std::vector<std::byte> bytes;
-  encode(message, bytes);
+  encode(message, bytes, version);
   return bytes;
 }
 
-// Every sample message, concatenated into one stream.
+// A sample in the layout of its own version.
+inline std::vector<std::byte> encoded(const NamedMessage& sample) {
+  return encoded(sample.message, sample.version);
+}
+
+// The samples of one protocol version (a stream is decoded in one version).
+inline std::vector<NamedMessage> samples_of_version(std::uint16_t version) {
+  std::vector<NamedMessage> samples;
+  for (NamedMessage& sample : sample_messages())
+    if (sample.version == version) samples.push_back(std::move(sample));
+  return samples;
+}
+
+// The samples, each in its version's layout, concatenated into one stream; they must share one
+// version, the one a parser of the stream is set to.
 inline std::vector<std::byte> sample_stream(const std::vector<NamedMessage>& samples) {
   std::vector<std::byte> bytes;
-  for (const auto& sample : samples) encode(sample.message, bytes);
+  for (const auto& sample : samples) {
+    if (sample.version != samples.front().version)
+      throw std::invalid_argument("sample_stream: " + sample.name + " is in version " +
+                                  std::to_string(sample.version) + ", the stream in version " +
+                                  std::to_string(samples.front().version));
+    encode(sample.message, bytes, sample.version);
+  }
   return bytes;
 }
 

@@ -1,5 +1,7 @@
 // FrameParser: arbitrary chunking, framing errors and recovery.
 #include <random>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -23,30 +25,51 @@ std::vector<std::byte> frame_bytes(std::uint16_t type_code, std::uint32_t payloa
   return bytes;
 }
 
+// The versions some sample is in, each with its samples.
+std::vector<std::pair<std::uint16_t, std::vector<NamedMessage>>> samples_by_version() {
+  std::vector<std::pair<std::uint16_t, std::vector<NamedMessage>>> versions;
+  for (std::uint16_t version = kOldestProtocolVersion; version <= kProtocolVersion; ++version)
+    if (auto samples = test::samples_of_version(version); !samples.empty())
+      versions.emplace_back(version, std::move(samples));
+  return versions;
+}
+
 TEST(FrameParser, OneByteAtATime) {
-  const auto samples = sample_messages();
-  const auto stream = test::sample_stream(samples);
-  FrameParser parser;
-  const auto parsed = test::parse_in_chunks(stream, {1}, parser);
-  EXPECT_TRUE(parsed.failures.empty());
-  EXPECT_EQ(parsed.messages, messages_of(samples));
-  EXPECT_EQ(parser.buffered(), 0u);
+  for (const auto& [version, samples] : samples_by_version()) {
+    SCOPED_TRACE(version);
+    const auto stream = test::sample_stream(samples);
+    FrameParser parser;
+    parser.set_version(version);
+    const auto parsed = test::parse_in_chunks(stream, {1}, parser);
+    EXPECT_TRUE(parsed.failures.empty());
+    EXPECT_EQ(parsed.messages, messages_of(samples));
+    EXPECT_EQ(parser.buffered(), 0u);
+  }
 }
 
 TEST(FrameParser, ManyFramesInOneChunk) {
-  const auto samples = sample_messages();
-  const auto stream = test::sample_stream(samples);
-  FrameParser parser;
-  const auto parsed = test::parse_in_chunks(stream, {stream.size()}, parser);
-  EXPECT_TRUE(parsed.failures.empty());
-  EXPECT_EQ(parsed.messages, messages_of(samples));
+  for (const auto& [version, samples] : samples_by_version()) {
+    SCOPED_TRACE(version);
+    const auto stream = test::sample_stream(samples);
+    FrameParser parser;
+    parser.set_version(version);
+    const auto parsed = test::parse_in_chunks(stream, {stream.size()}, parser);
+    EXPECT_TRUE(parsed.failures.empty());
+    EXPECT_EQ(parsed.messages, messages_of(samples));
+  }
+}
+
+TEST(FrameParser, SampleStreamsAreOfOneVersion) {
+  // A parser decodes a stream in one version, so a stream of samples mixing versions is refused.
+  EXPECT_THROW(test::sample_stream(sample_messages()), std::invalid_argument);
 }
 
 TEST(FrameParser, RandomChunkSizes) {
-  const auto samples = sample_messages();
+  const auto samples = test::samples_of_version(kProtocolVersion);
   std::vector<std::byte> stream;
   for (int repeat = 0; repeat < 5; ++repeat) {
-    for (const auto& sample : samples) encode(sample.message, stream);
+    const auto once = test::sample_stream(samples);
+    stream.insert(stream.end(), once.begin(), once.end());
   }
   std::mt19937 random(1234);
   for (int trial = 0; trial < 50; ++trial) {
@@ -80,11 +103,12 @@ TEST(FrameParser, TruncatedFrameNeedsMore) {
   const auto samples = sample_messages();
   for (const auto& sample : samples) {
     SCOPED_TRACE(sample.name);
-    const auto bytes = test::encoded(sample.message);
+    const auto bytes = test::encoded(sample);
     for (std::size_t cut :
          {std::size_t{1}, std::size_t{4}, kHeaderSize - 1, kHeaderSize, bytes.size() - 1}) {
       if (cut >= bytes.size()) continue;
       FrameParser parser;
+      parser.set_version(sample.version);
       Message message;
       const auto head = std::span<const std::byte>(bytes).first(cut);
       const ParseResult partial = parser.parse(head, message);

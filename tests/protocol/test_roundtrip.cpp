@@ -24,7 +24,7 @@ TEST(ProtocolRoundTrip, SamplesCoverEveryMessageType) {
 TEST(ProtocolRoundTrip, EveryMessageDecodesToItself) {
   for (const auto& sample : sample_messages()) {
     SCOPED_TRACE(sample.name);
-    const auto bytes = test::encoded(sample.message);
+    const auto bytes = test::encoded(sample);
     ASSERT_GE(bytes.size(), kHeaderSize);
     const FrameHeader header =
         read_header(std::span<const std::byte, kHeaderSize>(bytes.data(), kHeaderSize));
@@ -34,6 +34,7 @@ TEST(ProtocolRoundTrip, EveryMessageDecodesToItself) {
     EXPECT_EQ(header.request_id, sample.message.request_id);
 
     FrameParser parser;
+    parser.set_version(sample.version);
     Message decoded;
     const ParseResult result = parser.parse(bytes, decoded);
     ASSERT_EQ(result.status, ParseStatus::complete) << result.reason;
@@ -41,7 +42,7 @@ TEST(ProtocolRoundTrip, EveryMessageDecodesToItself) {
     EXPECT_EQ(result.header, header);
     EXPECT_EQ(decoded, sample.message);
     // Re-encoding the decoded message reproduces the bytes exactly.
-    EXPECT_EQ(test::encoded(decoded), bytes);
+    EXPECT_EQ(test::encoded(decoded, sample.version), bytes);
   }
 }
 
@@ -90,11 +91,59 @@ TEST(ProtocolRoundTrip, JsonFormRoundTrips) {
   for (const auto& sample : sample_messages()) {
     SCOPED_TRACE(sample.name);
     const MessageType type = message_type(sample.message.body);
-    const auto fields = body_to_json(sample.message.body);
-    EXPECT_EQ(body_from_json(type, fields), sample.message.body);
+    const auto fields = body_to_json(sample.message.body, sample.version);
+    EXPECT_EQ(body_from_json(type, fields, sample.version), sample.message.body);
     // Through text too, as a Python client would see it.
-    EXPECT_EQ(body_from_json(type, nlohmann::json::parse(fields.dump())), sample.message.body);
+    EXPECT_EQ(body_from_json(type, nlohmann::json::parse(fields.dump()), sample.version),
+              sample.message.body);
   }
+}
+
+// A sample of an older version is encoded, and decodes, in that version's layout only.
+TEST(ProtocolRoundTrip, OlderVersionSamplesUseTheirLayout) {
+  std::size_t older = 0;
+  for (const auto& sample : sample_messages()) {
+    if (sample.version == kProtocolVersion) continue;
+    SCOPED_TRACE(sample.name);
+    ++older;
+    const auto bytes = test::encoded(sample);
+    FrameParser own;
+    own.set_version(sample.version);
+    Message decoded;
+    ASSERT_EQ(own.parse(bytes, decoded).status, ParseStatus::complete);
+    EXPECT_EQ(decoded, sample.message);
+    FrameParser newest;
+    EXPECT_EQ(newest.parse(bytes, decoded).status, ParseStatus::bad);
+  }
+  EXPECT_GT(older, 0u) << "no sample of an older version (clips_version_1)";
+}
+
+// From version 2 on a CLIPS entry's loop window is required in the JSON form, and in version 1
+// it is not a field (SPEC.md 5.5, 8): neither is silently taken as 0.
+TEST(ProtocolRoundTrip, JsonClipsLoopWindowFollowsTheVersion) {
+  Clips clips;
+  for (const auto& sample : sample_messages())
+    if (sample.name == "clips") clips = std::get<Clips>(sample.message.body);
+  ASSERT_FALSE(clips.clips.empty());
+  for (const char* field : {"loop_first_frame", "loop_last_frame", "loop_transition_s"}) {
+    SCOPED_TRACE(field);
+    nlohmann::json v2 = body_to_json(clips, 2);
+    ASSERT_TRUE(v2.at("clips").at(1).contains(field));
+    v2["clips"][1].erase(field);
+    try {
+      body_from_json(MessageType::clips, v2, 2);
+      ADD_FAILURE() << "a version 2 entry without " << field << " was accepted";
+    } catch (const std::runtime_error& error) {
+      EXPECT_NE(std::string(error.what()).find(std::string("CLIPS.clips[1].") + field),
+                std::string::npos)
+          << error.what();
+    }
+    nlohmann::json v1 = body_to_json(clips, 1);
+    ASSERT_FALSE(v1.at("clips").at(0).contains(field));
+    v1["clips"][0][field] = 0;
+    EXPECT_THROW(body_from_json(MessageType::clips, v1, 1), std::runtime_error);
+  }
+  EXPECT_THROW(body_from_json(MessageType::clips, body_to_json(clips), 0), std::runtime_error);
 }
 
 TEST(ProtocolRoundTrip, EveryStrictPayloadPrefixIsRejected) {
@@ -102,20 +151,20 @@ TEST(ProtocolRoundTrip, EveryStrictPayloadPrefixIsRejected) {
   // anywhere is malformed, and so is one with a byte appended.
   for (const auto& sample : sample_messages()) {
     SCOPED_TRACE(sample.name);
-    const auto bytes = test::encoded(sample.message);
+    const auto bytes = test::encoded(sample);
     const std::span<const std::byte> payload(bytes.data() + kHeaderSize,
                                              bytes.size() - kHeaderSize);
     const MessageType type = message_type(sample.message.body);
     for (std::size_t cut = 0; cut < payload.size(); ++cut) {
       Body body;
-      const auto problem = decode_payload(type, payload.first(cut), body);
+      const auto problem = decode_payload(type, payload.first(cut), body, sample.version);
       ASSERT_TRUE(problem) << "prefix of " << cut << " bytes accepted";
       EXPECT_EQ(problem->rfind(std::string(message_type_name(type)), 0), 0u) << *problem;
     }
     std::vector<std::byte> longer(payload.begin(), payload.end());
     longer.push_back(std::byte{0});
     Body body;
-    const auto problem = decode_payload(type, longer, body);
+    const auto problem = decode_payload(type, longer, body, sample.version);
     ASSERT_TRUE(problem);
     EXPECT_NE(problem->find("trailing"), std::string::npos) << *problem;
   }
@@ -169,8 +218,25 @@ TEST(ProtocolVersions, UnknownVersionsAreRefused) {
   const auto problem = decode_payload(MessageType::list_clips, {}, body, kProtocolVersion + 1);
   ASSERT_TRUE(problem);
   EXPECT_NE(problem->find("protocol version"), std::string::npos) << *problem;
+}
+
+TEST(ProtocolVersions, FrameParserRefusesAnUnknownVersion) {
   FrameParser parser;
-  parser.set_version(0);
+  parser.set_version(1);
+  for (const std::uint16_t unknown : {std::uint16_t{0}, std::uint16_t{kProtocolVersion + 1}}) {
+    SCOPED_TRACE(unknown);
+    try {
+      parser.set_version(unknown);
+      ADD_FAILURE() << "set_version accepted version " << unknown;
+    } catch (const std::invalid_argument& error) {
+      EXPECT_NE(std::string(error.what()).find("protocol version " + std::to_string(unknown)),
+                std::string::npos)
+          << error.what();
+    }
+    // The version set before stays in force.
+    EXPECT_EQ(parser.version(), 1);
+  }
+  parser.set_version(kProtocolVersion);
   EXPECT_EQ(parser.version(), kProtocolVersion);
 }
 

@@ -31,10 +31,10 @@ TEST(ProtocolVectors, MessagesDecodeAndEncodeExactly) {
     EXPECT_EQ(vector.at("type_code").get<std::uint16_t>(), static_cast<std::uint16_t>(*type));
     covered.insert(*type);
     const auto bytes = from_hex(vector.at("hex").get<std::string>());
-    const Message expected{vector.at("request_id").get<std::uint32_t>(),
-                           body_from_json(*type, vector.at("fields"))};
-    // A vector of an older layout names its version (SPEC.md 8).
+    // A vector of an older layout names its version (SPEC.md 8); its fields are that version's.
     const auto version = vector.value("version", kProtocolVersion);
+    const Message expected{vector.at("request_id").get<std::uint32_t>(),
+                           body_from_json(*type, vector.at("fields"), version)};
 
     // Decode, whole and byte by byte.
     FrameParser parser;

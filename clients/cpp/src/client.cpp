@@ -35,10 +35,11 @@ void Client::handshake() {
   welcome_ = call<protocol::Welcome>(std::move(hello));
   bool offered = false;
   for (const std::uint16_t v : options_.versions) offered = offered || v == welcome_.version;
-  if (!offered) {
+  if (!offered || !protocol::is_known_version(welcome_.version)) {
     channel_->close();
     throw ProtocolError("server picked protocol version " + std::to_string(welcome_.version) +
-                        ", which this client did not offer");
+                        (offered ? ", which this client's codec does not speak"
+                                 : ", which this client did not offer"));
   }
   channel_->set_version(welcome_.version);
 }

@@ -20,8 +20,9 @@ class FrameChannel {
 
   bool is_open() const noexcept { return socket_.is_open(); }
   void close() noexcept { socket_.close(); }
-  // The protocol version WELCOME picked: frames are encoded and decoded in its layouts.
-  void set_version(std::uint16_t version) noexcept { parser_.set_version(version); }
+  // The protocol version WELCOME picked: frames are encoded and decoded in its layouts
+  // (std::invalid_argument for a version the codec does not speak).
+  void set_version(std::uint16_t version) { parser_.set_version(version); }
 
   // Encodes and sends one frame; EncodeError (invalid message) leaves the channel usable.
   void send(const protocol::Message& message, Clock::time_point deadline);

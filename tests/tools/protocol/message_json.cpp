@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 #include <type_traits>
 
 namespace mocap::protocol {
@@ -215,7 +216,31 @@ void from_fields(const json& j, Error& m) {
 }
 void from_fields(const json&, ListClips&) {}
 void from_fields(const json&, StatsRequest&) {}
-void from_fields(const json& j, Clips& m) {
+// The loop window is in CLIPS from version 2 on (SPEC.md 5.5): required there, and not a field of
+// a version 1 entry.
+void loop_window_from_fields(const json& c, std::size_t index, std::uint16_t version,
+                             LoopInfo& loop) {
+  constexpr const char* kWindowFields[] = {"loop_first_frame", "loop_last_frame",
+                                           "loop_transition_s"};
+  if (version < 2) {
+    for (const char* field : kWindowFields)
+      if (c.contains(field))
+        throw std::runtime_error("CLIPS.clips[" + std::to_string(index) + "]." + field +
+                                 ": not a field of protocol version " + std::to_string(version));
+    loop.first_frame = loop.last_frame = 0;
+    loop.transition_s = 0.0;
+    return;
+  }
+  for (const char* field : kWindowFields)
+    if (!c.contains(field))
+      throw std::runtime_error("CLIPS.clips[" + std::to_string(index) + "]." + field +
+                               ": missing (required from protocol version 2 on)");
+  loop.first_frame = c.at("loop_first_frame").get<std::uint32_t>();
+  loop.last_frame = c.at("loop_last_frame").get<std::uint32_t>();
+  loop.transition_s = c.at("loop_transition_s").get<double>();
+}
+
+void clips_from_fields(const json& j, Clips& m, std::uint16_t version) {
   m.clips.clear();
   for (const auto& c : j.at("clips")) {
     ClipInfo clip;
@@ -229,10 +254,7 @@ void from_fields(const json& j, Clips& m) {
     clip.loop.yaw_per_cycle_rad = c.at("loop_yaw_per_cycle_rad").get<double>();
     clip.fit_rms_error = c.at("fit_rms_error").get<double>();
     clip.fit_max_error = c.at("fit_max_error").get<double>();
-    // Absent in a version 1 vector.
-    clip.loop.first_frame = c.value("loop_first_frame", std::uint32_t{0});
-    clip.loop.last_frame = c.value("loop_last_frame", std::uint32_t{0});
-    clip.loop.transition_s = c.value("loop_transition_s", 0.0);
+    loop_window_from_fields(c, m.clips.size(), version, clip.loop);
     m.clips.push_back(std::move(clip));
   }
 }
@@ -367,9 +389,19 @@ nlohmann::json body_to_json(const Body& body, std::uint16_t version) {
       body);
 }
 
-Body body_from_json(MessageType type, const nlohmann::json& fields) {
+Body body_from_json(MessageType type, const nlohmann::json& fields, std::uint16_t version) {
+  if (!is_known_version(version))
+    throw std::runtime_error(std::string(message_type_name(type)) + ": protocol version " +
+                             std::to_string(version) + " is not one this codec speaks");
   Body body = make_body(type);
-  std::visit([&](auto& m) { from_fields(fields, m); }, body);
+  std::visit(
+      [&](auto& m) {
+        if constexpr (std::is_same_v<std::decay_t<decltype(m)>, Clips>)
+          clips_from_fields(fields, m, version);
+        else
+          from_fields(fields, m);
+      },
+      body);
   return body;
 }
 

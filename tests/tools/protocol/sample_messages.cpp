@@ -27,6 +27,15 @@ Clips sample_clips() {
   return clips;
 }
 
+// `clips` as a version 1 session carries them: no loop window (SPEC.md 5.5).
+Clips without_loop_window(Clips clips) {
+  for (ClipInfo& clip : clips.clips) {
+    clip.loop.first_frame = clip.loop.last_frame = 0;
+    clip.loop.transition_s = 0.0;
+  }
+  return clips;
+}
+
 // A loop closed by a synthesised transition: frames 40..220 (1.5 s) as recorded, then 1 s of
 // transition, a 2.5 s cycle.
 Clips sample_transition_loop_clips() {
@@ -122,8 +131,9 @@ std::vector<NamedMessage> sample_messages() {
   add("list_clips", 2, ListClips{});
   add("clips", 2, sample_clips());
   add("clips_transition_loop", 2, sample_transition_loop_clips());
-  // Version 1 has no loop window: the same clips in its layout, the window left out.
-  add("clips_version_1", 2, sample_clips(), 1);
+  // Version 1 has no loop window: the same clips in its layout, the window left out (0, as a
+  // version 1 decoder gives it), so the sample round-trips in its version unchanged.
+  add("clips_version_1", 2, without_loop_window(sample_clips()), 1);
   add("clips_empty", 2, Clips{});
   add("get_skeleton", 3, GetSkeleton{"run"});
   add("skeleton", 3, sample_skeleton());

@@ -56,10 +56,10 @@ class FrameParser {
   std::uint32_t max_payload_size() const noexcept { return max_payload_size_; }
 
   // The protocol version whose layouts the following frames are decoded with (default
-  // kProtocolVersion); a client sets the one WELCOME picked. Ignored when not a known version.
-  void set_version(std::uint16_t version) noexcept {
-    if (is_known_version(version)) version_ = version;
-  }
+  // kProtocolVersion); each side sets the one HELLO/WELCOME negotiated. Throws
+  // std::invalid_argument, naming the version, for one this codec does not speak: decoding on
+  // in another version's layouts would misread the frames that differ (CLIPS).
+  void set_version(std::uint16_t version);
   std::uint16_t version() const noexcept { return version_; }
 
   // Forgets any partial frame and a fatal error.
