@@ -24,11 +24,11 @@ from cli_support import MOCAP, CliTestCase, have_data, main, mocap_file, run
 TERMINAL_COLUMNS = 60
 
 
-def run_on_terminal(*args):
-    """`mocap ARGS...` with stderr on a pseudo-terminal TERMINAL_COLUMNS wide and stdout piped;
+def run_on_terminal(*args, columns=TERMINAL_COLUMNS):
+    """`mocap ARGS...` with stderr on a pseudo-terminal `columns` wide and stdout piped;
     returns (exit status, stdout, what the terminal received)."""
     master, slave = pty.openpty()
-    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, TERMINAL_COLUMNS, 0, 0))
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, columns, 0, 0))
     with tempfile.TemporaryFile() as stdout:
         process = subprocess.Popen([MOCAP, *map(str, args)], stdout=stdout, stderr=slave,
                                    stdin=subprocess.DEVNULL)
@@ -85,7 +85,9 @@ class Synthetic(ProgressChecks):
     @classmethod
     def setUpClass(cls):
         cls.tmp = tempfile.TemporaryDirectory()
-        for kind, seconds in (("run", "20"), ("walk", "8")):
+        # Short clips: every stage is drawn as it starts, so a second or two shows them all
+        # (the walk holds plants of both feet, the run more than the 0:120 window).
+        for kind, seconds in (("run", "2"), ("walk", "1")):
             result = run("synth", "--out", cls.tmp.name, "--kind", kind, "--seconds", seconds)
             assert result.returncode == 0, result.stderr
         cls.asf = os.path.join(cls.tmp.name, "synth.asf")
@@ -103,6 +105,18 @@ class Synthetic(ProgressChecks):
     def test_fit(self):
         self.check_job(["fit", self.asf, self.run_amc, "--tolerance", "0.01"],
                        ["fit: encoding channels, round 1", "fit: checking frames, round 1"])
+
+    def test_a_narrow_terminal_cuts_the_line_short(self):
+        # Every line fit draws ("fit: checking frames, round 1: 12/240 (5%)") is wider than 30
+        # columns: each is cut to 29 characters, one short of the width, so it never wraps.
+        status, _, terminal = run_on_terminal("fit", self.asf, self.run_amc, "--tolerance", "0.01",
+                                              columns=30)
+        self.assertEqual(status, 0, terminal)
+        drawn = [text for text in terminal.split("\r") if text.strip()]
+        self.assertTrue(drawn, repr(terminal))
+        for text in drawn:
+            self.assertTrue(text.startswith("fit: "), repr(text))
+            self.assertEqual(len(text), 29, repr(text))
 
     def test_loop_auto(self):
         # The run is all action: auto searches every window, with a note in the report and

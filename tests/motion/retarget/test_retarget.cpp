@@ -95,10 +95,14 @@ TEST(Retarget, SyntheticWalkOnTenPercentLegsKeepsFeetPlanted) {
 
 TEST(Retarget, UnreachablePlantsAreReportedWithinTheirContact) {
   const AsfSkeleton asf = make_synthetic_skeleton();
-  const AmcMotion motion = make_synthetic_motion(asf, SynthKind::walk, 3.0);
-  // With the root held where step 1 puts it, 5 % legs cannot reach every pin.
+  // 1.75 s holds the left foot's second plant (frames 151-199) whole: with the root held where
+  // step 1 puts it, 5 % legs cannot reach its pin at the toe-off (frames 197-199).
+  const AmcMotion motion = make_synthetic_motion(asf, SynthKind::walk, 1.75);
   RetargetOptions options;
   options.max_root_shift = 0.0;
+  // A held root makes every further round repeat the first: one strict round, then (relaxed)
+  // the last round that relaxes the limits.
+  options.root_rounds = 1;
   const RetargetResult result = retarget(asf, motion, scale_leg_lengths(asf, 0.05, 0.05), options);
   std::size_t unreachable = 0;
   for (const ContactReport& report : result.reports) {
