@@ -8,7 +8,7 @@ if(NOT MOCAP_WITH_OSC)
 endif()
 mocap_add_executable(mocapctl ${MOCAPCTL_SOURCES})
 target_link_libraries(mocapctl PRIVATE mocap::client mocap::jsontext mocap::net mocap::version
-                                       mocap::subcommand)
+                                       mocap::subcommand mocap::subcommand_tls)
 target_link_libraries(mocapctl PRIVATE mocap::motion)  # `export` (clip_export.hpp)
 if(MOCAP_WITH_OSC)
   find_package(PkgConfig REQUIRED)

@@ -16,7 +16,6 @@
 // TLS and protocol handshakes included, before the clock starts; the timed loop is the same
 // for plain and TLS connections (bench_socket.hpp).
 
-#include <signal.h>
 #include <sys/epoll.h>
 #include <unistd.h>
 
@@ -92,7 +91,7 @@ struct ConnectionState {
   std::vector<std::byte> batch;
   std::vector<bool> answered;
   Clock::time_point sent;
-  bool writing = false;  // registered for EPOLLOUT
+  std::uint32_t watched = EPOLLIN;  // the epoll events registered
   bool done = false;
 };
 
@@ -183,16 +182,28 @@ class ClosedLoop {
       if (::epoll_ctl(epoll_fd, op, connections[c].fd(), &event) != 0)
         throw client::ConnectionError(std::string("epoll_ctl: ") + strerror(errno));
     };
+    // What the reads and, with a batch unsent, the writes of connection `c` wait for
+    // (bench_socket.hpp: a TLS call may wait for the other direction). Only that is watched:
+    // a level-triggered event no call waits for would wake the loop at once, over and over.
+    const auto receive_needs = [&](std::size_t c) -> std::uint32_t {
+      return connections[c].socket().receive_waits_for_output() ? EPOLLOUT : EPOLLIN;
+    };
+    const auto send_needs = [&](std::size_t c) -> std::uint32_t {
+      return connections[c].socket().send_waits_for_input() ? EPOLLIN : EPOLLOUT;
+    };
+    const auto rewatch = [&](std::size_t c) {
+      ConnectionState& state = states[c];
+      const std::uint32_t wanted = receive_needs(c) | (state.unsent != 0 ? send_needs(c) : 0);
+      if (wanted == state.watched) return;
+      watch(c, EPOLL_CTL_MOD, wanted);
+      state.watched = wanted;
+    };
     std::uint32_t next_id = 2;  // 1 was HELLO
     const auto write_pending = [&](std::size_t c) {
       ConnectionState& state = states[c];
       const std::size_t offset = state.batch.size() - state.unsent;
       state.unsent -= connections[c].send_some(std::span(state.batch).subspan(offset));
-      const bool want_out = state.unsent != 0;
-      if (want_out != state.writing) {
-        watch(c, EPOLL_CTL_MOD, want_out ? EPOLLIN | EPOLLOUT : EPOLLIN);
-        state.writing = want_out;
-      }
+      rewatch(c);
     };
     const auto start_batch = [&](std::size_t c, Clock::time_point now) {
       ConnectionState& state = states[c];
@@ -227,13 +238,18 @@ class ClosedLoop {
       const Clock::time_point now = Clock::now();
       for (int e = 0; e < ready; ++e) {
         const std::size_t c = events[static_cast<std::size_t>(e)].data.u64;
+        const std::uint32_t ready_events = events[static_cast<std::size_t>(e)].events;
         ConnectionState& state = states[c];
-        if (state.unsent != 0 && (events[static_cast<std::size_t>(e)].events & EPOLLOUT) != 0)
-          write_pending(c);
-        if ((events[static_cast<std::size_t>(e)].events & (EPOLLIN | EPOLLERR | EPOLLHUP)) == 0)
-          continue;
+        if (state.unsent != 0 && (ready_events & send_needs(c)) != 0) write_pending(c);
+        if ((ready_events & (receive_needs(c) | EPOLLERR | EPOLLHUP)) == 0) continue;
         replies.clear();
         connections[c].receive(replies);
+        // The read may have taken in what a TLS write waited for: it goes on now, as no new
+        // input may come to wake it.
+        if (state.unsent != 0 && connections[c].socket().send_waits_for_input())
+          write_pending(c);
+        else
+          rewatch(c);
         const double latency = std::chrono::duration<double, std::micro>(now - state.sent).count();
         for (const BenchConnection::Reply& reply : replies) {
           const std::uint32_t slot = reply.request_id == BenchConnection::Reply::kInOrder
@@ -375,20 +391,9 @@ int run_bench(const GlobalOptions& global, const BenchOptions& options) {
       .times = std::vector<double>(static_cast<std::size_t>(options.times_per_query))};
   // --tls, --ca, ... apply to the server benchmarked: mocapd, or redis with --redis.
   GlobalOptions target = global;
-  if (!options.redis.empty()) {
-    const net::TlsClientOptions& tls = global.tls_options;
-    const bool tls_asked = global.tls || options.redis.starts_with("tls://");
-    if (!tls_asked && !(tls.ca_file.empty() && tls.certificate_file.empty() &&
-                        tls.private_key_file.empty() && tls.server_name.empty()))
-      throw UsageError(
-          "--ca, --cert, --key and --server-name are for TLS: add --tls or use --redis "
-          "tls://HOST:PORT");
-    target.server = options.redis;
-  }
-  const client::Endpoint endpoint = server_endpoint(target);
-  // A TLS write to a peer that has gone away must fail with an error, not kill the process
-  // (OpenSSL writes with write(2), not send(2) with MSG_NOSIGNAL).
-  if (endpoint.tls) ::signal(SIGPIPE, SIG_IGN);
+  if (!options.redis.empty()) target.server = options.redis;
+  const client::Endpoint endpoint =
+      server_endpoint(target, options.redis.empty() ? "--server" : "--redis");
   double duration_s = 1.0;
   if (options.redis.empty()) {
     client::Client probe = connect(global, "mocapctl-bench");

@@ -1,7 +1,6 @@
 #include "bench_socket.hpp"
 
 #include <fcntl.h>
-#include <poll.h>
 #include <sys/socket.h>
 
 #include <algorithm>
@@ -57,10 +56,11 @@ std::size_t BenchSocket::send_available(std::span<const std::byte> bytes) {
     try {
       while (written < bytes.size()) {
         std::size_t wrote = 0;
-        tls_wants_ = tls_->write_some(bytes.subspan(written), wrote);
-        if (tls_wants_ == net::TlsClient::Status::closed)
+        const net::TlsClient::Status status = tls_->write_some(bytes.subspan(written), wrote);
+        if (status == net::TlsClient::Status::closed)
           throw client::ConnectionError(peer_ + ": the server closed the connection");
-        if (tls_wants_ != net::TlsClient::Status::done) break;
+        send_waits_for_input_ = status == net::TlsClient::Status::want_read;
+        if (status != net::TlsClient::Status::done) break;
         written += wrote;
       }
     } catch (const net::TlsError& error) {
@@ -89,10 +89,11 @@ bool BenchSocket::receive_available(std::vector<std::byte>& buffer, std::size_t&
     try {
       while (end < buffer.size()) {
         std::size_t got = 0;
-        tls_wants_ = tls_->read_some(std::span(buffer).subspan(end), got);
-        if (tls_wants_ == net::TlsClient::Status::closed)
+        const net::TlsClient::Status status = tls_->read_some(std::span(buffer).subspan(end), got);
+        if (status == net::TlsClient::Status::closed)
           throw client::ConnectionError(peer_ + ": the server closed the connection");
-        if (tls_wants_ != net::TlsClient::Status::done) break;
+        receive_waits_for_output_ = status == net::TlsClient::Status::want_write;
+        if (status != net::TlsClient::Status::done) break;
         end += got;
       }
     } catch (const net::TlsError& error) {
@@ -116,30 +117,33 @@ bool BenchSocket::has_buffered() const noexcept { return tls_ && tls_->has_buffe
 
 void BenchSocket::send_all(std::span<const std::byte> bytes, int timeout_ms,
                            const std::string& what) {
-  while (!bytes.empty()) {
-    bytes = bytes.subspan(send_available(bytes));
-    if (bytes.empty()) return;
-    wait_for(tls_ && tls_wants_ == net::TlsClient::Status::want_read ? POLLIN : POLLOUT, timeout_ms,
-             what);
+  const auto deadline = net::TlsClient::Clock::now() + std::chrono::milliseconds(timeout_ms);
+  if (tls_) {
+    try {
+      tls_->write_all(bytes, deadline);
+    } catch (const net::TlsError& error) {
+      throw client::ConnectionError(error.what());
+    }
+    return;
   }
+  for (bytes = bytes.subspan(send_available(bytes)); !bytes.empty();
+       bytes = bytes.subspan(send_available(bytes)))
+    wait_for(net::TlsClient::Status::want_write, deadline, timeout_ms, what);
 }
 
 void BenchSocket::wait_readable(int timeout_ms, const std::string& what) {
   if (has_buffered()) return;
-  wait_for(tls_ && tls_wants_ == net::TlsClient::Status::want_write ? POLLOUT : POLLIN, timeout_ms,
-           what);
+  wait_for(receive_waits_for_output_ ? net::TlsClient::Status::want_write
+                                     : net::TlsClient::Status::want_read,
+           net::TlsClient::Clock::now() + std::chrono::milliseconds(timeout_ms), timeout_ms, what);
 }
 
-void BenchSocket::wait_for(short events, int timeout_ms, const std::string& what) {
-  pollfd ready{fd_.get(), events, 0};
-  for (;;) {
-    const int rc = ::poll(&ready, 1, timeout_ms);
-    if (rc > 0) return;
-    if (rc == 0)
-      throw client::ConnectionError(peer_ + ": " + what + " within " + std::to_string(timeout_ms) +
-                                    " ms");
-    if (errno != EINTR) throw client::ConnectionError("poll: " + errno_text());
-  }
+void BenchSocket::wait_for(net::TlsClient::Status status,
+                           net::TlsClient::Clock::time_point deadline, int timeout_ms,
+                           const std::string& what) {
+  if (!net::wait_for_tls(fd_.get(), status, deadline))
+    throw client::ConnectionError(peer_ + ": " + what + " within " + std::to_string(timeout_ms) +
+                                  " ms");
 }
 
 }  // namespace mocap::ctl

@@ -44,21 +44,29 @@ class BenchSocket {
   // TLS bytes already decrypted and not yet read: epoll will not report them.
   bool has_buffered() const noexcept;
 
-  // Blocking helpers for the handshakes before the timed run; after timeout_ms they throw
+  // What the last non-blocking call left waiting. Plain sockets, and TLS most of the time, wait
+  // for the direction they move bytes in; but OpenSSL's one state machine may need to read
+  // before a write can go on (a renegotiation, a KeyUpdate) and to write before a read can. The
+  // epoll loop waits for exactly that: waiting for output while a write waits for input would
+  // wake it at once, again and again, while the socket stays writable.
+  bool send_waits_for_input() const noexcept { return send_waits_for_input_; }
+  bool receive_waits_for_output() const noexcept { return receive_waits_for_output_; }
+
+  // Blocking helpers for the handshakes before the timed run, within timeout_ms. They throw
   // ConnectionError("<endpoint>: <what> within <timeout_ms> ms"), e.g. what = "no reply to
-  // HELLO".
+  // HELLO"; a TLS write net::TlsClient::write_all's "TLS write to ... timed out ...".
   void send_all(std::span<const std::byte> bytes, int timeout_ms, const std::string& what);
   void wait_readable(int timeout_ms, const std::string& what);
 
  private:
-  void wait_for(short events, int timeout_ms, const std::string& what);
+  void wait_for(net::TlsClient::Status status, net::TlsClient::Clock::time_point deadline,
+                int timeout_ms, const std::string& what);
 
   std::string peer_;  // the endpoint as text, for errors
   net::OwnedFd fd_;
   std::unique_ptr<net::TlsClient> tls_;
-  // What the last TLS call asked to wait for before it can go on (a TLS read may need the
-  // socket writable and a write readable).
-  net::TlsClient::Status tls_wants_ = net::TlsClient::Status::done;
+  bool send_waits_for_input_ = false;      // the last TLS write returned want_read
+  bool receive_waits_for_output_ = false;  // the last TLS read returned want_write
 };
 
 }  // namespace mocap::ctl

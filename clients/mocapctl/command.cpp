@@ -6,27 +6,19 @@
 #include <utility>
 
 #include "arguments.hpp"
+#include "mocap/subcommand/tls_options.hpp"
 
 namespace mocap::ctl {
 
-client::Endpoint server_endpoint(const GlobalOptions& options) {
+client::Endpoint server_endpoint(const GlobalOptions& options, const std::string& address_flag) {
   client::Endpoint endpoint = client::parse_endpoint(options.server);
   if (options.tls) {
     if (endpoint.kind != client::Endpoint::Kind::tcp)
       throw UsageError("--tls: TLS runs over TCP only, not to " + options.server);
     endpoint.tls = true;
   }
-  const net::TlsClientOptions& tls = options.tls_options;
-  if (!endpoint.tls) {
-    const char* flag = !tls.ca_file.empty()            ? "--ca"
-                       : !tls.certificate_file.empty() ? "--cert"
-                       : !tls.private_key_file.empty() ? "--key"
-                       : !tls.server_name.empty()      ? "--server-name"
-                                                       : nullptr;
-    if (flag != nullptr)
-      throw UsageError(std::string(flag) +
-                       " is for TLS: add --tls or use --server tls://HOST:PORT");
-  }
+  subcommand::refuse_tls_options_without_tls(
+      options.tls_options, endpoint.tls, "add --tls or use " + address_flag + " tls://HOST:PORT");
   return endpoint;
 }
 

@@ -26,8 +26,10 @@ struct GlobalOptions {
 };
 
 // --server as an endpoint, TLS with --tls; UsageError for --tls on a unix socket, or --ca,
-// --cert, --key or --server-name without TLS.
-client::Endpoint server_endpoint(const GlobalOptions& options);
+// --cert, --key or --server-name without TLS ("... or use ADDRESS_FLAG tls://HOST:PORT": the
+// option the address came from, --redis for `bench --redis`).
+client::Endpoint server_endpoint(const GlobalOptions& options,
+                                 const std::string& address_flag = "--server");
 
 // Connects to --server and performs the handshake.
 client::Client connect(const GlobalOptions& options, const std::string& client_name = "mocapctl");

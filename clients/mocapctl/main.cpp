@@ -9,6 +9,7 @@
 
 #include "command.hpp"
 #include "mocap/client/errors.hpp"
+#include "mocap/subcommand/tls_options.hpp"
 #include "mocap/version/version.hpp"
 
 namespace mocap::ctl {
@@ -25,19 +26,7 @@ int run(int argc, char** argv) {
                  "Server address: HOST:PORT, [IPV6]:PORT, unix:/PATH, or tls://HOST:PORT")
       ->capture_default_str();
   app.add_flag("--tls", global.tls, "Speak TLS to a HOST:PORT --server (the same as tls://)");
-  app.add_option("--ca", global.tls_options.ca_file,
-                 "TLS: PEM CA file the server's certificate must chain to (default: the "
-                 "system's CAs)")
-      ->type_name("FILE");
-  app.add_option("--cert", global.tls_options.certificate_file,
-                 "TLS: PEM client certificate, for a server that asks for one")
-      ->type_name("FILE");
-  app.add_option("--key", global.tls_options.private_key_file,
-                 "TLS: PEM private key of --cert (default: in the --cert file)")
-      ->type_name("FILE");
-  app.add_option("--server-name", global.tls_options.server_name,
-                 "TLS: the name the server's certificate must carry (default: the --server host)")
-      ->type_name("NAME");
+  subcommand::add_tls_client_options(app, global.tls_options);
   app.add_option("--timeout-ms", global.timeout_ms, "Connect and per-request timeout")
       ->check(CLI::Range(1, 3'600'000))
       ->capture_default_str();

@@ -46,7 +46,8 @@ mocap_add_executable(mocap-view
                      src/shader_program.cpp
                      src/text_overlay.cpp)
 target_include_directories(mocap-view SYSTEM PRIVATE ${IMGUI_INCLUDEDIR}/backends)
-target_link_libraries(mocap-view PRIVATE mocap_viewer_core mocap::client mocap::version glfw
+target_link_libraries(mocap-view PRIVATE mocap_viewer_core mocap::client mocap::version
+                                         mocap::subcommand_tls glfw
                                          PkgConfig::EPOXY PkgConfig::IMGUI PNG::PNG CLI11::CLI11
                                          ${CMAKE_DL_LIBS})
 

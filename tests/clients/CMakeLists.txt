@@ -1,8 +1,10 @@
 # Protocol clients: the C++ library against an in-process scripted server and against the real
 # mocapd, `mocapctl` against `mocap sample`, and the Python client's unittest suite.
 find_package(nlohmann_json REQUIRED)
+# OpenSSL: test_client_tls.cpp's in-process TLS server.
+find_package(OpenSSL 3 REQUIRED)
 mocap_add_gtest(mocap_client_tests ${CMAKE_CURRENT_SOURCE_DIR} mocap::client
-                nlohmann_json::nlohmann_json)
+                nlohmann_json::nlohmann_json OpenSSL::SSL)
 target_compile_definitions(mocap_client_tests PRIVATE
                            MOCAP_MOCAPCTL_PATH="$<TARGET_FILE:mocapctl>"
                            MOCAP_SIM_RIG_PATH="${PROJECT_SOURCE_DIR}/tests/fixtures/sim_rig.toml")

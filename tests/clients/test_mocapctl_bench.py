@@ -350,8 +350,7 @@ class MocapctlBenchTls(unittest.TestCase):
     def test_tls_options_without_tls_are_refused(self):
         result = bench("--ca", self.ca, "bench", "--redis", "127.0.0.1:6379", "--seconds", "1")
         self.assertEqual(result.returncode, 2, result.stdout)
-        self.assertIn("--ca, --cert, --key and --server-name are for TLS: add --tls or use "
-                      "--redis tls://HOST:PORT", result.stderr)
+        self.assertIn("--ca is for TLS: add --tls or use --redis tls://HOST:PORT", result.stderr)
 
 
 if __name__ == "__main__":

@@ -40,13 +40,13 @@ if(TARGET mocap::protocol)
 endif()
 
 # ---- mocapd sessions: a real in-process Server (mocapd_core) driven over its Unix socket and
-# its tls:// listener (the harness makes the certificate and speaks TLS with OpenSSL itself) ----
+# its tls:// listener (the harness makes the certificate with OpenSSL and speaks TLS through
+# mocap::net's client; mocapd_core links both publicly) ----
 if(TARGET mocapd_core)
-  find_package(OpenSSL 3 REQUIRED)
   target_compile_options(mocapd_core PRIVATE -fsanitize=fuzzer-no-link,address,undefined
                                              -fno-sanitize-recover=all -fno-omit-frame-pointer)
   mocap_add_executable(mocap_fuzz_session fuzz_session.cpp)
-  target_link_libraries(mocap_fuzz_session PRIVATE mocapd_core OpenSSL::SSL OpenSSL::Crypto)
+  target_link_libraries(mocap_fuzz_session PRIVATE mocapd_core)
   target_compile_options(mocap_fuzz_session PRIVATE ${MOCAP_FUZZ_FLAGS})
   target_link_options(mocap_fuzz_session PRIVATE ${MOCAP_FUZZ_FLAGS})
 endif()

@@ -48,15 +48,10 @@
 //      repeated while it fits in `length` bytes (e.g. "x" + "é" x 32000)
 // Strings are written byte for byte (protocol/SPEC.md section 3 `str`), not through the
 // encoder, which refuses invalid UTF-8; the server must answer those with malformed_payload.
-#include <arpa/inet.h>
 #include <fcntl.h>
-#include <netinet/in.h>
-#include <netinet/tcp.h>
 #include <poll.h>
-#include <pthread.h>
 #include <signal.h>
 #include <sys/socket.h>
-#include <sys/un.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -94,12 +89,14 @@
 #include <openssl/err.h>
 #include <openssl/evp.h>
 #include <openssl/pem.h>
-#include <openssl/ssl.h>
 #include <openssl/x509.h>
 #include <openssl/x509v3.h>
 
 #include "clip_store.hpp"
+#include "mocap/net/connect.hpp"
+#include "mocap/net/endpoint.hpp"
 #include "mocap/net/owned_fd.hpp"
+#include "mocap/net/tls_client.hpp"
 #include "mocap/protocol/encode.hpp"
 #include "mocap/protocol/frame_parser.hpp"
 #include "mocap/protocol/messages.hpp"
@@ -188,8 +185,6 @@ using Certificate = std::unique_ptr<X509, OpenSslDeleter<&::X509_free>>;
 using CertificateExtension =
     std::unique_ptr<X509_EXTENSION, OpenSslDeleter<&::X509_EXTENSION_free>>;
 using PemFile = std::unique_ptr<BIO, OpenSslDeleter<&::BIO_free_all>>;
-using TlsContext = std::unique_ptr<SSL_CTX, OpenSslDeleter<&::SSL_CTX_free>>;
-using TlsSession = std::unique_ptr<SSL, OpenSslDeleter<&::SSL_free>>;
 
 // Every reason OpenSSL queued since the last call, oldest first.
 std::string openssl_reasons() {
@@ -257,29 +252,13 @@ TlsFiles make_self_signed_certificate(const std::filesystem::path& dir) {
   return files;
 }
 
-// The client side: the server's certificate must be the one made, for kLoopbackAddress (set per
-// connection). A server closing without close_notify reads as the end of the stream, as a
-// plain socket's close does.
-TlsContext make_client_context(const std::filesystem::path& trusted_certificate) {
-  TlsContext context(::SSL_CTX_new(::TLS_client_method()));
-  if (!context) fail("SSL_CTX_new: " + openssl_reasons());
-  ::SSL_CTX_set_verify(context.get(), SSL_VERIFY_PEER, nullptr);
-  if (::SSL_CTX_load_verify_locations(context.get(), trusted_certificate.c_str(), nullptr) != 1)
-    fail("cannot trust " + trusted_certificate.string() + ": " + openssl_reasons());
-  ::SSL_CTX_set_options(context.get(), SSL_OP_IGNORE_UNEXPECTED_EOF);
-  // Writes are retried from wherever the request has got to (see Connection::exchange).
-  ::SSL_CTX_set_mode(context.get(),
-                     SSL_MODE_ENABLE_PARTIAL_WRITE | SSL_MODE_ACCEPT_MOVING_WRITE_BUFFER);
-  return context;
-}
-
 // ------------------------------------------------------------------------------ the server
 
 struct ServedDaemon {
   std::filesystem::path dir;
   std::string socket_path;
-  std::uint16_t tls_port = 0;  // of the tls:// listener
-  TlsContext tls_client;       // trusts only the certificate made at start-up
+  std::uint16_t tls_port = 0;               // of the tls:// listener
+  mocap::net::TlsClientOptions tls_client;  // trusts only the certificate made at start-up
   asio::io_context io{1};
   std::unique_ptr<mocap::daemon::Server> server;
   std::thread io_thread;
@@ -365,16 +344,6 @@ std::uint16_t tls_port_of(const std::vector<std::string>& endpoints) {
   fail("the server reported no tls:// listener with a port");
 }
 
-// OpenSSL writes the client's TLS records with write(2), which raises SIGPIPE once the server
-// has closed. Blocked in this thread only: the daemon's threads, started before, keep the
-// default action, so a server write that can raise SIGPIPE still ends the run.
-void block_sigpipe_in_this_thread() {
-  sigset_t pipe;
-  ::sigemptyset(&pipe);
-  ::sigaddset(&pipe, SIGPIPE);
-  ::pthread_sigmask(SIG_BLOCK, &pipe, nullptr);
-}
-
 ServedDaemon& served_daemon() {
   if (g_daemon) return *g_daemon;
   install_logger();
@@ -385,7 +354,7 @@ ServedDaemon& served_daemon() {
   daemon->dir = pattern;
   daemon->socket_path = (daemon->dir / "mocapd.sock").string();
   const TlsFiles tls_files = make_self_signed_certificate(daemon->dir);
-  daemon->tls_client = make_client_context(tls_files.certificate);
+  daemon->tls_client.ca_file = tls_files.certificate.string();
 
   const SavedSignalHandlers signals;
   try {
@@ -397,7 +366,6 @@ ServedDaemon& served_daemon() {
   }
   signals.restore();
   daemon->io_thread = std::thread(run_io, daemon);
-  block_sigpipe_in_this_thread();
   g_daemon = daemon;
   std::atexit([] {
     std::error_code ignored;
@@ -775,19 +743,6 @@ class ReplyChecker {
 
 enum class Ending { server_closed, time_reply, deadline };
 
-// Waits with poll(2) until `fd` is ready for `events` or `deadline` passed (then false).
-bool wait_until_ready(int fd, short events, Clock::time_point deadline) {
-  while (true) {
-    const auto now = Clock::now();
-    if (now >= deadline) return false;
-    const auto wait = std::chrono::ceil<std::chrono::milliseconds>(deadline - now);
-    pollfd poll_fd{fd, events, 0};
-    const int ready = ::poll(&poll_fd, 1, static_cast<int>(wait.count()));
-    if (ready < 0 && errno != EINTR) fail("poll: " + std::string(std::strerror(errno)));
-    if (ready > 0) return true;
-  }
-}
-
 // The client's end of a connection, non-blocking: plain bytes on the Unix socket, or TLS
 // records over TCP. Connection::exchange drives both through these calls alone.
 class ClientStream {
@@ -847,113 +802,73 @@ class PlainStream final : public ClientStream {
 
 class TlsStream final : public ClientStream {
  public:
-  // Performs the handshake before `deadline`; the server's certificate must pass `context`'s
-  // check and be for kLoopbackAddress. A failed or late handshake is reported as a crash: the
-  // server accepts every connection with a handshake (refusals are sent over TLS too).
-  TlsStream(mocap::net::OwnedFd fd, SSL_CTX* context, Clock::time_point deadline)
-      : ClientStream(std::move(fd)), ssl_(::SSL_new(context)) {
-    if (!ssl_ || ::SSL_set_fd(ssl_.get(), this->fd()) != 1)
-      fail("cannot make a TLS session: " + openssl_reasons());
-    ::X509_VERIFY_PARAM_set1_ip_asc(::SSL_get0_param(ssl_.get()), kLoopbackAddress);
-    ::SSL_set_connect_state(ssl_.get());
-    handshake(deadline);
-  }
+  // Performs the handshake before `deadline` (net::TlsClient: the server's certificate must be
+  // the one `options` trusts, for the endpoint's kLoopbackAddress). A failed or late handshake is
+  // reported as a crash: the server accepts every connection with a handshake (refusals are
+  // sent over TLS too).
+  TlsStream(mocap::net::OwnedFd fd, const mocap::net::Endpoint& endpoint,
+            const mocap::net::TlsClientOptions& options, Clock::time_point deadline)
+      : ClientStream(std::move(fd)), tls_(handshake(this->fd(), endpoint, options, deadline)) {}
 
   Status read_some(std::span<std::byte> buffer, std::size_t& got) override {
-    ::ERR_clear_error();
-    const int result = ::SSL_read(ssl_.get(), buffer.data(), clamp_to_int(buffer.size()));
-    if (result > 0) {
-      got = static_cast<std::size_t>(result);
-      return Status::done;
-    }
-    return status_after(result, "read");
+    return status_of([&] { return tls_.read_some(buffer, got); }, "read");
   }
 
   Status write_some(std::span<const std::byte> bytes, std::size_t& wrote) override {
-    ::ERR_clear_error();
-    const int result = ::SSL_write(ssl_.get(), bytes.data(), clamp_to_int(bytes.size()));
-    if (result > 0) {
-      wrote = static_cast<std::size_t>(result);
-      return Status::done;
-    }
-    return status_after(result, "write");
+    return status_of([&] { return tls_.write_some(bytes, wrote); }, "write");
   }
 
-  // The first SSL_shutdown sends close_notify only; SSL_read goes on until the server's end.
+  // close_notify only: read_some goes on until the server's end.
   Status end_sending() override {
-    ::ERR_clear_error();
-    const int result = ::SSL_shutdown(ssl_.get());
-    return result >= 0 ? Status::done : status_after(result, "close_notify");
+    return status_of([&] { return tls_.shutdown(); }, "close_notify");
   }
 
  private:
-  static int clamp_to_int(std::size_t size) noexcept {
-    return static_cast<int>(std::min<std::size_t>(size, std::numeric_limits<int>::max()));
-  }
-
-  void handshake(Clock::time_point deadline) {
-    while (true) {
-      ::ERR_clear_error();
-      const int result = ::SSL_do_handshake(ssl_.get());
-      if (result == 1) return;
-      const int error = ::SSL_get_error(ssl_.get(), result);
-      if (error != SSL_ERROR_WANT_READ && error != SSL_ERROR_WANT_WRITE)
-        fail("the TLS handshake with the server failed: " + failure_text(error));
-      const short events = error == SSL_ERROR_WANT_READ ? POLLIN : POLLOUT;
-      if (!wait_until_ready(fd(), events, deadline))
-        fail("the server did not complete the TLS handshake in time");
+  static mocap::net::TlsClient handshake(int fd, const mocap::net::Endpoint& endpoint,
+                                         const mocap::net::TlsClientOptions& options,
+                                         Clock::time_point deadline) {
+    try {
+      return mocap::net::TlsClient(fd, endpoint, options, deadline);
+    } catch (const mocap::net::TlsError& e) {
+      fail(e.what());
     }
   }
 
-  // After a call that returned `result` <= 0: `would_block` when OpenSSL waits for the socket
-  // (poll(2) reports it: every record read is drained before polling again), else `closed`.
-  Status status_after(int result, const char* call) {
-    const int error = ::SSL_get_error(ssl_.get(), result);
-    if (error == SSL_ERROR_WANT_READ || error == SSL_ERROR_WANT_WRITE) return Status::would_block;
-    if (g_trace_replies && error != SSL_ERROR_ZERO_RETURN)
-      std::fprintf(stderr, "fuzz_session: TLS %s ended the connection: %s\n", call,
-                   failure_text(error).c_str());
+  // `would_block` while OpenSSL waits for the socket (poll(2) reports it: every record read is
+  // drained before polling again), else `closed`: the end of the stream or a broken session.
+  template <typename Call>
+  static Status status_of(Call call, const char* what) {
+    try {
+      switch (call()) {
+        case mocap::net::TlsClient::Status::done:
+          return Status::done;
+        case mocap::net::TlsClient::Status::want_read:
+        case mocap::net::TlsClient::Status::want_write:
+          return Status::would_block;
+        case mocap::net::TlsClient::Status::closed:
+          return Status::closed;
+      }
+    } catch (const mocap::net::TlsError& e) {
+      if (g_trace_replies)
+        std::fprintf(stderr, "fuzz_session: TLS %s ended the connection: %s\n", what, e.what());
+    }
     return Status::closed;
   }
 
-  std::string failure_text(int error) const {
-    std::string text =
-        error == SSL_ERROR_SYSCALL && errno != 0 ? std::strerror(errno) : openssl_reasons();
-    const long verdict = ::SSL_get_verify_result(ssl_.get());
-    if (verdict != X509_V_OK)
-      text += std::string(" (certificate check: ") + ::X509_verify_cert_error_string(verdict) + ")";
-    return text;
-  }
-
-  TlsSession ssl_;  // freed before ClientStream closes the socket
+  mocap::net::TlsClient tls_;  // destroyed before ClientStream closes the socket
 };
 
-mocap::net::OwnedFd connect_unix_socket(const std::string& socket_path) {
-  mocap::net::OwnedFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
-  if (!fd.is_open()) fail("socket: " + std::string(std::strerror(errno)));
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  std::strncpy(address.sun_path, socket_path.c_str(), sizeof address.sun_path - 1);
-  if (::connect(fd.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0)
-    fail("cannot connect to the server (" + socket_path +
-         "): " + std::string(std::strerror(errno)));
-  return fd;
-}
-
-mocap::net::OwnedFd connect_loopback_tcp(std::uint16_t port) {
-  mocap::net::OwnedFd fd(::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0));
-  if (!fd.is_open()) fail("socket: " + std::string(std::strerror(errno)));
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(port);
-  ::inet_pton(AF_INET, kLoopbackAddress, &address.sin_addr);
-  if (::connect(fd.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0)
-    fail("cannot connect to the server (tls://" + std::string(kLoopbackAddress) + ":" +
-         std::to_string(port) + "): " + std::string(std::strerror(errno)));
-  // The handshake's flights and the small requests go out at once, as the server sends its own.
-  const int on = 1;
-  ::setsockopt(fd.get(), IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);
-  return fd;
+// A connected socket to `endpoint` before `deadline` (TCP_NODELAY for TCP: the handshake's
+// flights and the small requests go out at once, as the server sends its own).
+mocap::net::OwnedFd connect_before(const mocap::net::Endpoint& endpoint,
+                                   Clock::time_point deadline) {
+  const auto left = std::chrono::ceil<std::chrono::milliseconds>(deadline - Clock::now());
+  try {
+    return mocap::net::OwnedFd(mocap::net::connect_stream(
+        endpoint, {.timeout = std::max(left, std::chrono::milliseconds(1))}));
+  } catch (const mocap::net::ConnectError& e) {
+    fail(e.what());
+  }
 }
 
 // Which listener an input goes to (options bit 1).
@@ -963,10 +878,14 @@ const char* route_name(Route route) { return route == Route::tls ? "TLS" : "the 
 
 std::unique_ptr<ClientStream> open_stream(const ServedDaemon& daemon, Route route,
                                           Clock::time_point deadline) {
+  using mocap::net::Endpoint;
   if (route == Route::unix_socket)
-    return std::make_unique<PlainStream>(connect_unix_socket(daemon.socket_path));
-  return std::make_unique<TlsStream>(connect_loopback_tcp(daemon.tls_port), daemon.tls_client.get(),
-                                     deadline);
+    return std::make_unique<PlainStream>(connect_before(
+        Endpoint{.kind = Endpoint::Kind::unix_socket, .path = daemon.socket_path}, deadline));
+  const Endpoint endpoint{
+      .kind = Endpoint::Kind::tcp, .host = kLoopbackAddress, .port = daemon.tls_port, .tls = true};
+  return std::make_unique<TlsStream>(connect_before(endpoint, deadline), endpoint,
+                                     daemon.tls_client, deadline);
 }
 
 // A client connection to the daemon, non-blocking so that writing a large request never waits

@@ -9,6 +9,7 @@
 
 #include "client_pose_source.hpp"
 #include "interactive_app.hpp"
+#include "mocap/subcommand/tls_options.hpp"
 #include "mocap/version/version.hpp"
 #include "screenshot_mode.hpp"
 #include "viewer_options.hpp"
@@ -16,6 +17,7 @@
 int main(int argc, char** argv) {
   using namespace mocap::viewer;
   ViewerOptions options;
+  mocap::net::TlsClientOptions tls;  // only for a tls:// server
   std::string mode_text;
   std::string camera_text = "track";
   std::string size_text;
@@ -28,20 +30,7 @@ int main(int argc, char** argv) {
   app.add_option("--server", options.server,
                  "Server address: HOST:PORT, [IPV6]:PORT, unix:/PATH, or tls://HOST:PORT")
       ->capture_default_str();
-  // The TLS flags as mocapctl has them (same names and help).
-  app.add_option("--ca", options.tls.ca_file,
-                 "TLS: PEM CA file the server's certificate must chain to (default: the "
-                 "system's CAs)")
-      ->type_name("FILE");
-  app.add_option("--cert", options.tls.certificate_file,
-                 "TLS: PEM client certificate, for a server that asks for one")
-      ->type_name("FILE");
-  app.add_option("--key", options.tls.private_key_file,
-                 "TLS: PEM private key of --cert (default: in the --cert file)")
-      ->type_name("FILE");
-  app.add_option("--server-name", options.tls.server_name,
-                 "TLS: the name the server's certificate must carry (default: the --server host)")
-      ->type_name("NAME");
+  mocap::subcommand::add_tls_client_options(app, tls);  // as mocapctl has them
   app.add_option("--clip", options.clip, "clip to show (default: the first one listed)");
   app.add_option("--mode", mode_text, "raw, fit or loop (default: loop if the clip has one)");
   app.add_option("--camera", camera_text, "track (follows the root) or orbit")
@@ -93,14 +82,8 @@ int main(int argc, char** argv) {
       throw std::invalid_argument("--dump-camera needs --screenshot");
 
     const mocap::client::Endpoint endpoint = mocap::client::parse_endpoint(options.server);
-    if (const char* flag = first_tls_flag(options.tls); flag != nullptr && !endpoint.tls)
-      throw std::invalid_argument(
-          std::string(flag) + " is for TLS: use --server tls://HOST:PORT, not " + options.server);
-    mocap::net::TlsClientOptions tls;
-    tls.ca_file = options.tls.ca_file;
-    tls.certificate_file = options.tls.certificate_file;
-    tls.private_key_file = options.tls.private_key_file;
-    tls.server_name = options.tls.server_name;
+    mocap::subcommand::refuse_tls_options_without_tls(
+        tls, endpoint.tls, "use --server tls://HOST:PORT, not " + options.server);
     ClientPoseSource source(endpoint, tls);
     if (!options.screenshot_path.empty()) {
       take_screenshot(source, options);

@@ -6,14 +6,6 @@
 
 namespace mocap::viewer {
 
-const char* first_tls_flag(const TlsFiles& tls) {
-  return !tls.ca_file.empty()            ? "--ca"
-         : !tls.certificate_file.empty() ? "--cert"
-         : !tls.private_key_file.empty() ? "--key"
-         : !tls.server_name.empty()      ? "--server-name"
-                                         : nullptr;
-}
-
 std::pair<int, int> parse_size(const std::string& text) {
   const auto fail = [&]() -> std::pair<int, int> {
     throw std::invalid_argument("--size \"" + text +

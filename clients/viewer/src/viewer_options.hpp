@@ -12,18 +12,9 @@ enum class CameraKind { track, orbit };
 // --compare: the second figure beside the first (offset to the camera's right) or on it.
 enum class CompareLayout { side, overlay };
 
-// How to check a tls:// server, as mocapctl's flags of the same names (plain strings: this
-// library has no network code; client_pose_source.cpp hands them to mocap::client).
-struct TlsFiles {
-  std::string ca_file;           // --ca: PEM CAs; empty: the system's
-  std::string certificate_file;  // --cert: PEM client certificate; empty: none
-  std::string private_key_file;  // --key: its key; empty: in the --cert file
-  std::string server_name;       // --server-name; empty: the --server host
-};
-
 struct ViewerOptions {
   std::string server = "127.0.0.1:47800";
-  TlsFiles tls;                    // only for a tls:// server
+  // The TLS flags (--ca, ...) are main.cpp's: this library has no network code.
   std::string clip;                // empty: the first clip the server lists
   std::optional<SampleMode> mode;  // empty: loop when the clip has one, else fit
   CameraKind camera = CameraKind::track;
@@ -42,9 +33,6 @@ struct ViewerOptions {
   std::string dump_camera_path;  // JSON with the view and projection of that frame
 };
 
-// The first TLS flag given ("--ca", "--cert", "--key", "--server-name"), or nullptr: main
-// refuses them for a server that is not tls://.
-const char* first_tls_flag(const TlsFiles& tls);
 // "1280x720" -> {1280, 720}; throws std::invalid_argument naming the flag and the value.
 std::pair<int, int> parse_size(const std::string& text);
 std::optional<SampleMode> parse_sample_mode(const std::string& text);

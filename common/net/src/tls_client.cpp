@@ -7,6 +7,7 @@
 #include <openssl/x509_vfy.h>
 #include <openssl/x509v3.h>
 #include <poll.h>
+#include <sys/socket.h>
 
 #include <cerrno>
 #include <cstring>
@@ -38,6 +39,37 @@ int milliseconds_until(TlsClient::Clock::time_point deadline) {
       std::chrono::ceil<std::chrono::milliseconds>(deadline - TlsClient::Clock::now());
   if (left.count() <= 0) return 0;
   return left.count() > 1'000'000 ? 1'000'000 : static_cast<int>(left.count());
+}
+
+// OpenSSL's socket BIO writes with write(2), which raises SIGPIPE (and by default ends the
+// process) once the peer has closed. This BIO is that one with its write made by
+// send(MSG_NOSIGNAL): the peer's close is then an EPIPE, which status_of reports as `closed`.
+int send_without_sigpipe(BIO* bio, const char* data, int size) {
+  int fd = -1;
+  ::BIO_ctrl(bio, BIO_C_GET_FD, 0, &fd);  // BIO_get_fd without its C cast
+  errno = 0;
+  const ssize_t sent = ::send(fd, data, static_cast<std::size_t>(size), MSG_NOSIGNAL);
+  BIO_clear_retry_flags(bio);
+  if (sent <= 0 && ::BIO_sock_should_retry(static_cast<int>(sent)) != 0) BIO_set_retry_write(bio);
+  return static_cast<int>(sent);
+}
+
+// Made once and kept for the life of the process, as OpenSSL keeps its own BIO_s_socket().
+const BIO_METHOD* socket_without_sigpipe() {
+  static const BIO_METHOD* const method = [] {
+    const BIO_METHOD* socket = ::BIO_s_socket();
+    BIO_METHOD* made = ::BIO_meth_new(
+        ::BIO_get_new_index() | BIO_TYPE_SOURCE_SINK | BIO_TYPE_DESCRIPTOR, "socket, no SIGPIPE");
+    if (made == nullptr) return made;
+    ::BIO_meth_set_write(made, send_without_sigpipe);
+    ::BIO_meth_set_read(made, ::BIO_meth_get_read(socket));
+    ::BIO_meth_set_puts(made, ::BIO_meth_get_puts(socket));
+    ::BIO_meth_set_ctrl(made, ::BIO_meth_get_ctrl(socket));
+    ::BIO_meth_set_create(made, ::BIO_meth_get_create(socket));
+    ::BIO_meth_set_destroy(made, ::BIO_meth_get_destroy(socket));
+    return made;
+  }();
+  return method;
 }
 
 }  // namespace
@@ -130,7 +162,11 @@ TlsClient::TlsClient(int fd, const Endpoint& endpoint, const TlsClientOptions& o
   }
   const int flags = ::fcntl(fd, F_GETFL, 0);
   ::fcntl(fd, F_SETFL, flags | O_NONBLOCK);
-  ::SSL_set_fd(s.ssl, fd);
+  const BIO_METHOD* method = socket_without_sigpipe();
+  BIO* bio = method != nullptr ? ::BIO_new(method) : nullptr;
+  if (bio == nullptr) throw TlsError(where + openssl_reasons("cannot make a socket BIO"));
+  ::BIO_int_ctrl(bio, BIO_C_SET_FD, BIO_NOCLOSE, fd);  // BIO_set_fd: the caller closes `fd`
+  ::SSL_set_bio(s.ssl, bio, bio);                      // the session owns the BIO
 
   for (;;) {
     errno = 0;
@@ -164,6 +200,7 @@ TlsClient::Status TlsClient::write_some(std::span<const std::byte> bytes, std::s
   written = 0;
   if (bytes.empty()) return Status::done;
   std::size_t done = 0;
+  ::ERR_clear_error();  // SSL_get_error reads the thread's queue: only this call's errors
   errno = 0;
   const int result = ::SSL_write_ex(state_->ssl, bytes.data(), bytes.size(), &done);
   if (result == 1) {
@@ -176,6 +213,7 @@ TlsClient::Status TlsClient::write_some(std::span<const std::byte> bytes, std::s
 TlsClient::Status TlsClient::read_some(std::span<std::byte> buffer, std::size_t& got) {
   got = 0;
   std::size_t done = 0;
+  ::ERR_clear_error();
   errno = 0;
   const int result = ::SSL_read_ex(state_->ssl, buffer.data(), buffer.size(), &done);
   if (result == 1) {
@@ -183,6 +221,15 @@ TlsClient::Status TlsClient::read_some(std::span<std::byte> buffer, std::size_t&
     return Status::done;
   }
   return state_->status_of(result, "read");
+}
+
+TlsClient::Status TlsClient::shutdown() {
+  ::ERR_clear_error();
+  errno = 0;
+  // 0: close_notify sent, the server's not yet seen (read_some reports it as `closed`); 1: both.
+  const int result = ::SSL_shutdown(state_->ssl);
+  if (result >= 0) return Status::done;
+  return state_->status_of(result, "close_notify");
 }
 
 bool TlsClient::has_buffered() const noexcept { return ::SSL_pending(state_->ssl) > 0; }

@@ -2,7 +2,9 @@
 // The client side of TLS to a tls:// mocapd (protocol/SPEC.md 1.1), on OpenSSL, over a socket
 // that net::connect_stream connected: the C++ client library, mocapctl and mocap-conformance
 // all speak it through this one class. The server's certificate is always checked, against
-// `ca_file` (or the system's CAs) and for the name the client asked for.
+// `ca_file` (or the system's CAs) and for the name the client asked for. A write to a server
+// that has closed is an error (`closed`, or TlsError), never SIGPIPE: the callers need not
+// ignore that signal.
 
 #include <chrono>
 #include <cstddef>
@@ -51,6 +53,10 @@ class TlsClient {
   Status write_some(std::span<const std::byte> bytes, std::size_t& written);
   // One read: `done` with `got` > 0, `closed` at the end of the stream, else what to poll for.
   Status read_some(std::span<std::byte> buffer, std::size_t& got);
+  // Sends close_notify: the server reads the end of the stream, and what it still sends can be
+  // read with read_some. `done` once sent, `closed` when the server has gone, else what to poll
+  // for before calling again (only then: a call after `done` would wait for the server's end).
+  Status shutdown();
   // Bytes already decrypted and waiting: read_some returns them without the socket being
   // readable, so poll(2) must not be asked first.
   bool has_buffered() const noexcept;
