@@ -512,5 +512,22 @@ TEST(LoopAction, SharedKicksLoopThroughASynthesisedTransition) {
   }
 }
 
+// The backflip stands on straight legs (knees bent 2.5 to 3.5 degrees) before its flip, and
+// md_02's action fills 94 % of the clip, leaving 36 frames of stance before it; both loop
+// through a synthesised transition held to the kicks' targets.
+TEST(LoopAction, StraightLegsAndAShortStanceLoopThroughASynthesisedTransition) {
+  MOCAP_REQUIRE_SHARED_DATA();
+  struct Case {
+    const char* asf;
+    const char* amc;
+  };
+  for (const Case c :
+       {Case{"gsimchoni_mocap/backflip.asf", "gsimchoni_mocap/backflip.amc"},
+        Case{"encadyma_motion-out/moderndance.asf", "encadyma_motion-out/md_02.amc"}}) {
+    const LoadedClip loaded = load_shared_clip(c.asf, c.amc);
+    expect_transition_loop(c.amc, loaded.asf, loaded.motion, 0.45 / 25.4);
+  }
+}
+
 }  // namespace
 }  // namespace mocap::motion::test

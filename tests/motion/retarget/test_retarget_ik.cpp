@@ -140,6 +140,41 @@ TEST(RetargetIk, LegSolveReachesTargetsAndKeepsTheFootOrientation) {
   EXPECT_GE(solved, 5);
 }
 
+// A recorded stance on nearly straight legs (the backflip's knees are bent 3.5 and -2.5
+// degrees), its pin and foot rotation the targets of a solve from the same pose with the knee
+// bent further (as a blend of two poses starts), without a soft zone or reach margin (loop
+// transitions), gives the recorded pose back: the knee is not held bent (at 1e-3 leg lengths
+// inside the reach, as retargeting keeps it, a knee could not straighten past about 5 degrees).
+TEST(RetargetIk, StraightLegPinnedWhereItStandsKeepsItsChannels) {
+  const AsfSkeleton asf = make_synthetic_skeleton();
+  const Skeleton skeleton(asf);
+  const auto legs = find_leg_bones(skeleton, cmu_leg_bone_names());
+  const AmcMotion motion = make_synthetic_motion(asf, SynthKind::walk, 1.0);
+  LegIkOptions options;
+  options.softness = 0.0;
+  options.reach_margin = 0.0;
+  const std::size_t knee = skeleton.bone(static_cast<std::size_t>(legs[0].tibia)).channel_offset;
+  const auto foot = static_cast<std::size_t>(legs[0].foot);
+  for (const double bend : {4.5, 3.5, 1.0, 0.0, -2.5}) {
+    for (const ContactPoint pin : {ContactPoint::ball, ContactPoint::toe}) {
+      LegIk ik(asf, skeleton, legs[0], motion.angle, options);
+      std::vector<double> recorded(motion.frame(0).begin(), motion.frame(0).end());
+      recorded[knee] = bend;
+      const auto world = ik.world(recorded);
+      const glm::dvec3 target = pin == ContactPoint::ball
+                                    ? world[foot].tip
+                                    : world[static_cast<std::size_t>(legs[0].toes)].tip;
+      const glm::dquat foot_rotation = world[foot].rotation;
+      std::vector<double> channels = recorded;
+      channels[knee] = bend >= 0.0 ? bend + 8.0 : -9.0;
+      const LegIkResult result = ik.solve(channels, recorded, pin, target, foot_rotation);
+      EXPECT_LT(result.error, 1e-9) << bend;
+      for (std::size_t c = 0; c < channels.size(); ++c)
+        EXPECT_NEAR(channels[c], recorded[c], 1e-6) << "channel " << c << ", knee bent " << bend;
+    }
+  }
+}
+
 TEST(RetargetIk, UnreachableTargetGivesBestEffortNeverNan) {
   const AsfSkeleton asf = make_synthetic_skeleton();
   const Skeleton skeleton(asf);

@@ -313,11 +313,32 @@ class FrameCalm {
 // Kept frames and the pivot: the cycle starts at the calmest frame of the half second up to
 // keep_stance_seconds before the action (or of the stance before it, when shorter) where the
 // foot stands still, and ends at the first frame from keep_stance_seconds after the action
-// where it stands still; of the two feet, the one with the calmer start.
+// where it stands still; of the two feet, the one with the calmer start. The seam sits at the
+// start and the transition leaves the recording at the end, so where those frames change more
+// than the clip's median (a busy or short stance), the still frames inside the keep margin
+// (up to the frame before the action, from the frame after it) and the half second after the
+// end are candidates too, the calmest taken.
 struct Ends {
   std::size_t first = 0, last = 0;
   int pivot = -1;
 };
+
+struct CalmFrame {
+  std::size_t frame = 0;
+  double ratio = std::numeric_limits<double>::infinity();
+};
+
+// The calmest frame of [first, last] where `foot` stands still, if any.
+std::optional<CalmFrame> calmest_still(const Feet& feet, const FrameCalm& calm, int foot,
+                                       std::size_t first, std::size_t last, double fps) {
+  std::optional<CalmFrame> best;
+  for (std::size_t f = first; f <= last; ++f) {
+    if (!foot_still(feet, foot, f, fps)) continue;
+    const double ratio = calm.ratio(f);
+    if (!best || ratio < best->ratio) best = CalmFrame{f, ratio};
+  }
+  return best;
+}
 
 Ends choose_ends(const Feet& feet, const FrameCalm& calm, const LoopAction& action,
                  std::size_t frames, double fps, const LoopTransitionOptions& options) {
@@ -329,27 +350,36 @@ Ends choose_ends(const Feet& feet, const FrameCalm& calm, const LoopAction& acti
   Ends best;
   double best_ratio = std::numeric_limits<double>::infinity();
   for (int foot = 0; foot < 2; ++foot) {
-    std::optional<std::size_t> last;
+    std::optional<CalmFrame> last;
     for (std::size_t f = after; f < frames && !last; ++f)
-      if (foot_still(feet, foot, f, fps)) last = f;
+      if (foot_still(feet, foot, f, fps)) last = CalmFrame{f, calm.ratio(f)};
     for (std::size_t f = after; f-- > action.last_frame && !last;)
-      if (foot_still(feet, foot, f, fps)) last = f;
+      if (foot_still(feet, foot, f, fps)) last = CalmFrame{f, calm.ratio(f)};
     if (!last) continue;
-    for (std::size_t f = lo; f <= hi; ++f) {
-      if (!foot_still(feet, foot, f, fps)) continue;
-      const double ratio = calm.ratio(f);
-      if (best.pivot < 0 || ratio < best_ratio) {
-        best_ratio = ratio;
-        best = {f, *last, foot};
-      }
+    if (last->ratio > 1.0 && action.last_frame + 1 < frames) {
+      const std::optional<CalmFrame> calmer = calmest_still(
+          feet, calm, foot, action.last_frame + 1, std::min(frames - 1, after + range), fps);
+      if (calmer && calmer->ratio < last->ratio) last = calmer;
+    }
+    std::optional<CalmFrame> first = calmest_still(feet, calm, foot, lo, hi, fps);
+    if ((!first || first->ratio > 1.0) && hi + 1 < action.first_frame) {
+      const std::optional<CalmFrame> calmer =
+          calmest_still(feet, calm, foot, hi + 1, action.first_frame - 1, fps);
+      if (calmer && (!first || calmer->ratio < first->ratio)) first = calmer;
+    }
+    if (!first) continue;
+    if (best.pivot < 0 || first->ratio < best_ratio) {
+      best_ratio = first->ratio;
+      best = {first->frame, last->frame, foot};
     }
   }
   if (best.pivot < 0)
     throw std::runtime_error(
         "loop transition: no foot stands still both before the action (frames " +
-        std::to_string(lo) + ".." + std::to_string(hi) + ") and after it (frames " +
-        std::to_string(action.last_frame + 1) + ".." + std::to_string(frames - 1) +
-        "): nothing to keep planted through a transition");
+        std::to_string(lo) + ".." +
+        std::to_string(action.first_frame > 0 ? action.first_frame - 1 : 0) +
+        ") and after it (frames " + std::to_string(action.last_frame + 1) + ".." +
+        std::to_string(frames - 1) + "): nothing to keep planted through a transition");
   return best;
 }
 
@@ -595,11 +625,12 @@ TransitionFrames blend_transition(FramePoser& poser, const AsfSkeleton& asf,
   const AlignedStreams streams = aligned_streams(poser, clip, ends, change.step, change.settle, m);
   const LegBones& pivot_leg = feet.legs[static_cast<std::size_t>(change.pivot)];
   const LegBones& other_leg = feet.legs[static_cast<std::size_t>(change.other)];
-  // No soft zone: the transition's pins are where the recorded feet stand, reachable by the
-  // recorded legs, and a stance on straight legs must stay straight where it joins the
-  // recording (a softened knee would bend there and jump back).
+  // No soft zone and no reach margin: the transition's pins are where the recorded feet stand,
+  // reachable by the recorded legs, and a stance on straight legs must stay straight where it
+  // joins the recording (a knee kept bent would jump back there).
   LegIkOptions ik;
   ik.softness = 0.0;
+  ik.reach_margin = 0.0;
   LegIk pivot_ik(asf, skeleton, pivot_leg, clip.angle_unit(), ik);
   LegIk other_ik(asf, skeleton, other_leg, clip.angle_unit(), ik);
   const double lift = options.step_height * feet.leg_length;

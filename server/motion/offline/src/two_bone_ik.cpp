@@ -231,6 +231,7 @@ LegIk::LegIk(const AsfSkeleton& asf, const Skeleton& skeleton, LegBones leg, Ang
   leg_length_ = glm::length(skeleton.bone(static_cast<std::size_t>(leg.femur)).offset) +
                 glm::length(skeleton.bone(static_cast<std::size_t>(leg.tibia)).offset);
   softness_ = std::max(0.0, options.softness) * leg_length_;
+  reach_margin_ = std::max(0.0, options.reach_margin) * leg_length_;
   const std::vector<double> zero(tibia_.axes.size(), 0.0);
   hinge_reach_ = hinge(zero).max_reach();
 }
@@ -547,7 +548,7 @@ glm::dvec3 LegIk::ankle_target_within_reach(const glm::dvec3& hip, const glm::dv
                                             glm::dquat& foot_used) const {
   const glm::dvec3 ankle_target =
       target - foot_used * hold.point_in_foot - hold.ankle_from_tibia_tip;
-  const double reach = soft_reach() - 1e-3 * leg_length_;
+  const double reach = soft_reach() - reach_margin_;
   const double lever = glm::length(hold.point_in_foot);
   if (glm::distance(ankle_target, hip) <= reach || lever <= 1e-12) return ankle_target;
   const glm::dvec3 d = hip - target;

@@ -4,7 +4,9 @@
 // the action back to the stance before it.
 //
 // - Kept: clip frames [kept_first, kept_last], the action and keep_stance_seconds of stance
-//   on each side (moved into the stances until a foot is planted at both ends), as recorded
+//   on each side (moved into the stances until a foot is planted at both ends; where the end
+//   frame changes more than the clip's median, the calmest frame within half a second more
+//   of stance, or within the keep margin, where a foot stands still), as recorded
 //   but for a vertical shift that puts the pivot (below) at one height in both stances: the
 //   stance standing higher is lowered onto the other as far as no foot goes under the clip's
 //   lowest foot point, the lower one raised by the rest, the shift going from the one to the
@@ -41,7 +43,8 @@
 namespace mocap::motion {
 
 struct LoopTransitionOptions {
-  double keep_stance_seconds = 0.25;  // of stance kept on each side of the action
+  // Of stance kept on each side of the action (less where the frames there are busy, above).
+  double keep_stance_seconds = 0.25;
   // Transition length: min_seconds plus seconds_per_leg_length for each leg length the
   // stepping foot travels, at most max_seconds. Longer than long_seconds counts as long.
   double min_seconds = 0.6;

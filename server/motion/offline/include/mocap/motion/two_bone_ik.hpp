@@ -75,7 +75,11 @@ KneeSolution solve_knee(const KneeHinge& hinge, double target_distance, double c
 double soften_reach(double distance, double max_reach, double softness);
 
 struct LegIkOptions {
-  double softness = 0.02;    // soft zone near full extension, fraction of the leg length
+  double softness = 0.02;  // soft zone near full extension, fraction of the leg length
+  // A pin out of reach turns the foot about it until the ankle is this far (fraction of the
+  // leg length) inside the soft reach. 0 lets a knee straighten fully: a recorded pose on
+  // straight legs is then its own solution (loop transitions, without a soft zone).
+  double reach_margin = 1e-3;
   int foot_iterations = 16;  // leg/foot passes: the foot's achievable orientation moves the ankle
   // Where the ASF limits of femur and foot keep the pin out of reach, solve again without
   // them (the knee keeps its range); LegIkResult says by how much they are exceeded. Off by
@@ -187,6 +191,7 @@ class LegIk {
   LegBones leg_;
   AngleUnit unit_;
   double softness_;
+  double reach_margin_;
   int foot_iterations_;
   bool relax_limits_;
   double branch_jump_;
