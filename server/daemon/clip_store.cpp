@@ -135,6 +135,7 @@ std::shared_ptr<const motion::Clip> build_served_clip(const ClipSpec& spec) {
   source.fps = spec.fps;
   source.skeleton_limits = served_skeleton_limits();
   source.retarget_target = spec.retarget;
+  source.retarget.floor_constraint = spec.retarget_floor;
   motion::Clip clip = [&] {
     try {
       return motion::ClipBuilder(served_recipe(std::move(source), spec.fit_tolerance, spec.loop))

@@ -201,7 +201,8 @@ void parse_log_table(const std::string& file, const toml::table& table, ServerCo
 ClipSpec parse_clip_table(const std::string& file, const std::filesystem::path& base,
                           const toml::table& table, std::size_t index) {
   ClipSpec clip;
-  const toml::node* fps_node = nullptr;  // a BVH motion refuses it: it has its own Frame Time
+  const toml::node* fps_node = nullptr;    // a BVH motion refuses it: it has its own Frame Time
+  const toml::node* floor_node = nullptr;  // needs `retarget`, in any order
   clip.origin = where(file, table.source());
   const std::string prefix = fmt::format("clip[{}].", index);
   for (auto&& [key, node] : table) {
@@ -237,6 +238,9 @@ ClipSpec parse_clip_table(const std::string& file, const std::filesystem::path& 
       if (target.empty()) fail_at(file, node, name, "must name an ASF skeleton file");
       clip.retarget = resolve(base, target);
       clip.retarget_origin = where(file, node.source()) + ": " + name;
+    } else if (key == "retarget_floor") {
+      floor_node = &node;
+      clip.retarget_floor = require_bool(file, node, name);
     } else {
       fail_at(file, node, name, "unknown key");
     }
@@ -249,6 +253,10 @@ ClipSpec parse_clip_table(const std::string& file, const std::filesystem::path& 
   };
   if (clip.name.empty()) missing("name");
   if (clip.motion.empty()) missing("motion");
+  if (floor_node != nullptr && clip.retarget.empty())
+    fail_at(file, *floor_node, prefix + "retarget_floor",
+            "needs `retarget` (the floor constraint is part of retargeting onto another "
+            "skeleton)");
   if (motion::is_bvh_path(clip.motion)) {
     if (const toml::node* skeleton = table.get("skeleton"))
       fail_at(file, *skeleton, prefix + "skeleton",

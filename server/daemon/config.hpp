@@ -56,6 +56,9 @@ struct ClipSpec {
   // same bones and dofs, other lengths; GET_SKELETON then returns it. Empty: as recorded.
   std::filesystem::path retarget{};
   std::string retarget_origin{};  // file:line:column of the key, for errors found at load
+  // Key `retarget_floor` (needs `retarget`): the retarget's floor constraint
+  // (RetargetOptions::floor_constraint, `mocap retarget --floor`). Config file only.
+  bool retarget_floor = false;
 };
 
 // [server.tls]: the certificate mocapd presents on its tls:// listeners, and how it checks the

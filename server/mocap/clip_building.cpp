@@ -95,13 +95,16 @@ motion::LoopSettings loop_settings(const motion::Skeleton& skeleton,
 }
 
 void add_loop(motion::Clip& clip, const LoopRequest& request, const motion::LoopSettings& settings,
-              const motion::ProgressCallback& progress) {
+              const motion::ProgressCallback& progress, const motion::Clip* retargeted_from) {
   motion::LoopBuild build;
   build.settings = settings;
   build.required = true;
   build.choice = request.choice();
   try {
-    motion::ClipBuilder::add_loop(clip, build, progress);
+    if (retargeted_from)
+      motion::ClipBuilder::add_retargeted_loop(clip, *retargeted_from, build, progress);
+    else
+      motion::ClipBuilder::add_loop(clip, build, progress);
   } catch (const std::invalid_argument& e) {
     throw UsageError(clip.origin.motion_file + ": cannot loop: " + e.what());
   } catch (const std::runtime_error& e) {

@@ -38,9 +38,11 @@ void add_fit(motion::Clip& clip, double tolerance, const motion::ProgressCallbac
 // ClipBuilder::add_loop (required); window outside the clip, too short, nothing loopable (with
 // the best score) or bad tolerances become UsageError with the library's message. `progress`
 // hears the window search (automatic requests) and then the uncounted stage "loop: building the
-// loop".
+// loop". A clip retargeted from `retargeted_from` keeps its cycle as mocapd's does
+// (ClipBuilder::add_retargeted_loop).
 void add_loop(motion::Clip& clip, const LoopRequest& request, const motion::LoopSettings& settings,
-              const motion::ProgressCallback& progress = {});
+              const motion::ProgressCallback& progress = {},
+              const motion::Clip* retargeted_from = nullptr);
 
 // A loop built, but not quite as asked (an action filling the clip, an explicit window missing
 // it; LoopReport::warning): "warning: FILE: ..." on stderr, never silently. Callers print it

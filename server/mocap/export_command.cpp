@@ -108,7 +108,8 @@ motion::Clip build_clip(const ExportOptions& options, ProgressLine& progress) {
     add_fit(clip, options.tolerance.value_or(kDefaultFitTolerance), progress.callback());
   if (options.mode == "loop")
     add_loop(clip, parse_loop_request(options.loop.value_or("auto")),
-             loop_settings(clip.skeleton, options.tolerance), progress.callback());
+             loop_settings(clip.skeleton, options.tolerance), progress.callback(),
+             retarget ? &loaded.clip : nullptr);  // moved from only when not retargeted
   progress.finish();
   if (clip.loop) print_loop_warning(clip.origin.motion_file, clip.loop->report());
   return clip;

@@ -220,6 +220,18 @@ class Synthetic(ExportCase):
         source = fk(self, self.asf, self.amc)
         self.assertLess(short[0]["root"][1], source[0]["root"][1] - 1.0)
 
+    def test_a_retargeted_loop_keeps_the_source_cycle(self):
+        """As mocapd serves it (docs/retargeting.md "Loops"): the same period, a shorter stride."""
+        looped = ["--mode", "loop", "--loop", "auto"]
+        source = self.export(self.asf, self.amc, *looped, "--out", self.path("source_loop.csv"))
+        for scale in ("0.1", "0.6"):
+            short = self.export(self.asf, self.amc, *looped, "--leg-scale", scale,
+                                "--out", self.path(f"short_loop_{scale}.csv"))
+            self.assertEqual(short["period"], source["period"], scale)
+            stride = math.hypot(short["stride"][0], short["stride"][2])
+            self.assertLess(stride, 0.8 * math.hypot(source["stride"][0], source["stride"][2]),
+                            scale)
+
     def test_spaced_bvh_names_survive_bvh_and_are_refused_by_asf(self):
         source = self.path("spaced.bvh")
         with open(source, "w") as f:

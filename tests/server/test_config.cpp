@@ -394,6 +394,39 @@ TEST(ClipFlag, TakesARetargetSkeletonAfterTheRate) {
   EXPECT_THROW(parse_clip_flag("walk=s.asf:m.amc>"), ConfigError);
 }
 
+TEST(Config, RetargetFloorNeedsRetargetAndABoolean) {
+  const std::string clip = "[[clip]]\nname = \"w\"\nskeleton = \"s.asf\"\nmotion = \"w.amc\"\n";
+  const ServerConfig on =
+      parse_config(clip + "retarget = \"short.asf\"\nretarget_floor = true\n", "test.toml");
+  ASSERT_EQ(on.clips.size(), 1u);
+  EXPECT_TRUE(on.clips[0].retarget_floor);
+  EXPECT_FALSE(
+      parse_config(clip + "retarget = \"short.asf\"\n", "test.toml").clips[0].retarget_floor);
+  // Before or after `retarget`, the key is located; without it, it is refused.
+  EXPECT_EQ(error_of(clip + "retarget_floor = true\n"),
+            "test.toml:5:18: clip[0].retarget_floor: needs `retarget` (the floor constraint is "
+            "part of retargeting onto another skeleton)");
+  EXPECT_EQ(error_of(clip + "retarget_floor = \"yes\"\nretarget = \"short.asf\"\n"),
+            "test.toml:5:18: clip[0].retarget_floor: expected a boolean, got string");
+  EXPECT_EQ(error_of(clip + "retarget = \"short.asf\"\nretarget_floor = 1\n"),
+            "test.toml:6:18: clip[0].retarget_floor: expected a boolean, got integer");
+}
+
+TEST(Config, ReferenceFileDocumentsEveryClipKeyAtItsDefault) {
+  // The commented-out [[clip]] block, uncommented, parses; its optional keys state the defaults.
+  const std::string block = reference_block("clip");
+  for (const char* key : {"name = ", "skeleton = ", "motion = ", "fps = ", "fit_tolerance = ",
+                          "loop = ", "retarget = ", "retarget_floor = "})
+    EXPECT_NE(block.find(std::string("\n") + key), std::string::npos) << "it lacks " << key;
+  const ServerConfig config = parse_config(block, "reference.toml", "/etc/mocapd");
+  ASSERT_EQ(config.clips.size(), 1u);
+  const ClipSpec defaults;
+  EXPECT_EQ(config.clips[0].fps, defaults.fps);
+  EXPECT_EQ(config.clips[0].fit_tolerance, defaults.fit_tolerance);
+  EXPECT_EQ(config.clips[0].loop.kind, defaults.loop.kind);
+  EXPECT_EQ(config.clips[0].retarget_floor, defaults.retarget_floor);
+}
+
 TEST(ClipFlag, OverridesConfigClipsByName) {
   std::vector<ClipSpec> clips{{"a", "1.asf", "1.amc", 120.0, ""},
                               {"b", "2.asf", "2.amc", 120.0, ""}};

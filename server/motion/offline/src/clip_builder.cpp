@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <vector>
 
 #include "mocap/motion/bvh.hpp"
@@ -109,6 +110,22 @@ RetargetSummary summarize(const RetargetResult& result) {
   return summary;
 }
 
+// Frames B - A of the window an automatic loop choice takes on `source`; none for another
+// choice or when the source has no recorded window (none closes, or its action loops through a
+// synthesised transition).
+std::optional<std::size_t> source_cycle_frames(const Clip& source, const LoopBuild& loop) {
+  using Kind = LoopChoice::Kind;
+  if (loop.choice.kind != Kind::automatic && loop.choice.kind != Kind::automatic_any)
+    return std::nullopt;
+  try {
+    const LoopWindow window =
+        choose_loop_window(source.skeleton, source.raw, loop.choice, loop.settings.search);
+    return window.end_frame - window.start_frame;
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
 }  // namespace
 
 Clip ClipBuilder::from_motion(std::string name, AsfSkeleton asf, const AmcMotion& motion,
@@ -157,6 +174,24 @@ void ClipBuilder::add_loop(Clip& clip, const LoopBuild& loop, const ProgressCall
   }
 }
 
+void ClipBuilder::add_retargeted_loop(Clip& clip, const Clip& source, const LoopBuild& loop,
+                                      const ProgressCallback& progress) {
+  if (const std::optional<std::size_t> cycle = source_cycle_frames(source, loop)) {
+    LoopBuild same_cycle = loop;
+    same_cycle.required = true;
+    const double fps = clip.raw.fps();
+    same_cycle.settings.search.min_cycle_seconds = (static_cast<double>(*cycle) - 0.5) / fps;
+    same_cycle.settings.search.max_cycle_seconds = (static_cast<double>(*cycle) + 0.5) / fps;
+    try {
+      add_loop(clip, same_cycle, progress);
+      if (!clip.loop->report().transition.synthesized) return;
+    } catch (const std::exception&) {
+      // No window of the source's length closes here: search them all below.
+    }
+  }
+  add_loop(clip, loop, progress);
+}
+
 Clip ClipBuilder::build(const ProgressCallback& progress) const {
   const ClipSource& source = recipe_.source;
   const bool demo = source.skeleton_file.empty() && source.motion_file.empty();
@@ -181,7 +216,9 @@ Clip ClipBuilder::build(const ProgressCallback& progress) const {
     asf = read_asf_file(source.skeleton_file, source.skeleton_limits);
     amc = read_amc_file(source.motion_file, asf);
   }
+  std::optional<Clip> before_retarget;  // the source, whose cycle a retargeted loop keeps
   if (!source.retarget_target.empty()) {
+    before_retarget.emplace(from_motion(source.name, asf, amc, origin));
     RetargetResult result;
     AsfSkeleton target;
     try {
@@ -199,7 +236,10 @@ Clip ClipBuilder::build(const ProgressCallback& progress) const {
   }
   Clip clip = from_motion(source.name, std::move(asf), amc, std::move(origin));
   if (recipe_.fit) add_fit(clip, *recipe_.fit, progress);
-  add_loop(clip, recipe_.loop, progress);
+  if (before_retarget)
+    add_retargeted_loop(clip, *before_retarget, recipe_.loop, progress);
+  else
+    add_loop(clip, recipe_.loop, progress);
   return clip;
 }
 

@@ -82,6 +82,13 @@ class ClipBuilder {
   // Adds the loop (or, when not required, the reason there is none). `progress` hears the window
   // search, then the uncounted stage "loop: building the loop".
   static void add_loop(Clip& clip, const LoopBuild& loop, const ProgressCallback& progress = {});
+  // add_loop for `clip` retargeted from `source` (docs/retargeting.md "Loops"): an automatic
+  // choice keeps the source's cycle, searching the retargeted motion only among windows as long
+  // as the source's own, so the period stays and the stride is the source's scaled by the root.
+  // Where the source has no recorded window, or none of that length closes on the retargeted
+  // motion, the search takes every window as add_loop does.
+  static void add_retargeted_loop(Clip& clip, const Clip& source, const LoopBuild& loop,
+                                  const ProgressCallback& progress = {});
 
  private:
   ClipRecipe recipe_;
