@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <optional>
 #include <vector>
@@ -83,6 +84,12 @@ FittedClip fit_raw(const Skeleton& skeleton, const RawClip& raw, const FitChoice
                   progress);
 }
 
+std::string format_ratio(double ratio) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.2f", ratio);
+  return text;
+}
+
 LoopClip build_loop(const Clip& clip, const LoopBuild& loop, const ProgressCallback& progress) {
   LoopWindow window;
   try {
@@ -95,7 +102,28 @@ LoopClip build_loop(const Clip& clip, const LoopBuild& loop, const ProgressCallb
                                  "no recorded window holding the action closes");
   }
   if (progress) progress({"loop: building the loop", 0, 0, 0});
-  return build_loop_clip(clip.skeleton, clip.raw, window, loop.settings);
+  LoopClip recorded = build_loop_clip(clip.skeleton, clip.raw, window, loop.settings);
+  // A recorded window around the action can close (its score) and still jump at the seam more
+  // than the clip changes from frame to frame: a transition between the stances may close it
+  // better, and the calmer seam is kept.
+  const LoopReport& report = recorded.report();
+  if (loop.choice.kind != LoopChoice::Kind::automatic || !window.has_action ||
+      !window.note.empty() || !(report.seam_ratio > 1.0))
+    return recorded;
+  try {
+    if (progress) progress({"loop: synthesising a transition", 0, 0, 0});
+    const std::string why = "the recorded window holding the action (frames " +
+                            std::to_string(window.start_frame) + ".." +
+                            std::to_string(window.end_frame) + ") jumps at its seam " +
+                            format_ratio(report.seam_ratio) + "x the clip's median change";
+    LoopClip synthesized =
+        build_transition_loop(clip.asf, clip.skeleton, clip.raw,
+                              detect_loop_action(clip.skeleton, clip.raw), loop.settings, why);
+    if (synthesized.report().seam_ratio < report.seam_ratio) return synthesized;
+  } catch (const std::exception&) {
+    // No stance to keep planted through a transition: the recorded window it is.
+  }
+  return recorded;
 }
 
 RetargetSummary summarize(const RetargetResult& result) {
