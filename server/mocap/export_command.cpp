@@ -39,7 +39,7 @@ struct ExportOptions {
   std::optional<double> seconds;
   std::optional<double> rate;
   std::string target_path;
-  std::optional<double> leg_scale;
+  BodyScaleFlags scale;
   double fps = 120.0;
   std::string out_path;
   std::string out_asf_path;
@@ -66,6 +66,7 @@ motion::ExportOutputs check_options(const ExportOptions& options) {
   });
   subcommand::invalid_argument_as_usage(
       "", [&] { motion::check_export_timing(export_timing(options)); });
+  options.scale.check();
   if (options.mode != "loop" && options.loop)
     throw UsageError("--loop applies to --mode loop only");
   if (options.mode == "raw" && options.tolerance)
@@ -91,7 +92,7 @@ void refuse_overwriting_inputs(const ExportOptions& options, const motion::Expor
 motion::Clip retargeted_clip(const ExportOptions& options, const LoadedMotion& loaded,
                              ProgressLine& progress) {
   const LoadedSkeleton target = options.target_path.empty()
-                                    ? leg_scaled_skeleton(loaded.clip, *options.leg_scale)
+                                    ? body_scaled_skeleton(loaded.clip, options.scale)
                                     : load_skeleton(options.target_path);
   return retarget_loaded_clip(loaded, target, loaded.clip.raw.fps(), true, false,
                               progress.callback())
@@ -101,7 +102,7 @@ motion::Clip retargeted_clip(const ExportOptions& options, const LoadedMotion& l
 // The clip the server would play: loaded, retargeted if asked, with the mode's form added.
 motion::Clip build_clip(const ExportOptions& options, ProgressLine& progress) {
   LoadedMotion loaded = load_motion(options.asf_path, options.amc_path, options.fps);
-  const bool retarget = !options.target_path.empty() || options.leg_scale;
+  const bool retarget = !options.target_path.empty() || options.scale.any();
   motion::Clip clip =
       retarget ? retargeted_clip(options, loaded, progress) : std::move(loaded.clip);
   if (options.mode == "fit")
@@ -212,9 +213,7 @@ Command add_export_command(CLI::App& parent) {
   auto* to = app->add_option("--to", options->target_path,
                              "Retarget onto this skeleton (ASF or BVH: the same bones, other "
                              "lengths) first, as `mocap retarget`");
-  app->add_option("--leg-scale", options->leg_scale,
-                  "Retarget onto the source skeleton with femurs and tibias scaled by F")
-      ->excludes(to);
+  add_body_scale_options(*app, options->scale, to);
   add_fps_option(*app, options->fps);
   app->add_option("--out", options->out_path, "The file to write")->required();
   app->add_option("--out-asf", options->out_asf_path,

@@ -1,5 +1,6 @@
-// `mocap retarget SRC.asf MOTION.amc --to DST.asf [--out OUT.amc] [--json]`: play a motion on a
-// skeleton with other bone lengths without foot skate, and report the skate before and after.
+// `mocap retarget SRC.asf MOTION.amc --to DST.asf [--out OUT.amc] [--json]` (or --leg-scale,
+// --arm-scale, --spine-scale F instead of --to): play a motion on a skeleton with other bone
+// lengths without foot skate, and report the skate before and after.
 
 #include <filesystem>
 #include <fstream>
@@ -24,7 +25,7 @@ struct RetargetOptions {
   std::string asf_path;
   std::string amc_path;
   std::string target_path;
-  double leg_scale = 0.0;
+  BodyScaleFlags scale;
   std::string out_path;
   std::string out_asf_path;
   std::string tracks_path;
@@ -176,15 +177,30 @@ std::string ground_tracks_csv(const LoadedMotion& source, const RetargetedClip& 
   return out.str();
 }
 
-void print_json(const RetargetOptions& options, const motion::RetargetResult& result,
-                double mm_per_unit) {
+// What the scale flags changed: the factor of every part (1: as the source) and of every bone.
+void print_scaled(JsonWriter& json, const std::vector<motion::BoneLengthScale>& scaled,
+                  const motion::BodyScale& factors) {
+  json.key("scaled").begin_object();
+  json.key("legs").value(factors.legs);
+  json.key("arms").value(factors.arms);
+  json.key("spine").value(factors.spine);
+  json.key("bones").begin_object();
+  for (const motion::BoneLengthScale& bone : scaled) json.key(bone.bone).value(bone.factor);
+  json.end_object();
+  json.end_object();
+}
+
+void print_json(const RetargetOptions& options, const LoadedMotion& source,
+                const motion::RetargetResult& result, double mm_per_unit) {
   JsonWriter json;
   json.begin_object();
   json.key("source").value(options.asf_path);
   json.key("motion").value(options.amc_path.empty() ? options.asf_path : options.amc_path);
-  json.key("target").value(options.target_path.empty()
-                               ? "leg-scale " + format_double(options.leg_scale)
-                               : options.target_path);
+  json.key("target").value(options.target_path.empty() ? options.scale.label()
+                                                       : options.target_path);
+  if (options.scale.any())
+    print_scaled(json, motion::body_scale_bones(source.clip.asf, options.scale.factors()),
+                 options.scale.factors());
   json.key("corrected").value(!options.naive);
   json.key("mm_per_unit").value(mm_per_unit);
   json.key("root_scale").value(result.root_scale);
@@ -283,8 +299,10 @@ void print_json(const RetargetOptions& options, const motion::RetargetResult& re
   std::cout << json.str() << '\n';
 }
 
-void print_text(const motion::RetargetResult& result, double mm_per_unit) {
+void print_text(const RetargetOptions& options, const motion::RetargetResult& result,
+                double mm_per_unit) {
   std::ostringstream out;
+  if (options.scale.any()) out << "target: the source skeleton, " << options.scale.label() << '\n';
   out << "root scale " << format_double(result.root_scale) << " (hip height "
       << format_double(result.source_hip_height) << " -> "
       << format_double(result.target_hip_height) << "), " << result.reports.size() << " contacts\n";
@@ -328,11 +346,14 @@ std::string asf_amc_text(const char* option, const Write& write) {
 }
 
 int run_retarget(const RetargetOptions& options) {
-  if (options.target_path.empty() == (options.leg_scale == 0.0))
-    throw UsageError("give exactly one of --to DST.asf and --leg-scale F");
+  if (options.target_path.empty() != options.scale.any())
+    throw UsageError(
+        "give exactly one of --to DST.asf and the scale flags (--leg-scale F, --arm-scale F, "
+        "--spine-scale F, combinable)");
+  options.scale.check();
   const LoadedMotion source = load_motion(options.asf_path, options.amc_path, options.fps);
   const LoadedSkeleton target = options.target_path.empty()
-                                    ? leg_scaled_skeleton(source.clip, options.leg_scale)
+                                    ? body_scaled_skeleton(source.clip, options.scale)
                                     : load_skeleton(options.target_path);
   if (!options.out_asf_path.empty())
     write_file(options.out_asf_path,
@@ -364,9 +385,9 @@ int run_retarget(const RetargetOptions& options) {
                  "--ground-tracks");
   }
   if (options.json)
-    print_json(options, retargeted.result, mm_per_unit);
+    print_json(options, source, retargeted.result, mm_per_unit);
   else
-    print_text(retargeted.result, mm_per_unit);
+    print_text(options, retargeted.result, mm_per_unit);
   return kExitOk;
 }
 
@@ -380,8 +401,7 @@ Command add_retarget_command(CLI::App& parent) {
   add_clip_files(*app, options->asf_path, options->amc_path);
   app->add_option("--to", options->target_path,
                   "Target ASF skeleton: the same bones and dofs, other lengths");
-  app->add_option("--leg-scale", options->leg_scale,
-                  "Instead of --to: the source skeleton with femurs and tibias scaled by F");
+  add_body_scale_options(*app, options->scale);
   app->add_option("--out", options->out_path, "Write the corrected motion as AMC for the target");
   app->add_option("--out-asf", options->out_asf_path, "Write the target skeleton as ASF");
   app->add_option("--tracks", options->tracks_path,

@@ -13,6 +13,24 @@ import tempfile
 from cli_support import DATA, CliTestCase, have_data, main, mocap_file, run
 
 MM_PER_UNIT = 25.4 / 0.45
+PARTS = {"legs": ("lfemur", "ltibia", "rfemur", "rtibia"),
+         "arms": ("lhumerus", "lradius", "rhumerus", "rradius"),
+         "spine": ("lowerback", "upperback", "thorax", "lowerneck", "upperneck")}
+BODY_SCALE = {"legs": 0.6, "arms": 0.7, "spine": 1.3}
+BODY_SCALE_FLAGS = ("--leg-scale", "0.6", "--arm-scale", "0.7", "--spine-scale", "1.3")
+
+
+def bone_lengths(asf_path):
+    """{bone name: length} of an ASF file's :bonedata."""
+    lengths, name = {}, None
+    with open(asf_path) as f:
+        for line in f:
+            words = line.split()
+            if len(words) == 2 and words[0] == "name":
+                name = words[1]
+            elif len(words) == 2 and words[0] == "length" and name is not None:
+                lengths[name] = float(words[1])
+    return lengths
 
 
 class Synthetic(CliTestCase):
@@ -31,7 +49,8 @@ class Synthetic(CliTestCase):
     def test_help(self):
         result = run("retarget", "--help")
         self.assert_ok(result)
-        for option in ("--to", "--leg-scale", "--out", "--json", "--tracks"):
+        for option in ("--to", "--leg-scale", "--arm-scale", "--spine-scale", "--out", "--json",
+                       "--tracks"):
             self.assertIn(option, result.stdout)
 
     def test_sixty_percent_legs_json_and_written_files(self):
@@ -77,6 +96,69 @@ class Synthetic(CliTestCase):
             for bone, tip in x["tips"].items():
                 for u, v in zip(tip, y["tips"][bone]):
                     self.assertAlmostEqual(u, v, places=6)
+
+    def test_arms_and_spine_scale_with_the_legs(self):
+        out_asf = os.path.join(self.tmp.name, "body.asf")
+        out_amc = os.path.join(self.tmp.name, "body.amc")
+        result = run("retarget", self.asf, self.amc, *BODY_SCALE_FLAGS, "--out-asf", out_asf,
+                     "--out", out_amc, "--json", "--quiet")
+        self.assert_ok(result)
+        report = json.loads(result.stdout)
+        self.assertEqual(report["target"], "leg-scale 0.6 arm-scale 0.7 spine-scale 1.3")
+        scaled = report["scaled"]
+        self.assertEqual({part: scaled[part] for part in PARTS}, BODY_SCALE)
+        self.assertEqual(scaled["bones"], {bone: BODY_SCALE[part]
+                                           for part, bones in PARTS.items() for bone in bones})
+        # Exactly the named bones change, by their part's factor (ASF text: 6 digits).
+        source, written = bone_lengths(self.asf), bone_lengths(out_asf)
+        self.assertEqual(set(written), set(source))
+        for bone, length in source.items():
+            self.assertAlmostEqual(written[bone], length * scaled["bones"].get(bone, 1.0),
+                                   places=5, msg=bone)
+        self.assertLess(report["max_slide_after"], 1e-6)
+        self.assertEqual(report["unreachable_frames"], [])
+        # Arms and spine change no channel: the contacts and floor are the legs' alone.
+        legs = json.loads(run("retarget", self.asf, self.amc, "--leg-scale", "0.6", "--json",
+                              "--quiet").stdout)
+        self.assertEqual(report["contacts"], legs["contacts"])
+        self.assertEqual(report["ground"], legs["ground"])
+        self.assertEqual(legs["scaled"]["bones"], {bone: 0.6 for bone in PARTS["legs"]})
+        # `mocap export` takes the same flags and builds the same skeleton and motion.
+        exported_amc = os.path.join(self.tmp.name, "body_export.amc")
+        exported_asf = os.path.join(self.tmp.name, "body_export.asf")
+        self.assert_ok(run("export", self.asf, self.amc, *BODY_SCALE_FLAGS, "--out", exported_amc,
+                           "--out-asf", exported_asf, "--quiet"))
+        self.assertEqual(bone_lengths(exported_asf), written)
+        a = run("sample", out_asf, out_amc, "--times", "0,0.5,1.5", "--json")
+        b = run("sample", exported_asf, exported_amc, "--times", "0,0.5,1.5", "--json")
+        self.assert_ok(a)
+        self.assert_ok(b)
+        for x, y in zip(json.loads(a.stdout)["samples"], json.loads(b.stdout)["samples"]):
+            for bone, tip in x["tips"].items():
+                for u, v in zip(tip, y["tips"][bone]):
+                    self.assertAlmostEqual(u, v, places=5)
+
+    def test_bad_scale_factors_name_their_flag(self):
+        out = os.path.join(self.tmp.name, "bad.bvh")
+        for flag in ("--leg-scale", "--arm-scale", "--spine-scale"):
+            for bad in ("0", "-1", "nan"):
+                with self.subTest(flag=flag, factor=bad):
+                    self.assert_bad_input(run("retarget", self.asf, self.amc, flag, bad),
+                                          flag, "positive factor")
+                    self.assert_bad_input(run("export", self.asf, self.amc, flag, bad,
+                                              "--out", out), flag, "positive factor")
+        # With --to, or on a skeleton without the CMU arm bones, nothing is scaled.
+        self.assert_bad_input(run("retarget", self.asf, self.amc, "--to", self.asf,
+                                  "--spine-scale", "1.3"), "--to", "--spine-scale")
+        renamed = {}
+        for path in (self.asf, self.amc):
+            with open(path) as f:
+                text = f.read()
+            renamed[path] = os.path.join(self.tmp.name, "no_humerus_" + os.path.basename(path))
+            with open(renamed[path], "w") as f:
+                f.write(text.replace("lhumerus", "lupperarm"))
+        self.assert_bad_input(run("retarget", renamed[self.asf], renamed[self.amc],
+                                  "--arm-scale", "0.7"), "cannot scale the arms", "lhumerus")
 
     def test_naive_skates(self):
         result = run("retarget", self.asf, self.amc, "--leg-scale", "0.6", "--naive", "--json")

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include <glm/geometric.hpp>
 
@@ -87,6 +88,50 @@ AsfSkeleton scale_leg_lengths(const AsfSkeleton& skeleton, double femur_factor, 
                                             {legs[1].femur, femur_factor},
                                             {legs[1].tibia, tibia_factor}};
   return scale_bone_lengths(skeleton, scales);
+}
+
+std::vector<std::string> cmu_arm_bone_names() {
+  return {"lhumerus", "lradius", "rhumerus", "rradius"};
+}
+
+std::vector<std::string> cmu_spine_bone_names() {
+  return {"lowerback", "upperback", "thorax", "lowerneck", "upperneck"};
+}
+
+std::vector<BoneLengthScale> body_scale_bones(
+    const AsfSkeleton& skeleton, const BodyScale& scale,
+    const std::optional<std::array<LegBoneNames, 2>>& legs) {
+  for (const auto& [part, factor] : {std::pair{"legs", scale.legs}, std::pair{"arms", scale.arms},
+                                     std::pair{"spine", scale.spine}})
+    if (!std::isfinite(factor) || factor < 0.0)
+      throw std::invalid_argument(std::string("the ") + part +
+                                  " factor must be finite and >= 0, got " + std::to_string(factor));
+  std::vector<BoneLengthScale> bones;
+  const auto add_part = [&](const char* part, double factor,
+                            const std::vector<std::string>& names) {
+    if (factor == 1.0) return;
+    std::string missing;
+    for (const std::string& name : names)
+      if (skeleton.find_bone(name) < 0) missing += (missing.empty() ? "" : ", ") + name;
+    if (!missing.empty())
+      throw std::invalid_argument("cannot scale the " + std::string(part) + ": skeleton '" +
+                                  skeleton.name + "' has no bone(s) " + missing +
+                                  " (arms and spine go by the CMU bone names)");
+    for (const std::string& name : names) bones.push_back({name, factor});
+  };
+  if (scale.legs != 1.0) {
+    const std::array<LegBoneNames, 2> leg_names = legs ? *legs : leg_bone_names(skeleton);
+    add_part("legs", scale.legs,
+             {leg_names[0].femur, leg_names[0].tibia, leg_names[1].femur, leg_names[1].tibia});
+  }
+  add_part("arms", scale.arms, cmu_arm_bone_names());
+  add_part("spine", scale.spine, cmu_spine_bone_names());
+  return bones;
+}
+
+AsfSkeleton scale_body_lengths(const AsfSkeleton& skeleton, const BodyScale& scale,
+                               const std::optional<std::array<LegBoneNames, 2>>& legs) {
+  return scale_bone_lengths(skeleton, body_scale_bones(skeleton, scale, legs));
 }
 
 void check_retarget_compatible(const AsfSkeleton& src, const AsfSkeleton& dst) {

@@ -35,6 +35,7 @@
 #include "mocap/motion/foot_contacts.hpp"
 #include "mocap/motion/foot_ground.hpp"
 #include "mocap/motion/progress.hpp"
+#include "mocap/motion/skeleton.hpp"
 #include "mocap/motion/two_bone_ik.hpp"
 
 namespace mocap::motion {
@@ -44,6 +45,32 @@ namespace mocap::motion {
 // like leg_bone_names when `legs` is not given and the skeleton's legs cannot be found.
 AsfSkeleton scale_leg_lengths(const AsfSkeleton& skeleton, double femur_factor, double tibia_factor,
                               const std::optional<std::array<LegBoneNames, 2>>& legs = {});
+
+// Length factors per body part for scale_body_lengths (1: the part keeps its lengths).
+struct BodyScale {
+  double legs = 1.0;   // femur and tibia of both legs (leg_bone_names)
+  double arms = 1.0;   // humerus and radius of both arms (cmu_arm_bone_names)
+  double spine = 1.0;  // lowerback to upperneck (cmu_spine_bone_names)
+};
+
+// The CMU bone names of the arm and spine parts: lhumerus, lradius, rhumerus, rradius; and
+// lowerback, upperback, thorax, lowerneck, upperneck. Clavicles, wrists, hands and the head
+// keep their lengths.
+std::vector<std::string> cmu_arm_bone_names();
+std::vector<std::string> cmu_spine_bone_names();
+
+// Every bone a BodyScale changes, with its factor: the legs' femurs and tibias (`legs`, or
+// leg_bone_names), the CMU arm and spine bones. A part at factor 1 lists nothing and need not
+// exist in the skeleton; a part to scale whose bones are missing throws std::invalid_argument
+// naming the part and the missing bones, a factor that is not finite and >= 0 naming the part.
+std::vector<BoneLengthScale> body_scale_bones(
+    const AsfSkeleton& skeleton, const BodyScale& scale,
+    const std::optional<std::array<LegBoneNames, 2>>& legs = {});
+
+// A copy of `skeleton` with the bones of body_scale_bones scaled (scale_bone_lengths): joint
+// angles mean the same thing on it, so `retarget` copies them and corrects the legs only.
+AsfSkeleton scale_body_lengths(const AsfSkeleton& skeleton, const BodyScale& scale,
+                               const std::optional<std::array<LegBoneNames, 2>>& legs = {});
 
 // Throws std::invalid_argument unless `dst` has exactly the bones of `src` (by name) with the
 // same dof lists: the message lists missing bones, extra bones and dof mismatches.
