@@ -92,7 +92,7 @@ namespace {
 // stamp that far ahead of the steady deadlines: OSC receivers then hold each bundle back until
 // its timetag (liblo dispatches its messages later, outside the bundle), and ROS 2 sees stamps
 // from the future. So the wall clock is read between two steady reads, and again while they
-// lie far apart; the wall time is taken for the first steady read.
+// lie far apart; the wall time is taken for the second steady read.
 struct ClockPair {
   TimedOutputLoop::Clock::time_point steady;
   std::chrono::system_clock::time_point wall;
@@ -108,10 +108,9 @@ ClockPair read_clock_pair() {
     const auto after = TimedOutputLoop::Clock::now();
     if (after - before < best_gap) {
       best_gap = after - before;
-      // The wall reading happened somewhere in [before, after]: taking it for `before` can
-      // only make stamps earlier than the truth (by at most the gap), never later.
-      best = {before, wall - std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                                 after - before)};
+      // The wall reading happened somewhere in [before, after]: taking it for `after` can only
+      // make stamps earlier than the truth (by at most the gap), never later.
+      best = {after, wall};
     }
     if (best_gap <= kClose) break;
   }

@@ -1,8 +1,9 @@
 // The [[dds]] publisher read back with Cyclone's own reader in this process (a sanity check of
 // the numbers; the cross-vendor check is tests/dds/'s Fast DDS subscriber): the ROS 2 type
 // names, the JointState's names (the URDF's), positions and velocities in radians and metres,
-// the TF tree whose composition is the FK's world frames, stamps 1/rate apart on the wall clock,
-// and the matched subscribers STATS reports.
+// the TF tree whose composition is the FK's world frames, both to the bit what QUERY answers at
+// that clip time, stamps 1/rate apart on the wall clock, and the matched subscribers STATS
+// reports.
 
 #include <gtest/gtest.h>
 
@@ -28,6 +29,7 @@
 #include "pose_service.hpp"
 #include "sensor_msgs.h"
 #include "tf2_msgs.h"
+#include "timed_output.hpp"
 
 namespace mocap::daemon {
 namespace {
@@ -78,7 +80,10 @@ double stamp_seconds(const builtin_interfaces_msg_dds__Time_& t) {
   return static_cast<double>(t.sec) + 1e-9 * static_cast<double>(t.nanosec);
 }
 
-TEST(DdsOutput, CycloneReaderGetsTheUrdfJointsAndTheFkFrames) {
+// Raw and fit mode (loop mode runs on without end: it has no last pose to hold).
+class DdsOutputInMode : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(DdsOutputInMode, CycloneReaderGetsTheUrdfJointsAndTheFkFrames) {
   EXPECT_STREQ(sensor_msgs_msg_dds__JointState__desc.m_typename,
                "sensor_msgs::msg::dds_::JointState_");
   EXPECT_STREQ(tf2_msgs_msg_dds__TFMessage__desc.m_typename, "tf2_msgs::msg::dds_::TFMessage_");
@@ -92,6 +97,8 @@ TEST(DdsOutput, CycloneReaderGetsTheUrdfJointsAndTheFkFrames) {
   settings.start_time = clip->raw.duration();
   settings.domain_id = 100 + static_cast<std::uint32_t>(::getpid() % 100);
   settings.world_frame = "map";
+  settings.mode = GetParam();
+  const protocol::QueryMode mode = output_mode(settings.mode);
   ServerStats stats;
   Reader reader(settings.domain_id);
   DdsPublishers publishers({settings}, store, stats);
@@ -102,7 +109,7 @@ TEST(DdsOutput, CycloneReaderGetsTheUrdfJointsAndTheFkFrames) {
   const double time = clip->raw.duration();
   protocol::PoseLayout layout;
   ASSERT_FALSE(make_layout(*clip, protocol::PoseKind::dof_values, true, {}, "test", layout));
-  LayoutSampler dofs(clip, layout, protocol::QueryMode::raw);
+  LayoutSampler dofs(clip, layout, mode);
   std::vector<double> dof_values(dofs.values_per_pose());
   dofs.sample(time, dof_values);
   std::vector<std::size_t> first(clip->skeleton.bone_count());
@@ -129,9 +136,9 @@ TEST(DdsOutput, CycloneReaderGetsTheUrdfJointsAndTheFkFrames) {
       const double scale = motion::is_angle(joints[j].dof)
                                ? motion::to_radians(1.0, clip->raw.angle_unit())
                                : metres;
-      EXPECT_NEAR(js.position._buffer[j], dof_values[value] * scale, 1e-12) << joints[j].name;
-      EXPECT_NEAR(js.velocity._buffer[j], dof_values[value + channels] * scale, 1e-9)
-          << joints[j].name;
+      // To the bit: the publisher converts QUERY's own numbers, nothing else.
+      EXPECT_EQ(js.position._buffer[j], dof_values[value] * scale) << joints[j].name;
+      EXPECT_EQ(js.velocity._buffer[j], dof_values[value + channels] * scale) << joints[j].name;
     }
   });
   ASSERT_GE(stamps.size(), 2u);
@@ -145,7 +152,7 @@ TEST(DdsOutput, CycloneReaderGetsTheUrdfJointsAndTheFkFrames) {
   protocol::PoseLayout world_layout;
   ASSERT_FALSE(
       make_layout(*clip, protocol::PoseKind::world_transforms, true, {}, "test", world_layout));
-  LayoutSampler world(clip, world_layout, protocol::QueryMode::raw);
+  LayoutSampler world(clip, world_layout, mode);
   std::vector<double> world_values(world.values_per_pose());
   world.sample(time, world_values);
   const std::vector<std::string> frames = motion::ros_bone_names(clip->asf);
@@ -173,6 +180,19 @@ TEST(DdsOutput, CycloneReaderGetsTheUrdfJointsAndTheFkFrames) {
       const auto& [wq, wo] = in_world[t.child_frame_id];
       EXPECT_NEAR(std::abs(glm::dot(wq, eq)), 1.0, 1e-12) << frames[k];
       EXPECT_NEAR(glm::length(wo - eo), 0.0, 1e-9) << frames[k];
+      // To the bit: relative to the parent's frame of QUERY's world_transforms (with rates, the
+      // double-precision evaluation), as tf wants it.
+      glm::dquat local_rotation = eq;
+      glm::dvec3 local_origin(expected[4], expected[5], expected[6]);
+      if (parent >= 0) {
+        const double* p = world_values.data() + 14 * static_cast<std::size_t>(parent);
+        const glm::dquat to_parent = glm::conjugate(glm::dquat(p[3], p[0], p[1], p[2]));
+        local_origin = to_parent * (local_origin - glm::dvec3(p[4], p[5], p[6]));
+        local_rotation = to_parent * local_rotation;
+      }
+      local_rotation = glm::normalize(local_rotation);
+      EXPECT_EQ(q, local_rotation) << frames[k];
+      EXPECT_EQ(v, local_origin * metres) << frames[k];
     }
   });
   EXPECT_EQ(stamps.empty(), false);
@@ -188,6 +208,8 @@ TEST(DdsOutput, CycloneReaderGetsTheUrdfJointsAndTheFkFrames) {
   publishers.stop();
   EXPECT_EQ(stats.dds[0].running, 0u);
 }
+
+INSTANTIATE_TEST_SUITE_P(Modes, DdsOutputInMode, ::testing::Values("raw", "fit"));
 
 // DDS failing at run time (here: a Cyclone configuration naming an interface this host lacks,
 // so no participant can be made) leaves the publication off, reported in STATS, and throws

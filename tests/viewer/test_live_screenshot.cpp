@@ -5,19 +5,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <spawn.h>
-
 #include <array>
-#include <chrono>
-#include <csignal>
-#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -45,33 +40,13 @@ class LiveScreenshot : public ::testing::Test {
            ("mocap-view-test-" + std::to_string(::getpid()) + "-" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
-    const std::string port_file = (dir_ / "port").string();
-    std::vector<std::string> args{MOCAP_MOCAPD_PATH, "--listen",    "127.0.0.1:0", "--port-file",
-                                  port_file,         "--log-level", "warn"};
-    std::vector<char*> argv;
-    for (std::string& arg : args) argv.push_back(arg.data());
-    argv.push_back(nullptr);
-    ASSERT_EQ(posix_spawn(&server_pid_, argv[0], nullptr, nullptr, argv.data(), environ), 0);
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while (std::chrono::steady_clock::now() < deadline) {
-      std::ifstream in(port_file);
-      std::string line;
-      if (in && std::getline(in, line) && !line.empty()) {
-        server_ = line;
-        break;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    ASSERT_FALSE(server_.empty()) << "mocapd wrote no port file within 20 s";
+    mocapd_.emplace(MOCAP_MOCAPD_PATH, dir_, std::vector<std::string>{});
+    server_ = mocapd_->endpoint();
 #endif
   }
 
   void TearDown() override {
-    if (server_pid_ > 0) {
-      ::kill(server_pid_, SIGTERM);
-      int status = 0;
-      ::waitpid(server_pid_, &status, 0);
-    }
+    mocapd_.reset();  // stopped before its directory goes
     std::error_code ignored;
     if (!dir_.empty()) fs::remove_all(dir_, ignored);
   }
@@ -166,7 +141,7 @@ class LiveScreenshot : public ::testing::Test {
   }
 
   fs::path dir_;
-  pid_t server_pid_ = -1;
+  std::optional<MocapdChild> mocapd_;
   std::string server_;
 };
 

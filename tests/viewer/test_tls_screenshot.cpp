@@ -6,17 +6,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <spawn.h>
-
-#include <chrono>
-#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
-#include <thread>
-#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -53,11 +48,7 @@ class TlsScreenshot : public ::testing::Test {
   }
 
   void TearDown() override {
-    if (server_pid_ > 0) {
-      ::kill(server_pid_, SIGTERM);
-      int status = 0;
-      ::waitpid(server_pid_, &status, 0);
-    }
+    server_.reset();  // stopped before its directory goes
     std::error_code ignored;
     if (!dir_.empty()) fs::remove_all(dir_, ignored);
   }
@@ -82,31 +73,19 @@ class TlsScreenshot : public ::testing::Test {
         "-days 2 -extfile server.ext");
   }
 
+  // Listening on tls:// and plain endpoints, configured by a file (TLS has no command-line
+  // flags).
   void start_server() {
 #ifdef MOCAP_MOCAPD_PATH
     const fs::path config = dir_ / "mocapd.toml";
     std::ofstream(config) << "[server]\nlisten = [\"tls://127.0.0.1:0\", \"127.0.0.1:0\"]\n"
                           << "[server.tls]\ncertificate = \"server.pem\"\n"
                           << "private_key = \"server.key\"\n[log]\nlevel = \"warn\"\n";
-    const std::string port_file = (dir_ / "endpoints").string();
-    std::vector<std::string> args{MOCAP_MOCAPD_PATH, "--config", config.string(), "--port-file",
-                                  port_file};
-    std::vector<char*> argv;
-    for (std::string& arg : args) argv.push_back(arg.data());
-    argv.push_back(nullptr);
-    ASSERT_EQ(posix_spawn(&server_pid_, argv[0], nullptr, nullptr, argv.data(), environ), 0);
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while (std::chrono::steady_clock::now() < deadline && tls_endpoint_.empty()) {
-      std::ifstream in(port_file);
-      std::vector<std::string> lines;
-      for (std::string line; std::getline(in, line);)
-        if (!line.empty()) lines.push_back(line);
-      if (lines.size() == 2)
-        for (const std::string& line : lines)
-          (line.starts_with("tls://") ? tls_endpoint_ : plain_endpoint_) = line;
-      if (tls_endpoint_.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    ASSERT_FALSE(tls_endpoint_.empty()) << "mocapd wrote no tls:// endpoint within 20 s";
+    server_.emplace(MOCAP_MOCAPD_PATH, dir_, config, 2);
+    for (const std::string& endpoint : server_->endpoints())
+      (endpoint.starts_with("tls://") ? tls_endpoint_ : plain_endpoint_) = endpoint;
+    ASSERT_FALSE(tls_endpoint_.empty()) << "mocapd listed no tls:// endpoint";
+    ASSERT_FALSE(plain_endpoint_.empty()) << "mocapd listed no plain endpoint";
 #endif
   }
 
@@ -125,7 +104,7 @@ class TlsScreenshot : public ::testing::Test {
   }
 
   fs::path dir_;
-  pid_t server_pid_ = -1;
+  std::optional<MocapdChild> server_;
   std::string tls_endpoint_;
   std::string plain_endpoint_;
 };

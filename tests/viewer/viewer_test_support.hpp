@@ -124,32 +124,22 @@ inline bool is_character(const std::array<int, 3>& rgb) {
   return paint == Paint::left || paint == Paint::centre || paint == Paint::right;
 }
 
-// A mocapd on 127.0.0.1 with a free port, stopped (SIGTERM) when this goes.
+// A mocapd child, stopped (SIGTERM) when this goes. It writes its endpoints to dir/port, one a
+// line; it is ready once that file lists every endpoint it listens on.
 class MocapdChild {
  public:
+  // Listening on 127.0.0.1 with a free port, logging warnings, with `extra_args` (clips...).
   MocapdChild(const std::string& mocapd_path, const fs::path& dir,
-              const std::vector<std::string>& extra_args) {
-    const std::string port_file = (dir / "port").string();
-    std::vector<std::string> args{mocapd_path, "--listen",    "127.0.0.1:0", "--port-file",
-                                  port_file,   "--log-level", "warn"};
-    args.insert(args.end(), extra_args.begin(), extra_args.end());
-    std::vector<char*> argv;
-    for (std::string& arg : args) argv.push_back(arg.data());
-    argv.push_back(nullptr);
-    if (posix_spawn(&pid_, argv[0], nullptr, nullptr, argv.data(), environ) != 0)
-      throw std::runtime_error("cannot start " + mocapd_path);
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while (std::chrono::steady_clock::now() < deadline) {
-      std::ifstream in(port_file);
-      std::string line;
-      if (in && std::getline(in, line) && !line.empty()) {
-        endpoint_ = line;
-        return;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    throw std::runtime_error("mocapd wrote no port file within 20 s");
-  }
+              const std::vector<std::string>& extra_args)
+      : MocapdChild(mocapd_path, dir, listen_arguments(extra_args), 1) {}
+
+  // Configured by the file `config` (its listeners and log level), listening on
+  // `endpoint_count` endpoints.
+  MocapdChild(const std::string& mocapd_path, const fs::path& dir, const fs::path& config,
+              std::size_t endpoint_count)
+      : MocapdChild(mocapd_path, dir, std::vector<std::string>{"--config", config.string()},
+                    endpoint_count) {}
+
   ~MocapdChild() {
     if (pid_ > 0) {
       ::kill(pid_, SIGTERM);
@@ -159,11 +149,51 @@ class MocapdChild {
   }
   MocapdChild(const MocapdChild&) = delete;
   MocapdChild& operator=(const MocapdChild&) = delete;
-  const std::string& endpoint() const { return endpoint_; }
+
+  const std::string& endpoint() const { return endpoints_.front(); }
+  // In the port file's order.
+  const std::vector<std::string>& endpoints() const { return endpoints_; }
 
  private:
+  static std::vector<std::string> listen_arguments(const std::vector<std::string>& extra_args) {
+    std::vector<std::string> args{"--listen", "127.0.0.1:0", "--log-level", "warn"};
+    args.insert(args.end(), extra_args.begin(), extra_args.end());
+    return args;
+  }
+
+  MocapdChild(const std::string& mocapd_path, const fs::path& dir, std::vector<std::string> args,
+              std::size_t endpoint_count) {
+    const std::string port_file = (dir / "port").string();
+    args.insert(args.begin(), {mocapd_path, "--port-file", port_file});
+    std::vector<char*> argv;
+    for (std::string& arg : args) argv.push_back(arg.data());
+    argv.push_back(nullptr);
+    if (posix_spawn(&pid_, argv[0], nullptr, nullptr, argv.data(), environ) != 0)
+      throw std::runtime_error("cannot start " + mocapd_path);
+    // mocapd renames the finished file into place: once there, it lists every endpoint.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (std::chrono::steady_clock::now() < deadline) {
+      std::ifstream in(port_file);
+      for (std::string line; std::getline(in, line);)
+        if (!line.empty()) endpoints_.push_back(line);
+      if (endpoints_.size() == endpoint_count) return;
+      if (!endpoints_.empty())
+        fail(port_file + " lists " + std::to_string(endpoints_.size()) + " endpoint(s), not " +
+             std::to_string(endpoint_count));
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    fail("mocapd wrote no port file " + port_file + " within 20 s");
+  }
+
+  // A constructor that throws runs no destructor: the child is stopped here.
+  [[noreturn]] void fail(const std::string& what) {
+    ::kill(pid_, SIGTERM);
+    ::waitpid(pid_, nullptr, 0);
+    throw std::runtime_error(what);
+  }
+
   pid_t pid_ = -1;
-  std::string endpoint_;
+  std::vector<std::string> endpoints_;
 };
 
 }  // namespace mocap::viewer::testing
