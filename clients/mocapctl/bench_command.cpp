@@ -56,7 +56,8 @@ struct BenchOptions {
   int pipeline = 8;
   int threads = 1;
   double seconds = 5.0;
-  std::string clip;  // empty: the first clip listed
+  std::string clip;        // empty: the first clip listed
+  bool all_clips = false;  // each request names a clip drawn at random from all listed
   std::string mode = "raw";
   std::string kind = "world_tips";
   int times_per_query = 1;
@@ -82,6 +83,25 @@ struct StartLine {
   bool abandon = false;  // a worker could not connect: nobody runs
 };
 
+// The worker threads, joined however run_bench leaves: a run that has not started is
+// abandoned and let go first (a thread still joinable when destroyed ends the process).
+struct JoinedWorkers {
+  explicit JoinedWorkers(StartLine& line) : start_line(line) {}
+  JoinedWorkers(const JoinedWorkers&) = delete;
+  JoinedWorkers& operator=(const JoinedWorkers&) = delete;
+  ~JoinedWorkers() { join(); }
+  void join() {
+    if (!start_line.go.try_wait()) {
+      start_line.abandon = true;
+      start_line.go.count_down();
+    }
+    for (std::thread& thread : threads)
+      if (thread.joinable()) thread.join();
+  }
+  StartLine& start_line;
+  std::vector<std::thread> threads;
+};
+
 // One connection's closed loop: a batch of `pipeline` requests written with one send, all of
 // them answered (matched by id) before the next batch.
 struct ConnectionState {
@@ -99,34 +119,59 @@ void store_le(std::byte* at, std::uint64_t bits, std::size_t size) {
   for (std::size_t i = 0; i < size; ++i) at[i] = static_cast<std::byte>((bits >> (8 * i)) & 0xFF);
 }
 
-// The encoded QUERY, patched per request: request id at header offset 12 (SPEC.md 2) and the
+// One clip a request template can name: its QUERY encoded once, and the span its times cover.
+struct ClipTarget {
+  protocol::Query query;
+  double duration_s = 1.0;
+};
+
+// The encoded QUERYs, patched per request: request id at header offset 12 (SPEC.md 2) and the
 // times as the last f64[t] of the payload (SPEC.md 5.8), instead of encoding each request anew.
+// With several targets each request names one drawn at random (a fixed-seed xorshift per
+// worker, so runs repeat), spreading the load over every clip as a library's clients would.
 class RequestTemplate {
  public:
-  RequestTemplate(const protocol::Query& query, double duration_s, std::uint64_t counter)
-      : times_(query.times.size()), duration_s_(std::max(duration_s, 1e-3)), counter_(counter) {
-    protocol::encode(protocol::Message{0, query}, frame_);
+  RequestTemplate(const std::vector<ClipTarget>& targets, std::uint64_t counter)
+      : times_(targets.front().query.times.size()), counter_(counter), random_(counter | 1) {
+    for (const ClipTarget& target : targets) {
+      frames_.emplace_back();
+      protocol::encode(protocol::Message{0, target.query}, frames_.back());
+      durations_.push_back(std::max(target.duration_s, 1e-3));
+      largest_ = std::max(largest_, frames_.back().size());
+    }
   }
-  std::size_t size() const noexcept { return frame_.size(); }
+  // The largest request, for sizing batch buffers.
+  std::size_t size() const noexcept { return largest_; }
   // Appends one request with the next times, spread over the clip so no two consecutive
   // queries sample one instant.
   void append(std::uint32_t request_id, std::vector<std::byte>& out) {
+    const std::size_t pick = frames_.size() == 1 ? 0 : next_random() % frames_.size();
+    const std::vector<std::byte>& frame_bytes = frames_[pick];
     const std::size_t at = out.size();
-    out.insert(out.end(), frame_.begin(), frame_.end());
+    out.insert(out.end(), frame_bytes.begin(), frame_bytes.end());
     std::byte* const frame = out.data() + at;
     store_le(frame + 12, request_id, 4);
-    std::byte* time_at = frame + frame_.size() - 8 * times_;
+    std::byte* time_at = frame + frame_bytes.size() - 8 * times_;
     for (std::size_t i = 0; i < times_; ++i, time_at += 8) {
-      const double t = std::fmod(static_cast<double>(counter_++) * 0.0137, duration_s_);
+      const double t = std::fmod(static_cast<double>(counter_++) * 0.0137, durations_[pick]);
       store_le(time_at, std::bit_cast<std::uint64_t>(t), 8);
     }
   }
 
  private:
-  std::vector<std::byte> frame_;
+  std::uint64_t next_random() noexcept {
+    random_ ^= random_ << 13;
+    random_ ^= random_ >> 7;
+    random_ ^= random_ << 17;
+    return random_;
+  }
+
+  std::vector<std::vector<std::byte>> frames_;
+  std::vector<double> durations_;
+  std::size_t largest_ = 0;
   std::size_t times_;
-  double duration_s_;
   std::uint64_t counter_;
+  std::uint64_t random_;
 };
 
 // The GET of one key, the same bytes for every request (RESP has no ids).
@@ -143,7 +188,9 @@ class RespGetTemplate {
 };
 
 // Decodes one patched request to make sure the offsets above are the wire's.
-void check_template(RequestTemplate& requests, const protocol::Query& query) {
+// Checks a copy, so the run's draws stay the same; the request drawn must name a target.
+void check_template(RequestTemplate requests, const std::vector<ClipTarget>& targets) {
+  const protocol::Query& query = targets.front().query;
   std::vector<std::byte> probe;
   requests.append(12345, probe);
   protocol::FrameParser parser(protocol::kMaxPayloadSize);
@@ -152,8 +199,9 @@ void check_template(RequestTemplate& requests, const protocol::Query& query) {
   const auto* decoded = std::get_if<protocol::Query>(&message.body);
   if (result.status != protocol::ParseStatus::complete || message.request_id != 12345 ||
       decoded == nullptr || decoded->times.size() != query.times.size() ||
-      decoded->clip != query.clip || decoded->mode != query.mode || decoded->kind != query.kind ||
-      decoded->bones != query.bones)
+      std::none_of(targets.begin(), targets.end(),
+                   [&](const ClipTarget& target) { return target.query.clip == decoded->clip; }) ||
+      decoded->mode != query.mode || decoded->kind != query.kind || decoded->bones != query.bones)
     throw std::logic_error("bench: patched QUERY does not decode as the request");
 }
 
@@ -281,8 +329,8 @@ class ClosedLoop {
 // Makes the connections first..last (indices), waits at the start line, then runs them on the
 // calling thread.
 void run_worker(const GlobalOptions& global, const BenchOptions& options,
-                const client::Endpoint& endpoint, const protocol::Query& base, double duration_s,
-                int first, int last, StartLine& start, WorkerResult& result) {
+                const client::Endpoint& endpoint, const std::vector<ClipTarget>& targets, int first,
+                int last, StartLine& start, WorkerResult& result) {
   bool arrived = false;
   const auto arrive = [&] {  // true when the run goes ahead
     if (!arrived) {
@@ -312,8 +360,8 @@ void run_worker(const GlobalOptions& global, const BenchOptions& options,
       for (int c = first; c < last; ++c)
         connections.emplace_back(endpoint, global.timeout_ms, global.tls_options,
                                  options.full_decode);
-      RequestTemplate requests(base, duration_s, static_cast<std::uint64_t>(first) * 7919u);
-      check_template(requests, base);
+      RequestTemplate requests(targets, static_cast<std::uint64_t>(first) * 7919u);
+      check_template(requests, targets);
       run(connections, requests);
     }
   } catch (...) {
@@ -382,6 +430,8 @@ void print_report(const BenchOptions& options, const protocol::Query& base,
 int run_bench(const GlobalOptions& global, const BenchOptions& options) {
   if (!(options.seconds > 0.0) || options.seconds > 3600.0)
     throw UsageError("--seconds must be in (0, 3600], got " + format_double(options.seconds));
+  // A pid whose CPU time cannot be read is refused before any connection is made.
+  if (options.server_pid) process_cpu_seconds(options.server_pid);
   protocol::Query base{
       .clip = options.clip,
       .mode = parse_mode(options.mode),
@@ -394,49 +444,55 @@ int run_bench(const GlobalOptions& global, const BenchOptions& options) {
   if (!options.redis.empty()) target.server = options.redis;
   const client::Endpoint endpoint =
       server_endpoint(target, options.redis.empty() ? "--server" : "--redis");
-  double duration_s = 1.0;
+  std::vector<ClipTarget> targets;
   if (options.redis.empty()) {
     client::Client probe = connect(global, "mocapctl-bench");
     const auto clips = probe.list_clips();
     if (clips.empty()) throw UsageError("the server has no clips to query");
-    if (base.clip.empty()) base.clip = clips.front().name;
-    bool found = false;
-    for (const auto& clip : clips)
-      if (clip.name == base.clip) {
-        found = true;
-        duration_s = base.mode == protocol::QueryMode::loop ? clip.loop.period_s : clip.duration_s;
-      }
-    if (!found) throw UsageError("--clip: the server has no clip named '" + base.clip + "'");
-    // Fail fast on an unusable query (e.g. loop on a clip without one) before starting threads.
-    probe.query(base);
+    if (base.clip.empty() && !options.all_clips) base.clip = clips.front().name;
+    const bool loop = base.mode == protocol::QueryMode::loop;
+    for (const auto& clip : clips) {
+      if (options.all_clips ? loop && !clip.loop.has_loop : clip.name != base.clip) continue;
+      ClipTarget clip_target{.query = base,
+                             .duration_s = loop ? clip.loop.period_s : clip.duration_s};
+      clip_target.query.clip = clip.name;
+      // Fail fast on an unusable query (e.g. loop on a clip without one) before starting
+      // threads.
+      probe.query(clip_target.query);
+      targets.push_back(std::move(clip_target));
+    }
+    if (targets.empty())
+      throw UsageError(options.all_clips
+                           ? "--all-clips --mode loop: the server has no clip with a loop"
+                           : "--clip: the server has no clip named '" + base.clip + "'");
+    if (options.all_clips) base.clip = "(all " + std::to_string(targets.size()) + " at random)";
+  } else {
+    targets.push_back(ClipTarget{.query = base});
   }
 
   const int thread_count = std::min(options.threads, options.connections);
   std::vector<WorkerResult> results(static_cast<std::size_t>(thread_count));
-  std::vector<std::thread> threads;
   StartLine start_line(thread_count);
+  JoinedWorkers joined(start_line);
+  std::vector<std::thread>& threads = joined.threads;
   for (int w = 0; w < thread_count; ++w)
     threads.emplace_back(run_worker, std::cref(global), std::cref(options), std::cref(endpoint),
-                         std::cref(base), duration_s, w * options.connections / thread_count,
+                         std::cref(targets), w * options.connections / thread_count,
                          (w + 1) * options.connections / thread_count, std::ref(start_line),
                          std::ref(results[static_cast<std::size_t>(w)]));
   start_line.connected.wait();
   for (const WorkerResult& result : results)
     if (result.failure) start_line.abandon = true;
-  double server_cpu_before = 0;
-  std::exception_ptr no_server_cpu;  // the workers must be let go and joined before it is thrown
-  try {
-    if (options.server_pid) server_cpu_before = process_cpu_seconds(options.server_pid);
-  } catch (...) {
-    no_server_cpu = std::current_exception();
-    start_line.abandon = true;
-  }
+  // After the connections, so that their handshakes are not counted. The pid was checked
+  // before the threads started; should it fail now (the server exited meanwhile), `joined`
+  // lets the workers go, abandoned, before the error leaves.
+  const double server_cpu_before =
+      options.server_pid ? process_cpu_seconds(options.server_pid) : 0.0;
   const Clock::time_point start = Clock::now();
   start_line.stop = start + std::chrono::duration_cast<Clock::duration>(
                                 std::chrono::duration<double>(options.seconds));
   start_line.go.count_down();
-  for (std::thread& thread : threads) thread.join();
-  if (no_server_cpu) std::rethrow_exception(no_server_cpu);
+  joined.join();
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
   const double server_cpu_s =
       options.server_pid ? process_cpu_seconds(options.server_pid) - server_cpu_before : 0;
@@ -476,7 +532,12 @@ Command add_bench_command(CLI::App& parent, const GlobalOptions& global) {
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
   app->add_option("--seconds", options->seconds, "Duration")->capture_default_str();
-  app->add_option("--clip", options->clip, "Clip to query (default: the first listed)");
+  CLI::Option* clip =
+      app->add_option("--clip", options->clip, "Clip to query (default: the first listed)");
+  app->add_flag("--all-clips", options->all_clips,
+                "Name a clip drawn at random from all the server lists in each request (--mode "
+                "loop: all with a loop), instead of one clip")
+      ->excludes(clip);
   add_mode_option(*app, options->mode);
   add_kind_option(*app, options->kind);
   app->add_option("--times-per-query", options->times_per_query, "Time points per QUERY")

@@ -16,6 +16,7 @@ add_library(mocapd_core STATIC
             clip_store.cpp
             config.cpp
             config_fields.cpp
+            config_library.cpp
             dds_config.cpp
             listener.cpp
             osc_config.cpp

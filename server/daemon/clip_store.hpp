@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include "config.hpp"
@@ -19,14 +20,21 @@ namespace mocap::daemon {
 
 class ClipSet {
  public:
-  explicit ClipSet(std::vector<std::shared_ptr<const motion::Clip>> clips);
+  // Names must be unique (the config guarantees it); `skipped`: the [library] files left out.
+  explicit ClipSet(std::vector<std::shared_ptr<const motion::Clip>> clips,
+                   std::vector<SkippedFile> skipped = {});
   const std::vector<std::shared_ptr<const motion::Clip>>& clips() const noexcept { return clips_; }
   std::shared_ptr<const motion::Clip> find(std::string_view name) const noexcept;
-  // The set's own pointer (no reference count touched), or nullptr.
+  // The set's own pointer (no reference count touched), or nullptr. A hash lookup: a library
+  // serves thousands of clips and every QUERY names one.
   const std::shared_ptr<const motion::Clip>* lookup(std::string_view name) const noexcept;
+  // Library files that failed to build (bad file, unservable skeleton), each with why.
+  const std::vector<SkippedFile>& skipped() const noexcept { return skipped_; }
 
  private:
   std::vector<std::shared_ptr<const motion::Clip>> clips_;
+  std::unordered_map<std::string_view, std::size_t> by_name_;  // views into clips_' names
+  std::vector<SkippedFile> skipped_;
 };
 
 inline constexpr std::string_view kDemoClipName = "demo";
@@ -45,11 +53,18 @@ inline constexpr std::size_t kStatsReserveBytes = 1024 * 1024;
 // 0.01 units, with an automatic loop.
 std::shared_ptr<const motion::Clip> make_demo_clip();
 
-// Loads every clip (the demo when `specs` is empty). Throws std::runtime_error naming the clip
-// and, for a bad file, file:line:column (motion::ParseError's message). Accepted means
-// servable: names, skeletons and the set's CLIPS and STATS answers are checked against the
-// wire's limits here, so no request can fail later because of what was loaded.
-std::shared_ptr<const ClipSet> build_clip_set(const std::vector<ClipSpec>& specs);
+// Loads every clip (the demo when `specs` is empty) on `threads` threads at once (0: one per
+// core, std::thread::hardware_concurrency), logging progress each second. Throws
+// std::runtime_error naming the clip and, for a bad file, file:line:column (motion::ParseError's
+// message); a spec with skip_on_error is logged, left out and listed in skipped() instead, unless
+// no clip is left at all. Accepted means servable: names, skeletons and the set's CLIPS and STATS
+// answers are checked against the wire's limits here, so no request can fail later because of
+// what was loaded.
+// `cancelled` (may be null), once true, stops the threads taking further clips: the load then
+// throws, so a shutdown need not wait for a library's reload to finish.
+std::shared_ptr<const ClipSet> build_clip_set(const std::vector<ClipSpec>& specs,
+                                              unsigned threads = 0,
+                                              const std::atomic<bool>* cancelled = nullptr);
 
 // Holder of the current clip set. load() gives a snapshot; replace() swaps it in atomically.
 // A mutex, not std::atomic<std::shared_ptr>: libstdc++ 12's version releases its internal lock
@@ -75,10 +90,15 @@ class ClipStore {
   // is still the current set.
   std::uint64_t generation() const noexcept { return generation_.load(std::memory_order_acquire); }
 
+  // Set at shutdown: a load still running (build_clip_set's `cancelled`) gives up.
+  void cancel_loads() noexcept { loads_cancelled_.store(true, std::memory_order_relaxed); }
+  const std::atomic<bool>& loads_cancelled() const noexcept { return loads_cancelled_; }
+
  private:
   mutable std::mutex mutex_;
   std::shared_ptr<const ClipSet> current_;
   std::atomic<std::uint64_t> generation_{0};
+  std::atomic<bool> loads_cancelled_{false};
 };
 
 }  // namespace mocap::daemon

@@ -4,12 +4,14 @@
 #include <cmath>
 #include <initializer_list>
 #include <limits>
+#include <unordered_map>
 
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
 #include "access_config.hpp"
 #include "config_fields.hpp"
+#include "config_library.hpp"
 #include "dds_config.hpp"
 #include "mocap/motion/bvh.hpp"
 #include "mocap/motion/parse_error.hpp"
@@ -114,6 +116,8 @@ void parse_server_table(const std::string& file, const std::filesystem::path& ba
       out.max_frame_size = require_uint(file, node, name, 1024, 16 * 1024 * 1024);
     } else if (key == "worker_threads") {
       out.worker_threads = require_uint(file, node, name, 1, 256);
+    } else if (key == "load_threads") {
+      out.load_threads = require_uint(file, node, name, 0, 256);
     } else if (key == "handshake_timeout_ms") {
       out.handshake_timeout_ms = require_uint(file, node, name, 1, 3600000);
     } else if (key == "idle_timeout_ms") {
@@ -216,23 +220,11 @@ ClipSpec parse_clip_table(const std::string& file, const std::filesystem::path& 
       clip.motion = resolve(base, require_string(file, node, name));
     } else if (key == "fps") {
       fps_node = &node;
-      if (!node.is_number()) fail_at(file, node, name, "expected a number, got " + type_name(node));
-      clip.fps = node.value<double>().value_or(0.0);
-      if (!std::isfinite(clip.fps) || clip.fps <= 0.0)
-        fail_at(file, node, name, fmt::format("must be finite and > 0, got {}", clip.fps));
+      clip.fps = require_clip_fps(file, node, name);
     } else if (key == "fit_tolerance") {
-      if (!node.is_number()) fail_at(file, node, name, "expected a number, got " + type_name(node));
-      clip.fit_tolerance = node.value<double>().value_or(0.0);
-      if (!std::isfinite(clip.fit_tolerance) || clip.fit_tolerance <= 0.0)
-        fail_at(file, node, name,
-                fmt::format("must be finite and > 0, got {}", clip.fit_tolerance));
+      clip.fit_tolerance = require_fit_tolerance(file, node, name);
     } else if (key == "loop") {
-      const std::string text = require_string(file, node, name);
-      try {
-        clip.loop = parse_loop_choice(text);
-      } catch (const std::invalid_argument& e) {
-        fail_at(file, node, name, e.what());
-      }
+      clip.loop = require_loop_choice(file, node, name);
     } else if (key == "retarget") {
       const std::string target = require_string(file, node, name);
       if (target.empty()) fail_at(file, node, name, "must name an ASF skeleton file");
@@ -268,6 +260,21 @@ ClipSpec parse_clip_table(const std::string& file, const std::filesystem::path& 
     missing("skeleton");
   }
   return clip;
+}
+
+// The scan's clips after the [[clip]] tables'; a library name that a table also declares is an
+// error at the table (which of the two was meant cannot be guessed).
+void add_library_clips(const LibrarySettings& library, ServerConfig& config) {
+  LibraryScan scan = scan_library(library);
+  std::unordered_map<std::string_view, const ClipSpec*> declared;
+  for (const ClipSpec& clip : config.clips) declared.emplace(clip.name, &clip);
+  for (const ClipSpec& clip : scan.clips)
+    if (const auto found = declared.find(clip.name); found != declared.end())
+      throw ConfigError(fmt::format(
+          "{}: clip \"{}\": the library ({}) serves {} under the same name: rename one",
+          found->second->origin, printable_text(clip.name), library.origin, clip.motion.string()));
+  for (ClipSpec& clip : scan.clips) config.clips.push_back(std::move(clip));
+  config.library_skipped = std::move(scan.skipped);
 }
 
 }  // namespace
@@ -372,6 +379,10 @@ ServerConfig parse_config(std::string_view text, const std::string& file_name,
                             clip.origin, i, clip.name, other.origin));
         config.clips.push_back(std::move(clip));
       }
+    } else if (key == "library") {
+      const toml::table* table = node.as_table();
+      if (!table) fail_at(file_name, node, "library", "expected a table, got " + type_name(node));
+      config.library = parse_library_table(file_name, base_dir, *table);
     } else if (key == "rig") {
       const toml::table* table = node.as_table();
       if (!table) fail_at(file_name, node, "rig", "expected a table, got " + type_name(node));
@@ -390,9 +401,11 @@ ServerConfig parse_config(std::string_view text, const std::string& file_name,
         config.dds.push_back(parse_dds_table(file_name, *outputs->get(i)->as_table(), i));
     } else {
       fail_at(file_name, node, key.str(),
-              "unknown key (expected [server], [log], [rig], [[clip]], [[osc]] or [[dds]])");
+              "unknown key (expected [server], [log], [library], [rig], [[clip]], [[osc]] or "
+              "[[dds]])");
     }
   }
+  if (config.library) add_library_clips(*config.library, config);
   return config;
 }
 

@@ -12,6 +12,7 @@
 
 #include "access_settings.hpp"
 #include "dds_settings.hpp"
+#include "library_settings.hpp"
 #include "mocap/motion/loop_choice.hpp"
 #include "mocap/net/endpoint.hpp"
 #include "osc_settings.hpp"
@@ -59,6 +60,9 @@ struct ClipSpec {
   // Key `retarget_floor` (needs `retarget`): the retarget's floor constraint
   // (RetargetOptions::floor_constraint, `mocap retarget --floor`). Config file only.
   bool retarget_floor = false;
+  // A [library] clip: a file that fails to load is reported and left out (the set is built
+  // without it) instead of failing the start or reload.
+  bool skip_on_error = false;
 };
 
 // [server.tls]: the certificate mocapd presents on its tls:// listeners, and how it checks the
@@ -96,16 +100,19 @@ struct ServerConfig {
   std::uint32_t worker_threads = 2;                    // QUERY evaluation pool
   std::uint32_t handshake_timeout_ms = 5000;           // HELLO must arrive within this
   std::uint32_t idle_timeout_ms = 300000;              // no request and no subscription
-  std::uint32_t stream_threads = 1;                    // threads sending SUBSCRIBE streams
+  std::uint32_t load_threads = 0;    // threads building clips at start and reload; 0: one a core
+  std::uint32_t stream_threads = 1;  // threads sending SUBSCRIBE streams
   std::uint32_t stream_realtime_priority = 0;  // SCHED_FIFO: single thread / fast lane; 0: normal
   std::uint32_t stream_bulk_realtime_priority = 0;  // SCHED_FIFO: the other stream threads
   std::uint32_t stream_standby_us = 0;  // > 0: standby for the first stream thread, this late
   std::uint32_t stream_spin_us = 0;     // > 0: the first stream thread polls this long per deadline
   std::string log_level = "info";
-  std::vector<ClipSpec> clips;     // empty: serve the embedded demo clip
-  std::optional<RigSettings> rig;  // [rig] or --rig: drive a servo rig from a playback
-  std::vector<OscSettings> osc;    // [[osc]]: OSC outputs (osc_publisher.hpp); start only
-  std::vector<DdsSettings> dds;    // [[dds]]: ROS 2 publications (dds_publisher.hpp); start only
+  std::vector<ClipSpec> clips;  // empty: serve the embedded demo clip; [library] ones too
+  std::optional<LibrarySettings> library;    // [library]: a clip folder, scanned at every load
+  std::vector<SkippedFile> library_skipped;  // the scan's reports (also logged as warnings)
+  std::optional<RigSettings> rig;            // [rig] or --rig: drive a servo rig from a playback
+  std::vector<OscSettings> osc;              // [[osc]]: OSC outputs (osc_publisher.hpp); start only
+  std::vector<DdsSettings> dds;  // [[dds]]: ROS 2 publications (dds_publisher.hpp); start only
 };
 
 // Parses TOML text; `file_name` is used in error messages. Unknown keys and wrong types are

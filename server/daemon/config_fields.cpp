@@ -1,6 +1,7 @@
 #include "config_fields.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -72,6 +73,38 @@ std::string require_choice(const std::string& file, const toml::node& node, std:
   }
   fail_at(file, node, key,
           fmt::format("must be one of {}; got \"{}\"", list, printable_text(value)));
+}
+
+namespace {
+
+// Positive and finite; a number of either TOML type.
+double require_positive(const std::string& file, const toml::node& node, std::string_view key) {
+  if (!node.is_number()) fail_at(file, node, key, "expected a number, got " + type_name(node));
+  const double value = node.value<double>().value_or(0.0);
+  if (!std::isfinite(value) || value <= 0.0)
+    fail_at(file, node, key, fmt::format("must be finite and > 0, got {}", value));
+  return value;
+}
+
+}  // namespace
+
+double require_clip_fps(const std::string& file, const toml::node& node, std::string_view key) {
+  return require_positive(file, node, key);
+}
+
+double require_fit_tolerance(const std::string& file, const toml::node& node,
+                             std::string_view key) {
+  return require_positive(file, node, key);
+}
+
+motion::LoopChoice require_loop_choice(const std::string& file, const toml::node& node,
+                                       std::string_view key) {
+  const std::string text = require_string(file, node, key);
+  try {
+    return parse_loop_choice(text);
+  } catch (const std::invalid_argument& e) {
+    fail_at(file, node, key, e.what());
+  }
 }
 
 }  // namespace mocap::daemon::config_fields

@@ -9,6 +9,8 @@
 
 #include <toml++/toml.h>
 
+#include "mocap/motion/loop_choice.hpp"
+
 namespace mocap::daemon::config_fields {
 
 // "FILE:LINE:COLUMN" of where a region starts.
@@ -29,5 +31,12 @@ std::uint32_t require_uint(const std::string& file, const toml::node& node, std:
 // A string that is one of `choices`; the error lists them and quotes the value printably.
 std::string require_choice(const std::string& file, const toml::node& node, std::string_view key,
                            std::initializer_list<std::string_view> choices);
+
+// The clip keys a [[clip]] table and [library] share: `fps` (finite, > 0), `fit_tolerance`
+// (finite, > 0) and `loop` (parse_loop_choice).
+double require_clip_fps(const std::string& file, const toml::node& node, std::string_view key);
+double require_fit_tolerance(const std::string& file, const toml::node& node, std::string_view key);
+motion::LoopChoice require_loop_choice(const std::string& file, const toml::node& node,
+                                       std::string_view key);
 
 }  // namespace mocap::daemon::config_fields

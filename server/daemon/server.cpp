@@ -39,7 +39,7 @@ std::vector<ClipSpec> ClipListSource::resolve() const {
 Server::Server(asio::io_context& io, ServerOptions options)
     : io_(io),
       options_(std::move(options)),
-      clips_(build_clip_set(options_.config.clips)),
+      clips_(build_clip_set(options_.config.clips, options_.config.load_threads)),
       streams_(stats_,
                StreamEngineOptions{
                    .threads = options_.config.stream_threads,
@@ -199,6 +199,7 @@ void Server::wait_for_signal() {
 void Server::shutdown() {
   if (stopping_) return;
   stopping_ = true;
+  clips_.cancel_loads();  // a reload building a library gives up instead of holding up the exit
   notifier_.stopping();
   for (auto& listener : listeners_) listener->stop();
   asio::error_code ignored;
@@ -236,7 +237,8 @@ void Server::reload(ReloadDone done) {
   };
   asio::post(workers_, [this, done = std::move(done)] {
     try {
-      auto next = build_clip_set(options_.clip_source.resolve());
+      auto next = build_clip_set(options_.clip_source.resolve(), options_.config.load_threads,
+                                 &clips_.loads_cancelled());
       const std::size_t count = next->clips().size();
       clips_.replace(std::move(next));
       ++stats_.reloads;

@@ -2,7 +2,8 @@
 """`mocapctl bench` in both of its modes, against the real servers:
 
 * against mocapd: queries are counted, and --server-pid reports mocapd's CPU time per request,
-  which must agree with what /proc says mocapd spent over the run;
+  which must agree with what /proc says mocapd spent over the run; a pid whose /proc entry
+  cannot be read is refused before anything connects;
 * --redis against a real redis-server (started here on a free loopback port, no persistence):
   the GET replies are counted and their server CPU reported the same way; a key that does not
   exist, a value whose size changes under the benchmark, and a server that answers with an
@@ -37,6 +38,7 @@ import unittest
 
 SKIP = 77
 GET_REQUEST = b"*2\r\n$3\r\nGET\r\n$11\r\nmocap-bench\r\n"  # mocapctl bench's default key
+BENCH_VALUE = b"v" * 1845  # what the redis servers hold at that key between tests
 
 
 def command_line():
@@ -126,6 +128,19 @@ def set_bench_value(connect, value: bytes) -> bool:
         return False
 
 
+def wait_for_redis(process: subprocess.Popen, set_value) -> bool:
+    """Waits until set_value() works (a SET of the benchmark key); False when `process` exits
+    first, RuntimeError when 30 s pass."""
+    deadline = time.monotonic() + 30
+    while not set_value():
+        if process.poll() is not None:
+            return False
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"{' '.join(process.args)} did not answer a SET within 30 s")
+        time.sleep(0.05)
+    return True
+
+
 def openssl(*args: str, cwd: str) -> None:
     result = subprocess.run(["openssl", *args], cwd=cwd, capture_output=True, text=True)
     if result.returncode != 0:
@@ -161,39 +176,33 @@ def sane_run(test: unittest.TestCase, result: subprocess.CompletedProcess, count
     test.assertTrue(0 < p50 <= p99, result.stdout)
 
 
+class MocapctlBenchServerPid(unittest.TestCase):
+    def test_a_pid_that_cannot_be_read_is_refused_before_connecting(self):
+        ended = subprocess.Popen(["true"])
+        ended.wait()  # reaped: no /proc entry
+        result = bench("--server", f"127.0.0.1:{free_port()}", "bench", "--seconds", "1",
+                       "--server-pid", str(ended.pid))
+        self.assertEqual(result.returncode, 2, result.stderr)
+        # The pid's error, not the unreachable server's.
+        self.assertIn(f"--server-pid: cannot read /proc/{ended.pid}/stat", result.stderr)
+
+
 @unittest.skipIf(shutil.which("redis-server") is None,
                  "redis-server is not installed (scripts/install-deps.sh installs it)")
 class MocapctlBench(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.work = tempfile.mkdtemp(prefix="mocapctl-bench-")
-        port_file = os.path.join(cls.work, "port")
-        cls.mocapd = subprocess.Popen([ARGS.mocapd, "--listen", "127.0.0.1:0", "--port-file",
-                                       port_file, "--log-level", "error"])
-        deadline = time.monotonic() + 30
-        while not (os.path.exists(port_file) and pathlib.Path(port_file).read_text().strip()):
-            if time.monotonic() > deadline or cls.mocapd.poll() is not None:
-                raise RuntimeError("mocapd did not start")
-            time.sleep(0.05)
-        cls.endpoint = pathlib.Path(port_file).read_text().split()[0]
+        cls.mocapd, endpoints = start_mocapd(["--listen", "127.0.0.1:0", "--log-level", "error"],
+                                             os.path.join(cls.work, "port"))
+        cls.endpoint = endpoints[0]
         cls.redis_port = free_port()
         cls.redis = subprocess.Popen(["redis-server", "--port", str(cls.redis_port), "--bind",
                                       "127.0.0.1", "--save", "", "--appendonly", "no"],
                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        deadline = time.monotonic() + 30
-        while True:
-            try:
-                with socket.create_connection(("127.0.0.1", cls.redis_port), timeout=1) as s:
-                    value = b"v" * 1845
-                    s.sendall(b"*3\r\n$3\r\nSET\r\n$11\r\nmocap-bench\r\n$1845\r\n" + value +
-                              b"\r\n")
-                    if s.recv(16).startswith(b"+OK"):
-                        break
-            except OSError:
-                pass
-            if time.monotonic() > deadline:
-                raise RuntimeError("redis-server did not start")
-            time.sleep(0.05)
+        connect = lambda: socket.create_connection(("127.0.0.1", cls.redis_port), timeout=1)
+        if not wait_for_redis(cls.redis, lambda: set_bench_value(connect, BENCH_VALUE)):
+            raise RuntimeError("redis-server exited as it started")
 
     @classmethod
     def tearDownClass(cls):
@@ -278,16 +287,10 @@ class MocapctlBenchTls(unittest.TestCase):
              "127.0.0.1", "--tls-cert-file", f"{cls.work}/server.pem", "--tls-key-file",
              f"{cls.work}/server.key", "--tls-ca-cert-file", cls.ca, "--tls-auth-clients", "no",
              "--save", "", "--appendonly", "no"], stdout=cls.redis_log, stderr=subprocess.STDOUT)
-        deadline = time.monotonic() + 30
-        while not cls.set_redis_value(b"v" * 1845):
-            if cls.redis.poll() is not None:
-                cls.redis_missing = ("redis-server did not start with TLS (built without it?): " +
-                                     pathlib.Path(cls.work, "redis.log").read_text()[-300:])
-                cls.redis = None
-                return
-            if time.monotonic() > deadline:
-                raise RuntimeError("redis-server with TLS did not answer")
-            time.sleep(0.05)
+        if not wait_for_redis(cls.redis, lambda: cls.set_redis_value(BENCH_VALUE)):
+            cls.redis_missing = ("redis-server did not start with TLS (built without it?): " +
+                                 pathlib.Path(cls.work, "redis.log").read_text()[-300:])
+            cls.redis = None
 
     @classmethod
     def tearDownClass(cls):
@@ -337,7 +340,7 @@ class MocapctlBenchTls(unittest.TestCase):
                                  f"127.0.0.1:{self.redis_port}", "--connections", "2",
                                  "--pipeline", "16", "--seconds", "1"), "requests")
         finally:
-            self.set_redis_value(b"v" * 1845)
+            self.set_redis_value(BENCH_VALUE)
 
     def test_redis_with_a_wrong_ca_fails_clearly(self):
         self.need_redis()

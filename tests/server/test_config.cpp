@@ -238,8 +238,8 @@ TEST(Config, UnknownKeysAreErrorsWithTheirLine) {
             "test.toml:3:17: server.worker_thread: unknown key");
   EXPECT_EQ(
       error_of("[serve]\n"),
-      "test.toml:1:1: serve: unknown key (expected [server], [log], [rig], [[clip]], [[osc]] or "
-      "[[dds]])");
+      "test.toml:1:1: serve: unknown key (expected [server], [log], [library], [rig], [[clip]], "
+      "[[osc]] or [[dds]])");
   EXPECT_NE(error_of("[[clip]]\nname = \"a\"\nskeleton = \"a\"\nmotion = \"b\"\nfsp = 3\n")
                 .find("test.toml:5:7: clip[0].fsp: unknown key"),
             std::string::npos);
