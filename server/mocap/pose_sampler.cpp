@@ -71,7 +71,8 @@ std::unique_ptr<PoseSampler> make_loop(const motion::Clip& clip, const SampleSet
     throw UsageError("--mode loop needs --loop A:B, --loop auto or --loop auto-any");
   const LoopRequest request = parse_loop_request(settings.loop);
   motion::Clip looped = clip;
-  add_loop(looped, request, loop_settings(looped.skeleton, settings.tolerance));
+  add_loop(looped, request, loop_settings(looped.skeleton, settings.tolerance), {},
+           settings.retargeted_from);
   print_loop_warning(looped.origin.motion_file, looped.loop->report());
   return std::make_unique<ClipModeSampler>(std::move(looped), motion::SampleMode::loop);
 }

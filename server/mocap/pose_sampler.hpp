@@ -33,6 +33,9 @@ class PoseSampler {
 struct SampleSettings {
   std::optional<double> tolerance;  // --tolerance: world distance, ASF length units
   std::string loop;                 // --loop A:B | auto; empty when not given
+  // The clip before --retarget, when the sampled clip is retargeted: its loop keeps that clip's
+  // cycle, as mocapd's does (ClipBuilder::add_retargeted_loop).
+  const motion::Clip* retargeted_from = nullptr;
 };
 
 struct SampleMode {

@@ -89,11 +89,13 @@ int run_sample(const SampleOptions& options) {
     retargeted.emplace(
         retarget_loaded_clip(loaded, load_skeleton(options.retarget), loaded.clip.origin.fps));
   const motion::Clip& clip = retargeted ? retargeted->clip : loaded.clip;
+  SampleSettings settings = options.settings;
+  if (retargeted) settings.retargeted_from = &loaded.clip;
   const std::unique_ptr<PoseSampler> sampler =
       level_weights ? make_multilevel_sampler(
                           fit_loaded_multilevel(clip, options.settings.tolerance.value_or(0.01)),
                           *level_weights)
-                    : make_pose_sampler(options.mode, clip, options.settings);
+                    : make_pose_sampler(options.mode, clip, settings);
   for (const double t : times) {
     if (t < sampler->begin_time() && std::isinf(sampler->end_time()))
       throw UsageError("--times: " + format_double(t) +

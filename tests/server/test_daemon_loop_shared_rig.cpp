@@ -202,6 +202,7 @@ TEST_F(LoopSharedRig, TheRigPlaysTheKickLoopThroughItsSeams) {
   double deepest_fed = 0.0;
   for (const LoggedPose& pose : poses)
     deepest_fed = std::min(deepest_fed, pose.channels[kRightHip]);
+  ASSERT_LT(deepest_fed, -30.0) << "the kick flexes the right hip past 30 degrees";
   const auto cycles = static_cast<std::size_t>(poses.back().loop_time / period_);
   ASSERT_GE(cycles, 2u);
   for (std::size_t cycle = 0; cycle < cycles; ++cycle) {
@@ -214,20 +215,30 @@ TEST_F(LoopSharedRig, TheRigPlaysTheKickLoopThroughItsSeams) {
     EXPECT_LE(deepest, 0.9 * deepest_fed) << "no kick on the rig in cycle " << cycle;
   }
 
-  // No setpoint step at a seam is larger than the largest step elsewhere in the run.
-  double inside = 0.0, at_seam = 0.0;
+  // At the seams the rig is fed no larger a step than inside the cycles, and the envelope
+  // follows it there no further behind than elsewhere (its setpoints, limited, would spread a
+  // jump over several ticks; the fed channels would show it).
+  struct Largest {
+    double fed_step = 0.0, lag = 0.0;
+  } inside, at_seam;
   for (std::size_t i = 1; i < poses.size(); ++i) {
+    if (poses[i].loop_time < 0.5) continue;  // the soft start from home, before tracking
     const bool crosses =
         std::floor(poses[i].loop_time / period_) != std::floor(poses[i - 1].loop_time / period_);
+    Largest& largest = crosses ? at_seam : inside;
     for (std::size_t a = 0; a < std::size(kJoints); ++a) {
-      const double step = std::abs(poses[i].setpoints[a] - poses[i - 1].setpoints[a]);
-      (crosses ? at_seam : inside) = std::max(crosses ? at_seam : inside, step);
+      largest.fed_step =
+          std::max(largest.fed_step, std::abs(poses[i].channels[a] - poses[i - 1].channels[a]));
+      largest.lag = std::max(largest.lag, std::abs(poses[i].setpoints[a] - poses[i].channels[a]));
     }
   }
-  std::printf("largest setpoint step: %.2f deg at a seam, %.2f deg inside the cycles\n", at_seam,
-              inside);
-  EXPECT_GT(at_seam, 0.0);
-  EXPECT_LE(at_seam, inside);
+  std::printf(
+      "largest fed step: %.2f deg at a seam, %.2f deg inside the cycles; envelope lag %.2f / "
+      "%.2f deg\n",
+      at_seam.fed_step, inside.fed_step, at_seam.lag, inside.lag);
+  EXPECT_GT(at_seam.fed_step, 0.0);
+  EXPECT_LE(at_seam.fed_step, inside.fed_step);
+  EXPECT_LE(at_seam.lag, inside.lag);
 }
 
 }  // namespace

@@ -120,7 +120,7 @@ LoopClip build_loop(const Clip& clip, const LoopBuild& loop, const ProgressCallb
         build_transition_loop(clip.asf, clip.skeleton, clip.raw,
                               detect_loop_action(clip.skeleton, clip.raw), loop.settings, why);
     if (synthesized.report().seam_ratio < report.seam_ratio) return synthesized;
-  } catch (const std::exception&) {
+  } catch (const std::runtime_error&) {
     // No stance to keep planted through a transition: the recorded window it is.
   }
   return recorded;
@@ -138,9 +138,8 @@ RetargetSummary summarize(const RetargetResult& result) {
   return summary;
 }
 
-// Frames B - A of the window an automatic loop choice takes on `source`; none for another
-// choice or when the source has no recorded window (none closes, or its action loops through a
-// synthesised transition).
+// Frames B - A of the recorded window an automatic loop choice finds on `source`; none for
+// another choice or when no recorded window holding the action closes.
 std::optional<std::size_t> source_cycle_frames(const Clip& source, const LoopBuild& loop) {
   using Kind = LoopChoice::Kind;
   if (loop.choice.kind != Kind::automatic && loop.choice.kind != Kind::automatic_any)
@@ -149,7 +148,7 @@ std::optional<std::size_t> source_cycle_frames(const Clip& source, const LoopBui
     const LoopWindow window =
         choose_loop_window(source.skeleton, source.raw, loop.choice, loop.settings.search);
     return window.end_frame - window.start_frame;
-  } catch (const std::exception&) {
+  } catch (const std::runtime_error&) {
     return std::nullopt;
   }
 }
@@ -246,7 +245,9 @@ Clip ClipBuilder::build(const ProgressCallback& progress) const {
   }
   std::optional<Clip> before_retarget;  // the source, whose cycle a retargeted loop keeps
   if (!source.retarget_target.empty()) {
-    before_retarget.emplace(from_motion(source.name, asf, amc, origin));
+    const LoopChoice::Kind loop = recipe_.loop.choice.kind;
+    if (loop == LoopChoice::Kind::automatic || loop == LoopChoice::Kind::automatic_any)
+      before_retarget.emplace(from_motion(source.name, asf, amc, origin));
     RetargetResult result;
     AsfSkeleton target;
     try {
