@@ -228,9 +228,13 @@ class Synthetic(ExportCase):
             short = self.export(self.asf, self.amc, *looped, "--leg-scale", scale,
                                 "--out", self.path(f"short_loop_{scale}.csv"))
             self.assertEqual(short["period"], source["period"], scale)
+            # The stride is the source's scaled by the root (docs/retargeting.md: within 1 %).
+            retargeted = run("retarget", self.asf, self.amc, "--leg-scale", scale, "--json")
+            self.assert_ok(retargeted)
+            k = json.loads(retargeted.stdout)["root_scale"]
             stride = math.hypot(short["stride"][0], short["stride"][2])
-            self.assertLess(stride, 0.8 * math.hypot(source["stride"][0], source["stride"][2]),
-                            scale)
+            expected = k * math.hypot(source["stride"][0], source["stride"][2])
+            self.assertLess(abs(stride - expected), 0.01 * expected, (scale, stride, expected))
 
     def test_spaced_bvh_names_survive_bvh_and_are_refused_by_asf(self):
         source = self.path("spaced.bvh")
