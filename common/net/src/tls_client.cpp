@@ -58,8 +58,10 @@ int send_without_sigpipe(BIO* bio, const char* data, int size) {
 const BIO_METHOD* socket_without_sigpipe() {
   static const BIO_METHOD* const method = [] {
     const BIO_METHOD* socket = ::BIO_s_socket();
-    BIO_METHOD* made = ::BIO_meth_new(
-        ::BIO_get_new_index() | BIO_TYPE_SOURCE_SINK | BIO_TYPE_DESCRIPTOR, "socket, no SIGPIPE");
+    const int index = ::BIO_get_new_index();
+    if (index == -1) return static_cast<BIO_METHOD*>(nullptr);  // the caller reports it
+    BIO_METHOD* made =
+        ::BIO_meth_new(index | BIO_TYPE_SOURCE_SINK | BIO_TYPE_DESCRIPTOR, "socket, no SIGPIPE");
     if (made == nullptr) return made;
     ::BIO_meth_set_write(made, send_without_sigpipe);
     ::BIO_meth_set_read(made, ::BIO_meth_get_read(socket));
